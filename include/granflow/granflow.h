@@ -1,0 +1,273 @@
+/* granflow.h - the engine API: scene, event-driven engine, run driver, statistics.
+ *
+ * Everything declared here lives in libgranflow_core, which uses libm and GSL
+ * only and performs no I/O.  Units are the paper's (Alam & Luding 2003,
+ * section II): box side L = 1, shear rate gamma, disk mass m = 1,
+ * sigma = sqrt(4 nu / (pi N)).  Errors are negative errno values; a
+ * human-readable sentence is left in a caller-supplied or engine-owned
+ * buffer, never printed.
+ */
+#ifndef GRANFLOW_GRANFLOW_H
+#define GRANFLOW_GRANFLOW_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define GF_VERSION_STRING "0.1.0"
+#define GF_CLOSE_PACKING  0.9068996821171089 /* pi / (2 sqrt 3) */
+
+/* ------------------------------------------------------------------ scene */
+
+/* Observables a scene may ask for (bit set). */
+enum {
+	GF_OBS_TEMPERATURE       = 1u << 0, /* T(t) series and time-averaged T */
+	GF_OBS_SHEAR_RATE        = 1u << 1, /* gamma_cal(t) series and average */
+	GF_OBS_STRESS            = 1u << 2, /* P^k, P^c, p, mu, N1..., f_p, f_mu, Z, dissipation */
+	GF_OBS_PAIR_DISTRIBUTION = 1u << 3, /* g(r) */
+	GF_OBS_COLLISION_ANGLES  = 1u << 4, /* C(theta), theta_av */
+	GF_OBS_CRYSTAL           = 1u << 5, /* psi6, profiles, crystal status */
+};
+#define GF_OBS_COUNT 6
+
+enum { GF_INIT_RANDOM = 0, GF_INIT_LATTICE = 1 };
+
+/* Averaged quantities: index into gf_run_report arrays and target errors. */
+enum {
+	GF_AVG_T = 0,
+	GF_AVG_GAMMA_CAL,
+	GF_AVG_P,
+	GF_AVG_MU,
+	GF_AVG_N1,
+	GF_AVG_N1_K,
+	GF_AVG_N1_C,
+	GF_AVG_F_P,
+	GF_AVG_F_MU,
+	GF_AVG_Z,
+	GF_AVG_THETA_AV,
+	GF_AVG_P_K_XX,
+	GF_AVG_P_K_XY,
+	GF_AVG_P_K_YY,
+	GF_AVG_P_C_XX,
+	GF_AVG_P_C_XY,
+	GF_AVG_P_C_YY,
+	GF_AVG_DISSIPATION,  /* collisional loss per area, units rho_p sigma^2 gamma^3 */
+	GF_AVG_SHEAR_WORK,   /* -P_xy gamma, same units: equals DISSIPATION in steady state */
+	GF_AVG_F_D,          /* dissipation / T^{3/2}, the paper's f_D */
+	GF_AVG_COLL_FREQ,    /* collisions per disk per unit time */
+	GF_AVG_COUNT
+};
+
+/* The resolved scene: every key of DESIGN.md's scene file. */
+typedef struct gf_scene {
+	char name[128];
+	/* particles */
+	int64_t count;
+	double area_fraction;
+	int init;                /* GF_INIT_* */
+	double temperature;      /* initial T of the Gaussian part (paper units) */
+	double melt;             /* elastic unsheared collisions per disk after a lattice start */
+	/* collisions */
+	double restitution;
+	double tc_time;          /* TC model duration; 0 disables */
+	/* shear */
+	double shear_rate;       /* 0: periodic box without shear */
+	/* run */
+	uint64_t seed;
+	double equilibrate;      /* collisions per disk, not measured */
+	double measure;          /* collisions per disk measured; 0 = until stopped */
+	double target_error[GF_AVG_COUNT]; /* 0 = none */
+	/* observables */
+	unsigned observables;    /* GF_OBS_* bit set */
+	/* sampling */
+	int64_t series_every;    /* collisions between T(t), gamma_cal(t) samples */
+	int profile_bins;
+	double gr_rmax;          /* g(r) range in sigma */
+	int gr_bins;
+	int angle_bins;          /* C(theta) bins on [0, pi) */
+	/* snapshots */
+	double snap_every_collisions; /* 0 = only on request */
+	double snap_every_seconds;    /* 0 = off */
+	int snap_keep;
+} gf_scene;
+
+/* Fill *s with every documented default (the paper's Fig. 1 scene). */
+void gf_scene_defaults(gf_scene *s);
+/* Check ranges and consistency; on failure return -EINVAL and write one
+ * sentence naming the key and the allowed range into err. */
+int gf_scene_validate(const gf_scene *s, char *err, size_t errlen);
+/* Name of an average (e.g. "N1_k") and its index; -1 if unknown. */
+const char *gf_avg_name(int avg);
+int gf_avg_lookup(const char *name);
+/* Name of an observable bit (e.g. "stress") and lookup; 0 if unknown. */
+const char *gf_obs_name(unsigned bit);
+unsigned gf_obs_lookup(const char *name);
+
+/* ----------------------------------------------------------------- engine */
+
+typedef struct gf_engine gf_engine;
+
+/* What the engine accumulates between two calls of gf_engine_take_accum.
+ * Times are simulated times; tensors are raw sums in engine units
+ * (m = 1, L = 1); gf_run converts to the paper's scaling. */
+typedef struct gf_accum {
+	double duration;      /* simulated time covered */
+	double kin[3];        /* integral over time of sum_i C_i (x) C_i: xx, xy, yy */
+	double vir[3];        /* sum over collisions of r12 (x) I: xx, xy, yy */
+	double diss;          /* sum over collisions of the kinetic energy lost */
+	uint64_t collisions;  /* collisions in the interval */
+	uint64_t tc_elastic;  /* of which made elastic by the TC model */
+	double theta_up;      /* sum of theta - pi over collisions with theta in [pi/2, pi) */
+	uint64_t n_up;        /* number of those */
+} gf_accum;
+
+/* Flags selecting which accumulators run inside the collision loop. */
+enum {
+	GF_ACC_KINETIC   = 1u << 0,
+	GF_ACC_VIRIAL    = 1u << 1,
+	GF_ACC_ANGLES    = 1u << 2,
+};
+
+typedef struct gf_engine_config {
+	int64_t n;
+	double area_fraction;
+	double restitution;
+	double tc_time;
+	double shear_rate;
+	double temperature;
+	double melt;          /* collisions per disk of elastic unsheared melting after a lattice start */
+	int init;
+	uint64_t seed;
+	unsigned acc_flags;   /* GF_ACC_* */
+	int angle_bins;       /* histogram of theta folded into [0, pi); 0 = none */
+	int force_small;      /* tests: 1 = all-pairs mode even for large N */
+} gf_engine_config;
+
+/* Numerical failure codes returned (negated) by gf_engine_advance. */
+#define GF_EOVERLAP  1001
+#define GF_ECOLLAPSE 1002
+#define GF_ENONFINITE 1003
+
+/* Create an engine and its initial state; on failure return -errno and
+ * write one sentence into err. */
+int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_t errlen);
+/* Free; accepts NULL; returns NULL. */
+gf_engine *gf_engine_free(gf_engine *e);
+/* Process events until max_collisions more collisions have happened or the
+ * next event lies beyond max_time (absolute simulated time; use INFINITY for
+ * no limit).  Returns 0, or -GF_EOVERLAP / -GF_ECOLLAPSE / -GF_ENONFINITE with
+ * gf_engine_error() saying what happened, where and when. */
+int gf_engine_advance(gf_engine *e, uint64_t max_collisions, double max_time);
+const char *gf_engine_error(const gf_engine *e);
+
+int64_t gf_engine_n(const gf_engine *e);
+double gf_engine_sigma(const gf_engine *e);
+double gf_engine_time(const gf_engine *e);        /* absolute time of the last event */
+double gf_engine_le_offset(const gf_engine *e);   /* Lees-Edwards offset at that time, in [-L/2, L/2) */
+uint64_t gf_engine_collisions(const gf_engine *e);
+uint64_t gf_engine_events(const gf_engine *e);    /* all events, stale and bookkeeping included */
+uint64_t gf_engine_tc_count(const gf_engine *e);  /* collisions made elastic by TC */
+int gf_engine_small_mode(const gf_engine *e);     /* 1 if all-pairs (no cell lists) */
+
+/* Synchronous state at the time of the last event: positions wrapped into
+ * [-1/2, 1/2)^2 and lab-frame velocities (either pointer may be NULL). */
+void gf_engine_state(const gf_engine *e, double *xy, double *v);
+/* Instantaneous sum_i C_i (x) C_i (xx, xy, yy) at the last event, O(1). */
+void gf_engine_kinetic(const gf_engine *e, double ret_s[3]);
+/* Fetch the accumulators since the previous call (or creation) and reset. */
+void gf_engine_take_accum(gf_engine *e, gf_accum *ret);
+/* Collision-angle histogram since creation (angle_bins counts); NULL if off. */
+const uint64_t *gf_engine_angle_hist(const gf_engine *e);
+/* Change which accumulators run (GF_ACC_*); takes effect at once. */
+void gf_engine_set_accum(gf_engine *e, unsigned acc_flags);
+
+/* Tests and diagnostics. */
+/* O(N^2) search over all pairs and images for the next collision from the
+ * synchronous state; returns its time (absolute) and the pair, or INFINITY. */
+double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *ret_j);
+/* Time and pair of the next valid collision in the engine's calendar
+ * (without processing it); INFINITY if none before the next bookkeeping
+ * event that could change it. */
+double gf_engine_peek_collision(gf_engine *e, int64_t *ret_i, int64_t *ret_j);
+/* Smallest pair distance over all pairs and images at the last event, in
+ * units of sigma (O(N) with cells, O(N^2) in small mode). */
+double gf_engine_min_distance(const gf_engine *e);
+/* Total momentum sum_i C_i (peculiar, so conserved under Lees-Edwards). */
+void gf_engine_momentum(const gf_engine *e, double ret_p[2]);
+/* Kinetic energy of the peculiar motion, sum_i C_i^2 / 2. */
+double gf_engine_kinetic_energy(const gf_engine *e);
+/* Bitwise digest of the whole dynamic state (FNV-1a over particle records). */
+uint64_t gf_engine_digest(const gf_engine *e);
+
+
+/* -------------------------------------------------------------- run driver */
+
+#include "granflow/stats.h"
+
+enum { GF_PHASE_EQUILIBRATING = 0, GF_PHASE_MEASURING, GF_PHASE_DONE, GF_PHASE_FAILED };
+enum { GF_SERIES_T = 0, GF_SERIES_GAMMA_CAL, GF_SERIES_COUNT };
+
+/* A sampled time series; memory is bounded: past cap points every other
+ * point is dropped and `every` doubles. */
+typedef struct gf_series {
+	int64_t n, cap;
+	int64_t every;        /* collisions between stored points */
+	uint64_t *step;       /* collision count at each point */
+	double *time;
+	double *value;
+} gf_series;
+
+/* One row of the error-against-run-time table. */
+typedef struct gf_ervt_row {
+	double fraction;              /* of the measured blocks: 1/16 ... 1 */
+	double collisions_per_disk;   /* measured collisions per disk up to here */
+	double sim_time;              /* measured simulated time up to here */
+	double wall_seconds;          /* wall-clock seconds spent measuring up to here */
+	double err[GF_AVG_COUNT];     /* NAN where not measured or too few blocks */
+} gf_ervt_row;
+#define GF_ERVT_ROWS 5
+
+typedef struct gf_report {
+	int phase;
+	uint64_t collisions;          /* all, equilibration included */
+	uint64_t measured_collisions;
+	double time;                  /* absolute simulated time */
+	double measured_time;
+	uint64_t tc_elastic;          /* collisions made elastic by TC, whole run */
+	int have[GF_AVG_COUNT];       /* 1 where the scene measures it */
+	gf_estimate avg[GF_AVG_COUNT];
+	double drift_z[GF_AVG_COUNT]; /* (second half - first half) / error */
+	int stationary;               /* 0 if some drift_z exceeds GF_DRIFT_Z */
+	char verdict[256];            /* sentence on stationarity / targets */
+	int targets_met;
+	int nrows;
+	gf_ervt_row rows[GF_ERVT_ROWS];
+} gf_report;
+#define GF_DRIFT_Z 4.0
+
+typedef struct gf_run gf_run;
+
+/* Build the engine and the measurement machinery for a validated scene. */
+int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen);
+gf_run *gf_run_free(gf_run *r);
+/* Advance by at most max_collisions; wall_now is the caller's monotonic
+ * clock in seconds (used only for the wall-seconds column).  Returns 0, or
+ * a negative engine error (phase becomes GF_PHASE_FAILED). */
+int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now);
+int gf_run_phase(const gf_run *r);
+const gf_scene *gf_run_scene(const gf_run *r);
+gf_engine *gf_run_engine(gf_run *r);
+const gf_series *gf_run_series(const gf_run *r, int which);
+/* Averages, errors, drift and the error-against-run-time table so far. */
+void gf_run_report(const gf_run *r, gf_report *ret);
+/* Collisions still to go in the current plan (for ETA); 0 if open-ended. */
+uint64_t gf_run_remaining(const gf_run *r);
+const char *gf_phase_name(int phase);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

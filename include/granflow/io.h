@@ -1,0 +1,57 @@
+/* io.h - scene files (libyaml), results and snapshots (HDF5).
+ *
+ * The one place where files are read and written; lives in libgranflow_io.
+ * Errors are negative errno values with one sentence in err naming the file,
+ * line, key and the allowed range.
+ */
+#ifndef GRANFLOW_IO_H
+#define GRANFLOW_IO_H
+
+#include <stddef.h>
+#include "granflow/granflow.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Parse a scene file on top of the values already in *s (start from
+ * gf_scene_defaults).  Unknown key, wrong type, out-of-range value, bad YAML
+ * or an unreadable file: -EINVAL (or -errno for the file) and a sentence
+ * "FILE:LINE: key 'particles.area_fraction' must be ... (got ...)". */
+int gf_scene_load_file(const char *path, gf_scene *s, char *err, size_t errlen);
+/* Same from a buffer; origin names it in messages (e.g. "<default>"). */
+int gf_scene_load_string(const char *text, size_t len, const char *origin,
+			 gf_scene *s, char *err, size_t errlen);
+/* Apply one "--set KEY=VALUE" (dotted key, VALUE read as YAML). */
+int gf_scene_set(gf_scene *s, const char *assignment, char *err, size_t errlen);
+/* Write the fully resolved scene as YAML that gf_scene_load_string reads
+ * back to the same gf_scene.  Returns the length it needs (like snprintf). */
+int gf_scene_format(const gf_scene *s, char *buf, size_t len);
+
+/* Run-level values written to /parameters of results.h5 and snapshots. */
+typedef struct gf_results_meta {
+	double time;              /* absolute simulated time */
+	uint64_t collisions;
+	double sigma;
+	double box_length;        /* 1 */
+	double shear_rate;
+	double restitution;
+	double area_fraction;
+	double le_offset;
+	const char *scene_text;   /* resolved scene (gf_scene_format) */
+	const char *program;      /* "granflow" */
+	const char *version;      /* GF_VERSION_STRING */
+} gf_results_meta;
+
+/* Write results.h5 (H5MD 1.1 layout of DESIGN.md and the README) to a
+ * temporary file beside path, fsync, rename into place.  series[k] for
+ * k < GF_SERIES_COUNT may be NULL when the scene did not ask for it.
+ * Only averages with report->have[i] are written. */
+int gf_results_write(const char *path, const gf_results_meta *meta,
+		     const gf_report *report, const gf_series *const series[GF_SERIES_COUNT],
+		     char *err, size_t errlen);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

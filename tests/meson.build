@@ -1,0 +1,6 @@
+subdir('core')
+subdir('stats')
+subdir('io')
+subdir('results')
+subdir('physics')
+subdir('daemon')
