@@ -2,6 +2,7 @@
 io_sources = files(
   'scene_yaml.c',
   'results_h5.c',
+  'h5util.c',
 )
 io_lib = static_library('granflow_io', io_sources,
   include_directories : inc,

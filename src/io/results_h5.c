@@ -1,0 +1,284 @@
+/* results_h5.c - writes results.h5 (H5MD 1.1 where it has a place, granflow groups for the rest).
+ *
+ * Layout (documented in README.md, "Files"):
+ *   /h5md              version = [1, 1]; creator {name, version}; author {name}
+ *   /parameters        time, collisions, sigma, box_length, shear_rate,
+ *                      restitution, area_fraction, le_offset; dataset scene
+ *   /observables/T, /observables/gamma_cal
+ *                      H5MD time-dependent elements: step, time, value
+ *   /averages          stationary, verdict, targets_met, measured_collisions,
+ *                      measured_time, tc_elastic
+ *   /averages/<name>   mean, stderr, blocks, drift_z
+ *   /error_vs_runtime  fraction, collisions_per_disk, sim_time, wall_seconds,
+ *                      and one stderr column per measured average
+ */
+#include "granflow/io.h"
+#include "h5util.h"
+
+#include <errno.h>
+#include <pwd.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+typedef struct results_ctx {
+	const gf_results_meta *meta;
+	const gf_report *report;
+	const gf_series *const *series;
+} results_ctx;
+
+static const char *const series_names[GF_SERIES_COUNT] = {
+	[GF_SERIES_T] = "T",
+	[GF_SERIES_GAMMA_CAL] = "gamma_cal",
+};
+
+/* Login name of the effective user for /h5md/author, else "unknown". */
+static void author_name(char *buf, size_t len)
+{
+	struct passwd pw, *res = NULL;
+	char pwbuf[1024];
+	const char *user = getenv("USER");
+
+	if (getpwuid_r(geteuid(), &pw, pwbuf, sizeof pwbuf, &res) == 0 && res && res->pw_name &&
+	    *res->pw_name)
+		user = res->pw_name;
+	snprintf(buf, len, "%s", user && *user ? user : "unknown");
+}
+
+static int write_h5md(hid_t file, const gf_results_meta *m, char *err, size_t errlen)
+{
+	static const int version[2] = {1, 1};
+	char author[256];
+	hid_t h5md, sub;
+	int r;
+
+	h5md = h5u_group(file, "h5md", err, errlen);
+	if (h5md < 0)
+		return (int)h5md;
+	r = h5u_attr_int_array(h5md, "version", version, 2, err, errlen);
+	if (r < 0)
+		goto close_h5md;
+
+	sub = h5u_group(h5md, "creator", err, errlen);
+	if (sub < 0) {
+		r = (int)sub;
+		goto close_h5md;
+	}
+	r = h5u_attr_string(sub, "name", m->program ? m->program : "granflow", err, errlen);
+	if (r == 0)
+		r = h5u_attr_string(sub, "version", m->version ? m->version : GF_VERSION_STRING,
+				    err, errlen);
+	H5Gclose(sub);
+	if (r < 0)
+		goto close_h5md;
+
+	sub = h5u_group(h5md, "author", err, errlen);
+	if (sub < 0) {
+		r = (int)sub;
+		goto close_h5md;
+	}
+	author_name(author, sizeof author);
+	r = h5u_attr_string(sub, "name", author, err, errlen);
+	H5Gclose(sub);
+close_h5md:
+	H5Gclose(h5md);
+	return r;
+}
+
+static int write_parameters(hid_t file, const gf_results_meta *m, char *err, size_t errlen)
+{
+	hid_t g;
+	int r;
+
+	g = h5u_group(file, "parameters", err, errlen);
+	if (g < 0)
+		return (int)g;
+	if ((r = h5u_attr_double(g, "time", m->time, err, errlen)) < 0 ||
+	    (r = h5u_attr_uint64(g, "collisions", m->collisions, err, errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "sigma", m->sigma, err, errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "box_length", m->box_length, err, errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "shear_rate", m->shear_rate, err, errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "restitution", m->restitution, err, errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "area_fraction", m->area_fraction, err, errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "le_offset", m->le_offset, err, errlen)) < 0)
+		goto close_group;
+	/* A dataset, not an attribute: the scene text may outgrow the 64 KiB
+	 * an attribute can hold in the 1.8 file format. */
+	r = h5u_dataset_string(g, "scene", m->scene_text, err, errlen);
+close_group:
+	H5Gclose(g);
+	return r;
+}
+
+/* One H5MD time-dependent element: group name with step, time, value. */
+static int write_series(hid_t obs, const char *name, const gf_series *s, char *err, size_t errlen)
+{
+	size_t n;
+	hid_t g;
+	int r;
+
+	if (s->n < 0 || (s->n > 0 && (!s->step || !s->time || !s->value))) {
+		snprintf(err, errlen, "series '%s' has %lld points but no data", name,
+			 (long long)s->n);
+		return -EINVAL;
+	}
+	n = (size_t)s->n;
+	g = h5u_group(obs, name, err, errlen);
+	if (g < 0)
+		return (int)g;
+	if ((r = h5u_dataset_uint64_as_int64(g, "step", s->step, n, err, errlen)) < 0 ||
+	    (r = h5u_dataset_double(g, "time", s->time, n, err, errlen)) < 0 ||
+	    (r = h5u_dataset_double(g, "value", s->value, n, err, errlen)) < 0)
+		goto close_group;
+	/* granflow extra: collisions between stored points at the end. */
+	r = h5u_attr_int64(g, "every", s->every, err, errlen);
+close_group:
+	H5Gclose(g);
+	return r;
+}
+
+static int write_observables(hid_t file, const gf_series *const series[GF_SERIES_COUNT],
+			     char *err, size_t errlen)
+{
+	hid_t obs;
+	int k, r = 0;
+
+	obs = h5u_group(file, "observables", err, errlen);
+	if (obs < 0)
+		return (int)obs;
+	for (k = 0; series && k < GF_SERIES_COUNT && r == 0; k++)
+		if (series[k])
+			r = write_series(obs, series_names[k], series[k], err, errlen);
+	H5Gclose(obs);
+	return r;
+}
+
+/* Name of average i, or NULL with a message when the table has none. */
+static const char *avg_name(int i, char *err, size_t errlen)
+{
+	const char *name = gf_avg_name(i);
+
+	if (!name || !*name)
+		snprintf(err, errlen, "average %d has no name", i);
+	return name && *name ? name : NULL;
+}
+
+static int write_averages(hid_t file, const gf_report *rep, char *err, size_t errlen)
+{
+	const char *name;
+	hid_t g, a;
+	int i, r;
+
+	g = h5u_group(file, "averages", err, errlen);
+	if (g < 0)
+		return (int)g;
+	if ((r = h5u_attr_int(g, "stationary", rep->stationary, err, errlen)) < 0 ||
+	    (r = h5u_attr_string(g, "verdict", rep->verdict, err, errlen)) < 0 ||
+	    (r = h5u_attr_int(g, "targets_met", rep->targets_met, err, errlen)) < 0 ||
+	    (r = h5u_attr_uint64(g, "measured_collisions", rep->measured_collisions, err,
+				 errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "measured_time", rep->measured_time, err, errlen)) < 0 ||
+	    (r = h5u_attr_uint64(g, "tc_elastic", rep->tc_elastic, err, errlen)) < 0)
+		goto close_group;
+	for (i = 0; i < GF_AVG_COUNT; i++) {
+		if (!rep->have[i])
+			continue;
+		name = avg_name(i, err, errlen);
+		if (!name) {
+			r = -EINVAL;
+			goto close_group;
+		}
+		a = h5u_group(g, name, err, errlen);
+		if (a < 0) {
+			r = (int)a;
+			goto close_group;
+		}
+		if ((r = h5u_attr_double(a, "mean", rep->avg[i].mean, err, errlen)) == 0 &&
+		    (r = h5u_attr_double(a, "stderr", rep->avg[i].err, err, errlen)) == 0 &&
+		    (r = h5u_attr_int(a, "blocks", rep->avg[i].blocks, err, errlen)) == 0)
+			r = h5u_attr_double(a, "drift_z", rep->drift_z[i], err, errlen);
+		H5Gclose(a);
+		if (r < 0)
+			goto close_group;
+	}
+close_group:
+	H5Gclose(g);
+	return r;
+}
+
+static int write_ervt(hid_t file, const gf_report *rep, char *err, size_t errlen)
+{
+	double col[GF_ERVT_ROWS];
+	const char *name;
+	size_t n, j;
+	hid_t g;
+	int i, r = 0;
+
+	if (rep->nrows < 0 || rep->nrows > GF_ERVT_ROWS) {
+		snprintf(err, errlen, "error-against-run-time table has %d rows (at most %d)",
+			 rep->nrows, GF_ERVT_ROWS);
+		return -EINVAL;
+	}
+	n = (size_t)rep->nrows;
+	g = h5u_group(file, "error_vs_runtime", err, errlen);
+	if (g < 0)
+		return (int)g;
+
+#define COLUMN(expr, dsname)                                                    \
+	do {                                                                    \
+		for (j = 0; j < n; j++)                                         \
+			col[j] = (expr);                                        \
+		r = h5u_dataset_double(g, (dsname), col, n, err, errlen);       \
+		if (r < 0)                                                      \
+			goto close_group;                                       \
+	} while (0)
+
+	COLUMN(rep->rows[j].fraction, "fraction");
+	COLUMN(rep->rows[j].collisions_per_disk, "collisions_per_disk");
+	COLUMN(rep->rows[j].sim_time, "sim_time");
+	COLUMN(rep->rows[j].wall_seconds, "wall_seconds");
+	for (i = 0; i < GF_AVG_COUNT; i++) {
+		if (!rep->have[i])
+			continue;
+		name = avg_name(i, err, errlen);
+		if (!name) {
+			r = -EINVAL;
+			goto close_group;
+		}
+		COLUMN(rep->rows[j].err[i], name);
+	}
+#undef COLUMN
+close_group:
+	H5Gclose(g);
+	return r;
+}
+
+static int fill_results(hid_t file, void *ctx, char *err, size_t errlen)
+{
+	const results_ctx *c = ctx;
+	int r;
+
+	if ((r = write_h5md(file, c->meta, err, errlen)) < 0 ||
+	    (r = write_parameters(file, c->meta, err, errlen)) < 0 ||
+	    (r = write_observables(file, c->series, err, errlen)) < 0 ||
+	    (r = write_averages(file, c->report, err, errlen)) < 0 ||
+	    (r = write_ervt(file, c->report, err, errlen)) < 0)
+		return r;
+	return 0;
+}
+
+int gf_results_write(const char *path, const gf_results_meta *meta,
+		     const gf_report *report, const gf_series *const series[GF_SERIES_COUNT],
+		     char *err, size_t errlen)
+{
+	results_ctx c = {.meta = meta, .report = report, .series = series};
+
+	if (!meta || !report) {
+		if (err && errlen)
+			snprintf(err, errlen, "Cannot write %s: no metadata or report given.",
+				 path ? path : "results file");
+		return -EINVAL;
+	}
+	return h5u_write_file(path, fill_results, &c, err, errlen);
+}
