@@ -32,7 +32,9 @@ typedef struct gf_blocks {
 	double *pending;      /* nvar: sums of the pending block */
 } gf_blocks;
 
-/* A derived quantity from summed variables (e.g. sums[1]/sums[0]). */
+/* A derived quantity from summed variables (e.g. sums[1]/sums[0]).  It must
+ * not depend on the overall scale of the sums, since the jackknife applies it
+ * to sums over fewer blocks: for a plain mean, carry a count as a variable. */
 typedef double (*gf_stat_fn)(const double *sums, void *ctx);
 
 /* Result of an estimate. */
@@ -50,11 +52,13 @@ void gf_blocks_add(gf_blocks *b, const double *x);
 /* Estimate f and its error from the stored blocks that lie within the first
  * `upto` elementary blocks (upto = b->total for all).  Only whole stored
  * blocks are used; the pending block is left out.  Returns -EINVAL when no
- * stored block qualifies. */
+ * stored block qualifies, -ENOMEM when scratch (m+2 x nvar + m doubles)
+ * cannot be allocated; ret is untouched on failure. */
 int gf_blocks_estimate(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ctx,
 		       gf_estimate *ret);
 /* Stationarity: estimate f over the first and the second half of the stored
- * blocks; ret_z = (f2 - f1) / sqrt(e1^2 + e2^2) (NAN if too few blocks). */
+ * blocks (an odd middle block left out); ret_z = (f2 - f1) / sqrt(e1^2 + e2^2)
+ * (NAN if a half has fewer than 8 blocks).  -EINVAL if fewer than 2 blocks. */
 int gf_blocks_drift(const gf_blocks *b, gf_stat_fn f, void *ctx,
 		    double *ret_f1, double *ret_f2, double *ret_z);
 /* Drop all data, keep nvar and cap. */

@@ -1,0 +1,378 @@
+/* test-stats.c - unit test of the block statistics (src/core/stats.c) on seeded synthetic series. */
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "granflow/stats.h"
+
+/* Never compiled out. */
+#define CHECK(e) do { \
+	if (!(e)) { \
+		fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #e); \
+		exit(1); \
+	} \
+} while (0)
+
+/* splitmix64: small, seedable, good enough for test inputs. */
+static uint64_t rng_state;
+
+static uint64_t rng_next(void)
+{
+	uint64_t z = (rng_state += 0x9e3779b97f4a7c15ULL);
+
+	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+	z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+	return z ^ (z >> 31);
+}
+
+/* Uniform on (0, 1). */
+static double rng_uniform(void)
+{
+	return ((rng_next() >> 11) + 0.5) * 0x1p-53;
+}
+
+/* Standard normal by Box-Muller (one of the pair is enough here). */
+static double rng_normal(void)
+{
+	return sqrt(-2 * log(rng_uniform())) * cos(2 * M_PI * rng_uniform());
+}
+
+/* AR(1) x_t = phi x_{t-1} + eps_t, eps ~ N(0,1), started in its stationary law. */
+typedef struct ar1 {
+	double phi, x;
+} ar1;
+
+static ar1 ar1_start(double phi)
+{
+	return (ar1){ phi, rng_normal() / sqrt(1 - phi * phi) };
+}
+
+static double ar1_next(ar1 *a)
+{
+	return a->x = a->phi * a->x + rng_normal();
+}
+
+/* The ratio of the summed variables 1 and 0: with variable 0 a count (or a
+ * weight), the (weighted) mean of variable 1. */
+static double ratio(const double *s, void *ctx)
+{
+	(void)ctx;
+	return s[1] / s[0];
+}
+
+static double nan_fn(const double *s, void *ctx)
+{
+	(void)s, (void)ctx;
+	return NAN;
+}
+
+/* gf_blocks of {1, x_t} for t < n from an AR(1) with the given phi. */
+static gf_blocks *ar1_blocks(int cap, double phi, int n, double trend)
+{
+	gf_blocks *b = gf_blocks_new(2, cap);
+	ar1 a = ar1_start(phi);
+
+	CHECK(b);
+	for (int t = 0; t < n; t++)
+		gf_blocks_add(b, (double[]){ 1, ar1_next(&a) + trend * t });
+	return b;
+}
+
+/* (1) Stored and pending sums equal brute-force sums over their ranges.
+ * Integer data below 2^20 keep every partial sum exact, so the check can
+ * be == whatever order the merges add in. */
+static void test_merge(void)
+{
+	enum { N = 10007, CAP = 64 };
+	static double x[N][2];
+	gf_blocks *b = gf_blocks_new(2, CAP);
+
+	CHECK(b && b->n == 0 && b->width == 1 && b->total == 0);
+	rng_state = 1;
+	for (int t = 0; t < N; t++) {
+		x[t][0] = (double)(rng_next() >> 44);
+		x[t][1] = -(double)(rng_next() >> 45);
+		gf_blocks_add(b, x[t]);
+		CHECK(b->total == (uint64_t)t + 1);
+		CHECK(b->n < CAP && b->pending_n < b->width);
+		CHECK((uint64_t)b->n * b->width + b->pending_n == b->total);
+	}
+	/* Merges at total 64, 128, ..., 8192 leave width 256: 39 * 256 + 23. */
+	CHECK(b->width == 256 && b->n == 39 && b->pending_n == 23);
+	for (int k = 0; k <= b->n; k++) {
+		uint64_t lo = k * b->width, hi = k < b->n ? lo + b->width : b->total;
+		const double *got = k < b->n ? b->sum + 2 * k : b->pending;
+
+		for (int v = 0; v < 2; v++) {
+			double s = 0;
+
+			for (uint64_t t = lo; t < hi; t++)
+				s += x[t][v];
+			CHECK(got[v] == s);
+		}
+	}
+	gf_blocks_reset(b);
+	CHECK(b->n == 0 && b->width == 1 && b->pending_n == 0 && b->total == 0);
+	CHECK(b->pending[0] == 0 && b->pending[1] == 0);
+	CHECK(b->nvar == 2 && b->cap == CAP);
+	gf_blocks_add(b, x[0]);
+	CHECK(b->n == 1 && b->sum[0] == x[0][0] && b->sum[1] == x[0][1]);
+	b = gf_blocks_free(b);
+	CHECK(b == NULL);
+}
+
+/* (2a) Error of the mean of one long AR(1), phi = 0.9, 2^16 samples, cap 256:
+ * exact asymptotic error sigma_eps / (1 - phi) / sqrt(n) = 10 / 256.  The
+ * store ends with 128 blocks of 512 samples, which is ~27 integrated
+ * correlation times (tau = (1+phi)/(1-phi) = 19), so the blocking bias is
+ * ~tau/512 ~ 4 %.  A jackknife error from nb blocks scatters by
+ * 1/sqrt(2(nb-1)) relative: 6.3 % at nb = 128, 8.9 % at 64, 12.7 % at 32.
+ * Requiring nb >= 32, 25 % is at least 2 sigma plus the bias, and 3.5 sigma
+ * at the expected level 0 or 1.  The seed is fixed, so the test is
+ * deterministic; the margin says it is not tuned to the seed. */
+static void test_ar1_error(void)
+{
+	const int n = 1 << 16;
+	const double exact = 1 / (1 - 0.9) / sqrt(n);
+	gf_blocks *b;
+	gf_estimate e;
+
+	rng_state = 2385;
+	b = ar1_blocks(256, 0.9, n, 0);
+	CHECK(b->n == 128 && b->width == 512);
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+	printf("ar1 phi=0.9 n=2^16: mean %.5f err %.5f exact %.5f (ratio %.3f) blocks %d level %d\n",
+	       e.mean, e.err, exact, e.err / exact, e.blocks, e.level);
+	CHECK(e.blocks >= 32 && e.blocks == 128 >> e.level);
+	CHECK(fabs(e.err / exact - 1) < 0.25);
+	CHECK(fabs(e.mean) < 4 * exact);
+	gf_blocks_free(b);
+}
+
+/* (2b) Coverage over 400 replicas of 2^12 samples, phi = 0.5, cap 64 (32
+ * blocks of 128 samples, ~40 tau).  With an error from ~32 blocks the
+ * t-ratio is roughly Student-t with 31 degrees of freedom, so
+ * P(|mean| < 1.96 err) ~ 0.94.  The observed fraction is binomial with
+ * sd sqrt(0.94 * 0.06 / 400) = 0.012; 0.90-0.98 is +-3.4 sd around 0.94
+ * (a false failure ~1e-3 per seed), while an error off by 25 % moves the
+ * coverage to 0.87 or 0.99 and fails. */
+static void test_coverage(void)
+{
+	enum { R = 400 };
+	int hit = 0;
+
+	rng_state = 77;
+	for (int r = 0; r < R; r++) {
+		gf_blocks *b = ar1_blocks(64, 0.5, 1 << 12, 0);
+		gf_estimate e;
+
+		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+		CHECK(isfinite(e.err) && e.blocks >= 8);
+		hit += fabs(e.mean) < 1.96 * e.err;
+		gf_blocks_free(b);
+	}
+	printf("coverage phi=0.5 n=2^12, %d replicas: %.4f\n", R, (double)hit / R);
+	CHECK(hit >= 0.90 * R && hit <= 0.98 * R);
+}
+
+/* (3) Weighted mean sum(w y) / sum(w) with weights w ~ U(0.5, 1.5) per sample
+ * and y = 2.385 + AR(1), phi = 0.5; 300 replicas of 2^12 samples, cap 128
+ * (64 blocks of 64 samples).  The rms reported error is compared with the sd
+ * of the estimates across replicas.  That sd has a relative uncertainty
+ * 1/sqrt(2 * 299) = 4 %; the rms error averages 300 estimates of ~9 %
+ * scatter each, < 1 %; the blocking bias at 64 samples (~20 tau) is ~5 %.
+ * 20 % is thus ~4 sigma beyond the bias.  The mean of the estimates must be
+ * within 4 standard errors (sd / sqrt(300)) of 2.385: the ratio bias is
+ * O(1/n) and negligible here. */
+static void test_ratio(void)
+{
+	enum { R = 300, N = 1 << 12 };
+	const double mu = 2.385;
+	double s1 = 0, s2 = 0, se2 = 0, sd, rms;
+
+	rng_state = 4242;
+	for (int r = 0; r < R; r++) {
+		gf_blocks *b = gf_blocks_new(2, 128);
+		ar1 a = ar1_start(0.5);
+		gf_estimate e;
+
+		CHECK(b);
+		for (int t = 0; t < N; t++) {
+			double w = 0.5 + rng_uniform();
+
+			gf_blocks_add(b, (double[]){ w, w * (mu + ar1_next(&a)) });
+		}
+		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+		s1 += e.mean;
+		s2 += e.mean * e.mean;
+		se2 += e.err * e.err;
+		gf_blocks_free(b);
+	}
+	sd = sqrt((s2 - s1 * s1 / R) / (R - 1));
+	rms = sqrt(se2 / R);
+	printf("ratio: mean %.5f (exact %.3f, +- %.5f) sd over replicas %.5f rms err %.5f (ratio %.3f)\n",
+	       s1 / R, mu, sd / sqrt(R), sd, rms, rms / sd);
+	CHECK(fabs(s1 / R - mu) < 4 * sd / sqrt(R));
+	CHECK(fabs(rms / sd - 1) < 0.20);
+}
+
+/* (4) Drift.  Stationary: 200 replicas of 2^12 samples, phi = 0.5, cap 128
+ * (64 blocks, 32 per half).  z is roughly Student-t with ~30 degrees of
+ * freedom: P(|z| > 4) ~ 4e-4, so 2 or more of 200 (allowed: 1 %) has
+ * probability ~3e-3.  Trend: a ramp a*t with a*n/2 = 10 * 4/sqrt(n), ten
+ * times the combined error of the two half means (each sigma_inf/sqrt(n/2),
+ * sigma_inf = 2); the ramp also inflates the errors (by ~1.2 at level 0),
+ * and the plateau may be read a level higher: z ~ 6-8, still well above 4. */
+static void test_drift(void)
+{
+	enum { R = 200, N = 1 << 12 };
+	double f1, f2, z, s1 = 0, s2 = 0;
+	int bad = 0;
+	gf_blocks *b;
+
+	rng_state = 99;
+	for (int r = 0; r < R; r++) {
+		b = ar1_blocks(128, 0.5, N, 0);
+		CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == 0);
+		CHECK(isfinite(z));
+		bad += fabs(z) >= 4;
+		gf_blocks_free(b);
+	}
+	printf("drift stationary: %d of %d with |z| >= 4\n", bad, R);
+	CHECK(bad <= R / 100);
+
+	b = ar1_blocks(128, 0.5, N, 80 / pow(N, 1.5));
+	CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == 0);
+	printf("drift trend: f1 %.4f f2 %.4f z %.2f\n", f1, f2, z);
+	CHECK(f2 > f1 && z > 4);
+	gf_blocks_free(b);
+
+	/* 15 blocks: halves of 7, too few for an error; the middle block is left out. */
+	b = ar1_blocks(128, 0.5, 15, 0);
+	CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == 0);
+	CHECK(isnan(z));
+	for (int k = 0; k < 7; k++) {
+		s1 += b->sum[2 * k + 1];
+		s2 += b->sum[2 * (k + 8) + 1];
+	}
+	CHECK(f1 == s1 / 7 && f2 == s2 / 7);
+	gf_blocks_free(b);
+}
+
+static int same_estimate(const gf_estimate *a, const gf_estimate *b)
+{
+	return a->mean == b->mean && a->err == b->err && a->blocks == b->blocks &&
+	       a->level == b->level;
+}
+
+/* (5) upto: estimating over the first quarter equals estimating a separate
+ * store fed only that quarter, when both hold the same blocks.  Without
+ * merges (width 1) that holds for any data.  With merges the two stores
+ * block the quarter identically only if the small one has cap/4 (here 128
+ * and 32, both ending at width 64), and they add in different orders, so
+ * the data are multiples of 2^-10 of size ~1, whose sums are exact. */
+static void test_upto(void)
+{
+	enum { N = 6400 };
+	static double x[N];
+	gf_blocks *big, *small;
+	gf_estimate e1, e2;
+
+	rng_state = 5;
+	for (int t = 0; t < N; t++)
+		x[t] = rng_normal();
+	big = gf_blocks_new(2, 256);
+	small = gf_blocks_new(2, 256);
+	CHECK(big && small);
+	for (int t = 0; t < 200; t++) {
+		gf_blocks_add(big, (double[]){ 1, x[t] });
+		if (t < 50)
+			gf_blocks_add(small, (double[]){ 1, x[t] });
+	}
+	CHECK(big->width == 1 && big->n == 200);
+	CHECK(gf_blocks_estimate(big, big->total / 4, ratio, NULL, &e1) == 0);
+	CHECK(gf_blocks_estimate(small, small->total, ratio, NULL, &e2) == 0);
+	CHECK(e1.blocks >= 8 && same_estimate(&e1, &e2));
+	gf_blocks_free(big);
+	gf_blocks_free(small);
+
+	for (int t = 0; t < N; t++)
+		x[t] = ldexp(round(ldexp(x[t], 10)), -10);
+	big = gf_blocks_new(2, 128);
+	small = gf_blocks_new(2, 32);
+	CHECK(big && small);
+	for (int t = 0; t < N; t++) {
+		gf_blocks_add(big, (double[]){ 1, x[t] });
+		if (t < N / 4)
+			gf_blocks_add(small, (double[]){ 1, x[t] });
+	}
+	CHECK(big->width == 64 && small->width == 64 && big->n == 100 && small->n == 25);
+	CHECK(gf_blocks_estimate(big, big->total / 4, ratio, NULL, &e1) == 0);
+	CHECK(gf_blocks_estimate(small, small->total, ratio, NULL, &e2) == 0);
+	CHECK(e1.blocks >= 8 && same_estimate(&e1, &e2));
+	/* upto beyond total uses all stored blocks; a partial block is left out. */
+	CHECK(gf_blocks_estimate(big, UINT64_MAX, ratio, NULL, &e1) == 0);
+	CHECK(gf_blocks_estimate(big, big->total, ratio, NULL, &e2) == 0);
+	CHECK(same_estimate(&e1, &e2));
+	CHECK(gf_blocks_estimate(small, 25 * 64 - 1, ratio, NULL, &e1) == 0);
+	CHECK(gf_blocks_estimate(small, 24 * 64, ratio, NULL, &e2) == 0);
+	CHECK(same_estimate(&e1, &e2) && e1.blocks == 24);
+	gf_blocks_free(big);
+	gf_blocks_free(small);
+}
+
+/* (6) Error paths and degenerate inputs. */
+static void test_errors(void)
+{
+	gf_blocks *b;
+	gf_estimate e = { 2.385, 2.385, -1, -1 };
+	double f1 = 2.385, f2 = 2.385, z = 2.385;
+
+	CHECK(gf_blocks_new(1, 33) == NULL);
+	CHECK(gf_blocks_new(1, 30) == NULL);
+	CHECK(gf_blocks_new(1, 0) == NULL);
+	CHECK(gf_blocks_new(0, 32) == NULL);
+	CHECK(gf_blocks_free(NULL) == NULL);
+
+	b = gf_blocks_new(2, 32);
+	CHECK(b);
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == -EINVAL);
+	CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == -EINVAL);
+	CHECK(e.mean == 2.385 && e.blocks == -1 && f1 == 2.385 && z == 2.385);
+
+	rng_state = 6;
+	for (int t = 0; t < 7; t++)
+		gf_blocks_add(b, (double[]){ 1, 2.385 + rng_normal() });
+	CHECK(gf_blocks_estimate(b, 0, ratio, NULL, &e) == -EINVAL);
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+	CHECK(isfinite(e.mean) && isnan(e.err) && e.blocks == 7 && e.level == 0);
+
+	/* A constant series (dyadic, so every sum is exact) has error 0 at level 0. */
+	gf_blocks_reset(b);
+	for (int t = 0; t < 100; t++)
+		gf_blocks_add(b, (double[]){ 1, 2.375 });
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+	CHECK(e.mean == 2.375 && e.err == 0 && e.level == 0);
+
+	/* NAN from f propagates, it does not break the estimate. */
+	CHECK(gf_blocks_estimate(b, b->total, nan_fn, NULL, &e) == 0);
+	CHECK(isnan(e.mean) && isnan(e.err));
+	CHECK(gf_blocks_drift(b, nan_fn, NULL, &f1, &f2, &z) == 0);
+	CHECK(isnan(f1) && isnan(f2) && isnan(z));
+	gf_blocks_free(b);
+}
+
+int main(void)
+{
+	test_merge();
+	test_ar1_error();
+	test_coverage();
+	test_ratio();
+	test_drift();
+	test_upto();
+	test_errors();
+	printf("test-stats: all checks passed\n");
+	return 0;
+}
