@@ -1,0 +1,3 @@
+run:
+  seed: &s 5
+  equilibrate: *s

@@ -1,0 +1,3 @@
+particles:
+  count: 10
+  count: 20

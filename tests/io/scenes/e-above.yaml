@@ -1,0 +1,3 @@
+collisions:
+  tc_time: 0
+  restitution: 1.01

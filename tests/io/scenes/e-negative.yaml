@@ -1,0 +1,1 @@
+collisions: {restitution: -0.01}

@@ -1,0 +1,2 @@
+snapshots:
+  keep: 1

@@ -1,0 +1,3 @@
+particles:
+  count: 64
+  area_fraction: 0.9069

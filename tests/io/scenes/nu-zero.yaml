@@ -1,0 +1,2 @@
+
+particles: {area_fraction: 0}

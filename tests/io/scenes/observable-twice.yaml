@@ -1,0 +1,1 @@
+observables: [stress, stress]

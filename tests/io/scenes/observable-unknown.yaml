@@ -1,0 +1,2 @@
+observables: [temperature,
+  entropy]

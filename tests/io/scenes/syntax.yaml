@@ -1,0 +1,2 @@
+name: a
+particles: {count: 10

@@ -1,0 +1,2 @@
+run:
+  target_error: {N1: -0.01}

@@ -1,0 +1,2 @@
+shear: {rate: 0}
+run: {target_error: {mu: 0.01}}

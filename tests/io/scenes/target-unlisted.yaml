@@ -1,0 +1,3 @@
+observables: [temperature]
+run:
+  target_error: {N1: 0.01}

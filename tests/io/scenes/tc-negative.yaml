@@ -1,0 +1,1 @@
+collisions: {tc_time: -1e-6}

@@ -1,0 +1,1 @@
+particles: {count: 1024.5}

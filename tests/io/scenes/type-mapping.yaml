@@ -1,0 +1,2 @@
+collisions:
+  restitution: {value: 0.7}

@@ -1,0 +1,2 @@
+name: x
+particles: [1, 2]

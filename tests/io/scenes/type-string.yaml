@@ -1,0 +1,2 @@
+particles:
+  count: many

@@ -1,0 +1,3 @@
+particles:
+  count: 10
+  cout: 5
