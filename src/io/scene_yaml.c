@@ -317,7 +317,7 @@ static const char *scalar_name(const loader *L, char *buf, size_t len)
 static int ld_obs_list(loader *L, const gf_scene_key *k)
 {
 	unsigned bits = 0;
-	char name[48], shown[48], known[256];
+	char name[48], shown[48], known[256], got[64];
 
 	if (scalar_null(L))
 		goto done;
@@ -329,7 +329,8 @@ static int ld_obs_list(loader *L, const gf_scene_key *k)
 		if (L->ev.type == YAML_SEQUENCE_END_EVENT)
 			break;
 		if (!is_scalar(L))
-			return ld_refuse_node(L, k);
+			return ld_fail(L, ev_line(L), "key '%s' must be a list of observable names "
+				       "(got %s as an item).", k->name, ev_got(L, got, sizeof got));
 		unsigned bit = gf_obs_lookup(scalar_name(L, name, sizeof name));
 		clean(shown, sizeof shown, (const char *)L->ev.data.scalar.value,
 		      L->ev.data.scalar.length);
@@ -366,7 +367,8 @@ static int ld_targets(loader *L, const gf_scene_key *k)
 		if (L->ev.type == YAML_MAPPING_END_EVENT)
 			break;
 		if (!is_scalar(L))
-			return ld_refuse_node(L, k);
+			return ld_fail(L, ev_line(L), "keys of '%s' must be average names (got %s).",
+				       k->name, ev_got(L, got, sizeof got));
 		int a = gf_avg_lookup(scalar_name(L, name, sizeof name));
 		clean(shown, sizeof shown, (const char *)L->ev.data.scalar.value,
 		      L->ev.data.scalar.length);

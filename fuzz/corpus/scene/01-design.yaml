@@ -1,0 +1,12 @@
+name: usf-nu0.50-e0.70
+particles: {count: 1024, area_fraction: 0.50, init: random}
+collisions: {restitution: 0.70, tc_time: 1.0e-6}   # tc_time 0 disables the TC model
+shear: {rate: 1.0}                  # 0: periodic box without shear
+run:
+  seed: 42
+  equilibrate: 1000                 # collisions per particle, not measured
+  measure: 15000                    # collisions per particle measured; 0 = until stopped
+  target_error: {N1: 0.005}         # optional: stop early once reached
+observables: [temperature, shear_rate, stress, pair_distribution, collision_angles, crystal]
+sampling: {series_every: 400, profile_bins: 20}
+snapshots: {every_collisions: 1.0e6, keep: 3}
