@@ -188,10 +188,9 @@ void gf_engine_set_accum(gf_engine *e, unsigned acc_flags);
 /* O(N^2) search over all pairs and images for the next collision from the
  * synchronous state; returns its time (absolute) and the pair, or INFINITY. */
 double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *ret_j);
-/* Time and pair of the next valid collision in the engine's calendar
- * (without processing it); INFINITY if none before the next bookkeeping
- * event that could change it. */
-double gf_engine_peek_collision(gf_engine *e, int64_t *ret_i, int64_t *ret_j);
+/* Absolute time and pair (i, j) of the last collision processed; NAN and
+ * -1 before the first. */
+double gf_engine_last_collision(const gf_engine *e, int64_t *ret_i, int64_t *ret_j);
 /* Smallest pair distance over all pairs and images at the last event, in
  * units of sigma (O(N) with cells, O(N^2) in small mode). */
 double gf_engine_min_distance(const gf_engine *e);

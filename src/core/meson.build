@@ -1,7 +1,6 @@
 # The physics core: libm and GSL only, no I/O.  Core tests link it alone, so
 # an I/O include here breaks the build.
 core_sources = files(
-  'lees_edwards.c',
   'calendar.c',
   'collide.c',
   'engine.c',

@@ -1,0 +1,3 @@
+granflowd = executable('granflowd', 'main.c',
+  dependencies : [io_dep],
+  install : true)

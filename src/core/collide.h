@@ -1,0 +1,22 @@
+/* collide.h - the binary collision rule of smooth inelastic disks (eqs. 1-2). */
+#ifndef GF_COLLIDE_H
+#define GF_COLLIDE_H
+
+/* Result of one collision, for the accumulators. */
+typedef struct collide_result {
+	double kx, ky;   /* unit vector from disk 2 to disk 1 at contact */
+	double kc;       /* k . c21 before the collision (> 0: approaching) */
+	double J;        /* impulse on disk 1 along k: (1 + e) kc / 2, m = 1 */
+	double dE;       /* kinetic energy lost: (1 - e^2) kc^2 / 4 */
+	double dist;     /* |r1 - r2| at contact */
+} collide_result;
+
+/* Collide disk 1 with disk 2, whose centre is at r2 - r1 = (dx, dy) and
+ * whose velocity relative to disk 1 is c21 = (wx, wy) (both for the image of
+ * disk 2 in contact).  Adds the impulse to v1 and subtracts it from v2 (the
+ * disks' own velocities), so k . c'21 = -e k . c21 and momentum is exchanged
+ * exactly.  Returns 0, or 1 if the pair is not approaching (nothing done). */
+int collide_pair(double dx, double dy, double wx, double wy, double e,
+		 double *v1x, double *v1y, double *v2x, double *v2y, collide_result *ret);
+
+#endif

@@ -1,0 +1,848 @@
+/* engine.c - event-driven dynamics of inelastic hard disks under Lees-Edwards shear.
+ *
+ * One pending event per disk (its next collision, cell crossing or, in the
+ * all-pairs mode of tiny boxes, a re-prediction horizon) in an indexed heap;
+ * stale collision events are recognised by the partner's collision counter.
+ * Cells are kept in the sheared frame s = x - tau y, so a disk carried by
+ * the flow never crosses cells; once per unit strain the tilt tau wraps from
+ * +1/2 to -1/2, all disks are synchronised, times are re-based and the
+ * cells re-mapped.  See engine_impl.h for the invariants.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine_impl.h"
+#include "collide.h"
+#include "lees_edwards.h"
+
+#define SHEAR_CELL_FACTOR 1.1181   /* > sqrt(1 + 1/4): contact span in s at |tau| <= 1/2 */
+#define OVERLAP_TOL 2e-9           /* relative in d^2: d < sigma (1 - 1e-9) is an error */
+#define COLLAPSE_RATIO 1e-7        /* a window of collisions this much faster than usual */
+
+static inline double tau_at(const gf_engine *e, double t) { return e->gamma * t; }
+
+double engine_abs_time(const gf_engine *e, double t)
+{
+	if (e->gamma > 0)
+		return (double)e->epoch / e->gamma + t;
+	return e->base + t;
+}
+
+static void fail(gf_engine *e, int code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static void fail(gf_engine *e, int code, const char *fmt, ...)
+{
+	if (e->failed)
+		return;
+	va_list ap;
+	va_start(ap, fmt);
+	vsnprintf(e->err, sizeof(e->err), fmt, ap);
+	va_end(ap);
+	e->failed = code;
+}
+
+/* ------------------------------------------------------------------ cells */
+
+static inline int32_t cell_index(const gf_engine *e, int32_t col, int32_t row)
+{
+	return col + e->ncol * row;
+}
+
+static void cell_insert(gf_engine *e, int32_t i, int32_t c)
+{
+	gf_disk *d = &e->d[i];
+	d->cell = c;
+	d->prev = -1;
+	d->next = e->head[c];
+	if (d->next >= 0)
+		e->d[d->next].prev = i;
+	e->head[c] = i;
+}
+
+static void cell_remove(gf_engine *e, int32_t i)
+{
+	gf_disk *d = &e->d[i];
+	if (d->prev >= 0)
+		e->d[d->prev].next = d->next;
+	else
+		e->head[d->cell] = d->next;
+	if (d->next >= 0)
+		e->d[d->next].prev = d->prev;
+	d->next = d->prev = -1;
+}
+
+static int32_t cell_of_position(const gf_engine *e, double x, double y, double tau)
+{
+	double s = le_wrap1(x - tau * y);
+	int32_t col = (int32_t)floor((s + 0.5) / e->wcol);
+	int32_t row = (int32_t)floor((y + 0.5) / e->hrow);
+	if (col < 0) col = 0;
+	if (col >= e->ncol) col = e->ncol - 1;
+	if (row < 0) row = 0;
+	if (row >= e->nrow) row = e->nrow - 1;
+	return cell_index(e, col, row);
+}
+
+/* Smallest t >= 0 at which f(t) = a t^2 + b t + c crosses zero upwards,
+ * i.e. the disk leaves through that face (f = distance beyond the face).
+ * f(0) > 0 can only be round-off at the face: moving out, it leaves now;
+ * moving in, it is treated as exactly on the face (c = 0), which is what
+ * makes a crossing followed by the reverse check in the new cell terminate. */
+static double first_upcross(double a, double b, double c)
+{
+	if (c > 0.0) {
+		if (b > 0.0)
+			return 0.0;
+		return a > 0.0 ? -b / a : INFINITY;
+	}
+	if (a == 0.0)
+		return b > 0.0 ? -c / b : INFINITY;
+	double D = b * b - 4.0 * a * c;
+	if (D < 0.0)
+		return INFINITY;                 /* only a < 0: f stays below zero */
+	double q = -0.5 * (b + copysign(sqrt(D), b));
+	double r1 = q / a, r2 = (q != 0.0) ? c / q : 0.0;
+	if (r1 > r2) { double t = r1; r1 = r2; r2 = t; }
+	if (a > 0.0)
+		return r2 > 0.0 ? r2 : 0.0;      /* roots straddle 0: up at the larger */
+	return r1 >= 0.0 ? r1 : INFINITY;    /* a < 0: up at the smaller, if ahead */
+}
+
+/* Next crossing of disk i out of its cell: time (local), target cell and the
+ * y image shift (+1: through y = +1/2, -1: through y = -1/2). */
+static double crossing_time(const gf_engine *e, const gf_disk *d, int32_t *ret_cell, int32_t *ret_wrap)
+{
+	int32_t col = d->cell % e->ncol, row = d->cell / e->ncol;
+	double g = e->gamma;
+	/* s(t_p + u) = s0 + B u + A u^2 */
+	double s0 = d->x - g * d->t * d->y;
+	double B = d->vx - g * (d->y + d->t * d->vy);
+	double A = -g * d->vy;
+	double lo = -0.5 + col * e->wcol;
+	double off = s0 - (lo + 0.5 * e->wcol);
+	off -= floor(off + 0.5);
+	double us = off + 0.5 * e->wcol;           /* s - lo, in [0, w] */
+	double up = first_upcross(A, B, us - e->wcol);
+	double dn = first_upcross(-A, -B, -us);
+	double ylo = -0.5 + row * e->hrow;
+	double uy = d->y - ylo;
+	double yu = INFINITY, yd = INFINITY;
+	if (d->vy > 0.0) {
+		yu = (e->hrow - uy) / d->vy;
+		if (yu < 0.0) yu = 0.0;
+	} else if (d->vy < 0.0) {
+		yd = uy / -d->vy;
+		if (yd < 0.0) yd = 0.0;
+	}
+	double best = up;
+	int kind = 0;
+	if (dn < best) { best = dn; kind = 1; }
+	if (yu < best) { best = yu; kind = 2; }
+	if (yd < best) { best = yd; kind = 3; }
+	int32_t nc = col, nr = row, wrap = 0;
+	switch (kind) {
+	case 0: nc = col + 1 == e->ncol ? 0 : col + 1; break;
+	case 1: nc = col == 0 ? e->ncol - 1 : col - 1; break;
+	case 2: if (row + 1 == e->nrow) { nr = 0; wrap = 1; } else nr = row + 1; break;
+	case 3: if (row == 0) { nr = e->nrow - 1; wrap = -1; } else nr = row - 1; break;
+	}
+	*ret_cell = cell_index(e, nc, nr);
+	*ret_wrap = wrap;
+	return d->t + best;
+}
+
+/* ------------------------------------------------------------- prediction */
+
+/* Collision time of the pair (i, j) after t_now for the image given by the
+ * separation (dx, dy) and relative velocity (wx, wy) at t_now. */
+static inline double contact_time(gf_engine *e, double dx, double dy, double wx, double wy,
+				  double t_now, int32_t i, int32_t j)
+{
+	double b = dx * wx + dy * wy;
+	if (b >= 0.0)
+		return INFINITY;
+	double c = dx * dx + dy * dy - e->sigma2;
+	if (c < 0.0) {
+		if (c < -OVERLAP_TOL * e->sigma2)
+			fail(e, GF_EOVERLAP,
+			     "disks %d and %d overlap: distance %.12g sigma at t = %.12g (collision %llu)",
+			     i, j, sqrt(dx * dx + dy * dy) / e->sigma, engine_abs_time(e, t_now),
+			     (unsigned long long)e->ncollisions);
+		return t_now;
+	}
+	double a = wx * wx + wy * wy;
+	double D = b * b - a * c;
+	if (D <= 0.0)
+		return INFINITY;
+	return t_now + c / (-b + sqrt(D));
+}
+
+static inline void pair_at(const gf_disk *di, const gf_disk *dj, double t_now,
+			   double *dx, double *dy, double *wx, double *wy)
+{
+	double ti = t_now - di->t, tj = t_now - dj->t;
+	*dx = (dj->x + dj->vx * tj) - (di->x + di->vx * ti);
+	*dy = (dj->y + dj->vy * tj) - (di->y + di->vy * ti);
+	*wx = dj->vx - di->vx;
+	*wy = dj->vy - di->vy;
+}
+
+/* Small mode: the image of j nearest to i (separation and relative velocity). */
+static void nearest_image(const gf_engine *e, double tau, double *dx, double *dy, double *wx)
+{
+	double k = floor(*dy + 0.5);
+	*dy -= k;
+	*dx -= k * tau;
+	*wx -= k * e->gamma;
+	*dx -= floor(*dx + 0.5);
+	double best = (*dx) * (*dx) + (*dy) * (*dy);
+	double bx = *dx, by = *dy, bw = *wx;
+	for (int my = -1; my <= 1; my++)
+		for (int mx = -1; mx <= 1; mx++) {
+			double ex = *dx + mx + my * tau, ey = *dy + my;
+			double r = ex * ex + ey * ey;
+			if (r < best) { best = r; bx = ex; by = ey; bw = *wx + my * e->gamma; }
+		}
+	*dx = bx; *dy = by; *wx = bw;
+}
+
+static double horizon(const gf_engine *e)
+{
+	double vmax = 0.0;
+	for (int32_t k = 0; k < e->n; k++) {
+		double v = e->d[k].vx * e->d[k].vx + e->d[k].vy * e->d[k].vy;
+		if (v > vmax) vmax = v;
+	}
+	return 0.125 / (2.0 * sqrt(vmax) + e->gamma + 1e-300);
+}
+
+/* Compute disk i's next event from time e->now; returns its time. */
+static double predict(gf_engine *e, int32_t i)
+{
+	gf_disk *di = &e->d[i];
+	double t_now = e->now, tau = tau_at(e, t_now);
+	double best;
+	int32_t type, partner = -1, wrap = 0;
+	if (e->small) {
+		best = t_now + horizon(e);
+		type = EV_HORIZON;
+		for (int32_t j = 0; j < e->n; j++) {
+			if (j == i)
+				continue;
+			double dx, dy, wx, wy;
+			pair_at(di, &e->d[j], t_now, &dx, &dy, &wx, &wy);
+			double k = floor(dy + 0.5);
+			dy -= k; dx -= k * tau; wx -= k * e->gamma;
+			dx -= floor(dx + 0.5);
+			for (int my = -1; my <= 1; my++)
+				for (int mx = -1; mx <= 1; mx++) {
+					double t = contact_time(e, dx + mx + my * tau, dy + my,
+								wx + my * e->gamma, wy, t_now, i, j);
+					if (t < best || (t == best && type == EV_COLL && j < partner)) {
+						best = t; type = EV_COLL; partner = j;
+					}
+				}
+		}
+	} else {
+		int32_t tcell;
+		best = crossing_time(e, di, &tcell, &wrap);
+		if (best < t_now)
+			best = t_now;
+		type = EV_CROSS;
+		partner = tcell;
+		int32_t col = di->cell % e->ncol, row = di->cell / e->ncol;
+		for (int dr = -1; dr <= 1; dr++) {
+			int32_t r = row + dr;
+			if (r < 0) r += e->nrow; else if (r >= e->nrow) r -= e->nrow;
+			for (int dc = -1; dc <= 1; dc++) {
+				int32_t c = col + dc;
+				if (c < 0) c += e->ncol; else if (c >= e->ncol) c -= e->ncol;
+				for (int32_t j = e->head[cell_index(e, c, r)]; j >= 0; j = e->d[j].next) {
+					if (j == i)
+						continue;
+					double dx, dy, wx, wy;
+					pair_at(di, &e->d[j], t_now, &dx, &dy, &wx, &wy);
+					le_min_image(&dx, &dy, &wx, tau, e->gamma);
+					double t = contact_time(e, dx, dy, wx, wy, t_now, i, j);
+					if (t < best || (t == best && type == EV_COLL && j < partner)) {
+						best = t; type = EV_COLL; partner = j;
+					}
+				}
+			}
+		}
+		if (type == EV_COLL)
+			wrap = 0;
+	}
+	if (isnan(best))
+		fail(e, GF_ENONFINITE, "disk %d got a non-finite event time at t = %.12g", i,
+		     engine_abs_time(e, t_now));
+	di->ev_type = type;
+	di->ev_partner = partner;
+	di->ev_wrap = wrap;
+	di->ev_pcount = type == EV_COLL ? e->d[partner].ncoll : 0;
+	return best;
+}
+
+static inline void repredict(gf_engine *e, int32_t i)
+{
+	calendar_update(&e->cal, i, predict(e, i));
+}
+
+/* --------------------------------------------------------------- motion */
+
+static inline void disk_advance(gf_engine *e, gf_disk *d, double t)
+{
+	double u = t - d->t;
+	d->x += d->vx * u;
+	d->y += d->vy * u;
+	d->t = t;
+	if (e->small)
+		le_wrap(&d->x, &d->y, &d->vx, tau_at(e, t), e->gamma);
+	else
+		d->x = le_wrap1(d->x);
+}
+
+/* Peculiar-velocity coordinates of a disk relative to local time 0. */
+static inline double kin_a(const gf_engine *e, const gf_disk *d)
+{
+	return d->vx - e->gamma * (d->y - d->vy * d->t);
+}
+
+static void sums_recompute(gf_engine *e)
+{
+	double A1 = 0, B1 = 0, A2 = 0, AB = 0, B2 = 0;
+	for (int32_t i = 0; i < e->n; i++) {
+		double a = kin_a(e, &e->d[i]), b = e->d[i].vy;
+		A1 += a; B1 += b; A2 += a * a; AB += a * b; B2 += b * b;
+	}
+	e->sA1 = A1; e->sB1 = B1; e->sA2 = A2; e->sAB = AB; e->sB2 = B2;
+}
+
+/* Advance the time integrals of the accumulators to local time t. */
+static void accum_integrate(gf_engine *e, double t)
+{
+	double t1 = e->acc_t;
+	if (!(t > t1))
+		return;
+	double dt = t - t1;
+	if (e->acc & GF_ACC_KINETIC) {
+		double g = e->gamma, d2 = t * t - t1 * t1, d3 = t * t * t - t1 * t1 * t1;
+		e->A.kin[0] += e->sA2 * dt - g * e->sAB * d2 + g * g * e->sB2 * d3 / 3.0;
+		e->A.kin[1] += e->sAB * dt - 0.5 * g * e->sB2 * d2;
+		e->A.kin[2] += e->sB2 * dt;
+	}
+	e->A.duration += dt;
+	e->acc_t = t;
+}
+
+/* ----------------------------------------------------------- the events */
+
+static void collide(gf_engine *e, int32_t i, int32_t j, double t)
+{
+	gf_disk *di = &e->d[i], *dj = &e->d[j];
+	disk_advance(e, di, t);
+	disk_advance(e, dj, t);
+	double tau = tau_at(e, t);
+	double dx = dj->x - di->x, dy = dj->y - di->y;
+	double wx = dj->vx - di->vx, wy = dj->vy - di->vy;
+	if (e->small)
+		nearest_image(e, tau, &dx, &dy, &wx);
+	else
+		le_min_image(&dx, &dy, &wx, tau, e->gamma);
+
+	double ea = e->e;
+	int tc = 0;
+	if (e->tc > 0.0 && (t - di->t_last < e->tc || t - dj->t_last < e->tc)) {
+		ea = 1.0;
+		tc = 1;
+	}
+	double ai = kin_a(e, di), bi = di->vy, aj = kin_a(e, dj), bj = dj->vy;
+	accum_integrate(e, t);
+	collide_result r;
+	if (collide_pair(dx, dy, wx, wy, ea, &di->vx, &di->vy, &dj->vx, &dj->vy, &r) == 0) {
+		if (!isfinite(r.J))
+			fail(e, GF_ENONFINITE, "disks %d and %d got a non-finite impulse at t = %.12g",
+			     i, j, engine_abs_time(e, t));
+		double ai2 = kin_a(e, di), bi2 = di->vy, aj2 = kin_a(e, dj), bj2 = dj->vy;
+		e->sA1 += (ai2 - ai) + (aj2 - aj);
+		e->sB1 += (bi2 - bi) + (bj2 - bj);
+		e->sA2 += (ai2 * ai2 - ai * ai) + (aj2 * aj2 - aj * aj);
+		e->sAB += (ai2 * bi2 - ai * bi) + (aj2 * bj2 - aj * bj);
+		e->sB2 += (bi2 * bi2 - bi * bi) + (bj2 * bj2 - bj * bj);
+		e->A.collisions++;
+		e->A.diss += r.dE;
+		e->A.tc_elastic += (uint64_t)tc;
+		if (e->acc & GF_ACC_VIRIAL) {
+			double s = r.dist * r.J;
+			e->A.vir[0] += s * r.kx * r.kx;
+			e->A.vir[1] += s * r.kx * r.ky;
+			e->A.vir[2] += s * r.ky * r.ky;
+		}
+		if (e->acc & GF_ACC_ANGLES) {
+			double th = atan2(r.ky, r.kx);
+			if (th < 0.0) th += M_PI;
+			if (th >= M_PI) th -= M_PI;
+			if (e->angle_hist) {
+				int b = (int)(th / M_PI * e->angle_bins);
+				if (b >= e->angle_bins) b = e->angle_bins - 1;
+				e->angle_hist[b]++;
+			}
+			if (th >= 0.5 * M_PI) {
+				e->A.theta_up += th - M_PI;
+				e->A.n_up++;
+			}
+		}
+		e->ntc += (uint64_t)tc;
+		di->t_last = dj->t_last = t;
+		di->ncoll++;
+		dj->ncoll++;
+		e->ncollisions++;
+		e->last_i = i;
+		e->last_j = j;
+		e->last_t = engine_abs_time(e, t);
+	}
+	repredict(e, i);
+	repredict(e, j);
+}
+
+static void cross(gf_engine *e, int32_t i, double t)
+{
+	gf_disk *d = &e->d[i];
+	disk_advance(e, d, t);
+	if (d->ev_wrap) {
+		double k = d->ev_wrap;
+		d->y -= k;
+		d->x = le_wrap1(d->x - k * tau_at(e, t));
+		d->vx -= k * e->gamma;
+	}
+	cell_remove(e, i);
+	cell_insert(e, i, d->ev_partner);
+	repredict(e, i);
+}
+
+/* Cells from positions, kinetic sums, every disk's event, the epoch event. */
+void engine_rebuild(gf_engine *e)
+{
+	double tau = tau_at(e, e->now);
+	if (!e->small) {
+		for (int32_t c = 0; c < e->ncol * e->nrow; c++)
+			e->head[c] = -1;
+		for (int32_t i = 0; i < e->n; i++) {
+			gf_disk *d = &e->d[i];
+			le_wrap(&d->x, &d->y, &d->vx, tau, e->gamma);
+			cell_insert(e, i, cell_of_position(e, d->x, d->y, tau));
+		}
+	}
+	sums_recompute(e);
+	for (int32_t i = 0; i < e->n; i++)
+		calendar_set(&e->cal, i, predict(e, i));
+	calendar_set(&e->cal, e->n, e->gamma > 0 ? e->epoch_half : INFINITY);
+	calendar_heapify(&e->cal);
+	e->since_rebase = 0;
+}
+
+/* Synchronise every disk at local time t, then shift all times by -shift. */
+static void sync_and_shift(gf_engine *e, double t, double shift)
+{
+	accum_integrate(e, t);
+	for (int32_t i = 0; i < e->n; i++) {
+		gf_disk *d = &e->d[i];
+		double u = t - d->t;
+		d->x += d->vx * u;
+		d->y += d->vy * u;
+		d->t = t - shift;
+		d->t_last -= shift;
+	}
+	e->now = t - shift;
+	e->acc_t = e->now;
+}
+
+/* End of a shear epoch: tau wraps from +1/2 to -1/2. */
+static void epoch_end(gf_engine *e)
+{
+	double t = e->epoch_half;
+	sync_and_shift(e, t, 2.0 * e->epoch_half);
+	e->epoch++;
+	engine_rebuild(e);
+}
+
+/* Without shear: re-base local time to 0 at the last event. */
+static void rebase_noshear(gf_engine *e)
+{
+	double t = e->now;
+	sync_and_shift(e, t, t);
+	/* compensated sum keeps base exact enough for 10^10 collisions */
+	double y = t - e->base_c;
+	double s = e->base + y;
+	e->base_c = (s - e->base) - y;
+	e->base = s;
+	engine_rebuild(e);
+}
+
+static void collapse_check(gf_engine *e)
+{
+	if (++e->win_count < e->win_len)
+		return;
+	double t = engine_abs_time(e, e->now);
+	double dur = t - e->win_start;
+	if (e->win_avg > 0.0 && dur < COLLAPSE_RATIO * e->win_avg)
+		fail(e, GF_ECOLLAPSE,
+		     "inelastic collapse: the last %llu collisions took %.3g time units against %.3g "
+		     "usually (at t = %.12g, collision %llu, last pair %lld-%lld); the TC model "
+		     "(collisions.tc_time) did not prevent it",
+		     (unsigned long long)e->win_len, dur, e->win_avg, t,
+		     (unsigned long long)e->ncollisions, (long long)e->last_i, (long long)e->last_j);
+	e->win_avg = e->win_avg > 0.0 ? 0.9 * e->win_avg + 0.1 * dur : dur;
+	e->win_start = t;
+	e->win_count = 0;
+}
+
+int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
+{
+	if (e->failed)
+		return -e->failed;
+	uint64_t target = e->ncollisions + max_collisions;
+	while (e->ncollisions < target) {
+		int32_t id = calendar_top(&e->cal);
+		double t = calendar_top_time(&e->cal);
+		if (!(t < INFINITY)) {
+			if (isnan(t))
+				fail(e, GF_ENONFINITE, "the calendar holds a non-finite time after collision %llu",
+				     (unsigned long long)e->ncollisions);
+			break;  /* nothing will ever happen */
+		}
+		if (engine_abs_time(e, t) > max_time)
+			break;
+		if (t < e->now)
+			t = e->now;
+		e->now = t;
+		e->nevents++;
+		if (id == e->n) {
+			epoch_end(e);
+			continue;
+		}
+		gf_disk *d = &e->d[id];
+		switch (d->ev_type) {
+		case EV_COLL: {
+			int32_t j = d->ev_partner;
+			if (e->d[j].ncoll != d->ev_pcount) {
+				repredict(e, id);
+				break;
+			}
+			uint64_t before = e->ncollisions;
+			collide(e, id, j, t);
+			if (e->ncollisions != before) {
+				collapse_check(e);
+				if (e->gamma == 0.0 && ++e->since_rebase >= e->rebase_every)
+					rebase_noshear(e);
+			}
+			break;
+		}
+		case EV_CROSS:
+			cross(e, id, t);
+			break;
+		case EV_HORIZON:
+			disk_advance(e, d, t);
+			repredict(e, id);
+			break;
+		default:
+			repredict(e, id);
+			break;
+		}
+		if (e->failed)
+			return -e->failed;
+	}
+	return e->failed ? -e->failed : 0;
+}
+
+/* ------------------------------------------------------------ public API */
+
+static void cell_geometry(gf_engine *e)
+{
+	double f = e->gamma > 0 ? SHEAR_CELL_FACTOR : 1.0;
+	e->ncol = (int32_t)floor(1.0 / (f * e->sigma) * (1.0 - 1e-12));
+	e->nrow = (int32_t)floor(1.0 / e->sigma * (1.0 - 1e-12));
+	if (e->ncol < 1) e->ncol = 1;
+	if (e->nrow < 1) e->nrow = 1;
+	e->wcol = 1.0 / e->ncol;
+	e->hrow = 1.0 / e->nrow;
+	e->small = e->cfg.force_small || e->ncol < 4 || e->nrow < 4;
+}
+
+/* Set the dynamics in force (restitution, shear) and rebuild from a
+ * synchronous state at local time 0. */
+static int engine_configure(gf_engine *e, double restitution, double gamma)
+{
+	e->e = restitution;
+	e->gamma = gamma;
+	e->epoch_half = gamma > 0 ? 0.5 / gamma : INFINITY;
+	cell_geometry(e);
+	if (!e->small) {
+		free(e->head);
+		e->head = malloc(sizeof(*e->head) * (size_t)e->ncol * (size_t)e->nrow);
+		if (!e->head)
+			return -ENOMEM;
+	}
+	engine_rebuild(e);
+	return 0;
+}
+
+static void reset_clock(gf_engine *e)
+{
+	for (int32_t i = 0; i < e->n; i++) {
+		e->d[i].t = 0.0;
+		e->d[i].t_last = -INFINITY;
+		e->d[i].ncoll = 0;
+	}
+	e->now = 0.0;
+	e->epoch = 0;
+	e->base = e->base_c = 0.0;
+	e->ncollisions = e->nevents = e->ntc = 0;
+	e->last_i = e->last_j = -1;
+	e->last_t = NAN;
+	e->win_count = 0;
+	e->win_start = 0.0;
+	e->win_avg = 0.0;
+	e->acc_t = 0.0;
+	memset(&e->A, 0, sizeof(e->A));
+	if (e->angle_hist)
+		memset(e->angle_hist, 0, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
+}
+
+int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_t errlen)
+{
+	int r;
+	if (cfg->n < 2 || cfg->n > INT32_MAX - 1 || !(cfg->area_fraction > 0) ||
+	    !(cfg->area_fraction < GF_CLOSE_PACKING) || !(cfg->restitution >= 0) ||
+	    !(cfg->restitution <= 1) || !(cfg->shear_rate >= 0) || !(cfg->tc_time >= 0) ||
+	    !(cfg->temperature > 0) || !isfinite(cfg->shear_rate)) {
+		snprintf(err, errlen, "engine configuration out of range (N=%lld, nu=%g, e=%g, rate=%g, "
+			 "tc=%g, T=%g)", (long long)cfg->n, cfg->area_fraction, cfg->restitution,
+			 cfg->shear_rate, cfg->tc_time, cfg->temperature);
+		return -EINVAL;
+	}
+	gf_engine *e = calloc(1, sizeof(*e));
+	if (!e)
+		return -ENOMEM;
+	e->cfg = *cfg;
+	e->n = (int32_t)cfg->n;
+	e->sigma = sqrt(4.0 * cfg->area_fraction / (M_PI * (double)cfg->n));
+	e->sigma2 = e->sigma * e->sigma;
+	e->tc = cfg->tc_time;
+	e->acc = cfg->acc_flags;
+	e->win_len = (uint64_t)(e->n > 1000 ? e->n : 1000);
+	e->rebase_every = 10 * (uint64_t)e->n;
+	e->angle_bins = cfg->angle_bins;
+	e->d = calloc((size_t)e->n, sizeof(*e->d));
+	e->rng = gsl_rng_alloc(gsl_rng_mt19937);
+	if (cfg->angle_bins > 0)
+		e->angle_hist = calloc((size_t)cfg->angle_bins, sizeof(*e->angle_hist));
+	if (!e->d || !e->rng || (cfg->angle_bins > 0 && !e->angle_hist) ||
+	    calendar_init(&e->cal, e->n + 1) < 0) {
+		gf_engine_free(e);
+		snprintf(err, errlen, "out of memory for %lld disks", (long long)cfg->n);
+		return -ENOMEM;
+	}
+	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
+	for (int32_t i = 0; i < e->n; i++)
+		e->d[i].next = e->d[i].prev = -1;
+	reset_clock(e);
+
+	int lattice;
+	r = init_positions(e, err, errlen);
+	if (r < 0)
+		goto fail;
+	lattice = r;   /* 1 if the disks start on a lattice */
+	if (lattice && cfg->melt > 0) {
+		/* melt: elastic, unsheared, T0, then keep the fluctuations */
+		init_velocities(e, cfg->temperature, 0.0);
+		r = engine_configure(e, 1.0, 0.0);
+		if (r < 0)
+			goto oom;
+		uint64_t m = (uint64_t)(cfg->melt * (double)e->n);
+		r = engine_run(e, m, INFINITY);
+		if (r < 0) {
+			snprintf(err, errlen, "melting the initial lattice failed: %s", e->err);
+			goto fail;
+		}
+		sync_and_shift(e, e->now, e->now);
+		for (int32_t i = 0; i < e->n; i++)
+			le_wrap(&e->d[i].x, &e->d[i].y, &e->d[i].vx, 0.0, 0.0);
+		/* the melted state has the fluctuations; add the shear profile */
+		init_velocities(e, cfg->temperature, -1.0);
+		for (int32_t i = 0; i < e->n; i++)
+			e->d[i].vx += cfg->shear_rate * e->d[i].y;
+	} else {
+		init_velocities(e, cfg->temperature, cfg->shear_rate);
+	}
+	reset_clock(e);
+	r = engine_configure(e, cfg->restitution, cfg->shear_rate);
+	if (r < 0)
+		goto oom;
+	if (e->failed) {
+		snprintf(err, errlen, "initial state rejected: %s", e->err);
+		r = -EDOM;
+		goto fail;
+	}
+	*ret = e;
+	return 0;
+oom:
+	snprintf(err, errlen, "out of memory for the cell lists of %lld disks", (long long)cfg->n);
+fail:
+	gf_engine_free(e);
+	return r;
+}
+
+gf_engine *gf_engine_free(gf_engine *e)
+{
+	if (!e)
+		return NULL;
+	calendar_done(&e->cal);
+	if (e->rng)
+		gsl_rng_free(e->rng);
+	free(e->angle_hist);
+	free(e->head);
+	free(e->d);
+	free(e);
+	return NULL;
+}
+
+int gf_engine_advance(gf_engine *e, uint64_t max_collisions, double max_time)
+{
+	return engine_run(e, max_collisions, max_time);
+}
+
+const char *gf_engine_error(const gf_engine *e) { return e->err; }
+int64_t gf_engine_n(const gf_engine *e) { return e->n; }
+double gf_engine_sigma(const gf_engine *e) { return e->sigma; }
+double gf_engine_time(const gf_engine *e) { return engine_abs_time(e, e->now); }
+uint64_t gf_engine_collisions(const gf_engine *e) { return e->ncollisions; }
+uint64_t gf_engine_events(const gf_engine *e) { return e->nevents; }
+uint64_t gf_engine_tc_count(const gf_engine *e) { return e->ntc; }
+int gf_engine_small_mode(const gf_engine *e) { return e->small; }
+const uint64_t *gf_engine_angle_hist(const gf_engine *e) { return e->angle_hist; }
+void gf_engine_set_accum(gf_engine *e, unsigned acc_flags) { e->acc = acc_flags; }
+
+double gf_engine_le_offset(const gf_engine *e)
+{
+	return le_wrap1(tau_at(e, e->now));
+}
+
+double gf_engine_last_collision(const gf_engine *e, int64_t *ret_i, int64_t *ret_j)
+{
+	*ret_i = e->last_i;
+	*ret_j = e->last_j;
+	return e->last_t;
+}
+
+void gf_engine_state(const gf_engine *e, double *xy, double *v)
+{
+	double tau = tau_at(e, e->now);
+	for (int32_t i = 0; i < e->n; i++) {
+		const gf_disk *d = &e->d[i];
+		double u = e->now - d->t;
+		double x = d->x + d->vx * u, y = d->y + d->vy * u, vx = d->vx;
+		le_wrap(&x, &y, &vx, tau, e->gamma);
+		if (xy) { xy[2 * i] = x; xy[2 * i + 1] = y; }
+		if (v) { v[2 * i] = vx; v[2 * i + 1] = d->vy; }
+	}
+}
+
+void gf_engine_kinetic(const gf_engine *e, double s[3])
+{
+	double g = e->gamma, t = e->now;
+	s[0] = e->sA2 - 2.0 * g * t * e->sAB + g * g * t * t * e->sB2;
+	s[1] = e->sAB - g * t * e->sB2;
+	s[2] = e->sB2;
+}
+
+void gf_engine_take_accum(gf_engine *e, gf_accum *ret)
+{
+	accum_integrate(e, e->now);
+	*ret = e->A;
+	memset(&e->A, 0, sizeof(e->A));
+}
+
+void gf_engine_momentum(const gf_engine *e, double p[2])
+{
+	double px = 0, py = 0;
+	for (int32_t i = 0; i < e->n; i++) {
+		const gf_disk *d = &e->d[i];
+		double y = d->y + d->vy * (e->now - d->t);
+		px += d->vx - e->gamma * y;
+		py += d->vy;
+	}
+	p[0] = px;
+	p[1] = py;
+}
+
+double gf_engine_kinetic_energy(const gf_engine *e)
+{
+	double k = 0;
+	for (int32_t i = 0; i < e->n; i++) {
+		const gf_disk *d = &e->d[i];
+		double y = d->y + d->vy * (e->now - d->t);
+		double cx = d->vx - e->gamma * y;
+		k += 0.5 * (cx * cx + d->vy * d->vy);
+	}
+	return k;
+}
+
+double gf_engine_min_distance(const gf_engine *e)
+{
+	double tau = tau_at(e, e->now), best = INFINITY;
+	for (int32_t i = 0; i < e->n; i++)
+		for (int32_t j = i + 1; j < e->n; j++) {
+			double dx, dy, wx, wy;
+			pair_at(&e->d[i], &e->d[j], e->now, &dx, &dy, &wx, &wy);
+			nearest_image(e, tau, &dx, &dy, &wx);
+			double r = dx * dx + dy * dy;
+			if (r < best) best = r;
+		}
+	return sqrt(best) / e->sigma;
+}
+
+double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *ret_j)
+{
+	/* independent of the cells: all pairs, the 9 images around the nearest */
+	double tau = tau_at(e, e->now), best = INFINITY;
+	int64_t bi = -1, bj = -1;
+	gf_engine *m = (gf_engine *)e; /* contact_time may record an overlap only */
+	for (int32_t i = 0; i < e->n; i++)
+		for (int32_t j = i + 1; j < e->n; j++) {
+			double dx, dy, wx, wy;
+			pair_at(&e->d[i], &e->d[j], e->now, &dx, &dy, &wx, &wy);
+			double k = floor(dy + 0.5);
+			dy -= k; dx -= k * tau; wx -= k * e->gamma;
+			dx -= floor(dx + 0.5);
+			for (int my = -1; my <= 1; my++)
+				for (int mx = -1; mx <= 1; mx++) {
+					double t = contact_time(m, dx + mx + my * tau, dy + my,
+								wx + my * e->gamma, wy, e->now, i, j);
+					if (t < best) { best = t; bi = i; bj = j; }
+				}
+		}
+	*ret_i = bi;
+	*ret_j = bj;
+	return best < INFINITY ? engine_abs_time(e, best) : INFINITY;
+}
+
+uint64_t gf_engine_digest(const gf_engine *e)
+{
+	uint64_t h = 1469598103934665603ull;
+	const unsigned char *p = (const unsigned char *)e->d;
+	size_t len = sizeof(*e->d) * (size_t)e->n;
+	for (size_t k = 0; k < len; k++) { h ^= p[k]; h *= 1099511628211ull; }
+	for (int32_t i = 0; i <= e->n; i++) {
+		double t = calendar_key(&e->cal, i);
+		p = (const unsigned char *)&t;
+		for (size_t k = 0; k < sizeof(t); k++) { h ^= p[k]; h *= 1099511628211ull; }
+	}
+	double extra[3] = { e->now, (double)e->epoch, e->base };
+	p = (const unsigned char *)extra;
+	for (size_t k = 0; k < sizeof(extra); k++) { h ^= p[k]; h *= 1099511628211ull; }
+	return h;
+}

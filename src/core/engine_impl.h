@@ -1,0 +1,98 @@
+/* engine_impl.h - the engine's state, shared by engine.c and init.c.
+ *
+ * Invariants (checked by tests; a debug build may assert them):
+ * - Time is kept per epoch: every time stored here is local, t_abs =
+ *   epoch_base + t.  Under shear an epoch spans local t in
+ *   [-1/(2 gamma), 1/(2 gamma)) and the tilt tau = gamma t gives the
+ *   Lees-Edwards offset; at its end all disks are synchronised, times shift
+ *   by -1/gamma and the cells are re-mapped (a global event, id n).
+ *   Without shear an epoch ends after rebase_every collisions.
+ * - Each disk has exactly one pending event in the calendar (collision,
+ *   cell crossing, horizon or none); a collision event is valid only while
+ *   the partner's collision counter equals ev_pcount.
+ * - Cells live in the sheared frame (s = x - tau y, y): a disk is listed in
+ *   cell[col + ncol*row] and moves only through crossing events, so cell
+ *   bookkeeping does not grow with the box height.
+ * - A disk's (x, y) is its position at its own time t; y stays in its row
+ *   (so in [-1/2, 1/2) up to round-off); x is wrapped when the disk is updated.
+ */
+#ifndef GF_ENGINE_IMPL_H
+#define GF_ENGINE_IMPL_H
+
+#include <stdint.h>
+#include <gsl/gsl_rng.h>
+#include "granflow/granflow.h"
+#include "calendar.h"
+
+enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3 };
+
+typedef struct gf_disk {
+	double x, y;        /* lab position at t */
+	double vx, vy;      /* lab velocity */
+	double t;           /* own time (local) */
+	double t_last;      /* local time of the last collision (TC model) */
+	uint64_t ncoll;     /* collision counter: invalidates partners' events */
+	int32_t cell;       /* current cell (cell mode) */
+	int32_t next, prev; /* cell list links, -1 terminated */
+	int32_t ev_type;    /* EV_* */
+	int32_t ev_partner; /* EV_COLL: partner; EV_CROSS: target cell */
+	int32_t ev_wrap;    /* EV_CROSS: y image shift applied when crossing (-1, 0, 1) */
+	uint64_t ev_pcount; /* EV_COLL: partner's ncoll at prediction */
+} gf_disk;
+
+struct gf_engine {
+	gf_engine_config cfg;
+	int32_t n;
+	double sigma, sigma2;
+	double e;            /* restitution in force */
+	double gamma;        /* shear rate in force */
+	double tc;           /* TC duration */
+	gf_disk *d;
+	calendar cal;        /* ids 0..n-1 disks, n the epoch end */
+
+	/* cells (cell mode) */
+	int small;           /* all-pairs mode */
+	int32_t ncol, nrow;
+	double wcol, hrow;
+	int32_t *head;       /* ncol*nrow */
+
+	/* time */
+	double now;          /* local time of the last event */
+	int64_t epoch;       /* under shear: t_abs = epoch / gamma + t */
+	double base, base_c; /* without shear: t_abs = base + t (compensated sum) */
+	double epoch_half;   /* 1/(2 gamma) under shear */
+	uint64_t rebase_every, since_rebase;
+
+	/* counters */
+	uint64_t ncollisions, nevents, ntc;
+	int64_t last_i, last_j;
+	double last_t;
+
+	/* collapse guard */
+	uint64_t win_len, win_count;
+	double win_start, win_avg;
+
+	/* kinetic sums relative to local time 0: a = vx - gamma y(0), b = vy */
+	double sA1, sB1, sA2, sAB, sB2;
+	/* accumulators */
+	unsigned acc;
+	double acc_t;        /* local time the kinetic integral has reached */
+	gf_accum A;
+	uint64_t *angle_hist;
+	int angle_bins;
+
+	gsl_rng *rng;
+	int failed;
+	char err[512];
+};
+
+/* engine.c internals used by init.c */
+void engine_rebuild(gf_engine *e);          /* cells from positions, sums, predict all */
+int engine_run(gf_engine *e, uint64_t max_collisions, double max_time_local);
+double engine_abs_time(const gf_engine *e, double t_local);
+
+/* init.c */
+int init_positions(gf_engine *e, char *err, size_t errlen);
+void init_velocities(gf_engine *e, double temperature, double gamma);
+
+#endif

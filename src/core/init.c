@@ -1,0 +1,179 @@
+/* init.c - initial states: non-overlapping disks at any density, velocities.
+ *
+ * Below RSA_MAX_NU disks are placed by random sequential addition (the RSA
+ * jamming limit in 2D is about 0.547, and attempts grow steeply before it).
+ * Above, or with init: lattice, they start on the densest near-triangular
+ * lattice with an even number of rows that fits N in the square box, with
+ * randomly chosen vacant sites; the engine then melts it (elastic,
+ * unsheared) for cfg.melt collisions per disk.  Everything draws from the
+ * engine's GSL RNG, so the state is a function of the seed.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <gsl/gsl_randist.h>
+
+#include "engine_impl.h"
+#include "lees_edwards.h"
+
+#define RSA_MAX_NU 0.45
+#define RSA_ATTEMPTS_PER_DISK 20000
+
+/* Random sequential addition with a temporary grid of cells >= sigma.
+ * Returns 0, or -EAGAIN when the attempts run out. */
+static int place_rsa(gf_engine *e)
+{
+	int32_t n = e->n, m = (int32_t)floor(1.0 / e->sigma);
+	if (m < 1) m = 1;
+	if (m > 4096) m = 4096;
+	double w = 1.0 / m;
+	int32_t *head = malloc(sizeof(*head) * (size_t)m * (size_t)m);
+	int32_t *next = malloc(sizeof(*next) * (size_t)n);
+	if (!head || !next) {
+		free(head);
+		free(next);
+		return -ENOMEM;
+	}
+	for (int32_t c = 0; c < m * m; c++)
+		head[c] = -1;
+	uint64_t budget = (uint64_t)RSA_ATTEMPTS_PER_DISK * (uint64_t)n;
+	int32_t placed = 0;
+	while (placed < n && budget-- > 0) {
+		double x = gsl_rng_uniform(e->rng) - 0.5, y = gsl_rng_uniform(e->rng) - 0.5;
+		int32_t cx = (int32_t)((x + 0.5) / w), cy = (int32_t)((y + 0.5) / w);
+		if (cx >= m) cx = m - 1;
+		if (cy >= m) cy = m - 1;
+		int ok = 1;
+		int reach = m < 3 ? 0 : 1;
+		for (int dy = -reach; dy <= reach && ok; dy++)
+			for (int dx = -reach; dx <= reach && ok; dx++) {
+				int32_t c = ((cx + dx + m) % m) + m * ((cy + dy + m) % m);
+				for (int32_t j = head[c]; j >= 0 && ok; j = next[j]) {
+					double ux = le_wrap1(e->d[j].x - x), uy = le_wrap1(e->d[j].y - y);
+					if (ux * ux + uy * uy < e->sigma2 * (1.0 + 1e-9))
+						ok = 0;
+				}
+				if (m < 3) { /* tiny boxes: check everyone */
+					for (int32_t j = 0; j < placed && ok; j++) {
+						double ux = le_wrap1(e->d[j].x - x), uy = le_wrap1(e->d[j].y - y);
+						if (ux * ux + uy * uy < e->sigma2 * (1.0 + 1e-9))
+							ok = 0;
+					}
+				}
+			}
+		if (!ok)
+			continue;
+		int32_t c = cx + m * cy;
+		e->d[placed].x = x;
+		e->d[placed].y = y;
+		next[placed] = head[c];
+		head[c] = placed;
+		placed++;
+	}
+	free(head);
+	free(next);
+	return placed == n ? 0 : -EAGAIN;
+}
+
+/* Smallest distance between sites of a lattice of ncol x nrow sites with
+ * every other row shifted by half a spacing (nrow even keeps it periodic). */
+static double lattice_spacing(int32_t ncol, int32_t nrow)
+{
+	double ax = 1.0 / ncol, ay = 1.0 / nrow;
+	double d = ax;
+	double diag = sqrt(0.25 * ax * ax + ay * ay);
+	if (diag < d) d = diag;
+	if (2.0 * ay < d) d = 2.0 * ay;   /* same column, two rows apart */
+	return d;
+}
+
+static int place_lattice(gf_engine *e, char *err, size_t errlen)
+{
+	int32_t n = e->n, best_c = 0, best_r = 0;
+	double best = 0.0;
+	int32_t cmax = (int32_t)(2.0 * sqrt((double)n)) + 4;
+	for (int32_t nc = 1; nc <= cmax; nc++) {
+		int32_t nr = (n + nc - 1) / nc;
+		if (nr % 2) nr++;
+		if (nr < 2) nr = 2;
+		for (int k = 0; k < 2; k++, nr += 2) {
+			double d = lattice_spacing(nc, nr);
+			if (d > best) { best = d; best_c = nc; best_r = nr; }
+		}
+	}
+	if (!(best > e->sigma * (1.0 + 1e-9))) {
+		double nu_max = M_PI * best * best * n / 4.0;
+		snprintf(err, errlen, "cannot place %d disks at area fraction %.6g in the square box "
+			 "(the densest lattice start here allows %.4g); lower "
+			 "particles.area_fraction or change particles.count", n,
+			 M_PI * e->sigma2 * n / 4.0, nu_max);
+		return -EINVAL;
+	}
+	int32_t sites = best_c * best_r;
+	int32_t *idx = malloc(sizeof(*idx) * (size_t)sites);
+	if (!idx)
+		return -ENOMEM;
+	for (int32_t k = 0; k < sites; k++)
+		idx[k] = k;
+	/* choose n occupied sites: partial Fisher-Yates, then keep site order */
+	for (int32_t k = 0; k < n; k++) {
+		int32_t r = k + (int32_t)gsl_rng_uniform_int(e->rng, (unsigned long)(sites - k));
+		int32_t t = idx[k]; idx[k] = idx[r]; idx[r] = t;
+	}
+	for (int32_t k = 0; k < n; k++) {
+		int32_t s = idx[k], col = s % best_c, row = s / best_c;
+		double ax = 1.0 / best_c, ay = 1.0 / best_r;
+		e->d[k].x = le_wrap1(-0.5 + (col + 0.25 + 0.5 * (row % 2)) * ax);
+		e->d[k].y = -0.5 + (row + 0.5) * ay;
+	}
+	free(idx);
+	return 0;
+}
+
+/* Returns 1 for a lattice start, 0 for a random one, or -errno. */
+int init_positions(gf_engine *e, char *err, size_t errlen)
+{
+	int want_random = e->cfg.init == GF_INIT_RANDOM && e->cfg.area_fraction <= RSA_MAX_NU;
+	if (want_random) {
+		int r = place_rsa(e);
+		if (r == 0)
+			return 0;
+		if (r == -ENOMEM) {
+			snprintf(err, errlen, "out of memory placing %d disks", e->n);
+			return r;
+		}
+	}
+	int r = place_lattice(e, err, errlen);
+	return r < 0 ? r : 1;
+}
+
+/* Gaussian fluctuations with exactly zero mean and granular temperature T
+ * (T = sum C^2 / (2 N sigma^2)), plus the shear profile gamma y x.
+ * gamma < 0: keep the current fluctuations, only rescale them to T. */
+void init_velocities(gf_engine *e, double T, double gamma)
+{
+	int32_t n = e->n;
+	double s = e->sigma * sqrt(T);
+	if (gamma >= 0.0)
+		for (int32_t i = 0; i < n; i++) {
+			e->d[i].vx = gsl_ran_gaussian_ziggurat(e->rng, s);
+			e->d[i].vy = gsl_ran_gaussian_ziggurat(e->rng, s);
+		}
+	double mx = 0, my = 0;
+	for (int32_t i = 0; i < n; i++) { mx += e->d[i].vx; my += e->d[i].vy; }
+	mx /= n; my /= n;
+	double k = 0;
+	for (int32_t i = 0; i < n; i++) {
+		e->d[i].vx -= mx;
+		e->d[i].vy -= my;
+		k += e->d[i].vx * e->d[i].vx + e->d[i].vy * e->d[i].vy;
+	}
+	double f = k > 0 ? sqrt(2.0 * n * e->sigma2 * T / k) : 0.0;
+	for (int32_t i = 0; i < n; i++) {
+		e->d[i].vx *= f;
+		e->d[i].vy *= f;
+		if (gamma > 0.0)
+			e->d[i].vx += gamma * e->d[i].y;
+	}
+}

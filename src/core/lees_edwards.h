@@ -1,0 +1,55 @@
+/* lees_edwards.h - Lees-Edwards boundary arithmetic in the unit box (pure, inline).
+ *
+ * Box [-1/2, 1/2)^2, L = 1.  The image box above is displaced by +off in x
+ * and moves with +gamma in x; off = gamma * t (mod 1) is kept as the tilt
+ * tau = gamma * t_local in [-1/2, 1/2] of the current epoch, so off = tau.
+ * Sheared coordinates s = x - tau y make the system a plain torus.
+ */
+#ifndef GF_LEES_EDWARDS_H
+#define GF_LEES_EDWARDS_H
+
+#include <math.h>
+
+/* Wrap a coordinate into [-1/2, 1/2). */
+static inline double le_wrap1(double u)
+{
+	u -= floor(u + 0.5);
+	if (u >= 0.5) /* round-off at the upper edge */
+		u -= 1.0;
+	return u;
+}
+
+/* Wrap position and velocity of one disk into the box: crossing y = +1/2
+ * re-enters at y - 1 with x - off and vx - gamma (and the reverse). */
+static inline void le_wrap(double *x, double *y, double *vx, double off, double gamma)
+{
+	double k = floor(*y + 0.5);
+	if (k != 0.0) {
+		*y -= k;
+		*x -= k * off;
+		*vx -= k * gamma;
+		if (*y >= 0.5) { *y -= 1.0; *x -= off; *vx -= gamma; }
+	}
+	*x = le_wrap1(*x);
+}
+
+/* Minimum-image separation d = r_j - r_i and relative velocity w = v_j - v_i
+ * (both already in the lab frame at one time) for a pair whose true
+ * separation is known to be below 1/2 in y and in sheared x: shifts j by one
+ * image in y when needed (with its x offset and velocity jump), then wraps
+ * the sheared-frame x separation. */
+static inline void le_min_image(double *dx, double *dy, double *dvx, double tau, double gamma)
+{
+	if (*dy > 0.5) {
+		*dy -= 1.0; *dx -= tau; *dvx -= gamma;
+	} else if (*dy < -0.5) {
+		*dy += 1.0; *dx += tau; *dvx += gamma;
+	}
+	double ds = *dx - tau * *dy;
+	if (ds > 0.5)
+		*dx -= 1.0;
+	else if (ds < -0.5)
+		*dx += 1.0;
+}
+
+#endif

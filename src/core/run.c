@@ -1,0 +1,521 @@
+/* run.c - the run driver: phases, sampling, block averages and the report.
+ *
+ * A run equilibrates for scene.equilibrate collisions per disk (T(t) and
+ * gamma_cal(t) are sampled all along), then measures in elementary blocks
+ * of BLOCK_PER_DISK collisions per disk: each block holds the time
+ * integrals and collision sums of every observable the scene lists, and
+ * every reported average is a function of block sums, with its error from
+ * gf_blocks (jackknife + blocking).  Pure computation: the caller passes
+ * the wall clock in and does all I/O.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "granflow/granflow.h"
+#include "granflow/stats.h"
+
+#define BLOCK_CAP 512
+#define SERIES_CAP (1 << 22)
+
+/* Summed variables of one block. */
+enum { V_DUR, V_KXX, V_KXY, V_KYY, V_CXX, V_CXY, V_CYY, V_DISS, V_NCOLL, V_TH, V_NUP,
+       V_NG, V_G, V_COUNT };
+
+struct gf_run {
+	gf_scene scene;
+	gf_engine *eng;
+	int phase;
+	int n;
+	double sigma, gs;          /* gs: shear rate used for scaling (1 without shear) */
+	uint64_t eq_end;           /* collision count where measuring starts */
+	uint64_t meas_target;      /* measured collisions wanted; 0 = open-ended */
+	uint64_t meas_start;
+	uint64_t block_len;        /* collisions per elementary block */
+	uint64_t next_block;       /* collision count where the current block ends */
+	uint64_t next_sample;
+	gf_blocks *blk, *wall;
+	double block_g[2];         /* gamma_cal samples in the current block: count, sum */
+	double wall_mark;          /* wall clock at the last block end */
+	int wall_started;
+	int targets_met;
+	gf_series series[GF_SERIES_COUNT];
+	double *xy, *v;            /* scratch for gamma_cal */
+	double *bin_v, *bin_n, *bin_y;
+};
+
+static const unsigned need_stress = GF_OBS_STRESS;
+
+const char *gf_phase_name(int phase)
+{
+	switch (phase) {
+	case GF_PHASE_EQUILIBRATING: return "equilibrating";
+	case GF_PHASE_MEASURING: return "measuring";
+	case GF_PHASE_DONE: return "done";
+	default: return "failed";
+	}
+}
+
+/* ------------------------------------------------------------ series */
+
+static int series_init(gf_series *s, int64_t every)
+{
+	s->n = 0;
+	s->cap = 1024;
+	s->every = every;
+	s->step = malloc(sizeof(*s->step) * (size_t)s->cap);
+	s->time = malloc(sizeof(*s->time) * (size_t)s->cap);
+	s->value = malloc(sizeof(*s->value) * (size_t)s->cap);
+	return s->step && s->time && s->value ? 0 : -ENOMEM;
+}
+
+static void series_done(gf_series *s)
+{
+	free(s->step);
+	free(s->time);
+	free(s->value);
+	memset(s, 0, sizeof(*s));
+}
+
+/* Append a point; grows to SERIES_CAP, then keeps every other point. */
+static void series_push(gf_series *s, uint64_t step, double t, double v)
+{
+	if (s->n == s->cap) {
+		if (s->cap < SERIES_CAP) {
+			int64_t c = s->cap * 2;
+			uint64_t *a = realloc(s->step, sizeof(*a) * (size_t)c);
+			if (a) s->step = a;
+			double *b = realloc(s->time, sizeof(*b) * (size_t)c);
+			if (b) s->time = b;
+			double *d = realloc(s->value, sizeof(*d) * (size_t)c);
+			if (d) s->value = d;
+			if (a && b && d)
+				s->cap = c;
+		}
+		if (s->n == s->cap) {
+			for (int64_t k = 0; 2 * k < s->n; k++) {
+				s->step[k] = s->step[2 * k];
+				s->time[k] = s->time[2 * k];
+				s->value[k] = s->value[2 * k];
+			}
+			s->n = (s->n + 1) / 2;
+			s->every *= 2;
+			if ((step - s->step[0]) % (uint64_t)s->every)
+				return;
+		}
+	}
+	s->step[s->n] = step;
+	s->time[s->n] = t;
+	s->value[s->n] = v;
+	s->n++;
+}
+
+/* ----------------------------------------------------- instantaneous */
+
+static double inst_temperature(const gf_run *r)
+{
+	double s[3];
+	gf_engine_kinetic(r->eng, s);
+	return (s[0] + s[2]) / (2.0 * r->n * r->sigma * r->sigma * r->gs * r->gs);
+}
+
+/* Slope of the mean streamwise velocity over profile_bins bins across y. */
+static double inst_gamma_cal(gf_run *r)
+{
+	int nb = r->scene.profile_bins;
+	gf_engine_state(r->eng, r->xy, r->v);
+	memset(r->bin_v, 0, sizeof(*r->bin_v) * (size_t)nb);
+	memset(r->bin_n, 0, sizeof(*r->bin_n) * (size_t)nb);
+	memset(r->bin_y, 0, sizeof(*r->bin_y) * (size_t)nb);
+	for (int i = 0; i < r->n; i++) {
+		int b = (int)((r->xy[2 * i + 1] + 0.5) * nb);
+		if (b < 0) b = 0;
+		if (b >= nb) b = nb - 1;
+		r->bin_v[b] += r->v[2 * i];
+		r->bin_y[b] += r->xy[2 * i + 1];
+		r->bin_n[b] += 1.0;
+	}
+	double sw = 0, sy = 0, su = 0, syy = 0, syu = 0;
+	for (int b = 0; b < nb; b++) {
+		if (r->bin_n[b] == 0)
+			continue;
+		/* the bin's mean position, not its centre: no bias from uneven filling */
+		double y = r->bin_y[b] / r->bin_n[b], u = r->bin_v[b] / r->bin_n[b];
+		sw += 1; sy += y; su += u; syy += y * y; syu += y * u;
+	}
+	double den = sw * syy - sy * sy;
+	if (sw < 2 || den <= 0)
+		return NAN;
+	return (sw * syu - sy * su) / den / r->gs;
+}
+
+static void sample(gf_run *r)
+{
+	uint64_t c = gf_engine_collisions(r->eng);
+	double t = gf_engine_time(r->eng);
+	if (r->scene.observables & (GF_OBS_TEMPERATURE | GF_OBS_STRESS))
+		series_push(&r->series[GF_SERIES_T], c, t * r->gs, inst_temperature(r));
+	if (r->scene.observables & GF_OBS_SHEAR_RATE) {
+		double g = inst_gamma_cal(r);
+		series_push(&r->series[GF_SERIES_GAMMA_CAL], c, t * r->gs, g);
+		if (r->phase == GF_PHASE_MEASURING && isfinite(g)) {
+			r->block_g[0] += 1;
+			r->block_g[1] += g;
+		}
+	}
+}
+
+/* ------------------------------------------------------ derived values */
+
+typedef struct avg_ctx { const gf_run *r; int which; } avg_ctx;
+
+/* Value of average `which` from block sums s (paper units). */
+static double avg_value(const gf_run *r, int which, const double *s)
+{
+	double dur = s[V_DUR], g = r->gs, N = r->n, s2 = r->sigma * r->sigma;
+	double ps = M_PI / (4.0 * g * g) / dur;   /* raw sum -> rho_p sigma^2 gamma^2 units, A = 1 */
+	double kxx = s[V_KXX] * ps, kxy = s[V_KXY] * ps, kyy = s[V_KYY] * ps;
+	double cxx = s[V_CXX] * ps, cxy = s[V_CXY] * ps, cyy = s[V_CYY] * ps;
+	double T = (s[V_KXX] + s[V_KYY]) / dur / (2.0 * N * s2 * g * g);
+	double pxx = kxx + cxx, pyy = kyy + cyy, pxy = kxy + cxy;
+	double p = 0.5 * (pxx + pyy);
+	double mu = -pxy;
+	double D = s[V_DISS] / dur * M_PI / (4.0 * g * g * g);
+	switch (which) {
+	case GF_AVG_T: return T;
+	case GF_AVG_GAMMA_CAL: return s[V_G] / s[V_NG];
+	case GF_AVG_P: return p;
+	case GF_AVG_MU: return mu;
+	case GF_AVG_N1: return (pxx - pyy) / p;
+	case GF_AVG_N1_K: return (kxx - kyy) / p;
+	case GF_AVG_N1_C: return (cxx - cyy) / p;
+	case GF_AVG_F_P: return p / T;
+	case GF_AVG_F_MU: return mu / sqrt(T);
+	case GF_AVG_Z: return p / T / r->scene.area_fraction;
+	case GF_AVG_THETA_AV: return s[V_TH] / s[V_NUP] * 180.0 / M_PI;
+	case GF_AVG_P_K_XX: return kxx;
+	case GF_AVG_P_K_XY: return kxy;
+	case GF_AVG_P_K_YY: return kyy;
+	case GF_AVG_P_C_XX: return cxx;
+	case GF_AVG_P_C_XY: return cxy;
+	case GF_AVG_P_C_YY: return cyy;
+	case GF_AVG_DISSIPATION: return D;
+	case GF_AVG_SHEAR_WORK: return mu;
+	case GF_AVG_F_D: return D / pow(T, 1.5);
+	case GF_AVG_COLL_FREQ: return 2.0 * s[V_NCOLL] / (N * dur) / g;
+	}
+	return NAN;
+}
+
+static double avg_fn(const double *sums, void *ctx)
+{
+	const avg_ctx *c = ctx;
+	return avg_value(c->r, c->which, sums);
+}
+
+/* Which averages the scene's observables give. */
+static int avg_measured(const gf_run *r, int which)
+{
+	unsigned o = r->scene.observables;
+	int shear = r->scene.shear_rate > 0;
+	switch (which) {
+	case GF_AVG_T: return (o & (GF_OBS_TEMPERATURE | GF_OBS_STRESS)) != 0;
+	case GF_AVG_GAMMA_CAL: return (o & GF_OBS_SHEAR_RATE) && shear;
+	case GF_AVG_THETA_AV: return (o & GF_OBS_COLLISION_ANGLES) != 0;
+	case GF_AVG_COLL_FREQ: return 1;
+	case GF_AVG_MU: case GF_AVG_F_MU: case GF_AVG_SHEAR_WORK:
+		return (o & need_stress) && shear;
+	default: return (o & need_stress) != 0;
+	}
+}
+
+/* ------------------------------------------------------------- blocks */
+
+static void block_close(gf_run *r, double wall_now)
+{
+	gf_accum a;
+	gf_engine_take_accum(r->eng, &a);
+	double x[V_COUNT] = { 0 };
+	x[V_DUR] = a.duration;
+	x[V_KXX] = a.kin[0]; x[V_KXY] = a.kin[1]; x[V_KYY] = a.kin[2];
+	x[V_CXX] = a.vir[0]; x[V_CXY] = a.vir[1]; x[V_CYY] = a.vir[2];
+	x[V_DISS] = a.diss;
+	x[V_NCOLL] = (double)a.collisions;
+	x[V_TH] = a.theta_up;
+	x[V_NUP] = (double)a.n_up;
+	x[V_NG] = r->block_g[0];
+	x[V_G] = r->block_g[1];
+	r->block_g[0] = r->block_g[1] = 0;
+	gf_blocks_add(r->blk, x);
+	double w = wall_now - r->wall_mark;
+	r->wall_mark = wall_now;
+	gf_blocks_add(r->wall, &w);
+}
+
+static int targets_reached(const gf_run *r)
+{
+	int any = 0;
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		if (!(r->scene.target_error[k] > 0))
+			continue;
+		any = 1;
+		avg_ctx c = { r, k };
+		gf_estimate est;
+		if (gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &est) < 0)
+			return 0;
+		if (!(est.err <= r->scene.target_error[k]) || est.blocks < 16)
+			return 0;
+	}
+	return any;
+}
+
+static void start_measuring(gf_run *r, double wall_now)
+{
+	gf_accum discard;
+	gf_engine_take_accum(r->eng, &discard);
+	r->phase = GF_PHASE_MEASURING;
+	r->meas_start = gf_engine_collisions(r->eng);
+	r->next_block = r->meas_start + r->block_len;
+	r->wall_mark = wall_now;
+	r->block_g[0] = r->block_g[1] = 0;
+}
+
+/* ------------------------------------------------------------ public */
+
+int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
+{
+	int rc = gf_scene_validate(s, err, errlen);
+	if (rc < 0)
+		return rc;
+	gf_run *r = calloc(1, sizeof(*r));
+	if (!r)
+		return -ENOMEM;
+	r->scene = *s;
+	r->n = (int)s->count;
+	r->gs = s->shear_rate > 0 ? s->shear_rate : 1.0;
+	unsigned o = s->observables, acc = 0;
+	if (o & (GF_OBS_TEMPERATURE | GF_OBS_STRESS))
+		acc |= GF_ACC_KINETIC;
+	if (o & GF_OBS_STRESS)
+		acc |= GF_ACC_VIRIAL;
+	if (o & GF_OBS_COLLISION_ANGLES)
+		acc |= GF_ACC_ANGLES;
+	gf_engine_config c = {
+		.n = s->count, .area_fraction = s->area_fraction, .restitution = s->restitution,
+		.tc_time = s->tc_time, .shear_rate = s->shear_rate, .temperature = s->temperature,
+		.melt = s->melt, .init = s->init, .seed = s->seed, .acc_flags = acc,
+		.angle_bins = (o & GF_OBS_COLLISION_ANGLES) ? s->angle_bins : 0,
+	};
+	rc = gf_engine_new(&c, &r->eng, err, errlen);
+	if (rc < 0)
+		goto fail;
+	r->sigma = gf_engine_sigma(r->eng);
+	r->eq_end = (uint64_t)llround(s->equilibrate * s->count);
+	r->meas_target = (uint64_t)llround(s->measure * s->count);
+	r->block_len = (uint64_t)(s->count / 2 > 0 ? s->count / 2 : 1);
+	r->blk = gf_blocks_new(V_COUNT, BLOCK_CAP);
+	r->wall = gf_blocks_new(1, BLOCK_CAP);
+	r->xy = malloc(sizeof(double) * 2 * (size_t)r->n);
+	r->v = malloc(sizeof(double) * 2 * (size_t)r->n);
+	r->bin_v = malloc(sizeof(double) * (size_t)s->profile_bins);
+	r->bin_n = malloc(sizeof(double) * (size_t)s->profile_bins);
+	r->bin_y = malloc(sizeof(double) * (size_t)s->profile_bins);
+	rc = -ENOMEM;
+	if (!r->blk || !r->wall || !r->xy || !r->v || !r->bin_v || !r->bin_n || !r->bin_y)
+		goto oom;
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		if (series_init(&r->series[k], s->series_every) < 0)
+			goto oom;
+	r->phase = GF_PHASE_EQUILIBRATING;
+	r->next_sample = 0;
+	*ret = r;
+	return 0;
+oom:
+	snprintf(err, errlen, "out of memory setting up the run");
+fail:
+	gf_run_free(r);
+	return rc;
+}
+
+gf_run *gf_run_free(gf_run *r)
+{
+	if (!r)
+		return NULL;
+	gf_engine_free(r->eng);
+	gf_blocks_free(r->blk);
+	gf_blocks_free(r->wall);
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		series_done(&r->series[k]);
+	free(r->xy);
+	free(r->v);
+	free(r->bin_v);
+	free(r->bin_n);
+	free(r->bin_y);
+	free(r);
+	return NULL;
+}
+
+static inline uint64_t umin(uint64_t a, uint64_t b) { return a < b ? a : b; }
+
+int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
+{
+	if (r->phase == GF_PHASE_DONE || r->phase == GF_PHASE_FAILED)
+		return 0;
+	uint64_t c = gf_engine_collisions(r->eng);
+	uint64_t stop = c + max_collisions;
+	int want_series = (r->scene.observables &
+			   (GF_OBS_TEMPERATURE | GF_OBS_STRESS | GF_OBS_SHEAR_RATE)) != 0;
+	while (r->phase <= GF_PHASE_MEASURING) {
+		c = gf_engine_collisions(r->eng);
+		if (want_series && c >= r->next_sample) {
+			sample(r);
+			r->next_sample = c + (uint64_t)r->scene.series_every;
+		}
+		if (r->phase == GF_PHASE_EQUILIBRATING && c >= r->eq_end)
+			start_measuring(r, wall_now);
+		if (r->phase == GF_PHASE_MEASURING && c >= r->next_block) {
+			block_close(r, wall_now);
+			r->next_block += r->block_len;
+			if (r->scene.measure > 0 && c - r->meas_start >= r->meas_target) {
+				r->phase = GF_PHASE_DONE;
+				break;
+			}
+			if (r->blk->n % 16 == 0 && r->blk->pending_n == 0 && targets_reached(r)) {
+				r->targets_met = 1;
+				r->phase = GF_PHASE_DONE;
+				break;
+			}
+		}
+		if (c >= stop)
+			break;
+		uint64_t next = stop;
+		if (want_series)
+			next = umin(next, r->next_sample);
+		if (r->phase == GF_PHASE_EQUILIBRATING)
+			next = umin(next, r->eq_end);
+		else
+			next = umin(next, r->next_block);
+		if (next <= c)
+			next = c + 1;
+		int rc = gf_engine_advance(r->eng, next - c, INFINITY);
+		if (rc < 0) {
+			r->phase = GF_PHASE_FAILED;
+			return rc;
+		}
+		if (gf_engine_collisions(r->eng) < next) {
+			/* nothing can collide any more (e.g. two disks flying apart) */
+			r->phase = GF_PHASE_DONE;
+			break;
+		}
+	}
+	return 0;
+}
+
+int gf_run_phase(const gf_run *r) { return r->phase; }
+const gf_scene *gf_run_scene(const gf_run *r) { return &r->scene; }
+gf_engine *gf_run_engine(gf_run *r) { return r->eng; }
+
+const gf_series *gf_run_series(const gf_run *r, int which)
+{
+	if (which == GF_SERIES_T && !(r->scene.observables & (GF_OBS_TEMPERATURE | GF_OBS_STRESS)))
+		return NULL;
+	if (which == GF_SERIES_GAMMA_CAL && !(r->scene.observables & GF_OBS_SHEAR_RATE))
+		return NULL;
+	return which >= 0 && which < GF_SERIES_COUNT ? &r->series[which] : NULL;
+}
+
+uint64_t gf_run_remaining(const gf_run *r)
+{
+	uint64_t c = gf_engine_collisions(r->eng);
+	if (r->phase == GF_PHASE_EQUILIBRATING)
+		return (r->eq_end > c ? r->eq_end - c : 0) + r->meas_target;
+	if (r->phase == GF_PHASE_MEASURING && r->meas_target > 0) {
+		uint64_t done = c - r->meas_start;
+		return r->meas_target > done ? r->meas_target - done : 0;
+	}
+	return 0;
+}
+
+/* Sum of variable v over the first m stored blocks. */
+static double prefix_sum(const gf_blocks *b, int m, int v)
+{
+	double s = 0;
+	for (int k = 0; k < m && k < b->n; k++)
+		s += b->sum[(size_t)k * b->nvar + v];
+	return s;
+}
+
+void gf_run_report(const gf_run *r, gf_report *ret)
+{
+	memset(ret, 0, sizeof(*ret));
+	ret->phase = r->phase;
+	ret->collisions = gf_engine_collisions(r->eng);
+	ret->time = gf_engine_time(r->eng) * r->gs;
+	ret->tc_elastic = gf_engine_tc_count(r->eng);
+	int m = r->blk->n;
+	ret->measured_collisions = (uint64_t)prefix_sum(r->blk, m, V_NCOLL);
+	ret->measured_time = prefix_sum(r->blk, m, V_DUR) * r->gs;
+	ret->stationary = 1;
+	double worst = 0;
+	int worst_k = -1;
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		ret->avg[k].mean = ret->avg[k].err = NAN;
+		ret->drift_z[k] = NAN;
+		if (!avg_measured(r, k) || m == 0)
+			continue;
+		ret->have[k] = 1;
+		avg_ctx c = { r, k };
+		gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &ret->avg[k]);
+		double f1, f2, z;
+		if (gf_blocks_drift(r->blk, avg_fn, &c, &f1, &f2, &z) == 0 && isfinite(z)) {
+			ret->drift_z[k] = z;
+			if ((k == GF_AVG_T || k == GF_AVG_P || k == GF_AVG_N1) && fabs(z) > worst) {
+				worst = fabs(z);
+				worst_k = k;
+			}
+		}
+	}
+	ret->targets_met = r->targets_met;
+	if (worst > GF_DRIFT_Z) {
+		ret->stationary = 0;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "NOT STEADY: %s differs between the first and second half of the measurement "
+			 "by %.1f standard errors; the averages are not steady-state values%s",
+			 gf_avg_name(worst_k), worst,
+			 r->scene.restitution == 1.0 && r->scene.shear_rate > 0
+				 ? " (elastic disks under shear heat up without bound)" : "");
+	} else if (m < 16) {
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "too few blocks (%d) to judge stationarity or errors reliably", m);
+	} else {
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "steady: no drift beyond %.0f standard errors between the halves of the measurement",
+			 GF_DRIFT_Z);
+	}
+	/* error against run time: 1/16, 1/8, ..., 1 of the measured blocks */
+	uint64_t total = r->blk->total;
+	ret->nrows = 0;
+	for (int q = GF_ERVT_ROWS - 1; q >= 0 && total > 0; q--) {
+		gf_ervt_row *row = &ret->rows[ret->nrows];
+		uint64_t upto = total >> q;
+		int mb = (int)(upto / r->blk->width);
+		if (mb < 1)
+			continue;
+		row->fraction = 1.0 / (double)(1u << q);
+		row->collisions_per_disk = prefix_sum(r->blk, mb, V_NCOLL) / r->n;
+		row->sim_time = prefix_sum(r->blk, mb, V_DUR) * r->gs;
+		row->wall_seconds = prefix_sum(r->wall, mb, 0);
+		for (int k = 0; k < GF_AVG_COUNT; k++) {
+			row->err[k] = NAN;
+			if (!ret->have[k])
+				continue;
+			avg_ctx c = { r, k };
+			gf_estimate e;
+			if (gf_blocks_estimate(r->blk, upto, avg_fn, &c, &e) == 0)
+				row->err[k] = e.err;
+		}
+		ret->nrows++;
+	}
+}
