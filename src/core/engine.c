@@ -805,26 +805,39 @@ double gf_engine_min_distance(const gf_engine *e)
 	return sqrt(best) / e->sigma;
 }
 
+/* Independent of the cells and the calendar: all pairs, every image within
+ * R boxes of the nearest one, R grown until no image further out could be
+ * reached before the earliest collision found (relative speeds bounded by
+ * twice the fastest disk plus the image velocities). */
 double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *ret_j)
 {
-	/* independent of the cells: all pairs, the 9 images around the nearest */
-	double tau = tau_at(e, e->now), best = INFINITY;
+	double tau = tau_at(e, e->now), best = INFINITY, vmax = 0.0;
 	int64_t bi = -1, bj = -1;
-	gf_engine *m = (gf_engine *)e; /* contact_time may record an overlap only */
-	for (int32_t i = 0; i < e->n; i++)
-		for (int32_t j = i + 1; j < e->n; j++) {
-			double dx, dy, wx, wy;
-			pair_at(&e->d[i], &e->d[j], e->now, &dx, &dy, &wx, &wy);
-			double k = floor(dy + 0.5);
-			dy -= k; dx -= k * tau; wx -= k * e->gamma;
-			dx -= floor(dx + 0.5);
-			for (int my = -1; my <= 1; my++)
-				for (int mx = -1; mx <= 1; mx++) {
-					double t = contact_time(m, dx + mx + my * tau, dy + my,
-								wx + my * e->gamma, wy, e->now, i, j);
-					if (t < best) { best = t; bi = i; bj = j; }
-				}
-		}
+	gf_engine *m = (gf_engine *)e; /* contact_time may only record an overlap */
+	for (int32_t k = 0; k < e->n; k++)
+		vmax = fmax(vmax, hypot(e->d[k].vx, e->d[k].vy));
+	for (int R = 1; R <= 64; R++) {
+		best = INFINITY;
+		for (int32_t i = 0; i < e->n; i++)
+			for (int32_t j = i + 1; j < e->n; j++) {
+				double dx, dy, wx, wy;
+				pair_at(&e->d[i], &e->d[j], e->now, &dx, &dy, &wx, &wy);
+				double k = floor(dy + 0.5);
+				dy -= k; dx -= k * tau; wx -= k * e->gamma;
+				dx -= floor(dx + 0.5);
+				for (int my = -R; my <= R; my++)
+					for (int mx = -R; mx <= R; mx++) {
+						double t = contact_time(m, dx + mx + my * tau, dy + my,
+									wx + my * e->gamma, wy, e->now, i, j);
+						if (t < best) { best = t; bi = i; bj = j; }
+					}
+			}
+		double dt = best - e->now;
+		/* images beyond ring R start at least 0.8 (R + 1) - 0.71 away */
+		if (dt < INFINITY && e->gamma * dt < 0.8 &&
+		    (2.0 * vmax + (R + 1) * e->gamma) * dt + e->sigma < 0.8 * (R + 1) - 0.71)
+			break;
+	}
 	*ret_i = bi;
 	*ret_j = bj;
 	return best < INFINITY ? engine_abs_time(e, best) : INFINITY;

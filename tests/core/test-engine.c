@@ -1,0 +1,122 @@
+/* test-engine.c - the calendar finds every collision: against an O(N^2) search;
+ * determinism; bookkeeping invariants. */
+#include <math.h>
+#include <string.h>
+#include "../check.h"
+#include "granflow/granflow.h"
+
+static gf_engine *make(int64_t n, double nu, double e, double rate, uint64_t seed, int small)
+{
+	gf_engine_config c = {
+		.n = n, .area_fraction = nu, .restitution = e, .tc_time = 0.0, .shear_rate = rate,
+		.temperature = 1.0, .melt = 5, .init = GF_INIT_RANDOM, .seed = seed,
+		.acc_flags = GF_ACC_KINETIC | GF_ACC_VIRIAL | GF_ACC_ANGLES, .angle_bins = 18,
+		.force_small = small,
+	};
+	char err[512];
+	gf_engine *g = NULL;
+	int rc = gf_engine_new(&c, &g, err, sizeof(err));
+	CHECKF(rc == 0, "gf_engine_new: %s", err);
+	return g;
+}
+
+/* At each of `steps` collisions, the O(N^2) search over all pairs and
+ * images from the synchronous state must name the collision the engine
+ * then performs: same pair, same time within 1e-10. */
+static void against_bruteforce(int64_t n, double nu, double e, double rate, int steps, int small)
+{
+	gf_engine *g = make(n, nu, e, rate, 1234 + (uint64_t)n, small);
+	int mism = 0;
+	for (int k = 0; k < steps; k++) {
+		int64_t bi, bj, ei, ej;
+		double tb = gf_engine_bruteforce_next(g, &bi, &bj);
+		CHECK(gf_engine_advance(g, 1, INFINITY) == 0);
+		double te = gf_engine_last_collision(g, &ei, &ej);
+		if (ei > ej) { int64_t t = ei; ei = ej; ej = t; }
+		double tol = 1e-10 * (1.0 + fabs(tb));
+		CHECKF(fabs(te - tb) <= tol,
+		       "N=%lld nu=%g rate=%g small=%d step %d: engine collided %lld-%lld at %.15g, "
+		       "brute force says %lld-%lld at %.15g", (long long)n, nu, rate, small, k,
+		       (long long)ei, (long long)ej, te, (long long)bi, (long long)bj, tb);
+		if (ei != bi || ej != bj) {
+			/* only an exact tie may pick another pair */
+			CHECKF(fabs(te - tb) <= 1e-13 * (1.0 + fabs(tb)), "pair differs at step %d", k);
+			mism++;
+		}
+	}
+	CHECKF(mism < steps / 1000 + 2, "%d tie mismatches", mism);
+	printf("bruteforce N=%lld nu=%.2f e=%.2f rate=%g %s: %d collisions match (t=%.4g, %d ties)\n",
+	       (long long)n, nu, e, rate, gf_engine_small_mode(g) ? "all-pairs" : "cells", steps,
+	       gf_engine_time(g), mism);
+	gf_engine_free(g);
+}
+
+static void determinism(void)
+{
+	gf_engine *a = make(300, 0.6, 0.8, 1.0, 99, 0), *b = make(300, 0.6, 0.8, 1.0, 99, 0);
+	CHECK(gf_engine_digest(a) == gf_engine_digest(b));
+	for (int k = 0; k < 20; k++) {
+		CHECK(gf_engine_advance(a, 5000, INFINITY) == 0);
+		CHECK(gf_engine_advance(b, 5000, INFINITY) == 0);
+		CHECK(gf_engine_digest(a) == gf_engine_digest(b));
+	}
+	/* one big advance equals many small ones */
+	gf_engine *c = make(300, 0.6, 0.8, 1.0, 99, 0);
+	CHECK(gf_engine_advance(c, 100000, INFINITY) == 0);
+	CHECK(gf_engine_digest(a) == gf_engine_digest(c));
+	gf_accum x, y;
+	gf_engine_take_accum(a, &x);
+	gf_engine_take_accum(b, &y);
+	CHECK(memcmp(&x, &y, sizeof(x)) == 0);
+	/* another seed gives another run */
+	gf_engine *d = make(300, 0.6, 0.8, 1.0, 100, 0);
+	CHECK(gf_engine_advance(d, 100000, INFINITY) == 0);
+	CHECK(gf_engine_digest(a) != gf_engine_digest(d));
+	gf_engine_free(a); gf_engine_free(b); gf_engine_free(c); gf_engine_free(d);
+	printf("determinism: ok\n");
+}
+
+/* Momentum (peculiar) stays zero; the O(1) kinetic sums equal a direct sum. */
+static void invariants(double rate)
+{
+	gf_engine *g = make(500, 0.45, 0.7, rate, 5, 0);
+	double sig = gf_engine_sigma(g);
+	for (int k = 0; k < 10; k++) {
+		CHECK(gf_engine_advance(g, 20000, INFINITY) == 0);
+		double p[2], s[3];
+		gf_engine_momentum(g, p);
+		CHECKF(fabs(p[0]) < 1e-10 * sig * 500 && fabs(p[1]) < 1e-10 * sig * 500, "p = %g %g", p[0], p[1]);
+		gf_engine_kinetic(g, s);
+		double K = gf_engine_kinetic_energy(g);
+		CHECKF(fabs(0.5 * (s[0] + s[2]) - K) < 1e-9 * K, "sums %.17g direct %.17g", 0.5 * (s[0] + s[2]), K);
+	}
+	gf_engine_free(g);
+}
+
+/* The time limit stops before an event beyond it; time advances monotonically. */
+static void time_limit(void)
+{
+	gf_engine *g = make(200, 0.3, 0.9, 1.0, 3, 0);
+	CHECK(gf_engine_advance(g, UINT64_MAX, 2.75) == 0);
+	double t = gf_engine_time(g);
+	CHECKF(t <= 2.75 && t > 2.6, "t = %g", t);
+	CHECKF(gf_engine_collisions(g) > 200, "%llu collisions", (unsigned long long)gf_engine_collisions(g));
+	gf_engine_free(g);
+}
+
+int main(void)
+{
+	/* cell mode (N = 64: 8 x 10 cells) and all-pairs mode (N = 16, and 64 forced) */
+	against_bruteforce(64, 0.5, 0.8, 1.0, 100000, 0);
+	against_bruteforce(64, 0.5, 1.0, 0.0, 100000, 0);
+	against_bruteforce(64, 0.3, 0.7, 1.0, 30000, 1);
+	against_bruteforce(16, 0.5, 0.9, 1.0, 100000, 0);
+	against_bruteforce(16, 0.4, 1.0, 0.0, 100000, 0);
+	against_bruteforce(3, 0.5, 0.9, 1.0, 20000, 0);
+	against_bruteforce(2, 0.3, 0.8, 1.0, 5000, 0);
+	determinism();
+	invariants(1.0);
+	invariants(0.0);
+	time_limit();
+	return 0;
+}
