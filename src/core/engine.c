@@ -504,7 +504,8 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 {
 	if (e->failed)
 		return -e->failed;
-	uint64_t target = e->ncollisions + max_collisions;
+	uint64_t target = max_collisions > UINT64_MAX - e->ncollisions ? UINT64_MAX
+			  : e->ncollisions + max_collisions;
 	while (e->ncollisions < target) {
 		int32_t id = calendar_top(&e->cal);
 		double t = calendar_top_time(&e->cal);
