@@ -175,6 +175,10 @@ int gf_engine_small_mode(const gf_engine *e);     /* 1 if all-pairs (no cell lis
 /* Synchronous state at the time of the last event: positions wrapped into
  * [-1/2, 1/2)^2 and lab-frame velocities (either pointer may be NULL). */
 void gf_engine_state(const gf_engine *e, double *xy, double *v);
+/* Each disk as stored: position at its own time (not wrapped beyond what the
+ * engine did), lab velocity and its own absolute time; free flight to
+ * gf_engine_time() gives the synchronous state.  Any pointer may be NULL. */
+void gf_engine_raw(const gf_engine *e, double *xy, double *v, double *t_abs);
 /* Instantaneous sum_i C_i (x) C_i (xx, xy, yy) at the last event, O(1). */
 void gf_engine_kinetic(const gf_engine *e, double ret_s[3]);
 /* Fetch the accumulators since the previous call (or creation) and reset. */
@@ -265,6 +269,23 @@ void gf_run_report(const gf_run *r, gf_report *ret);
 /* Collisions still to go in the current plan (for ETA); 0 if open-ended. */
 uint64_t gf_run_remaining(const gf_run *r);
 const char *gf_phase_name(int phase);
+
+/* Exact state for snapshots: everything needed to continue bit for bit
+ * (disks with their own times and counters, the calendar keys, cells, the
+ * GSL RNG state, epoch and offset, accumulators, block averages, series,
+ * phase).  The wall-clock column is saved too but never affects the run. */
+#define GF_STATE_VERSION 1
+/* Serialize into a malloc'd buffer; 0 or -ENOMEM. */
+int gf_run_save_state(const gf_run *r, void **ret_buf, size_t *ret_len);
+/* Rebuild a run from its (validated) scene and a buffer made by
+ * gf_run_save_state: checks format version, sizes, the scene's N and every
+ * length, finite values, and that no two disks overlap; -EINVAL with one
+ * sentence otherwise.  Nothing is half-loaded: *ret is set only on success. */
+int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **ret,
+		      char *err, size_t errlen);
+/* Digest of the dynamic state of the run (engine, blocks, series, phase;
+ * wall-clock excluded): equal digests mean bitwise equal runs. */
+uint64_t gf_run_digest(const gf_run *r);
 
 #ifdef __cplusplus
 }

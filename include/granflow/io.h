@@ -51,6 +51,31 @@ int gf_results_write(const char *path, const gf_results_meta *meta,
 		     const gf_report *report, const gf_series *const series[GF_SERIES_COUNT],
 		     char *err, size_t errlen);
 
+/* ---------------------------------------------------------------- snapshots */
+
+/* Write STATE_DIR/snapshots/snap-<collisions>.h5 the safe way (temporary file
+ * in the same directory, fsync, rename, directory fsync), holding the H5MD
+ * particle data, /parameters, the resolved scene text and the exact run
+ * state (gf_run_save_state) under /granflow/, with a checksum over the
+ * content.  Afterwards the oldest snapshots beyond `keep` (never fewer than
+ * 2) are removed.  On failure nothing older is touched, -errno is returned
+ * and err names the file and the failing step.  ret_path (may be NULL)
+ * receives the path written. */
+int gf_snapshot_write(const char *state_dir, gf_run *run, int keep,
+		      char *ret_path, size_t pathlen, char *err, size_t errlen);
+/* Load a snapshot: checks the checksum, format and program versions, shapes,
+ * then the scene text (parsed with gf_scene_load_string) and the state
+ * (gf_run_load_state).  -EINVAL (damaged or foreign file) / -errno, with one
+ * sentence naming the file; *ret_run and *ret_scene set only on success. */
+int gf_snapshot_load(const char *path, gf_scene *ret_scene, gf_run **ret_run,
+		     char *err, size_t errlen);
+/* Resolve "latest": the newest snapshot in STATE_DIR/snapshots that loads;
+ * damaged newer ones are skipped and each is described in `log` (one line
+ * each, may be NULL).  -ENOENT if there is none. */
+int gf_snapshot_load_latest(const char *state_dir, gf_scene *ret_scene, gf_run **ret_run,
+			    char *ret_path, size_t pathlen, char *log, size_t loglen,
+			    char *err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif

@@ -154,6 +154,12 @@ static double crossing_time(const gf_engine *e, const gf_disk *d, int32_t *ret_c
 	return d->t + best;
 }
 
+static inline void crossing_refresh(const gf_engine *e, gf_disk *d)
+{
+	if (!e->small)
+		d->cross_t = crossing_time(e, d, &d->cross_cell, &d->cross_wrap);
+}
+
 /* ------------------------------------------------------------- prediction */
 
 /* Collision time of the pair (i, j) after t_now for the image given by the
@@ -247,12 +253,16 @@ static double predict(gf_engine *e, int32_t i)
 				}
 		}
 	} else {
-		int32_t tcell;
-		best = crossing_time(e, di, &tcell, &wrap);
+		best = di->cross_t;
 		if (best < t_now)
 			best = t_now;
 		type = EV_CROSS;
-		partner = tcell;
+		partner = di->cross_cell;
+		wrap = di->cross_wrap;
+		/* disk i at t_now, once */
+		double ui = t_now - di->t;
+		double xi = di->x + di->vx * ui, yi = di->y + di->vy * ui, vxi = di->vx, vyi = di->vy;
+		double g = e->gamma, s2 = e->sigma2;
 		int32_t col = di->cell % e->ncol, row = di->cell / e->ncol;
 		for (int dr = -1; dr <= 1; dr++) {
 			int32_t r = row + dr;
@@ -263,10 +273,24 @@ static double predict(gf_engine *e, int32_t i)
 				for (int32_t j = e->head[cell_index(e, c, r)]; j >= 0; j = e->d[j].next) {
 					if (j == i)
 						continue;
-					double dx, dy, wx, wy;
-					pair_at(di, &e->d[j], t_now, &dx, &dy, &wx, &wy);
-					le_min_image(&dx, &dy, &wx, tau, e->gamma);
-					double t = contact_time(e, dx, dy, wx, wy, t_now, i, j);
+					const gf_disk *dj = &e->d[j];
+					double uj = t_now - dj->t;
+					double dx = dj->x + dj->vx * uj - xi, dy = dj->y + dj->vy * uj - yi;
+					double wx = dj->vx - vxi, wy = dj->vy - vyi;
+					le_min_image(&dx, &dy, &wx, tau, g);
+					double b = dx * wx + dy * wy;
+					if (b >= 0.0)
+						continue;
+					double c2 = dx * dx + dy * dy - s2;
+					double t;
+					if (c2 < 0.0) {
+						t = contact_time(e, dx, dy, wx, wy, t_now, i, j);
+					} else {
+						double a = wx * wx + wy * wy, D = b * b - a * c2;
+						if (D <= 0.0)
+							continue;
+						t = t_now + c2 / (-b + sqrt(D));
+					}
 					if (t < best || (t == best && type == EV_COLL && j < partner)) {
 						best = t; type = EV_COLL; partner = j;
 					}
@@ -403,6 +427,8 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->last_i = i;
 		e->last_j = j;
 		e->last_t = engine_abs_time(e, t);
+		crossing_refresh(e, di);
+		crossing_refresh(e, dj);
 	}
 	repredict(e, i);
 	repredict(e, j);
@@ -420,6 +446,7 @@ static void cross(gf_engine *e, int32_t i, double t)
 	}
 	cell_remove(e, i);
 	cell_insert(e, i, d->ev_partner);
+	crossing_refresh(e, d);
 	repredict(e, i);
 }
 
@@ -434,6 +461,7 @@ void engine_rebuild(gf_engine *e)
 			gf_disk *d = &e->d[i];
 			le_wrap(&d->x, &d->y, &d->vx, tau, e->gamma);
 			cell_insert(e, i, cell_of_position(e, d->x, d->y, tau));
+			crossing_refresh(e, d);
 		}
 	}
 	sums_recompute(e);

@@ -38,6 +38,9 @@ typedef struct gf_disk {
 	int32_t ev_partner; /* EV_COLL: partner; EV_CROSS: target cell */
 	int32_t ev_wrap;    /* EV_CROSS: y image shift applied when crossing (-1, 0, 1) */
 	uint64_t ev_pcount; /* EV_COLL: partner's ncoll at prediction */
+	double cross_t;     /* cached next cell crossing (local time), valid while the */
+	int32_t cross_cell; /* trajectory and cell are unchanged: refreshed by */
+	int32_t cross_wrap; /* crossing_refresh() after every collision and crossing */
 } gf_disk;
 
 struct gf_engine {
