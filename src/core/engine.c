@@ -488,6 +488,13 @@ static void sync_and_shift(gf_engine *e, double t, double shift)
 	e->acc_t = e->now;
 }
 
+/* Bring every disk to the current time and predict all events afresh. */
+void engine_resync(gf_engine *e)
+{
+	sync_and_shift(e, e->now, 0.0);
+	engine_rebuild(e);
+}
+
 /* End of a shear epoch: tau wraps from +1/2 to -1/2. */
 static void epoch_end(gf_engine *e)
 {
@@ -641,21 +648,12 @@ static void reset_clock(gf_engine *e)
 		memset(e->angle_hist, 0, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
 }
 
-int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_t errlen)
+/* Allocate an engine for cfg with no state yet (every disk unlinked). */
+gf_engine *engine_alloc(const gf_engine_config *cfg)
 {
-	int r;
-	if (cfg->n < 2 || cfg->n > INT32_MAX - 1 || !(cfg->area_fraction > 0) ||
-	    !(cfg->area_fraction < GF_CLOSE_PACKING) || !(cfg->restitution >= 0) ||
-	    !(cfg->restitution <= 1) || !(cfg->shear_rate >= 0) || !(cfg->tc_time >= 0) ||
-	    !(cfg->temperature > 0) || !isfinite(cfg->shear_rate)) {
-		snprintf(err, errlen, "engine configuration out of range (N=%lld, nu=%g, e=%g, rate=%g, "
-			 "tc=%g, T=%g)", (long long)cfg->n, cfg->area_fraction, cfg->restitution,
-			 cfg->shear_rate, cfg->tc_time, cfg->temperature);
-		return -EINVAL;
-	}
 	gf_engine *e = calloc(1, sizeof(*e));
 	if (!e)
-		return -ENOMEM;
+		return NULL;
 	e->cfg = *cfg;
 	e->n = (int32_t)cfg->n;
 	e->sigma = sqrt(4.0 * cfg->area_fraction / (M_PI * (double)cfg->n));
@@ -670,12 +668,31 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 	if (cfg->angle_bins > 0)
 		e->angle_hist = calloc((size_t)cfg->angle_bins, sizeof(*e->angle_hist));
 	if (!e->d || !e->rng || (cfg->angle_bins > 0 && !e->angle_hist) ||
-	    calendar_init(&e->cal, e->n + 1) < 0) {
-		gf_engine_free(e);
+	    calendar_init(&e->cal, e->n + 1) < 0)
+		return gf_engine_free(e);
+	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
+	for (int32_t i = 0; i < e->n; i++)
+		e->d[i].next = e->d[i].prev = -1;
+	return e;
+}
+
+int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_t errlen)
+{
+	int r;
+	if (cfg->n < 2 || cfg->n > INT32_MAX - 1 || !(cfg->area_fraction > 0) ||
+	    !(cfg->area_fraction < GF_CLOSE_PACKING) || !(cfg->restitution >= 0) ||
+	    !(cfg->restitution <= 1) || !(cfg->shear_rate >= 0) || !(cfg->tc_time >= 0) ||
+	    !(cfg->temperature > 0) || !isfinite(cfg->shear_rate)) {
+		snprintf(err, errlen, "engine configuration out of range (N=%lld, nu=%g, e=%g, rate=%g, "
+			 "tc=%g, T=%g)", (long long)cfg->n, cfg->area_fraction, cfg->restitution,
+			 cfg->shear_rate, cfg->tc_time, cfg->temperature);
+		return -EINVAL;
+	}
+	gf_engine *e = engine_alloc(cfg);
+	if (!e) {
 		snprintf(err, errlen, "out of memory for %lld disks", (long long)cfg->n);
 		return -ENOMEM;
 	}
-	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
 	for (int32_t i = 0; i < e->n; i++)
 		e->d[i].next = e->d[i].prev = -1;
 	reset_clock(e);
@@ -820,18 +837,43 @@ double gf_engine_kinetic_energy(const gf_engine *e)
 	return k;
 }
 
-double gf_engine_min_distance(const gf_engine *e)
+/* Smallest pair distance over all pairs and images, in sigma: all pairs in
+ * small mode, else the 3x3 cell neighbourhoods (exact whenever the closest
+ * pair is nearer than a cell, which includes every overlap). */
+double engine_min_distance(const gf_engine *e)
 {
 	double tau = tau_at(e, e->now), best = INFINITY;
-	for (int32_t i = 0; i < e->n; i++)
-		for (int32_t j = i + 1; j < e->n; j++) {
-			double dx, dy, wx, wy;
-			pair_at(&e->d[i], &e->d[j], e->now, &dx, &dy, &wx, &wy);
-			nearest_image(e, tau, &dx, &dy, &wx);
-			double r = dx * dx + dy * dy;
-			if (r < best) best = r;
+	for (int32_t i = 0; i < e->n; i++) {
+		const gf_disk *di = &e->d[i];
+		if (e->small) {
+			for (int32_t j = i + 1; j < e->n; j++) {
+				double dx, dy, wx, wy;
+				pair_at(di, &e->d[j], e->now, &dx, &dy, &wx, &wy);
+				nearest_image(e, tau, &dx, &dy, &wx);
+				best = fmin(best, dx * dx + dy * dy);
+			}
+			continue;
 		}
+		int32_t col = di->cell % e->ncol, row = di->cell / e->ncol;
+		for (int dr = -1; dr <= 1; dr++)
+			for (int dc = -1; dc <= 1; dc++) {
+				int32_t r = (row + dr + e->nrow) % e->nrow, c = (col + dc + e->ncol) % e->ncol;
+				for (int32_t j = e->head[cell_index(e, c, r)]; j >= 0; j = e->d[j].next) {
+					if (j <= i)
+						continue;
+					double dx, dy, wx, wy;
+					pair_at(di, &e->d[j], e->now, &dx, &dy, &wx, &wy);
+					le_min_image(&dx, &dy, &wx, tau, e->gamma);
+					best = fmin(best, dx * dx + dy * dy);
+				}
+			}
+	}
 	return sqrt(best) / e->sigma;
+}
+
+double gf_engine_min_distance(const gf_engine *e)
+{
+	return engine_min_distance(e);
 }
 
 /* Independent of the cells and the calendar: all pairs, every image within
@@ -872,19 +914,190 @@ double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *re
 	return best < INFINITY ? engine_abs_time(e, best) : INFINITY;
 }
 
+/* The digest covers every field that determines the future of the run;
+ * the cell-list links are left out: their order never changes an outcome
+ * (ties are broken by disk index), and a restored engine relinks them. */
 uint64_t gf_engine_digest(const gf_engine *e)
 {
-	uint64_t h = 1469598103934665603ull;
-	const unsigned char *p = (const unsigned char *)e->d;
-	size_t len = sizeof(*e->d) * (size_t)e->n;
-	for (size_t k = 0; k < len; k++) { h ^= p[k]; h *= 1099511628211ull; }
+	uint64_t h = FNV_INIT;
+	for (int32_t i = 0; i < e->n; i++) {
+		gf_disk d = e->d[i];
+		d.next = d.prev = 0;
+		h = fnv1a(h, &d, sizeof(d));
+	}
 	for (int32_t i = 0; i <= e->n; i++) {
 		double t = calendar_key(&e->cal, i);
-		p = (const unsigned char *)&t;
-		for (size_t k = 0; k < sizeof(t); k++) { h ^= p[k]; h *= 1099511628211ull; }
+		h = fnv1a(h, &t, sizeof(t));
 	}
 	double extra[3] = { e->now, (double)e->epoch, e->base };
-	p = (const unsigned char *)extra;
-	for (size_t k = 0; k < sizeof(extra); k++) { h ^= p[k]; h *= 1099511628211ull; }
+	h = fnv1a(h, extra, sizeof(extra));
+	uint64_t cnt[3] = { e->ncollisions, e->nevents, e->ntc };
+	h = fnv1a(h, cnt, sizeof(cnt));
+	h = fnv1a(h, gsl_rng_state(e->rng), gsl_rng_size(e->rng));
 	return h;
+}
+
+void gf_engine_raw(const gf_engine *e, double *xy, double *v, double *t_abs)
+{
+	for (int32_t i = 0; i < e->n; i++) {
+		const gf_disk *d = &e->d[i];
+		if (xy) { xy[2 * i] = d->x; xy[2 * i + 1] = d->y; }
+		if (v) { v[2 * i] = d->vx; v[2 * i + 1] = d->vy; }
+		if (t_abs) t_abs[i] = engine_abs_time(e, d->t);
+	}
+}
+
+#define ENGINE_MAGIC 0x47464e45u /* "ENFG" */
+
+void engine_save(const gf_engine *e, blob *b)
+{
+	uint32_t magic = ENGINE_MAGIC, dsz = sizeof(gf_disk);
+	BLOB_PUT(b, magic);
+	BLOB_PUT(b, dsz);
+	BLOB_PUT(b, e->cfg);
+	blob_put(b, e->d, sizeof(*e->d) * (size_t)e->n);
+	for (int32_t i = 0; i <= e->n; i++) {
+		double t = calendar_key(&e->cal, i);
+		BLOB_PUT(b, t);
+	}
+	BLOB_PUT(b, e->e);
+	BLOB_PUT(b, e->gamma);
+	BLOB_PUT(b, e->now);
+	BLOB_PUT(b, e->epoch);
+	BLOB_PUT(b, e->base);
+	BLOB_PUT(b, e->base_c);
+	BLOB_PUT(b, e->since_rebase);
+	BLOB_PUT(b, e->ncollisions);
+	BLOB_PUT(b, e->nevents);
+	BLOB_PUT(b, e->ntc);
+	BLOB_PUT(b, e->last_i);
+	BLOB_PUT(b, e->last_j);
+	BLOB_PUT(b, e->last_t);
+	BLOB_PUT(b, e->win_count);
+	BLOB_PUT(b, e->win_start);
+	BLOB_PUT(b, e->win_avg);
+	BLOB_PUT(b, e->sA1);
+	BLOB_PUT(b, e->sB1);
+	BLOB_PUT(b, e->sA2);
+	BLOB_PUT(b, e->sAB);
+	BLOB_PUT(b, e->sB2);
+	BLOB_PUT(b, e->acc);
+	BLOB_PUT(b, e->acc_t);
+	BLOB_PUT(b, e->A);
+	if (e->angle_bins > 0)
+		blob_put(b, e->angle_hist, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
+	uint64_t rs = gsl_rng_size(e->rng);
+	BLOB_PUT(b, rs);
+	blob_put(b, gsl_rng_state(e->rng), rs);
+}
+
+int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
+{
+	uint32_t magic, dsz;
+	gf_engine_config cfg;
+	BLOB_GET(r, magic);
+	BLOB_GET(r, dsz);
+	BLOB_GET(r, cfg);
+	if (r->bad || magic != ENGINE_MAGIC || dsz != sizeof(gf_disk)) {
+		snprintf(err, errlen, "engine state has a foreign layout (magic %#x, record %u bytes)",
+			 magic, dsz);
+		return -EINVAL;
+	}
+	const gf_engine_config *q = &e->cfg;
+	if (cfg.n != q->n || cfg.area_fraction != q->area_fraction || cfg.restitution != q->restitution ||
+	    cfg.tc_time != q->tc_time || cfg.shear_rate != q->shear_rate ||
+	    cfg.temperature != q->temperature || cfg.melt != q->melt || cfg.init != q->init ||
+	    cfg.seed != q->seed || cfg.acc_flags != q->acc_flags || cfg.angle_bins != q->angle_bins ||
+	    cfg.force_small != q->force_small) {
+		snprintf(err, errlen, "engine state belongs to another configuration (N=%lld nu=%g e=%g "
+			 "rate=%g seed=%llu) than the scene", (long long)cfg.n, cfg.area_fraction,
+			 cfg.restitution, cfg.shear_rate, (unsigned long long)cfg.seed);
+		return -EINVAL;
+	}
+	blob_get(r, e->d, sizeof(*e->d) * (size_t)e->n);
+	for (int32_t i = 0; i <= e->n; i++) {
+		double t;
+		BLOB_GET(r, t);
+		calendar_set(&e->cal, i, t);
+	}
+	BLOB_GET(r, e->e);
+	BLOB_GET(r, e->gamma);
+	BLOB_GET(r, e->now);
+	BLOB_GET(r, e->epoch);
+	BLOB_GET(r, e->base);
+	BLOB_GET(r, e->base_c);
+	BLOB_GET(r, e->since_rebase);
+	BLOB_GET(r, e->ncollisions);
+	BLOB_GET(r, e->nevents);
+	BLOB_GET(r, e->ntc);
+	BLOB_GET(r, e->last_i);
+	BLOB_GET(r, e->last_j);
+	BLOB_GET(r, e->last_t);
+	BLOB_GET(r, e->win_count);
+	BLOB_GET(r, e->win_start);
+	BLOB_GET(r, e->win_avg);
+	BLOB_GET(r, e->sA1);
+	BLOB_GET(r, e->sB1);
+	BLOB_GET(r, e->sA2);
+	BLOB_GET(r, e->sAB);
+	BLOB_GET(r, e->sB2);
+	BLOB_GET(r, e->acc);
+	BLOB_GET(r, e->acc_t);
+	BLOB_GET(r, e->A);
+	if (e->angle_bins > 0)
+		blob_get(r, e->angle_hist, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
+	uint64_t rs;
+	BLOB_GET(r, rs);
+	if (r->bad || rs != gsl_rng_size(e->rng)) {
+		snprintf(err, errlen, "engine state is truncated or its RNG state has %llu bytes",
+			 (unsigned long long)rs);
+		return -EINVAL;
+	}
+	blob_get(r, gsl_rng_state(e->rng), rs);
+	if (r->bad) {
+		snprintf(err, errlen, "engine state is truncated");
+		return -EINVAL;
+	}
+	/* sanity of what was read: values, indices, times */
+	if (!(e->e == cfg.restitution || e->e == 1.0) || !(e->gamma == cfg.shear_rate || e->gamma == 0.0) ||
+	    !isfinite(e->now)) {
+		snprintf(err, errlen, "engine state holds restitution %g, shear rate %g, time %g that do "
+			 "not fit the scene", e->e, e->gamma, e->now);
+		return -EINVAL;
+	}
+	e->epoch_half = e->gamma > 0 ? 0.5 / e->gamma : INFINITY;
+	cell_geometry(e);
+	int32_t ncell = e->small ? 0 : e->ncol * e->nrow;
+	for (int32_t i = 0; i < e->n; i++) {
+		gf_disk *d = &e->d[i];
+		if (!isfinite(d->x) || !isfinite(d->y) || !isfinite(d->vx) || !isfinite(d->vy) ||
+		    !isfinite(d->t) || d->t > e->now || fabs(d->x) > 2.0 || fabs(d->y) > 2.0 ||
+		    d->ev_type < EV_NONE || d->ev_type > EV_HORIZON ||
+		    (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||
+		    (!e->small && (d->cell < 0 || d->cell >= ncell ||
+				   (d->ev_type == EV_CROSS && (d->ev_partner < 0 || d->ev_partner >= ncell))))) {
+			snprintf(err, errlen, "disk %d has an impossible state (x %g, y %g, v %g %g, own time %g, "
+				 "cell %d, event %d)", i, d->x, d->y, d->vx, d->vy, d->t, d->cell, d->ev_type);
+			return -EINVAL;
+		}
+	}
+	if (!e->small) {
+		free(e->head);
+		e->head = malloc(sizeof(*e->head) * (size_t)ncell);
+		if (!e->head) {
+			snprintf(err, errlen, "out of memory for the cell lists");
+			return -ENOMEM;
+		}
+		for (int32_t c = 0; c < ncell; c++)
+			e->head[c] = -1;
+		for (int32_t i = 0; i < e->n; i++)
+			cell_insert(e, i, e->d[i].cell);
+	}
+	calendar_heapify(&e->cal);
+	double md = engine_min_distance(e);
+	if (md < 1.0 - 1e-9) {
+		snprintf(err, errlen, "two disks overlap in the saved state (closest pair at %.12g sigma)", md);
+		return -EINVAL;
+	}
+	return 0;
 }

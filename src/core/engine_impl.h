@@ -91,8 +91,18 @@ struct gf_engine {
 
 /* engine.c internals used by init.c */
 void engine_rebuild(gf_engine *e);          /* cells from positions, sums, predict all */
+void engine_resync(gf_engine *e);           /* synchronise every disk, then rebuild */
 int engine_run(gf_engine *e, uint64_t max_collisions, double max_time_local);
 double engine_abs_time(const gf_engine *e, double t_local);
+
+/* exact state (engine.c) */
+#include "blob.h"
+gf_engine *engine_alloc(const gf_engine_config *cfg);
+double engine_min_distance(const gf_engine *e);
+void engine_save(const gf_engine *e, blob *b);
+/* Restore into an engine made by engine_alloc with the same cfg; 0 or
+ * -EINVAL with a sentence in err. */
+int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen);
 
 /* init.c */
 int init_positions(gf_engine *e, char *err, size_t errlen);

@@ -16,6 +16,7 @@
 
 #include "granflow/granflow.h"
 #include "granflow/stats.h"
+#include "engine_impl.h"
 
 #define BLOCK_CAP 512
 #define SERIES_CAP (1 << 22)
@@ -249,8 +250,9 @@ static void block_close(gf_run *r, double wall_now)
 	x[V_G] = r->block_g[1];
 	r->block_g[0] = r->block_g[1] = 0;
 	gf_blocks_add(r->blk, x);
-	double w = wall_now - r->wall_mark;
+	double w = r->wall_started ? wall_now - r->wall_mark : 0.0;
 	r->wall_mark = wall_now;
+	r->wall_started = 1;
 	gf_blocks_add(r->wall, &w);
 }
 
@@ -279,22 +281,15 @@ static void start_measuring(gf_run *r, double wall_now)
 	r->meas_start = gf_engine_collisions(r->eng);
 	r->next_block = r->meas_start + r->block_len;
 	r->wall_mark = wall_now;
+	r->wall_started = 1;
 	r->block_g[0] = r->block_g[1] = 0;
 }
 
 /* ------------------------------------------------------------ public */
 
-int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
+/* The engine configuration a scene asks for. */
+static gf_engine_config engine_config(const gf_scene *s)
 {
-	int rc = gf_scene_validate(s, err, errlen);
-	if (rc < 0)
-		return rc;
-	gf_run *r = calloc(1, sizeof(*r));
-	if (!r)
-		return -ENOMEM;
-	r->scene = *s;
-	r->n = (int)s->count;
-	r->gs = s->shear_rate > 0 ? s->shear_rate : 1.0;
 	unsigned o = s->observables, acc = 0;
 	if (o & (GF_OBS_TEMPERATURE | GF_OBS_STRESS))
 		acc |= GF_ACC_KINETIC;
@@ -308,9 +303,20 @@ int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
 		.melt = s->melt, .init = s->init, .seed = s->seed, .acc_flags = acc,
 		.angle_bins = (o & GF_OBS_COLLISION_ANGLES) ? s->angle_bins : 0,
 	};
-	rc = gf_engine_new(&c, &r->eng, err, errlen);
-	if (rc < 0)
-		goto fail;
+	return c;
+}
+
+/* Everything but the engine state: sizes, blocks, series, scratch.  On a
+ * resume (r->eng == NULL) also the engine's memory, without a state. */
+static int run_alloc(gf_run *r, char *err, size_t errlen)
+{
+	const gf_scene *s = &r->scene;
+	if (!r->eng) {
+		gf_engine_config c = engine_config(s);
+		r->eng = engine_alloc(&c);
+		if (!r->eng)
+			goto oom;
+	}
 	r->sigma = gf_engine_sigma(r->eng);
 	r->eq_end = (uint64_t)llround(s->equilibrate * s->count);
 	r->meas_target = (uint64_t)llround(s->measure * s->count);
@@ -322,18 +328,39 @@ int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
 	r->bin_v = malloc(sizeof(double) * (size_t)s->profile_bins);
 	r->bin_n = malloc(sizeof(double) * (size_t)s->profile_bins);
 	r->bin_y = malloc(sizeof(double) * (size_t)s->profile_bins);
-	rc = -ENOMEM;
 	if (!r->blk || !r->wall || !r->xy || !r->v || !r->bin_v || !r->bin_n || !r->bin_y)
 		goto oom;
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		if (series_init(&r->series[k], s->series_every) < 0)
 			goto oom;
+	return 0;
+oom:
+	snprintf(err, errlen, "out of memory setting up the run of %lld disks", (long long)s->count);
+	return -ENOMEM;
+}
+
+int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
+{
+	int rc = gf_scene_validate(s, err, errlen);
+	if (rc < 0)
+		return rc;
+	gf_run *r = calloc(1, sizeof(*r));
+	if (!r)
+		return -ENOMEM;
+	r->scene = *s;
+	r->n = (int)s->count;
+	r->gs = s->shear_rate > 0 ? s->shear_rate : 1.0;
+	gf_engine_config c = engine_config(s);
+	rc = gf_engine_new(&c, &r->eng, err, errlen);
+	if (rc < 0)
+		goto fail;
+	rc = run_alloc(r, err, errlen);
+	if (rc < 0)
+		goto fail;
 	r->phase = GF_PHASE_EQUILIBRATING;
 	r->next_sample = 0;
 	*ret = r;
 	return 0;
-oom:
-	snprintf(err, errlen, "out of memory setting up the run");
 fail:
 	gf_run_free(r);
 	return rc;
@@ -365,6 +392,11 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 		return 0;
 	uint64_t c = gf_engine_collisions(r->eng);
 	uint64_t stop = c + max_collisions;
+	if (!r->wall_started && r->phase == GF_PHASE_MEASURING) {
+		/* resumed: wall time restarts from this process's clock */
+		r->wall_mark = wall_now;
+		r->wall_started = 1;
+	}
 	int want_series = (r->scene.observables &
 			   (GF_OBS_TEMPERATURE | GF_OBS_STRESS | GF_OBS_SHEAR_RATE)) != 0;
 	while (r->phase <= GF_PHASE_MEASURING) {
@@ -518,4 +550,194 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 		}
 		ret->nrows++;
 	}
+}
+
+/* ------------------------------------------------------- exact state */
+
+#define RUN_MAGIC 0x4e555247u /* "GRUN" */
+
+static void blocks_save(blob *b, const gf_blocks *k)
+{
+	BLOB_PUT(b, k->nvar);
+	BLOB_PUT(b, k->cap);
+	BLOB_PUT(b, k->n);
+	BLOB_PUT(b, k->width);
+	BLOB_PUT(b, k->pending_n);
+	BLOB_PUT(b, k->total);
+	blob_put(b, k->sum, sizeof(double) * (size_t)k->cap * (size_t)k->nvar);
+	blob_put(b, k->pending, sizeof(double) * (size_t)k->nvar);
+}
+
+static int blocks_load(blob_reader *rd, gf_blocks *k)
+{
+	int nvar, cap, n;
+	BLOB_GET(rd, nvar);
+	BLOB_GET(rd, cap);
+	BLOB_GET(rd, n);
+	if (rd->bad || nvar != k->nvar || cap != k->cap || n < 0 || n > cap)
+		return -1;
+	k->n = n;
+	BLOB_GET(rd, k->width);
+	BLOB_GET(rd, k->pending_n);
+	BLOB_GET(rd, k->total);
+	blob_get(rd, k->sum, sizeof(double) * (size_t)k->cap * (size_t)k->nvar);
+	blob_get(rd, k->pending, sizeof(double) * (size_t)k->nvar);
+	if (rd->bad || k->width == 0 || (k->width & (k->width - 1)) || k->pending_n >= k->width ||
+	    k->total != (uint64_t)k->n * k->width + k->pending_n)
+		return -1;
+	return 0;
+}
+
+static void series_save(blob *b, const gf_series *s)
+{
+	BLOB_PUT(b, s->n);
+	BLOB_PUT(b, s->every);
+	blob_put(b, s->step, sizeof(*s->step) * (size_t)s->n);
+	blob_put(b, s->time, sizeof(*s->time) * (size_t)s->n);
+	blob_put(b, s->value, sizeof(*s->value) * (size_t)s->n);
+}
+
+static int series_load(blob_reader *rd, gf_series *s)
+{
+	int64_t n, every;
+	BLOB_GET(rd, n);
+	BLOB_GET(rd, every);
+	if (rd->bad || n < 0 || n > SERIES_CAP || every < 1 || (size_t)n * 24 > rd->len - rd->pos)
+		return -1;
+	if (n > s->cap) {
+		uint64_t *a = realloc(s->step, sizeof(*a) * (size_t)n);
+		if (a) s->step = a;
+		double *t = realloc(s->time, sizeof(*t) * (size_t)n);
+		if (t) s->time = t;
+		double *v = realloc(s->value, sizeof(*v) * (size_t)n);
+		if (v) s->value = v;
+		if (!a || !t || !v)
+			return -1;
+		s->cap = n;
+	}
+	s->n = n;
+	s->every = every;
+	blob_get(rd, s->step, sizeof(*s->step) * (size_t)n);
+	blob_get(rd, s->time, sizeof(*s->time) * (size_t)n);
+	blob_get(rd, s->value, sizeof(*s->value) * (size_t)n);
+	return rd->bad ? -1 : 0;
+}
+
+int gf_run_save_state(const gf_run *r, void **ret_buf, size_t *ret_len)
+{
+	blob b = { 0 };
+	uint32_t magic = RUN_MAGIC, version = GF_STATE_VERSION;
+	BLOB_PUT(&b, magic);
+	BLOB_PUT(&b, version);
+	BLOB_PUT(&b, r->scene);
+	engine_save(r->eng, &b);
+	BLOB_PUT(&b, r->phase);
+	BLOB_PUT(&b, r->meas_start);
+	BLOB_PUT(&b, r->next_block);
+	BLOB_PUT(&b, r->next_sample);
+	BLOB_PUT(&b, r->block_g);
+	BLOB_PUT(&b, r->targets_met);
+	blocks_save(&b, r->blk);
+	blocks_save(&b, r->wall);
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		series_save(&b, &r->series[k]);
+	uint64_t check = fnv1a(FNV_INIT, b.p, b.len);
+	BLOB_PUT(&b, check);
+	if (b.oom) {
+		free(b.p);
+		return -ENOMEM;
+	}
+	*ret_buf = b.p;
+	*ret_len = b.len;
+	return 0;
+}
+
+int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **ret,
+		      char *err, size_t errlen)
+{
+	blob_reader rd = { buf, len, 0, 0 };
+	uint32_t magic, version;
+	gf_scene saved;
+	if (len < 16 || fnv1a(FNV_INIT, buf, len - 8) != *(const uint64_t *)((const char *)buf + len - 8)) {
+		snprintf(err, errlen, "run state is damaged (its internal checksum does not match)");
+		return -EINVAL;
+	}
+	rd.len = len - 8;
+	BLOB_GET(&rd, magic);
+	BLOB_GET(&rd, version);
+	if (magic != RUN_MAGIC || version != GF_STATE_VERSION) {
+		snprintf(err, errlen, "run state has format version %u (magic %#x); this granflow reads "
+			 "version %d", version, magic, GF_STATE_VERSION);
+		return -EINVAL;
+	}
+	BLOB_GET(&rd, saved);
+	if (rd.bad || memcmp(&saved, s, sizeof(saved)) != 0) {
+		snprintf(err, errlen, "run state was made by another scene than the one given "
+			 "(saved scene '%.100s', N=%lld)", saved.name, (long long)saved.count);
+		return -EINVAL;
+	}
+	int rc = gf_scene_validate(s, err, errlen);
+	if (rc < 0)
+		return rc;
+	/* the same set-up as gf_run_new, without building an initial state */
+	gf_run *r = calloc(1, sizeof(*r));
+	if (!r)
+		return -ENOMEM;
+	r->scene = *s;
+	r->n = (int)s->count;
+	r->gs = s->shear_rate > 0 ? s->shear_rate : 1.0;
+	rc = run_alloc(r, err, errlen);
+	if (rc < 0)
+		goto fail;
+	rc = engine_load(r->eng, &rd, err, errlen);
+	if (rc < 0)
+		goto fail;
+	r->sigma = gf_engine_sigma(r->eng);
+	BLOB_GET(&rd, r->phase);
+	BLOB_GET(&rd, r->meas_start);
+	BLOB_GET(&rd, r->next_block);
+	BLOB_GET(&rd, r->next_sample);
+	BLOB_GET(&rd, r->block_g);
+	BLOB_GET(&rd, r->targets_met);
+	rc = -EINVAL;
+	if (rd.bad || r->phase < GF_PHASE_EQUILIBRATING || r->phase > GF_PHASE_DONE ||
+	    blocks_load(&rd, r->blk) < 0 || blocks_load(&rd, r->wall) < 0) {
+		snprintf(err, errlen, "run state is truncated or its block averages are inconsistent");
+		goto fail;
+	}
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		if (series_load(&rd, &r->series[k]) < 0) {
+			snprintf(err, errlen, "run state is truncated or its series are inconsistent");
+			goto fail;
+		}
+	if (rd.pos != rd.len) {
+		snprintf(err, errlen, "run state has %zu unexpected trailing bytes", rd.len - rd.pos);
+		goto fail;
+	}
+	r->wall_started = 0;
+	*ret = r;
+	return 0;
+fail:
+	gf_run_free(r);
+	return rc;
+}
+
+uint64_t gf_run_digest(const gf_run *r)
+{
+	uint64_t h = gf_engine_digest(r->eng);
+	int64_t v[4] = { r->phase, (int64_t)r->meas_start, (int64_t)r->next_block, (int64_t)r->next_sample };
+	h = fnv1a(h, v, sizeof(v));
+	h = fnv1a(h, r->block_g, sizeof(r->block_g));
+	h = fnv1a(h, r->blk->sum, sizeof(double) * (size_t)r->blk->n * (size_t)r->blk->nvar);
+	h = fnv1a(h, r->blk->pending, sizeof(double) * (size_t)r->blk->nvar);
+	uint64_t bt[3] = { (uint64_t)r->blk->n, r->blk->width, r->blk->total };
+	h = fnv1a(h, bt, sizeof(bt));
+	for (int k = 0; k < GF_SERIES_COUNT; k++) {
+		const gf_series *s = &r->series[k];
+		h = fnv1a(h, &s->n, sizeof(s->n));
+		h = fnv1a(h, s->step, sizeof(*s->step) * (size_t)s->n);
+		h = fnv1a(h, s->time, sizeof(*s->time) * (size_t)s->n);
+		h = fnv1a(h, s->value, sizeof(*s->value) * (size_t)s->n);
+	}
+	return h;
 }
