@@ -22,6 +22,7 @@ subdir('src/core')
 subdir('src/io')
 subdir('src/daemon')
 subdir('src/client')
+subdir('bench')
 subdir('tests')
 
 install_subdir('etc/granflow/scenes', install_dir : get_option('sysconfdir') / 'granflow')

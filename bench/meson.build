@@ -1,0 +1,8 @@
+# Benchmarks and the stress-test helper: engine API only (core_dep), not installed.
+# scripts/bench runs `bench`; scripts/stress runs `stress_check` beside granflowd.
+bench = executable('bench', 'bench.c',
+  dependencies : [core_dep],
+  install : false)
+stress_check = executable('stress_check', 'stress-check.c',
+  dependencies : [core_dep],
+  install : false)
