@@ -51,27 +51,47 @@ static inline int32_t cell_index(const gf_engine *e, int32_t col, int32_t row)
 	return col + e->ncol * row;
 }
 
+/* Cells hold up to CELL_CAP disk indices in a small array: a cell is at most
+ * 1.4 x 1.25 sigma, which four disks can't be packed beyond (split it in
+ * 2 x 2 parts, each with a diagonal below sigma); more means an overlap. */
 static void cell_insert(gf_engine *e, int32_t i, int32_t c)
 {
-	gf_disk *d = &e->d[i];
-	d->cell = c;
-	d->prev = -1;
-	d->next = e->head[c];
-	if (d->next >= 0)
-		e->d[d->next].prev = i;
-	e->head[c] = i;
+	e->d[i].cell = c;
+	int32_t k = e->cnt[c];
+	if (k >= CELL_CAP) {
+		fail(e, GF_EOVERLAP, "cell %d would hold more than %d disks (disk %d joining): disks "
+		     "overlap at t = %.12g", c, CELL_CAP, i, engine_abs_time(e, e->now));
+		return;
+	}
+	e->cellv[(size_t)c * CELL_CAP + k] = i;
+	e->cnt[c] = (uint8_t)(k + 1);
 }
 
 static void cell_remove(gf_engine *e, int32_t i)
 {
-	gf_disk *d = &e->d[i];
-	if (d->prev >= 0)
-		e->d[d->prev].next = d->next;
-	else
-		e->head[d->cell] = d->next;
-	if (d->next >= 0)
-		e->d[d->next].prev = d->prev;
-	d->next = d->prev = -1;
+	int32_t c = e->d[i].cell, k = e->cnt[c];
+	int32_t *v = &e->cellv[(size_t)c * CELL_CAP];
+	for (int32_t q = 0; q < k; q++)
+		if (v[q] == i) {
+			v[q] = v[k - 1];   /* order within a cell never matters: ties go by index */
+			e->cnt[c] = (uint8_t)(k - 1);
+			return;
+		}
+}
+
+static void cells_clear(gf_engine *e)
+{
+	memset(e->cnt, 0, (size_t)e->ncol * (size_t)e->nrow);
+}
+
+static int cells_alloc(gf_engine *e)
+{
+	free(e->cellv);
+	free(e->cnt);
+	size_t nc = (size_t)e->ncol * (size_t)e->nrow;
+	e->cellv = malloc(sizeof(*e->cellv) * nc * CELL_CAP);
+	e->cnt = calloc(nc, 1);
+	return e->cellv && e->cnt ? 0 : -ENOMEM;
 }
 
 static int32_t cell_of_position(const gf_engine *e, double x, double y, double tau)
@@ -270,7 +290,10 @@ static double predict(gf_engine *e, int32_t i)
 			for (int dc = -1; dc <= 1; dc++) {
 				int32_t c = col + dc;
 				if (c < 0) c += e->ncol; else if (c >= e->ncol) c -= e->ncol;
-				for (int32_t j = e->head[cell_index(e, c, r)]; j >= 0; j = e->d[j].next) {
+				int32_t cc = cell_index(e, c, r), nin = e->cnt[cc];
+				const int32_t *v = &e->cellv[(size_t)cc * CELL_CAP];
+				for (int32_t q = 0; q < nin; q++) {
+					int32_t j = v[q];
 					if (j == i)
 						continue;
 					const gf_disk *dj = &e->d[j];
@@ -455,8 +478,7 @@ void engine_rebuild(gf_engine *e)
 {
 	double tau = tau_at(e, e->now);
 	if (!e->small) {
-		for (int32_t c = 0; c < e->ncol * e->nrow; c++)
-			e->head[c] = -1;
+		cells_clear(e);
 		for (int32_t i = 0; i < e->n; i++) {
 			gf_disk *d = &e->d[i];
 			le_wrap(&d->x, &d->y, &d->vx, tau, e->gamma);
@@ -616,12 +638,8 @@ static int engine_configure(gf_engine *e, double restitution, double gamma)
 	e->gamma = gamma;
 	e->epoch_half = gamma > 0 ? 0.5 / gamma : INFINITY;
 	cell_geometry(e);
-	if (!e->small) {
-		free(e->head);
-		e->head = malloc(sizeof(*e->head) * (size_t)e->ncol * (size_t)e->nrow);
-		if (!e->head)
-			return -ENOMEM;
-	}
+	if (!e->small && cells_alloc(e) < 0)
+		return -ENOMEM;
 	engine_rebuild(e);
 	return 0;
 }
@@ -663,7 +681,9 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	e->win_len = (uint64_t)(e->n > 1000 ? e->n : 1000);
 	e->rebase_every = 10 * (uint64_t)e->n;
 	e->angle_bins = cfg->angle_bins;
-	e->d = calloc((size_t)e->n, sizeof(*e->d));
+	e->d = aligned_alloc(64, sizeof(*e->d) * (size_t)e->n);
+	if (e->d)
+		memset(e->d, 0, sizeof(*e->d) * (size_t)e->n);
 	e->rng = gsl_rng_alloc(gsl_rng_mt19937);
 	if (cfg->angle_bins > 0)
 		e->angle_hist = calloc((size_t)cfg->angle_bins, sizeof(*e->angle_hist));
@@ -671,8 +691,6 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	    calendar_init(&e->cal, e->n + 1) < 0)
 		return gf_engine_free(e);
 	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
-	for (int32_t i = 0; i < e->n; i++)
-		e->d[i].next = e->d[i].prev = -1;
 	return e;
 }
 
@@ -693,8 +711,6 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 		snprintf(err, errlen, "out of memory for %lld disks", (long long)cfg->n);
 		return -ENOMEM;
 	}
-	for (int32_t i = 0; i < e->n; i++)
-		e->d[i].next = e->d[i].prev = -1;
 	reset_clock(e);
 
 	int lattice;
@@ -750,7 +766,8 @@ gf_engine *gf_engine_free(gf_engine *e)
 	if (e->rng)
 		gsl_rng_free(e->rng);
 	free(e->angle_hist);
-	free(e->head);
+	free(e->cellv);
+	free(e->cnt);
 	free(e->d);
 	free(e);
 	return NULL;
@@ -858,7 +875,9 @@ double engine_min_distance(const gf_engine *e)
 		for (int dr = -1; dr <= 1; dr++)
 			for (int dc = -1; dc <= 1; dc++) {
 				int32_t r = (row + dr + e->nrow) % e->nrow, c = (col + dc + e->ncol) % e->ncol;
-				for (int32_t j = e->head[cell_index(e, c, r)]; j >= 0; j = e->d[j].next) {
+				int32_t cc = cell_index(e, c, r);
+				for (int32_t q = 0; q < e->cnt[cc]; q++) {
+					int32_t j = e->cellv[(size_t)cc * CELL_CAP + q];
 					if (j <= i)
 						continue;
 					double dx, dy, wx, wy;
@@ -914,15 +933,14 @@ double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *re
 	return best < INFINITY ? engine_abs_time(e, best) : INFINITY;
 }
 
-/* The digest covers every field that determines the future of the run;
- * the cell-list links are left out: their order never changes an outcome
- * (ties are broken by disk index), and a restored engine relinks them. */
+/* The digest covers every field that determines the future of the run
+ * (the order of disks within a cell never changes an outcome: ties are
+ * broken by disk index, and a restored engine refills the cells). */
 uint64_t gf_engine_digest(const gf_engine *e)
 {
 	uint64_t h = FNV_INIT;
 	for (int32_t i = 0; i < e->n; i++) {
 		gf_disk d = e->d[i];
-		d.next = d.prev = 0;
 		h = fnv1a(h, &d, sizeof(d));
 	}
 	for (int32_t i = 0; i <= e->n; i++) {
@@ -1082,16 +1100,16 @@ int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
 		}
 	}
 	if (!e->small) {
-		free(e->head);
-		e->head = malloc(sizeof(*e->head) * (size_t)ncell);
-		if (!e->head) {
+		if (cells_alloc(e) < 0) {
 			snprintf(err, errlen, "out of memory for the cell lists");
 			return -ENOMEM;
 		}
-		for (int32_t c = 0; c < ncell; c++)
-			e->head[c] = -1;
 		for (int32_t i = 0; i < e->n; i++)
 			cell_insert(e, i, e->d[i].cell);
+		if (e->failed) {
+			snprintf(err, errlen, "the saved cells are impossible: %s", e->err);
+			return -EINVAL;
+		}
 	}
 	calendar_heapify(&e->cal);
 	double md = engine_min_distance(e);

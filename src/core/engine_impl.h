@@ -11,7 +11,7 @@
  *   cell crossing, horizon or none); a collision event is valid only while
  *   the partner's collision counter equals ev_pcount.
  * - Cells live in the sheared frame (s = x - tau y, y): a disk is listed in
- *   cell[col + ncol*row] and moves only through crossing events, so cell
+ *   cell col + ncol*row and moves only through crossing events, so cell
  *   bookkeeping does not grow with the box height.
  * - A disk's (x, y) is its position at its own time t; y stays in its row
  *   (so in [-1/2, 1/2) up to round-off); x is wrapped when the disk is updated.
@@ -26,22 +26,31 @@
 
 enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3 };
 
+/* One disk: 128 bytes, 64-byte aligned, so the fields the prediction loop
+ * reads for every neighbour (position, velocity, own time) sit in
+ * one cache line. */
 typedef struct gf_disk {
+	/* hot: read for every neighbour in predict() */
 	double x, y;        /* lab position at t */
 	double vx, vy;      /* lab velocity */
 	double t;           /* own time (local) */
-	double t_last;      /* local time of the last collision (TC model) */
-	uint64_t ncoll;     /* collision counter: invalidates partners' events */
 	int32_t cell;       /* current cell (cell mode) */
-	int32_t next, prev; /* cell list links, -1 terminated */
+	int32_t spare;
+	uint64_t ncoll;     /* collision counter: invalidates partners' events */
+	/* the disk's own bookkeeping */
 	int32_t ev_type;    /* EV_* */
 	int32_t ev_partner; /* EV_COLL: partner; EV_CROSS: target cell */
 	int32_t ev_wrap;    /* EV_CROSS: y image shift applied when crossing (-1, 0, 1) */
 	uint64_t ev_pcount; /* EV_COLL: partner's ncoll at prediction */
+	double t_last;      /* local time of the last collision (TC model) */
 	double cross_t;     /* cached next cell crossing (local time), valid while the */
 	int32_t cross_cell; /* trajectory and cell are unchanged: refreshed by */
 	int32_t cross_wrap; /* crossing_refresh() after every collision and crossing */
-} gf_disk;
+	uint64_t pad[3];
+	int32_t pad2;
+} __attribute__((aligned(64))) gf_disk;
+
+#define CELL_CAP 8
 
 struct gf_engine {
 	gf_engine_config cfg;
@@ -57,7 +66,8 @@ struct gf_engine {
 	int small;           /* all-pairs mode */
 	int32_t ncol, nrow;
 	double wcol, hrow;
-	int32_t *head;       /* ncol*nrow */
+	int32_t *cellv;      /* ncol*nrow cells of CELL_CAP disk indices */
+	uint8_t *cnt;        /* disks in each cell */
 
 	/* time */
 	double now;          /* local time of the last event */
