@@ -13,6 +13,8 @@
 #include <stdint.h>
 #include <hdf5.h>
 
+#include "granflow/io.h"
+
 /* Switch off HDF5's automatic printing of its error stack (idempotent). */
 void h5u_quiet(void);
 
@@ -34,6 +36,21 @@ int h5u_attr_string(hid_t loc, const char *name, const char *s, char *err, size_
 int h5u_attr_int_array(hid_t loc, const char *name, const int *v, size_t n,
 		       char *err, size_t errlen);
 
+/* 1-D fixed-length UTF-8 string attribute of n strings (H5MD's box
+ * boundary = ["periodic", "periodic"]). */
+int h5u_attr_string_array(hid_t loc, const char *name, const char *const *s, size_t n,
+			  char *err, size_t errlen);
+
+/* H5MD 1.1 /h5md group in file: version = [1, 1], creator {name, version}
+ * (program and version; NULL gives granflow and GF_VERSION_STRING) and
+ * author {name} (login name of the effective user). */
+int h5u_write_h5md(hid_t file, const char *program, const char *version,
+		   char *err, size_t errlen);
+/* /parameters group with the attributes time, collisions, sigma,
+ * box_length, shear_rate, restitution, area_fraction and le_offset of m;
+ * returns the open group (caller adds more and closes) or -errno. */
+hid_t h5u_write_parameters(hid_t file, const gf_results_meta *m, char *err, size_t errlen);
+
 /* Contiguous dataset of rank dimensions dims, stored as file_type, filled
  * from buf laid out as mem_type (HDF5 converts); a dataset with zero
  * elements is created empty and buf may be NULL. */
@@ -47,6 +64,35 @@ int h5u_dataset_uint64_as_int64(hid_t loc, const char *name, const uint64_t *v, 
 				char *err, size_t errlen);
 /* Scalar fixed-length UTF-8 string dataset (for texts too long for an attribute). */
 int h5u_dataset_string(hid_t loc, const char *name, const char *s, char *err, size_t errlen);
+
+/* Readers for files that may be damaged or foreign.  Each returns 0, or
+ * -EINVAL with a clause in err naming the object ("attribute 'checksum' of
+ * /granflow is missing", "... has the wrong type", "... has the wrong
+ * shape"), -EIO when HDF5 fails reading it, -ENOMEM; no hid_t stays open
+ * and ret is set only on success. */
+/* Open group name in loc (caller closes); -EINVAL if missing. */
+hid_t h5u_open_group(hid_t loc, const char *name, char *err, size_t errlen);
+/* Scalar attributes: any integer type fitting int64; exactly an unsigned
+ * 64-bit integer; any floating-point type. */
+int h5u_read_attr_int64(hid_t loc, const char *name, int64_t *ret, char *err, size_t errlen);
+int h5u_read_attr_uint64(hid_t loc, const char *name, uint64_t *ret, char *err, size_t errlen);
+int h5u_read_attr_double(hid_t loc, const char *name, double *ret, char *err, size_t errlen);
+/* Scalar fixed-length string attribute into buf (NUL-terminated); -EINVAL
+ * if it needs more than len bytes. */
+int h5u_read_attr_string(hid_t loc, const char *name, char *buf, size_t len,
+			 char *err, size_t errlen);
+/* Scalar fixed-length string dataset of at most max bytes into a malloc'd,
+ * NUL-terminated buffer; *ret_len is its strlen. */
+int h5u_read_dataset_string(hid_t loc, const char *name, size_t max, char **ret,
+			    size_t *ret_len, char *err, size_t errlen);
+/* 1-D unsigned 8-bit dataset of exactly len bytes into a malloc'd buffer
+ * (at least 1 byte allocated). */
+int h5u_read_dataset_bytes(hid_t loc, const char *name, size_t len, void **ret,
+			   char *err, size_t errlen);
+/* Check that dataset name exists with type class cls and rank `rank`, and
+ * return its dimensions in dims (rank entries). */
+int h5u_dataset_shape(hid_t loc, const char *name, H5T_class_t cls, int rank, hsize_t *dims,
+		      char *err, size_t errlen);
 
 /* Fills an open, empty HDF5 file; returns 0 or -errno with a clause in err. */
 typedef int (*h5u_fill_fn)(hid_t file, void *ctx, char *err, size_t errlen);

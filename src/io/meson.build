@@ -3,6 +3,7 @@ io_sources = files(
   'scene_yaml.c',
   'results_h5.c',
   'h5util.c',
+  'snapshot_h5.c',
 )
 io_lib = static_library('granflow_io', io_sources,
   include_directories : inc,

@@ -1,0 +1,1022 @@
+/* test-snapshot.c - gf_snapshot_write/load/load_latest: exact continuation, keep rule, damaged files, failed writes. */
+#include "granflow/io.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <ftw.h>
+#include <hdf5.h>
+#include <inttypes.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#define CHECK(cond)                                                                   \
+	do {                                                                          \
+		if (!(cond)) {                                                        \
+			fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, \
+				#cond);                                               \
+			exit(1);                                                      \
+		}                                                                     \
+	} while (0)
+
+/* Like CHECK, printing the message a failed call left. */
+#define CHECKM(cond, msg)                                                             \
+	do {                                                                          \
+		if (!(cond)) {                                                        \
+			fprintf(stderr, "%s:%d: CHECK failed: %s (%s)\n", __FILE__,   \
+				__LINE__, #cond, (msg));                              \
+			exit(1);                                                      \
+		}                                                                     \
+	} while (0)
+
+#define NDISKS 200
+
+static char err[2048];
+
+/* No HDF5 object of any file may stay open after a snapshot call. */
+static void check_no_open_ids(void)
+{
+	CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
+}
+
+static void small_scene(gf_scene *s)
+{
+	gf_scene_defaults(s);
+	s->count = NDISKS;
+	s->equilibrate = 5;
+	s->measure = 50;
+	CHECKM(gf_scene_set(s, "name=snapshot-test", err, sizeof err) == 0, err);
+}
+
+static gf_run *new_run(void)
+{
+	gf_scene s;
+	gf_run *r = NULL;
+
+	small_scene(&s);
+	CHECKM(gf_run_new(&s, &r, err, sizeof err) == 0, err);
+	return r;
+}
+
+static uint64_t collisions(gf_run *r)
+{
+	return gf_engine_collisions(gf_run_engine(r));
+}
+
+static void step(gf_run *r, uint64_t n)
+{
+	CHECK(gf_run_step(r, n, 2.385) == 0);
+}
+
+static void run_to_end(gf_run *r)
+{
+	int guard = 0;
+
+	while (gf_run_phase(r) != GF_PHASE_DONE) {
+		CHECK(gf_run_phase(r) != GF_PHASE_FAILED);
+		CHECK(gf_run_step(r, 997, 7.25) == 0);
+		CHECK(++guard < 100000);
+	}
+}
+
+/* ------------------------------------------------------------ files */
+
+static char *make_tmpdir(void)
+{
+	char tmpl[] = "/tmp/granflow-snap-XXXXXX", *d;
+
+	d = mkdtemp(tmpl);
+	CHECK(d != NULL);
+	d = strdup(d);
+	CHECK(d != NULL);
+	return d;
+}
+
+static int rm_one(const char *p, const struct stat *st, int flag, struct FTW *f)
+{
+	(void)st;
+	(void)flag;
+	(void)f;
+	return remove(p);
+}
+
+static void rm_tree(char *dir)
+{
+	CHECK(nftw(dir, rm_one, 16, FTW_DEPTH | FTW_PHYS) == 0);
+	free(dir);
+}
+
+static char *join(const char *a, const char *b)
+{
+	char *p;
+
+	CHECK(asprintf(&p, "%s/%s", a, b) >= 0);
+	return p;
+}
+
+static int file_exists(const char *p)
+{
+	struct stat st;
+
+	return stat(p, &st) == 0;
+}
+
+static unsigned char *read_all(const char *p, size_t *ret_len)
+{
+	unsigned char *buf;
+	struct stat st;
+	FILE *f;
+
+	CHECK(stat(p, &st) == 0);
+	buf = malloc((size_t)st.st_size + 1);
+	CHECK(buf != NULL);
+	f = fopen(p, "rb");
+	CHECK(f != NULL);
+	CHECK(fread(buf, 1, (size_t)st.st_size, f) == (size_t)st.st_size);
+	fclose(f);
+	*ret_len = (size_t)st.st_size;
+	return buf;
+}
+
+static void write_all(const char *p, const void *buf, size_t len)
+{
+	FILE *f = fopen(p, "wb");
+
+	CHECK(f != NULL);
+	CHECK(fwrite(buf, 1, len, f) == len);
+	CHECK(fclose(f) == 0);
+}
+
+static void copy_file(const char *from, const char *to)
+{
+	size_t len;
+	unsigned char *buf = read_all(from, &len);
+
+	write_all(to, buf, len);
+	free(buf);
+}
+
+/* Sorted entry names of dir (excluding . and ..); count in *ret_n. */
+static int list_cmp(const void *a, const void *b)
+{
+	return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static char **list_dir(const char *dir, size_t *ret_n)
+{
+	char **names = NULL;
+	size_t n = 0;
+	struct dirent *de;
+	DIR *d = opendir(dir);
+
+	CHECK(d != NULL);
+	while ((de = readdir(d))) {
+		if (!strcmp(de->d_name, ".") || !strcmp(de->d_name, ".."))
+			continue;
+		names = realloc(names, (n + 1) * sizeof *names);
+		CHECK(names != NULL);
+		names[n] = strdup(de->d_name);
+		CHECK(names[n] != NULL);
+		n++;
+	}
+	closedir(d);
+	if (n > 1)
+		qsort(names, n, sizeof *names, list_cmp);
+	*ret_n = n;
+	return names;
+}
+
+static void free_list(char **names, size_t n)
+{
+	for (size_t i = 0; i < n; i++)
+		free(names[i]);
+	free(names);
+}
+
+static void snap_name(char *buf, size_t len, uint64_t c)
+{
+	snprintf(buf, len, "snap-%015" PRIu64 ".h5", c);
+}
+
+/* ------------------------------------------------------------ helpers */
+
+static int load(const char *path, gf_run **ret)
+{
+	gf_scene s;
+	gf_run *r = NULL;
+	int rc;
+
+	err[0] = '\0';
+	rc = gf_snapshot_load(path, &s, &r, err, sizeof err);
+	check_no_open_ids();
+	*ret = r;
+	return rc;
+}
+
+/* A damaged or foreign file: -EINVAL, one sentence naming the file, and
+ * nothing set. */
+static void expect_invalid(const char *path, const char *word)
+{
+	gf_scene s, before;
+	gf_run *r = (gf_run *)&s;
+	int rc;
+
+	memset(&s, 0xa5, sizeof s);
+	before = s;
+	err[0] = '\0';
+	rc = gf_snapshot_load(path, &s, &r, err, sizeof err);
+	check_no_open_ids();
+	CHECKM(rc == -EINVAL, err);
+	CHECK(r == (gf_run *)&s);
+	CHECK(memcmp(&s, &before, sizeof s) == 0);
+	CHECKM(strncmp(err, "snapshot ", 9) == 0 && strstr(err, path), err);
+	CHECKM(!word || strstr(err, word), err);
+	CHECK(err[strlen(err) - 1] == '.');
+}
+
+/* Byte offset of /granflow/state's data in the file, and its length. */
+static void state_extent(const char *path, haddr_t *ret_off, hsize_t *ret_len)
+{
+	hid_t f, d, s;
+
+	f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+	CHECK(f >= 0);
+	d = H5Dopen2(f, "/granflow/state", H5P_DEFAULT);
+	CHECK(d >= 0);
+	s = H5Dget_space(d);
+	CHECK(s >= 0);
+	CHECK(H5Sget_simple_extent_dims(s, ret_len, NULL) == 1);
+	*ret_off = H5Dget_offset(d);
+	CHECK(*ret_off != HADDR_UNDEF);
+	H5Sclose(s);
+	H5Dclose(d);
+	H5Fclose(f);
+}
+
+static void flip_byte(const char *path, size_t off)
+{
+	size_t len;
+	unsigned char *buf = read_all(path, &len);
+
+	CHECK(off < len);
+	buf[off] ^= 0x5a;
+	write_all(path, buf, len);
+	free(buf);
+}
+
+/* Replace attribute name of object obj by an int32 or uint64 value. */
+static void patch_attr_int(const char *path, const char *obj, const char *name,
+			   hid_t type, const void *v)
+{
+	hid_t f, o, s, a;
+
+	f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+	CHECK(f >= 0);
+	o = H5Oopen(f, obj, H5P_DEFAULT);
+	CHECK(o >= 0);
+	CHECK(H5Adelete(o, name) >= 0);
+	s = H5Screate(H5S_SCALAR);
+	a = H5Acreate2(o, name, type, s, H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(a >= 0);
+	CHECK(H5Awrite(a, type, v) >= 0);
+	H5Aclose(a);
+	H5Sclose(s);
+	H5Oclose(o);
+	CHECK(H5Fclose(f) >= 0);
+}
+
+static void delete_link(const char *path, const char *link)
+{
+	hid_t f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+
+	CHECK(f >= 0);
+	CHECK(H5Ldelete(f, link, H5P_DEFAULT) >= 0);
+	CHECK(H5Fclose(f) >= 0);
+}
+
+static uint64_t fnv1a(uint64_t h, const void *p, size_t n)
+{
+	const unsigned char *b = p;
+
+	for (size_t i = 0; i < n; i++) {
+		h ^= b[i];
+		h *= 0x100000001b3ull;
+	}
+	return h;
+}
+
+/* Rewrite /granflow/state and /granflow/scene with new content and a
+ * consistent checksum and state_bytes: passes every file check, so what
+ * remains is for the scene loader and gf_run_load_state to refuse. */
+static void rewrite_content(const char *path, const void *state, size_t state_len,
+			    const char *scene)
+{
+	hsize_t dim = state_len;
+	uint64_t sum, n = state_len;
+	hid_t f, g, s, d, t;
+
+	f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+	CHECK(f >= 0);
+	g = H5Gopen2(f, "/granflow", H5P_DEFAULT);
+	CHECK(g >= 0);
+	CHECK(H5Ldelete(g, "state", H5P_DEFAULT) >= 0);
+	CHECK(H5Ldelete(g, "scene", H5P_DEFAULT) >= 0);
+	s = H5Screate_simple(1, &dim, NULL);
+	d = H5Dcreate2(g, "state", H5T_STD_U8LE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(d >= 0);
+	CHECK(H5Dwrite(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, state) >= 0);
+	H5Dclose(d);
+	H5Sclose(s);
+	t = H5Tcopy(H5T_C_S1);
+	H5Tset_size(t, strlen(scene) + 1);
+	s = H5Screate(H5S_SCALAR);
+	d = H5Dcreate2(g, "scene", t, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(d >= 0);
+	CHECK(H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, scene) >= 0);
+	H5Dclose(d);
+	H5Sclose(s);
+	H5Tclose(t);
+	H5Gclose(g);
+	CHECK(H5Fclose(f) >= 0);
+	sum = fnv1a(fnv1a(0xcbf29ce484222325ull, state, state_len), scene, strlen(scene));
+	patch_attr_int(path, "/granflow", "checksum", H5T_NATIVE_UINT64, &sum);
+	patch_attr_int(path, "/granflow", "state_bytes", H5T_NATIVE_UINT64, &n);
+}
+
+static char *read_string_dataset(hid_t f, const char *name)
+{
+	hid_t d = H5Dopen2(f, name, H5P_DEFAULT), t;
+	char *buf;
+
+	CHECK(d >= 0);
+	t = H5Dget_type(d);
+	buf = calloc(1, H5Tget_size(t) + 1);
+	CHECK(buf != NULL);
+	CHECK(H5Dread(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0);
+	H5Tclose(t);
+	H5Dclose(d);
+	return buf;
+}
+
+static double attr_double(hid_t loc, const char *obj, const char *name)
+{
+	double v = NAN;
+
+	CHECK(H5Aexists_by_name(loc, obj, name, H5P_DEFAULT) > 0);
+	hid_t a = H5Aopen_by_name(loc, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(a >= 0);
+	CHECK(H5Aread(a, H5T_NATIVE_DOUBLE, &v) >= 0);
+	H5Aclose(a);
+	return v;
+}
+
+static uint64_t attr_u64(hid_t loc, const char *obj, const char *name)
+{
+	uint64_t v = 0;
+	hid_t a = H5Aopen_by_name(loc, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+
+	CHECK(a >= 0);
+	CHECK(H5Aread(a, H5T_NATIVE_UINT64, &v) >= 0);
+	H5Aclose(a);
+	return v;
+}
+
+/* ------------------------------------------------------------ tests */
+
+/* The file holds what the README says, with the run's values. */
+static void test_layout(const char *path, gf_run *run)
+{
+	double *xy = malloc(sizeof(double) * 2 * NDISKS), *v = malloc(sizeof(double) * 2 * NDISKS);
+	double *t = malloc(sizeof(double) * NDISKS), *got = malloc(sizeof(double) * 2 * NDISKS);
+	gf_engine *e = gf_run_engine(run);
+	int version[2] = {0, 0}, fmt = 0, dimension = 0;
+	hsize_t dims[2];
+	char *scene_text, *want_scene, bnd[2][16];
+	hid_t f, d, s, a, tp;
+	void *state;
+	size_t state_len;
+	int len;
+
+	CHECK(xy && v && t && got);
+	gf_engine_raw(e, xy, v, t);
+	f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+	CHECK(f >= 0);
+
+	a = H5Aopen_by_name(f, "/h5md", "version", H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(a >= 0 && H5Aread(a, H5T_NATIVE_INT, version) >= 0);
+	H5Aclose(a);
+	CHECK(version[0] == 1 && version[1] == 1);
+	CHECK(H5Aexists_by_name(f, "/h5md/creator", "name", H5P_DEFAULT) > 0);
+	CHECK(H5Aexists_by_name(f, "/h5md/author", "name", H5P_DEFAULT) > 0);
+
+	CHECK(attr_double(f, "/parameters", "time") == gf_engine_time(e));
+	CHECK(attr_u64(f, "/parameters", "collisions") == collisions(run));
+	CHECK(attr_double(f, "/parameters", "sigma") == gf_engine_sigma(e));
+	CHECK(attr_double(f, "/parameters", "box_length") == 1.0);
+	CHECK(attr_double(f, "/parameters", "le_offset") == gf_engine_le_offset(e));
+	CHECK(attr_double(f, "/parameters", "area_fraction") == gf_run_scene(run)->area_fraction);
+	CHECK(attr_double(f, "/parameters", "restitution") == gf_run_scene(run)->restitution);
+	CHECK(attr_double(f, "/parameters", "shear_rate") == gf_run_scene(run)->shear_rate);
+	a = H5Aopen_by_name(f, "/parameters", "format_version", H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(a >= 0 && H5Aread(a, H5T_NATIVE_INT, &fmt) >= 0);
+	H5Aclose(a);
+	CHECK(fmt == GF_STATE_VERSION);
+	CHECK(H5Aexists_by_name(f, "/parameters", "program_version", H5P_DEFAULT) > 0);
+
+	d = H5Dopen2(f, "/particles/all/position", H5P_DEFAULT);
+	CHECK(d >= 0);
+	s = H5Dget_space(d);
+	CHECK(H5Sget_simple_extent_dims(s, dims, NULL) == 2 && dims[0] == NDISKS && dims[1] == 2);
+	CHECK(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+	CHECK(memcmp(got, xy, sizeof(double) * 2 * NDISKS) == 0);
+	H5Sclose(s);
+	H5Dclose(d);
+	d = H5Dopen2(f, "/particles/all/velocity", H5P_DEFAULT);
+	CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+	CHECK(memcmp(got, v, sizeof(double) * 2 * NDISKS) == 0);
+	H5Dclose(d);
+	d = H5Dopen2(f, "/particles/all/local_time", H5P_DEFAULT);
+	CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+	CHECK(memcmp(got, t, sizeof(double) * NDISKS) == 0);
+	H5Dclose(d);
+	gf_engine_state(e, xy, NULL);
+	d = H5Dopen2(f, "/particles/all/position_sync", H5P_DEFAULT);
+	CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+	CHECK(memcmp(got, xy, sizeof(double) * 2 * NDISKS) == 0);
+	for (int i = 0; i < 2 * NDISKS; i++)
+		CHECK(got[i] >= -0.5 && got[i] < 0.5);
+	H5Dclose(d);
+
+	a = H5Aopen_by_name(f, "/particles/all/box", "dimension", H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(a >= 0 && H5Aread(a, H5T_NATIVE_INT, &dimension) >= 0);
+	H5Aclose(a);
+	CHECK(dimension == 2);
+	a = H5Aopen_by_name(f, "/particles/all/box", "boundary", H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(a >= 0);
+	tp = H5Tcopy(H5T_C_S1);
+	H5Tset_size(tp, sizeof bnd[0]);
+	H5Tset_cset(tp, H5T_CSET_UTF8);
+	CHECK(H5Aread(a, tp, bnd) >= 0);
+	H5Tclose(tp);
+	H5Aclose(a);
+	CHECK(!strcmp(bnd[0], "periodic") && !strcmp(bnd[1], "periodic"));
+	d = H5Dopen2(f, "/particles/all/box/edges", H5P_DEFAULT);
+	CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+	CHECK(got[0] == 1.0 && got[1] == 1.0);
+	H5Dclose(d);
+
+	/* the scene text and the exact state buffer */
+	scene_text = read_string_dataset(f, "/granflow/scene");
+	len = gf_scene_format(gf_run_scene(run), NULL, 0);
+	want_scene = malloc((size_t)len + 1);
+	CHECK(want_scene != NULL);
+	gf_scene_format(gf_run_scene(run), want_scene, (size_t)len + 1);
+	CHECK(strcmp(scene_text, want_scene) == 0);
+	CHECK(gf_run_save_state(run, &state, &state_len) == 0);
+	CHECK(attr_u64(f, "/granflow", "state_bytes") == state_len);
+	CHECK(attr_u64(f, "/granflow", "digest") == gf_run_digest(run));
+	CHECK(attr_u64(f, "/granflow", "checksum") ==
+	      fnv1a(fnv1a(0xcbf29ce484222325ull, state, state_len), want_scene,
+		    strlen(want_scene)));
+	d = H5Dopen2(f, "/granflow/state", H5P_DEFAULT);
+	CHECK(d >= 0);
+	unsigned char *sb = malloc(state_len);
+	CHECK(sb != NULL);
+	CHECK(H5Dread(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, sb) >= 0);
+	CHECK(memcmp(sb, state, state_len) == 0);
+	H5Dclose(d);
+	free(sb);
+	free(state);
+	free(scene_text);
+	free(want_scene);
+	CHECK(H5Fclose(f) >= 0);
+	free(xy);
+	free(v);
+	free(t);
+	free(got);
+}
+
+/* Write part way, load, continue both: bitwise the same run. */
+static void test_roundtrip(void)
+{
+	char *dir = make_tmpdir(), path[4096], want[64], *want_path;
+	gf_report ra, rb;
+	gf_run *run = new_run(), *copy = NULL;
+	gf_scene s;
+	int rc;
+
+	step(run, 20 * NDISKS + 17);   /* into the measuring phase, mid-block */
+	CHECK(gf_run_phase(run) == GF_PHASE_MEASURING);
+	rc = gf_snapshot_write(dir, run, 3, path, sizeof path, err, sizeof err);
+	check_no_open_ids();
+	CHECKM(rc == 0, err);
+	snap_name(want, sizeof want, collisions(run));
+	want_path = join(dir, "snapshots");
+	free(want_path);
+	CHECK(asprintf(&want_path, "%s/snapshots/%s", dir, want) >= 0);
+	CHECK(strcmp(path, want_path) == 0);
+	CHECK(file_exists(path));
+	free(want_path);
+	test_layout(path, run);
+
+	rc = gf_snapshot_load(path, &s, &copy, err, sizeof err);
+	check_no_open_ids();
+	CHECKM(rc == 0, err);
+	CHECK(copy != NULL);
+	CHECK(gf_run_digest(copy) == gf_run_digest(run));
+	CHECK(collisions(copy) == collisions(run));
+	CHECK(gf_run_phase(copy) == gf_run_phase(run));
+	CHECK(s.count == NDISKS && strcmp(s.name, "snapshot-test") == 0);
+	CHECK(memcmp(gf_run_scene(copy), gf_run_scene(run), sizeof s) == 0);
+
+	run_to_end(run);
+	run_to_end(copy);
+	CHECK(gf_run_digest(copy) == gf_run_digest(run));
+	gf_run_report(run, &ra);
+	gf_run_report(copy, &rb);
+	CHECK(ra.collisions == rb.collisions && ra.time == rb.time);
+	CHECK(memcmp(ra.have, rb.have, sizeof ra.have) == 0);
+	for (int i = 0; i < GF_AVG_COUNT; i++) {
+		CHECK(memcmp(&ra.avg[i].mean, &rb.avg[i].mean, sizeof(double)) == 0);
+		CHECK(memcmp(&ra.avg[i].err, &rb.avg[i].err, sizeof(double)) == 0);
+	}
+	CHECK(ra.have[GF_AVG_T] && isfinite(ra.avg[GF_AVG_T].mean));
+
+	gf_run_free(run);
+	gf_run_free(copy);
+	rm_tree(dir);
+}
+
+/* keep: newest max(keep, 2) stay; same name overwritten; stale tmp removed. */
+static void test_keep(void)
+{
+	char *dir = make_tmpdir(), *snaps, *p, name[64], path[4096], stale[128], ours[128];
+	uint64_t at[6];
+	char **names;
+	size_t n;
+	gf_run *run = new_run(), *back;
+	int rc, k;
+
+	for (k = 0; k < 5; k++) {
+		step(run, 100 + 7 * (uint64_t)k);
+		at[k] = collisions(run);
+		rc = gf_snapshot_write(dir, run, 3, path, sizeof path, err, sizeof err);
+		CHECKM(rc == 0, err);
+		check_no_open_ids();
+	}
+	snaps = join(dir, "snapshots");
+	names = list_dir(snaps, &n);
+	CHECK(n == 3);
+	for (k = 0; k < 3; k++) {
+		snap_name(name, sizeof name, at[2 + k]);
+		CHECK(strcmp(names[k], name) == 0);
+	}
+	free_list(names, n);
+
+	/* the same collision count again: overwritten in place, still loads */
+	rc = gf_snapshot_write(dir, run, 3, path, sizeof path, err, sizeof err);
+	CHECKM(rc == 0, err);
+	names = list_dir(snaps, &n);
+	CHECK(n == 3);
+	free_list(names, n);
+	CHECKM(load(path, &back) == 0, err);
+	CHECK(gf_run_digest(back) == gf_run_digest(run));
+	gf_run_free(back);
+
+	/* temporary files of other processes go, ours stay */
+	snprintf(stale, sizeof stale, "%s/snap-000000000000001.h5.tmp-%d", snaps, 1 << 22);
+	snprintf(ours, sizeof ours, "%s/snap-000000000000002.h5.tmp-%ld", snaps, (long)getpid());
+	write_all(stale, "x", 1);
+	write_all(ours, "y", 1);
+
+	/* keep 1 means 2 */
+	step(run, 50);
+	at[5] = collisions(run);
+	rc = gf_snapshot_write(dir, run, 1, NULL, 0, err, sizeof err);
+	CHECKM(rc == 0, err);
+	CHECK(!file_exists(stale));
+	CHECK(file_exists(ours));
+	CHECK(unlink(ours) == 0);
+	names = list_dir(snaps, &n);
+	CHECK(n == 2);
+	snap_name(name, sizeof name, at[4]);
+	CHECK(strcmp(names[0], name) == 0);
+	snap_name(name, sizeof name, at[5]);
+	CHECK(strcmp(names[1], name) == 0);
+	free_list(names, n);
+
+	/* the file just written stays even when newer names exist */
+	p = join(snaps, "snap-999999999999999.h5");
+	copy_file(path, p);
+	free(p);
+	p = join(snaps, "snap-999999999999998.h5");
+	copy_file(path, p);
+	free(p);
+	step(run, 30);
+	rc = gf_snapshot_write(dir, run, 2, path, sizeof path, err, sizeof err);
+	CHECKM(rc == 0, err);
+	CHECK(file_exists(path));
+	names = list_dir(snaps, &n);
+	CHECK(n == 3);
+	free_list(names, n);
+
+	/* ret_path too short: refused before anything is written */
+	step(run, 30);
+	snap_name(name, sizeof name, collisions(run));
+	rc = gf_snapshot_write(dir, run, 2, path, 8, err, sizeof err);
+	CHECK(rc == -ENAMETOOLONG);
+	p = join(snaps, name);
+	CHECK(!file_exists(p));
+	free(p);
+
+	free(snaps);
+	gf_run_free(run);
+	rm_tree(dir);
+}
+
+/* Damaged and foreign files are refused with a sentence naming them. */
+static void test_damaged(void)
+{
+	char *dir = make_tmpdir(), path[4096], *p, *good_text;
+	unsigned char *buf;
+	size_t len, off, i;
+	haddr_t soff;
+	hsize_t slen;
+	gf_run *run = new_run(), *back;
+	uint64_t digest, u;
+	int v, rc, refused = 0, loaded = 0;
+	void *state;
+	size_t state_len;
+	hid_t f;
+
+	step(run, 12 * NDISKS);
+	rc = gf_snapshot_write(dir, run, 3, path, sizeof path, err, sizeof err);
+	CHECKM(rc == 0, err);
+	digest = gf_run_digest(run);
+	buf = read_all(path, &len);
+
+	/* truncated to half */
+	p = join(dir, "snap-000000000000100.h5");
+	write_all(p, buf, len / 2);
+	expect_invalid(p, NULL);
+	/* empty */
+	write_all(p, buf, 0);
+	expect_invalid(p, NULL);
+	/* text file with a snapshot's name */
+	write_all(p, "granflow snapshot? no.\n", 23);
+	expect_invalid(p, "not an HDF5 file");
+	/* missing file: its errno */
+	CHECK(unlink(p) == 0);
+	CHECK(load(p, &back) == -ENOENT && strstr(err, p));
+
+	/* one byte flipped inside the state data: the checksum says so */
+	state_extent(path, &soff, &slen);
+	CHECK(slen > 100 && soff + slen <= len);
+	for (i = 0; i < 5; i++) {
+		write_all(p, buf, len);
+		flip_byte(p, (size_t)soff + (size_t)(slen * (2 * i + 1) / 10));
+		expect_invalid(p, "checksum");
+	}
+	/* flips all over the file: refused, or (padding, viewer copies) the
+	 * very same run; never a crash, never another run */
+	for (off = 0; off < len; off += len / 97 + 1) {
+		write_all(p, buf, len);
+		flip_byte(p, off);
+		rc = load(p, &back);
+		if (rc == 0) {
+			CHECK(gf_run_digest(back) == digest);
+			gf_run_free(back);
+			loaded++;
+		} else {
+			CHECKM(rc == -EINVAL && strstr(err, p), err);
+			refused++;
+		}
+	}
+	CHECK(refused > 0);
+	printf("byte flips: %d refused, %d loaded the same run\n", refused, loaded);
+
+	/* another format version */
+	write_all(p, buf, len);
+	v = GF_STATE_VERSION + 1;
+	patch_attr_int(p, "/parameters", "format_version", H5T_NATIVE_INT, &v);
+	expect_invalid(p, "format_version");
+	/* format_version of a wrong type */
+	write_all(p, buf, len);
+	f = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
+	CHECK(f >= 0 && H5Adelete_by_name(f, "/parameters", "format_version", H5P_DEFAULT) >= 0);
+	CHECK(H5Fclose(f) >= 0);
+	expect_invalid(p, "format_version");
+	/* state_bytes disagreeing with the dataset */
+	write_all(p, buf, len);
+	u = slen + 1;
+	patch_attr_int(p, "/granflow", "state_bytes", H5T_NATIVE_UINT64, &u);
+	expect_invalid(p, "state");
+	/* state_bytes beyond the limit */
+	write_all(p, buf, len);
+	u = 17ull << 30;
+	patch_attr_int(p, "/granflow", "state_bytes", H5T_NATIVE_UINT64, &u);
+	expect_invalid(p, "state_bytes");
+	/* checksum stored as a signed integer: wrong type */
+	write_all(p, buf, len);
+	{
+		int64_t sv = 5;
+		patch_attr_int(p, "/granflow", "checksum", H5T_NATIVE_INT64, &sv);
+	}
+	expect_invalid(p, "checksum");
+	/* checksum off by one */
+	write_all(p, buf, len);
+	f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+	CHECK(f >= 0);
+	u = attr_u64(f, "/granflow", "checksum") + 1;
+	CHECK(H5Fclose(f) >= 0);
+	patch_attr_int(p, "/granflow", "checksum", H5T_NATIVE_UINT64, &u);
+	expect_invalid(p, "checksum");
+	/* digest not reproduced */
+	write_all(p, buf, len);
+	u = digest ^ 1;
+	patch_attr_int(p, "/granflow", "digest", H5T_NATIVE_UINT64, &u);
+	expect_invalid(p, "digest");
+	/* missing datasets and groups */
+	write_all(p, buf, len);
+	delete_link(p, "/granflow/state");
+	expect_invalid(p, "state");
+	write_all(p, buf, len);
+	delete_link(p, "/granflow/scene");
+	expect_invalid(p, "scene");
+	write_all(p, buf, len);
+	delete_link(p, "/particles/all/velocity");
+	expect_invalid(p, "velocity");
+	write_all(p, buf, len);
+	delete_link(p, "/granflow");
+	expect_invalid(p, "granflow");
+	/* /granflow/state of the wrong type */
+	write_all(p, buf, len);
+	f = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
+	CHECK(f >= 0 && H5Ldelete(f, "/granflow/state", H5P_DEFAULT) >= 0);
+	{
+		hsize_t dz = slen;
+		hid_t sp = H5Screate_simple(1, &dz, NULL);
+		hid_t d = H5Dcreate2(f, "/granflow/state", H5T_IEEE_F64LE, sp, H5P_DEFAULT,
+				     H5P_DEFAULT, H5P_DEFAULT);
+		CHECK(d >= 0);
+		H5Dclose(d);
+		H5Sclose(sp);
+	}
+	CHECK(H5Fclose(f) >= 0);
+	expect_invalid(p, "wrong type");
+
+	/* consistent checksum but content the loaders refuse */
+	CHECK(gf_run_save_state(run, &state, &state_len) == 0);
+	f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+	CHECK(f >= 0);
+	good_text = read_string_dataset(f, "/granflow/scene");
+	H5Fclose(f);
+	write_all(p, buf, len);
+	rewrite_content(p, state, state_len, "particles: {count: 1}\n");
+	expect_invalid(p, ":/granflow/scene");
+	write_all(p, buf, len);
+	rewrite_content(p, state, state_len / 2, good_text);
+	expect_invalid(p, NULL);
+	/* a scene of another N than the particle datasets */
+	write_all(p, buf, len);
+	rewrite_content(p, state, state_len, "particles: {count: 300}\n");
+	expect_invalid(p, "disks");
+	/* the rewritten file with the same content still loads: the patch
+	 * helpers themselves are right */
+	write_all(p, buf, len);
+	rewrite_content(p, state, state_len, good_text);
+	CHECKM(load(p, &back) == 0, err);
+	CHECK(gf_run_digest(back) == digest);
+	gf_run_free(back);
+
+	free(state);
+	free(good_text);
+	CHECK(unlink(p) == 0);
+	free(p);
+	free(buf);
+	gf_run_free(run);
+	rm_tree(dir);
+}
+
+/* latest: skips damaged newer files, says so; none: -ENOENT. */
+static void test_latest(void)
+{
+	char *dir = make_tmpdir(), *snaps, path[4096] = "", got[4096], prev[4096], log[4096], *p;
+	uint64_t prev_digest = 0;
+	gf_scene s;
+	gf_run *run = new_run(), *back = NULL;
+	size_t len;
+	unsigned char *buf;
+	haddr_t soff;
+	hsize_t slen;
+	int k, rc;
+
+	/* nothing at all: no snapshots dir, then an empty one */
+	rc = gf_snapshot_load_latest(dir, &s, &back, got, sizeof got, log, sizeof log, err,
+				     sizeof err);
+	CHECK(rc == -ENOENT && back == NULL && strstr(err, dir));
+	snaps = join(dir, "snapshots");
+	CHECK(mkdir(snaps, 0755) == 0);
+	rc = gf_snapshot_load_latest(dir, &s, &back, got, sizeof got, log, sizeof log, err,
+				     sizeof err);
+	CHECK(rc == -ENOENT && back == NULL && strstr(err, "no snapshot"));
+	check_no_open_ids();
+
+	for (k = 0; k < 3; k++) {
+		step(run, 300);
+		snprintf(prev, sizeof prev, "%s", path);
+		if (k == 2)
+			prev_digest = gf_run_digest(run);
+		rc = gf_snapshot_write(dir, run, 5, path, sizeof path, err, sizeof err);
+		CHECKM(rc == 0, err);
+	}
+	/* all good: the newest */
+	rc = gf_snapshot_load_latest(dir, &s, &back, got, sizeof got, log, sizeof log, err,
+				     sizeof err);
+	CHECKM(rc == 0, err);
+	CHECK(strcmp(got, path) == 0 && log[0] == '\0');
+	CHECK(gf_run_digest(back) == gf_run_digest(run));
+	back = gf_run_free(back);
+
+	/* the newest damaged, plus a text file under an even newer name */
+	state_extent(path, &soff, &slen);
+	flip_byte(path, (size_t)(soff + slen / 2));
+	p = join(snaps, "snap-999999999999999.h5");
+	write_all(p, "not hdf5\n", 9);
+	strcpy(log, "stale text from the caller");
+	rc = gf_snapshot_load_latest(dir, &s, &back, got, sizeof got, log, sizeof log, err,
+				     sizeof err);
+	check_no_open_ids();
+	CHECKM(rc == 0, err);
+	(void)prev_digest;
+	CHECK(strcmp(got, prev) == 0);
+	CHECK(strstr(log, "skipping damaged snapshot ") == log);
+	CHECKM(strstr(log, path) && strstr(log, p) && strstr(log, "checksum"), log);
+	CHECK(strstr(log, "stale text") == NULL);
+	CHECK(log[strlen(log) - 1] == '\n');
+	gf_run_free(back);
+	back = NULL;
+
+	/* every one damaged: -EINVAL naming the newest */
+	buf = read_all(p, &len);
+	free(buf);
+	{
+		char **names;
+		size_t n, i;
+		names = list_dir(snaps, &n);
+		for (i = 0; i < n; i++) {
+			char *q = join(snaps, names[i]);
+			write_all(q, "x", 1);
+			free(q);
+		}
+		free_list(names, n);
+	}
+	rc = gf_snapshot_load_latest(dir, &s, &back, NULL, 0, NULL, 0, err, sizeof err);
+	CHECKM(rc == -EINVAL && back == NULL, err);
+	CHECKM(strstr(err, "damaged") && strstr(err, "snap-999999999999999.h5"), err);
+
+	free(p);
+	free(snaps);
+	gf_run_free(run);
+	rm_tree(dir);
+}
+
+/* A write that fails leaves nothing behind and nothing older touched. */
+static void test_write_failure(void)
+{
+	char *dir = make_tmpdir(), *snaps, path[4096], *p, **before, **after;
+	size_t nb, na, i, la, lb;
+	unsigned char *a, *b;
+	gf_run *run = new_run();
+	pid_t pid;
+	int rc, status, k;
+
+	step(run, 2 * NDISKS);
+	/* a state directory that cannot hold one */
+	rc = gf_snapshot_write("/proc/granflow-no-such-dir", run, 3, path, sizeof path, err,
+			       sizeof err);
+	CHECKM(rc < 0 && strstr(err, "/proc/granflow-no-such-dir"), err);
+	CHECK(!file_exists("/proc/granflow-no-such-dir"));
+	rc = gf_snapshot_write("/proc/self", run, 3, path, sizeof path, err, sizeof err);
+	CHECKM(rc < 0 && strstr(err, "/proc/self/snapshots"), err);
+	CHECK(!file_exists("/proc/self/snapshots"));
+	/* snapshots is a file, not a directory */
+	p = join(dir, "snapshots");
+	write_all(p, "x", 1);
+	rc = gf_snapshot_write(dir, run, 3, path, sizeof path, err, sizeof err);
+	CHECKM(rc < 0 && strstr(err, p), err);
+	CHECK(unlink(p) == 0);
+	free(p);
+	/* a state directory that does not exist */
+	p = join(dir, "missing");
+	rc = gf_snapshot_write(p, run, 3, path, sizeof path, err, sizeof err);
+	CHECKM(rc == -ENOENT && strstr(err, p), err);
+	CHECK(!file_exists(p));
+	free(p);
+	/* a scene that would not load back (bytes after the name's NUL):
+	 * refused at write time, nothing left */
+	{
+		gf_scene js;
+		gf_run *jr = NULL;
+		char **names;
+		size_t nn;
+
+		small_scene(&js);
+		memcpy(js.name, "ab\0junk", 8);
+		CHECKM(gf_run_new(&js, &jr, err, sizeof err) == 0, err);
+		rc = gf_snapshot_write(dir, jr, 3, path, sizeof path, err, sizeof err);
+		CHECKM(rc == -EINVAL && strstr(err, "read back"), err);
+		p = join(dir, "snapshots");
+		names = list_dir(p, &nn);
+		CHECK(nn == 0);
+		free_list(names, nn);
+		free(p);
+		gf_run_free(jr);
+	}
+	check_no_open_ids();
+
+	/* two good snapshots, then a file-size limit */
+	for (k = 0; k < 2; k++) {
+		step(run, 111);
+		rc = gf_snapshot_write(dir, run, 3, path, sizeof path, err, sizeof err);
+		CHECKM(rc == 0, err);
+	}
+	snaps = join(dir, "snapshots");
+	before = list_dir(snaps, &nb);
+	for (k = 0; k < 2; k++) {
+		fflush(NULL);
+		pid = fork();
+		CHECK(pid >= 0);
+		if (pid == 0) {
+			struct rlimit rl = {.rlim_cur = 4096, .rlim_max = 4096};
+			char cerr[1024];
+
+			signal(SIGXFSZ, SIG_IGN);
+			if (setrlimit(RLIMIT_FSIZE, &rl) != 0)
+				_exit(2);
+			/* k = 0: a new name; k = 1: overwrite the newest */
+			if (k == 0 && gf_run_step(run, 77, 0) != 0)
+				_exit(3);
+			rc = gf_snapshot_write(dir, run, 3, NULL, 0, cerr, sizeof cerr);
+			if (rc >= 0)
+				_exit(4);
+			if (!strstr(cerr, snaps))
+				_exit(5);
+			_exit(0);
+		}
+		CHECK(waitpid(pid, &status, 0) == pid);
+		CHECK(WIFEXITED(status));
+		CHECKM(WEXITSTATUS(status) == 0, "child write with RLIMIT_FSIZE");
+		after = list_dir(snaps, &na);
+		CHECK(na == nb);
+		for (i = 0; i < na; i++) {
+			CHECK(strcmp(before[i], after[i]) == 0);
+			CHECK(strstr(after[i], ".tmp-") == NULL);
+		}
+		free_list(after, na);
+	}
+	/* the newest is byte for byte what it was and loads */
+	p = join(snaps, before[nb - 1]);
+	CHECK(strcmp(p, path) == 0);
+	a = read_all(p, &la);
+	{
+		gf_run *back;
+		CHECKM(load(p, &back) == 0, err);
+		CHECK(gf_run_digest(back) == gf_run_digest(run));
+		gf_run_free(back);
+	}
+	b = read_all(p, &lb);
+	CHECK(la == lb && memcmp(a, b, la) == 0);
+	free(a);
+	free(b);
+	free(p);
+	free_list(before, nb);
+	free(snaps);
+	gf_run_free(run);
+	rm_tree(dir);
+}
+
+int main(void)
+{
+	H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+	test_roundtrip();
+	printf("roundtrip ok\n");
+	test_keep();
+	printf("keep ok\n");
+	test_damaged();
+	printf("damaged ok\n");
+	test_latest();
+	printf("latest ok\n");
+	test_write_failure();
+	printf("write failure ok\n");
+	check_no_open_ids();
+	printf("test-snapshot: all passed\n");
+	return 0;
+}
