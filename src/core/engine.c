@@ -195,7 +195,7 @@ static inline double contact_time(gf_engine *e, double dx, double dy, double wx,
 		if (c < -OVERLAP_TOL * e->sigma2)
 			fail(e, GF_EOVERLAP,
 			     "disks %d and %d overlap: distance %.12g sigma at t = %.12g (collision %llu)",
-			     i, j, sqrt(dx * dx + dy * dy) / e->sigma, engine_abs_time(e, t_now),
+			     e->d[i].id, e->d[j].id, sqrt(dx * dx + dy * dy) / e->sigma, engine_abs_time(e, t_now),
 			     (unsigned long long)e->ncollisions);
 		return t_now;
 	}
@@ -412,7 +412,7 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 	if (collide_pair(dx, dy, wx, wy, ea, &di->vx, &di->vy, &dj->vx, &dj->vy, &r) == 0) {
 		if (!isfinite(r.J))
 			fail(e, GF_ENONFINITE, "disks %d and %d got a non-finite impulse at t = %.12g",
-			     i, j, engine_abs_time(e, t));
+			     di->id, dj->id, engine_abs_time(e, t));
 		double ai2 = kin_a(e, di), bi2 = di->vy, aj2 = kin_a(e, dj), bj2 = dj->vy;
 		e->sA1 += (ai2 - ai) + (aj2 - aj);
 		e->sB1 += (bi2 - bi) + (bj2 - bj);
@@ -447,8 +447,8 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		di->ncoll++;
 		dj->ncoll++;
 		e->ncollisions++;
-		e->last_i = i;
-		e->last_j = j;
+		e->last_i = di->id;
+		e->last_j = dj->id;
 		e->last_t = engine_abs_time(e, t);
 		crossing_refresh(e, di);
 		crossing_refresh(e, dj);
@@ -473,17 +473,59 @@ static void cross(gf_engine *e, int32_t i, double t)
 	repredict(e, i);
 }
 
+/* Re-sort disk storage by cell (row-major), so that neighbours in space are
+ * neighbours in memory: a counting sort into perm, then an in-place cycle
+ * permutation of the records.  Only at synchronisation points, where every
+ * event is predicted afresh afterwards, so no stored index survives it. */
+static void resort_by_cell(gf_engine *e)
+{
+	int32_t ncell = e->ncol * e->nrow, n = e->n;
+	int32_t *start = calloc((size_t)ncell + 1, sizeof(*start));
+	if (!start || !e->perm) {   /* no memory: keep the order, lose nothing */
+		free(start);
+		return;
+	}
+	for (int32_t i = 0; i < n; i++)
+		start[e->d[i].cell + 1]++;
+	for (int32_t c = 0; c < ncell; c++)
+		start[c + 1] += start[c];
+	for (int32_t i = 0; i < n; i++)
+		e->perm[start[e->d[i].cell]++] = i;   /* perm[new] = old */
+	free(start);
+	/* apply: record at new position k comes from old position perm[k] */
+	for (int32_t k = 0; k < n; k++) {
+		if (e->perm[k] < 0 || e->perm[k] == k)
+			continue;
+		gf_disk tmp = e->d[k];
+		int32_t dst = k;
+		for (;;) {
+			int32_t src = e->perm[dst];
+			e->perm[dst] = -1;
+			if (src == k) {
+				e->d[dst] = tmp;
+				break;
+			}
+			e->d[dst] = e->d[src];
+			dst = src;
+		}
+	}
+}
+
 /* Cells from positions, kinetic sums, every disk's event, the epoch event. */
 void engine_rebuild(gf_engine *e)
 {
 	double tau = tau_at(e, e->now);
 	if (!e->small) {
-		cells_clear(e);
 		for (int32_t i = 0; i < e->n; i++) {
 			gf_disk *d = &e->d[i];
 			le_wrap(&d->x, &d->y, &d->vx, tau, e->gamma);
-			cell_insert(e, i, cell_of_position(e, d->x, d->y, tau));
-			crossing_refresh(e, d);
+			d->cell = cell_of_position(e, d->x, d->y, tau);
+		}
+		resort_by_cell(e);
+		cells_clear(e);
+		for (int32_t i = 0; i < e->n; i++) {
+			cell_insert(e, i, e->d[i].cell);
+			crossing_refresh(e, &e->d[i]);
 		}
 	}
 	sums_recompute(e);
@@ -685,9 +727,13 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	if (e->d)
 		memset(e->d, 0, sizeof(*e->d) * (size_t)e->n);
 	e->rng = gsl_rng_alloc(gsl_rng_mt19937);
+	e->perm = malloc(sizeof(*e->perm) * (size_t)e->n);
+	if (e->d)
+		for (int32_t i = 0; i < e->n; i++)
+			e->d[i].id = i;
 	if (cfg->angle_bins > 0)
 		e->angle_hist = calloc((size_t)cfg->angle_bins, sizeof(*e->angle_hist));
-	if (!e->d || !e->rng || (cfg->angle_bins > 0 && !e->angle_hist) ||
+	if (!e->d || !e->rng || !e->perm || (cfg->angle_bins > 0 && !e->angle_hist) ||
 	    calendar_init(&e->cal, e->n + 1) < 0)
 		return gf_engine_free(e);
 	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
@@ -768,6 +814,7 @@ gf_engine *gf_engine_free(gf_engine *e)
 	free(e->angle_hist);
 	free(e->cellv);
 	free(e->cnt);
+	free(e->perm);
 	free(e->d);
 	free(e);
 	return NULL;
@@ -809,8 +856,9 @@ void gf_engine_state(const gf_engine *e, double *xy, double *v)
 		double u = e->now - d->t;
 		double x = d->x + d->vx * u, y = d->y + d->vy * u, vx = d->vx;
 		le_wrap(&x, &y, &vx, tau, e->gamma);
-		if (xy) { xy[2 * i] = x; xy[2 * i + 1] = y; }
-		if (v) { v[2 * i] = vx; v[2 * i + 1] = d->vy; }
+		int32_t k = d->id;
+		if (xy) { xy[2 * k] = x; xy[2 * k + 1] = y; }
+		if (v) { v[2 * k] = vx; v[2 * k + 1] = d->vy; }
 	}
 }
 
@@ -928,8 +976,9 @@ double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *re
 		    (2.0 * vmax + (R + 1) * e->gamma) * dt + e->sigma < 0.8 * (R + 1) - 0.71)
 			break;
 	}
-	*ret_i = bi;
-	*ret_j = bj;
+	*ret_i = bi >= 0 ? e->d[bi].id : -1;
+	*ret_j = bj >= 0 ? e->d[bj].id : -1;
+	if (*ret_i > *ret_j) { int64_t t = *ret_i; *ret_i = *ret_j; *ret_j = t; }
 	return best < INFINITY ? engine_abs_time(e, best) : INFINITY;
 }
 
@@ -959,9 +1008,10 @@ void gf_engine_raw(const gf_engine *e, double *xy, double *v, double *t_abs)
 {
 	for (int32_t i = 0; i < e->n; i++) {
 		const gf_disk *d = &e->d[i];
-		if (xy) { xy[2 * i] = d->x; xy[2 * i + 1] = d->y; }
-		if (v) { v[2 * i] = d->vx; v[2 * i + 1] = d->vy; }
-		if (t_abs) t_abs[i] = engine_abs_time(e, d->t);
+		int32_t k = d->id;
+		if (xy) { xy[2 * k] = d->x; xy[2 * k + 1] = d->y; }
+		if (v) { v[2 * k] = d->vx; v[2 * k + 1] = d->vy; }
+		if (t_abs) t_abs[k] = engine_abs_time(e, d->t);
 	}
 }
 
@@ -1096,6 +1146,17 @@ int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
 				   (d->ev_type == EV_CROSS && (d->ev_partner < 0 || d->ev_partner >= ncell))))) {
 			snprintf(err, errlen, "disk %d has an impossible state (x %g, y %g, v %g %g, own time %g, "
 				 "cell %d, event %d)", i, d->x, d->y, d->vx, d->vy, d->t, d->cell, d->ev_type);
+			return -EINVAL;
+		}
+	}
+	/* every identity once */
+	for (int32_t i = 0; i < e->n; i++)
+		e->perm[i] = 0;
+	for (int32_t i = 0; i < e->n; i++) {
+		int32_t id = e->d[i].id;
+		if (id < 0 || id >= e->n || e->perm[id]++) {
+			snprintf(err, errlen, "disk record %d has identity %d, outside 0..%d or twice", i, id,
+				 e->n - 1);
 			return -EINVAL;
 		}
 	}

@@ -35,7 +35,8 @@ typedef struct gf_disk {
 	double vx, vy;      /* lab velocity */
 	double t;           /* own time (local) */
 	int32_t cell;       /* current cell (cell mode) */
-	int32_t spare;
+	int32_t id;         /* the disk's identity (its index at creation): storage is
+	                       re-sorted by cell at every epoch, outputs use id */
 	uint64_t ncoll;     /* collision counter: invalidates partners' events */
 	/* the disk's own bookkeeping */
 	int32_t ev_type;    /* EV_* */
@@ -91,6 +92,7 @@ struct gf_engine {
 	unsigned acc;
 	double acc_t;        /* local time the kinetic integral has reached */
 	gf_accum A;
+	int32_t *perm;       /* scratch for re-sorting storage by cell */
 	uint64_t *angle_hist;
 	int angle_bins;
 

@@ -17,6 +17,7 @@
 #include "granflow/granflow.h"
 #include "granflow/stats.h"
 #include "engine_impl.h"
+#include "granflow/scene_keys.h"
 
 #define BLOCK_CAP 512
 #define SERIES_CAP (1 << 22)
@@ -287,9 +288,42 @@ static void start_measuring(gf_run *r, double wall_now)
 
 /* ------------------------------------------------------------ public */
 
-/* The engine configuration a scene asks for. */
+/* Two scenes are the same when every key's field is (the name compared as a
+ * string, so bytes after its end and struct padding never matter). */
+static int scene_same(const gf_scene *a, const gf_scene *b)
+{
+	for (int k = 0; k < GF_SCENE_NKEYS; k++) {
+		const gf_scene_key *key = &gf_scene_keys[k];
+		const char *pa = (const char *)a + key->offset, *pb = (const char *)b + key->offset;
+		if (key->type == GF_KEY_STRING ? strncmp(pa, pb, key->size) != 0
+					       : memcmp(pa, pb, key->size) != 0)
+			return 0;
+	}
+	return 1;
+}
+
+/* A copy of s with every byte outside the keys' fields zero (padding, and
+ * the tail of the name), so that saved states are reproducible byte for byte. */
+static void scene_canonical(const gf_scene *s, gf_scene *ret)
+{
+	memset(ret, 0, sizeof(*ret));
+	for (int k = 0; k < GF_SCENE_NKEYS; k++) {
+		const gf_scene_key *key = &gf_scene_keys[k];
+		const char *src = (const char *)s + key->offset;
+		char *dst = (char *)ret + key->offset;
+		if (key->type == GF_KEY_STRING)
+			strncpy(dst, src, key->size - 1);
+		else
+			memcpy(dst, src, key->size);
+	}
+}
+
+/* The engine configuration a scene asks for (zeroed first: it is saved
+ * byte for byte in snapshots). */
 static gf_engine_config engine_config(const gf_scene *s)
 {
+	gf_engine_config c;
+	memset(&c, 0, sizeof(c));
 	unsigned o = s->observables, acc = 0;
 	if (o & (GF_OBS_TEMPERATURE | GF_OBS_STRESS))
 		acc |= GF_ACC_KINETIC;
@@ -297,12 +331,17 @@ static gf_engine_config engine_config(const gf_scene *s)
 		acc |= GF_ACC_VIRIAL;
 	if (o & GF_OBS_COLLISION_ANGLES)
 		acc |= GF_ACC_ANGLES;
-	gf_engine_config c = {
-		.n = s->count, .area_fraction = s->area_fraction, .restitution = s->restitution,
-		.tc_time = s->tc_time, .shear_rate = s->shear_rate, .temperature = s->temperature,
-		.melt = s->melt, .init = s->init, .seed = s->seed, .acc_flags = acc,
-		.angle_bins = (o & GF_OBS_COLLISION_ANGLES) ? s->angle_bins : 0,
-	};
+	c.n = s->count;
+	c.area_fraction = s->area_fraction;
+	c.restitution = s->restitution;
+	c.tc_time = s->tc_time;
+	c.shear_rate = s->shear_rate;
+	c.temperature = s->temperature;
+	c.melt = s->melt;
+	c.init = s->init;
+	c.seed = s->seed;
+	c.acc_flags = acc;
+	c.angle_bins = (o & GF_OBS_COLLISION_ANGLES) ? s->angle_bins : 0;
 	return c;
 }
 
@@ -629,7 +668,9 @@ int gf_run_save_state(const gf_run *r, void **ret_buf, size_t *ret_len)
 	uint32_t magic = RUN_MAGIC, version = GF_STATE_VERSION;
 	BLOB_PUT(&b, magic);
 	BLOB_PUT(&b, version);
-	BLOB_PUT(&b, r->scene);
+	gf_scene canon;
+	scene_canonical(&r->scene, &canon);
+	BLOB_PUT(&b, canon);
 	engine_save(r->eng, &b);
 	BLOB_PUT(&b, r->phase);
 	BLOB_PUT(&b, r->meas_start);
@@ -671,7 +712,7 @@ int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **r
 		return -EINVAL;
 	}
 	BLOB_GET(&rd, saved);
-	if (rd.bad || memcmp(&saved, s, sizeof(saved)) != 0) {
+	if (rd.bad || !scene_same(&saved, s)) {
 		snprintf(err, errlen, "run state was made by another scene than the one given "
 			 "(saved scene '%.100s', N=%lld)", saved.name, (long long)saved.count);
 		return -EINVAL;
