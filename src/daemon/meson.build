@@ -1,3 +1,13 @@
-granflowd = executable('granflowd', 'main.c',
-  dependencies : [io_dep],
+# granflowd: main loop (main.c) and control socket server (control.c).
+# libsystemd is optional: without it sd_notify (READY, STATUS, WATCHDOG,
+# STOPPING) is compiled out.
+daemon_deps = [io_dep, jansson_dep]
+daemon_args = []
+if systemd_dep.found()
+  daemon_deps += systemd_dep
+  daemon_args += '-DGF_HAVE_SYSTEMD=1'
+endif
+granflowd = executable('granflowd', 'main.c', 'control.c',
+  dependencies : daemon_deps,
+  c_args : daemon_args,
   install : true)

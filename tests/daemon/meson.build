@@ -12,3 +12,13 @@ test('stress-quick', find_program('bash'),
   depends : [granflowd, stress_check],
   suite : 'physics',
   timeout : 300)
+
+# granflowd as a service: control protocol, granflowctl, checkpoint/SIGUSR1,
+# exact continuation after stop, SIGTERM and repeated kill -9, and
+# systemd-analyze verify of the unit (tests/daemon/test-service.sh).
+test('service', find_program('bash'),
+  args : [files('test-service.sh'), granflowd.full_path(), granflowctl.full_path(),
+          files('../../systemd/granflowd@.service')],
+  depends : [granflowd, granflowctl],
+  suite : 'daemon',
+  timeout : 300)

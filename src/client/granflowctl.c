@@ -1,0 +1,382 @@
+/* granflowctl.c - the control client: one request to a running granflowd,
+ * its reply printed as the JSON line or, with --human, in readable form.
+ *
+ * Exit status: 0 success, 1 error reply (or an unreadable reply), 2 usage
+ * error, 3 no daemon listening (or no reply in time).
+ */
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <jansson.h>
+
+#include "granflow/granflow.h"
+#include "granflow/protocol.h"
+
+#define EXIT_REPLY_ERROR 1
+#define EXIT_USAGE 2
+#define EXIT_NO_DAEMON 3
+
+/* A reply can be long (series of up to GF_PROTO_SERIES_LIMIT_MAX points). */
+#define MAX_REPLY (64u << 20)
+
+static void usage(FILE *f)
+{
+	fprintf(f,
+"Usage: granflowctl [--socket PATH] [--state-dir DIR] [--human] [--timeout SEC]\n"
+"                   COMMAND [ARGS]\n"
+"\n"
+"Send one request to a running granflowd and print its reply: one JSON object\n"
+"on one line, or with --human a readable form.  Protocol version %d.\n"
+"\n"
+"Commands:\n"
+"  status                       scene, phase, collisions, time, rate, ETA, last snapshot\n"
+"  get T|gamma_cal              latest sampled value and its time\n"
+"  series T|gamma_cal [since=TIME] [limit=N]\n"
+"                               sampled points with time > TIME, the last N\n"
+"                               (default %d, at most %d)\n"
+"  observables                  every measured average with its standard error\n"
+"  crystal                      crystal status\n"
+"  checkpoint                   write a snapshot now; prints its path\n"
+"  stop                         final snapshot and results.h5, then granflowd exits 0\n"
+"  help                         the daemon's own list of commands\n"
+"\n"
+"Options:\n"
+"  --socket PATH     control socket (default $RUNTIME_DIRECTORY/%s, else\n"
+"                    ./granflow-state/%s; STATE_DIR/%s with --state-dir)\n"
+"  --state-dir DIR   the daemon's state directory, whose %s is used\n"
+"  --human           readable output: status as key: value lines, observables as\n"
+"                    a table of mean ± stderr, series as two columns\n"
+"  --timeout SEC     wait at most SEC seconds for the reply (default 30)\n"
+"  -h, --help        this text\n"
+"  --version         program and protocol version\n"
+"\n"
+"Exit status: 0 success, 1 the daemon answered with an error, 2 usage error,\n"
+"3 no granflowd listening on the socket (or no reply in time).\n",
+		GF_PROTOCOL_VERSION, GF_PROTO_SERIES_LIMIT, GF_PROTO_SERIES_LIMIT_MAX,
+		GF_PROTO_SOCKET_NAME, GF_PROTO_SOCKET_NAME, GF_PROTO_SOCKET_NAME, GF_PROTO_SOCKET_NAME);
+}
+
+static double mono_now(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ------------------------------------------------------------ output */
+
+static void print_value(FILE *f, const json_t *v)
+{
+	switch (json_typeof(v)) {
+	case JSON_STRING: fputs(json_string_value(v), f); break;
+	case JSON_INTEGER: fprintf(f, "%lld", (long long)json_integer_value(v)); break;
+	case JSON_REAL: fprintf(f, "%.10g", json_real_value(v)); break;
+	case JSON_TRUE: fputs("yes", f); break;
+	case JSON_FALSE: fputs("no", f); break;
+	case JSON_NULL: fputs("-", f); break;
+	default: {
+		char *s = json_dumps(v, JSON_COMPACT);
+		fputs(s ? s : "?", f);
+		free(s);
+	}
+	}
+}
+
+static void print_keyvals(const json_t *o)
+{
+	const char *key;
+	json_t *v;
+	int w = 0;
+	json_object_foreach((json_t *)o, key, v) {
+		int n = (int)strlen(key);
+		if (n > w)
+			w = n;
+	}
+	json_object_foreach((json_t *)o, key, v) {
+		/* the colon right after the key, then aligned values */
+		printf("%s:%*s", key, w - (int)strlen(key) + 1, "");
+		if (!strcmp(key, GF_PF_ETA) && json_is_number(v)) {
+			long t = (long)json_number_value(v);
+			printf("%.0f s (%02ld:%02ld:%02ld)", json_number_value(v), t / 3600, (t / 60) % 60, t % 60);
+		} else {
+			print_value(stdout, v);
+		}
+		printf("\n");
+	}
+}
+
+static void print_observables(const json_t *r)
+{
+	const json_t *obs = json_object_get(r, GF_PF_OBSERVABLES);
+	const char *key;
+	json_t *v;
+	printf("%-20s %16s   %-12s %7s\n", "observable", "mean", "± stderr", "blocks");
+	json_object_foreach((json_t *)obs, key, v) {
+		const json_t *m = json_object_get(v, GF_PF_MEAN), *e = json_object_get(v, GF_PF_STDERR);
+		const json_t *b = json_object_get(v, GF_PF_BLOCKS);
+		printf("%-20s ", key);
+		if (json_is_number(m))
+			printf("%16.8g", json_number_value(m));
+		else
+			printf("%16s", "-");
+		if (json_is_number(e))
+			printf(" ± %-12.3g", json_number_value(e));
+		else
+			printf(" ± %-12s", "-");
+		printf(" %7lld\n", json_is_integer(b) ? (long long)json_integer_value(b) : 0LL);
+	}
+	const char *fields[] = { GF_PF_PHASE, GF_PF_MEASURED_COLLISIONS, GF_PF_MEASURED_TIME,
+				 GF_PF_STATIONARY, GF_PF_VERDICT };
+	printf("\n");
+	for (size_t k = 0; k < sizeof(fields) / sizeof(fields[0]); k++) {
+		const json_t *f = json_object_get(r, fields[k]);
+		if (!f)
+			continue;
+		printf("%-20s ", fields[k]);
+		print_value(stdout, f);
+		printf("\n");
+	}
+}
+
+static void print_series(const json_t *r)
+{
+	const json_t *t = json_object_get(r, GF_PF_T), *v = json_object_get(r, GF_PF_VALUE);
+	const char *name = json_string_value(json_object_get(r, GF_PF_NAME));
+	printf("# %-20s %22s\n", "t", name ? name : "value");
+	for (size_t i = 0; i < json_array_size(t) && i < json_array_size(v); i++) {
+		const json_t *a = json_array_get(t, i), *b = json_array_get(v, i);
+		printf("  %-20.12g ", json_is_number(a) ? json_number_value(a) : NAN);
+		if (json_is_number(b))
+			printf("%22.12g\n", json_number_value(b));
+		else
+			printf("%22s\n", "-");
+	}
+}
+
+static void print_help(const json_t *r)
+{
+	const json_t *cmds = json_object_get(r, GF_PF_COMMANDS);
+	printf("granflowd control protocol %lld\n",
+	       (long long)json_integer_value(json_object_get(r, GF_PF_PROTOCOL)));
+	for (size_t i = 0; i < json_array_size(cmds); i++) {
+		const json_t *c = json_array_get(cmds, i);
+		const char *u = json_string_value(json_object_get(c, GF_PF_USAGE));
+		const char *d = json_string_value(json_object_get(c, GF_PF_DOC));
+		printf("  %-44s %s\n", u ? u : "?", d ? d : "");
+	}
+}
+
+static void print_human(const char *cmd, const json_t *r)
+{
+	if (!strcmp(cmd, GF_CMD_OBSERVABLES) && json_is_object(json_object_get(r, GF_PF_OBSERVABLES)))
+		print_observables(r);
+	else if (!strcmp(cmd, GF_CMD_SERIES) && json_is_array(json_object_get(r, GF_PF_T)))
+		print_series(r);
+	else if (!strcmp(cmd, GF_CMD_HELP) && json_is_array(json_object_get(r, GF_PF_COMMANDS)))
+		print_help(r);
+	else
+		print_keyvals(r);
+}
+
+/* ------------------------------------------------------------ main */
+
+int main(int argc, char **argv)
+{
+	enum { OPT_SOCKET = 256, OPT_STATE, OPT_HUMAN, OPT_TIMEOUT, OPT_VERSION };
+	static const struct option opts[] = {
+		{ "socket", required_argument, NULL, OPT_SOCKET },
+		{ "state-dir", required_argument, NULL, OPT_STATE },
+		{ "human", no_argument, NULL, OPT_HUMAN },
+		{ "timeout", required_argument, NULL, OPT_TIMEOUT },
+		{ "help", no_argument, NULL, 'h' },
+		{ "version", no_argument, NULL, OPT_VERSION },
+		{ NULL, 0, NULL, 0 },
+	};
+	const char *socket_path = NULL, *state_dir = NULL;
+	int human = 0, c;
+	double timeout = 30;
+	char path[sizeof(((struct sockaddr_un *)0)->sun_path) + 64];
+	/* "+": stop at the command, so its arguments are never taken as options */
+	while ((c = getopt_long(argc, argv, "+h", opts, NULL)) != -1) {
+		switch (c) {
+		case OPT_SOCKET: socket_path = optarg; break;
+		case OPT_STATE: state_dir = optarg; break;
+		case OPT_HUMAN: human = 1; break;
+		case OPT_TIMEOUT: {
+			char *end;
+			timeout = strtod(optarg, &end);
+			if (end == optarg || *end || !(timeout > 0) || timeout > 1e6) {
+				fprintf(stderr, "granflowctl: --timeout must be a number of seconds in (0, 1e6] "
+					"(got '%s')\n", optarg);
+				return EXIT_USAGE;
+			}
+			break;
+		}
+		case 'h': usage(stdout); return 0;
+		case OPT_VERSION:
+			printf("granflowctl %s (control protocol %d)\n", GF_VERSION_STRING, GF_PROTOCOL_VERSION);
+			return 0;
+		default: usage(stderr); return EXIT_USAGE;
+		}
+	}
+	if (optind >= argc) {
+		fprintf(stderr, "granflowctl: no command given; try 'granflowctl --help'\n");
+		return EXIT_USAGE;
+	}
+	const char *cmd = argv[optind];
+
+	/* the request line */
+	char req[GF_PROTO_MAX_REQUEST + 1];
+	size_t len = 0;
+	for (int k = optind; k < argc; k++) {
+		size_t n = strlen(argv[k]);
+		if (n == 0 || strpbrk(argv[k], " \t\r\n")) {
+			fprintf(stderr, "granflowctl: argument '%s' is empty or contains blanks or newlines\n",
+				argv[k]);
+			return EXIT_USAGE;
+		}
+		if (len + n + 2 > GF_PROTO_MAX_REQUEST) {
+			fprintf(stderr, "granflowctl: the request is longer than %d bytes\n",
+				GF_PROTO_MAX_REQUEST);
+			return EXIT_USAGE;
+		}
+		if (len)
+			req[len++] = ' ';
+		memcpy(req + len, argv[k], n);
+		len += n;
+	}
+	req[len++] = '\n';
+
+	/* the socket */
+	if (socket_path) {
+		snprintf(path, sizeof(path), "%s", socket_path);
+	} else if (state_dir) {
+		snprintf(path, sizeof(path), "%s/%s", state_dir, GF_PROTO_SOCKET_NAME);
+	} else {
+		const char *rt = getenv("RUNTIME_DIRECTORY");
+		if (rt && *rt)
+			snprintf(path, sizeof(path), "%s/%s", rt, GF_PROTO_SOCKET_NAME);
+		else
+			snprintf(path, sizeof(path), "./granflow-state/%s", GF_PROTO_SOCKET_NAME);
+	}
+	struct sockaddr_un sa = { .sun_family = AF_UNIX };
+	if (strlen(path) >= sizeof(sa.sun_path)) {
+		fprintf(stderr, "granflowctl: socket path %s is longer than %zu bytes\n", path,
+			sizeof(sa.sun_path) - 1);
+		return EXIT_USAGE;
+	}
+	memcpy(sa.sun_path, path, strlen(path) + 1);
+	int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+	if (fd < 0) {
+		fprintf(stderr, "granflowctl: Failed to create a socket: %s\n", strerror(errno));
+		return EXIT_NO_DAEMON;
+	}
+	if (connect(fd, (struct sockaddr *)&sa, sizeof(sa)) < 0) {
+		int e = errno;
+		if (e == ECONNREFUSED || e == ENOENT)
+			fprintf(stderr, "granflowctl: no granflowd listening on %s (%s)\n", path,
+				e == ENOENT ? "no such file" : "connection refused");
+		else
+			fprintf(stderr, "granflowctl: no granflowd listening on %s (%s)\n", path, strerror(e));
+		close(fd);
+		return EXIT_NO_DAEMON;
+	}
+
+	/* send, then read one line */
+	double deadline = mono_now() + timeout;
+	for (size_t off = 0; off < len;) {
+		ssize_t w = send(fd, req + off, len - off, MSG_NOSIGNAL);
+		if (w < 0) {
+			if (errno == EINTR)
+				continue;
+			fprintf(stderr, "granflowctl: Failed to send the request to %s: %s\n", path,
+				strerror(errno));
+			close(fd);
+			return EXIT_NO_DAEMON;
+		}
+		off += (size_t)w;
+	}
+	shutdown(fd, SHUT_WR);
+	char *buf = NULL;
+	size_t blen = 0, bcap = 0;
+	char *nl = NULL;
+	while (!nl) {
+		double left = deadline - mono_now();
+		struct pollfd p = { .fd = fd, .events = POLLIN };
+		int np = left > 0 ? poll(&p, 1, (int)(left * 1e3) + 1) : 0;
+		if (np < 0 && errno == EINTR)
+			continue;
+		if (np <= 0) {
+			fprintf(stderr, "granflowctl: no reply from granflowd on %s within %g s\n", path, timeout);
+			free(buf);
+			close(fd);
+			return EXIT_NO_DAEMON;
+		}
+		if (blen + 65536 > bcap) {
+			if (bcap >= MAX_REPLY) {
+				fprintf(stderr, "granflowctl: the reply is longer than %u bytes\n", MAX_REPLY);
+				free(buf);
+				close(fd);
+				return EXIT_REPLY_ERROR;
+			}
+			bcap = bcap ? 2 * bcap : 65536 * 2;
+			char *nb = realloc(buf, bcap);
+			if (!nb) {
+				fprintf(stderr, "granflowctl: out of memory reading the reply\n");
+				free(buf);
+				close(fd);
+				return EXIT_REPLY_ERROR;
+			}
+			buf = nb;
+		}
+		ssize_t r = recv(fd, buf + blen, bcap - blen - 1, 0);
+		if (r < 0 && errno == EINTR)
+			continue;
+		if (r <= 0) {
+			fprintf(stderr, "granflowctl: granflowd on %s closed the connection without a reply%s%s\n",
+				path, r < 0 ? ": " : "", r < 0 ? strerror(errno) : "");
+			free(buf);
+			close(fd);
+			return EXIT_NO_DAEMON;
+		}
+		nl = memchr(buf + blen, '\n', (size_t)r);
+		blen += (size_t)r;
+	}
+	close(fd);
+	*nl = 0;
+
+	json_error_t jerr;
+	json_t *reply = json_loads(buf, 0, &jerr);
+	if (!json_is_object(reply)) {
+		fprintf(stderr, "granflowctl: unreadable reply from granflowd (%s): %.200s\n",
+			reply ? "not a JSON object" : jerr.text, buf);
+		json_decref(reply);
+		free(buf);
+		return EXIT_REPLY_ERROR;
+	}
+	const json_t *error = json_object_get(reply, GF_PF_ERROR);
+	int status = error ? EXIT_REPLY_ERROR : 0;
+	if (!human) {
+		puts(buf);
+	} else if (error) {
+		fprintf(stderr, "granflowctl: %s\n", json_is_string(error) ? json_string_value(error) : buf);
+	} else {
+		print_human(cmd, reply);
+	}
+	json_decref(reply);
+	free(buf);
+	if (fflush(stdout) != 0 || ferror(stdout)) {
+		fprintf(stderr, "granflowctl: Failed to write the reply: %s\n", strerror(errno));
+		return EXIT_REPLY_ERROR;
+	}
+	return status;
+}

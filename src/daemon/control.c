@@ -1,0 +1,773 @@
+/* control.c - the control socket server of granflowd (protocol.h).
+ *
+ * One listening Unix stream socket, up to CONTROL_MAX_CLIENTS connections,
+ * all non-blocking and served by poll() from the daemon's main loop.  Each
+ * client owns a fixed input buffer of GF_PROTO_MAX_REQUEST bytes (a line
+ * that does not fit is refused and the connection closed after the reply)
+ * and an output queue that may hold at most CONTROL_MAX_BACKLOG unsent bytes
+ * before another reply is queued (a client that never reads is dropped).
+ * One call answers requests for at most POLL_BUDGET_SECONDS (at least one
+ * request), starting at a different client each time, so chatty or costly
+ * clients cannot hold up the simulation and none is starved.  Replies are built with
+ * jansson only.  Every simulation question goes through control_ops.
+ */
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <poll.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <sys/un.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <jansson.h>
+
+#include "granflow/protocol.h"
+#include "control.h"
+
+#define POLL_BUDGET_SECONDS 0.01
+#define ACCEPTS_PER_POLL 64
+#define CLOSE_GRACE_SECONDS 5.0
+#define MAX_WORDS 8
+
+struct client {
+	int fd;
+	unsigned uid;
+	size_t in_len;
+	char in[GF_PROTO_MAX_REQUEST];
+	char *out;
+	size_t out_off, out_len, out_cap;
+	int eof;               /* the client shut down its side */
+	int dead;              /* to be closed at the end of this poll */
+	short revents;         /* of the current poll */
+	int closing;           /* read no more; close once the queue is empty */
+	double close_by;       /* monotonic deadline for a closing client */
+};
+
+struct control {
+	int fd;
+	char path[sizeof(((struct sockaddr_un *)0)->sun_path)];
+	dev_t dev;
+	ino_t ino;
+	control_ops ops;
+	int nclients;
+	unsigned rr;           /* rotates the first client served */
+	struct client *clients[CONTROL_MAX_CLIENTS];
+	struct pollfd pfd[CONTROL_MAX_CLIENTS + 1];
+};
+
+static double mono_now(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ------------------------------------------------------------ JSON helpers */
+
+/* A JSON number, or null when x is not finite. */
+static json_t *jnum(double x)
+{
+	return isfinite(x) ? json_real(x) : json_null();
+}
+
+/* A JSON string; text that is not valid UTF-8 is replaced by a note. */
+static json_t *jstr(const char *s)
+{
+	json_t *j = json_string(s);
+	return j ? j : json_string("(not valid UTF-8)");
+}
+
+static json_t *reply_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static json_t *reply_error(const char *fmt, ...)
+{
+	char msg[1024];
+	va_list ap;
+	va_start(ap, fmt);
+	vsnprintf(msg, sizeof(msg), fmt, ap);
+	va_end(ap);
+	return json_pack("{s:o}", GF_PF_ERROR, jstr(msg));
+}
+
+/* Length of the longest prefix of s (at most max bytes) that ends on a
+ * UTF-8 character boundary, for quoting user input in an error. */
+static size_t utf8_prefix(const char *s, size_t max)
+{
+	size_t n = strlen(s);
+	if (n <= max)
+		return n;
+	n = max;
+	while (n > 0 && ((unsigned char)s[n] & 0xC0) == 0x80)
+		n--;
+	return n;
+}
+
+/* 1 if buf[0..len) is well-formed UTF-8 (no overlongs, surrogates or
+ * code points above U+10FFFF). */
+static int utf8_valid(const unsigned char *s, size_t len)
+{
+	size_t i = 0;
+	while (i < len) {
+		unsigned c = s[i];
+		size_t k;
+		unsigned cp, min;
+		if (c < 0x80) {
+			i++;
+			continue;
+		} else if ((c & 0xE0) == 0xC0) {
+			k = 1; cp = c & 0x1F; min = 0x80;
+		} else if ((c & 0xF0) == 0xE0) {
+			k = 2; cp = c & 0x0F; min = 0x800;
+		} else if ((c & 0xF8) == 0xF0) {
+			k = 3; cp = c & 0x07; min = 0x10000;
+		} else {
+			return 0;
+		}
+		if (i + k >= len)
+			return 0;
+		for (size_t j = 1; j <= k; j++) {
+			if ((s[i + j] & 0xC0) != 0x80)
+				return 0;
+			cp = (cp << 6) | (s[i + j] & 0x3F);
+		}
+		if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF))
+			return 0;
+		i += k + 1;
+	}
+	return 1;
+}
+
+/* ------------------------------------------------------------ commands */
+
+static const struct {
+	const char *name, *usage, *doc;
+} commands[] = {
+	{ GF_CMD_STATUS, "status",
+	  "scene, phase, collisions, time, collisions per second, ETA, last snapshot, digest" },
+	{ GF_CMD_GET, "get T|gamma_cal", "latest sampled value with its time and collision count" },
+	{ GF_CMD_SERIES, "series T|gamma_cal [since=TIME] [limit=N]",
+	  "sampled points with time > TIME (default all), the last N of them (default 1000, at most 100000)" },
+	{ GF_CMD_OBSERVABLES, "observables",
+	  "every measured average so far with its standard error and blocks; stationarity verdict" },
+	{ GF_CMD_CRYSTAL, "crystal", "crystal status (not measured in this version)" },
+	{ GF_CMD_CHECKPOINT, "checkpoint", "write a snapshot now and return its path" },
+	{ GF_CMD_STOP, "stop", "write a final snapshot and results.h5, then exit 0" },
+	{ GF_CMD_HELP, "help", "this list" },
+};
+
+static int series_lookup(const char *name)
+{
+	if (!strcmp(name, GF_SERIES_NAME_T))
+		return GF_SERIES_T;
+	if (!strcmp(name, GF_SERIES_NAME_GAMMA_CAL))
+		return GF_SERIES_GAMMA_CAL;
+	return -1;
+}
+
+/* The series named by word, or NULL with *ret_err set to an error reply. */
+static const gf_series *want_series(control *c, const char *cmd, const char *word, json_t **ret_err)
+{
+	int which = series_lookup(word);
+	if (which < 0) {
+		*ret_err = reply_error("%s: unknown series '%.*s'; known: T, gamma_cal", cmd,
+				       (int)utf8_prefix(word, 64), word);
+		return NULL;
+	}
+	const gf_series *s = c->ops.series(c->ops.ctx, which);
+	if (!s) {
+		*ret_err = reply_error("%s: this scene does not measure %s (its observables "
+				       "must list %s)", cmd, word,
+				       which == GF_SERIES_T ? "temperature or stress" : "shear_rate");
+		return NULL;
+	}
+	if (s->n == 0) {
+		*ret_err = reply_error("%s: no %s sample yet", cmd, word);
+		return NULL;
+	}
+	return s;
+}
+
+static json_t *cmd_status(control *c, int argc, char **argv)
+{
+	control_status st;
+	char digest[32];
+	if (argc != 1)
+		return reply_error("usage: status (no arguments)");
+	memset(&st, 0, sizeof(st));
+	c->ops.status(c->ops.ctx, &st);
+	snprintf(digest, sizeof(digest), "0x%016llx", (unsigned long long)st.digest);
+	return json_pack("{s:i,s:o,s:o,s:I,s:o,s:o,s:o,s:o,s:s,s:I}",
+			 GF_PF_PROTOCOL, GF_PROTOCOL_VERSION,
+			 GF_PF_SCENE, jstr(st.scene ? st.scene : ""),
+			 GF_PF_PHASE, jstr(st.phase ? st.phase : ""),
+			 GF_PF_COLLISIONS, (json_int_t)st.collisions,
+			 GF_PF_TIME, jnum(st.time),
+			 GF_PF_RATE, jnum(st.rate),
+			 GF_PF_ETA, jnum(st.eta),
+			 GF_PF_LAST_SNAP, st.last_snapshot ? jstr(st.last_snapshot) : json_null(),
+			 GF_PF_DIGEST, digest,
+			 GF_PF_PID, (json_int_t)getpid());
+}
+
+static json_t *cmd_get(control *c, int argc, char **argv)
+{
+	json_t *err = NULL;
+	if (argc != 2)
+		return reply_error("usage: get T|gamma_cal");
+	const gf_series *s = want_series(c, "get", argv[1], &err);
+	if (!s)
+		return err;
+	int64_t i = s->n - 1;
+	return json_pack("{s:s,s:o,s:o,s:I}", GF_PF_NAME, argv[1], GF_PF_VALUE, jnum(s->value[i]),
+			 GF_PF_TIME, jnum(s->time[i]), GF_PF_COLLISIONS, (json_int_t)s->step[i]);
+}
+
+static json_t *cmd_series(control *c, int argc, char **argv)
+{
+	json_t *err = NULL;
+	double since = -INFINITY;
+	long long limit = GF_PROTO_SERIES_LIMIT;
+	if (argc < 2)
+		return reply_error("usage: series T|gamma_cal [since=TIME] [limit=N]");
+	for (int k = 2; k < argc; k++) {
+		char *eq = strchr(argv[k], '='), *end;
+		if (eq && !strncmp(argv[k], GF_OPT_SINCE "=", eq - argv[k] + 1)) {
+			errno = 0;
+			since = strtod(eq + 1, &end);
+			if (end == eq + 1 || *end || errno || !isfinite(since))
+				return reply_error("series: since must be a finite number (got '%.*s')",
+						   (int)utf8_prefix(eq + 1, 64), eq + 1);
+		} else if (eq && !strncmp(argv[k], GF_OPT_LIMIT "=", eq - argv[k] + 1)) {
+			errno = 0;
+			limit = strtoll(eq + 1, &end, 10);
+			if (end == eq + 1 || *end || errno || limit < 1 || limit > GF_PROTO_SERIES_LIMIT_MAX)
+				return reply_error("series: limit must be an integer from 1 to %d (got '%.*s')",
+						   GF_PROTO_SERIES_LIMIT_MAX,
+						   (int)utf8_prefix(eq + 1, 64), eq + 1);
+		} else {
+			return reply_error("series: unknown argument '%.*s'; allowed: since=TIME, limit=N",
+					   (int)utf8_prefix(argv[k], 64), argv[k]);
+		}
+	}
+	const gf_series *s = want_series(c, "series", argv[1], &err);
+	if (!s)
+		return err;
+	/* first point with time > since (times ascend) */
+	int64_t lo = 0, hi = s->n;
+	while (lo < hi) {
+		int64_t mid = lo + (hi - lo) / 2;
+		if (s->time[mid] > since)
+			hi = mid;
+		else
+			lo = mid + 1;
+	}
+	if (s->n - lo > limit)
+		lo = s->n - limit;
+	json_t *t = json_array(), *v = json_array();
+	if (!t || !v) {
+		json_decref(t);
+		json_decref(v);
+		return NULL;
+	}
+	for (int64_t i = lo; i < s->n; i++) {
+		json_array_append_new(t, jnum(s->time[i]));
+		json_array_append_new(v, jnum(s->value[i]));
+	}
+	return json_pack("{s:s,s:o,s:o}", GF_PF_NAME, argv[1], GF_PF_T, t, GF_PF_VALUE, v);
+}
+
+static json_t *cmd_observables(control *c, int argc, char **argv)
+{
+	if (argc != 1)
+		return reply_error("usage: observables (no arguments)");
+	gf_report *rep = malloc(sizeof(*rep));
+	if (!rep)
+		return NULL;
+	c->ops.report(c->ops.ctx, rep);
+	json_t *obs = json_object();
+	for (int k = 0; obs && k < GF_AVG_COUNT; k++) {
+		if (!rep->have[k])
+			continue;
+		json_object_set_new(obs, gf_avg_name(k),
+				    json_pack("{s:o,s:o,s:i}", GF_PF_MEAN, jnum(rep->avg[k].mean),
+					      GF_PF_STDERR, jnum(rep->avg[k].err),
+					      GF_PF_BLOCKS, rep->avg[k].blocks));
+	}
+	json_t *r = json_pack("{s:o*,s:b,s:o,s:s,s:I,s:o}", GF_PF_OBSERVABLES, obs,
+			      GF_PF_STATIONARY, rep->stationary, GF_PF_VERDICT, jstr(rep->verdict),
+			      GF_PF_PHASE, gf_phase_name(rep->phase),
+			      GF_PF_MEASURED_COLLISIONS, (json_int_t)rep->measured_collisions,
+			      GF_PF_MEASURED_TIME, jnum(rep->measured_time));
+	free(rep);
+	return r;
+}
+
+static json_t *cmd_crystal(control *c, int argc, char **argv)
+{
+	if (argc != 1)
+		return reply_error("usage: crystal (no arguments)");
+	return json_pack("{s:s,s:s}", GF_PF_STATUS, "not measured", GF_PF_NOTE,
+			 "the crystal observable (psi6, crystalline fraction, band position and "
+			 "width) is not implemented in this version of granflowd; it comes later");
+}
+
+static json_t *cmd_checkpoint(control *c, int argc, char **argv)
+{
+	char path[4096], err[1024];
+	if (argc != 1)
+		return reply_error("usage: checkpoint (no arguments)");
+	if (c->ops.checkpoint(c->ops.ctx, path, sizeof(path), err, sizeof(err)) < 0)
+		return reply_error("%s", err);
+	return json_pack("{s:o}", GF_PF_SNAPSHOT, jstr(path));
+}
+
+static json_t *cmd_stop(control *c, int argc, char **argv)
+{
+	char path[4096], err[1024];
+	if (argc != 1)
+		return reply_error("usage: stop (no arguments)");
+	if (c->ops.stop(c->ops.ctx, path, sizeof(path), err, sizeof(err)) < 0)
+		return json_pack("{s:o,s:b}", GF_PF_ERROR, jstr(err), GF_PF_STOPPING, 1);
+	return json_pack("{s:o,s:b}", GF_PF_SNAPSHOT, jstr(path), GF_PF_STOPPING, 1);
+}
+
+static json_t *cmd_help(control *c, int argc, char **argv)
+{
+	if (argc != 1)
+		return reply_error("usage: help (no arguments)");
+	json_t *list = json_array();
+	for (size_t k = 0; list && k < sizeof(commands) / sizeof(commands[0]); k++)
+		json_array_append_new(list, json_pack("{s:s,s:s,s:s}", GF_PF_NAME, commands[k].name,
+						      GF_PF_USAGE, commands[k].usage,
+						      GF_PF_DOC, commands[k].doc));
+	return json_pack("{s:i,s:o*}", GF_PF_PROTOCOL, GF_PROTOCOL_VERSION, GF_PF_COMMANDS, list);
+}
+
+static const struct {
+	const char *name;
+	json_t *(*fn)(control *c, int argc, char **argv);
+} dispatch[] = {
+	{ GF_CMD_STATUS, cmd_status },
+	{ GF_CMD_GET, cmd_get },
+	{ GF_CMD_SERIES, cmd_series },
+	{ GF_CMD_OBSERVABLES, cmd_observables },
+	{ GF_CMD_CRYSTAL, cmd_crystal },
+	{ GF_CMD_CHECKPOINT, cmd_checkpoint },
+	{ GF_CMD_STOP, cmd_stop },
+	{ GF_CMD_HELP, cmd_help },
+};
+
+/* Answer one request line (without its '\n'). */
+static json_t *handle_line(control *c, const char *line, size_t len)
+{
+	char buf[GF_PROTO_MAX_REQUEST + 1];
+	char *argv[MAX_WORDS + 1];
+	int argc = 0;
+	if (len > 0 && line[len - 1] == '\r')
+		len--;
+	if (memchr(line, '\0', len))
+		return reply_error("request contains a NUL byte");
+	if (!utf8_valid((const unsigned char *)line, len))
+		return reply_error("request is not valid UTF-8");
+	memcpy(buf, line, len);
+	buf[len] = 0;
+	for (char *save = NULL, *w = strtok_r(buf, " \t", &save); w; w = strtok_r(NULL, " \t", &save)) {
+		if (argc == MAX_WORDS)
+			return reply_error("too many words in the request (at most %d)", MAX_WORDS);
+		argv[argc++] = w;
+	}
+	argv[argc] = NULL;
+	if (argc == 0)
+		return reply_error("empty request; send 'help' for the list of commands");
+	for (size_t k = 0; k < sizeof(dispatch) / sizeof(dispatch[0]); k++)
+		if (!strcmp(argv[0], dispatch[k].name))
+			return dispatch[k].fn(c, argc, argv);
+	return reply_error("unknown command '%.*s'; send 'help' for the list of commands",
+			   (int)utf8_prefix(argv[0], 64), argv[0]);
+}
+
+/* ------------------------------------------------------------ clients */
+
+static void client_close(control *c, int idx)
+{
+	struct client *cl = c->clients[idx];
+	char sink[4096];
+	/* Discard what the client sent after its last answered request: closing
+	 * with unread input would hand it ECONNRESET instead of a clean EOF. */
+	for (int k = 0; k < 16 && recv(cl->fd, sink, sizeof(sink), MSG_DONTWAIT) > 0; k++)
+		;
+	close(cl->fd);
+	free(cl->out);
+	free(cl);
+	c->clients[idx] = c->clients[--c->nclients];
+	c->clients[c->nclients] = NULL;
+}
+
+/* Queue one reply line; -ENOBUFS if the client's backlog is full (it is
+ * then to be dropped), -ENOMEM. */
+static int client_queue(struct client *cl, json_t *reply)
+{
+	if (!reply)
+		reply = reply_error("out of memory building the reply");
+	if (!reply)
+		return -ENOMEM;
+	char *text = json_dumps(reply, JSON_COMPACT);
+	json_decref(reply);
+	if (!text)
+		return -ENOMEM;
+	size_t n = strlen(text);
+	if (cl->out_len - cl->out_off >= CONTROL_MAX_BACKLOG) {
+		free(text);
+		return -ENOBUFS;
+	}
+	if (cl->out_off > 0) {
+		memmove(cl->out, cl->out + cl->out_off, cl->out_len - cl->out_off);
+		cl->out_len -= cl->out_off;
+		cl->out_off = 0;
+	}
+	if (cl->out_len + n + 1 > cl->out_cap) {
+		size_t cap = cl->out_cap ? cl->out_cap : 4096;
+		while (cap < cl->out_len + n + 1)
+			cap *= 2;
+		char *p = realloc(cl->out, cap);
+		if (!p) {
+			free(text);
+			return -ENOMEM;
+		}
+		cl->out = p;
+		cl->out_cap = cap;
+	}
+	memcpy(cl->out + cl->out_len, text, n);
+	cl->out[cl->out_len + n] = '\n';
+	cl->out_len += n + 1;
+	free(text);
+	return 0;
+}
+
+/* Send what the socket takes; -errno if the client is gone. */
+static int client_write(struct client *cl)
+{
+	while (cl->out_off < cl->out_len) {
+		ssize_t w = send(cl->fd, cl->out + cl->out_off, cl->out_len - cl->out_off,
+				 MSG_NOSIGNAL | MSG_DONTWAIT);
+		if (w < 0) {
+			if (errno == EINTR)
+				continue;
+			if (errno == EAGAIN || errno == EWOULDBLOCK)
+				return 0;
+			return -errno;
+		}
+		cl->out_off += (size_t)w;
+	}
+	cl->out_off = cl->out_len = 0;
+	return 0;
+}
+
+static void client_start_closing(struct client *cl)
+{
+	cl->closing = 1;
+	cl->close_by = mono_now() + CLOSE_GRACE_SECONDS;
+}
+
+/* Answer complete lines until the deadline (one at least if *answered is
+ * 0); at eof also a final line without '\n'.  Adds to *answered; returns
+ * 0 or -errno to drop the client. */
+static int client_process(control *c, struct client *cl, double deadline, int *answered)
+{
+	int eof = cl->eof;
+	while (!cl->closing && (*answered == 0 || mono_now() < deadline)) {
+		char *nl = memchr(cl->in, '\n', cl->in_len);
+		size_t len;
+		if (nl) {
+			len = (size_t)(nl - cl->in);
+		} else if (cl->in_len == sizeof(cl->in)) {
+			int rc = client_queue(cl, reply_error("request longer than %d bytes",
+							       GF_PROTO_MAX_REQUEST));
+			client_start_closing(cl);
+			++*answered;
+			return rc < 0 ? rc : 0;
+		} else if (eof && cl->in_len > 0) {
+			len = cl->in_len;
+		} else {
+			break;
+		}
+		int rc = client_queue(cl, handle_line(c, cl->in, len));
+		++*answered;
+		if (rc < 0)
+			return rc;
+		size_t used = nl ? len + 1 : len;
+		memmove(cl->in, cl->in + used, cl->in_len - used);
+		cl->in_len -= used;
+	}
+	if (eof && !cl->closing && cl->in_len == 0)
+		client_start_closing(cl);
+	return 0;
+}
+
+/* 1 if the client has a complete request waiting in its buffer. */
+static int client_has_request(const struct client *cl)
+{
+	return !cl->closing && (cl->eof || memchr(cl->in, '\n', cl->in_len) ||
+				cl->in_len == sizeof(cl->in));
+}
+
+static void accept_clients(control *c)
+{
+	for (int k = 0; k < ACCEPTS_PER_POLL; k++) {
+		int fd = accept4(c->fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
+		if (fd < 0) {
+			if (errno == EINTR || errno == ECONNABORTED)
+				continue;
+			return; /* EAGAIN, or EMFILE and the like: retried at the next poll */
+		}
+		struct ucred cred;
+		socklen_t clen = sizeof(cred);
+		if (getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &clen) < 0) {
+			fprintf(stderr, "granflowd: Failed to read the credentials of a control client: %s\n",
+				strerror(errno));
+			close(fd);
+			continue;
+		}
+		if (cred.uid != 0 && cred.uid != geteuid()) {
+			fprintf(stderr, "granflowd: refusing client uid %u\n", (unsigned)cred.uid);
+			close(fd);
+			continue;
+		}
+		struct client *cl = NULL;
+		if (c->nclients < CONTROL_MAX_CLIENTS)
+			cl = calloc(1, sizeof(*cl));
+		if (!cl) {
+			/* best effort: one error line, then close */
+			struct client tmp = { .fd = fd };
+			if (client_queue(&tmp, reply_error("too many clients (at most %d); try again later",
+							   CONTROL_MAX_CLIENTS)) == 0)
+				client_write(&tmp);
+			free(tmp.out);
+			close(fd);
+			continue;
+		}
+		cl->fd = fd;
+		cl->uid = (unsigned)cred.uid;
+		c->clients[c->nclients++] = cl;
+	}
+}
+
+/* ------------------------------------------------------------ socket */
+
+static int mkdir_parents(const char *path)
+{
+	char buf[sizeof(((struct sockaddr_un *)0)->sun_path)];
+	snprintf(buf, sizeof(buf), "%s", path);
+	char *slash = strrchr(buf, '/');
+	if (!slash || slash == buf)
+		return 0;
+	*slash = 0;
+	for (char *p = buf + 1;; p++) {
+		if (*p == '/' || *p == 0) {
+			char save = *p;
+			*p = 0;
+			if (mkdir(buf, 0700) < 0 && errno != EEXIST)
+				return -errno;
+			*p = save;
+			if (!save)
+				break;
+		}
+	}
+	return 0;
+}
+
+int control_init(const char *path, const control_ops *ops, control **ret, char *err, size_t errlen)
+{
+	struct sockaddr_un sa = { .sun_family = AF_UNIX };
+	struct stat st;
+	int rc;
+	if (strlen(path) >= sizeof(sa.sun_path)) {
+		snprintf(err, errlen, "control socket path %s is longer than %zu bytes", path,
+			 sizeof(sa.sun_path) - 1);
+		return -ENAMETOOLONG;
+	}
+	snprintf(sa.sun_path, sizeof(sa.sun_path), "%s", path);
+	control *c = calloc(1, sizeof(*c));
+	if (!c) {
+		snprintf(err, errlen, "out of memory for the control socket");
+		return -ENOMEM;
+	}
+	c->fd = -1;
+	c->ops = *ops;
+	snprintf(c->path, sizeof(c->path), "%s", path);
+
+	rc = mkdir_parents(path);
+	if (rc < 0) {
+		snprintf(err, errlen, "cannot create the directory of control socket %s: %s", path,
+			 strerror(-rc));
+		goto fail;
+	}
+	if (lstat(path, &st) == 0) {
+		if (!S_ISSOCK(st.st_mode)) {
+			snprintf(err, errlen, "control socket path %s exists and is not a socket", path);
+			rc = -EEXIST;
+			goto fail;
+		}
+		int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+		if (probe < 0) {
+			rc = -errno;
+			snprintf(err, errlen, "cannot create a socket: %s", strerror(-rc));
+			goto fail;
+		}
+		if (connect(probe, (struct sockaddr *)&sa, sizeof(sa)) == 0) {
+			close(probe);
+			snprintf(err, errlen, "another granflowd is listening on %s", path);
+			rc = -EADDRINUSE;
+			goto fail;
+		}
+		rc = -errno;
+		close(probe);
+		if (rc != -ECONNREFUSED && rc != -ENOENT) {
+			snprintf(err, errlen, "cannot probe the existing socket %s: %s", path, strerror(-rc));
+			goto fail;
+		}
+		if (unlink(path) < 0 && errno != ENOENT) {
+			rc = -errno;
+			snprintf(err, errlen, "cannot remove the stale socket %s: %s", path, strerror(-rc));
+			goto fail;
+		}
+	}
+	c->fd = socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+	if (c->fd < 0) {
+		rc = -errno;
+		snprintf(err, errlen, "cannot create a socket: %s", strerror(-rc));
+		goto fail;
+	}
+	mode_t old = umask(0177);
+	rc = bind(c->fd, (struct sockaddr *)&sa, sizeof(sa)) < 0 ? -errno : 0;
+	umask(old);
+	if (rc < 0) {
+		snprintf(err, errlen, "cannot bind control socket %s: %s", path, strerror(-rc));
+		goto fail;
+	}
+	if (stat(path, &st) < 0 || listen(c->fd, SOMAXCONN) < 0) {
+		rc = -errno;
+		snprintf(err, errlen, "cannot listen on control socket %s: %s", path, strerror(-rc));
+		unlink(path);
+		goto fail;
+	}
+	c->dev = st.st_dev;
+	c->ino = st.st_ino;
+	*ret = c;
+	return 0;
+fail:
+	if (c->fd >= 0)
+		close(c->fd);
+	free(c);
+	return rc;
+}
+
+int control_poll(control *c, int timeout_ms)
+{
+	int answered = 0, n = 0;
+	double now = mono_now();
+	c->pfd[n++] = (struct pollfd){ .fd = c->fd, .events = POLLIN };
+	for (int k = 0; k < c->nclients; k++) {
+		struct client *cl = c->clients[k];
+		short ev = 0;
+		if (!cl->closing && cl->in_len < sizeof(cl->in))
+			ev |= POLLIN;
+		if (cl->out_len > cl->out_off)
+			ev |= POLLOUT;
+		if (client_has_request(cl))
+			timeout_ms = 0;
+		c->pfd[n++] = (struct pollfd){ .fd = cl->fd, .events = ev };
+	}
+	int np = poll(c->pfd, (nfds_t)n, timeout_ms);
+	if (np < 0)
+		return errno == EINTR ? 0 : -errno;
+	double deadline = now + POLL_BUDGET_SECONDS;
+	int nold = c->nclients;
+	for (int k = 0; k < nold; k++)
+		c->clients[k]->revents = c->pfd[k + 1].revents;
+	/* new clients first, and read at once: a request sent right after
+	 * connect() is answered in this call, not the next */
+	if (c->pfd[0].revents & POLLIN)
+		accept_clients(c);
+	for (int k = nold; k < c->nclients; k++)
+		c->clients[k]->revents = POLLIN;
+	int nc = c->nclients, first = nc ? (int)(c->rr++ % (unsigned)nc) : 0;
+	for (int j = 0; j < nc; j++) {
+		struct client *cl = c->clients[(first + j) % nc];
+		short re = cl->revents;
+		int rc = 0;
+		if ((re & (POLLIN | POLLHUP | POLLERR)) && !cl->closing && !cl->eof &&
+		    cl->in_len < sizeof(cl->in)) {
+			ssize_t r = recv(cl->fd, cl->in + cl->in_len, sizeof(cl->in) - cl->in_len, MSG_DONTWAIT);
+			if (r > 0)
+				cl->in_len += (size_t)r;
+			else if (r == 0)
+				cl->eof = 1;
+			else if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
+				rc = -errno;
+		}
+		if (rc == 0 && (cl->eof || cl->in_len > 0) && !cl->closing &&
+		    (answered == 0 || mono_now() < deadline))
+			rc = client_process(c, cl, deadline, &answered);
+		if (rc == 0 && cl->out_len > cl->out_off)
+			rc = client_write(cl);
+		if (rc == 0 && (re & (POLLERR | POLLNVAL)) && cl->closing)
+			rc = -EPIPE;
+		if (rc == -ENOBUFS)
+			fprintf(stderr, "granflowd: dropping a control client that does not read its "
+				"replies (more than %u bytes queued)\n", CONTROL_MAX_BACKLOG);
+		if (rc < 0 || (cl->closing && (cl->out_len == cl->out_off || now > cl->close_by)))
+			cl->dead = 1;
+	}
+	/* backwards: closing swaps the last client into the slot */
+	for (int k = c->nclients - 1; k >= 0; k--)
+		if (c->clients[k]->dead)
+			client_close(c, k);
+	return answered;
+}
+
+void control_flush(control *c, int timeout_ms)
+{
+	if (!c)
+		return;
+	double end = mono_now() + 1e-3 * timeout_ms;
+	for (;;) {
+		int n = 0;
+		for (int k = c->nclients - 1; k >= 0; k--) {
+			struct client *cl = c->clients[k];
+			if (cl->out_len > cl->out_off && client_write(cl) < 0) {
+				client_close(c, k);
+				continue;
+			}
+			if (cl->out_len > cl->out_off)
+				c->pfd[n++] = (struct pollfd){ .fd = cl->fd, .events = POLLOUT };
+		}
+		double left = end - mono_now();
+		if (n == 0 || left <= 0)
+			return;
+		if (poll(c->pfd, (nfds_t)n, (int)(left * 1e3) + 1) < 0 && errno != EINTR)
+			return;
+	}
+}
+
+control *control_finish(control *c)
+{
+	struct stat st;
+	if (!c)
+		return NULL;
+	while (c->nclients > 0)
+		client_close(c, c->nclients - 1);
+	if (c->fd >= 0)
+		close(c->fd);
+	/* remove the socket file only if it is still ours */
+	if (stat(c->path, &st) == 0 && st.st_dev == c->dev && st.st_ino == c->ino)
+		unlink(c->path);
+	free(c);
+	return NULL;
+}
