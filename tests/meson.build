@@ -1,5 +1,6 @@
 subdir('core')
 subdir('stats')
+subdir('structure')
 subdir('io')
 subdir('results')
 subdir('snapshot')

@@ -7,6 +7,7 @@ core_sources = files(
   'init.c',
   'scene.c',
   'stats.c',
+  'structure.c',
   'run.c',
 )
 core_lib = static_library('granflow_core', core_sources,

@@ -1,0 +1,652 @@
+/* structure.c - g(r), psi6, y-profiles and crystal status of one configuration; C(theta) theory. */
+/*
+ * Pair search.  Every function here visits the pairs closer than a cutoff rc
+ * (box units), each unordered pair of distinct disks and each Lees-Edwards
+ * image once, a disk and its own images once per (+d, -d) pair.  The image
+ * of disk j in box (kx, ky) sits at (x_j + kx + ky off, y_j + ky).
+ *   - rc <= 1/4: square cells of side 1/m >= rc, m = floor(1/rc) >= 4 (capped
+ *     by the workspace).  Disk i scans the 3 x 3 block around its cell, except
+ *     that the row across y = +-1/2 is shifted by the offset and is scanned
+ *     over 4 cells; m >= 4 keeps the scanned cells distinct, so each pair is
+ *     met exactly twice and kept once (i < j).  At most one image of a pair
+ *     lies within rc < 1/2, found by the minimum-image rule (shift j by
+ *     k = round(dy) boxes in y, dy -= k, dx -= k off, then wrap dx).
+ *   - rc > 1/4: all pairs and all images within rc, O(n^2 images).
+ *
+ * psi6 neighbour rule: distance < 1.5 sigma.  A triangular lattice has its
+ * first shell at a = sigma sqrt(0.9069/nu) (<= 1.10 sigma for nu >= 0.75,
+ * 1.5 sigma at nu = 0.366) and its second at sqrt(3) a >= 1.73 sigma, so the
+ * rule keeps exactly the first shell from close packing down to nu ~ 0.37.
+ *
+ * Theory (appendix of Alam & Luding 2003): with s = sin(theta) cos(theta) and
+ * a = sqrt(f_D/f_mu) = 1/sqrt(T*),
+ *   g(theta) = erfc(s a/sqrt 2),  C ~ [exp(-s^2 a^2/2) - g(theta) s a] g(theta).
+ * C has period pi in theta, so its restriction to [0, pi) is the fold of the
+ * [0, 2 pi) function.  The bracket is exp(-w^2) - sqrt(2) w erfc(w), w = s a/sqrt 2,
+ * positive for all w (it tends to (1 - sqrt(2/pi)) exp(-w^2) as w -> inf), so
+ * the clamp at 0 below never acts in exact arithmetic; it guards round-off.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_sf_erf.h>
+
+#include "granflow/structure.h"
+
+struct gf_structure_workspace {
+	int nmax;
+	int mmax;        /* largest cells per side */
+	int *head;       /* mmax^2: first disk of each cell, -1 if none */
+	int *next;       /* nmax: next disk in the same cell */
+	double *re, *im; /* nmax: psi6 for gf_crystal_profiles */
+	int *nn;         /* nmax: neighbour counts */
+	double *bmin, *bmax; /* nmax: x buckets for the span test */
+};
+
+/* What a pair visit does. */
+typedef void (*pair_fn)(int i, int j, double dx, double dy, double r2, void *ctx);
+
+gf_structure_workspace *gf_structure_workspace_new(int nmax)
+{
+	gf_structure_workspace *ws;
+	int m;
+
+	if (nmax < 1)
+		return NULL;
+	ws = calloc(1, sizeof(*ws));
+	if (!ws)
+		return NULL;
+	/* About one disk per cell at most: more cells would only cost memory. */
+	m = (int)sqrt((double)nmax);
+	if (m < 4)
+		m = 4;
+	ws->nmax = nmax;
+	ws->mmax = m;
+	ws->head = malloc((size_t)m * (size_t)m * sizeof(int));
+	ws->next = malloc((size_t)nmax * sizeof(int));
+	ws->re = malloc((size_t)nmax * sizeof(double));
+	ws->im = malloc((size_t)nmax * sizeof(double));
+	ws->nn = malloc((size_t)nmax * sizeof(int));
+	ws->bmin = malloc((size_t)nmax * sizeof(double));
+	ws->bmax = malloc((size_t)nmax * sizeof(double));
+	if (!ws->head || !ws->next || !ws->re || !ws->im || !ws->nn || !ws->bmin || !ws->bmax)
+		return gf_structure_workspace_free(ws);
+	return ws;
+}
+
+gf_structure_workspace *gf_structure_workspace_free(gf_structure_workspace *ws)
+{
+	if (!ws)
+		return NULL;
+	free(ws->head);
+	free(ws->next);
+	free(ws->re);
+	free(ws->im);
+	free(ws->nn);
+	free(ws->bmin);
+	free(ws->bmax);
+	free(ws);
+	return NULL;
+}
+
+static inline double wrap1(double u)
+{
+	u -= floor(u + 0.5);
+	if (u >= 0.5)
+		u -= 1.0;
+	return u;
+}
+
+static inline int cell_of(double u, int m)
+{
+	int c = (int)floor((u + 0.5) * m);
+	if (c < 0)
+		c = 0;
+	if (c >= m)
+		c = m - 1;
+	return c;
+}
+
+static inline int imod(int a, int m)
+{
+	a %= m;
+	return a < 0 ? a + m : a;
+}
+
+/* Minimum image of j relative to i, for pairs whose image within rc < 1/2 is unique. */
+static inline void min_image(const double *xy, int i, int j, double off, double *ret_dx, double *ret_dy)
+{
+	double dx = xy[2 * j] - xy[2 * i], dy = xy[2 * j + 1] - xy[2 * i + 1];
+	double k = round(dy);
+
+	dy -= k;
+	dx -= k * off;
+	*ret_dx = wrap1(dx);
+	*ret_dy = dy;
+}
+
+/* All pairs and images within rc, any rc. */
+static void pairs_images(const double *xy, int n, double off, double rc, pair_fn fn, void *ctx)
+{
+	int ky_max = (int)ceil(rc) + 1;
+	double rc2 = rc * rc;
+
+	for (int i = 0; i < n; i++)
+		for (int j = i; j < n; j++) {
+			double dx0 = xy[2 * j] - xy[2 * i], dy0 = xy[2 * j + 1] - xy[2 * i + 1];
+			for (int ky = -ky_max; ky <= ky_max; ky++) {
+				double dy = dy0 + ky;
+				if (fabs(dy) >= rc)
+					continue;
+				double dxk = dx0 + ky * off;
+				int kx_lo = (int)ceil(-rc - dxk), kx_hi = (int)floor(rc - dxk);
+				for (int kx = kx_lo; kx <= kx_hi; kx++) {
+					if (i == j && (ky < 0 || (ky == 0 && kx <= 0)))
+						continue;
+					double dx = dxk + kx, r2 = dx * dx + dy * dy;
+					if (r2 < rc2)
+						fn(i, j, dx, dy, r2, ctx);
+				}
+			}
+		}
+}
+
+/* Pairs within rc <= 1/4 through cell lists (see the head of the file). */
+static void pairs_cells(gf_structure_workspace *ws, const double *xy, int n, double off, double rc,
+			pair_fn fn, void *ctx)
+{
+	int m = (int)floor(1.0 / rc);
+	double rc2 = rc * rc, s;
+
+	if (m > ws->mmax)
+		m = ws->mmax;
+	s = off * m; /* offset in cell units */
+	for (int c = 0; c < m * m; c++)
+		ws->head[c] = -1;
+	/* Build in reverse so each cell lists its disks in increasing order. */
+	for (int i = n - 1; i >= 0; i--) {
+		int c = cell_of(xy[2 * i + 1], m) * m + cell_of(xy[2 * i], m);
+		ws->next[i] = ws->head[c];
+		ws->head[c] = i;
+	}
+	for (int i = 0; i < n; i++) {
+		int cx = cell_of(xy[2 * i], m), cy = cell_of(xy[2 * i + 1], m);
+		for (int dr = -1; dr <= 1; dr++) {
+			int row = cy + dr, lo = cx - 1, ncol = 3;
+			if (row == m) {          /* image row above: bottom row shifted by +off */
+				lo = (int)floor(cx - 1 - s);
+				ncol = 4;
+			} else if (row == -1) {  /* image row below: top row shifted by -off */
+				lo = (int)floor(cx - 1 + s);
+				ncol = 4;
+			}
+			row = imod(row, m);
+			for (int q = 0; q < ncol; q++) {
+				int c = row * m + imod(lo + q, m);
+				for (int j = ws->head[c]; j >= 0; j = ws->next[j]) {
+					double dx, dy, r2;
+					if (j <= i)
+						continue;
+					min_image(xy, i, j, off, &dx, &dy);
+					r2 = dx * dx + dy * dy;
+					if (r2 < rc2)
+						fn(i, j, dx, dy, r2, ctx);
+				}
+			}
+		}
+	}
+}
+
+static void pairs_visit(gf_structure_workspace *ws, const double *xy, int n, double off, double rc,
+			pair_fn fn, void *ctx)
+{
+	if (rc <= 0.25)
+		pairs_cells(ws, xy, n, off, rc, fn, ctx);
+	else
+		pairs_images(xy, n, off, rc, fn, ctx);
+}
+
+/* ---------------------------------------------------------------- g(r) */
+
+struct gr_ctx {
+	uint64_t *hist;
+	int bins;
+	double scale; /* bins / rc */
+};
+
+static void gr_visit(int i, int j, double dx, double dy, double r2, void *ctx)
+{
+	struct gr_ctx *g = ctx;
+	int b = (int)(sqrt(r2) * g->scale);
+
+	(void)i; (void)j; (void)dx; (void)dy;
+	if (b >= g->bins) /* round-off at r just below rc */
+		b = g->bins - 1;
+	g->hist[b]++;
+}
+
+int gf_gr_accumulate(gf_structure_workspace *ws, const double *xy, int n, double sigma,
+		     double off, double rmax_sigma, int bins, uint64_t *hist)
+{
+	struct gr_ctx g;
+	double rc;
+
+	if (!ws || !xy || !hist || n < 1 || n > ws->nmax || bins < 1 ||
+	    !(sigma > 0 && isfinite(sigma)) || !(rmax_sigma > 0 && isfinite(rmax_sigma)) ||
+	    !isfinite(off))
+		return -EINVAL;
+	rc = rmax_sigma * sigma;
+	if (rc > GF_GR_RMAX_BOX)
+		return -EINVAL;
+	g.hist = hist;
+	g.bins = bins;
+	g.scale = bins / rc;
+	pairs_visit(ws, xy, n, off, rc, gr_visit, &g);
+	return 0;
+}
+
+int gf_gr_normalize(const uint64_t *hist, int bins, double rmax_sigma, int n, double nu,
+		    uint64_t samples, double *g)
+{
+	double dr, rho, pairs;
+
+	if (!hist || !g || bins < 1 || n < 2 || samples == 0 ||
+	    !(nu > 0 && isfinite(nu)) || !(rmax_sigma > 0 && isfinite(rmax_sigma)))
+		return -EINVAL;
+	dr = rmax_sigma / bins;
+	rho = (double)(n - 1) / n * 4.0 * nu / M_PI;
+	pairs = (double)samples * 0.5 * n * rho;
+	for (int b = 0; b < bins; b++) {
+		double r1 = b * dr, r2 = (b + 1) * dr;
+		g[b] = (double)hist[b] / (pairs * M_PI * (r2 * r2 - r1 * r1));
+	}
+	return 0;
+}
+
+int gf_gr_contact(const double *g, int bins, double rmax_sigma, double width, double *ret_g)
+{
+	/* Normal equations of y = c0 + c1 t + c2 t^2, t = r - 1, scaled by width. */
+	double s[5] = {0}, t[3] = {0}, dr, eps;
+	int used = 0;
+
+	if (!g || !ret_g || bins < 1 || !(rmax_sigma > 0 && isfinite(rmax_sigma)) ||
+	    !(width > 0 && isfinite(width)))
+		return -EINVAL;
+	dr = rmax_sigma / bins;
+	eps = 1e-9 * dr;
+	for (int b = 0; b < bins; b++) {
+		double r1 = b * dr, r2 = (b + 1) * dr;
+		if (r1 < 1.0 - eps || r2 > 1.0 + width + eps)
+			continue;
+		if (!isfinite(g[b]))
+			return -EINVAL;
+		double x = (0.5 * (r1 + r2) - 1.0) / width, p = 1.0;
+		for (int k = 0; k < 5; k++) {
+			s[k] += p;
+			if (k < 3)
+				t[k] += p * g[b];
+			p *= x;
+		}
+		used++;
+	}
+	if (used < 3)
+		return -EINVAL;
+	/* Solve the symmetric 3x3 system [s0 s1 s2; s1 s2 s3; s2 s3 s4] c = t for c0 (Cramer). */
+	double a00 = s[0], a01 = s[1], a02 = s[2], a11 = s[2], a12 = s[3], a22 = s[4];
+	double det = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) +
+		     a02 * (a01 * a12 - a11 * a02);
+	double num = t[0] * (a11 * a22 - a12 * a12) - a01 * (t[1] * a22 - a12 * t[2]) +
+		     a02 * (t[1] * a12 - a11 * t[2]);
+	if (!(fabs(det) > 1e-12 * fabs(a00 * a11 * a22)) || !isfinite(num / det))
+		return -EINVAL;
+	*ret_g = num / det;
+	return 0;
+}
+
+/* ---------------------------------------------------------------- psi6 */
+
+struct psi_ctx {
+	double *re, *im;
+	int *nn;
+};
+
+static void psi_visit(int i, int j, double dx, double dy, double r2, void *ctx)
+{
+	struct psi_ctx *p = ctx;
+	/* exp(6 i theta) from cos/sin of theta by the multiple-angle recursion:
+	 * (c + i s)^6 with c = dx/r, s = dy/r; the reversed bond (theta + pi)
+	 * gives the same value, so j gets it too. */
+	double c2 = dx * dx / r2, s2 = dy * dy / r2;
+	double re = c2 * c2 * c2 - 15.0 * c2 * c2 * s2 + 15.0 * c2 * s2 * s2 - s2 * s2 * s2;
+	double cs = dx * dy / r2; /* cos sin */
+	double im = 6.0 * cs * c2 * c2 - 20.0 * cs * c2 * s2 + 6.0 * cs * s2 * s2;
+	int w = (i == j) ? 2 : 1; /* a disk and its own image: neighbours at +d and -d */
+
+	p->re[i] += w * re;
+	p->im[i] += w * im;
+	p->nn[i] += w;
+	if (j != i) {
+		p->re[j] += re;
+		p->im[j] += im;
+		p->nn[j]++;
+	}
+}
+
+static int psi6_into(gf_structure_workspace *ws, const double *xy, int n, double sigma, double off,
+		     double *re, double *im, int *nn)
+{
+	struct psi_ctx p = { re, im, nn };
+
+	for (int i = 0; i < n; i++) {
+		re[i] = im[i] = 0.0;
+		nn[i] = 0;
+	}
+	pairs_visit(ws, xy, n, off, GF_PSI6_RCUT * sigma, psi_visit, &p);
+	for (int i = 0; i < n; i++)
+		if (nn[i] > 0) {
+			re[i] /= nn[i];
+			im[i] /= nn[i];
+		}
+	return 0;
+}
+
+int gf_psi6(gf_structure_workspace *ws, const double *xy, int n, double sigma, double off,
+	    double *re, double *im, int *nneigh)
+{
+	if (!ws || !xy || !re || !im || n < 1 || n > ws->nmax ||
+	    !(sigma > 0 && isfinite(sigma)) || !isfinite(off))
+		return -EINVAL;
+	psi6_into(ws, xy, n, sigma, off, re, im, ws->nn);
+	if (nneigh)
+		memcpy(nneigh, ws->nn, (size_t)n * sizeof(int));
+	return 0;
+}
+
+int gf_psi6_summary(const double *re, const double *im, int n, double *ret_global,
+		    double *ret_mean_abs)
+{
+	double sr = 0, si = 0, sa = 0;
+
+	if (!re || !im || n < 1)
+		return -EINVAL;
+	for (int i = 0; i < n; i++) {
+		sr += re[i];
+		si += im[i];
+		sa += hypot(re[i], im[i]);
+	}
+	if (ret_global)
+		*ret_global = hypot(sr, si) / n;
+	if (ret_mean_abs)
+		*ret_mean_abs = sa / n;
+	return 0;
+}
+
+/* ---------------------------------------------------------------- profiles */
+
+gf_profiles *gf_profiles_new(int bins, int nmax)
+{
+	gf_profiles *p;
+	double *blk;
+
+	if (bins < 1 || nmax < 1)
+		return NULL;
+	p = calloc(1, sizeof(*p));
+	if (!p)
+		return NULL;
+	p->bins = bins;
+	p->nmax = nmax;
+	blk = calloc((size_t)6 * (size_t)bins, sizeof(double));
+	p->disk_bin = malloc((size_t)nmax * sizeof(int));
+	p->disk_cryst = malloc((size_t)nmax);
+	p->disk_x = malloc((size_t)nmax * sizeof(double));
+	if (!blk || !p->disk_bin || !p->disk_cryst || !p->disk_x) {
+		free(blk);
+		return gf_profiles_free(p);
+	}
+	p->count = blk;
+	p->density = blk + bins;
+	p->u = blk + 2 * bins;
+	p->shear = blk + 3 * bins;
+	p->T = blk + 4 * bins;
+	p->cryst = blk + 5 * bins;
+	return p;
+}
+
+gf_profiles *gf_profiles_free(gf_profiles *p)
+{
+	if (!p)
+		return NULL;
+	free(p->count); /* the block of all per-bin arrays */
+	free(p->disk_bin);
+	free(p->disk_cryst);
+	free(p->disk_x);
+	free(p);
+	return NULL;
+}
+
+int gf_crystal_profiles(gf_structure_workspace *ws, const double *xy, const double *v, int n,
+			double sigma, double off, double gamma, gf_profiles *ret)
+{
+	int bins;
+	double gs, slab, area, ncr = 0;
+	double *vy; /* mean vy per bin, kept in T until the second pass */
+
+	if (!ws || !xy || !v || !ret || n < 1 || n > ws->nmax || n > ret->nmax ||
+	    !(sigma > 0 && isfinite(sigma)) || !isfinite(off) || !isfinite(gamma))
+		return -EINVAL;
+	bins = ret->bins;
+	gs = gamma != 0.0 ? fabs(gamma) : 1.0;
+	slab = 1.0 / bins;
+	area = M_PI * sigma * sigma / 4.0;
+	psi6_into(ws, xy, n, sigma, off, ws->re, ws->im, ws->nn);
+
+	vy = ret->T;
+	for (int b = 0; b < bins; b++)
+		ret->count[b] = ret->u[b] = vy[b] = ret->cryst[b] = 0.0;
+	for (int i = 0; i < n; i++) {
+		int b = cell_of(xy[2 * i + 1], bins);
+		int c = ws->nn[i] >= GF_CRYSTAL_NEIGH &&
+			hypot(ws->re[i], ws->im[i]) > GF_CRYSTAL_PSI6;
+		ret->disk_bin[i] = b;
+		ret->disk_cryst[i] = (unsigned char)c;
+		ret->disk_x[i] = xy[2 * i];
+		ret->count[b] += 1.0;
+		ret->u[b] += v[2 * i];
+		vy[b] += v[2 * i + 1];
+		ret->cryst[b] += c;
+		ncr += c;
+	}
+	for (int b = 0; b < bins; b++) {
+		double k = ret->count[b];
+		ret->density[b] = k * area / slab;
+		if (k > 0) {
+			ret->u[b] /= k;
+			vy[b] /= k;
+			ret->cryst[b] /= k;
+		} else {
+			ret->u[b] = vy[b] = ret->cryst[b] = NAN;
+		}
+	}
+	/* Second pass: fluctuations about each bin's mean velocity.  shear[]
+	 * holds the sums until it is filled below. */
+	for (int b = 0; b < bins; b++)
+		ret->shear[b] = 0.0;
+	for (int i = 0; i < n; i++) {
+		int b = ret->disk_bin[i];
+		double cx = v[2 * i] - ret->u[b], cy = v[2 * i + 1] - vy[b];
+		ret->shear[b] += cx * cx + cy * cy;
+	}
+	for (int b = 0; b < bins; b++)
+		ret->T[b] = ret->count[b] > 0 ?
+			ret->shear[b] / ret->count[b] / (2.0 * sigma * sigma * gs * gs) : NAN;
+	/* du/dy: central difference; across y = +1/2 the image slab moves with +gamma. */
+	for (int b = 0; b < bins; b++) {
+		/* With one or two bins this degenerates to the mean rate gamma. */
+		double up = b + 1 < bins ? ret->u[b + 1] : ret->u[0] + gamma;
+		double dn = b > 0 ? ret->u[b - 1] : ret->u[bins - 1] - gamma;
+		ret->shear[b] = (up - dn) / (2.0 * slab);
+	}
+	ret->n = n;
+	ret->sigma = sigma;
+	ret->gamma = gamma;
+	ret->cryst_global = ncr / n;
+	gf_psi6_summary(ws->re, ws->im, n, &ret->psi6_global, &ret->psi6_mean_abs);
+	return 0;
+}
+
+/* Does the band of bins [first, first + len) (periodic) hold crystalline
+ * disks that leave no gap wider than 3 sigma in x (periodic)?  Buckets of
+ * width 1/K <= 3 sigma keep the smallest and largest x; gaps inside a bucket
+ * are below 3 sigma, so only gaps between occupied buckets matter.  With
+ * m < K = ceil(1/(3 sigma)) disks the widest gap is at least 1/m > 3 sigma
+ * (pigeonhole), so the test needs only K <= m <= nmax buckets. */
+static int band_spans(gf_structure_workspace *ws, const gf_profiles *p, int first, int len)
+{
+	double gap = 3.0 * p->sigma, prev_max = NAN, first_min = NAN;
+	long kk = (long)ceil(1.0 / gap);
+	int K, m = 0;
+
+	for (int i = 0; i < p->n; i++)
+		if (p->disk_cryst[i] && imod(p->disk_bin[i] - first, p->bins) < len)
+			m++;
+	if (m == 0 || kk < 1 || (long)m < kk)
+		return 0;
+	K = (int)kk;
+	for (int k = 0; k < K; k++) {
+		ws->bmin[k] = INFINITY;
+		ws->bmax[k] = -INFINITY;
+	}
+	for (int i = 0; i < p->n; i++) {
+		if (!p->disk_cryst[i] || imod(p->disk_bin[i] - first, p->bins) >= len)
+			continue;
+		double x = p->disk_x[i];
+		int k = cell_of(x, K);
+		if (x < ws->bmin[k])
+			ws->bmin[k] = x;
+		if (x > ws->bmax[k])
+			ws->bmax[k] = x;
+	}
+	for (int k = 0; k < K; k++) {
+		if (ws->bmin[k] > ws->bmax[k])
+			continue;
+		if (isnan(first_min))
+			first_min = ws->bmin[k];
+		else if (ws->bmin[k] - prev_max > gap)
+			return 0;
+		prev_max = ws->bmax[k];
+	}
+	return first_min + 1.0 - prev_max <= gap; /* the gap across x = +-1/2 */
+}
+
+int gf_crystal_status(gf_structure_workspace *ws, const gf_profiles *p, gf_crystal *ret)
+{
+	int bins, all = 1, start, best_first = -1, best_len = 0, any_bin = 0;
+	double gs;
+	gf_crystal r;
+
+	if (!ws || !p || !ret || p->n < 1 || p->n > ws->nmax || !(p->sigma > 0))
+		return -EINVAL;
+	bins = p->bins;
+	gs = p->gamma != 0.0 ? fabs(p->gamma) : 1.0;
+#define QUAL(b) (p->cryst[b] > 0.5 && fabs(p->shear[b]) < 0.25 * gs)
+	for (int b = 0; b < bins; b++) {
+		if (!QUAL(b))
+			all = 0;
+		if (p->cryst[b] > 0.5)
+			any_bin = 1;
+	}
+	if (all) {
+		if (bins >= 2 && band_spans(ws, p, 0, bins)) {
+			best_first = 0;
+			best_len = bins;
+		}
+	} else {
+		/* Start just after a non-qualifying bin so no run is split by the wrap. */
+		start = 0;
+		while (QUAL(start))
+			start++;
+		for (int q = 1; q <= bins; q++) {
+			int b = (start + q) % bins, len = 0;
+			if (!QUAL(b) || QUAL((b + bins - 1) % bins))
+				continue;
+			while (QUAL((b + len) % bins))
+				len++;
+			if (len >= 2 && (len > best_len || (len == best_len && b < best_first)) &&
+			    band_spans(ws, p, b, len)) {
+				best_first = b;
+				best_len = len;
+			}
+		}
+	}
+#undef QUAL
+	r.fraction = p->cryst_global;
+	r.psi6_global = p->psi6_global;
+	if (best_len > 0) {
+		r.state = GF_CRYSTAL_CRYSTAL;
+		r.band_bins = best_len;
+		r.first_bin = best_first;
+		r.width = (double)best_len / bins;
+		r.centre = best_len == bins ? 0.0 :
+			wrap1(-0.5 + (double)best_first / bins + 0.5 * r.width);
+	} else {
+		r.state = (p->cryst_global > 0.2 || any_bin) ? GF_CRYSTAL_ORDERING : GF_CRYSTAL_FLUID;
+		r.band_bins = 0;
+		r.first_bin = -1;
+		r.width = 0.0;
+		r.centre = NAN;
+	}
+	*ret = r;
+	return 0;
+}
+
+/* ---------------------------------------------------------------- theory */
+
+static double theory_gc(double nu)
+{
+	return (1.0 - 7.0 * nu / 16.0) / ((1.0 - nu) * (1.0 - nu));
+}
+
+static double theory_fmu(double nu)
+{
+	double ng = nu * theory_gc(nu);
+	return sqrt(M_PI) * nu / 8.0 * (1.0 / ng + 2.0 + ng * (1.0 + 8.0 / M_PI));
+}
+
+static double theory_fd(double nu, double e)
+{
+	return 4.0 / sqrt(M_PI) * (1.0 - e * e) * nu * nu * theory_gc(nu);
+}
+
+double gf_theory_temperature(double nu, double e)
+{
+	double fd;
+
+	if (!(nu > 0 && nu < 1) || !(e >= 0 && e <= 1))
+		return NAN;
+	fd = theory_fd(nu, e);
+	return fd > 0 ? theory_fmu(nu) / fd : INFINITY;
+}
+
+int gf_ctheta_theory(double nu, double e, int bins, double *c)
+{
+	double a, sum = 0.0, dth;
+
+	if (!c || bins < 1 || !(nu > 0 && nu < 1) || !(e >= 0 && e <= 1))
+		return -EINVAL;
+	a = sqrt(theory_fd(nu, e) / theory_fmu(nu)); /* 1/sqrt(T*) */
+	dth = M_PI / bins;
+	for (int b = 0; b < bins; b++) {
+		double th = (b + 0.5) * dth, s = sin(th) * cos(th) * a;
+		double g = gsl_sf_erfc(s / M_SQRT2);
+		double v = (exp(-0.5 * s * s) - g * s) * g;
+		c[b] = v > 0 ? v : 0.0; /* never negative in exact arithmetic (head of file) */
+		sum += c[b] * dth;
+	}
+	if (!(sum > 0) || !isfinite(sum)) /* unreachable: C > 0 at theta = 3 pi/4 */
+		return -EINVAL;
+	for (int b = 0; b < bins; b++)
+		c[b] /= sum;
+	return 0;
+}
