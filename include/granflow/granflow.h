@@ -58,6 +58,9 @@ enum {
 	GF_AVG_SHEAR_WORK,   /* -P_xy gamma, same units: equals DISSIPATION in steady state */
 	GF_AVG_F_D,          /* dissipation / T^{3/2}, the paper's f_D */
 	GF_AVG_COLL_FREQ,    /* collisions per disk per unit time */
+	GF_AVG_G_CONTACT,    /* g(sigma+), extrapolated from g(r) (pair_distribution) */
+	GF_AVG_PSI6,         /* global |<psi6>| (crystal) */
+	GF_AVG_CRYSTALLINE,  /* fraction of crystalline disks (crystal) */
 	GF_AVG_COUNT
 };
 
@@ -211,7 +214,10 @@ uint64_t gf_engine_digest(const gf_engine *e);
 #include "granflow/stats.h"
 
 enum { GF_PHASE_EQUILIBRATING = 0, GF_PHASE_MEASURING, GF_PHASE_DONE, GF_PHASE_FAILED };
-enum { GF_SERIES_T = 0, GF_SERIES_GAMMA_CAL, GF_SERIES_COUNT };
+enum { GF_SERIES_T = 0, GF_SERIES_GAMMA_CAL,
+       GF_SERIES_CRYSTAL_STATE,     /* 0 fluid, 1 ordering, 2 crystal */
+       GF_SERIES_CRYSTAL_FRACTION, GF_SERIES_BAND_CENTRE, GF_SERIES_BAND_WIDTH, GF_SERIES_PSI6,
+       GF_SERIES_COUNT };
 
 /* A sampled time series; memory is bounded: past cap points every other
  * point is dropped and `every` doubles. */
@@ -269,6 +275,34 @@ void gf_run_report(const gf_run *r, gf_report *ret);
 /* Collisions still to go in the current plan (for ETA); 0 if open-ended. */
 uint64_t gf_run_remaining(const gf_run *r);
 const char *gf_phase_name(int phase);
+
+/* Binned observables with errors (block jackknife per bin). */
+enum { GF_HIST_GR = 0,        /* g(r), x = r / sigma at bin centres */
+       GF_HIST_CTHETA,        /* C(theta) on [0, pi), integral 1 */
+       GF_HIST_CTHETA_THEORY, /* the paper's appendix C(theta; nu, e) (err = 0) */
+       GF_HIST_COUNT };
+/* Number of bins of histogram `which`, 0 if the scene does not measure it. */
+int gf_run_hist_bins(const gf_run *r, int which);
+/* Fill x, value, err (bins each) from the measured blocks so far. */
+int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *err);
+
+/* Crystal status (scene lists `crystal`): the latest sample, and since when
+ * (simulated time) the status has been what it is; 0 or -ENODATA. */
+typedef struct gf_crystal_report {
+	int state;             /* 0 fluid, 1 ordering, 2 crystal */
+	double fraction;       /* crystalline disks / N */
+	double psi6;           /* global |<psi6>| */
+	double centre, width;  /* the band (NAN / 0 unless crystal) */
+	double since;          /* time the current state began */
+	double time;           /* time of the sample */
+} gf_crystal_report;
+int gf_run_crystal(const gf_run *r, gf_crystal_report *ret);
+const char *gf_crystal_state_name(int state);
+/* Profiles across y averaged over the measurement (bins = profile_bins):
+ * density, u, du/dy, T, crystalline fraction; NULL pointers skipped;
+ * -ENODATA before any sample. */
+int gf_run_profiles(const gf_run *r, double *y, double *density, double *u, double *shear,
+		    double *T, double *cryst);
 
 /* Exact state for snapshots: everything needed to continue bit for bit
  * (disks with their own times and counters, the calendar keys, cells, the

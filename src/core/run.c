@@ -18,13 +18,14 @@
 #include "granflow/stats.h"
 #include "engine_impl.h"
 #include "granflow/scene_keys.h"
+#include "granflow/structure.h"
 
 #define BLOCK_CAP 512
 #define SERIES_CAP (1 << 22)
 
 /* Summed variables of one block. */
 enum { V_DUR, V_KXX, V_KXY, V_KYY, V_CXX, V_CXY, V_CYY, V_DISS, V_NCOLL, V_TH, V_NUP,
-       V_NG, V_G, V_COUNT };
+       V_NG, V_G, V_NS, V_PSI, V_CRY, V_COUNT };
 
 struct gf_run {
 	gf_scene scene;
@@ -46,7 +47,26 @@ struct gf_run {
 	gf_series series[GF_SERIES_COUNT];
 	double *xy, *v;            /* scratch for gamma_cal */
 	double *bin_v, *bin_n, *bin_y;
+	/* structure (pair_distribution, crystal): sampled every block_len collisions */
+	gf_structure_workspace *ws;
+	gf_profiles *prof;
+	uint64_t next_struct;
+	uint64_t *gr_tmp;          /* one sample's histogram */
+	double *gr_pending;        /* gr_bins counts + samples, current block */
+	double *gr_norm;           /* g_k = counts_k * gr_norm[k] / samples */
+	double *gr_scratch;        /* gr_bins, for the contact value */
+	gf_blocks *gr_blk;         /* gr_bins + 1 */
+	gf_blocks *ang_blk;        /* angle_bins + 1 (counts, total) */
+	uint64_t *ang_prev;        /* engine histogram at the last block close */
+	double *ang_buf;           /* angle_bins + 1 scratch */
+	double *prof_sum;          /* 5 x profile_bins sums over measured samples */
+	double prof_n;
+	double block_s[3];         /* structure samples in the block: count, psi6, crystalline */
+	gf_crystal_report crys;
+	int have_crys;
 };
+
+static inline int wants(const gf_run *r, unsigned obs) { return (r->scene.observables & obs) != 0; }
 
 static const unsigned need_stress = GF_OBS_STRESS;
 
@@ -169,6 +189,67 @@ static void sample(gf_run *r)
 	}
 }
 
+const char *gf_crystal_state_name(int state)
+{
+	switch (state) {
+	case GF_CRYSTAL_FLUID: return "fluid";
+	case GF_CRYSTAL_ORDERING: return "ordering";
+	case GF_CRYSTAL_CRYSTAL: return "crystal";
+	default: return "unknown";
+	}
+}
+
+/* g(r) and the crystal status from the synchronous state. */
+static void structure_sample(gf_run *r)
+{
+	gf_engine *e = r->eng;
+	double off = gf_engine_le_offset(e), t = gf_engine_time(e) * r->gs;
+	uint64_t c = gf_engine_collisions(e);
+	int measuring = r->phase == GF_PHASE_MEASURING;
+	gf_engine_state(e, r->xy, r->v);
+	if (wants(r, GF_OBS_CRYSTAL) &&
+	    gf_crystal_profiles(r->ws, r->xy, r->v, r->n, r->sigma, off, r->scene.shear_rate, r->prof) == 0) {
+		gf_crystal cs;
+		if (gf_crystal_status(r->ws, r->prof, &cs) == 0) {
+			if (!r->have_crys || (int)cs.state != r->crys.state)
+				r->crys.since = t;
+			r->crys.state = (int)cs.state;
+			r->crys.fraction = cs.fraction;
+			r->crys.psi6 = cs.psi6_global;
+			r->crys.centre = cs.centre;
+			r->crys.width = cs.width;
+			r->crys.time = t;
+			r->have_crys = 1;
+			series_push(&r->series[GF_SERIES_CRYSTAL_STATE], c, t, (double)cs.state);
+			series_push(&r->series[GF_SERIES_CRYSTAL_FRACTION], c, t, cs.fraction);
+			series_push(&r->series[GF_SERIES_BAND_CENTRE], c, t, cs.centre);
+			series_push(&r->series[GF_SERIES_BAND_WIDTH], c, t, cs.width);
+			series_push(&r->series[GF_SERIES_PSI6], c, t, cs.psi6_global);
+		}
+		if (measuring) {
+			int nb = r->scene.profile_bins;
+			const gf_profiles *p = r->prof;
+			const double *col[5] = { p->density, p->u, p->shear, p->T, p->cryst };
+			for (int q = 0; q < 5; q++)
+				for (int b = 0; b < nb; b++)
+					r->prof_sum[q * nb + b] += isfinite(col[q][b]) ? col[q][b] : 0.0;
+			r->prof_n += 1;
+			r->block_s[0] += 1;
+			r->block_s[1] += p->psi6_global;
+			r->block_s[2] += p->cryst_global;
+		}
+	}
+	if (wants(r, GF_OBS_PAIR_DISTRIBUTION) && measuring) {
+		int nb = r->scene.gr_bins;
+		memset(r->gr_tmp, 0, sizeof(*r->gr_tmp) * (size_t)nb);
+		if (gf_gr_accumulate(r->ws, r->xy, r->n, r->sigma, off, r->scene.gr_rmax, nb, r->gr_tmp) == 0) {
+			for (int b = 0; b < nb; b++)
+				r->gr_pending[b] += (double)r->gr_tmp[b];
+			r->gr_pending[nb] += 1;
+		}
+	}
+}
+
 /* ------------------------------------------------------ derived values */
 
 typedef struct avg_ctx { const gf_run *r; int which; } avg_ctx;
@@ -207,6 +288,8 @@ static double avg_value(const gf_run *r, int which, const double *s)
 	case GF_AVG_SHEAR_WORK: return mu;
 	case GF_AVG_F_D: return D / pow(T, 1.5);
 	case GF_AVG_COLL_FREQ: return 2.0 * s[V_NCOLL] / (N * dur) / g;
+	case GF_AVG_PSI6: return s[V_PSI] / s[V_NS];
+	case GF_AVG_CRYSTALLINE: return s[V_CRY] / s[V_NS];
 	}
 	return NAN;
 }
@@ -215,6 +298,95 @@ static double avg_fn(const double *sums, void *ctx)
 {
 	const avg_ctx *c = ctx;
 	return avg_value(c->r, c->which, sums);
+}
+
+/* g(sigma+) from summed g(r) histograms (counts..., samples). */
+static double gcontact_fn(const double *sums, void *ctx)
+{
+	gf_run *r = ctx;
+	int nb = r->scene.gr_bins;
+	double samples = sums[nb];
+	for (int b = 0; b < nb; b++)
+		r->gr_scratch[b] = sums[b] * r->gr_norm[b] / samples;
+	double gc;
+	if (gf_gr_contact(r->gr_scratch, nb, r->scene.gr_rmax, 0.1, &gc) < 0)
+		return NAN;
+	return gc;
+}
+
+typedef struct bin_ctx { const gf_run *r; int which, bin; } bin_ctx;
+
+static double bin_fn(const double *sums, void *ctx)
+{
+	const bin_ctx *c = ctx;
+	if (c->which == GF_HIST_GR)
+		return sums[c->bin] * c->r->gr_norm[c->bin] / sums[c->r->scene.gr_bins];
+	int nb = c->r->scene.angle_bins;
+	return sums[c->bin] / sums[nb] / (M_PI / nb);
+}
+
+int gf_run_hist_bins(const gf_run *r, int which)
+{
+	switch (which) {
+	case GF_HIST_GR: return r->gr_blk ? r->scene.gr_bins : 0;
+	case GF_HIST_CTHETA: case GF_HIST_CTHETA_THEORY: return r->ang_blk ? r->scene.angle_bins : 0;
+	}
+	return 0;
+}
+
+int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *err)
+{
+	int nb = gf_run_hist_bins(r, which);
+	if (nb == 0)
+		return -ENODATA;
+	double range = which == GF_HIST_GR ? r->scene.gr_rmax : M_PI;
+	for (int b = 0; b < nb; b++) {
+		x[b] = (b + 0.5) * range / nb;
+		value[b] = err[b] = NAN;
+	}
+	if (which == GF_HIST_CTHETA_THEORY) {
+		gf_ctheta_theory(r->scene.area_fraction, r->scene.restitution, nb, value);
+		for (int b = 0; b < nb; b++)
+			err[b] = 0.0;
+		return 0;
+	}
+	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : r->ang_blk;
+	if (k->n == 0)
+		return -ENODATA;
+	for (int b = 0; b < nb; b++) {
+		bin_ctx c = { r, which, b };
+		gf_estimate e;
+		if (gf_blocks_estimate(k, k->total, bin_fn, &c, &e) == 0) {
+			value[b] = e.mean;
+			err[b] = e.err;
+		}
+	}
+	return 0;
+}
+
+int gf_run_crystal(const gf_run *r, gf_crystal_report *ret)
+{
+	if (!r->have_crys)
+		return -ENODATA;
+	*ret = r->crys;
+	return 0;
+}
+
+int gf_run_profiles(const gf_run *r, double *y, double *density, double *u, double *shear,
+		    double *T, double *cryst)
+{
+	if (!r->prof_sum || r->prof_n == 0)
+		return -ENODATA;
+	int nb = r->scene.profile_bins;
+	double *out[5] = { density, u, shear, T, cryst };
+	for (int b = 0; b < nb; b++) {
+		if (y)
+			y[b] = -0.5 + (b + 0.5) / nb;
+		for (int q = 0; q < 5; q++)
+			if (out[q])
+				out[q][b] = r->prof_sum[q * nb + b] / r->prof_n;
+	}
+	return 0;
 }
 
 /* Which averages the scene's observables give. */
@@ -227,6 +399,8 @@ static int avg_measured(const gf_run *r, int which)
 	case GF_AVG_GAMMA_CAL: return (o & GF_OBS_SHEAR_RATE) && shear;
 	case GF_AVG_THETA_AV: return (o & GF_OBS_COLLISION_ANGLES) != 0;
 	case GF_AVG_COLL_FREQ: return 1;
+	case GF_AVG_G_CONTACT: return (o & GF_OBS_PAIR_DISTRIBUTION) != 0;
+	case GF_AVG_PSI6: case GF_AVG_CRYSTALLINE: return (o & GF_OBS_CRYSTAL) != 0;
 	case GF_AVG_MU: case GF_AVG_F_MU: case GF_AVG_SHEAR_WORK:
 		return (o & need_stress) && shear;
 	default: return (o & need_stress) != 0;
@@ -250,7 +424,27 @@ static void block_close(gf_run *r, double wall_now)
 	x[V_NG] = r->block_g[0];
 	x[V_G] = r->block_g[1];
 	r->block_g[0] = r->block_g[1] = 0;
+	x[V_NS] = r->block_s[0];
+	x[V_PSI] = r->block_s[1];
+	x[V_CRY] = r->block_s[2];
+	r->block_s[0] = r->block_s[1] = r->block_s[2] = 0;
 	gf_blocks_add(r->blk, x);
+	if (r->gr_blk) {
+		gf_blocks_add(r->gr_blk, r->gr_pending);
+		memset(r->gr_pending, 0, sizeof(double) * (size_t)(r->scene.gr_bins + 1));
+	}
+	if (r->ang_blk) {
+		int nb = r->scene.angle_bins;
+		const uint64_t *h = gf_engine_angle_hist(r->eng);
+		double tot = 0, *buf = r->ang_buf;
+		for (int b = 0; b < nb; b++) {
+			buf[b] = (double)(h[b] - r->ang_prev[b]);
+			tot += buf[b];
+			r->ang_prev[b] = h[b];
+		}
+		buf[nb] = tot;
+		gf_blocks_add(r->ang_blk, buf);
+	}
 	double w = r->wall_started ? wall_now - r->wall_mark : 0.0;
 	r->wall_mark = wall_now;
 	r->wall_started = 1;
@@ -280,6 +474,9 @@ static void start_measuring(gf_run *r, double wall_now)
 	gf_engine_take_accum(r->eng, &discard);
 	r->phase = GF_PHASE_MEASURING;
 	r->meas_start = gf_engine_collisions(r->eng);
+	if (r->ang_prev)
+		memcpy(r->ang_prev, gf_engine_angle_hist(r->eng),
+		       sizeof(*r->ang_prev) * (size_t)r->scene.angle_bins);
 	r->next_block = r->meas_start + r->block_len;
 	r->wall_mark = wall_now;
 	r->wall_started = 1;
@@ -370,8 +567,50 @@ static int run_alloc(gf_run *r, char *err, size_t errlen)
 	if (!r->blk || !r->wall || !r->xy || !r->v || !r->bin_v || !r->bin_n || !r->bin_y)
 		goto oom;
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
-		if (series_init(&r->series[k], s->series_every) < 0)
+		if (series_init(&r->series[k], k <= GF_SERIES_GAMMA_CAL ? s->series_every
+					   : (int64_t)r->block_len) < 0)
 			goto oom;
+	if (s->observables & (GF_OBS_PAIR_DISTRIBUTION | GF_OBS_CRYSTAL)) {
+		r->ws = gf_structure_workspace_new(r->n);
+		if (!r->ws)
+			goto oom;
+	}
+	if (s->observables & GF_OBS_CRYSTAL) {
+		r->prof = gf_profiles_new(s->profile_bins, r->n);
+		r->prof_sum = calloc(5 * (size_t)s->profile_bins, sizeof(double));
+		if (!r->prof || !r->prof_sum)
+			goto oom;
+	}
+	if (s->observables & GF_OBS_PAIR_DISTRIBUTION) {
+		int nb = s->gr_bins;
+		r->gr_tmp = calloc((size_t)nb, sizeof(*r->gr_tmp));
+		r->gr_pending = calloc((size_t)nb + 1, sizeof(double));
+		r->gr_norm = calloc((size_t)nb, sizeof(double));
+		r->gr_scratch = calloc((size_t)nb, sizeof(double));
+		r->gr_blk = gf_blocks_new(nb + 1, BLOCK_CAP);
+		if (!r->gr_tmp || !r->gr_pending || !r->gr_norm || !r->gr_scratch || !r->gr_blk)
+			goto oom;
+		/* normalisation per bin: g of a histogram of ones, one sample */
+		for (int b = 0; b < nb; b++)
+			r->gr_tmp[b] = 1;
+		if (gf_gr_normalize(r->gr_tmp, nb, s->gr_rmax, r->n, s->area_fraction, 1, r->gr_norm) < 0) {
+			snprintf(err, errlen, "sampling.gr_rmax = %g sigma is too long for this box "
+				 "(at most %g box lengths)", s->gr_rmax, GF_GR_RMAX_BOX);
+			return -EINVAL;
+		}
+		if (s->gr_rmax * r->sigma > GF_GR_RMAX_BOX) {
+			snprintf(err, errlen, "sampling.gr_rmax = %g sigma is %g box lengths, more than "
+				 "the %g g(r) allows; lower it", s->gr_rmax, s->gr_rmax * r->sigma, GF_GR_RMAX_BOX);
+			return -EINVAL;
+		}
+	}
+	if (s->observables & GF_OBS_COLLISION_ANGLES) {
+		r->ang_blk = gf_blocks_new(s->angle_bins + 1, BLOCK_CAP);
+		r->ang_prev = calloc((size_t)s->angle_bins, sizeof(*r->ang_prev));
+		r->ang_buf = calloc((size_t)s->angle_bins + 1, sizeof(double));
+		if (!r->ang_blk || !r->ang_prev || !r->ang_buf)
+			goto oom;
+	}
 	return 0;
 oom:
 	snprintf(err, errlen, "out of memory setting up the run of %lld disks", (long long)s->count);
@@ -419,6 +658,17 @@ gf_run *gf_run_free(gf_run *r)
 	free(r->bin_v);
 	free(r->bin_n);
 	free(r->bin_y);
+	gf_structure_workspace_free(r->ws);
+	gf_profiles_free(r->prof);
+	free(r->gr_tmp);
+	free(r->gr_pending);
+	free(r->gr_norm);
+	free(r->gr_scratch);
+	gf_blocks_free(r->gr_blk);
+	gf_blocks_free(r->ang_blk);
+	free(r->ang_prev);
+	free(r->ang_buf);
+	free(r->prof_sum);
 	free(r);
 	return NULL;
 }
@@ -446,6 +696,10 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 		}
 		if (r->phase == GF_PHASE_EQUILIBRATING && c >= r->eq_end)
 			start_measuring(r, wall_now);
+		if (r->ws && c >= r->next_struct) {
+			structure_sample(r);
+			r->next_struct = c + r->block_len;
+		}
 		if (r->phase == GF_PHASE_MEASURING && c >= r->next_block) {
 			block_close(r, wall_now);
 			r->next_block += r->block_len;
@@ -464,6 +718,8 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 		uint64_t next = stop;
 		if (want_series)
 			next = umin(next, r->next_sample);
+		if (r->ws)
+			next = umin(next, r->next_struct);
 		if (r->phase == GF_PHASE_EQUILIBRATING)
 			next = umin(next, r->eq_end);
 		else
@@ -493,6 +749,8 @@ const gf_series *gf_run_series(const gf_run *r, int which)
 	if (which == GF_SERIES_T && !(r->scene.observables & (GF_OBS_TEMPERATURE | GF_OBS_STRESS)))
 		return NULL;
 	if (which == GF_SERIES_GAMMA_CAL && !(r->scene.observables & GF_OBS_SHEAR_RATE))
+		return NULL;
+	if (which >= GF_SERIES_CRYSTAL_STATE && !(r->scene.observables & GF_OBS_CRYSTAL))
 		return NULL;
 	return which >= 0 && which < GF_SERIES_COUNT ? &r->series[which] : NULL;
 }
@@ -538,6 +796,12 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 			continue;
 		ret->have[k] = 1;
 		avg_ctx c = { r, k };
+		if (k == GF_AVG_G_CONTACT) {
+			if (r->gr_blk->n == 0 ||
+			    gf_blocks_estimate(r->gr_blk, r->gr_blk->total, gcontact_fn, (void *)r, &ret->avg[k]) < 0)
+				ret->avg[k].mean = ret->avg[k].err = NAN;
+			continue;
+		}
 		gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &ret->avg[k]);
 		double f1, f2, z;
 		if (gf_blocks_drift(r->blk, avg_fn, &c, &f1, &f2, &z) == 0 && isfinite(z)) {
@@ -584,8 +848,12 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 				continue;
 			avg_ctx c = { r, k };
 			gf_estimate e;
-			if (gf_blocks_estimate(r->blk, upto, avg_fn, &c, &e) == 0)
+			if (k == GF_AVG_G_CONTACT) {
+				if (gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, &e) == 0)
+					row->err[k] = e.err;
+			} else if (gf_blocks_estimate(r->blk, upto, avg_fn, &c, &e) == 0) {
 				row->err[k] = e.err;
+			}
 		}
 		ret->nrows++;
 	}
@@ -682,6 +950,21 @@ int gf_run_save_state(const gf_run *r, void **ret_buf, size_t *ret_len)
 	blocks_save(&b, r->wall);
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		series_save(&b, &r->series[k]);
+	BLOB_PUT(&b, r->next_struct);
+	BLOB_PUT(&b, r->block_s);
+	BLOB_PUT(&b, r->crys);
+	BLOB_PUT(&b, r->have_crys);
+	BLOB_PUT(&b, r->prof_n);
+	if (r->prof_sum)
+		blob_put(&b, r->prof_sum, sizeof(double) * 5 * (size_t)r->scene.profile_bins);
+	if (r->gr_blk) {
+		blob_put(&b, r->gr_pending, sizeof(double) * ((size_t)r->scene.gr_bins + 1));
+		blocks_save(&b, r->gr_blk);
+	}
+	if (r->ang_blk) {
+		blob_put(&b, r->ang_prev, sizeof(*r->ang_prev) * (size_t)r->scene.angle_bins);
+		blocks_save(&b, r->ang_blk);
+	}
 	uint64_t check = fnv1a(FNV_INIT, b.p, b.len);
 	BLOB_PUT(&b, check);
 	if (b.oom) {
@@ -751,6 +1034,27 @@ int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **r
 			snprintf(err, errlen, "run state is truncated or its series are inconsistent");
 			goto fail;
 		}
+	BLOB_GET(&rd, r->next_struct);
+	BLOB_GET(&rd, r->block_s);
+	BLOB_GET(&rd, r->crys);
+	BLOB_GET(&rd, r->have_crys);
+	BLOB_GET(&rd, r->prof_n);
+	if (r->prof_sum)
+		blob_get(&rd, r->prof_sum, sizeof(double) * 5 * (size_t)s->profile_bins);
+	if (r->gr_blk) {
+		blob_get(&rd, r->gr_pending, sizeof(double) * ((size_t)s->gr_bins + 1));
+		if (blocks_load(&rd, r->gr_blk) < 0)
+			rd.bad = 1;
+	}
+	if (r->ang_blk) {
+		blob_get(&rd, r->ang_prev, sizeof(*r->ang_prev) * (size_t)s->angle_bins);
+		if (blocks_load(&rd, r->ang_blk) < 0)
+			rd.bad = 1;
+	}
+	if (rd.bad) {
+		snprintf(err, errlen, "run state is truncated or its structure averages are inconsistent");
+		goto fail;
+	}
 	if (rd.pos != rd.len) {
 		snprintf(err, errlen, "run state has %zu unexpected trailing bytes", rd.len - rd.pos);
 		goto fail;
@@ -780,5 +1084,14 @@ uint64_t gf_run_digest(const gf_run *r)
 		h = fnv1a(h, s->time, sizeof(*s->time) * (size_t)s->n);
 		h = fnv1a(h, s->value, sizeof(*s->value) * (size_t)s->n);
 	}
+	const gf_blocks *hb[2] = { r->gr_blk, r->ang_blk };
+	for (int k = 0; k < 2; k++)
+		if (hb[k]) {
+			h = fnv1a(h, hb[k]->sum, sizeof(double) * (size_t)hb[k]->n * (size_t)hb[k]->nvar);
+			h = fnv1a(h, &hb[k]->total, sizeof(hb[k]->total));
+		}
+	if (r->prof_sum)
+		h = fnv1a(h, r->prof_sum, sizeof(double) * 5 * (size_t)r->scene.profile_bins);
+	h = fnv1a(h, &r->next_struct, sizeof(r->next_struct));
 	return h;
 }

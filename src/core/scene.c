@@ -49,6 +49,9 @@ static const struct {
 	[GF_AVG_SHEAR_WORK]  = { "shear_work", GF_OBS_STRESS, 1 },
 	[GF_AVG_F_D]         = { "f_D", GF_OBS_STRESS, 0 },
 	[GF_AVG_COLL_FREQ]   = { "collision_frequency", GF_OBS_STRESS, 0 },
+	[GF_AVG_G_CONTACT]   = { "g_contact", GF_OBS_PAIR_DISTRIBUTION, 0 },
+	[GF_AVG_PSI6]        = { "psi6", GF_OBS_CRYSTAL, 0 },
+	[GF_AVG_CRYSTALLINE] = { "crystalline_fraction", GF_OBS_CRYSTAL, 0 },
 };
 
 const char *gf_avg_name(int avg)

@@ -31,6 +31,11 @@ typedef struct results_ctx {
 static const char *const series_names[GF_SERIES_COUNT] = {
 	[GF_SERIES_T] = "T",
 	[GF_SERIES_GAMMA_CAL] = "gamma_cal",
+	[GF_SERIES_CRYSTAL_STATE] = "crystal_state",
+	[GF_SERIES_CRYSTAL_FRACTION] = "crystalline_fraction",
+	[GF_SERIES_BAND_CENTRE] = "band_centre",
+	[GF_SERIES_BAND_WIDTH] = "band_width",
+	[GF_SERIES_PSI6] = "psi6",
 };
 
 /* Login name of the effective user for /h5md/author, else "unknown". */

@@ -27,6 +27,9 @@ static void continuation(double rate, double e, double nu)
 	gf_scene_defaults(&s);
 	s.count = 300; s.shear_rate = rate; s.restitution = e; s.area_fraction = nu;
 	s.equilibrate = 20; s.measure = 200; s.series_every = 37;
+	s.observables = GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE | GF_OBS_STRESS | GF_OBS_PAIR_DISTRIBUTION |
+			GF_OBS_COLLISION_ANGLES | GF_OBS_CRYSTAL;
+	s.gr_rmax = 3.0;
 	gf_run *a = start(&s, 3000), *ref = start(&s, 3000);
 	/* save in the equilibration phase and again while measuring */
 	for (int stage = 0; stage < 2; stage++) {
