@@ -376,6 +376,8 @@ int main(void)
 	fill_series(&t, &g);
 	fill_report(&rep, 2.385);
 	fill_meta(&meta);
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		series[k] = NULL;
 	series[GF_SERIES_T] = &t;
 	series[GF_SERIES_GAMMA_CAL] = &g;
 
