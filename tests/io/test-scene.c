@@ -71,7 +71,8 @@ static void test_names(void)
 	static const char *avg[GF_AVG_COUNT] = {
 		"T", "gamma_cal", "p", "mu", "N1", "N1_k", "N1_c", "f_p", "f_mu", "Z",
 		"theta_av", "P_k_xx", "P_k_xy", "P_k_yy", "P_c_xx", "P_c_xy", "P_c_yy",
-		"dissipation", "shear_work", "f_D", "collision_frequency",
+		"dissipation", "shear_work", "f_D", "collision_frequency", "g_contact", "psi6",
+		"crystalline_fraction",
 	};
 	for (int i = 0; i < GF_AVG_COUNT; i++) {
 		CHECK(strcmp(gf_avg_name(i), avg[i]) == 0);
