@@ -193,7 +193,7 @@ static void random_scene(gf_scene *s)
 		}
 	}
 	s->observables = GF_OBS_STRESS | GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE |
-			 GF_OBS_COLLISION_ANGLES;
+			 GF_OBS_COLLISION_ANGLES | GF_OBS_PAIR_DISTRIBUTION | GF_OBS_CRYSTAL;
 	s->shear_rate = 0.1 + 0.1 * 0.2;  /* not exactly representable */
 	for (int a = 0; a < GF_AVG_COUNT; a++)
 		if (uniform() < 0.5)
