@@ -402,7 +402,7 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 
 	double ea = e->e;
 	int tc = 0;
-	if (e->tc > 0.0 && (t - di->t_last < e->tc || t - dj->t_last < e->tc)) {
+	if (e->tc > 0.0 && e->e < 1.0 && (t - di->t_last < e->tc || t - dj->t_last < e->tc)) {
 		ea = 1.0;
 		tc = 1;
 	}
