@@ -587,7 +587,7 @@ static void collapse_check(gf_engine *e)
 		return;
 	double t = engine_abs_time(e, e->now);
 	double dur = t - e->win_start;
-	if (e->win_avg > 0.0 && dur < COLLAPSE_RATIO * e->win_avg)
+	if (!(dur > 0.0) || (e->win_avg > 0.0 && dur < COLLAPSE_RATIO * e->win_avg))
 		fail(e, GF_ECOLLAPSE,
 		     "inelastic collapse: the last %llu collisions took %.3g time units against %.3g "
 		     "usually (at t = %.12g, collision %llu, last pair %lld-%lld); the TC model "
@@ -605,7 +605,16 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 		return -e->failed;
 	uint64_t target = max_collisions > UINT64_MAX - e->ncollisions ? UINT64_MAX
 			  : e->ncollisions + max_collisions;
+	/* events without a collision: crossings and stale pops are a few per
+	 * collision; this many in a row means the dynamics is stuck */
+	uint64_t idle = 0, idle_max = 1000 * (uint64_t)e->n + 1000000;
 	while (e->ncollisions < target) {
+		if (++idle > idle_max) {
+			fail(e, GF_ECOLLAPSE, "no progress: %llu events without a collision at t = %.12g "
+			     "(collision %llu); the dynamics is stuck", (unsigned long long)idle,
+			     engine_abs_time(e, e->now), (unsigned long long)e->ncollisions);
+			break;
+		}
 		int32_t id = calendar_top(&e->cal);
 		double t = calendar_top_time(&e->cal);
 		if (!(t < INFINITY)) {
@@ -635,6 +644,7 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 			uint64_t before = e->ncollisions;
 			collide(e, id, j, t);
 			if (e->ncollisions != before) {
+				idle = 0;
 				collapse_check(e);
 				if (e->gamma == 0.0 && ++e->since_rebase >= e->rebase_every)
 					rebase_noshear(e);

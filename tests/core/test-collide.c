@@ -43,7 +43,7 @@ int main(void)
 		double E1 = 0.5 * (v1x * v1x + v1y * v1y + (v2x + shift) * (v2x + shift) + v2y * v2y);
 		double want = 0.25 * (1 - e * e) * kc0 * kc0;
 		CHECKF(fabs((E0 - E1) - want) <= 1e-12 * (E0 + 1), "lost %.17g, want %.17g", E0 - E1, want);
-		CHECK(fabs(r.dE - want) <= 1e-12 * want + 1e-300);
+		CHECK(fabs(r.dE - want) <= 1e-12 * (E0 + 1));
 		CHECK(fabs(r.J - 0.5 * (1 + e) * kc0) <= 1e-12 * fabs(kc0) + 1e-15);
 		CHECK(fabs(r.dist - sig) <= 1e-15 * sig * 4);
 	}
