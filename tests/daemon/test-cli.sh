@@ -177,5 +177,17 @@ else
 	pass "unwritable state dir exits 3"
 fi
 
+# inelastic collapse without the TC model: diagnosed, exit 4, never a hang
+run timeout 60 "$G" --no-progress --state-dir "$tmp/collapse" --set particles.count=256 \
+	--set collisions.tc_time=0 --set collisions.restitution=0.05 --set shear.rate=0 \
+	--set particles.area_fraction=0.6 --set run.measure=2000
+if [ "$rc" -ne 4 ]; then
+	fail "collapse scene: expected exit 4, got $rc (stderr: $err)"
+elif ! grep -q "inelastic collapse" <<<"$err"; then
+	fail "collapse scene: no diagnosis on stderr ($err)"
+else
+	pass "inelastic collapse exits 4 with a diagnosis"
+fi
+
 echo "$passes passed, $fails failed"
 [ "$fails" -eq 0 ]
