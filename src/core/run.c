@@ -617,7 +617,8 @@ oom:
 	return -ENOMEM;
 }
 
-int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
+/* A run for a validated scene, with nothing allocated yet. */
+static int run_create(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
 {
 	int rc = gf_scene_validate(s, err, errlen);
 	if (rc < 0)
@@ -628,6 +629,16 @@ int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
 	r->scene = *s;
 	r->n = (int)s->count;
 	r->gs = s->shear_rate > 0 ? s->shear_rate : 1.0;
+	*ret = r;
+	return 0;
+}
+
+int gf_run_new(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
+{
+	gf_run *r;
+	int rc = run_create(s, &r, err, errlen);
+	if (rc < 0)
+		return rc;
 	gf_engine_config c = engine_config(s);
 	rc = gf_engine_new(&c, &r->eng, err, errlen);
 	if (rc < 0)
@@ -1000,16 +1011,11 @@ int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **r
 			 "(saved scene '%.100s', N=%lld)", saved.name, (long long)saved.count);
 		return -EINVAL;
 	}
-	int rc = gf_scene_validate(s, err, errlen);
+	/* the same set-up as gf_run_new, without building an initial state */
+	gf_run *r;
+	int rc = run_create(s, &r, err, errlen);
 	if (rc < 0)
 		return rc;
-	/* the same set-up as gf_run_new, without building an initial state */
-	gf_run *r = calloc(1, sizeof(*r));
-	if (!r)
-		return -ENOMEM;
-	r->scene = *s;
-	r->n = (int)s->count;
-	r->gs = s->shear_rate > 0 ? s->shear_rate : 1.0;
 	rc = run_alloc(r, err, errlen);
 	if (rc < 0)
 		goto fail;
