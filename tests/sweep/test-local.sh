@@ -1,0 +1,165 @@
+#!/bin/bash
+# test-local.sh GRANFLOWD GRANFLOW_SWEEP TINY.yaml - granflow-sweep on this machine:
+# a 4-point sweep with --jobs 2; a second run skips every finished point without
+# starting granflowd; collect writes table.csv (4 rows, finite N1 and stderr) and
+# table.h5; figures writes non-empty 800x600 PNGs with their CSVs; bad sweep files
+# exit 2 naming the key; a failing point is recorded in status.json with its exit
+# status and last stderr line; an interrupted sweep (SIGTERM) resumes its point
+# from the snapshot with --resume latest.
+set -u
+G=${1:?usage: test-local.sh GRANFLOWD GRANFLOW_SWEEP TINY.yaml}
+SW=${2:?usage}
+TINY=${3:?usage}
+G=$(realpath "$G"); SW=$(realpath "$SW"); TINY=$(realpath "$TINY")
+ROOT=$(cd "$(dirname "$SW")/.." && pwd)
+py=$(PATH=/usr/bin:/bin command -v python3)
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-sweep.XXXXXX") || exit 1
+bg=
+cleanup() { [ -n "$bg" ] && kill "$bg" 2>/dev/null; rm -rf "$tmp"; }
+trap cleanup EXIT
+cd "$tmp" || exit 1
+fails=0; passes=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+pass() { echo "ok: $*"; passes=$((passes + 1)); }
+
+# granflowd wrapper that logs every start
+cat > "$tmp/gfd" <<EOS
+#!/bin/bash
+echo "\$*" >> "$tmp/calls"
+exec "$G" "\$@"
+EOS
+chmod +x "$tmp/gfd"
+ncalls() { [ -f "$tmp/calls" ] && wc -l < "$tmp/calls" || echo 0; }
+
+# 1. run
+"$SW" run "$TINY" --out "$tmp/s" --jobs 2 --granflowd "$tmp/gfd" > out1 2>&1
+rc=$?
+[ $rc -eq 0 ] && pass "run: exit 0" || { fail "run: exit $rc"; cat out1; }
+n=$(ls "$tmp"/s/points/*/done 2>/dev/null | wc -l)
+[ "$n" -eq 4 ] && pass "4 points done" || fail "$n points done, not 4"
+grep -q "done 4/4" out1 && pass "progress line done 4/4" || fail "no progress line 'done 4/4'"
+grep -q "ETA" out1 && pass "progress shows an ETA" || fail "no ETA in the progress"
+c1=$(ncalls)
+[ "$c1" -ge 4 ] && pass "granflowd started $c1 times (4 checks + 4 runs)" || fail "granflowd started $c1 times"
+
+# 2. second run skips everything and starts no granflowd
+"$SW" run "$TINY" --out "$tmp/s" --jobs 2 --granflowd "$tmp/gfd" > out2 2>&1
+rc=$?
+c2=$(ncalls)
+[ $rc -eq 0 ] && pass "rerun: exit 0" || { fail "rerun: exit $rc"; cat out2; }
+[ "$c2" -eq "$c1" ] && pass "rerun started no granflowd" || fail "rerun started $((c2 - c1)) granflowd"
+grep -q "4 done already, 0 to run" out2 && pass "rerun reports 4 done already" || { fail "rerun message"; cat out2; }
+"$SW" status "$tmp/s" > st 2>&1 && grep -q "done 4/4" st && pass "status: done 4/4" || { fail "status"; cat st; }
+
+# 3. collect
+"$SW" collect "$tmp/s" > out3 2>&1 || { fail "collect: exit $?"; cat out3; }
+"$py" - "$tmp/s" > chk 2>&1 <<'EOP'
+import csv, math, sys, h5py
+d = sys.argv[1]
+rows = list(csv.DictReader(open(d + "/table.csv")))
+assert len(rows) == 4, "%d rows" % len(rows)
+need = ["particles.area_fraction", "collisions.restitution", "N1", "N1_stderr", "N1_c", "mu",
+        "p_stderr", "collisions", "measured_collisions", "wall_seconds", "phase", "stationary"]
+for k in need:
+    assert k in rows[0], "no column " + k
+for r in rows:
+    assert r["phase"] == "done", r["phase"]
+    for k in ("N1", "N1_stderr", "N1_c", "p", "mu", "wall_seconds"):
+        assert math.isfinite(float(r[k])), (r["name"], k, r[k])
+    assert int(r["collisions"]) > 0
+t = h5py.File(d + "/table.h5", "r")["table"]
+assert t.shape == (4,), t.shape
+assert all(math.isfinite(x) for x in t["N1"]), t["N1"]
+print("table ok")
+EOP
+grep -q "table ok" chk && pass "table.csv: 4 rows with finite N1, stderr; table.h5: 4 records" || { fail "table"; cat chk; }
+
+# 4. figures
+"$SW" figures "$tmp/s" --out "$tmp/figs" > out4 2>&1 || { fail "figures: exit $?"; cat out4; }
+"$py" - "$tmp/figs" > chk 2>&1 <<'EOP'
+import os, struct, sys
+d = sys.argv[1]
+for name in ("fig2a", "fig2b", "fig3", "fig6", "fig9", "relaxation"):
+    p = os.path.join(d, name + ".png")
+    b = open(p, "rb").read()
+    assert len(b) > 5000, (p, len(b))
+    assert b[:8] == b"\x89PNG\r\n\x1a\n" and b[12:16] == b"IHDR", p
+    w, h = struct.unpack(">II", b[16:24])
+    assert (w, h) == (800, 600), (p, w, h)
+    c = os.path.join(d, name + ".csv")
+    assert os.path.getsize(c) > 20, c
+print("png ok")
+EOP
+grep -q "png ok" chk && pass "6 PNGs of 800x600 with their CSVs" || { fail "figures"; cat chk; }
+grep -q "nu_bar" out4 && pass "figures prints nu_bar" || fail "figures printed no nu_bar"
+
+# 5. bad sweep files: exit 2, the key named
+bad() {   # bad NAME MESSAGE-REGEX YAML
+	printf '%s\n' "$3" > "$tmp/bad.yaml"
+	"$SW" run "$tmp/bad.yaml" --out "$tmp/bad-$1" --granflowd "$G" > bo 2> be
+	rc=$?
+	if [ $rc -eq 2 ] && grep -Eq "$2" be; then pass "bad sweep ($1): exit 2, $(head -c 150 be)"
+	else fail "bad sweep ($1): exit $rc, stderr: $(cat be)"; fi
+}
+bad topkey "unknown key 'axis'" "axis: {particles.count: [2]}"
+bad noaxes "axes: needs at least one axis" "set: {run.measure: 1}"
+bad step "axes.particles.area_fraction.step: must be > 0" \
+	"axes: {particles.area_fraction: {from: 0.1, to: 0.5, step: 0}}"
+bad range "axes.particles.area_fraction: a range needs 'to'" \
+	"axes: {particles.area_fraction: {from: 0.1, step: 0.1}}"
+bad base "base: scene file .*nothere.yaml does not exist" \
+	"base: nothere.yaml
+axes: {run.seed: [1]}"
+bad scenekey "particles.colour" "axes: {particles.colour: [1, 2]}"
+bad scenevalue "area_fraction" "axes: {particles.area_fraction: [0.5, 0.95]}"
+
+# 6. a failing point is recorded (64 disks cannot start at nu = 0.8: granflowd exit 2)
+cat > "$tmp/failing.yaml" <<EOS
+base: $ROOT/etc/granflow/scenes/usf-nu0.50-e0.70.yaml
+axes: {particles.area_fraction: [0.8]}
+set: {particles.count: 64, run.equilibrate: 10, run.measure: 20}
+EOS
+"$SW" run "$tmp/failing.yaml" --out "$tmp/f" --jobs 1 --granflowd "$G" > out6 2>&1
+rc=$?
+"$py" - "$tmp/f/points/nu0.800/status.json" > chk 2>&1 <<'EOP'
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["state"] == "failed" and s["exit_status"] == 2, s
+assert "cannot place" in s["last_stderr"], s["last_stderr"]
+print("status ok")
+EOP
+[ $rc -eq 1 ] && grep -q "status ok" chk && pass "failed point: run exits 1, status.json has exit 2 and the last stderr line" \
+	|| { fail "failed point (run exit $rc)"; cat chk out6; }
+
+# 7. SIGTERM -> checkpoint -> resume with --resume latest
+if "$G" --help 2>&1 | grep -q -- "--resume"; then
+	cat > "$tmp/long.yaml" <<EOS
+base: $ROOT/etc/granflow/scenes/usf-nu0.50-e0.70.yaml
+axes: {particles.area_fraction: [0.7]}
+set: {particles.count: 1024, run.equilibrate: 100, run.measure: 6000, run.target_error: {},
+      snapshots.every_seconds: 1}
+EOS
+	"$SW" run "$tmp/long.yaml" --out "$tmp/l" --jobs 1 --granflowd "$G" > out7 2>&1 &
+	bg=$!
+	P="$tmp/l/points/nu0.700"
+	for _ in $(seq 1 100); do
+		ls "$P"/snapshots/snap-*.h5 >/dev/null 2>&1 && break
+		sleep 0.2
+	done
+	sleep 0.5
+	kill -TERM "$bg"; wait "$bg"; rc=$?; bg=
+	st=$("$py" -c "import json,sys; print(json.load(open(sys.argv[1]))['state'])" "$P/status.json" 2>&1)
+	if [ $rc -eq 3 ] && [ "$st" = interrupted ]; then pass "SIGTERM: exit 3, point interrupted"
+	else fail "SIGTERM: exit $rc, state $st"; cat out7; fi
+	"$SW" run "$tmp/long.yaml" --out "$tmp/l" --jobs 1 --granflowd "$G" > out8 2>&1
+	rc=$?
+	res=$("$py" -c "import json,sys; s=json.load(open(sys.argv[1])); print(s['state'], s['resumed'], s['attempts'])" "$P/status.json" 2>&1)
+	if [ $rc -eq 0 ] && [ "$res" = "done True 2" ] && grep -q "resuming from" "$P/granflowd.err"; then
+		pass "rerun resumed the point from its snapshot and finished it"
+	else fail "resume: exit $rc, state/resumed/attempts: $res"; cat out8; tail -n 3 "$P/granflowd.err"; fi
+else
+	echo "skip: $G has no --resume (snapshots not built in): resume not tested"
+fi
+
+echo "$passes passed, $fails failed"
+[ $fails -eq 0 ]
