@@ -12,10 +12,19 @@
  *   neighbours (psi6): every disk, own images included, closer than
  *     GF_PSI6_RCUT sigma;
  *   crystalline disk: |psi6| > GF_CRYSTAL_PSI6 and at least
- *     GF_CRYSTAL_NEIGH neighbours;
+ *     GF_CRYSTAL_NEIGH neighbours (a full first shell: with 5 an
+ *     equilibrium hard-disk fluid at nu = 0.6 counts 22-25 % of its disks
+ *     crystalline, with 6 about 10 %);
+ *   nearly unsheared bin: the smaller in magnitude of the forward and the
+ *     backward difference of u across the bin's two faces is below
+ *     0.25 gamma (0.25 if gamma = 0).  The central difference stored in
+ *     gf_profiles.shear spans two faces, so at the edge of a band it mixes
+ *     the crystal's face with the fluid's and would drop the band's edge
+ *     bins; a bin inside a crystal has at least one face to a bin moving
+ *     with it;
  *   crystal band: a periodic run of at least 2 profile bins, each with a
- *     crystalline fraction > 0.5 and |du/dy| < 0.25 gamma (0.25 if gamma
- *     = 0), whose crystalline disks leave no gap wider than 3 sigma in x.
+ *     crystalline fraction > 0.5 and nearly unsheared, whose crystalline
+ *     disks leave no gap wider than 3 sigma in x.
  */
 #ifndef GRANFLOW_STRUCTURE_H
 #define GRANFLOW_STRUCTURE_H
@@ -28,7 +37,7 @@ extern "C" {
 
 #define GF_PSI6_RCUT      1.5  /* neighbour distance for psi6, units of sigma */
 #define GF_CRYSTAL_PSI6   0.7  /* |psi6| above which a disk may be crystalline */
-#define GF_CRYSTAL_NEIGH  5    /* fewest neighbours of a crystalline disk */
+#define GF_CRYSTAL_NEIGH  6    /* fewest neighbours of a crystalline disk */
 #define GF_GR_RMAX_BOX    2.0  /* largest g(r) range, in box lengths */
 
 /* Scratch for all functions below: cell lists and per-disk arrays. */
@@ -44,7 +53,8 @@ typedef struct gf_profiles {
 	double *count;         /* bins: disks whose centre lies in the slab */
 	double *density;       /* bins: area fraction, count pi sigma^2/4 over the slab area */
 	double *u;             /* bins: mean vx (NAN if empty) */
-	double *shear;         /* bins: du/dy, central difference, LE jump gamma across y = +-1/2 (NAN if undefined) */
+	double *shear;         /* bins: du/dy, central difference, LE jump gamma across y = +-1/2 (NAN if undefined);
+	                        * the band test uses the one-sided differences instead (rules above) */
 	double *T;             /* bins: <|c - <c>_bin|^2> / (2 sigma^2 gamma^2), gamma -> 1 if 0 (NAN if empty) */
 	double *cryst;         /* bins: fraction of the slab's disks that are crystalline (NAN if empty) */
 	double cryst_global;   /* crystalline disks / n */

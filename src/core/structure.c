@@ -18,6 +18,14 @@
  * 1.5 sigma at nu = 0.366) and its second at sqrt(3) a >= 1.73 sigma, so the
  * rule keeps exactly the first shell from close packing down to nu ~ 0.37.
  *
+ * Crystalline disk: |psi6| > 0.7 and at least 6 such neighbours.  A disk
+ * inside a triangular crystal has its full first shell of 6; in a dense
+ * fluid many disks have 4 or 5 neighbours within 1.5 sigma, and with 5 of
+ * them |psi6| exceeds 0.7 often (5 bonds spread over about 2 pi/5 each
+ * already give a large sum of exp(6 i theta)), so "at least 5" made an
+ * equilibrium hard-disk fluid at nu = 0.6 read 22-25 % crystalline and
+ * ORDERING; with 6 it reads about 10 % (tests/structure).
+ *
  * Theory (appendix of Alam & Luding 2003): with s = sin(theta) cos(theta) and
  * a = sqrt(f_D/f_mu) = 1/sqrt(T*),
  *   g(theta) = erfc(s a/sqrt 2),  C ~ [exp(-s^2 a^2/2) - g(theta) s a] g(theta).
@@ -540,6 +548,28 @@ static int band_spans(gf_structure_workspace *ws, const gf_profiles *p, int firs
 	return first_min + 1.0 - prev_max <= gap; /* the gap across x = +-1/2 */
 }
 
+/* |du/dy| of bin b for the band test: the smaller in magnitude of the
+ * forward and the backward difference (the Lees-Edwards jump gamma across
+ * y = +-1/2 as in gf_crystal_profiles); one side alone if the other
+ * neighbour is empty; NAN if both are.  A bin at the edge of a crystal band
+ * has one face to the band (difference ~ 0) and one to the fluid, whose
+ * central difference reads about half the fluid's shear: the one-sided
+ * rule keeps it, the central one dropped it. */
+static double one_sided_shear(const gf_profiles *p, int b)
+{
+	int bins = p->bins;
+	double slab = 1.0 / bins;
+	double up = b + 1 < bins ? p->u[b + 1] : p->u[0] + p->gamma;
+	double dn = b > 0 ? p->u[b - 1] : p->u[bins - 1] - p->gamma;
+	double f = fabs(up - p->u[b]) / slab, k = fabs(p->u[b] - dn) / slab;
+
+	if (isnan(f))
+		return k;
+	if (isnan(k))
+		return f;
+	return f < k ? f : k;
+}
+
 int gf_crystal_status(gf_structure_workspace *ws, const gf_profiles *p, gf_crystal *ret)
 {
 	int bins, all = 1, start, best_first = -1, best_len = 0, any_bin = 0;
@@ -550,7 +580,7 @@ int gf_crystal_status(gf_structure_workspace *ws, const gf_profiles *p, gf_cryst
 		return -EINVAL;
 	bins = p->bins;
 	gs = p->gamma != 0.0 ? fabs(p->gamma) : 1.0;
-#define QUAL(b) (p->cryst[b] > 0.5 && fabs(p->shear[b]) < 0.25 * gs)
+#define QUAL(b) (p->cryst[b] > 0.5 && one_sided_shear(p, b) < 0.25 * gs)
 	for (int b = 0; b < bins; b++) {
 		if (!QUAL(b))
 			all = 0;

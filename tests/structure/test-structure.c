@@ -743,9 +743,11 @@ static void test_fluids(void)
 		CHECK(p->psi6_global < 0.1 && cr.state == GF_CRYSTAL_FLUID);
 	}
 	/* triangular lattice melted by hard-disk MC at nu = 0.55 and 0.6, N = 33 x 38.
-	 * The equilibrium fluid at 0.6 has about 24 % crystalline disks by the
-	 * rule (|psi6| > 0.7, >= 5 neighbours within 1.5 sigma), above the 0.2
-	 * of ORDERING: it is ORDERING, never CRYSTAL; at 0.55 (15 %) it is FLUID. */
+	 * Both are equilibrium fluids (freezing starts near 0.70) and must read
+	 * FLUID.  By the rule |psi6| > 0.7 with >= 6 neighbours within 1.5 sigma
+	 * about 5 % (0.55) and 10 % (0.6) of the disks are crystalline; the
+	 * former rule with >= 5 neighbours gave 15 % and 24 %, and ORDERING at
+	 * 0.6. */
 	for (int t = 0; t < 2; t++) {
 		const int n = 33 * 38;
 		const double nu = t == 0 ? 0.55 : 0.6;
@@ -769,9 +771,27 @@ static void test_fluids(void)
 		printf("lattice melted by MC nu=%.2f N=%d (1000 sweeps, acceptance %.2f): Psi6 %.4f -> %.4f, "
 		       "<|psi6|> %.4f -> %.4f, crystalline %.4f, status %d\n", nu, n, acc, g0,
 		       p->psi6_global, m0, p->psi6_mean_abs, p->cryst_global, cr.state);
-		CHECK(p->psi6_global < 0.1 && cr.state != GF_CRYSTAL_CRYSTAL);
-		if (t == 0)
-			CHECK(cr.state == GF_CRYSTAL_FLUID);
+		CHECK(p->psi6_global < 0.1);
+		CHECKF(cr.state == GF_CRYSTAL_FLUID && p->cryst_global < 0.2,
+		       "nu %.2f: status %d, crystalline %.4f", nu, cr.state, p->cryst_global);
+		/* the five-neighbour count of the former rule, for the record */
+		{
+			double *re = xmalloc(n * sizeof(double)), *im = xmalloc(n * sizeof(double));
+			int *nn = xmalloc(n * sizeof(int)), c5 = 0, c6 = 0;
+			CHECK(gf_psi6(ws, xy, n, sig, 0.0, re, im, nn) == 0);
+			for (int i = 0; i < n; i++) {
+				int hi = hypot(re[i], im[i]) > GF_CRYSTAL_PSI6;
+				c5 += hi && nn[i] >= 5;
+				c6 += hi && nn[i] >= 6;
+			}
+			CHECK((double)c6 / n == p->cryst_global);
+			CHECK(c5 > c6);
+			printf("  |psi6| > 0.7 with >= 5 neighbours: %.4f, with >= 6: %.4f\n",
+			       (double)c5 / n, (double)c6 / n);
+			free(re);
+			free(im);
+			free(nn);
+		}
 	}
 	free(xy);
 	free(v);
@@ -833,7 +853,12 @@ static void test_slabs(void)
 	       cr.state, cr.centre, cr.width, cr.band_bins, cr.first_bin, cr.fraction, cr.psi6_global);
 	CHECK(cr.state == GF_CRYSTAL_CRYSTAL);
 	CHECK(fabs(cr.centre - 0.1) <= 1.0 / bins + 1e-12);
-	CHECK(fabs(cr.width - 0.3) <= 2.0 / bins + 1e-12);
+	CHECKF(fabs(cr.width - 0.3) <= 1.0 / bins + 1e-12, "width %.4f", cr.width);
+	/* The slab's edge bins 9 and 14 read a central shear far above 0.25
+	 * gamma (one face to the crystal, one to the fluid); the one-sided rule
+	 * keeps them in the band. */
+	CHECK(p->shear[9] > 0.25 * gamma && p->shear[14] > 0.25 * gamma);
+	CHECK(cr.first_bin <= 9 && cr.first_bin + cr.band_bins >= 15);
 	/* inside the slab: u = 0.1 gamma, T = 0 */
 	for (int b = 10; b < 14; b++)
 		CHECK(fabs(p->u[b] - 0.1) < 1e-12 && p->T[b] < 1e-20 && fabs(p->shear[b]) < 1e-9);
@@ -854,7 +879,7 @@ static void test_slabs(void)
 		       off, cr.state, cr.centre, cr.width);
 		CHECK(cr.state == GF_CRYSTAL_CRYSTAL);
 		CHECK(fabs(wrap1(cr.centre - (0.1 + shift))) <= 1.0 / bins + 1e-12);
-		CHECK(fabs(cr.width - 0.3) <= 2.0 / bins + 1e-12);
+		CHECKF(fabs(cr.width - 0.3) <= 1.0 / bins + 1e-12, "width %.4f", cr.width);
 	}
 	/* A gap in x: remove the slab's disks with x in [0, 0.04) -> not CRYSTAL. */
 	{
@@ -899,6 +924,62 @@ static void test_slabs(void)
 		CHECK(gf_crystal_status(ws, p, &cr) == 0);
 		CHECK(cr.state == GF_CRYSTAL_ORDERING);
 	}
+	free(xy);
+	free(v);
+	gf_profiles_free(p);
+	gf_structure_workspace_free(ws);
+}
+
+/* The two rules of structure.h on configurations where they decide. */
+static void test_rules(void)
+{
+	const int bins = 20, nmax = 52 * 60;
+	double *xy = xmalloc(2 * nmax * sizeof(double)), *v = xmalloc(2 * nmax * sizeof(double));
+	gf_structure_workspace *ws = gf_structure_workspace_new(nmax);
+	gf_profiles *p = gf_profiles_new(bins, nmax);
+	gf_crystal cr;
+	int n;
+
+	/* A vacancy in a triangular crystal: its 6 neighbours keep |psi6| = 1
+	 * but have 5 neighbours, so they are not crystalline. */
+	n = tri_box(xy, 26, 30);
+	xy[0] = xy[2 * (n - 1)];
+	xy[1] = xy[2 * (n - 1) + 1];
+	n--;
+	CHECK(gf_crystal_profiles(ws, xy, v, n, (1.0 / 26) / 1.1, 0.0, 0.0, p) == 0);
+	CHECKF(fabs(p->cryst_global - (double)(n - 6) / n) < 1e-12, "%.6f", p->cryst_global);
+
+	/* A crystal at rest in rows 0..41 of 60 (3 rows per bin), the rest of
+	 * the box empty, gamma = 0: bins 14..19 are empty, so the central
+	 * difference is undefined in the band's edge bins 13 and 0; the
+	 * one-sided rule uses the side that has a neighbour.  The rows at the
+	 * crystal's faces have 4 neighbours, so the edge bins are 2/3
+	 * crystalline. */
+	n = tri_box(xy, 52, 60);
+	CHECK(n == 52 * 60);
+	{
+		int m = 0;
+		for (int i = 0; i < n; i++)
+			if (xy[2 * i + 1] < -0.5 + 42.0 / 60) {
+				xy[2 * m] = xy[2 * i];
+				xy[2 * m + 1] = xy[2 * i + 1];
+				m++;
+			}
+		n = m;
+	}
+	CHECK(n == 52 * 42);
+	for (int i = 0; i < 2 * n; i++)
+		v[i] = 0.0;
+	CHECK(gf_crystal_profiles(ws, xy, v, n, (1.0 / 52) / 1.1, 0.0, 0.0, p) == 0);
+	CHECK(gf_crystal_status(ws, p, &cr) == 0);
+	CHECK(isnan(p->shear[13]) && isnan(p->shear[0]) && isnan(p->u[14]));
+	CHECKF(fabs(p->cryst[13] - 2.0 / 3.0) < 1e-12 && fabs(p->cryst[0] - 2.0 / 3.0) < 1e-12,
+	       "%.4f %.4f", p->cryst[13], p->cryst[0]);
+	CHECKF(cr.state == GF_CRYSTAL_CRYSTAL && cr.first_bin == 0 && cr.band_bins == 14,
+	       "status %d first %d bins %d", cr.state, cr.first_bin, cr.band_bins);
+	CHECK(fabs(cr.width - 0.7) < 1e-12 && fabs(cr.centre + 0.15) < 1e-12);
+	printf("rules: a vacancy takes its 6 neighbours out of the crystal; a half-empty box's crystal "
+	       "band spans its edge bins (width %.2f, centre %.2f)\n", cr.width, cr.centre);
 	free(xy);
 	free(v);
 	gf_profiles_free(p);
@@ -963,6 +1044,7 @@ int main(void)
 	test_gr_contact();
 	test_fluids();
 	test_slabs();
+	test_rules();
 	test_theory();
 	gsl_rng_free(rng);
 	printf("structure: all checks passed\n");
