@@ -46,10 +46,14 @@ typedef struct gf_results_meta {
 /* Write results.h5 (H5MD 1.1 layout of DESIGN.md and the README) to a
  * temporary file beside path, fsync, rename into place.  series[k] for
  * k < GF_SERIES_COUNT may be NULL when the scene did not ask for it.
- * Only averages with report->have[i] are written. */
+ * Only averages with report->have[i] are written.  run (may be NULL: none
+ * of these are written) supplies what its scene measures of g(r), C(theta)
+ * with the appendix theory (gf_run_hist), the y-profiles (gf_run_profiles)
+ * and the latest crystal status (gf_run_crystal); each is left out while
+ * the run has no data for it. */
 int gf_results_write(const char *path, const gf_results_meta *meta,
 		     const gf_report *report, const gf_series *const series[GF_SERIES_COUNT],
-		     char *err, size_t errlen);
+		     const gf_run *run, char *err, size_t errlen);
 
 /* ---------------------------------------------------------------- snapshots */
 

@@ -395,7 +395,7 @@ static int write_results(gf_run *r, const char *state_dir, const gf_report *rep)
 	const gf_series *series[GF_SERIES_COUNT];
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		series[k] = gf_run_series(r, k);
-	int rc = gf_results_write(path, &meta, rep, series, err, sizeof(err));
+	int rc = gf_results_write(path, &meta, rep, series, r, err, sizeof(err));
 	free(text);
 	if (rc < 0) {
 		logmsg("Failed to write results: %s", err);

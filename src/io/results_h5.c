@@ -4,8 +4,16 @@
  *   /h5md              version = [1, 1]; creator {name, version}; author {name}
  *   /parameters        time, collisions, sigma, box_length, shear_rate,
  *                      restitution, area_fraction, le_offset; dataset scene
- *   /observables/T, /observables/gamma_cal
+ *   /observables/T, /observables/gamma_cal, and with `crystal`
+ *   /observables/crystal_state, crystalline_fraction, band_centre,
+ *   band_width, psi6
  *                      H5MD time-dependent elements: step, time, value
+ *   /observables/g_r   r (sigma), value, stderr          (pair_distribution)
+ *   /observables/C_theta theta (rad), value, stderr, theory (collision_angles)
+ *   /observables/profiles y, density, u, shear, T, crystalline_fraction (crystal)
+ *   /observables/crystal attributes state, since, time, fraction, psi6,
+ *                      centre, width: the latest status (crystal)
+ *                      (these four only when a run is given and has data)
  *   /averages          stationary, verdict, targets_met, measured_collisions,
  *                      measured_time, tc_elastic
  *   /averages/<name>   mean, stderr, blocks, drift_z
@@ -26,6 +34,7 @@ typedef struct results_ctx {
 	const gf_results_meta *meta;
 	const gf_report *report;
 	const gf_series *const *series;
+	const gf_run *run;       /* NULL: no binned observables */
 } results_ctx;
 
 static const char *const series_names[GF_SERIES_COUNT] = {
@@ -143,8 +152,106 @@ close_group:
 	return r;
 }
 
+/* Group name in obs holding n-point columns: names[k] from cols[k]. */
+static int write_columns(hid_t obs, const char *name, size_t n, int ncols,
+			 const char *const *names, double *const *cols, char *err, size_t errlen)
+{
+	hid_t g;
+	int r = 0;
+
+	g = h5u_group(obs, name, err, errlen);
+	if (g < 0)
+		return (int)g;
+	for (int k = 0; k < ncols && r == 0; k++)
+		r = h5u_dataset_double(g, names[k], cols[k], n, err, errlen);
+	H5Gclose(g);
+	return r;
+}
+
+/* g(r) (r in sigma) and C(theta) (theta in radians on [0, pi), with the
+ * appendix theory), each with its per-bin block error; skipped when the
+ * scene does not measure it or no block is complete yet. */
+static int write_hists(hid_t obs, const gf_run *run, char *err, size_t errlen)
+{
+	static const char *const gr_names[3] = {"r", "value", "stderr"};
+	static const char *const ct_names[4] = {"theta", "value", "stderr", "theory"};
+	int nb, r = 0;
+	double *buf;
+
+	nb = gf_run_hist_bins(run, GF_HIST_GR);
+	if (nb > 0) {
+		buf = malloc(sizeof(double) * 3 * (size_t)nb);
+		if (!buf)
+			return -ENOMEM;
+		double *cols[3] = {buf, buf + nb, buf + 2 * nb};
+		if (gf_run_hist(run, GF_HIST_GR, cols[0], cols[1], cols[2]) == 0)
+			r = write_columns(obs, "g_r", (size_t)nb, 3, gr_names, cols, err, errlen);
+		free(buf);
+		if (r < 0)
+			return r;
+	}
+	nb = gf_run_hist_bins(run, GF_HIST_CTHETA);
+	if (nb > 0) {
+		buf = malloc(sizeof(double) * 6 * (size_t)nb);
+		if (!buf)
+			return -ENOMEM;
+		double *cols[4] = {buf, buf + nb, buf + 2 * nb, buf + 3 * nb};
+		double *tx = buf + 4 * nb, *terr = buf + 5 * nb;
+		if (gf_run_hist(run, GF_HIST_CTHETA, cols[0], cols[1], cols[2]) == 0 &&
+		    gf_run_hist(run, GF_HIST_CTHETA_THEORY, tx, cols[3], terr) == 0)
+			r = write_columns(obs, "C_theta", (size_t)nb, 4, ct_names, cols, err, errlen);
+		free(buf);
+	}
+	return r;
+}
+
+/* Profiles across y averaged over the measured samples; skipped before the first. */
+static int write_profiles(hid_t obs, const gf_run *run, char *err, size_t errlen)
+{
+	static const char *const names[6] = {"y", "density", "u", "shear", "T",
+					     "crystalline_fraction"};
+	const gf_scene *s = gf_run_scene(run);
+	size_t nb = s->profile_bins > 0 ? (size_t)s->profile_bins : 0;
+	double *buf;
+	int r = 0;
+
+	if (!(s->observables & GF_OBS_CRYSTAL) || nb == 0)
+		return 0;
+	buf = malloc(sizeof(double) * 6 * nb);
+	if (!buf)
+		return -ENOMEM;
+	double *cols[6] = {buf, buf + nb, buf + 2 * nb, buf + 3 * nb, buf + 4 * nb, buf + 5 * nb};
+	if (gf_run_profiles(run, cols[0], cols[1], cols[2], cols[3], cols[4], cols[5]) == 0)
+		r = write_columns(obs, "profiles", nb, 6, names, cols, err, errlen);
+	free(buf);
+	return r;
+}
+
+/* The latest crystal status as attributes of /observables/crystal. */
+static int write_crystal(hid_t obs, const gf_run *run, char *err, size_t errlen)
+{
+	gf_crystal_report c;
+	hid_t g;
+	int r;
+
+	if (!(gf_run_scene(run)->observables & GF_OBS_CRYSTAL) || gf_run_crystal(run, &c) < 0)
+		return 0;
+	g = h5u_group(obs, "crystal", err, errlen);
+	if (g < 0)
+		return (int)g;
+	if ((r = h5u_attr_string(g, "state", gf_crystal_state_name(c.state), err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "since", c.since, err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "time", c.time, err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "fraction", c.fraction, err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "psi6", c.psi6, err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "centre", c.centre, err, errlen)) == 0)
+		r = h5u_attr_double(g, "width", c.width, err, errlen);
+	H5Gclose(g);
+	return r;
+}
+
 static int write_observables(hid_t file, const gf_series *const series[GF_SERIES_COUNT],
-			     char *err, size_t errlen)
+			     const gf_run *run, char *err, size_t errlen)
 {
 	hid_t obs;
 	int k, r = 0;
@@ -155,6 +262,11 @@ static int write_observables(hid_t file, const gf_series *const series[GF_SERIES
 	for (k = 0; series && k < GF_SERIES_COUNT && r == 0; k++)
 		if (series[k])
 			r = write_series(obs, series_names[k], series[k], err, errlen);
+	if (r == 0 && run && (r = write_hists(obs, run, err, errlen)) == 0 &&
+	    (r = write_profiles(obs, run, err, errlen)) == 0)
+		r = write_crystal(obs, run, err, errlen);
+	if (r == -ENOMEM)
+		snprintf(err, errlen, "out of memory for the binned observables");
 	H5Gclose(obs);
 	return r;
 }
@@ -266,7 +378,7 @@ static int fill_results(hid_t file, void *ctx, char *err, size_t errlen)
 
 	if ((r = write_h5md(file, c->meta, err, errlen)) < 0 ||
 	    (r = write_parameters(file, c->meta, err, errlen)) < 0 ||
-	    (r = write_observables(file, c->series, err, errlen)) < 0 ||
+	    (r = write_observables(file, c->series, c->run, err, errlen)) < 0 ||
 	    (r = write_averages(file, c->report, err, errlen)) < 0 ||
 	    (r = write_ervt(file, c->report, err, errlen)) < 0)
 		return r;
@@ -275,9 +387,9 @@ static int fill_results(hid_t file, void *ctx, char *err, size_t errlen)
 
 int gf_results_write(const char *path, const gf_results_meta *meta,
 		     const gf_report *report, const gf_series *const series[GF_SERIES_COUNT],
-		     char *err, size_t errlen)
+		     const gf_run *run, char *err, size_t errlen)
 {
-	results_ctx c = {.meta = meta, .report = report, .series = series};
+	results_ctx c = {.meta = meta, .report = report, .series = series, .run = run};
 
 	if (!meta || !report) {
 		if (err && errlen)

@@ -1,4 +1,4 @@
-/* test-results.c - gf_results_write: layout and values of results.h5, and its error paths. */
+/* test-results.c - gf_results_write: layout and values of results.h5 (synthetic and from a short run), and its error paths. */
 #include "granflow/io.h"
 
 #include <dirent.h>
@@ -357,6 +357,206 @@ static void check_layout(const char *path, const gf_report *rep)
 	CHECK(H5Fclose(f) >= 0);
 }
 
+/* Read a 1-D double dataset of n points into a fresh buffer. */
+static double *ds_doubles(hid_t f, const char *path, long long n)
+{
+	double *v = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1));
+
+	CHECK(v);
+	CHECK(ds_len(f, path) == n);
+	read_ds(f, path, H5T_NATIVE_DOUBLE, v);
+	return v;
+}
+
+/* Equal as doubles, NaN equal to NaN (the file holds the run's values bit for bit). */
+static int same(double a, double b)
+{
+	return (isnan(a) && isnan(b)) || a == b;
+}
+
+/* A short real run with every observable: the binned observables, profiles,
+ * crystal series and status in the file equal what the run reports; a run
+ * without them writes none of those groups. */
+static void check_run(const char *dir)
+{
+	static const char *const snames[5] = {"crystal_state", "crystalline_fraction",
+		"band_centre", "band_width", "psi6"};
+	char path[700], p[256], err[1024];
+	const gf_series *series[GF_SERIES_COUNT];
+	gf_results_meta meta;
+	gf_report rep;
+	gf_scene sc;
+	gf_run *run;
+	hid_t f;
+
+	snprintf(path, sizeof path, "%s/run.h5", dir);
+	gf_scene_defaults(&sc);
+	sc.count = 256;
+	sc.area_fraction = 0.8;
+	sc.restitution = 0.9;
+	sc.equilibrate = 10;
+	sc.measure = 60;
+	sc.observables = GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE | GF_OBS_STRESS |
+			 GF_OBS_PAIR_DISTRIBUTION | GF_OBS_COLLISION_ANGLES | GF_OBS_CRYSTAL;
+	sc.gr_bins = 150;
+	sc.angle_bins = 36;
+	sc.profile_bins = 16;
+	CHECK(gf_run_new(&sc, &run, err, sizeof err) == 0);
+	while (gf_run_phase(run) <= GF_PHASE_MEASURING)
+		CHECK(gf_run_step(run, 100000, 0.0) == 0);
+	gf_run_report(run, &rep);
+	fill_meta(&meta);
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		series[k] = gf_run_series(run, k);
+	err[0] = '\0';
+	if (gf_results_write(path, &meta, &rep, series, run, err, sizeof err) != 0)
+		fprintf(stderr, "gf_results_write: %s\n", err);
+	CHECK(access(path, F_OK) == 0);
+
+	f = open_file(path);
+	/* g(r) */
+	{
+		int nb = gf_run_hist_bins(run, GF_HIST_GR);
+		double x[150], v[150], e[150], *fx, *fv, *fe;
+		CHECK(nb == 150 && gf_run_hist(run, GF_HIST_GR, x, v, e) == 0);
+		fx = ds_doubles(f, "/observables/g_r/r", nb);
+		fv = ds_doubles(f, "/observables/g_r/value", nb);
+		fe = ds_doubles(f, "/observables/g_r/stderr", nb);
+		for (int b = 0; b < nb; b++)
+			CHECK(same(fx[b], x[b]) && same(fv[b], v[b]) && same(fe[b], e[b]));
+		CHECK(fabs(fx[0] - 0.5 * sc.gr_rmax / nb) < 1e-15); /* bin centres in sigma */
+		CHECK(fv[0] == 0.0 && fv[nb - 1] > 0.5);                /* no overlaps; g -> ~1 */
+		free(fx);
+		free(fv);
+		free(fe);
+	}
+	/* C(theta) and the theory */
+	{
+		int nb = gf_run_hist_bins(run, GF_HIST_CTHETA);
+		double x[36], v[36], e[36], th[36], *fx, *fv, *fe, *ft, sum = 0, tsum = 0;
+		CHECK(nb == 36 && gf_run_hist(run, GF_HIST_CTHETA, x, v, e) == 0);
+		CHECK(gf_run_hist(run, GF_HIST_CTHETA_THEORY, x, th, e) == 0);
+		CHECK(gf_run_hist(run, GF_HIST_CTHETA, x, v, e) == 0);
+		fx = ds_doubles(f, "/observables/C_theta/theta", nb);
+		fv = ds_doubles(f, "/observables/C_theta/value", nb);
+		fe = ds_doubles(f, "/observables/C_theta/stderr", nb);
+		ft = ds_doubles(f, "/observables/C_theta/theory", nb);
+		for (int b = 0; b < nb; b++) {
+			CHECK(same(fx[b], x[b]) && same(fv[b], v[b]) && same(fe[b], e[b]) &&
+			      same(ft[b], th[b]));
+			sum += fv[b] * M_PI / nb;
+			tsum += ft[b] * M_PI / nb;
+		}
+		CHECK(fabs(fx[nb - 1] - (nb - 0.5) * M_PI / nb) < 1e-15); /* radians, bin centres */
+		CHECK(fabs(sum - 1) < 1e-9 && fabs(tsum - 1) < 1e-12);
+		free(fx);
+		free(fv);
+		free(fe);
+		free(ft);
+	}
+	/* profiles */
+	{
+		static const char *const pn[6] = {"y", "density", "u", "shear", "T",
+			"crystalline_fraction"};
+		double col[6][16], *fc, dens = 0;
+		CHECK(gf_run_profiles(run, col[0], col[1], col[2], col[3], col[4], col[5]) == 0);
+		for (int q = 0; q < 6; q++) {
+			snprintf(p, sizeof p, "/observables/profiles/%s", pn[q]);
+			fc = ds_doubles(f, p, 16);
+			for (int b = 0; b < 16; b++)
+				CHECK(same(fc[b], col[q][b]));
+			free(fc);
+		}
+		for (int b = 0; b < 16; b++)
+			dens += col[1][b] / 16;
+		CHECK(fabs(dens - 0.8) < 1e-9 && fabs(col[0][0] + 0.5 - 0.5 / 16) < 1e-15);
+	}
+	/* crystal series: H5MD time-dependent elements */
+	for (int k = 0; k < 5; k++) {
+		const gf_series *sr = gf_run_series(run, GF_SERIES_CRYSTAL_STATE + k);
+		long long st[4096];
+		H5T_class_t cls;
+		H5T_sign_t sign;
+		size_t size;
+		double *fv;
+		CHECK(sr && sr->n > 10 && sr->n <= 4096);
+		snprintf(p, sizeof p, "/observables/%s/step", snames[k]);
+		CHECK(ds_len(f, p) == sr->n);
+		ds_type(f, p, &cls, &size, &sign);
+		CHECK(cls == H5T_INTEGER && size == 8 && sign == H5T_SGN_2);
+		read_ds(f, p, H5T_NATIVE_LLONG, st);
+		snprintf(p, sizeof p, "/observables/%s/time", snames[k]);
+		fv = ds_doubles(f, p, sr->n);
+		for (int64_t i = 0; i < sr->n; i++)
+			CHECK((uint64_t)st[i] == sr->step[i] && fv[i] == sr->time[i]);
+		free(fv);
+		snprintf(p, sizeof p, "/observables/%s/value", snames[k]);
+		fv = ds_doubles(f, p, sr->n);
+		for (int64_t i = 0; i < sr->n; i++)
+			CHECK(same(fv[i], sr->value[i]));
+		free(fv);
+		snprintf(p, sizeof p, "/observables/%s", snames[k]);
+		CHECK(attr_ll(f, p, "every") == sr->every);
+	}
+	/* the latest status */
+	{
+		gf_crystal_report c;
+		char *state;
+		CHECK(gf_run_crystal(run, &c) == 0);
+		state = read_string(f, "/observables/crystal", "state");
+		CHECK(strcmp(state, gf_crystal_state_name(c.state)) == 0);
+		free(state);
+		CHECK(same(attr_double(f, "/observables/crystal", "since"), c.since));
+		CHECK(same(attr_double(f, "/observables/crystal", "time"), c.time));
+		CHECK(same(attr_double(f, "/observables/crystal", "fraction"), c.fraction));
+		CHECK(same(attr_double(f, "/observables/crystal", "psi6"), c.psi6));
+		CHECK(same(attr_double(f, "/observables/crystal", "centre"), c.centre));
+		CHECK(same(attr_double(f, "/observables/crystal", "width"), c.width));
+		printf("run N=256 nu=0.8: crystal %s since t = %.3f, fraction %.3f, %lld status samples\n",
+		       gf_crystal_state_name(c.state), c.since, c.fraction,
+		       (long long)gf_run_series(run, GF_SERIES_CRYSTAL_STATE)->n);
+	}
+	CHECK(H5Fclose(f) >= 0);
+	gf_run_free(run);
+
+	/* Without pair_distribution, collision_angles and crystal: none of it. */
+	sc.observables = GF_OBS_TEMPERATURE | GF_OBS_STRESS;
+	sc.measure = 10;
+	CHECK(gf_run_new(&sc, &run, err, sizeof err) == 0);
+	while (gf_run_phase(run) <= GF_PHASE_MEASURING)
+		CHECK(gf_run_step(run, 100000, 0.0) == 0);
+	gf_run_report(run, &rep);
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		series[k] = gf_run_series(run, k);
+	CHECK(gf_results_write(path, &meta, &rep, series, run, err, sizeof err) == 0);
+	f = open_file(path);
+	CHECK(exists(f, "/observables/T"));
+	CHECK(!exists(f, "/observables/g_r") && !exists(f, "/observables/C_theta") &&
+	      !exists(f, "/observables/profiles") && !exists(f, "/observables/crystal") &&
+	      !exists(f, "/observables/crystal_state") && !exists(f, "/observables/psi6"));
+	CHECK(H5Fclose(f) >= 0);
+	gf_run_free(run);
+
+	/* Before measuring: the crystal status is there (sampled from the
+	 * start), the measured averages of g(r), C(theta) and profiles not. */
+	sc.observables = GF_OBS_PAIR_DISTRIBUTION | GF_OBS_COLLISION_ANGLES | GF_OBS_CRYSTAL;
+	sc.equilibrate = 20;
+	CHECK(gf_run_new(&sc, &run, err, sizeof err) == 0);
+	CHECK(gf_run_step(run, 256 * 5, 0.0) == 0 && gf_run_phase(run) == GF_PHASE_EQUILIBRATING);
+	gf_run_report(run, &rep);
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		series[k] = gf_run_series(run, k);
+	CHECK(gf_results_write(path, &meta, &rep, series, run, err, sizeof err) == 0);
+	f = open_file(path);
+	CHECK(!exists(f, "/observables/g_r") && !exists(f, "/observables/C_theta") &&
+	      !exists(f, "/observables/profiles"));
+	CHECK(exists(f, "/observables/crystal") && exists(f, "/observables/crystal_state/value"));
+	CHECK(H5Fclose(f) >= 0);
+	gf_run_free(run);
+	CHECK(unlink(path) == 0);
+	CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
+}
+
 int main(void)
 {
 	const char *tmpdir = getenv("TMPDIR");
@@ -383,7 +583,7 @@ int main(void)
 
 	/* Full write and read-back. */
 	err[0] = '\0';
-	r = gf_results_write(path, &meta, &rep, series, err, sizeof err);
+	r = gf_results_write(path, &meta, &rep, series, NULL, err, sizeof err);
 	if (r < 0)
 		fprintf(stderr, "gf_results_write: %s\n", err);
 	CHECK(r == 0);
@@ -393,7 +593,7 @@ int main(void)
 	/* Nonexistent directory: error naming the path, nothing created. */
 	snprintf(bad, sizeof bad, "%s/no-such-dir/results.h5", dir);
 	err[0] = '\0';
-	r = gf_results_write(bad, &meta, &rep, series, err, sizeof err);
+	r = gf_results_write(bad, &meta, &rep, series, NULL, err, sizeof err);
 	CHECK(r == -ENOENT);
 	CHECK(strstr(err, bad) != NULL);
 	CHECK(dir_entries(dir) == 1);
@@ -406,7 +606,7 @@ int main(void)
 	series[GF_SERIES_T] = &broken;
 	fill_report(&rep, 3.5);
 	err[0] = '\0';
-	r = gf_results_write(path, &meta, &rep, series, err, sizeof err);
+	r = gf_results_write(path, &meta, &rep, series, NULL, err, sizeof err);
 	CHECK(r == -EINVAL);
 	CHECK(strstr(err, path) != NULL);
 	CHECK(strstr(err, "series 'T'") != NULL);
@@ -419,7 +619,7 @@ int main(void)
 	series[GF_SERIES_T] = &t;
 	fill_report(&rep, 3.5);
 	rep.nrows = GF_ERVT_ROWS + 1;
-	r = gf_results_write(path, &meta, &rep, series, err, sizeof err);
+	r = gf_results_write(path, &meta, &rep, series, NULL, err, sizeof err);
 	CHECK(r == -EINVAL);
 	CHECK(dir_entries(dir) == 1);
 	CHECK(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) == 0);
@@ -433,7 +633,7 @@ int main(void)
 	rep.nrows = 0;
 	t.n = 0;
 	series[GF_SERIES_GAMMA_CAL] = NULL;
-	r = gf_results_write(path, &meta, &rep, series, err, sizeof err);
+	r = gf_results_write(path, &meta, &rep, series, NULL, err, sizeof err);
 	if (r < 0)
 		fprintf(stderr, "gf_results_write: %s\n", err);
 	CHECK(r == 0);
@@ -451,8 +651,10 @@ int main(void)
 	CHECK(H5Fclose(f) >= 0);
 
 	/* Missing arguments. */
-	CHECK(gf_results_write(path, NULL, &rep, series, err, sizeof err) == -EINVAL);
-	CHECK(gf_results_write(NULL, &meta, &rep, series, err, sizeof err) == -EINVAL);
+	CHECK(gf_results_write(path, NULL, &rep, series, NULL, err, sizeof err) == -EINVAL);
+	CHECK(gf_results_write(NULL, &meta, &rep, series, NULL, err, sizeof err) == -EINVAL);
+
+	check_run(dir);
 
 	CHECK(unlink(path) == 0);
 	CHECK(rmdir(dir) == 0);
