@@ -9,6 +9,8 @@
  *   /particles/all/velocity   N x 2, lab frame
  *   /particles/all/local_time N, each disk's own absolute time
  *   /particles/all/position_sync  N x 2, synchronous and wrapped, for viewers
+ *   /particles/all/psi6       N, |psi6| of each disk in the synchronous state (gf_psi6)
+ *   /particles/all/energy     N, |c - gamma y x|^2 / (2 sigma^2 gamma^2) per disk, synchronous
  *   /particles/all/box        dimension = 2, boundary = [periodic, periodic];
  *                             dataset edges = [1, 1]
  *   /granflow                 checksum, digest, state_bytes
@@ -25,12 +27,14 @@
  * read back into the run.
  */
 #include "granflow/io.h"
+#include "granflow/structure.h"
 #include "h5util.h"
 
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <inttypes.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,6 +51,7 @@ typedef struct snap_ctx {
 	gf_results_meta meta;
 	size_t n;
 	double *pos, *vel, *local_time, *pos_sync;
+	double *psi6, *energy;   /* per disk, synchronous state: |psi6|, granular energy */
 	void *state;
 	size_t state_len;
 	char *scene;
@@ -226,7 +231,9 @@ static int write_particles(hid_t file, const snap_ctx *c, char *err, size_t errl
 			     c->vel, err, errlen)) < 0 ||
 	    (r = h5u_dataset_double(all, "local_time", c->local_time, c->n, err, errlen)) < 0 ||
 	    (r = h5u_dataset(all, "position_sync", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, dims,
-			     c->pos_sync, err, errlen)) < 0)
+			     c->pos_sync, err, errlen)) < 0 ||
+	    (r = h5u_dataset_double(all, "psi6", c->psi6, c->n, err, errlen)) < 0 ||
+	    (r = h5u_dataset_double(all, "energy", c->energy, c->n, err, errlen)) < 0)
 		goto close_all;
 	box = h5u_group(all, "box", err, errlen);
 	if (box < 0) {
@@ -297,8 +304,44 @@ static void snap_ctx_done(snap_ctx *c)
 	free(c->vel);
 	free(c->local_time);
 	free(c->pos_sync);
+	free(c->psi6);
+	free(c->energy);
 	free(c->state);
 	free(c->scene);
+}
+
+/* Per-disk pictures of the synchronous state (positions pos_sync, lab
+ * velocities v): |psi6| by gf_psi6 and the granular energy
+ * |c - gamma y x|^2 / (2 sigma^2 gamma^2) about the imposed profile, in
+ * units of sigma^2 gamma^2 like T (gamma -> 1 without shear), so the mean
+ * over disks is the instantaneous T.  0, -ENOMEM or -EINVAL. */
+static int snap_pictures(snap_ctx *c, const double *v, double off, double gamma)
+{
+	size_t n = c->n;
+	double gs = gamma != 0.0 ? fabs(gamma) : 1.0, s2 = c->meta.sigma * c->meta.sigma;
+	gf_structure_workspace *ws;
+	double *im;
+	int r;
+
+	for (size_t i = 0; i < n; i++) {
+		double cx = v[2 * i] - gamma * c->pos_sync[2 * i + 1], cy = v[2 * i + 1];
+		c->energy[i] = (cx * cx + cy * cy) / (2.0 * s2 * gs * gs);
+	}
+	if (n > (size_t)INT32_MAX)
+		return -EINVAL;
+	ws = gf_structure_workspace_new((int)n);
+	im = malloc(sizeof(double) * n);
+	if (!ws || !im) {
+		free(im);
+		gf_structure_workspace_free(ws);
+		return -ENOMEM;
+	}
+	r = gf_psi6(ws, c->pos_sync, (int)n, c->meta.sigma, off, c->psi6, im, NULL);
+	for (size_t i = 0; r == 0 && i < n; i++)
+		c->psi6[i] = hypot(c->psi6[i], im[i]);
+	free(im);
+	gf_structure_workspace_free(ws);
+	return r;
 }
 
 /* Everything the file holds, taken from the run; 0, -ENOMEM, -EFBIG (state
@@ -327,10 +370,22 @@ static int snap_ctx_fill(snap_ctx *c, gf_run *run)
 	c->vel = malloc(sizeof(double) * 2 * (c->n ? c->n : 1));
 	c->local_time = malloc(sizeof(double) * (c->n ? c->n : 1));
 	c->pos_sync = malloc(sizeof(double) * 2 * (c->n ? c->n : 1));
-	if (!c->pos || !c->vel || !c->local_time || !c->pos_sync)
+	c->psi6 = malloc(sizeof(double) * (c->n ? c->n : 1));
+	c->energy = malloc(sizeof(double) * (c->n ? c->n : 1));
+	if (!c->pos || !c->vel || !c->local_time || !c->pos_sync || !c->psi6 || !c->energy)
 		return -ENOMEM;
 	gf_engine_raw(e, c->pos, c->vel, c->local_time);
-	gf_engine_state(e, c->pos_sync, NULL);
+	{
+		/* synchronous lab velocities: a disk wrapped across y = +-1/2 has vx -+ gamma */
+		double *vsync = malloc(sizeof(double) * 2 * (c->n ? c->n : 1));
+		if (!vsync)
+			return -ENOMEM;
+		gf_engine_state(e, c->pos_sync, vsync);
+		r = snap_pictures(c, vsync, c->meta.le_offset, s->shear_rate);
+		free(vsync);
+		if (r < 0)
+			return r;
+	}
 
 	len = gf_scene_format(s, NULL, 0);
 	if (len < 0 || (size_t)len > SCENE_MAX)

@@ -1,5 +1,6 @@
 /* test-snapshot.c - gf_snapshot_write/load/load_latest: exact continuation, keep rule, damaged files, failed writes. */
 #include "granflow/io.h"
+#include "granflow/structure.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -453,6 +454,49 @@ static void test_layout(const char *path, gf_run *run)
 	for (int i = 0; i < 2 * NDISKS; i++)
 		CHECK(got[i] >= -0.5 && got[i] < 0.5);
 	H5Dclose(d);
+
+	/* |psi6| per disk: gf_psi6 on the synchronous state, with the offset */
+	{
+		gf_structure_workspace *ws = gf_structure_workspace_new(NDISKS);
+		double re[NDISKS], im[NDISKS], vs[2 * NDISKS], kin[3], sum = 0, big = 0;
+		double sig = gf_engine_sigma(e), gam = gf_run_scene(run)->shear_rate;
+		double gs = gam != 0 ? fabs(gam) : 1.0;
+		CHECK(ws != NULL);
+		CHECK(gf_psi6(ws, xy, NDISKS, sig, gf_engine_le_offset(e), re, im, NULL) == 0);
+		gf_structure_workspace_free(ws);
+		d = H5Dopen2(f, "/particles/all/psi6", H5P_DEFAULT);
+		CHECK(d >= 0);
+		s = H5Dget_space(d);
+		CHECK(H5Sget_simple_extent_dims(s, dims, NULL) == 1 && dims[0] == NDISKS);
+		H5Sclose(s);
+		CHECK(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+		H5Dclose(d);
+		for (int i = 0; i < NDISKS; i++) {
+			CHECK(got[i] == hypot(re[i], im[i]));
+			CHECK(got[i] >= 0 && got[i] <= 1 + 1e-12);
+			big += got[i] > 0.7;
+		}
+		/* granular energy per disk about the imposed profile; its mean is T */
+		gf_engine_state(e, NULL, vs);
+		d = H5Dopen2(f, "/particles/all/energy", H5P_DEFAULT);
+		CHECK(d >= 0);
+		s = H5Dget_space(d);
+		CHECK(H5Sget_simple_extent_dims(s, dims, NULL) == 1 && dims[0] == NDISKS);
+		H5Sclose(s);
+		CHECK(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+		H5Dclose(d);
+		for (int i = 0; i < NDISKS; i++) {
+			double cx = vs[2 * i] - gam * xy[2 * i + 1], cy = vs[2 * i + 1];
+			double want = (cx * cx + cy * cy) / (2 * sig * sig * gs * gs);
+			CHECK(fabs(got[i] - want) <= 1e-12 * want);
+			sum += got[i];
+		}
+		gf_engine_kinetic(e, kin);
+		double T = (kin[0] + kin[2]) / (2.0 * NDISKS * sig * sig * gs * gs);
+		CHECK(fabs(sum / NDISKS - T) <= 1e-9 * T);
+		printf("snapshot pictures: mean energy %.6f = T %.6f; %.0f of %d disks with |psi6| > 0.7\n",
+		       sum / NDISKS, T, big, NDISKS);
+	}
 
 	a = H5Aopen_by_name(f, "/particles/all/box", "dimension", H5P_DEFAULT, H5P_DEFAULT);
 	CHECK(a >= 0 && H5Aread(a, H5T_NATIVE_INT, &dimension) >= 0);
