@@ -155,7 +155,8 @@ static const struct {
 	  "sampled points with time > TIME (default all), the last N of them (default 1000, at most 100000)" },
 	{ GF_CMD_OBSERVABLES, "observables",
 	  "every measured average so far with its standard error and blocks; stationarity verdict" },
-	{ GF_CMD_CRYSTAL, "crystal", "crystal status (not measured in this version)" },
+	{ GF_CMD_CRYSTAL, "crystal",
+	  "latest crystal status (fluid|ordering|crystal), crystalline fraction, psi6, band {centre, width} or null, since, time" },
 	{ GF_CMD_CHECKPOINT, "checkpoint", "write a snapshot now and return its path" },
 	{ GF_CMD_STOP, "stop", "write a final snapshot and results.h5, then exit 0" },
 	{ GF_CMD_HELP, "help", "this list" },
@@ -308,13 +309,40 @@ static json_t *cmd_observables(control *c, int argc, char **argv)
 	return r;
 }
 
+/* The latest crystal sample (gf_run_crystal's values: the run pushes every
+ * status sample to the five crystal series, so their last points are the
+ * latest report) and since when the status has been what it is: the time
+ * of the first point of the last unbroken run of equal states.  The series
+ * also survive a resume, so `since` is the one of the run that never
+ * stopped.  Reply fields: status, fraction, psi6, band (object or null),
+ * since, time. */
 static json_t *cmd_crystal(control *c, int argc, char **argv)
 {
+	const gf_series *st, *fr, *ps, *ce, *wi;
 	if (argc != 1)
 		return reply_error("usage: crystal (no arguments)");
-	return json_pack("{s:s,s:s}", GF_PF_STATUS, "not measured", GF_PF_NOTE,
-			 "the crystal observable (psi6, crystalline fraction, band position and "
-			 "width) is not implemented in this version of granflowd; it comes later");
+	st = c->ops.series(c->ops.ctx, GF_SERIES_CRYSTAL_STATE);
+	fr = c->ops.series(c->ops.ctx, GF_SERIES_CRYSTAL_FRACTION);
+	ps = c->ops.series(c->ops.ctx, GF_SERIES_PSI6);
+	ce = c->ops.series(c->ops.ctx, GF_SERIES_BAND_CENTRE);
+	wi = c->ops.series(c->ops.ctx, GF_SERIES_BAND_WIDTH);
+	if (!st || !fr || !ps || !ce || !wi)
+		return json_pack("{s:s,s:s}", GF_PF_STATUS, "not measured", GF_PF_NOTE,
+				 "this scene does not measure the crystal status (its observables "
+				 "must list crystal)");
+	int64_t n = st->n;
+	if (n == 0 || fr->n != n || ps->n != n || ce->n != n || wi->n != n)
+		return reply_error("crystal: no crystal sample yet");
+	int64_t i = n - 1, k = i;
+	double state = st->value[i];
+	while (k > 0 && st->value[k - 1] == state)
+		k--;
+	const char *name = state == 2 ? "crystal" : state == 1 ? "ordering" : "fluid";
+	json_t *band = state == 2 ? json_pack("{s:o,s:o}", "centre", jnum(ce->value[i]),
+					       "width", jnum(wi->value[i])) : json_null();
+	return json_pack("{s:s,s:o,s:o,s:o*,s:o,s:o}", GF_PF_STATUS, name,
+			 "fraction", jnum(fr->value[i]), "psi6", jnum(ps->value[i]),
+			 "band", band, "since", jnum(st->time[k]), GF_PF_TIME, jnum(st->time[i]));
 }
 
 static json_t *cmd_checkpoint(control *c, int argc, char **argv)
