@@ -374,6 +374,49 @@ if wait_socket "$tmp/q/control.sock" "$qpid"; then
 else
 	fail "second scene did not start: $(cat "$tmp/q.err")"
 fi
+# sd_notify: READY=1 once the socket answers, STATUS=, WATCHDOG=1 with
+# WATCHDOG_USEC set, STOPPING=1 on stop (a fake NOTIFY_SOCKET)
+if ldd "$G" 2>/dev/null | grep -q libsystemd; then
+	"$py" -c '
+import socket, sys, time
+s = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+s.bind(sys.argv[1])
+s.settimeout(0.2)
+end = time.time() + 30
+with open(sys.argv[2], "w") as f:
+    while time.time() < end:
+        try:
+            m = s.recv(4096).decode()
+        except socket.timeout:
+            continue
+        f.write(m.replace("\n", " ") + "\n")
+        f.flush()
+        if "STOPPING=1" in m:
+            break' "$tmp/notify.sock" "$tmp/notify.log" &
+	npid=$!
+	pids+=("$npid")
+	sleep 0.3
+	NOTIFY_SOCKET="$tmp/notify.sock" WATCHDOG_USEC=400000 "$G" --no-progress --state-dir "$tmp/n" \
+		--set particles.count=256 --set run.measure=0 --set snapshots.every_collisions=0 \
+		>/dev/null 2>"$tmp/n.err" &
+	ndpid=$!
+	pids+=("$ndpid")
+	if wait_socket "$tmp/n/control.sock" "$ndpid"; then
+		sleep 0.5
+		"$C" --state-dir "$tmp/n" stop >/dev/null
+		wait "$ndpid"
+		wait "$npid"
+		for m in READY=1 STATUS= WATCHDOG=1 STOPPING=1; do
+			grep -q "^$m" "$tmp/notify.log" || fail "sd_notify: no $m (got: $(sort -u "$tmp/notify.log" | head -n 5))"
+		done
+		[ "$(head -n 1 "$tmp/notify.log")" = READY=1 ] && pass "sd_notify: READY=1 first, then STATUS, WATCHDOG=1, STOPPING=1 ($(grep -m1 '^STATUS=' "$tmp/notify.log"))" ||
+			fail "sd_notify: first message is $(head -n 1 "$tmp/notify.log")"
+	else
+		fail "sd_notify daemon did not start: $(cat "$tmp/n.err")"
+	fi
+else
+	echo "skip: granflowd is built without libsystemd (sd_notify compiled out)"
+fi
 echo "protocol part: ${SECONDS}s"
 
 # ------------------------------------------------------------ exact continuation
