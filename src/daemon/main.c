@@ -126,7 +126,8 @@ static void usage(FILE *f)
 "                    under systemd, else STATE_DIR/control.sock)\n"
 "  --resume FILE|latest  continue a run from a snapshot; `latest` takes the newest\n"
 "                    STATE_DIR/snapshots/snap-*.h5 that loads (damaged ones are\n"
-"                    skipped and logged) and starts a fresh run if there is none.\n"
+"                    skipped and logged) and starts a fresh run if there is none\n"
+"                    (exit 2 if every one is damaged).\n"
 "                    The scene comes from the snapshot; a SCENE.yaml or --set given\n"
 "                    as well must resolve to the same scene, else exit 2\n"
 "  --check           validate the scene, print it fully resolved, exit\n"
@@ -330,7 +331,8 @@ static void notify_status(struct daemon *d)
 		       (unsigned long long)rep.collisions, T);
 }
 
-static void print_summary(gf_run *r, const gf_report *rep, double wall)
+/* wall: seconds this process ran, c_start: collisions it started from */
+static void print_summary(gf_run *r, const gf_report *rep, double wall, uint64_t c_start)
 {
 	const gf_scene *s = gf_run_scene(r);
 	gf_engine *e = gf_run_engine(r);
@@ -341,7 +343,9 @@ static void print_summary(gf_run *r, const gf_report *rep, double wall)
 	printf("  phase %s after %llu collisions (%.1f per disk), t = %.6g, %.1f s wall, %.3g collisions/s\n",
 	       gf_phase_name(rep->phase), (unsigned long long)rep->collisions,
 	       (double)rep->collisions / (double)s->count, rep->time, wall,
-	       wall > 0 ? (double)rep->collisions / wall : 0.0);
+	       wall > 0 ? (double)(rep->collisions - c_start) / wall : 0.0);
+	if (c_start > 0)
+		printf("  resumed at %llu collisions\n", (unsigned long long)c_start);
 	printf("  measured: %llu collisions over t = %.6g; TC model made %llu collisions elastic\n",
 	       (unsigned long long)rep->measured_collisions, rep->measured_time,
 	       (unsigned long long)rep->tc_elastic);
@@ -583,15 +587,17 @@ int main(int argc, char **argv)
 				       state_dir);
 				run = NULL;
 			} else if (rc < 0) {
-				logmsg("Failed to resume: %s", err);
-				status = EXIT_IO;
+				/* every snapshot damaged (-EINVAL) needs a human: exit 2
+				 * keeps systemd from restarting into the same refusal */
+				logmsg("%s", err);
+				status = rc == -EINVAL ? EXIT_BADINPUT : EXIT_IO;
 				goto out;
 			}
 		} else {
 			snprintf(path, sizeof(path), "%s", resume);
 			rc = gf_snapshot_load(resume, &snap_scene, &run, err, sizeof(err));
 			if (rc < 0) {
-				logmsg("Failed to resume: %s", err);
+				logmsg("%s", err);
 				status = rc == -EINVAL || rc == -ENOENT ? EXIT_BADINPUT : EXIT_IO;
 				goto out;
 			}
@@ -635,7 +641,7 @@ int main(int argc, char **argv)
 	uint64_t next_snap = snap_every ? (gf_engine_collisions(eng) / snap_every + 1) * snap_every : 0;
 	double w0 = wall_clock(), last_print = 0, t_prog = w0, last_snap_wall = w0;
 	double last_status = 0, last_wd = 0;
-	uint64_t c_prog = gf_engine_collisions(eng), slice = SLICE_MIN;
+	uint64_t c_start = gf_engine_collisions(eng), c_prog = c_start, slice = SLICE_MIN;
 	while (gf_run_phase(run) <= GF_PHASE_MEASURING && !stop_signal && !d.stop_requested) {
 		if (checkpoint_signal) {
 			checkpoint_signal = 0;
@@ -717,7 +723,7 @@ int main(int argc, char **argv)
 		       stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
 	gf_report rep;
 	gf_run_report(run, &rep);
-	print_summary(run, &rep, wall);
+	print_summary(run, &rep, wall, c_start);
 	if (write_results(run, state_dir, &rep) < 0 && status == 0)
 		status = EXIT_IO;
 out:

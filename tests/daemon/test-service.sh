@@ -481,8 +481,14 @@ if wait_collisions "$tmp/a/control.sock" "$apid" 900000; then
 	wait "$apid"
 	rc=$?
 	[ "$rc" = 0 ] || fail "(a) stop: exit $rc"
+	# damage the newest (the stop's) snapshot: latest must skip it and resume
+	# from the one before, still exactly
+	newest=$(ls "$tmp/a/snapshots"/snap-*.h5 | tail -n 1)
+	truncate -s 4000 "$newest"
 	"$G" --no-progress --state-dir "$tmp/a" --resume latest >"$tmp/a2.out" 2>"$tmp/a2.err"
 	rc=$?
+	grep -q "skipping damaged snapshot $newest" "$tmp/a2.err" && pass "(a) the damaged newest snapshot is skipped and logged" ||
+		fail "(a) no 'skipping damaged snapshot $newest' in: $(cat "$tmp/a2.err")"
 	grep -q "resuming from $tmp/a/snapshots/snap-" "$tmp/a2.err" || fail "(a) did not resume: $(cat "$tmp/a2.err")"
 	[ "$rc" = 0 ] && compare "(a) stop + resume" "$tmp/a" "$tmp/a2.out" || fail "(a) resume: exit $rc"
 else
