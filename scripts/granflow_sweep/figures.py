@@ -426,7 +426,7 @@ def fig_relax(d, out):
     a2.axhline(0, color="k", lw=0.8)
     a2.set_xlabel(r"area fraction $\nu$")
     a2.set_ylabel(r"$R = \mathcal{N}_1\, p/\mu$")
-    a2.set_title(r"eq. 15 needs $|R|\leq 1$; dotted: Jin-Slemrod (eq. 12)", fontsize=10)
+    a2.set_title(r"eq. 15 needs $|R|\leq 1$; dotted: Jin-Slemrod", fontsize=10)
     fig.suptitle("Section IV: relaxation-model parameter from measured N1, p, mu")
     fig.tight_layout()
     save(fig, os.path.join(out, "relaxation.png"))
