@@ -718,7 +718,7 @@ static void reset_clock(gf_engine *e)
 		memset(e->angle_hist, 0, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
 }
 
-/* Allocate an engine for cfg with no state yet (every disk unlinked). */
+/* Allocate an engine for cfg with no state yet. */
 gf_engine *engine_alloc(const gf_engine_config *cfg)
 {
 	gf_engine *e = calloc(1, sizeof(*e));
@@ -808,7 +808,7 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 	*ret = e;
 	return 0;
 oom:
-	snprintf(err, errlen, "out of memory for the cell lists of %lld disks", (long long)cfg->n);
+	snprintf(err, errlen, "out of memory for the cells of %lld disks", (long long)cfg->n);
 fail:
 	gf_engine_free(e);
 	return r;
@@ -1172,7 +1172,7 @@ int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
 	}
 	if (!e->small) {
 		if (cells_alloc(e) < 0) {
-			snprintf(err, errlen, "out of memory for the cell lists");
+			snprintf(err, errlen, "out of memory for the cells");
 			return -ENOMEM;
 		}
 		for (int32_t i = 0; i < e->n; i++)

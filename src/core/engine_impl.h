@@ -15,6 +15,10 @@
  *   bookkeeping does not grow with the box height.
  * - A disk's (x, y) is its position at its own time t; y stays in its row
  *   (so in [-1/2, 1/2) up to round-off); x is wrapped when the disk is updated.
+ * - Storage is re-sorted by cell at every synchronisation; a disk's identity
+ *   is d->id, and everything that leaves the engine (positions, pairs,
+ *   messages) is by id.  Ties between equal event times go by storage index,
+ *   a deterministic function of the state.
  */
 #ifndef GF_ENGINE_IMPL_H
 #define GF_ENGINE_IMPL_H
