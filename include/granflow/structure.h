@@ -15,16 +15,20 @@
  *     GF_CRYSTAL_NEIGH neighbours (a full first shell: with 5 an
  *     equilibrium hard-disk fluid at nu = 0.6 counts 22-25 % of its disks
  *     crystalline, with 6 about 10 %);
- *   nearly unsheared bin: the smaller in magnitude of the forward and the
- *     backward difference of u across the bin's two faces is below
- *     0.25 gamma (0.25 if gamma = 0).  The central difference stored in
- *     gf_profiles.shear spans two faces, so at the edge of a band it mixes
- *     the crystal's face with the fluid's and would drop the band's edge
- *     bins; a bin inside a crystal has at least one face to a bin moving
- *     with it;
- *   crystal band: a periodic run of at least 2 profile bins, each with a
- *     crystalline fraction > 0.5 and nearly unsheared, whose crystalline
- *     disks leave no gap wider than 3 sigma in x.
+ *   crystal band: a core, a periodic run of at least GF_BAND_CORE_MIN
+ *     profile bins each with a crystalline fraction > 0.5 and a nearly
+ *     unsheared central difference |du/dy| < 0.25 gamma (0.25 if gamma =
+ *     0), extended on either side by the neighbouring bin if that is > 0.5
+ *     crystalline and its face to the core is nearly unsheared (the
+ *     one-sided difference across that face < 0.25 gamma); the crystalline
+ *     disks of the band must leave no gap wider than 3 sigma in x.  The
+ *     central difference stored in gf_profiles.shear spans two faces, so
+ *     at a band's edge it mixes the crystal's face with the fluid's and
+ *     dropped the edge bins (a band read two bins too thin); the one-sided
+ *     difference for every bin instead lets two bins that happen to move
+ *     together for a moment read as a band (at nu = 0.8, e = 0.9, N = 1024
+ *     a sheared fluid read CRYSTAL in 8-22 % of its samples that way,
+ *     against 0-1 % with a central-difference core).
  */
 #ifndef GRANFLOW_STRUCTURE_H
 #define GRANFLOW_STRUCTURE_H
@@ -38,6 +42,7 @@ extern "C" {
 #define GF_PSI6_RCUT      1.5  /* neighbour distance for psi6, units of sigma */
 #define GF_CRYSTAL_PSI6   0.7  /* |psi6| above which a disk may be crystalline */
 #define GF_CRYSTAL_NEIGH  6    /* fewest neighbours of a crystalline disk */
+#define GF_BAND_CORE_MIN  2    /* fewest bins of a crystal band's core (rule above) */
 #define GF_GR_RMAX_BOX    2.0  /* largest g(r) range, in box lengths */
 
 /* Scratch for all functions below: cell lists and per-disk arrays. */
@@ -54,7 +59,7 @@ typedef struct gf_profiles {
 	double *density;       /* bins: area fraction, count pi sigma^2/4 over the slab area */
 	double *u;             /* bins: mean vx (NAN if empty) */
 	double *shear;         /* bins: du/dy, central difference, LE jump gamma across y = +-1/2 (NAN if undefined);
-	                        * the band test uses the one-sided differences instead (rules above) */
+	                        * the band's edge bins are tested one-sided instead (rules above) */
 	double *T;             /* bins: <|c - <c>_bin|^2> / (2 sigma^2 gamma^2), gamma -> 1 if 0 (NAN if empty) */
 	double *cryst;         /* bins: fraction of the slab's disks that are crystalline (NAN if empty) */
 	double cryst_global;   /* crystalline disks / n */

@@ -548,31 +548,77 @@ static int band_spans(gf_structure_workspace *ws, const gf_profiles *p, int firs
 	return first_min + 1.0 - prev_max <= gap; /* the gap across x = +-1/2 */
 }
 
-/* |du/dy| of bin b for the band test: the smaller in magnitude of the
- * forward and the backward difference (the Lees-Edwards jump gamma across
- * y = +-1/2 as in gf_crystal_profiles); one side alone if the other
- * neighbour is empty; NAN if both are.  A bin at the edge of a crystal band
- * has one face to the band (difference ~ 0) and one to the fluid, whose
- * central difference reads about half the fluid's shear: the one-sided
- * rule keeps it, the central one dropped it. */
-static double one_sided_shear(const gf_profiles *p, int b)
+/* du/dy across the upper face of bin b (between b and b + 1), the image
+ * slab above y = +1/2 moving with +gamma; NAN if either bin is empty. */
+static double face_shear(const gf_profiles *p, int b)
 {
 	int bins = p->bins;
-	double slab = 1.0 / bins;
 	double up = b + 1 < bins ? p->u[b + 1] : p->u[0] + p->gamma;
-	double dn = b > 0 ? p->u[b - 1] : p->u[bins - 1] - p->gamma;
-	double f = fabs(up - p->u[b]) / slab, k = fabs(p->u[b] - dn) / slab;
 
-	if (isnan(f))
-		return k;
-	if (isnan(k))
-		return f;
-	return f < k ? f : k;
+	return (up - p->u[b]) * bins;
+}
+
+/* A crystal band (structure.h): a core, a periodic run of at least
+ * GF_BAND_CORE_MIN bins each > 0.5 crystalline with a central difference below
+ * 0.25 gamma (both faces together quiet), extended by the neighbouring bin
+ * on either side that is > 0.5 crystalline and whose face to the core is
+ * quiet (the one-sided difference: an edge bin's other face is the fluid's);
+ * at least 2 bins in all, with no gap in x (band_spans).  The widest band,
+ * then the lowest first bin, in *ret_first, *ret_len; 0 bins if none. */
+static void band_search(gf_structure_workspace *ws, const gf_profiles *p, double thr,
+			int *ret_first, int *ret_len)
+{
+	int bins = p->bins, all = 1, start, best_first = -1, best_len = 0;
+
+#define CORE(b) (p->cryst[b] > 0.5 && fabs(p->shear[b]) < thr)
+	for (int b = 0; b < bins; b++)
+		if (!CORE(b))
+			all = 0;
+	if (all) {
+		if (bins >= 2 && band_spans(ws, p, 0, bins)) {
+			best_first = 0;
+			best_len = bins;
+		}
+		*ret_first = best_first;
+		*ret_len = best_len;
+		return;
+	}
+	/* Start just after a non-core bin so no run is split by the wrap. */
+	start = 0;
+	while (CORE(start))
+		start++;
+	for (int q = 1; q <= bins; q++) {
+		int b = (start + q) % bins, len = 0, first, lo, hi;
+		if (!CORE(b) || CORE((b + bins - 1) % bins))
+			continue;
+		while (CORE((b + len) % bins))
+			len++;
+		if (len < GF_BAND_CORE_MIN)
+			continue;
+		first = b;
+		lo = (b + bins - 1) % bins;
+		hi = (b + len) % bins;
+		if (p->cryst[lo] > 0.5 && fabs(face_shear(p, lo)) < thr) {
+			first = lo;
+			len++;
+		}
+		if (hi != first && p->cryst[hi] > 0.5 &&
+		    fabs(face_shear(p, (hi + bins - 1) % bins)) < thr)
+			len++;
+		if (len >= 2 && (len > best_len || (len == best_len && first < best_first)) &&
+		    band_spans(ws, p, first, len)) {
+			best_first = first;
+			best_len = len;
+		}
+	}
+#undef CORE
+	*ret_first = best_first;
+	*ret_len = best_len;
 }
 
 int gf_crystal_status(gf_structure_workspace *ws, const gf_profiles *p, gf_crystal *ret)
 {
-	int bins, all = 1, start, best_first = -1, best_len = 0, any_bin = 0;
+	int bins, best_first = -1, best_len = 0, any_bin = 0;
 	double gs;
 	gf_crystal r;
 
@@ -580,37 +626,10 @@ int gf_crystal_status(gf_structure_workspace *ws, const gf_profiles *p, gf_cryst
 		return -EINVAL;
 	bins = p->bins;
 	gs = p->gamma != 0.0 ? fabs(p->gamma) : 1.0;
-#define QUAL(b) (p->cryst[b] > 0.5 && one_sided_shear(p, b) < 0.25 * gs)
-	for (int b = 0; b < bins; b++) {
-		if (!QUAL(b))
-			all = 0;
+	for (int b = 0; b < bins; b++)
 		if (p->cryst[b] > 0.5)
 			any_bin = 1;
-	}
-	if (all) {
-		if (bins >= 2 && band_spans(ws, p, 0, bins)) {
-			best_first = 0;
-			best_len = bins;
-		}
-	} else {
-		/* Start just after a non-qualifying bin so no run is split by the wrap. */
-		start = 0;
-		while (QUAL(start))
-			start++;
-		for (int q = 1; q <= bins; q++) {
-			int b = (start + q) % bins, len = 0;
-			if (!QUAL(b) || QUAL((b + bins - 1) % bins))
-				continue;
-			while (QUAL((b + len) % bins))
-				len++;
-			if (len >= 2 && (len > best_len || (len == best_len && b < best_first)) &&
-			    band_spans(ws, p, b, len)) {
-				best_first = b;
-				best_len = len;
-			}
-		}
-	}
-#undef QUAL
+	band_search(ws, p, 0.25 * gs, &best_first, &best_len);
 	r.fraction = p->cryst_global;
 	r.psi6_global = p->psi6_global;
 	if (best_len > 0) {

@@ -855,8 +855,8 @@ static void test_slabs(void)
 	CHECK(fabs(cr.centre - 0.1) <= 1.0 / bins + 1e-12);
 	CHECKF(fabs(cr.width - 0.3) <= 1.0 / bins + 1e-12, "width %.4f", cr.width);
 	/* The slab's edge bins 9 and 14 read a central shear far above 0.25
-	 * gamma (one face to the crystal, one to the fluid); the one-sided rule
-	 * keeps them in the band. */
+	 * gamma (one face to the crystal, one to the fluid); the one-sided test
+	 * across their face to the core keeps them in the band. */
 	CHECK(p->shear[9] > 0.25 * gamma && p->shear[14] > 0.25 * gamma);
 	CHECK(cr.first_bin <= 9 && cr.first_bin + cr.band_bins >= 15);
 	/* inside the slab: u = 0.1 gamma, T = 0 */
@@ -951,8 +951,8 @@ static void test_rules(void)
 
 	/* A crystal at rest in rows 0..41 of 60 (3 rows per bin), the rest of
 	 * the box empty, gamma = 0: bins 14..19 are empty, so the central
-	 * difference is undefined in the band's edge bins 13 and 0; the
-	 * one-sided rule uses the side that has a neighbour.  The rows at the
+	 * difference is undefined in the band's edge bins 13 and 0; they join
+	 * the core (bins 1 .. 12) across their face to it.  The rows at the
 	 * crystal's faces have 4 neighbours, so the edge bins are 2/3
 	 * crystalline. */
 	n = tri_box(xy, 52, 60);
@@ -980,6 +980,43 @@ static void test_rules(void)
 	CHECK(fabs(cr.width - 0.7) < 1e-12 && fabs(cr.centre + 0.15) < 1e-12);
 	printf("rules: a vacancy takes its 6 neighbours out of the crystal; a half-empty box's crystal "
 	       "band spans its edge bins (width %.2f, centre %.2f)\n", cr.width, cr.centre);
+
+	/* A triangular lattice filling the box, sheared uniformly (u = gamma y)
+	 * except for k adjacent bins 5 .. 4 + k that move together at the mean
+	 * u of their disks.  Two or three such bins have at most one bin whose
+	 * both faces are quiet: no core of 2, not a band (a one-sided test of
+	 * every bin would call any 2 of them a band).  Four make a core of 2
+	 * and both edges: a band of exactly those 4 bins. */
+	for (int k = 2; k <= 4; k++) {
+		double um = 0;
+		int cnt = 0;
+		n = tri_box(xy, 52, 60);
+		for (int i = 0; i < n; i++) {
+			int b = (int)floor((xy[2 * i + 1] + 0.5) * bins);
+			v[2 * i] = xy[2 * i + 1];
+			v[2 * i + 1] = 0.0;
+			if (b >= 5 && b < 5 + k) {
+				um += v[2 * i];
+				cnt++;
+			}
+		}
+		um /= cnt;
+		for (int i = 0; i < n; i++) {
+			int b = (int)floor((xy[2 * i + 1] + 0.5) * bins);
+			if (b >= 5 && b < 5 + k)
+				v[2 * i] = um;
+		}
+		CHECK(gf_crystal_profiles(ws, xy, v, n, (1.0 / 52) / 1.1, 0.0, 1.0, p) == 0);
+		CHECK(gf_crystal_status(ws, p, &cr) == 0);
+		CHECK(p->cryst_global == 1.0);
+		if (k < 4)
+			CHECKF(cr.state == GF_CRYSTAL_ORDERING, "%d locked bins: status %d", k, cr.state);
+		else
+			CHECKF(cr.state == GF_CRYSTAL_CRYSTAL && cr.first_bin == 5 && cr.band_bins == 4,
+			       "%d locked bins: status %d first %d bins %d", k, cr.state, cr.first_bin,
+			       cr.band_bins);
+	}
+	printf("rules: 2 or 3 bins moving together in a sheared lattice are no band, 4 are a band of 4\n");
 	free(xy);
 	free(v);
 	gf_profiles_free(p);
