@@ -437,16 +437,32 @@ static void client_close(control *c, int idx)
 	c->clients[c->nclients] = NULL;
 }
 
-/* Queue one reply line; -ENOBUFS if the client's backlog is full (it is
- * then to be dropped), -ENOMEM. */
-static int client_queue(struct client *cl, json_t *reply)
+/* The reply's compact text (malloc'd, no '\n'), taking the reference to
+ * reply; a NULL reply becomes the out-of-memory error.  NULL on ENOMEM. */
+static char *reply_text(json_t *reply)
 {
 	if (!reply)
 		reply = reply_error("out of memory building the reply");
 	if (!reply)
-		return -ENOMEM;
+		return NULL;
 	char *text = json_dumps(reply, JSON_COMPACT);
 	json_decref(reply);
+	return text;
+}
+
+char *control_answer(const control_ops *ops, const char *line, size_t len)
+{
+	control c = { .fd = -1, .ops = *ops };
+	if (len >= GF_PROTO_MAX_REQUEST)
+		return reply_text(reply_error("request longer than %d bytes", GF_PROTO_MAX_REQUEST));
+	return reply_text(handle_line(&c, line, len));
+}
+
+/* Queue one reply line; -ENOBUFS if the client's backlog is full (it is
+ * then to be dropped), -ENOMEM. */
+static int client_queue(struct client *cl, json_t *reply)
+{
+	char *text = reply_text(reply);
 	if (!text)
 		return -ENOMEM;
 	size_t n = strlen(text);

@@ -43,6 +43,11 @@ typedef struct control_ops {
 
 typedef struct control control;
 
+/* Answer one request line as a client's connection does (line without
+ * its '\n', len < GF_PROTO_MAX_REQUEST, else the over-long error): the
+ * reply's compact JSON text without the '\n', malloc'd (free it), or NULL
+ * when out of memory.  Pure: no socket, only ops; used by the fuzzer. */
+char *control_answer(const control_ops *ops, const char *line, size_t len);
 /* Bind the socket at path (mode 0600; missing parent directories are made
  * 0700).  A stale socket is removed, a live one (another daemon answers) is
  * refused with -EADDRINUSE.  -errno and one sentence in err on failure. */
