@@ -23,8 +23,19 @@ subdir('src/io')
 subdir('src/daemon')
 subdir('src/client')
 subdir('bench')
+
+# The unit, with the installed paths: ExecStart runs bindir/granflowd on
+# sysconfdir/granflow/scenes/%i.yaml (prefix /usr: /usr/bin, /etc; the
+# default /usr/local: /usr/local/bin, /usr/local/etc).  tests/daemon verifies it.
+prefix = get_option('prefix')
+unit_conf = configuration_data()
+unit_conf.set('BINDIR', prefix / get_option('bindir'))
+unit_conf.set('SCENEDIR', prefix / get_option('sysconfdir') / 'granflow' / 'scenes')
+granflowd_unit = configure_file(input : 'systemd/granflowd@.service.in',
+  output : 'granflowd@.service',
+  configuration : unit_conf,
+  install_dir : prefix / 'lib' / 'systemd' / 'system')
+
 subdir('tests')
 
 install_subdir('etc/granflow/scenes', install_dir : get_option('sysconfdir') / 'granflow')
-install_data('systemd/granflowd@.service',
-  install_dir : get_option('prefix') / 'lib' / 'systemd' / 'system')

@@ -18,7 +18,7 @@ test('stress-quick', find_program('bash'),
 # systemd-analyze verify of the unit (tests/daemon/test-service.sh).
 test('service', find_program('bash'),
   args : [files('test-service.sh'), granflowd.full_path(), granflowctl.full_path(),
-          files('../../systemd/granflowd@.service')],
+          granflowd_unit],
   depends : [granflowd, granflowctl],
   suite : 'daemon',
   timeout : 300)
