@@ -6,3 +6,6 @@ bench = executable('bench', 'bench.c',
 stress_check = executable('stress_check', 'stress-check.c',
   dependencies : [core_dep],
   install : false)
+# scripts/bench-socket runs `socket_load`: 50 control clients in one poll loop.
+socket_load = executable('socket_load', 'socket-load.c',
+  install : false)
