@@ -227,6 +227,7 @@ typedef struct gf_series {
 	uint64_t *step;       /* collision count at each point */
 	double *time;
 	double *value;
+	uint64_t hash;        /* FNV-1a chained over every point ever pushed (digests) */
 } gf_series;
 
 /* One row of the error-against-run-time table. */

@@ -104,8 +104,9 @@ static void print_keyvals(const json_t *o)
 	json_object_foreach((json_t *)o, key, v) {
 		/* the colon right after the key, then aligned values */
 		printf("%s:%*s", key, w - (int)strlen(key) + 1, "");
-		if (!strcmp(key, GF_PF_ETA) && json_is_number(v)) {
-			long t = (long)json_number_value(v);
+		double eta = json_is_number(v) ? json_number_value(v) : NAN;
+		if (!strcmp(key, GF_PF_ETA) && eta >= 0 && eta < 1e15) {   /* else printed as is */
+			long t = (long)eta;
 			printf("%.0f s (%02ld:%02ld:%02ld)", json_number_value(v), t / 3600, (t / 60) % 60, t % 60);
 		} else {
 			print_value(stdout, v);

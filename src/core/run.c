@@ -87,6 +87,7 @@ static int series_init(gf_series *s, int64_t every)
 	s->n = 0;
 	s->cap = 1024;
 	s->every = every;
+	s->hash = FNV_INIT;
 	s->step = malloc(sizeof(*s->step) * (size_t)s->cap);
 	s->time = malloc(sizeof(*s->time) * (size_t)s->cap);
 	s->value = malloc(sizeof(*s->value) * (size_t)s->cap);
@@ -104,6 +105,9 @@ static void series_done(gf_series *s)
 /* Append a point; grows to SERIES_CAP, then keeps every other point. */
 static void series_push(gf_series *s, uint64_t step, double t, double v)
 {
+	s->hash = fnv1a(s->hash, &step, sizeof(step));
+	s->hash = fnv1a(s->hash, &t, sizeof(t));
+	s->hash = fnv1a(s->hash, &v, sizeof(v));
 	if (s->n == s->cap) {
 		if (s->cap < SERIES_CAP) {
 			int64_t c = s->cap * 2;
@@ -910,6 +914,7 @@ static void series_save(blob *b, const gf_series *s)
 {
 	BLOB_PUT(b, s->n);
 	BLOB_PUT(b, s->every);
+	BLOB_PUT(b, s->hash);
 	blob_put(b, s->step, sizeof(*s->step) * (size_t)s->n);
 	blob_put(b, s->time, sizeof(*s->time) * (size_t)s->n);
 	blob_put(b, s->value, sizeof(*s->value) * (size_t)s->n);
@@ -920,6 +925,7 @@ static int series_load(blob_reader *rd, gf_series *s)
 	int64_t n, every;
 	BLOB_GET(rd, n);
 	BLOB_GET(rd, every);
+	BLOB_GET(rd, s->hash);
 	if (rd->bad || n < 0 || n > SERIES_CAP || every < 1 || (size_t)n * 24 > rd->len - rd->pos)
 		return -1;
 	if (n > s->cap) {
@@ -1083,12 +1089,11 @@ uint64_t gf_run_digest(const gf_run *r)
 	h = fnv1a(h, r->blk->pending, sizeof(double) * (size_t)r->blk->nvar);
 	uint64_t bt[3] = { (uint64_t)r->blk->n, r->blk->width, r->blk->total };
 	h = fnv1a(h, bt, sizeof(bt));
+	/* series: their running hashes stand for every point ever pushed */
 	for (int k = 0; k < GF_SERIES_COUNT; k++) {
 		const gf_series *s = &r->series[k];
 		h = fnv1a(h, &s->n, sizeof(s->n));
-		h = fnv1a(h, s->step, sizeof(*s->step) * (size_t)s->n);
-		h = fnv1a(h, s->time, sizeof(*s->time) * (size_t)s->n);
-		h = fnv1a(h, s->value, sizeof(*s->value) * (size_t)s->n);
+		h = fnv1a(h, &s->hash, sizeof(s->hash));
 	}
 	const gf_blocks *hb[2] = { r->gr_blk, r->ang_blk };
 	for (int k = 0; k < 2; k++)

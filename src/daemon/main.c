@@ -202,6 +202,7 @@ struct daemon {
 	int stop_requested;          /* by `stop` */
 	int stop_snapshot_failed;    /* the snapshot of `stop` failed */
 	uint64_t digest_at;          /* collisions at which digest was computed */
+	double digest_wall;          /* and when: status recomputes it at most every 5 s */
 	uint64_t digest;
 	int digest_valid;
 };
@@ -243,9 +244,14 @@ static void ctl_status(void *ctx, control_status *ret)
 	gf_engine *e = gf_run_engine(d->run);
 	uint64_t c = gf_engine_collisions(e), rem = gf_run_remaining(d->run);
 	double rate = d->rate > 0 ? d->rate : d->slice_rate;
-	if (!d->digest_valid || d->digest_at != c) {
+	/* the digest is O(N): for polling clients, recompute it at most every 5 s
+	 * (and whenever the run has finished); `digest_at` says which state it is */
+	double w = wall_clock();
+	if (!d->digest_valid || (d->digest_at != c &&
+				 (w - d->digest_wall > 5.0 || gf_run_phase(d->run) >= GF_PHASE_DONE))) {
 		d->digest = gf_run_digest(d->run);
 		d->digest_at = c;
+		d->digest_wall = w;
 		d->digest_valid = 1;
 	}
 	ret->scene = gf_run_scene(d->run)->name;
