@@ -22,6 +22,11 @@
 
 #define BLOCK_CAP 512
 #define SERIES_CAP (1 << 22)
+/* collisions per disk between structure samples (g(r), psi6, crystal status):
+ * one g(r) sample costs about 80 pair distances per disk, so sampling more
+ * often would cost more than the dynamics; configurations this far apart
+ * are still strongly correlated, so little is lost */
+#define STRUCT_PER_DISK 5
 
 /* Summed variables of one block. */
 enum { V_DUR, V_KXX, V_KXY, V_KYY, V_CXX, V_CXY, V_CYY, V_DISS, V_NCOLL, V_TH, V_NUP,
@@ -47,7 +52,7 @@ struct gf_run {
 	gf_series series[GF_SERIES_COUNT];
 	double *xy, *v;            /* scratch for gamma_cal */
 	double *bin_v, *bin_n, *bin_y;
-	/* structure (pair_distribution, crystal): sampled every block_len collisions */
+	/* structure (pair_distribution, crystal): sampled every STRUCT_PER_DISK N collisions */
 	gf_structure_workspace *ws;
 	gf_profiles *prof;
 	uint64_t next_struct;
@@ -572,7 +577,7 @@ static int run_alloc(gf_run *r, char *err, size_t errlen)
 		goto oom;
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		if (series_init(&r->series[k], k <= GF_SERIES_GAMMA_CAL ? s->series_every
-					   : (int64_t)r->block_len) < 0)
+					   : STRUCT_PER_DISK * (int64_t)r->n) < 0)
 			goto oom;
 	if (s->observables & (GF_OBS_PAIR_DISTRIBUTION | GF_OBS_CRYSTAL)) {
 		r->ws = gf_structure_workspace_new(r->n);
@@ -713,7 +718,7 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 			start_measuring(r, wall_now);
 		if (r->ws && c >= r->next_struct) {
 			structure_sample(r);
-			r->next_struct = c + r->block_len;
+			r->next_struct = c + (uint64_t)STRUCT_PER_DISK * (uint64_t)r->n;
 		}
 		if (r->phase == GF_PHASE_MEASURING && c >= r->next_block) {
 			block_close(r, wall_now);
