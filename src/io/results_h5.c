@@ -14,7 +14,7 @@
  *   /observables/crystal attributes state, since, time, fraction, psi6,
  *                      centre, width: the latest status (crystal)
  *                      (these four only when a run is given and has data)
- *   /averages          stationary, verdict, targets_met, measured_collisions,
+ *   /averages          phase, stationary, verdict, targets_met, measured_collisions,
  *                      measured_time, tc_elastic
  *   /averages/<name>   mean, stderr, blocks, drift_z
  *   /error_vs_runtime  fraction, collisions_per_disk, sim_time, wall_seconds,
@@ -290,7 +290,8 @@ static int write_averages(hid_t file, const gf_report *rep, char *err, size_t er
 	g = h5u_group(file, "averages", err, errlen);
 	if (g < 0)
 		return (int)g;
-	if ((r = h5u_attr_int(g, "stationary", rep->stationary, err, errlen)) < 0 ||
+	if ((r = h5u_attr_string(g, "phase", gf_phase_name(rep->phase), err, errlen)) < 0 ||
+	    (r = h5u_attr_int(g, "stationary", rep->stationary, err, errlen)) < 0 ||
 	    (r = h5u_attr_string(g, "verdict", rep->verdict, err, errlen)) < 0 ||
 	    (r = h5u_attr_int(g, "targets_met", rep->targets_met, err, errlen)) < 0 ||
 	    (r = h5u_attr_uint64(g, "measured_collisions", rep->measured_collisions, err,
