@@ -24,7 +24,6 @@
 #include "h5util.h"
 
 #include <errno.h>
-#include <pwd.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,80 +46,15 @@ static const char *const series_names[GF_SERIES_COUNT] = {
 	[GF_SERIES_PSI6] = "psi6",
 };
 
-/* Login name of the effective user for /h5md/author, else "unknown". */
-static void author_name(char *buf, size_t len)
-{
-	struct passwd pw, *res = NULL;
-	char pwbuf[1024];
-	const char *user = getenv("USER");
-
-	if (getpwuid_r(geteuid(), &pw, pwbuf, sizeof pwbuf, &res) == 0 && res && res->pw_name &&
-	    *res->pw_name)
-		user = res->pw_name;
-	snprintf(buf, len, "%s", user && *user ? user : "unknown");
-}
-
-static int write_h5md(hid_t file, const gf_results_meta *m, char *err, size_t errlen)
-{
-	static const int version[2] = {1, 1};
-	char author[256];
-	hid_t h5md, sub;
-	int r;
-
-	h5md = h5u_group(file, "h5md", err, errlen);
-	if (h5md < 0)
-		return (int)h5md;
-	r = h5u_attr_int_array(h5md, "version", version, 2, err, errlen);
-	if (r < 0)
-		goto close_h5md;
-
-	sub = h5u_group(h5md, "creator", err, errlen);
-	if (sub < 0) {
-		r = (int)sub;
-		goto close_h5md;
-	}
-	r = h5u_attr_string(sub, "name", m->program ? m->program : "granflow", err, errlen);
-	if (r == 0)
-		r = h5u_attr_string(sub, "version", m->version ? m->version : GF_VERSION_STRING,
-				    err, errlen);
-	H5Gclose(sub);
-	if (r < 0)
-		goto close_h5md;
-
-	sub = h5u_group(h5md, "author", err, errlen);
-	if (sub < 0) {
-		r = (int)sub;
-		goto close_h5md;
-	}
-	author_name(author, sizeof author);
-	r = h5u_attr_string(sub, "name", author, err, errlen);
-	H5Gclose(sub);
-close_h5md:
-	H5Gclose(h5md);
-	return r;
-}
-
+/* /parameters: the shared attributes, plus the resolved scene as a dataset
+ * (the scene text may outgrow the 64 KiB an attribute can hold in the 1.8
+ * file format). */
 static int write_parameters(hid_t file, const gf_results_meta *m, char *err, size_t errlen)
 {
-	hid_t g;
-	int r;
-
-	g = h5u_group(file, "parameters", err, errlen);
+	hid_t g = h5u_write_parameters(file, m, err, errlen);
 	if (g < 0)
 		return (int)g;
-	if ((r = h5u_attr_double(g, "time", m->time, err, errlen)) < 0 ||
-	    (r = h5u_attr_uint64(g, "collisions", m->collisions, err, errlen)) < 0 ||
-	    (r = h5u_attr_double(g, "sigma", m->sigma, err, errlen)) < 0 ||
-	    (r = h5u_attr_double(g, "box_length", m->box_length, err, errlen)) < 0 ||
-	    (r = h5u_attr_double(g, "shear_rate", m->shear_rate, err, errlen)) < 0 ||
-	    (r = h5u_attr_double(g, "restitution", m->restitution, err, errlen)) < 0 ||
-	    (r = h5u_attr_double(g, "area_fraction", m->area_fraction, err, errlen)) < 0 ||
-	    (r = h5u_attr_double(g, "le_offset", m->le_offset, err, errlen)) < 0)
-		goto close_group;
-	/* A dataset, not an attribute: the scene text may outgrow the 64 KiB
-	 * an attribute can hold in the 1.8 file format. */
-	r = h5u_dataset_string(g, "scene", m->scene_text, err, errlen);
-close_group:
+	int r = h5u_dataset_string(g, "scene", m->scene_text, err, errlen);
 	H5Gclose(g);
 	return r;
 }
@@ -377,7 +311,7 @@ static int fill_results(hid_t file, void *ctx, char *err, size_t errlen)
 	const results_ctx *c = ctx;
 	int r;
 
-	if ((r = write_h5md(file, c->meta, err, errlen)) < 0 ||
+	if ((r = h5u_write_h5md(file, c->meta->program, c->meta->version, err, errlen)) < 0 ||
 	    (r = write_parameters(file, c->meta, err, errlen)) < 0 ||
 	    (r = write_observables(file, c->series, c->run, err, errlen)) < 0 ||
 	    (r = write_averages(file, c->report, err, errlen)) < 0 ||
