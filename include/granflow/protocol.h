@@ -74,6 +74,12 @@
 #define GF_PF_MEASURED_TIME "measured_time" /* number */
 /* crystal */
 #define GF_PF_STATUS      "status"        /* string: fluid|ordering|crystal|not measured */
+#define GF_PF_FRACTION    "fraction"      /* number: crystalline disks / N */
+#define GF_PF_PSI6        "psi6"          /* number: global |<psi6>| */
+#define GF_PF_BAND        "band"          /* {"centre", "width"} of the crystal band, or null */
+#define GF_PF_CENTRE      "centre"        /* number: band centre y in [-1/2, 1/2) */
+#define GF_PF_WIDTH       "width"         /* number: band width (box lengths) */
+#define GF_PF_SINCE       "since"         /* number: time the current status began (sampled) */
 #define GF_PF_NOTE        "note"          /* string: explanation */
 /* checkpoint, stop */
 #define GF_PF_SNAPSHOT    "snapshot"      /* string: path of the snapshot written */

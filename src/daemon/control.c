@@ -338,11 +338,11 @@ static json_t *cmd_crystal(control *c, int argc, char **argv)
 	while (k > 0 && st->value[k - 1] == state)
 		k--;
 	const char *name = state == 2 ? "crystal" : state == 1 ? "ordering" : "fluid";
-	json_t *band = state == 2 ? json_pack("{s:o,s:o}", "centre", jnum(ce->value[i]),
-					       "width", jnum(wi->value[i])) : json_null();
+	json_t *band = state == 2 ? json_pack("{s:o,s:o}", GF_PF_CENTRE, jnum(ce->value[i]),
+					       GF_PF_WIDTH, jnum(wi->value[i])) : json_null();
 	return json_pack("{s:s,s:o,s:o,s:o*,s:o,s:o}", GF_PF_STATUS, name,
-			 "fraction", jnum(fr->value[i]), "psi6", jnum(ps->value[i]),
-			 "band", band, "since", jnum(st->time[k]), GF_PF_TIME, jnum(st->time[i]));
+			 GF_PF_FRACTION, jnum(fr->value[i]), GF_PF_PSI6, jnum(ps->value[i]),
+			 GF_PF_BAND, band, GF_PF_SINCE, jnum(st->time[k]), GF_PF_TIME, jnum(st->time[i]));
 }
 
 static json_t *cmd_checkpoint(control *c, int argc, char **argv)
