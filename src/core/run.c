@@ -73,8 +73,6 @@ struct gf_run {
 
 static inline int wants(const gf_run *r, unsigned obs) { return (r->scene.observables & obs) != 0; }
 
-static const unsigned need_stress = GF_OBS_STRESS;
-
 const char *gf_phase_name(int phase)
 {
 	switch (phase) {
@@ -411,8 +409,8 @@ static int avg_measured(const gf_run *r, int which)
 	case GF_AVG_G_CONTACT: return (o & GF_OBS_PAIR_DISTRIBUTION) != 0;
 	case GF_AVG_PSI6: case GF_AVG_CRYSTALLINE: return (o & GF_OBS_CRYSTAL) != 0;
 	case GF_AVG_MU: case GF_AVG_F_MU: case GF_AVG_SHEAR_WORK:
-		return (o & need_stress) && shear;
-	default: return (o & need_stress) != 0;
+		return (o & GF_OBS_STRESS) && shear;
+	default: return (o & GF_OBS_STRESS) != 0;
 	}
 }
 

@@ -18,14 +18,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#define CHECK(cond)                                                                   \
-	do {                                                                          \
-		if (!(cond)) {                                                        \
-			fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, \
-				#cond);                                               \
-			exit(1);                                                      \
-		}                                                                     \
-	} while (0)
+#include "../check.h"
 
 /* Like CHECK, printing the message a failed call left. */
 #define CHECKM(cond, msg)                                                             \
