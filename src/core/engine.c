@@ -106,6 +106,38 @@ static int32_t cell_of_position(const gf_engine *e, double x, double y, double t
 	return cell_index(e, col, row);
 }
 
+/* Column and row of a cell (a multiply instead of two integer divisions:
+ * exact, cell + 1/2 keeps the quotient away from an integer). */
+static inline void cell_col_row(const gf_engine *e, int32_t cell, int32_t *col, int32_t *row)
+{
+	int32_t r = (int32_t)(((double)cell + 0.5) * e->inv_ncol);
+	*row = r;
+	*col = cell - r * e->ncol;
+}
+
+/* The 3 x 3 cells around cell, row by row (periodic in both directions). */
+static inline void neighbour_cells(const gf_engine *e, int32_t cell, int32_t nb[9])
+{
+	int32_t col, row, nx = e->ncol;
+	cell_col_row(e, cell, &col, &row);
+	if (col > 0 && col < nx - 1 && row > 0 && row < e->nrow - 1) {
+		for (int k = 0; k < 3; k++) {
+			int32_t m = cell + (k - 1) * nx;
+			nb[3 * k] = m - 1; nb[3 * k + 1] = m; nb[3 * k + 2] = m + 1;
+		}
+		return;
+	}
+	int32_t cs[3], rs[3];
+	for (int k = 0; k < 3; k++) {
+		int32_t c = col + k - 1, r = row + k - 1;
+		cs[k] = c < 0 ? c + nx : c >= nx ? c - nx : c;
+		rs[k] = (r < 0 ? r + e->nrow : r >= e->nrow ? r - e->nrow : r) * nx;
+	}
+	for (int kr = 0; kr < 3; kr++)
+		for (int kc = 0; kc < 3; kc++)
+			nb[3 * kr + kc] = rs[kr] + cs[kc];
+}
+
 /* Smallest t >= 0 at which f(t) = a t^2 + b t + c crosses zero upwards,
  * i.e. the disk leaves through that face (f = distance beyond the face).
  * f(0) > 0 can only be round-off at the face: moving out, it leaves now;
@@ -135,7 +167,8 @@ static double first_upcross(double a, double b, double c)
  * y image shift (+1: through y = +1/2, -1: through y = -1/2). */
 static double crossing_time(const gf_engine *e, const gf_disk *d, int32_t *ret_cell, int32_t *ret_wrap)
 {
-	int32_t col = d->cell % e->ncol, row = d->cell / e->ncol;
+	int32_t col, row;
+	cell_col_row(e, d->cell, &col, &row);
 	double g = e->gamma;
 	/* s(t_p + u) = s0 + B u + A u^2 */
 	double s0 = d->x - g * d->t * d->y;
@@ -283,41 +316,44 @@ static double predict(gf_engine *e, int32_t i)
 		double ui = t_now - di->t;
 		double xi = di->x + di->vx * ui, yi = di->y + di->vy * ui, vxi = di->vx, vyi = di->vy;
 		double g = e->gamma, s2 = e->sigma2;
-		int32_t col = di->cell % e->ncol, row = di->cell / e->ncol;
-		for (int dr = -1; dr <= 1; dr++) {
-			int32_t r = row + dr;
-			if (r < 0) r += e->nrow; else if (r >= e->nrow) r -= e->nrow;
-			for (int dc = -1; dc <= 1; dc++) {
-				int32_t c = col + dc;
-				if (c < 0) c += e->ncol; else if (c >= e->ncol) c -= e->ncol;
-				int32_t cc = cell_index(e, c, r), nin = e->cnt[cc];
-				const int32_t *v = &e->cellv[(size_t)cc * CELL_CAP];
-				for (int32_t q = 0; q < nin; q++) {
-					int32_t j = v[q];
-					if (j == i)
-						continue;
-					const gf_disk *dj = &e->d[j];
-					double uj = t_now - dj->t;
-					double dx = dj->x + dj->vx * uj - xi, dy = dj->y + dj->vy * uj - yi;
-					double wx = dj->vx - vxi, wy = dj->vy - vyi;
-					le_min_image(&dx, &dy, &wx, tau, g);
-					double b = dx * wx + dy * wy;
-					if (b >= 0.0)
-						continue;
-					double c2 = dx * dx + dy * dy - s2;
-					double t;
-					if (c2 < 0.0) {
-						t = contact_time(e, dx, dy, wx, wy, t_now, i, j);
-					} else {
-						double a = wx * wx + wy * wy, D = b * b - a * c2;
-						if (D <= 0.0)
-							continue;
-						t = t_now + c2 / (-b + sqrt(D));
-					}
-					if (t < best || (t == best && type == EV_COLL && j < partner)) {
-						best = t; type = EV_COLL; partner = j;
-					}
-				}
+		/* gather the candidates of the 3 x 3 cells without branching on the
+		 * counts: each cell's whole array is copied, the count says how much
+		 * of it is kept */
+		int32_t cand[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];
+		neighbour_cells(e, di->cell, nb);
+		for (int k = 0; k < 9; k++) {
+			memcpy(&cand[nc], &e->cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
+			nc += e->cnt[nb[k]];
+		}
+		/* each candidate's contact time; one branch decides whether a root
+		 * is needed at all, the rest is arithmetic on comparisons (half of
+		 * the pairs recede, at random: a branch on that alone is
+		 * mispredicted half the time).  Disk i itself is among the
+		 * candidates with exactly zero separation and b = 0: never taken. */
+		for (int32_t q = 0; q < nc; q++) {
+			int32_t j = cand[q];
+			const gf_disk *dj = &e->d[j];
+			double uj = t_now - dj->t;
+			double dx = dj->x + dj->vx * uj - xi, dy = dj->y + dj->vy * uj - yi;
+			double wx = dj->vx - vxi, wy = dj->vy - vyi;
+			/* le_min_image without branches: the same shifts, exactly */
+			double ky = (double)((dy > 0.5) - (dy < -0.5));
+			dy -= ky; dx -= ky * tau; wx -= ky * g;
+			double ds = dx - tau * dy;
+			dx -= (double)((ds > 0.5) - (ds < -0.5));
+			double bb = dx * wx + dy * wy;
+			double c2 = dx * dx + dy * dy - s2;
+			double a = wx * wx + wy * wy, D = bb * bb - a * c2;
+			/* approaching, and t - t_now = c2 / (-b + sqrt(D)) >= c2 / (-2 b)
+			 * could still beat the best so far (with best infinite and b = 0
+			 * the product is NaN: not taken) */
+			if (!((bb < 0.0) & (c2 * (1.0 - 1e-9) <= -2.0 * bb * (best - t_now)) &
+			      ((D > 0.0) | (c2 < 0.0))))
+				continue;
+			double t = c2 < 0.0 ? contact_time(e, dx, dy, wx, wy, t_now, i, j)
+					    : t_now + c2 / (-bb + sqrt(D));
+			if (t < best || (t == best && type == EV_COLL && j < partner)) {
+				best = t; type = EV_COLL; partner = j;
 			}
 		}
 		if (type == EV_COLL)
@@ -678,6 +714,7 @@ static void cell_geometry(gf_engine *e)
 	if (e->ncol < 1) e->ncol = 1;
 	if (e->nrow < 1) e->nrow = 1;
 	e->wcol = 1.0 / e->ncol;
+	e->inv_ncol = 1.0 / e->ncol;
 	e->hrow = 1.0 / e->nrow;
 	e->small = e->cfg.force_small || e->ncol < 4 || e->nrow < 4;
 }

@@ -71,6 +71,7 @@ struct gf_engine {
 	int small;           /* all-pairs mode */
 	int32_t ncol, nrow;
 	double wcol, hrow;
+	double inv_ncol;     /* 1 / ncol, for cell_col_row() */
 	int32_t *cellv;      /* ncol*nrow cells of CELL_CAP disk indices */
 	uint8_t *cnt;        /* disks in each cell */
 

@@ -10,9 +10,25 @@ core_sources = files(
   'structure.c',
   'run.c',
 )
+# -ffp-contract=off: no fused multiply-add, so the results do not depend on
+# the instruction set chosen below (meson.options, -Dcpu=...).
+core_args = ['-ffp-contract=off', '-fno-math-errno']
+cpu = get_option('cpu')
+if cpu == 'auto'
+  v3_runs = host_machine.cpu_family() == 'x86_64' and not meson.is_cross_build() \
+    and cc.has_argument('-march=x86-64-v3') and cc.run('''
+      int main(void) { __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2") ? 0 : 1; }''',
+      name : 'build machine runs x86-64-v3').returncode() == 0
+  cpu = v3_runs ? 'x86-64-v3' : 'generic'
+endif
+if cpu != 'generic'
+  core_args += '-march=' + cpu
+endif
+message('physics core instruction set: ' + cpu)
 core_lib = static_library('granflow_core', core_sources,
   include_directories : inc,
   dependencies : [m_dep, gsl_dep],
-  c_args : ['-ffp-contract=off'])
+  c_args : core_args)
 core_dep = declare_dependency(link_with : core_lib, include_directories : inc,
   dependencies : [m_dep, gsl_dep])
