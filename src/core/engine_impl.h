@@ -101,6 +101,7 @@ struct gf_engine {
 	uint64_t *angle_hist;
 	int angle_bins;
 
+	int simd;            /* predict() scans candidates with AVX2 (engine_set_simd) */
 	gsl_rng *rng;
 	int failed;
 	char err[512];
@@ -111,6 +112,9 @@ void engine_rebuild(gf_engine *e);          /* cells from positions, sums, predi
 void engine_resync(gf_engine *e);           /* synchronise every disk, then rebuild */
 int engine_run(gf_engine *e, uint64_t max_collisions, double max_time_local);
 double engine_abs_time(const gf_engine *e, double t_local);
+/* Use the AVX2 candidate scan when on and the CPU has it (the default);
+ * returns whether it is used.  Both scans give bitwise the same events. */
+int engine_set_simd(gf_engine *e, int on);
 
 /* exact state (engine.c) */
 #include "blob.h"

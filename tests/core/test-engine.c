@@ -4,6 +4,7 @@
 #include <string.h>
 #include "../check.h"
 #include "granflow/granflow.h"
+#include "engine_impl.h"   /* engine_set_simd */
 
 static gf_engine *make(int64_t n, double nu, double e, double rate, uint64_t seed, int small)
 {
@@ -76,6 +77,28 @@ static void determinism(void)
 	printf("determinism: ok\n");
 }
 
+/* The AVX2 and the scalar candidate scans give bitwise the same run: two
+ * copies of one state, advanced with one scan each, stay equal. */
+static void scans_agree(int64_t n, double nu, double e, double rate)
+{
+	gf_engine *a = make(n, nu, e, rate, 7, 0), *b = make(n, nu, e, rate, 7, 0);
+	if (!engine_set_simd(a, 1)) {
+		printf("scans: this CPU has no AVX2, only the scalar scan runs\n");
+		gf_engine_free(a); gf_engine_free(b);
+		return;
+	}
+	engine_set_simd(b, 0);
+	for (int k = 0; k < 10; k++) {
+		CHECK(gf_engine_advance(a, 20000, INFINITY) == 0);
+		CHECK(gf_engine_advance(b, 20000, INFINITY) == 0);
+		CHECKF(gf_engine_digest(a) == gf_engine_digest(b), "N=%lld nu=%g rate=%g: AVX2 and scalar "
+		       "scans differ after %d x 20000 collisions", (long long)n, nu, rate, k + 1);
+	}
+	printf("scans N=%lld nu=%.2f e=%.2f rate=%g: AVX2 and scalar agree over 2e5 collisions\n",
+	       (long long)n, nu, e, rate);
+	gf_engine_free(a); gf_engine_free(b);
+}
+
 /* Momentum (peculiar) stays zero; the O(1) kinetic sums equal a direct sum. */
 static void invariants(double rate)
 {
@@ -115,6 +138,9 @@ int main(void)
 	against_bruteforce(3, 0.5, 0.9, 1.0, 20000, 0);
 	against_bruteforce(2, 0.3, 0.8, 1.0, 5000, 0);
 	determinism();
+	scans_agree(2000, 0.5, 0.7, 1.0);
+	scans_agree(2000, 0.8, 1.0, 0.0);
+	scans_agree(500, 0.3, 0.9, 1.0);
 	invariants(1.0);
 	invariants(0.0);
 	time_limit();
