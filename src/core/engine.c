@@ -19,6 +19,7 @@
 #include "engine_impl.h"
 #include "collide.h"
 #include "lees_edwards.h"
+#include "bigmem.h"
 
 /* The prediction's candidate scan in AVX2, chosen at run time (scan_avx2). */
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -30,6 +31,7 @@
 
 #define SHEAR_CELL_FACTOR 1.1181   /* > sqrt(1 + 1/4): contact span in s at |tau| <= 1/2 */
 #define OVERLAP_TOL 2e-9           /* relative in d^2: d < sigma (1 - 1e-9) is an error */
+#define PREFETCH_N 100000         /* prefetch candidates' records above this many disks */
 #define COLLAPSE_RATIO 1e-7        /* a window of collisions this much faster than usual */
 
 static inline double tau_at(const gf_engine *e, double t) { return e->gamma * t; }
@@ -98,7 +100,7 @@ static int cells_alloc(gf_engine *e)
 	free(e->cellv);
 	free(e->cnt);
 	size_t nc = (size_t)e->ncol * (size_t)e->nrow;
-	e->cellv = malloc(sizeof(*e->cellv) * nc * CELL_CAP);
+	e->cellv = big_alloc(sizeof(*e->cellv) * nc * CELL_CAP);
 	e->cnt = calloc(nc, 1);
 	return e->cellv && e->cnt ? 0 : -ENOMEM;
 }
@@ -454,10 +456,16 @@ static double predict(gf_engine *e, int32_t i)
 		 * of it is kept */
 		int32_t cand[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
 		neighbour_cells(e, di->cell, nb);
+		const int32_t *cellv = e->cellv;
+		const uint8_t *cnt = e->cnt;
+#pragma GCC unroll 9
 		for (int k = 0; k < 9; k++) {
-			memcpy(&cand[nc], &e->cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
-			nc += e->cnt[nb[k]];
+			memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
+			nc += cnt[nb[k]];
 		}
+		if (e->prefetch)   /* large boxes: let the candidates' cache misses overlap */
+			for (int32_t q = 0; q < nc; q++)
+				__builtin_prefetch(&e->d[cand[q]]);
 		pick pk = { best, type, partner };
 		const double ref[4] = { xi, yi, vxi, vyi };
 #if GF_HAVE_AVX2
@@ -895,7 +903,8 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	e->rebase_every = 10 * (uint64_t)e->n;
 	e->angle_bins = cfg->angle_bins;
 	engine_set_simd(e, 1);
-	e->d = aligned_alloc(64, sizeof(*e->d) * (size_t)e->n);
+	e->prefetch = e->n > PREFETCH_N;
+	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);
 	if (e->d)
 		memset(e->d, 0, sizeof(*e->d) * (size_t)e->n);
 	e->rng = gsl_rng_alloc(gsl_rng_mt19937);

@@ -55,7 +55,7 @@ typedef struct gf_disk {
 	int32_t pad2;
 } __attribute__((aligned(64))) gf_disk;
 
-#define CELL_CAP 8
+#define CELL_CAP 4
 
 struct gf_engine {
 	gf_engine_config cfg;
@@ -102,6 +102,7 @@ struct gf_engine {
 	int angle_bins;
 
 	int simd;            /* predict() scans candidates with AVX2 (engine_set_simd) */
+	int prefetch;        /* predict() prefetches the candidates' records (large N) */
 	gsl_rng *rng;
 	int failed;
 	char err[512];

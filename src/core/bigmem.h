@@ -1,0 +1,28 @@
+/* bigmem.h - allocation of the large per-disk arrays.
+ *
+ * Above a few MB the engine's random accesses (a neighbour's record, a
+ * calendar entry) miss the TLB as often as the cache: such arrays are
+ * aligned to 2 MB and offered to the kernel for transparent huge pages
+ * (Linux madvise; a no-op elsewhere or when refused).  Free with free().
+ */
+#ifndef GF_BIGMEM_H
+#define GF_BIGMEM_H
+
+#include <stdlib.h>
+#include <sys/mman.h>
+
+#define BIGMEM_HUGE (2u << 20)
+
+static inline void *big_alloc(size_t bytes)
+{
+	size_t align = bytes >= 4 * (size_t)BIGMEM_HUGE ? BIGMEM_HUGE : 64;
+	size_t size = (bytes + align - 1) / align * align;
+	void *p = aligned_alloc(align, size ? size : align);
+#ifdef MADV_HUGEPAGE
+	if (p && align == BIGMEM_HUGE)
+		(void)madvise(p, size, MADV_HUGEPAGE);
+#endif
+	return p;
+}
+
+#endif
