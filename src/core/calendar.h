@@ -12,21 +12,27 @@
 
 typedef struct cal_node { double t; int32_t id; int32_t pad; } cal_node;
 
+/* Everything the calendar keeps per id, in one 16-byte record so that an
+ * update touches one cache line per id (separate arrays cost one line each
+ * at large n).  Where the id is, from prev:
+ * - prev == CAL_IN_HEAP: in the near heap, link = its index there;
+ * - prev <= -2: first in list -2 - prev (a bucket, or the overflow at nb),
+ *   link = the next id in the list, -1 at its end;
+ * - prev >= 0: in a list after id prev, link = the next id, -1 at the end. */
+enum { CAL_IN_HEAP = -1 };
+typedef struct cal_entry { double key; int32_t link; int32_t prev; } cal_entry;
+
 typedef struct calendar {
 	int32_t n;        /* ids 0..n-1, all always present */
-	double *key;      /* key[id] */
-	/* near future: 4-ary heap */
+	cal_entry *e;     /* e[id] */
+	/* near future: binary heap of (key, id) */
 	cal_node *heap;
 	int32_t nheap;
-	int32_t *pos;     /* pos[id] = index in heap, when where[id] == -1 */
-	/* later: buckets of width `width` from `base`, then the overflow list */
-	int32_t *where;   /* -1 heap, -2 overflow, else bucket index */
-	int32_t *next, *prev;
-	int32_t *bucket;  /* heads, nb of them */
+	/* later: buckets of width 1 / rwidth from `base`, then the overflow */
+	int32_t *head;    /* list heads: buckets 0..nb-1, then the overflow at nb */
 	int32_t nb, cur;  /* buckets below cur have been poured into the heap */
-	int32_t overflow;
 	int all_heap;     /* every key infinite: all of them in the heap */
-	double base, width;
+	double base, rwidth;
 } calendar;
 
 /* Allocate for n ids, every key +INFINITY; 0 or -ENOMEM. */
@@ -34,13 +40,13 @@ int calendar_init(calendar *c, int32_t n);
 void calendar_done(calendar *c);
 /* Set the key of id and restore heap order. */
 void calendar_update(calendar *c, int32_t id, double t);
-/* Set a key without ordering (then calendar_heapify), and rebuild the whole
- * structure from the keys. */
+/* Set a key without ordering (then calendar_heapify, before any other call),
+ * and rebuild the whole structure from the keys. */
 void calendar_set(calendar *c, int32_t id, double t);
 void calendar_heapify(calendar *c);
 static inline int32_t calendar_top(const calendar *c) { return c->heap[0].id; }
 static inline double calendar_top_time(const calendar *c) { return c->heap[0].t; }
-static inline double calendar_key(const calendar *c, int32_t id) { return c->key[id]; }
+static inline double calendar_key(const calendar *c, int32_t id) { return c->e[id].key; }
 /* Check heap order and index consistency (tests): 0 or -1. */
 int calendar_check(const calendar *c);
 
