@@ -22,6 +22,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include "calendar.h"
+#include "bigmem.h"
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
@@ -63,7 +64,7 @@ int calendar_init(calendar *c, int32_t n)
 	c->n = n;
 	c->nb = n / 4 + 2;
 	c->heap = malloc(sizeof(*c->heap) * (size_t)n);
-	c->e = malloc(sizeof(*c->e) * (size_t)n);
+	c->e = big_alloc(sizeof(*c->e) * (size_t)n);
 	c->head = malloc(sizeof(*c->head) * ((size_t)c->nb + 1));
 	if (!c->heap || !c->e || !c->head) {
 		calendar_done(c);

@@ -47,6 +47,16 @@ void calendar_heapify(calendar *c);
 static inline int32_t calendar_top(const calendar *c) { return c->heap[0].id; }
 static inline double calendar_top_time(const calendar *c) { return c->heap[0].t; }
 static inline double calendar_key(const calendar *c, int32_t id) { return c->e[id].key; }
+/* The id most likely to be popped after the top: the earlier of the top's
+ * two children in the binary heap, or -1.  Only a hint for prefetching. */
+static inline int32_t calendar_second(const calendar *c)
+{
+	if (c->nheap < 2)
+		return -1;
+	if (c->nheap == 2 || c->heap[1].t <= c->heap[2].t)
+		return c->heap[1].id;
+	return c->heap[2].id;
+}
 /* Check heap order and index consistency (tests): 0 or -1. */
 int calendar_check(const calendar *c);
 

@@ -224,18 +224,6 @@ static inline void crossing_refresh(const gf_engine *e, gf_disk *d)
 		d->cross_t = crossing_time(e, d, &d->cross_cell, &d->cross_wrap);
 }
 
-/* The id most likely to be popped after the top: the earliest of the top's
- * children in the near heap (4-ary, calendar.c), or -1.  Only a hint for
- * prefetching: a wrong guess costs a wasted fetch, never a wrong event. */
-static inline int32_t calendar_second(const calendar *c)
-{
-	int32_t best = -1;
-	double bt = INFINITY;
-	for (int32_t k = 1; k <= 4 && k < c->nheap; k++)
-		if (c->heap[k].t < bt) { bt = c->heap[k].t; best = c->heap[k].id; }
-	return best;
-}
-
 /* ------------------------------------------------------------- prediction */
 
 /* Collision time of the pair (i, j) after t_now for the image given by the
