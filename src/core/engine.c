@@ -36,11 +36,17 @@
 
 static inline double tau_at(const gf_engine *e, double t) { return e->gamma * t; }
 
+/* The absolute time of local time 0: epoch / gamma under shear, else the
+ * re-based origin.  Kept in abs0 (origin_refresh after every change of
+ * epoch, base or gamma): the division is not paid per event. */
+static void origin_refresh(gf_engine *e)
+{
+	e->abs0 = e->gamma > 0 ? (double)e->epoch / e->gamma : e->base;
+}
+
 double engine_abs_time(const gf_engine *e, double t)
 {
-	if (e->gamma > 0)
-		return (double)e->epoch / e->gamma + t;
-	return e->base + t;
+	return e->abs0 + t;
 }
 
 static void fail(gf_engine *e, int code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
@@ -350,13 +356,12 @@ static void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int32_t nc
  * value is bitwise what scan_scalar computes.  The four lanes are tested
  * against the best before them; a lane scan_scalar would have skipped after
  * a better time earlier in the group is offered and loses, so the pick is
- * the same.  cand must have room for 3 entries past nc (padded with i). */
+ * the same.  cand must have room for 4 entries past nc (padded with i). */
 __attribute__((target("avx2")))
 static void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
 		      const double ref[4], double t_now, double tau, pick *p)
 {
-	for (int k = 0; k < 3; k++)
-		cand[nc + k] = i;
+	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
 	const double *bx = (const double *)((const char *)e->d + offsetof(gf_disk, x));
 	const double *by = (const double *)((const char *)e->d + offsetof(gf_disk, y));
 	const double *bvx = (const double *)((const char *)e->d + offsetof(gf_disk, vx));
@@ -722,6 +727,7 @@ static void epoch_end(gf_engine *e)
 	double t = e->epoch_half;
 	sync_and_shift(e, t, 2.0 * e->epoch_half);
 	e->epoch++;
+	origin_refresh(e);
 	engine_rebuild(e);
 }
 
@@ -735,6 +741,7 @@ static void rebase_noshear(gf_engine *e)
 	double s = e->base + y;
 	e->base_c = (s - e->base) - y;
 	e->base = s;
+	origin_refresh(e);
 	engine_rebuild(e);
 }
 
@@ -780,7 +787,7 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 				     (unsigned long long)e->ncollisions);
 			break;  /* nothing will ever happen */
 		}
-		if (engine_abs_time(e, t) > max_time)
+		if (max_time < INFINITY && engine_abs_time(e, t) > max_time)
 			break;
 		if (t < e->now)
 			t = e->now;
@@ -853,6 +860,7 @@ static int engine_configure(gf_engine *e, double restitution, double gamma)
 {
 	e->e = restitution;
 	e->gamma = gamma;
+	origin_refresh(e);
 	e->epoch_half = gamma > 0 ? 0.5 / gamma : INFINITY;
 	cell_geometry(e);
 	if (!e->small && cells_alloc(e) < 0)
@@ -871,6 +879,7 @@ static void reset_clock(gf_engine *e)
 	e->now = 0.0;
 	e->epoch = 0;
 	e->base = e->base_c = 0.0;
+	origin_refresh(e);
 	e->ncollisions = e->nevents = e->ntc = 0;
 	e->last_i = e->last_j = -1;
 	e->last_t = NAN;
@@ -1322,6 +1331,7 @@ int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
 		return -EINVAL;
 	}
 	e->epoch_half = e->gamma > 0 ? 0.5 / e->gamma : INFINITY;
+	origin_refresh(e);
 	cell_geometry(e);
 	int32_t ncell = e->small ? 0 : e->ncol * e->nrow;
 	for (int32_t i = 0; i < e->n; i++) {

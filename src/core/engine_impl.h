@@ -79,6 +79,7 @@ struct gf_engine {
 	double now;          /* local time of the last event */
 	int64_t epoch;       /* under shear: t_abs = epoch / gamma + t */
 	double base, base_c; /* without shear: t_abs = base + t (compensated sum) */
+	double abs0;         /* t_abs = abs0 + t: epoch / gamma, or base */
 	double epoch_half;   /* 1/(2 gamma) under shear */
 	uint64_t rebase_every, since_rebase;
 
