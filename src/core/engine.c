@@ -180,6 +180,41 @@ static double first_upcross(double a, double b, double c)
 	return r1 >= 0.0 ? r1 : INFINITY;    /* a < 0: up at the smaller, if ahead */
 }
 
+#if GF_HAVE_AVX2 || defined(__SSE2__)
+/* first_upcross for the two s faces of crossing_time at once, f = a u^2 +
+ * b u + c with (a, b, c) = (A, B, c0) and (-A, -B, c1), A != 0: the square
+ * roots and divisions of both run side by side in one SSE2 register (they
+ * are the latency of a crossing), the case analysis after them is
+ * first_upcross's, so each result is bitwise what first_upcross returns. */
+static inline void first_upcross2(double A, double B, double c0, double c1, double *r_up, double *r_dn)
+{
+	const __m128d a = _mm_set_pd(-A, A), b = _mm_set_pd(-B, B), c = _mm_set_pd(c1, c0);
+	const __m128d sign = _mm_set1_pd(-0.0);
+	__m128d D = _mm_sub_pd(_mm_mul_pd(b, b), _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(4.0), a), c));
+	__m128d sq = _mm_sqrt_pd(_mm_max_pd(D, _mm_setzero_pd()));
+	__m128d cs = _mm_or_pd(_mm_andnot_pd(sign, sq), _mm_and_pd(sign, b));   /* copysign(sq, b) */
+	__m128d q = _mm_mul_pd(_mm_set1_pd(-0.5), _mm_add_pd(b, cs));
+	__m128d r1 = _mm_div_pd(q, a), r2 = _mm_div_pd(c, q);
+	double vD[2], vr1[2], vr2[2], vq[2], vc[2] = { c0, c1 }, va[2] = { A, -A };
+	_mm_storeu_pd(vD, D); _mm_storeu_pd(vr1, r1); _mm_storeu_pd(vr2, r2); _mm_storeu_pd(vq, q);
+	double out[2];
+	for (int k = 0; k < 2; k++) {
+		if (vc[k] > 0.0 || vD[k] < 0.0) {   /* the rare cases: as first_upcross */
+			out[k] = first_upcross(va[k], k ? -B : B, vc[k]);
+			continue;
+		}
+		double x1 = vr1[k], x2 = vq[k] != 0.0 ? vr2[k] : 0.0;
+		if (x1 > x2) { double t = x1; x1 = x2; x2 = t; }
+		if (va[k] > 0.0)
+			out[k] = x2 > 0.0 ? x2 : 0.0;
+		else
+			out[k] = x1 >= 0.0 ? x1 : INFINITY;
+	}
+	*r_up = out[0];
+	*r_dn = out[1];
+}
+#endif
+
 /* Next crossing of disk i out of its cell: time (local), target cell and the
  * y image shift (+1: through y = +1/2, -1: through y = -1/2). */
 static double crossing_time(const gf_engine *e, const gf_disk *d, int32_t *ret_cell, int32_t *ret_wrap)
@@ -195,8 +230,16 @@ static double crossing_time(const gf_engine *e, const gf_disk *d, int32_t *ret_c
 	double off = s0 - (lo + 0.5 * e->wcol);
 	off -= floor(off + 0.5);
 	double us = off + 0.5 * e->wcol;           /* s - lo, in [0, w] */
-	double up = first_upcross(A, B, us - e->wcol);
-	double dn = first_upcross(-A, -B, -us);
+	double up, dn;
+#if GF_HAVE_AVX2 || defined(__SSE2__)
+	if (A != 0.0)
+		first_upcross2(A, B, us - e->wcol, -us, &up, &dn);
+	else
+#endif
+	{
+		up = first_upcross(A, B, us - e->wcol);
+		dn = first_upcross(-A, -B, -us);
+	}
 	double ylo = -0.5 + row * e->hrow;
 	double uy = d->y - ylo;
 	double yu = INFINITY, yd = INFINITY;
