@@ -21,12 +21,19 @@
 #include "lees_edwards.h"
 #include "bigmem.h"
 
-/* The prediction's candidate scan in AVX2, chosen at run time (scan_avx2). */
+/* The prediction's candidate scan in AVX2, chosen at run time (scan_avx2);
+ * the crossing roots in SSE2 (first_upcross2), part of every x86-64. */
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #define GF_HAVE_AVX2 1
 #else
 #define GF_HAVE_AVX2 0
+#endif
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#define GF_HAVE_SSE2 1
+#else
+#define GF_HAVE_SSE2 0
 #endif
 
 #define SHEAR_CELL_FACTOR 1.1181   /* > sqrt(1 + 1/4): contact span in s at |tau| <= 1/2 */
@@ -180,7 +187,7 @@ static double first_upcross(double a, double b, double c)
 	return r1 >= 0.0 ? r1 : INFINITY;    /* a < 0: up at the smaller, if ahead */
 }
 
-#if GF_HAVE_AVX2 || defined(__SSE2__)
+#if GF_HAVE_SSE2
 /* first_upcross for the two s faces of crossing_time at once, f = a u^2 +
  * b u + c with (a, b, c) = (A, B, c0) and (-A, -B, c1), A != 0: the square
  * roots and divisions of both run side by side in one SSE2 register (they
@@ -231,7 +238,7 @@ static double crossing_time(const gf_engine *e, const gf_disk *d, int32_t *ret_c
 	off -= floor(off + 0.5);
 	double us = off + 0.5 * e->wcol;           /* s - lo, in [0, w] */
 	double up, dn;
-#if GF_HAVE_AVX2 || defined(__SSE2__)
+#if GF_HAVE_SSE2
 	if (A != 0.0)
 		first_upcross2(A, B, us - e->wcol, -us, &up, &dn);
 	else
