@@ -1002,7 +1002,10 @@ int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **r
 	blob_reader rd = { buf, len, 0, 0 };
 	uint32_t magic, version;
 	gf_scene saved;
-	if (len < 16 || fnv1a(FNV_INIT, buf, len - 8) != *(const uint64_t *)((const char *)buf + len - 8)) {
+	uint64_t sum = 0;
+	if (len >= 16)   /* the checksum may sit at any byte offset of buf */
+		memcpy(&sum, (const char *)buf + len - 8, sizeof(sum));
+	if (len < 16 || fnv1a(FNV_INIT, buf, len - 8) != sum) {
 		snprintf(err, errlen, "run state is damaged (its internal checksum does not match)");
 		return -EINVAL;
 	}
