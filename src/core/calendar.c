@@ -62,6 +62,7 @@ int calendar_init(calendar *c, int32_t n)
 {
 	*c = (calendar){ 0 };
 	c->n = n;
+	c->pf = -1;
 	c->nb = n / 4 + 2;
 	c->heap = malloc(sizeof(*c->heap) * (size_t)n);
 	c->e = big_alloc(sizeof(*c->e) * (size_t)n);
@@ -211,6 +212,7 @@ static void pour(calendar *c, int32_t k)
 {
 	cal_node *h = c->heap;
 	int32_t n = 0;
+	c->pf = -1;   /* calendar_prefetch_step starts on the next bucket */
 	for (int32_t id = c->head[k]; id >= 0; id = c->e[id].link, n++)
 		h[n] = (cal_node){ c->e[id].key, id, 0 };
 	c->head[k] = -1;
@@ -249,6 +251,7 @@ static void rebuild(calendar *c)
 		width = 1.0;
 	c->rwidth = 1.0 / width;
 	c->nheap = 0;
+	c->pf = -1;
 	for (int32_t k = 0; k <= c->nb; k++)
 		c->head[k] = -1;
 	if (!(tmin < INFINITY)) {

@@ -32,6 +32,7 @@ typedef struct calendar {
 	int32_t *head;    /* list heads: buckets 0..nb-1, then the overflow at nb */
 	int32_t nb, cur;  /* buckets below cur have been poured into the heap */
 	int all_heap;     /* every key infinite: all of them in the heap */
+	int32_t pf;       /* calendar_prefetch_step's walk along the next bucket, or -1 */
 	double base, rwidth;
 } calendar;
 
@@ -56,6 +57,26 @@ static inline int32_t calendar_second(const calendar *c)
 	if (c->nheap == 2 || c->heap[1].t <= c->heap[2].t)
 		return c->heap[1].id;
 	return c->heap[2].id;
+}
+/* One step of a prefetch walk along the next bucket's list, for large n:
+ * pouring a bucket follows its list from id to id, a chain of cache misses
+ * when nothing is cached.  Called once per event, each step reads the entry
+ * the previous step prefetched and prefetches the next, so the chain is
+ * warm by the time the heap runs dry.  Only a hint: the walk may follow a
+ * list that changed meanwhile (any id it meets is in range), and pour()
+ * restarts it. */
+static inline void calendar_prefetch_step(calendar *c)
+{
+	if (c->pf < 0) {
+		if (c->cur >= c->nb || (c->pf = c->head[c->cur]) < 0)
+			return;
+	} else {
+		int32_t nx = c->e[c->pf].link;
+		c->pf = nx >= 0 && nx < c->n ? nx : -1;
+		if (c->pf < 0)
+			return;
+	}
+	__builtin_prefetch(&c->e[c->pf]);
 }
 /* Check heap order and index consistency (tests): 0 or -1. */
 int calendar_check(const calendar *c);

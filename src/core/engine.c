@@ -854,6 +854,7 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 			int32_t nx = calendar_second(&e->cal);
 			if (nx >= 0 && nx < e->n)
 				__builtin_prefetch(&e->d[nx]);
+			calendar_prefetch_step(&e->cal);
 		}
 		switch (d->ev_type) {
 		case EV_COLL: {
