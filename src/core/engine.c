@@ -518,9 +518,6 @@ static double predict(gf_engine *e, int32_t i)
 			memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
 			nc += cnt[nb[k]];
 		}
-		if (e->prefetch)   /* large boxes: let the candidates' cache misses overlap */
-			for (int32_t q = 0; q < nc; q++)
-				__builtin_prefetch(&e->d[cand[q]]);
 		pick pk = { best, type, partner };
 		const double ref[4] = { xi, yi, vxi, vyi };
 #if GF_HAVE_AVX2
@@ -1167,20 +1164,17 @@ double engine_min_distance(const gf_engine *e)
 			}
 			continue;
 		}
-		int32_t col = di->cell % e->ncol, row = di->cell / e->ncol;
-		for (int dr = -1; dr <= 1; dr++)
-			for (int dc = -1; dc <= 1; dc++) {
-				int32_t r = (row + dr + e->nrow) % e->nrow, c = (col + dc + e->ncol) % e->ncol;
-				int32_t cc = cell_index(e, c, r);
-				for (int32_t q = 0; q < e->cnt[cc]; q++) {
-					int32_t j = e->cellv[(size_t)cc * CELL_CAP + q];
-					if (j <= i)
-						continue;
-					double dx, dy, wx, wy;
-					pair_at(di, &e->d[j], e->now, &dx, &dy, &wx, &wy);
-					le_min_image(&dx, &dy, &wx, tau, e->gamma);
-					best = fmin(best, dx * dx + dy * dy);
-				}
+		int32_t nb[9];
+		neighbour_cells(e, di->cell, nb);
+		for (int k = 0; k < 9; k++)
+			for (int32_t q = 0; q < e->cnt[nb[k]]; q++) {
+				int32_t j = e->cellv[(size_t)nb[k] * CELL_CAP + q];
+				if (j <= i)
+					continue;
+				double dx, dy, wx, wy;
+				pair_at(di, &e->d[j], e->now, &dx, &dy, &wx, &wy);
+				le_min_image(&dx, &dy, &wx, tau, e->gamma);
+				best = fmin(best, dx * dx + dy * dy);
 			}
 	}
 	return sqrt(best) / e->sigma;

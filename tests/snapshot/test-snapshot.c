@@ -385,15 +385,32 @@ static uint64_t attr_u64(hid_t loc, const char *obj, const char *name)
 /* ------------------------------------------------------------ tests */
 
 /* The file holds what the README says, with the run's values. */
+/* Read the per-disk dataset name of f into got, checking its shape: NDISKS
+ * values (cols 1) or NDISKS x cols. */
+static void read_disk_doubles(hid_t f, const char *name, int cols, double *got)
+{
+	hsize_t dims[2];
+	hid_t d = H5Dopen2(f, name, H5P_DEFAULT), s;
+	CHECKF(d >= 0, "%s", name);
+	s = H5Dget_space(d);
+	if (cols == 1)
+		CHECKF(H5Sget_simple_extent_dims(s, dims, NULL) == 1 && dims[0] == NDISKS, "%s", name);
+	else
+		CHECKF(H5Sget_simple_extent_dims(s, dims, NULL) == 2 && dims[0] == NDISKS &&
+		       dims[1] == (hsize_t)cols, "%s", name);
+	H5Sclose(s);
+	CHECKF(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0, "%s", name);
+	H5Dclose(d);
+}
+
 static void test_layout(const char *path, gf_run *run)
 {
 	double *xy = malloc(sizeof(double) * 2 * NDISKS), *v = malloc(sizeof(double) * 2 * NDISKS);
 	double *t = malloc(sizeof(double) * NDISKS), *got = malloc(sizeof(double) * 2 * NDISKS);
 	gf_engine *e = gf_run_engine(run);
 	int version[2] = {0, 0}, fmt = 0, dimension = 0;
-	hsize_t dims[2];
 	char *scene_text, *want_scene, bnd[2][16];
-	hid_t f, d, s, a, tp;
+	hid_t f, d, a, tp;
 	void *state;
 	size_t state_len;
 	int len;
@@ -424,14 +441,8 @@ static void test_layout(const char *path, gf_run *run)
 	CHECK(fmt == GF_STATE_VERSION);
 	CHECK(H5Aexists_by_name(f, "/parameters", "program_version", H5P_DEFAULT) > 0);
 
-	d = H5Dopen2(f, "/particles/all/position", H5P_DEFAULT);
-	CHECK(d >= 0);
-	s = H5Dget_space(d);
-	CHECK(H5Sget_simple_extent_dims(s, dims, NULL) == 2 && dims[0] == NDISKS && dims[1] == 2);
-	CHECK(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+	read_disk_doubles(f, "/particles/all/position", 2, got);
 	CHECK(memcmp(got, xy, sizeof(double) * 2 * NDISKS) == 0);
-	H5Sclose(s);
-	H5Dclose(d);
 	d = H5Dopen2(f, "/particles/all/velocity", H5P_DEFAULT);
 	CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
 	CHECK(memcmp(got, v, sizeof(double) * 2 * NDISKS) == 0);
@@ -457,13 +468,7 @@ static void test_layout(const char *path, gf_run *run)
 		CHECK(ws != NULL);
 		CHECK(gf_psi6(ws, xy, NDISKS, sig, gf_engine_le_offset(e), re, im, NULL) == 0);
 		gf_structure_workspace_free(ws);
-		d = H5Dopen2(f, "/particles/all/psi6", H5P_DEFAULT);
-		CHECK(d >= 0);
-		s = H5Dget_space(d);
-		CHECK(H5Sget_simple_extent_dims(s, dims, NULL) == 1 && dims[0] == NDISKS);
-		H5Sclose(s);
-		CHECK(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
-		H5Dclose(d);
+		read_disk_doubles(f, "/particles/all/psi6", 1, got);
 		for (int i = 0; i < NDISKS; i++) {
 			CHECK(got[i] == hypot(re[i], im[i]));
 			CHECK(got[i] >= 0 && got[i] <= 1 + 1e-12);
@@ -471,13 +476,7 @@ static void test_layout(const char *path, gf_run *run)
 		}
 		/* granular energy per disk about the imposed profile; its mean is T */
 		gf_engine_state(e, NULL, vs);
-		d = H5Dopen2(f, "/particles/all/energy", H5P_DEFAULT);
-		CHECK(d >= 0);
-		s = H5Dget_space(d);
-		CHECK(H5Sget_simple_extent_dims(s, dims, NULL) == 1 && dims[0] == NDISKS);
-		H5Sclose(s);
-		CHECK(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
-		H5Dclose(d);
+		read_disk_doubles(f, "/particles/all/energy", 1, got);
 		for (int i = 0; i < NDISKS; i++) {
 			double cx = vs[2 * i] - gam * xy[2 * i + 1], cy = vs[2 * i + 1];
 			double want = (cx * cx + cy * cy) / (2 * sig * sig * gs * gs);
