@@ -296,7 +296,18 @@ typedef struct gf_crystal_report {
 	double centre, width;  /* the band (NAN / 0 unless crystal) */
 	double since;          /* time the current state began */
 	double time;           /* time of the sample */
+	/* the band (NAN unless state is crystal; structure.h gf_crystal) */
+	double orientation;    /* degrees in (-30, 30]: a lattice bond against the flow x */
+	double band_area_fraction; /* area fraction of the band's disks over the band's area */
+	double plug_velocity;  /* mean vx of the band's disks / (gamma L), image nearest the centre */
+	/* onset: the first crystal sample of the current crystal episode, an
+	 * episode being crystal samples no more than GF_CRYSTAL_GAP apart (a
+	 * band that drops out for a few samples goes on); NAN when the latest
+	 * crystal sample is older than that (or there was none) */
+	double onset;
+	double last_crystal;   /* time of the latest crystal sample (NAN if none) */
 } gf_crystal_report;
+#define GF_CRYSTAL_GAP 1.0 /* strain units (1/gamma; time units without shear) */
 int gf_run_crystal(const gf_run *r, gf_crystal_report *ret);
 const char *gf_crystal_state_name(int state);
 /* Profiles across y averaged over the measurement (bins = profile_bins):

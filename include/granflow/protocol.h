@@ -80,6 +80,11 @@
 #define GF_PF_CENTRE      "centre"        /* number: band centre y in [-1/2, 1/2) */
 #define GF_PF_WIDTH       "width"         /* number: band width (box lengths) */
 #define GF_PF_SINCE       "since"         /* number: time the current status began (sampled) */
+#define GF_PF_ORIENTATION "orientation"   /* number: degrees in (-30, 30], band lattice bond vs flow x, or null */
+#define GF_PF_BAND_AREA_FRACTION "band_area_fraction" /* number: area fraction inside the band, or null */
+#define GF_PF_PLUG_VELOCITY "plug_velocity" /* number: band's mean vx / (gamma L), or null */
+#define GF_PF_ONSET       "onset"         /* number: first crystal sample of the current crystal episode
+                                           * (gaps <= GF_CRYSTAL_GAP), or null */
 #define GF_PF_NOTE        "note"          /* string: explanation */
 /* checkpoint, stop */
 #define GF_PF_SNAPSHOT    "snapshot"      /* string: path of the snapshot written */

@@ -68,6 +68,9 @@ typedef struct gf_profiles {
 	int *disk_bin;         /* nmax: bin of each disk */
 	unsigned char *disk_cryst; /* nmax: 1 if crystalline */
 	double *disk_x;        /* nmax: x of each disk */
+	double *disk_y;        /* nmax: y of each disk */
+	double *disk_vx;       /* nmax: vx of each disk (lab frame) */
+	double *disk_psi;      /* 2 nmax: psi6 of each disk, re and im interleaved */
 } gf_profiles;
 
 typedef enum gf_crystal_state {
@@ -84,6 +87,18 @@ typedef struct gf_crystal {
 	double width;          /* band width, a multiple of 1/bins (0 unless CRYSTAL) */
 	int band_bins;         /* bins in the band (0 unless CRYSTAL) */
 	int first_bin;         /* lowest bin of the band, periodic (-1 unless CRYSTAL) */
+	/* The band (NAN unless CRYSTAL); "band disks" are those whose centres
+	 * lie in the band's bins. */
+	double orientation;    /* degrees in (-30, 30]: a bond direction of the band's lattice
+	                        * against +x, counter-clockwise (gf_bond_orientation over the
+	                        * band's crystalline disks) */
+	double order;          /* |mean psi6| of the band's crystalline disks: 1 for one perfect
+	                        * lattice, lower for noise or several grains */
+	double area_fraction;  /* band disks pi sigma^2/4 over the band's area width x 1 */
+	double plug_velocity;  /* mean vx of the band disks over gamma (raw vx if gamma = 0), each
+	                        * disk taken in the image nearest the band centre (vx + k gamma
+	                        * for the image k boxes up), so a band carried by the imposed
+	                        * profile has plug_velocity = centre */
 } gf_crystal;
 
 /* A workspace for configurations of up to nmax disks; NULL if nmax < 1 or
@@ -125,6 +140,18 @@ int gf_psi6(gf_structure_workspace *ws, const double *xy, int n, double sigma, d
  * (1/n) sum |psi6|.  -EINVAL if n < 1. */
 int gf_psi6_summary(const double *re, const double *im, int n, double *ret_global,
 		    double *ret_mean_abs);
+
+/* Lattice orientation from local bond order: with S = sum of psi6(j) over
+ * the disks with mask[j] != 0 (all n if mask is NULL), the angle arg(S)/6 in
+ * degrees folded to (-30, 30] -- a bond direction of a triangular lattice
+ * against +x, counter-clockwise, defined modulo 60 degrees -- into *ret_deg,
+ * and |S| / (disks used) into *ret_order (may be NULL).  psi6 as from
+ * gf_psi6: re[j], im[j].  -EINVAL if n < 1; -ENODATA if no disk is masked
+ * in or S = 0 (no direction). */
+int gf_bond_orientation(const double *re, const double *im, const unsigned char *mask, int n,
+			double *ret_deg, double *ret_order);
+/* An angle in degrees folded to (-30, 30] modulo 60 (NAN stays NAN). */
+double gf_fold60(double deg);
 
 /* A profiles holder for `bins` slabs and up to nmax disks; NULL if bins < 1,
  * nmax < 1 or out of memory. */

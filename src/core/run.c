@@ -206,6 +206,21 @@ const char *gf_crystal_state_name(int state)
 	}
 }
 
+/* The onset of the current crystal episode (gf_crystal_report) after a
+ * sample at time t; `had` is 0 before the first sample. */
+static void crystal_onset(gf_crystal_report *c, int had, double t, int crystal)
+{
+	if (!had)
+		c->onset = c->last_crystal = NAN;
+	if (crystal) {
+		if (!(t - c->last_crystal <= GF_CRYSTAL_GAP)) /* none open (NAN too) */
+			c->onset = t;
+		c->last_crystal = t;
+	} else if (!(t - c->last_crystal <= GF_CRYSTAL_GAP)) {
+		c->onset = NAN;
+	}
+}
+
 /* g(r) and the crystal status from the synchronous state. */
 static void structure_sample(gf_run *r)
 {
@@ -220,6 +235,10 @@ static void structure_sample(gf_run *r)
 		if (gf_crystal_status(r->ws, r->prof, &cs) == 0) {
 			if (!r->have_crys || (int)cs.state != r->crys.state)
 				r->crys.since = t;
+			crystal_onset(&r->crys, r->have_crys, t, cs.state == GF_CRYSTAL_CRYSTAL);
+			r->crys.orientation = cs.orientation;
+			r->crys.band_area_fraction = cs.area_fraction;
+			r->crys.plug_velocity = cs.plug_velocity;
 			r->crys.state = (int)cs.state;
 			r->crys.fraction = cs.fraction;
 			r->crys.psi6 = cs.psi6_global;

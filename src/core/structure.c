@@ -391,6 +391,47 @@ int gf_psi6_summary(const double *re, const double *im, int n, double *ret_globa
 	return 0;
 }
 
+double gf_fold60(double deg)
+{
+	double f = deg - 60.0 * floor(deg / 60.0); /* [0, 60], 60 only by round-off */
+
+	return f > 30.0 ? f - 60.0 : f;
+}
+
+/* arg(S)/6 folded, and |S|/used, for S = sr + i si summed over `used` disks. */
+static int orientation_of(double sr, double si, int used, double *ret_deg, double *ret_order)
+{
+	if (used == 0 || (sr == 0.0 && si == 0.0))
+		return -ENODATA;
+	*ret_deg = gf_fold60(atan2(si, sr) * (180.0 / M_PI) / 6.0);
+	if (ret_order)
+		*ret_order = hypot(sr, si) / used;
+	return 0;
+}
+
+/* Bond directions of a triangular lattice lie at phi + k 60 degrees, and
+ * exp(6 i theta) is the same for all of them, so the mean psi6 of lattice
+ * disks is |psi6| exp(6 i phi): its phase over 6 recovers phi modulo 60.
+ * The sum over disks weighs each disk once; noise that turns bonds either
+ * way averages out in S rather than in the angles, so no circular-mean
+ * wrap-around can bias it. */
+int gf_bond_orientation(const double *re, const double *im, const unsigned char *mask, int n,
+			double *ret_deg, double *ret_order)
+{
+	double sr = 0, si = 0;
+	int used = 0;
+
+	if (!re || !im || !ret_deg || n < 1)
+		return -EINVAL;
+	for (int i = 0; i < n; i++)
+		if (!mask || mask[i]) {
+			sr += re[i];
+			si += im[i];
+			used++;
+		}
+	return orientation_of(sr, si, used, ret_deg, ret_order);
+}
+
 /* ---------------------------------------------------------------- profiles */
 
 gf_profiles *gf_profiles_new(int bins, int nmax)
@@ -409,7 +450,11 @@ gf_profiles *gf_profiles_new(int bins, int nmax)
 	p->disk_bin = malloc((size_t)nmax * sizeof(int));
 	p->disk_cryst = malloc((size_t)nmax);
 	p->disk_x = malloc((size_t)nmax * sizeof(double));
-	if (!blk || !p->disk_bin || !p->disk_cryst || !p->disk_x) {
+	p->disk_y = malloc((size_t)nmax * sizeof(double));
+	p->disk_vx = malloc((size_t)nmax * sizeof(double));
+	p->disk_psi = malloc((size_t)nmax * 2 * sizeof(double));
+	if (!blk || !p->disk_bin || !p->disk_cryst || !p->disk_x || !p->disk_y || !p->disk_vx ||
+	    !p->disk_psi) {
 		free(blk);
 		return gf_profiles_free(p);
 	}
@@ -430,6 +475,9 @@ gf_profiles *gf_profiles_free(gf_profiles *p)
 	free(p->disk_bin);
 	free(p->disk_cryst);
 	free(p->disk_x);
+	free(p->disk_y);
+	free(p->disk_vx);
+	free(p->disk_psi);
 	free(p);
 	return NULL;
 }
@@ -460,6 +508,10 @@ int gf_crystal_profiles(gf_structure_workspace *ws, const double *xy, const doub
 		ret->disk_bin[i] = b;
 		ret->disk_cryst[i] = (unsigned char)c;
 		ret->disk_x[i] = xy[2 * i];
+		ret->disk_y[i] = xy[2 * i + 1];
+		ret->disk_vx[i] = v[2 * i];
+		ret->disk_psi[2 * i] = ws->re[i];
+		ret->disk_psi[2 * i + 1] = ws->im[i];
 		ret->count[b] += 1.0;
 		ret->u[b] += v[2 * i];
 		vy[b] += v[2 * i + 1];
@@ -616,6 +668,35 @@ static void band_search(gf_structure_workspace *ws, const gf_profiles *p, double
 	*ret_len = best_len;
 }
 
+/* Orientation, order, area fraction and plug velocity of the band
+ * r->first_bin, r->band_bins, r->centre (structure.h).  A disk of the band
+ * at y is taken in its image at y' = centre + wrap1(y - centre), k = y' - y
+ * boxes up, where it moves with vx + k gamma: a band across y = +-1/2 is
+ * then one plug, not two halves a shear rate apart. */
+static void band_properties(const gf_profiles *p, gf_crystal *r)
+{
+	double sr = 0, si = 0, su = 0, gs = p->gamma != 0.0 ? fabs(p->gamma) : 1.0;
+	int nc = 0, nd = 0;
+
+	for (int i = 0; i < p->n; i++) {
+		if (imod(p->disk_bin[i] - r->first_bin, p->bins) >= r->band_bins)
+			continue;
+		double y = p->disk_y[i], k = round(r->centre + wrap1(y - r->centre) - y);
+		su += p->disk_vx[i] + k * p->gamma;
+		nd++;
+		if (p->disk_cryst[i]) {
+			sr += p->disk_psi[2 * i];
+			si += p->disk_psi[2 * i + 1];
+			nc++;
+		}
+	}
+	r->area_fraction = nd * (M_PI * p->sigma * p->sigma / 4.0) / r->width;
+	r->plug_velocity = nd > 0 ? su / nd / gs : NAN;
+	/* band_spans found crystalline disks in the band, so nc > 0 */
+	if (orientation_of(sr, si, nc, &r->orientation, &r->order) < 0)
+		r->orientation = r->order = NAN;
+}
+
 int gf_crystal_status(gf_structure_workspace *ws, const gf_profiles *p, gf_crystal *ret)
 {
 	int bins, best_first = -1, best_len = 0, any_bin = 0;
@@ -639,12 +720,14 @@ int gf_crystal_status(gf_structure_workspace *ws, const gf_profiles *p, gf_cryst
 		r.width = (double)best_len / bins;
 		r.centre = best_len == bins ? 0.0 :
 			wrap1(-0.5 + (double)best_first / bins + 0.5 * r.width);
+		band_properties(p, &r);
 	} else {
 		r.state = (p->cryst_global > 0.2 || any_bin) ? GF_CRYSTAL_ORDERING : GF_CRYSTAL_FLUID;
 		r.band_bins = 0;
 		r.first_bin = -1;
 		r.width = 0.0;
 		r.centre = NAN;
+		r.orientation = r.order = r.area_fraction = r.plug_velocity = NAN;
 	}
 	*ret = r;
 	return 0;

@@ -156,7 +156,8 @@ static const struct {
 	{ GF_CMD_OBSERVABLES, "observables",
 	  "every measured average so far with its standard error and blocks; stationarity verdict" },
 	{ GF_CMD_CRYSTAL, "crystal",
-	  "latest crystal status (fluid|ordering|crystal), crystalline fraction, psi6, band {centre, width} or null, since, time" },
+	  "latest crystal status (fluid|ordering|crystal), crystalline fraction, psi6, band {centre, width} or null, since, time, "
+	  "orientation, band_area_fraction, plug_velocity, onset" },
 	{ GF_CMD_CHECKPOINT, "checkpoint", "write a snapshot now and return its path" },
 	{ GF_CMD_STOP, "stop", "write a final snapshot and results.h5, then exit 0" },
 	{ GF_CMD_HELP, "help", "this list" },
@@ -315,7 +316,8 @@ static json_t *cmd_observables(control *c, int argc, char **argv)
  * of the first point of the last unbroken run of equal states.  The series
  * also survive a resume, so `since` is the one of the run that never
  * stopped.  Reply fields: status, fraction, psi6, band (object or null),
- * since, time. */
+ * since, time, and from the run's report (ops.crystal) orientation,
+ * band_area_fraction, plug_velocity, onset (null when undefined). */
 static json_t *cmd_crystal(control *c, int argc, char **argv)
 {
 	const gf_series *st, *fr, *ps, *ce, *wi;
@@ -340,9 +342,18 @@ static json_t *cmd_crystal(control *c, int argc, char **argv)
 	const char *name = state == 2 ? "crystal" : state == 1 ? "ordering" : "fluid";
 	json_t *band = state == 2 ? json_pack("{s:o,s:o}", GF_PF_CENTRE, jnum(ce->value[i]),
 					       GF_PF_WIDTH, jnum(wi->value[i])) : json_null();
-	return json_pack("{s:s,s:o,s:o,s:o*,s:o,s:o}", GF_PF_STATUS, name,
-			 GF_PF_FRACTION, jnum(fr->value[i]), GF_PF_PSI6, jnum(ps->value[i]),
-			 GF_PF_BAND, band, GF_PF_SINCE, jnum(st->time[k]), GF_PF_TIME, jnum(st->time[i]));
+	json_t *rep = json_pack("{s:s,s:o,s:o,s:o*,s:o,s:o}", GF_PF_STATUS, name,
+				GF_PF_FRACTION, jnum(fr->value[i]), GF_PF_PSI6, jnum(ps->value[i]),
+				GF_PF_BAND, band, GF_PF_SINCE, jnum(st->time[k]), GF_PF_TIME, jnum(st->time[i]));
+	gf_crystal_report cr;
+	if (rep && c->ops.crystal && c->ops.crystal(c->ops.ctx, &cr) == 0) {
+		/* the band's lattice and plug, and the onset (null when undefined) */
+		json_object_set_new(rep, GF_PF_ORIENTATION, jnum(cr.orientation));
+		json_object_set_new(rep, GF_PF_BAND_AREA_FRACTION, jnum(cr.band_area_fraction));
+		json_object_set_new(rep, GF_PF_PLUG_VELOCITY, jnum(cr.plug_velocity));
+		json_object_set_new(rep, GF_PF_ONSET, jnum(cr.onset));
+	}
+	return rep;
 }
 
 static json_t *cmd_checkpoint(control *c, int argc, char **argv)

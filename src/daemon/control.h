@@ -37,6 +37,8 @@ typedef struct control_ops {
 	void (*status)(void *ctx, control_status *ret);
 	const gf_series *(*series)(void *ctx, int which); /* NULL: not measured */
 	void (*report)(void *ctx, gf_report *ret);
+	/* the latest crystal report (gf_run_crystal): 0, or -ENODATA; may be NULL */
+	int (*crystal)(void *ctx, gf_crystal_report *ret);
 	int (*checkpoint)(void *ctx, char *ret_path, size_t pathlen, char *err, size_t errlen);
 	int (*stop)(void *ctx, char *ret_path, size_t pathlen, char *err, size_t errlen);
 } control_ops;

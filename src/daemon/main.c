@@ -277,6 +277,12 @@ static void ctl_report(void *ctx, gf_report *ret)
 	gf_run_report(d->run, ret);
 }
 
+static int ctl_crystal(void *ctx, gf_crystal_report *ret)
+{
+	struct daemon *d = ctx;
+	return gf_run_crystal(d->run, ret);
+}
+
 static int ctl_checkpoint(void *ctx, char *ret_path, size_t pathlen, char *err, size_t errlen)
 {
 	struct daemon *d = ctx;
@@ -562,7 +568,7 @@ int main(int argc, char **argv)
 	 * off a state directory whose socket is live */
 	struct daemon d = { .state_dir = state_dir, .show_progress = show_progress };
 	control_ops ops = { .ctx = &d, .status = ctl_status, .series = ctl_series,
-			    .report = ctl_report, .checkpoint = ctl_checkpoint, .stop = ctl_stop };
+			    .report = ctl_report, .crystal = ctl_crystal, .checkpoint = ctl_checkpoint, .stop = ctl_stop };
 	if (!socket_path) {
 		const char *rt = getenv("RUNTIME_DIRECTORY");
 		if (rt && *rt)

@@ -12,7 +12,8 @@
  *   /observables/C_theta theta (rad), value, stderr, theory (collision_angles)
  *   /observables/profiles y, density, u, shear, T, crystalline_fraction (crystal)
  *   /observables/crystal attributes state, since, time, fraction, psi6,
- *                      centre, width: the latest status (crystal)
+ *                      centre, width, orientation, band_area_fraction,
+ *                      plug_velocity, onset: the latest status (crystal)
  *                      (these four only when a run is given and has data)
  *   /averages          phase, stationary, verdict, targets_met, measured_collisions,
  *                      measured_time, tc_elastic
@@ -178,7 +179,11 @@ static int write_crystal(hid_t obs, const gf_run *run, char *err, size_t errlen)
 	    (r = h5u_attr_double(g, "time", c.time, err, errlen)) == 0 &&
 	    (r = h5u_attr_double(g, "fraction", c.fraction, err, errlen)) == 0 &&
 	    (r = h5u_attr_double(g, "psi6", c.psi6, err, errlen)) == 0 &&
-	    (r = h5u_attr_double(g, "centre", c.centre, err, errlen)) == 0)
+	    (r = h5u_attr_double(g, "centre", c.centre, err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "orientation", c.orientation, err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "band_area_fraction", c.band_area_fraction, err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "plug_velocity", c.plug_velocity, err, errlen)) == 0 &&
+	    (r = h5u_attr_double(g, "onset", c.onset, err, errlen)) == 0)
 		r = h5u_attr_double(g, "width", c.width, err, errlen);
 	H5Gclose(g);
 	return r;

@@ -577,6 +577,104 @@ static void test_noisy_lattice(void)
 	gf_structure_workspace_free(ws);
 }
 
+/* Lattice orientation (gf_bond_orientation, gf_fold60).
+ *
+ * Tolerance.  A displacement noise of s lattice spacings per component
+ * turns a bond by delta ~ N(0, v), v = 2 s^2 (relative displacement across
+ * the bond, small angles).  If the N_b bonds in S were independent, the
+ * phase of S = sum exp(6 i (phi + delta_b)) would scatter about 6 phi with
+ * variance Var(sin 6 delta) / (N_b E[cos 6 delta]^2) =
+ * (1 - exp(-72 v)) / (2 N_b exp(-36 v)), and the orientation (phase / 6)
+ * with SE = sqrt of that / 6.  N_b = 3 x (disks used) (6 bonds each, shared
+ * by 2).  Bonds that share a disk are correlated so that the first-order
+ * turns cancel (a disk displaced sideways turns its 6 bonds by amounts
+ * that sum to 0 over the 6 directions); the patch's rim keeps some, so the
+ * measured scatter is below SE but not zero: each realization must lie
+ * within 4 SE, and the RMS over realizations below SE (printed). */
+static void test_orientation(void)
+{
+	const int cols = 20, rows = 20, nmax = cols * rows, reps = 20;
+	const double a = 0.02, sig = a / 1.05;
+	const double angles[] = { 0.0, 8.8, 17.5, 29.0, 30.0, -29.0, 45.0, 68.8, 100.0, -130.0, 179.0 };
+	const int nang = (int)(sizeof(angles) / sizeof(angles[0]));
+	const double noise[2] = { 0.05, 0.10 };
+	double *xy = xmalloc(2 * nmax * sizeof(double)), *re = xmalloc(nmax * sizeof(double)),
+	       *im = xmalloc(nmax * sizeof(double)), deg, order;
+	int *nn = xmalloc(nmax * sizeof(int));
+	unsigned char *mask = xmalloc(nmax);
+	gf_structure_workspace *ws = gf_structure_workspace_new(nmax);
+
+	/* folding to (-30, 30] modulo 60 */
+	{
+		const double in[] = { 0, 30, -30, 30.5, 35, -31, 89, 90, 100, 360, -60, -90, 1e-9, -29.999 };
+		const double out[] = { 0, 30, 30, -29.5, -25, 29, 29, 30, -20, 0, 0, 30, 1e-9, -29.999 };
+		for (int k = 0; k < (int)(sizeof(in) / sizeof(in[0])); k++)
+			CHECKF(fabs(gf_fold60(in[k]) - out[k]) < 1e-9, "fold60(%g) = %.12g, want %g", in[k],
+			       gf_fold60(in[k]), out[k]);
+		CHECK(isnan(gf_fold60(NAN)));
+		for (int k = -1000; k <= 1000; k++) {
+			double f = gf_fold60(k * 0.731);
+			CHECK(f > -30.0 && f <= 30.0);
+			CHECK(fabs(remainder(f - k * 0.731, 60.0)) < 1e-9);
+		}
+	}
+	CHECK(gf_bond_orientation(re, im, NULL, 0, &deg, NULL) == -EINVAL);
+	/* a perfect patch: every angle exactly, interior disks (6 neighbours) */
+	for (int k = 0; k < nang; k++) {
+		int n = tri_patch(xy, cols, rows, a, angles[k] * M_PI / 180.0);
+		CHECK(gf_psi6(ws, xy, n, sig, 0.0, re, im, nn) == 0);
+		for (int i = 0; i < n; i++)
+			mask[i] = nn[i] == 6;
+		CHECK(gf_bond_orientation(re, im, mask, n, &deg, &order) == 0);
+		CHECKF(fabs(gf_fold60(deg - angles[k])) < 1e-9 && deg > -30 && deg <= 30,
+		       "perfect patch at %g: orientation %.12g", angles[k], deg);
+		CHECK(fabs(order - 1.0) < 1e-12);
+		memset(mask, 0, (size_t)n);
+		CHECK(gf_bond_orientation(re, im, mask, n, &deg, &order) == -ENODATA);
+	}
+	printf("orientation: perfect patches at %d angles exact (1e-9 deg); noisy %dx%d patch, %d realizations"
+	       " per angle:\n", nang, cols, rows, reps);
+	for (int q = 0; q < 2; q++) {
+		double v = 2.0 * noise[q] * noise[q], worst = 0, ss = 0, se_mean = 0;
+		int cnt = 0;
+		for (int k = 0; k < nang; k++)
+			for (int r = 0; r < reps; r++) {
+				int n = tri_patch(xy, cols, rows, a, angles[k] * M_PI / 180.0), used = 0;
+				for (int i = 0; i < 2 * n; i++)
+					xy[i] = wrap1(xy[i] + gsl_ran_gaussian(rng, noise[q] * a));
+				CHECK(gf_psi6(ws, xy, n, sig, 0.0, re, im, nn) == 0);
+				for (int i = 0; i < n; i++) {
+					mask[i] = nn[i] >= 6 && hypot(re[i], im[i]) > 0.7;
+					used += mask[i];
+				}
+				CHECK(used > 100);
+				CHECK(gf_bond_orientation(re, im, mask, n, &deg, NULL) == 0);
+				double nb = 3.0 * used;
+				double se = sqrt((1.0 - exp(-72.0 * v)) / (2.0 * nb * exp(-36.0 * v))) / 6.0 *
+					    180.0 / M_PI;
+				double err = gf_fold60(deg - angles[k]);
+				CHECKF(fabs(err) <= 4.0 * se, "noise %.2f, angle %g: orientation %.4f, error %.4f"
+				       " > 4 SE = %.4f deg", noise[q], angles[k], deg, err, 4.0 * se);
+				CHECK(deg > -30 && deg <= 30);
+				if (fabs(err / se) > worst)
+					worst = fabs(err / se);
+				ss += err * err;
+				se_mean += se;
+				cnt++;
+			}
+		se_mean /= cnt;
+		printf("  noise %.2f a: RMS error %.4f deg, independent-bond SE %.4f deg (RMS/SE %.2f), worst %.2f SE\n",
+		       noise[q], sqrt(ss / cnt), se_mean, sqrt(ss / cnt) / se_mean, worst);
+		CHECK(sqrt(ss / cnt) < se_mean);
+	}
+	free(xy);
+	free(re);
+	free(im);
+	free(nn);
+	free(mask);
+	gf_structure_workspace_free(ws);
+}
+
 /* Random points: <|psi6|> against its exact expectation for independent
  * neighbours, sum over k of Binomial(k; n-1, p) E|sum of k unit phasors|/k. */
 static void test_random_points(void)
@@ -862,10 +960,37 @@ static void test_slabs(void)
 	/* inside the slab: u = 0.1 gamma, T = 0 */
 	for (int b = 10; b < 14; b++)
 		CHECK(fabs(p->u[b] - 0.1) < 1e-12 && p->T[b] < 1e-20 && fabs(p->shear[b]) < 1e-9);
+	/* The band's own properties.  Its bins [-0.05, 0.25) hold exactly the
+	 * lattice: rows at ylo + (r + 1/2) h < yhi of 77 disks, no fluid (RSA
+	 * stays outside), so the area fraction is rows 77 pi sigma^2/4 / 0.3,
+	 * within 1/rows of the lattice's pi sigma^2 / (4 a h); every band disk
+	 * moves with 0.1 gamma (the band centre's gamma y: no slip); its rows
+	 * lie along x, so the orientation is 0 (fluid neighbours of the slab's
+	 * edge rows could turn it, printed). */
+	{
+		const double a = 1.0 / 77, h = a * sqrt(3.0) / 2.0;
+		int rows_in = 0;
+		while (-0.05 + (rows_in + 0.5) * h < 0.25)
+			rows_in++;
+		double want = rows_in * 77 * M_PI * sig * sig / 4.0 / 0.3, lattice = M_PI * sig * sig / (4 * a * h);
+		printf("  band: orientation %.2e deg (order %.4f), area fraction %.6f (lattice rows %d: %.6f,"
+		       " ideal lattice %.6f), plug velocity %.6f (centre %.6f)\n", cr.orientation, cr.order,
+		       cr.area_fraction, rows_in, want, lattice, cr.plug_velocity, cr.centre);
+		CHECK(cr.band_bins == 6);
+		CHECKF(fabs(cr.area_fraction - want) < 1e-12, "area fraction %.12f, want %.12f", cr.area_fraction, want);
+		CHECK(fabs(cr.area_fraction / lattice - 1.0) < 1.0 / rows_in);
+		CHECK(fabs(cr.plug_velocity - 0.1) < 1e-12);
+		CHECK(fabs(cr.orientation) < 0.5 && cr.order > 0.9);
+	}
 
 	/* The same band moved across y = +-1/2 (periodic run) and with an LE offset. */
 	{
 		const double shift = 0.4, off = 0.237; /* the band's core, bins 10..13, goes to 18..1 */
+		const double slip = 0.03, orient0 = cr.orientation, area0 = cr.area_fraction;
+		/* the slab (vx = 0.1, vy = 0 exactly) slips ahead of gamma y by 0.03 */
+		for (int i = 0; i < n; i++)
+			if (v[2 * i + 1] == 0.0 && v[2 * i] == 0.1 * gamma)
+				v[2 * i] += slip * gamma;
 		for (int i = 0; i < n; i++) {
 			double y = xy[2 * i + 1] + shift, k = floor(y + 0.5);
 			/* image bookkeeping: moving up by k boxes shifts x by k off and vx by k gamma */
@@ -880,6 +1005,16 @@ static void test_slabs(void)
 		CHECK(cr.state == GF_CRYSTAL_CRYSTAL);
 		CHECK(fabs(wrap1(cr.centre - (0.1 + shift))) <= 1.0 / bins + 1e-12);
 		CHECKF(fabs(cr.width - 0.3) <= 1.0 / bins + 1e-12, "width %.4f", cr.width);
+		/* Half the band moved through y = +1/2 and lost gamma in vx; taken
+		 * in the image nearest the centre it is one plug again: the
+		 * centre's gamma y plus the slip (the halves' plain mean would be
+		 * about 0.5 - 0.5 = 0 off). */
+		printf("  slipping by %.2f: plug velocity %.6f at centre %.6f; orientation %.2e, area fraction %.6f\n",
+		       slip, cr.plug_velocity, cr.centre, cr.orientation, cr.area_fraction);
+		CHECKF(fabs(cr.plug_velocity - (gamma * cr.centre + slip) / gamma) < 1e-12,
+		       "plug %.12f, centre %.12f", cr.plug_velocity, cr.centre);
+		CHECK(fabs(cr.area_fraction - area0) < 1e-12);
+		CHECK(fabs(gf_fold60(cr.orientation - orient0)) < 1e-9);
 	}
 	/* A gap in x: remove the slab's disks with x in [0, 0.04) -> not CRYSTAL. */
 	{
@@ -917,6 +1052,26 @@ static void test_slabs(void)
 		CHECK(gf_crystal_status(ws, p, &cr) == 0);
 		CHECK(cr.state == GF_CRYSTAL_CRYSTAL && cr.band_bins == bins && cr.width == 1.0 &&
 		      cr.centre == 0.0 && cr.fraction == 1.0);
+		/* rows along x: orientation 0; the box-filling lattice is strained
+		 * by 2M/(sqrt 3 R) - 1 = 8e-4 along y, which turns the 60 and 120
+		 * degree bonds by equal and opposite amounts: 0 up to round-off */
+		CHECKF(fabs(cr.orientation) < 1e-9 && cr.plug_velocity == 0.0 &&
+		       fabs(cr.area_fraction - nb * M_PI * pow(1.0 / 26 / 1.1, 2) / 4) < 1e-12,
+		       "orientation %g, plug %g, area fraction %g", cr.orientation, cr.plug_velocity,
+		       cr.area_fraction);
+		/* the same lattice transposed (rows along y): bonds at 90 and +-30
+		 * degrees, folded to (-30, 30]: +-30 (the fold's edge) */
+		for (int i = 0; i < nb; i++) {
+			double x = xy[2 * i];
+			xy[2 * i] = xy[2 * i + 1];
+			xy[2 * i + 1] = x;
+		}
+		CHECK(gf_crystal_profiles(ws, xy, v, nb, (1.0 / 26) / 1.1, 0.0, 0.0, p) == 0);
+		CHECK(gf_crystal_status(ws, p, &cr) == 0);
+		CHECKF(cr.state == GF_CRYSTAL_CRYSTAL && fabs(gf_fold60(cr.orientation - 30.0)) < 1e-9 &&
+		       cr.orientation > -30.0 && cr.orientation <= 30.0, "transposed: orientation %.12g",
+		       cr.orientation);
+		tri_box(xy, 26, 30);
 		/* the same lattice sheared uniformly: ordered but not a crystal band */
 		for (int i = 0; i < nb; i++)
 			v[2 * i] = xy[2 * i + 1];
@@ -1077,6 +1232,7 @@ int main(void)
 	test_le_pair();
 	test_lattices();
 	test_noisy_lattice();
+	test_orientation();
 	test_random_points();
 	test_gr_contact();
 	test_fluids();
