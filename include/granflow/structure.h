@@ -166,7 +166,8 @@ int gf_crystal_profiles(gf_structure_workspace *ws, const double *xy, const doub
 			double sigma, double off, double gamma, gf_profiles *ret);
 /* Classify the configuration behind p (last gf_crystal_profiles call) as
  * FLUID, ORDERING or CRYSTAL (rules above); of several qualifying bands the
- * widest (then the lowest) is reported.  -EINVAL if p holds no data or
+ * widest (then the lowest) is reported, with its orientation, order, area
+ * fraction and plug velocity (gf_crystal; NAN unless CRYSTAL).  -EINVAL if p holds no data or
  * p->n exceeds the workspace. */
 int gf_crystal_status(gf_structure_workspace *ws, const gf_profiles *p, gf_crystal *ret);
 

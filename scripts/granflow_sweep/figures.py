@@ -66,17 +66,13 @@ DPI = 100
 DILUTE = 1.0448           # N1 = 1.0448 (1 - e^2), Goldhirsch & Sela (paper eq. 10)
 
 
-def g_henderson(nu):
-    return (1 - 7 * nu / 16) / (1 - nu) ** 2
+# Henderson's g and the appendix's elastic f_mu: theory.py (beside Grad's inelastic theory)
+from . import theory  # noqa: E402
+from .theory import fmu_elastic as fmu_theory, g_henderson  # noqa: E402
 
 
 def fp_theory(nu, e):
     return nu * (1 + (1 + e) * nu * g_henderson(nu))
-
-
-def fmu_theory(nu):
-    g = g_henderson(nu)
-    return math.sqrt(math.pi) * nu / 8 * (1 / (nu * g) + 2 + nu * g * (1 + 8 / math.pi))
 
 
 def _f(x):
@@ -326,7 +322,9 @@ def fig6(d, out, want_e=None):
     a1.errorbar(nu_p, fp, yerr=sp, fmt="o", ms=4, capsize=2, label="simulation")
     a1.plot(grid, [fp_theory(x, e) for x in grid], "-", label=r"$\nu[1+(1+e)\nu g]$, $g$ Henderson")
     a2.errorbar(nu_m, fm, yerr=sm, fmt="s", ms=4, capsize=2, color="C1", label="simulation")
-    a2.plot(grid, [fmu_theory(x) for x in grid], "-", color="C2", label=r"appendix $f_\mu(\nu)$")
+    a2.plot(grid, [fmu_theory(x) for x in grid], "-", color="C2",
+            label=r"appendix $f_\mu(\nu)$ (elastic Enskog)")
+    theory.draw_fmu_inelastic(a2, e, grid)  # inelastic (Grad-corrected) f_mu
     for a, lab in ((a1, r"$f_p = p/\rho_p T$"), (a2, r"$f_\mu = \mu/\rho_p\sigma\sqrt{T}$")):
         a.set_yscale("log")
         a.set_xlabel(r"area fraction $\nu$")
@@ -443,7 +441,8 @@ def make_all(rows, out, want_e=None, partial=False):
     zs = zeros(d)
     made = []
     for f in (lambda: fig2a(d, out), lambda: fig2b(d, out, want_e), lambda: fig3(d, out, zs),
-              lambda: fig6(d, out, want_e), lambda: fig9(d, out, zs), lambda: fig_relax(d, out)):
+              lambda: fig6(d, out, want_e), lambda: fig9(d, out, zs), lambda: fig_relax(d, out),
+              lambda: theory.fig_grad(d, out)):
         name = f()
         if name:
             made.append(name)

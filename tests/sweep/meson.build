@@ -16,3 +16,9 @@ test('sweep-slurm', find_program('bash'),
   suite : 'slurm',
   is_parallel : false,
   timeout : 900)
+
+# theory.py (Grad's dilute shear flow, the appendix's curves): python3 -m unittest
+test('sweep-theory', find_program('python3'),
+  args : ['-m', 'unittest', 'test_theory'],
+  workdir : meson.current_source_dir(),
+  suite : 'sweep')
