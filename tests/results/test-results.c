@@ -505,6 +505,10 @@ static void check_run(const char *dir)
 		CHECK(same(attr_double(f, "/observables/crystal", "psi6"), c.psi6));
 		CHECK(same(attr_double(f, "/observables/crystal", "centre"), c.centre));
 		CHECK(same(attr_double(f, "/observables/crystal", "width"), c.width));
+		CHECK(same(attr_double(f, "/observables/crystal", "orientation"), c.orientation));
+		CHECK(same(attr_double(f, "/observables/crystal", "band_area_fraction"), c.band_area_fraction));
+		CHECK(same(attr_double(f, "/observables/crystal", "plug_velocity"), c.plug_velocity));
+		CHECK(same(attr_double(f, "/observables/crystal", "onset"), c.onset));
 		printf("run N=256 nu=0.8: crystal %s since t = %.3f, fraction %.3f, %lld status samples\n",
 		       gf_crystal_state_name(c.state), c.since, c.fraction,
 		       (long long)gf_run_series(run, GF_SERIES_CRYSTAL_STATE)->n);
