@@ -5,20 +5,32 @@ Directory layout of a sweep DIR:
     DIR/sweep.yaml              copy of the sweep file
     DIR/sweep.json              the plan: points, their values, granflowd path
     DIR/base.yaml               the inline base scene, if the sweep has one
-    DIR/sweep.sbatch            the Slurm array job (--slurm)
-    DIR/slurm/                  Slurm task logs
+    DIR/sweep.sbatch            the Slurm array job template (--slurm; written once)
+    DIR/slurm/                  job records (jobs.json), task lists, task logs
     DIR/points/<name>/scene.yaml      resolved scene (granflowd --check)
-    DIR/points/<name>/status.json     state, exit status, last stderr line, wall seconds
+    DIR/points/<name>/status.json     PointStatus: state, exit status, last stderr line,
+                                      wall seconds, attempts, host, Slurm task
+    DIR/points/<name>/runner.lock     flock held by the process running the point
+    DIR/points/<name>/lock            flock held by granflowd for its whole life
     DIR/points/<name>/done            written after a clean, complete exit 0
     DIR/points/<name>/results.h5, snapshots/, granflowd.out, granflowd.err
+
+A point is running while either lock is held (flock(2); on NFS Linux maps it
+to a POSIX byte-range lock, which the server arbitrates across nodes); a point
+whose status.json says running but whose locks are free was interrupted.
 """
 
+import dataclasses
+import errno
+import fcntl
 import json
+import math
 import os
 import shlex
 import shutil
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -28,7 +40,7 @@ import yaml
 
 from . import spec as specmod
 
-STATES = ("done", "running", "interrupted", "failed", "pending")
+STATES = ("done", "running", "queued", "interrupted", "failed", "pending")
 
 
 class RunError(Exception):
@@ -91,6 +103,119 @@ def pid_alive(pid):
         return True
 
 
+# ---------------------------------------------------------------- status.json
+
+@dataclasses.dataclass
+class PointStatus:
+    """DIR/points/<name>/status.json.  Unknown keys read from the file are kept in extra."""
+    index: int = -1
+    name: str = ""
+    values: dict = dataclasses.field(default_factory=dict)
+    state: str = "pending"           # running, done, interrupted, failed (pending: no file)
+    attempts: int = 0                # granflowd starts for this point
+    host: str = ""
+    runner_pid: int = 0
+    started: str = ""
+    finished: str = ""
+    resumed: bool = False            # the last start resumed from a snapshot
+    command: list = dataclasses.field(default_factory=list)
+    slurm_job: str = ""              # JOB_TASK of the Slurm task that ran it last
+    exit_status: object = None       # granflowd's exit status (negative: signal), None
+    last_stderr: str = ""
+    wall_seconds: float = 0.0        # all attempts
+    last_wall_seconds: float = 0.0
+    snapshots: str = ""              # what was kept after done: keep, last, none
+    extra: dict = dataclasses.field(default_factory=dict)
+
+    @classmethod
+    def from_dict(cls, d):
+        names = {f.name for f in dataclasses.fields(cls)} - {"extra"}
+        st = cls(**{k: v for k, v in d.items() if k in names})
+        st.extra = {k: v for k, v in d.items() if k not in names}
+        return st
+
+    def to_dict(self):
+        d = dict(self.extra)
+        d.update({f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                  if f.name != "extra"})
+        return d
+
+    def get(self, key, default=None):
+        v = getattr(self, key, None) if key != "extra" else None
+        if v is None or v == "":
+            return self.extra.get(key, default)
+        return v
+
+    @classmethod
+    def read(cls, pdir):
+        d = read_json(os.path.join(pdir, "status.json"), None)
+        return cls.from_dict(d) if isinstance(d, dict) else cls()
+
+    def write(self, pdir):
+        write_json(os.path.join(pdir, "status.json"), self.to_dict())
+
+
+# ---------------------------------------------------------------- locks
+
+_held = {}          # path -> fd of locks this process holds (flock on NFS is per process)
+_held_lock = threading.Lock()
+
+
+def lock_held(path):
+    """True if another process holds an flock on PATH (a missing file: False)."""
+    with _held_lock:
+        if path in _held:
+            return True
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
+    except OSError:
+        return False
+    try:
+        # a POSIX record lock is tested without taking anything
+        q = struct.pack("hhqqi4x", fcntl.F_WRLCK, 0, 0, 0, 0)
+        try:
+            r = fcntl.fcntl(fd, fcntl.F_GETLK, q)
+            if struct.unpack("hhqqi4x", r)[0] != fcntl.F_UNLCK:
+                return True
+        except OSError:
+            pass
+        # an flock can only be tested by taking it: a shared one, dropped at once
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except OSError as e:
+            return e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES)
+        return False
+    finally:
+        os.close(fd)
+
+
+def acquire_lock(path):
+    """Take an exclusive flock on PATH (created); None if another process holds it."""
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return None
+    os.ftruncate(fd, 0)
+    os.write(fd, ("%d %s\n" % (os.getpid(), socket.gethostname())).encode())
+    with _held_lock:
+        _held[path] = fd
+    return fd
+
+
+def release_lock(path):
+    with _held_lock:
+        fd = _held.pop(path, None)
+    if fd is not None:
+        os.close(fd)
+
+
+def point_locked(pdir):
+    """True while a runner or a granflowd holds the point directory."""
+    return lock_held(os.path.join(pdir, "runner.lock")) or lock_held(os.path.join(pdir, "lock"))
+
+
 # ---------------------------------------------------------------- plan
 
 def point_dir(out, point):
@@ -124,8 +249,10 @@ def make_plan(sw, out, granflowd):
         "name": sw.name,
         "sweep_file": sw.path,
         "base": base,
-        "axes": sw.axes,
+        "axes": sw.all_axes(),
         "set": sw.set,
+        "replicas": sw.replicas,
+        "snapshots_after_done": sw.snapshots_after_done,
         "granflowd": granflowd,
         "points": points,
     }
@@ -210,45 +337,21 @@ def results_complete(pdir, scene=None):
         return False
 
 
-_squeue_cache = {}
-
-
-def slurm_alive():
-    """Set of 'JOB_TASK' and 'JOB' ids squeue lists now (None without squeue); cached 5 s."""
-    now = time.time()
-    if _squeue_cache and now - _squeue_cache["t"] < 5:
-        return _squeue_cache["ids"]
-    exe = shutil.which("squeue")
-    ids = None
-    if exe:
-        try:
-            r = subprocess.run([exe, "-h", "-r", "-o", "%i"], stdout=subprocess.PIPE,
-                               stderr=subprocess.DEVNULL, text=True, timeout=30)
-            if r.returncode == 0:
-                ids = set(r.stdout.split())
-        except (OSError, subprocess.TimeoutExpired):
-            ids = None
-    _squeue_cache.update({"t": now, "ids": ids})
-    return ids
-
-
-def point_state(out, pt):
-    """(state, status dict) of one point, from its directory (and squeue for Slurm tasks)."""
+def point_state(out, pt, queued=None):
+    """(state, PointStatus) of one point from its directory: done (the marker), running
+    (its runner or granflowd holds the lock), queued (QUEUED, a set of point indices a
+    live Slurm task will run, holds it), interrupted, failed or pending."""
     pdir = point_dir(out, pt)
-    st = read_json(os.path.join(pdir, "status.json"), {}) or {}
+    st = PointStatus.read(pdir)
     if os.path.exists(os.path.join(pdir, "done")):
         return "done", st
-    s = st.get("state")
-    if s == "running":
-        if st.get("host") == socket.gethostname() and st.get("runner_pid") \
-                and not pid_alive(st["runner_pid"]):
-            return "interrupted", st    # its runner died (kill -9, node crash)
-        job = st.get("slurm_job")
-        if job and st.get("host") != socket.gethostname():
-            alive = slurm_alive()
-            if alive is not None and job not in alive and job.split("_")[0] not in alive:
-                return "interrupted", st    # its Slurm task is gone (time limit, node failure)
+    if point_locked(pdir):
         return "running", st
+    if queued is not None and pt["index"] in queued:
+        return "queued", st
+    s = st.state
+    if s == "running":
+        return "interrupted", st    # its runner died (kill -9, node crash, time limit)
     if s in ("failed", "interrupted"):
         return s, st
     return "pending", st
@@ -263,6 +366,60 @@ def last_line(path, offset):
         return ""
     lines = [l.strip() for l in data.decode("utf-8", "replace").splitlines() if l.strip()]
     return lines[-1] if lines else ""
+
+
+def prune_snapshots(pdir, policy):
+    """After a point is done: keep every snapshot, the newest only (last), or none.
+    Returns the bytes freed."""
+    snaps = os.path.join(pdir, "snapshots")
+    if policy == "keep" or not os.path.isdir(snaps):
+        return 0
+    names = sorted(n for n in os.listdir(snaps) if n.startswith("snap-") and n.endswith(".h5"))
+
+    def key(n):       # snap-<collisions>.h5, newest = most collisions
+        try:
+            return int(n[5:-3])
+        except ValueError:
+            return -1
+    names.sort(key=key)
+    drop = names if policy == "none" else names[:-1]
+    freed = 0
+    for n in drop:
+        path = os.path.join(snaps, n)
+        try:
+            freed += os.path.getsize(path)
+            os.unlink(path)
+        except OSError:
+            pass
+    if policy == "none":
+        for n in os.listdir(snaps):       # the 'latest' link and temporaries
+            path = os.path.join(snaps, n)
+            if os.path.islink(path) or ".tmp" in n:
+                try:
+                    os.unlink(path)
+                except OSError:
+                    pass
+        try:
+            os.rmdir(snaps)
+        except OSError:
+            pass
+    return freed
+
+
+def mark_done(pdir, st, policy):
+    st.state = "done"
+    prune_snapshots(pdir, policy)
+    st.snapshots = policy
+    st.write(pdir)
+    open(os.path.join(pdir, "done"), "w").close()
+
+
+def slurm_task_id():
+    job = os.environ.get("SLURM_ARRAY_JOB_ID") or os.environ.get("SLURM_JOB_ID")
+    if not job:
+        return ""
+    task = os.environ.get("SLURM_ARRAY_TASK_ID")
+    return "%s_%s" % (job, task) if task else job
 
 
 class PointRunner:
@@ -285,28 +442,38 @@ class PointRunner:
                 pass
 
     def run(self, pt, retry_failed=False):
-        """Run one point to the end (or until stopped). Returns (state, status)."""
+        """Run one point to the end (or until stopped). Returns (state, PointStatus)."""
         out = self.plan["out"]
         pdir = point_dir(out, pt)
         state, st = point_state(out, pt)
-        if state == "done":
-            return "done", st
-        if state == "running":
-            return "running", st
+        if state in ("done", "running"):
+            return state, st
         if state == "failed" and not retry_failed:
             return "failed", st
         if self.stopping:
             return state, st
         os.makedirs(pdir, exist_ok=True)
+        lockpath = os.path.join(pdir, "runner.lock")
+        if acquire_lock(lockpath) is None:
+            return "running", PointStatus.read(pdir)    # another runner got there first
+        try:
+            if os.path.exists(os.path.join(pdir, "done")):
+                return "done", PointStatus.read(pdir)
+            if lock_held(os.path.join(pdir, "lock")):
+                return "running", PointStatus.read(pdir)    # a granflowd started by hand
+            return self._run_locked(pt, pdir)
+        finally:
+            release_lock(lockpath)
+
+    def _run_locked(self, pt, pdir):
+        policy = self.plan.get("snapshots_after_done", "last")
+        st = PointStatus.read(pdir)
         scene_path = resolve_scene(self.plan, pt)
         scene = scene_of(pdir)
-        status_path = os.path.join(pdir, "status.json")
-        st.update({"index": pt["index"], "name": pt["name"], "values": pt["values"]})
+        st.index, st.name, st.values = pt["index"], pt["name"], pt["values"]
         if results_complete(pdir, scene):
             # finished earlier, but the marker was not written (runner killed)
-            st["state"] = "done"
-            write_json(status_path, st)
-            open(os.path.join(pdir, "done"), "w").close()
+            mark_done(pdir, st, policy)
             return "done", st
         snaps = os.path.join(pdir, "snapshots")
         resume = os.path.isdir(snaps) and any(
@@ -324,31 +491,26 @@ class PointRunner:
         fo = open(outpath, "ab")
         fe = open(errpath, "ab")
         off = fe.tell()
-        st.update({
-            "state": "running",
-            "attempts": int(st.get("attempts", 0)) + 1,
-            "host": socket.gethostname(),
-            "runner_pid": os.getpid(),
-            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-            "resumed": resume,
-            "command": cmd,
-            "slurm_job": (os.environ.get("SLURM_ARRAY_JOB_ID", os.environ.get("SLURM_JOB_ID"))
-                          and "%s_%s" % (os.environ.get("SLURM_ARRAY_JOB_ID",
-                                                        os.environ.get("SLURM_JOB_ID")),
-                                         os.environ.get("SLURM_ARRAY_TASK_ID", ""))),
-        })
-        st.pop("exit_status", None)
-        st.pop("last_stderr", None)
-        write_json(status_path, st)
+        st.state = "running"
+        st.attempts += 1
+        st.host = socket.gethostname()
+        st.runner_pid = os.getpid()
+        st.started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        st.resumed = resume
+        st.command = cmd
+        st.slurm_job = slurm_task_id()
+        st.exit_status = None
+        st.last_stderr = ""
+        st.write(pdir)
         t0 = time.time()
         try:
             proc = subprocess.Popen(cmd, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL)
         except OSError as e:
             fo.close()
             fe.close()
-            st.update({"state": "failed", "exit_status": 127,
-                       "last_stderr": "cannot start %s: %s" % (cmd[0], e.strerror)})
-            write_json(status_path, st)
+            st.state, st.exit_status = "failed", 127
+            st.last_stderr = "cannot start %s on %s: %s" % (cmd[0], st.host, e.strerror)
+            st.write(pdir)
             return "failed", st
         with self.lock:
             self.children[pt["index"]] = proc
@@ -360,71 +522,127 @@ class PointRunner:
         fo.close()
         fe.close()
         wall = time.time() - t0
-        st["wall_seconds"] = float(st.get("wall_seconds", 0.0)) + wall
-        st["last_wall_seconds"] = wall
-        st["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
-        st["exit_status"] = rc
+        st.wall_seconds = float(st.wall_seconds or 0.0) + wall
+        st.last_wall_seconds = wall
+        st.finished = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        st.exit_status = rc
         if rc == 0 and results_complete(pdir, scene):
-            st["state"] = "done"
-            write_json(status_path, st)
-            open(os.path.join(pdir, "done"), "w").close()
+            mark_done(pdir, st, policy)
             return "done", st
         if rc == 0:
             # stopped by SIGTERM/stop after a final snapshot: resume next time
-            st["state"] = "interrupted"
-            st["last_stderr"] = last_line(errpath, off)
-            write_json(status_path, st)
+            st.state = "interrupted"
+            st.last_stderr = last_line(errpath, off)
+            st.write(pdir)
             return "interrupted", st
-        st["state"] = "failed"
-        st["last_stderr"] = last_line(errpath, off) or (
+        st.state = "failed"
+        st.last_stderr = last_line(errpath, off) or (
             "killed by signal %d" % -rc if rc < 0 else "(no stderr)")
-        write_json(status_path, st)
+        st.write(pdir)
         return "failed", st
 
 
-# ---------------------------------------------------------------- local run
+def record_failure(out, pt, msg):
+    pdir = point_dir(out, pt)
+    os.makedirs(pdir, exist_ok=True)
+    st = PointStatus.read(pdir)
+    st.index, st.name, st.values = pt["index"], pt["name"], pt["values"]
+    st.state, st.exit_status, st.last_stderr = "failed", None, msg
+    st.write(pdir)
+    return st
 
-def counts(plan):
+
+# ---------------------------------------------------------------- counts, ETA
+
+def counts(plan, queued=None):
+    """({state: number of points}, [wall seconds of the done points])."""
     c = {s: 0 for s in STATES}
     walls = []
     for pt in plan["points"]:
-        s, st = point_state(plan["out"], pt)
+        s, st = point_state(plan["out"], pt, queued)
         c[s] += 1
-        if s == "done" and st.get("wall_seconds"):
-            walls.append(float(st["wall_seconds"]))
+        if s == "done" and st.wall_seconds:
+            walls.append(float(st.wall_seconds))
     return c, walls
 
 
-def progress_line(c, n, mean_wall, jobs):
-    left = c["pending"] + c["interrupted"] + c["running"]
-    eta = mean_wall * left / max(1, jobs) if mean_wall is not None else None
-    return ("done %d/%d  running %d  failed %d  pending %d%s  ETA %s"
-            % (c["done"], n, c["running"], c["failed"], c["pending"] + c["interrupted"],
-               "" if not c["interrupted"] else " (%d to resume)" % c["interrupted"],
-               fmt_secs(eta) if left else "0:00:00"))
+def unfinished(c):
+    return c["pending"] + c["interrupted"] + c["running"] + c["queued"]
 
 
-def run_local(plan, jobs, retry_failed=False, quiet=False, every=10.0):
+def eta_seconds(left, mean_wall, parallel, rate=None):
+    """Seconds until LEFT points are done: LEFT / RATE (points per second measured over
+    the last finished points) when known, else mean wall time x LEFT / PARALLEL (the
+    points that run at once: pool jobs, or the Slurm tasks running now)."""
+    if left <= 0:
+        return 0.0
+    if rate:
+        return left / rate
+    if mean_wall is None or parallel <= 0:
+        return None
+    return mean_wall * math.ceil(left / parallel)
+
+
+def progress_line(c, n, eta):
+    left = unfinished(c)
+    parts = ["done %d/%d" % (c["done"], n), "running %d" % c["running"]]
+    if c["queued"]:
+        parts.append("queued %d" % c["queued"])
+    parts.append("failed %d" % c["failed"])
+    parts.append("pending %d%s" % (c["pending"] + c["interrupted"],
+                                   " (%d to resume)" % c["interrupted"] if c["interrupted"]
+                                   else ""))
+    parts.append("ETA %s" % (fmt_secs(eta) if left else "0:00:00"))
+    return "  ".join(parts)
+
+
+class Rate:
+    """Points finished per second over a sliding window of finish times."""
+
+    def __init__(self, window=50):
+        self.t = []
+        self.window = window
+
+    def add(self, k=1, now=None):
+        now = time.time() if now is None else now
+        self.t.extend([now] * k)
+        del self.t[:-self.window]
+
+    def rate(self, now=None):
+        now = time.time() if now is None else now
+        if len(self.t) < 3 or now - self.t[0] <= 0:
+            return None
+        return len(self.t) / (now - self.t[0])
+
+
+# ---------------------------------------------------------------- local pool
+
+def run_local(plan, jobs, retry_failed=False, quiet=False, every=10.0, indices=None,
+              label="sweep"):
+    """Run the unfinished points (all, or those in INDICES) with JOBS at once."""
     runner = PointRunner(plan)
+    pts = plan["points"] if indices is None else [plan["points"][i] for i in indices]
     n = len(plan["points"])
     todo = []
-    for pt in plan["points"]:
+    c = {s: 0 for s in STATES}
+    for pt in pts:
         s, _ = point_state(plan["out"], pt)
+        c[s] += 1
         if s == "done" or (s == "failed" and not retry_failed) or s == "running":
             continue
         todo.append(pt)
-    c, walls = counts(plan)
-    skipped = c["done"]
-    print("sweep %s: %d points in %s; %d done already, %d to run, %d failed%s, %d running elsewhere"
-          % (plan["name"], n, plan["out"], skipped, len(todo), c["failed"],
+    print("%s %s: %d points in %s; %d done already, %d to run, %d failed%s, %d running elsewhere"
+          % (label, plan["name"], len(pts), plan["out"], c["done"], len(todo),
+             c["failed"] if not retry_failed else 0,
              "" if retry_failed or not c["failed"] else " (kept; --retry-failed reruns them)",
              c["running"]), flush=True)
     if not todo:
-        return c
+        return counts(plan)[0]
     q = list(todo)
     qlock = threading.Lock()
     session_walls = []
     events = []
+    rate = Rate()
 
     def worker():
         while True:
@@ -435,16 +653,11 @@ def run_local(plan, jobs, retry_failed=False, quiet=False, every=10.0):
             try:
                 s, st = runner.run(pt, retry_failed=retry_failed)
             except Exception as e:   # a refused scene, an unwritable directory
-                s, st = "failed", {"exit_status": None, "last_stderr": str(e)}
-                pdir = point_dir(plan["out"], pt)
-                os.makedirs(pdir, exist_ok=True)
-                old = read_json(os.path.join(pdir, "status.json"), {}) or {}
-                old.update({"index": pt["index"], "name": pt["name"], "state": "failed",
-                            "exit_status": None, "last_stderr": str(e)})
-                write_json(os.path.join(pdir, "status.json"), old)
+                s, st = "failed", record_failure(plan["out"], pt, str(e))
             with qlock:
-                if s == "done" and st.get("last_wall_seconds") is not None:
-                    session_walls.append(st.get("wall_seconds", st["last_wall_seconds"]))
+                if s == "done" and st.last_wall_seconds:
+                    session_walls.append(st.wall_seconds)
+                    rate.add()
                 events.append((pt, s, st))
 
     old_handlers = {}
@@ -456,8 +669,9 @@ def run_local(plan, jobs, retry_failed=False, quiet=False, every=10.0):
                                                       len(runner.children)), flush=True)
         runner.terminate_all()
 
-    for sg in (signal.SIGINT, signal.SIGTERM):
-        old_handlers[sg] = signal.signal(sg, on_signal)
+    if threading.current_thread() is threading.main_thread():
+        for sg in (signal.SIGINT, signal.SIGTERM):
+            old_handlers[sg] = signal.signal(sg, on_signal)
     threads = [threading.Thread(target=worker, daemon=True) for _ in range(max(1, jobs))]
     for t in threads:
         t.start()
@@ -471,172 +685,52 @@ def run_local(plan, jobs, retry_failed=False, quiet=False, every=10.0):
                 del events[:]
             for pt, s, st in evs:
                 if s == "done":
-                    print("  done      %-32s %8.1f s" % (pt["name"], st.get("last_wall_seconds", 0)),
+                    print("  done      %-32s %8.1f s" % (pt["name"], st.last_wall_seconds),
                           flush=True)
                 elif s == "failed":
-                    print("  FAILED    %-32s exit %s: %s" % (pt["name"], st.get("exit_status"),
-                                                            st.get("last_stderr", "")), flush=True)
+                    print("  FAILED    %-32s exit %s: %s" % (pt["name"], st.exit_status,
+                                                            st.last_stderr), flush=True)
                 elif s == "interrupted":
                     print("  stopped   %-32s (checkpointed; resumes next run)" % pt["name"],
                           flush=True)
             now = time.time()
             if evs or now - last >= every:
                 last = now
-                c, walls = counts(plan)
-                allw = session_walls or walls
-                mean = sum(allw) / len(allw) if allw else None
                 if not quiet:
-                    print("[%s] %s" % (time.strftime("%H:%M:%S"),
-                                       progress_line(c, n, mean, jobs)), flush=True)
+                    c, walls = counts(plan)
+                    allw = session_walls or walls
+                    mean = sum(allw) / len(allw) if allw else None
+                    running = min(jobs, len(q) + len(runner.children))
+                    eta = eta_seconds(unfinished(c), mean, max(1, running or jobs),
+                                      rate.rate(now))
+                    print("[%s] %s" % (time.strftime("%H:%M:%S"), progress_line(c, n, eta)),
+                          flush=True)
     finally:
         for sg, h in old_handlers.items():
             signal.signal(sg, h)
-    c, walls = counts(plan)
-    return c
+    return counts(plan)[0]
 
 
-# ---------------------------------------------------------------- Slurm
-
-SBATCH = """#!/bin/bash
-# {out}/sweep.sbatch - granflow sweep {name}: one Slurm array task per state point.
-# Generated by: {cmdline}
-# Task i runs `granflow-sweep run-point {out} i`: it skips a finished point, resumes an
-# interrupted one from its newest snapshot (granflowd --resume latest) and records
-# failures in points/<name>/status.json.
-#SBATCH --job-name=gf-{name}
-#SBATCH --array=0-{last}{amax}
-#SBATCH --ntasks=1
-#SBATCH --cpus-per-task=1
-#SBATCH --output={out}/slurm/%A_%a.out
-#SBATCH --open-mode=append
-#SBATCH --chdir={out}
-# SIGTERM to this script 120 s before the time limit: granflowd writes a snapshot and exits 0.
-#SBATCH --signal=B:TERM@120
-# Requeue after preemption or a node failure (if the cluster allows it).
-#SBATCH --requeue
-{extra}
-# Requeue hint: after a time limit, a preemption or a failure, run the same command again,
-#   {cmdline}
-# it resubmits only the unfinished points (sbatch --array=<their indices>), and each
-# continues from its snapshot.  A single task can also be requeued by hand:
-#   scontrol requeue <jobid>_<index>
-
-py={python}
-"$py" {tool} run-point {out} "$SLURM_ARRAY_TASK_ID" &
-child=$!
-trap 'kill -TERM "$child" 2>/dev/null' TERM INT
-while :; do
-	wait "$child"
-	rc=$?
-	kill -0 "$child" 2>/dev/null || break
-done
-exit $rc
-"""
-
-
-def write_sbatch(plan, partition=None, time_limit=None, array_max=None, extra=None):
-    out = plan["out"]
-    os.makedirs(os.path.join(out, "slurm"), exist_ok=True)
-    lines = []
-    if partition:
-        lines.append("#SBATCH --partition=%s" % partition)
-    if time_limit:
-        lines.append("#SBATCH --time=%s" % time_limit)
-    for e in extra or []:
-        lines.append("#SBATCH %s" % e)
-    tool = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                        "granflow-sweep")
-    text = SBATCH.format(
-        out=shlex.quote(out), name=plan["name"], sweep=shlex.quote(plan["sweep_file"]),
-        last=len(plan["points"]) - 1, amax=("%%%d" % array_max) if array_max else "",
-        extra="\n".join(lines), python=shlex.quote(sys.executable or "/usr/bin/python3"),
-        tool=shlex.quote(tool), cmdline=plan.get("cmdline") or
-        "granflow-sweep run %s --out %s --slurm" % (shlex.quote(plan["sweep_file"]),
-                                                    shlex.quote(out)))
-    path = os.path.join(out, "sweep.sbatch")
-    with open(path, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.chmod(path, 0o755)
-    return path
-
-
-def compress_ranges(idx):
-    parts = []
-    idx = sorted(idx)
-    i = 0
-    while i < len(idx):
-        j = i
-        while j + 1 < len(idx) and idx[j + 1] == idx[j] + 1:
-            j += 1
-        parts.append(str(idx[i]) if i == j else "%d-%d" % (idx[i], idx[j]))
-        i = j + 1
-    return ",".join(parts)
-
-
-def submit_slurm(plan, partition=None, time_limit=None, array_max=None, retry_failed=False,
-                 sbatch="sbatch"):
-    path = write_sbatch(plan, partition, time_limit, array_max)
-    todo = []
-    busy = 0
+def clean(plan, policy):
+    """Apply POLICY (keep, last, none) to the snapshots of every done point; remove the
+    leftovers of finished points (control sockets, temporaries).  Returns (points, bytes)."""
+    k, freed = 0, 0
     for pt in plan["points"]:
-        s, _ = point_state(plan["out"], pt)
-        if s == "running":
-            busy += 1
-        elif s == "done" or (s == "failed" and not retry_failed):
+        pdir = point_dir(plan["out"], pt)
+        if not os.path.exists(os.path.join(pdir, "done")) or point_locked(pdir):
             continue
-        else:
-            todo.append(pt["index"])
-    n = len(plan["points"])
-    print("wrote %s (%d array tasks)" % (path, n))
-    if not todo:
-        print("nothing to submit: %d done, %d running%s" % (
-            n - busy - len(todo), busy,
-            "" if retry_failed else "; failed points are kept (--retry-failed resubmits them)"))
-        return None
-    exe = shutil.which(sbatch)
-    if not exe:
-        raise RunError("sbatch not found in PATH; submit %s by hand on the cluster "
-                       "(sbatch %s)" % (path, path))
-    cmd = [exe, "--parsable"]
-    if len(todo) != n:
-        cmd.append("--array=%s%s" % (compress_ranges(todo),
-                                      ("%%%d" % array_max) if array_max else ""))
-    cmd.append(path)
-    r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    if r.returncode != 0:
-        raise RunError("sbatch failed (exit %d): %s" % (r.returncode,
-                                                        r.stderr.strip() or r.stdout.strip()))
-    job = r.stdout.strip().split(";")[0]
-    with open(os.path.join(plan["out"], "slurm", "jobs.txt"), "a") as f:
-        f.write("%s %s %s\n" % (time.strftime("%Y-%m-%dT%H:%M:%S"), job, " ".join(cmd[1:])))
-    print("submitted job %s: %d of %d points (%s)" % (job, len(todo), n,
-                                                   "all" if len(todo) == n else
-                                                   "--array=" + compress_ranges(todo)))
-    return job
-
-
-def run_point_cli(out, index):
-    plan = load_plan(out)
-    pts = plan["points"]
-    if not (0 <= index < len(pts)):
-        raise RunError("point index %d out of range 0..%d" % (index, len(pts) - 1))
-    pt = pts[index]
-    runner = PointRunner(plan)
-
-    def on_signal(signum, frame):
-        print("run-point %d: %s, passing SIGTERM to granflowd (checkpoint and exit)"
-              % (index, signal.Signals(signum).name), file=sys.stderr, flush=True)
-        runner.terminate_all()
-
-    signal.signal(signal.SIGTERM, on_signal)
-    signal.signal(signal.SIGINT, on_signal)
-    print("run-point %d %s on %s" % (index, pt["name"], socket.gethostname()), flush=True)
-    s, st = runner.run(pt, retry_failed=True)
-    print("run-point %d %s: %s (exit %s%s)" % (index, pt["name"], s, st.get("exit_status"),
-                                              (": " + st["last_stderr"])
-                                              if s == "failed" and st.get("last_stderr") else ""),
-          flush=True)
-    if s == "failed":
-        rc = st.get("exit_status")
-        return rc if isinstance(rc, int) and rc > 0 else 1
-    return 0
+        f = prune_snapshots(pdir, policy)
+        for n in ("control.sock",):
+            p = os.path.join(pdir, n)
+            if os.path.exists(p):
+                try:
+                    os.unlink(p)
+                except OSError:
+                    pass
+        st = PointStatus.read(pdir)
+        if st.snapshots != policy and (policy != "keep"):
+            st.snapshots = policy
+            st.write(pdir)
+        k += 1 if f else 0
+        freed += f
+    return k, freed

@@ -7,14 +7,18 @@ A sweep file is YAML:
     axes:                                   # dotted scene key -> values
       collisions.restitution: [0.5, 0.7]
       particles.area_fraction: {from: 0.1, to: 0.8, step: 0.05}
-      run.seed: [1, 2, 3]                   # replicas
+    replicas: 4                             # optional: seeds 1..4 per grid point,
+                                            # or a list of seeds [11, 12, 13]
+    snapshots_after_done: last              # keep | last | none (default last)
     set:                                    # extra overrides, dotted keys
       particles.count: 256
       run.measure: 300
       run.target_error: {N1: 0.005}
 
 Each state point is the base plus one value per axis (the Cartesian product,
-first axis slowest).  Errors are raised as SweepError with the file and the
+first axis slowest).  With `replicas`, every grid point is run once per seed
+(run.seed set to each seed; the seed is the last, fastest axis, and the
+points of one grid point form a replica group).  Errors are raised as SweepError with the file and the
 key in the message.
 """
 
@@ -25,7 +29,9 @@ import re
 
 import yaml
 
-TOP_KEYS = ("name", "description", "base", "axes", "set")
+TOP_KEYS = ("name", "description", "base", "axes", "set", "replicas", "snapshots_after_done")
+SNAPSHOT_POLICIES = ("keep", "last", "none")
+REPLICA_KEY = "run.seed"
 
 # short names for the point directory
 ABBREV = {
@@ -156,6 +162,8 @@ class Sweep:
         self.base_inline = None    # inline scene mapping
         self.axes = {}             # key -> list of values (ordered)
         self.set = {}              # key -> value
+        self.replicas = None       # list of seeds, or None
+        self.snapshots_after_done = "last"
         self._parse(data)
 
     def _where(self, key):
@@ -184,9 +192,11 @@ class Sweep:
             raise SweepError("%s: must be a scene file path or an inline scene mapping"
                              % self._where("base"))
         axes = d.get("axes")
-        if not isinstance(axes, dict) or not axes:
+        if axes is None and "replicas" in d:
+            axes = {}
+        elif not isinstance(axes, dict) or not axes:
             raise SweepError("%s: needs at least one axis: a mapping of dotted scene keys "
-                             "to lists or ranges" % self._where("axes"))
+                             "to lists or ranges (or give replicas)" % self._where("axes"))
         for k, spec in axes.items():
             if not isinstance(k, str) or not KEY_RE.match(k):
                 raise SweepError("%s: '%s' is not a dotted scene key" % (self._where("axes"), k))
@@ -201,19 +211,65 @@ class Sweep:
             if k in self.axes:
                 raise SweepError("%s.%s: is also an axis" % (self._where("set"), k))
             self.set[k] = v
+        self._parse_replicas(d)
+        pol = d.get("snapshots_after_done", "last")
+        if pol not in SNAPSHOT_POLICIES:
+            raise SweepError("%s: must be one of %s, not %r"
+                             % (self._where("snapshots_after_done"),
+                                ", ".join(SNAPSHOT_POLICIES), pol))
+        self.snapshots_after_done = pol
+
+    def _parse_replicas(self, d):
+        if "replicas" not in d:
+            return
+        r = d["replicas"]
+        where = self._where("replicas")
+        if isinstance(r, bool) or not (isinstance(r, (int, list))):
+            raise SweepError("%s: must be a count K (seeds 1..K) or a list of seeds, not %r"
+                             % (where, r))
+        if isinstance(r, int):
+            if not 1 <= r <= 100000:
+                raise SweepError("%s: must be 1..100000 replicas, not %d" % (where, r))
+            seeds = list(range(1, r + 1))
+        else:
+            if not r:
+                raise SweepError("%s: the list of seeds is empty" % where)
+            for x in r:
+                if isinstance(x, bool) or not isinstance(x, int) or x < 0:
+                    raise SweepError("%s: a seed must be an integer >= 0, not %r" % (where, x))
+            if len(set(r)) != len(r):
+                raise SweepError("%s: a seed appears twice" % where)
+            seeds = list(r)
+        for k, what in ((REPLICA_KEY, self.axes), (REPLICA_KEY, self.set)):
+            if k in what:
+                raise SweepError("%s: %s is also given in %s; use one of them"
+                                 % (where, k, "axes" if what is self.axes else "set"))
+        self.replicas = seeds
+
+    def all_axes(self):
+        """The axes with the replica seeds as the last axis (run.seed)."""
+        ax = dict(self.axes)
+        if self.replicas is not None:
+            ax[REPLICA_KEY] = list(self.replicas)
+        return ax
 
     def points(self):
-        keys = list(self.axes)
+        axes = self.all_axes()
+        keys = list(axes)
         pts = []
         names = {}
-        for i, combo in enumerate(itertools.product(*(self.axes[k] for k in keys))):
+        for i, combo in enumerate(itertools.product(*(axes[k] for k in keys))):
             values = dict(zip(keys, combo))
             name = point_name(values)
             if name in names:
                 raise SweepError("%s: points %d and %d get the same directory name %s"
                                  % (self.path, names[name], i, name))
             names[name] = i
-            pts.append({"index": i, "name": name, "values": values})
+            pt = {"index": i, "name": name, "values": values}
+            if self.replicas is not None:
+                grid = {k: v for k, v in values.items() if k != REPLICA_KEY}
+                pt["group"] = point_name(grid)
+            pts.append(pt)
         return pts
 
     def overrides(self, point):

@@ -1,4 +1,18 @@
-"""collect: one row per point from DIR/points/*/results.h5 -> DIR/table.csv, DIR/table.h5."""
+"""collect: one row per point from DIR/points/*/results.h5 -> DIR/table.csv, DIR/table.h5;
+with replicas also one row per grid point -> DIR/replicas.csv and /replicas in table.h5.
+
+Replicas: K runs of one grid point with different seeds.  For each average q,
+from the replicas that are done,
+
+    q_mean           mean of the K replica means
+    q_sd             their scatter, the sample standard deviation (ddof 1)
+    q_stderr         q_sd / sqrt(K), the standard error of q_mean
+    q_inrun_median   median over the replicas of each run's own reported stderr
+    q_ratio          q_inrun_median / q_sd: 1 if the in-run error is right (a single
+                     run's stderr estimates the scatter of single-run means)
+    q_ratio_relerr   1 / sqrt(2 (K - 1)), the relative standard error of q_sd, and so
+                     of the ratio, for Gaussian means
+"""
 
 import csv
 import math
@@ -24,9 +38,9 @@ def read_point(out, pt):
     row = {"index": pt["index"], "name": pt["name"]}
     row.update(pt["values"])
     row["phase"] = state
-    row["exit_status"] = st.get("exit_status", "")
-    row["wall_seconds"] = st.get("wall_seconds", float("nan"))
-    row["attempts"] = st.get("attempts", 0)
+    row["exit_status"] = "" if st.exit_status is None else st.exit_status
+    row["wall_seconds"] = st.wall_seconds if st.attempts else float("nan")
+    row["attempts"] = st.attempts
     avgs = {}
     path = os.path.join(pdir, "results.h5")
     if os.path.exists(path):
@@ -83,8 +97,64 @@ def collect(out):
             m, s = avgs.get(n, (float("nan"), float("nan")))
             row[n], row[n + "_stderr"] = m, s
     write_csv(os.path.join(plan["out"], "table.csv"), cols, rows)
-    write_h5(os.path.join(plan["out"], "table.h5"), cols, rows, plan)
+    rcols, rrows = None, None
+    if has_replicas(plan):
+        rcols, rrows = replica_table(plan, rows, avg_names)
+        write_csv(os.path.join(plan["out"], "replicas.csv"), rcols, rrows)
+    write_h5(os.path.join(plan["out"], "table.h5"), cols, rows, plan, rcols, rrows)
     return cols, rows
+
+
+def has_replicas(plan):
+    return bool(plan.get("replicas"))
+
+
+def replica_stats(means, inrun):
+    """Replica summary of one average: the finite MEANS of K runs and their own reported
+    standard errors INRUN -> (mean, sd, stderr, inrun_median, ratio, ratio_relerr);
+    NaN where K is too small (sd needs K >= 2)."""
+    nan = float("nan")
+    m = np.array([x for x in means if math.isfinite(x)], dtype=float)
+    e = np.array([x for x in inrun if math.isfinite(x)], dtype=float)
+    k = len(m)
+    if k == 0:
+        return nan, nan, nan, nan, nan, nan
+    mean = float(m.mean())
+    med = float(np.median(e)) if len(e) else nan
+    if k < 2:
+        return mean, nan, nan, med, nan, nan
+    sd = float(m.std(ddof=1))
+    ratio = med / sd if sd > 0 and math.isfinite(med) else nan
+    return mean, sd, sd / math.sqrt(k), med, ratio, 1.0 / math.sqrt(2.0 * (k - 1))
+
+
+def replica_table(plan, rows, avg_names):
+    grid_axes = [k for k in plan["axes"] if k != "run.seed"]
+    groups = {}
+    for pt, row in zip(plan["points"], rows):
+        g = groups.setdefault(pt.get("group", pt["name"]), {"rows": [], "first": row})
+        g["rows"].append(row)
+    cols = ["group"] + grid_axes + [c for c in ("nu", "e", "N") if c not in grid_axes]
+    cols += ["replicas", "replicas_done", "seeds"]
+    for n in avg_names:
+        cols += [n + "_mean", n + "_stderr", n + "_sd", n + "_inrun_median", n + "_ratio",
+                 n + "_ratio_relerr"]
+    out = []
+    for name, g in groups.items():
+        first = g["first"]
+        done = [r for r in g["rows"] if r["phase"] == "done"]
+        r = {"group": name, "replicas": len(g["rows"]), "replicas_done": len(done),
+             "seeds": " ".join(str(x.get("run.seed", x.get("seed", ""))) for x in done)}
+        for c in grid_axes + ["nu", "e", "N"]:
+            r[c] = first.get(c, "")
+        for n in avg_names:
+            st = replica_stats([x.get(n, float("nan")) for x in done],
+                               [x.get(n + "_stderr", float("nan")) for x in done])
+            for suffix, v in zip(("_mean", "_sd", "_stderr", "_inrun_median", "_ratio",
+                                  "_ratio_relerr"), st):
+                r[n + suffix] = v
+        out.append(r)
+    return cols, out
 
 
 def fmtcell(v):
@@ -121,17 +191,26 @@ def _column(cols_vals):
     return np.array(s, dtype="S%d" % width)
 
 
-def write_h5(path, cols, rows, plan):
-    """/table: a compound dataset, one record per point, fields named as the CSV columns;
-    @columns lists them in order; @axes the sweep's axes."""
-    import h5py
+def _records(cols, rows):
     arrays = [_column([r.get(c, "") for r in rows]) for c in cols]
     dt = np.dtype([(c, a.dtype) for c, a in zip(cols, arrays)])
     rec = np.zeros(len(rows), dtype=dt)
     for c, a in zip(cols, arrays):
         rec[c] = a
+    return rec
+
+
+def write_h5(path, cols, rows, plan, rcols=None, rrows=None):
+    """/table: a compound dataset, one record per point, fields named as the CSV columns;
+    @columns lists them in order; @axes the sweep's axes.  /replicas likewise (the
+    columns of replicas.csv) when the sweep has replicas."""
+    import h5py
+    rec = _records(cols, rows)
     tmp = path + ".tmp"
     with h5py.File(tmp, "w") as f:
+        if rcols:
+            r = f.create_dataset("replicas", data=_records(rcols, rrows))
+            r.attrs["columns"] = np.array([c.encode() for c in rcols])
         d = f.create_dataset("table", data=rec)
         d.attrs["columns"] = np.array([c.encode() for c in cols])
         d.attrs["axes"] = np.array([a.encode() for a in plan["axes"]] or [b""])
