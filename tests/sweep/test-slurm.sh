@@ -2,14 +2,21 @@
 # test-slurm.sh GRANFLOWD GRANFLOW_SWEEP SLURM4.yaml - granflow-sweep on a real Slurm:
 # starts, as root, a private munged and a single-node slurmctld + slurmd on this
 # host (configuration, state, spool, logs and ports of its own in a temporary
-# directory; no cgroups), submits a 4-point sweep with `granflow-sweep run
-# --slurm`, sends SIGTERM to the batch shells of the running array tasks
-# (scancel --batch --signal=TERM, what --signal=B:TERM@120 does before a time
-# limit), checks that they checkpointed, reruns the same command (which
-# resubmits only the unfinished points, which resume from their snapshots),
-# collects and checks 4 rows with finite N1 and stderr.  Stops every daemon it
-# started on exit.  Exit 77 (skipped) if not root or Slurm/munge is not installed
-# (scripts/packages.txt lists slurm-wlm and munge).
+# directory; no cgroups; MaxArraySize=3), then
+#  1. a dry run lists two array chunks (3 + 1 tasks) and submits nothing;
+#     a --time that leaves no time to run is refused (exit 2);
+#  2. `run SLURM4.yaml --slurm --wait --probe`: the probe job checks the compute
+#     node; the 4 points go as two arrays (MaxArraySize 3); a second submission
+#     while they are queued submits nothing; one running task is cancelled
+#     (scancel) midway, the waiting command resubmits it by itself (with the
+#     hand-edited sweep.sbatch), the point resumes from its snapshot, and the
+#     command ends with the table and the figures and exit 0;
+#  3. a replica sweep (2 grid points x 4 seeds, N = 64) with --points-per-task 2
+#     --cpus-per-task 2: 4 tasks in arrays of 3 + 1, a dependent collect + figures
+#     job (afterany) writes replicas.csv whose means, scatter errors and in-run
+#     medians the test recomputes from table.csv.
+# Stops every daemon it started on exit.  Exit 77 (skipped) if not root or
+# Slurm/munge is not installed (scripts/packages.txt lists slurm-wlm and munge).
 set -u
 G=${1:?usage: test-slurm.sh GRANFLOWD GRANFLOW_SWEEP SLURM4.yaml}
 SW=${2:?usage}
@@ -96,6 +103,7 @@ SwitchType=switch/none
 ReturnToService=2
 SchedulerType=sched/backfill
 KillWait=30
+MaxArraySize=3
 NodeName=$host CPUs=$cpus RealMemory=1000 State=UNKNOWN
 PartitionName=debug Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 EOS
@@ -124,78 +132,147 @@ wait_job() {
 	done
 	return 1
 }
-submit() {
-	"$SW" run "$SWEEP" --out "$tmp/sweep" --slurm --partition debug --time 00:10:00 \
-		--granflowd "$G" > "$tmp/submit.out" 2>&1
-	rc=$?
-	job=$(sed -n 's/^submitted job \([0-9]*\).*/\1/p' "$tmp/submit.out")
-}
-
 cd "$tmp" || exit 1
-submit
-[ $rc -eq 0 ] && [ -n "$job" ] && pass "submitted job $job: $(tail -n 1 "$tmp/submit.out")" \
-	|| die "submit: exit $rc: $(cat "$tmp/submit.out")"
-grep -q -- "--signal=B:TERM@120" "$tmp/sweep/sweep.sbatch" && grep -q -- "--array=0-3" "$tmp/sweep/sweep.sbatch" \
-	&& pass "sweep.sbatch: --array=0-3, --signal=B:TERM@120" || fail "sweep.sbatch lacks --array=0-3 or --signal"
+S="$tmp/sweep"
+common=(--out "$S" --slurm --partition debug --time 00:05:00 --granflowd "$G")
 
-# signal the batch shells of the running tasks once they measure, like a time limit would
-running=
-for _ in $(seq 1 120); do
-	running=$(squeue -h -r -j "$job" -t RUNNING -o %i 2>/dev/null | tr '\n' ' ')
-	[ -n "$running" ] && ls "$tmp"/sweep/points/*/snapshots/snap-*.h5 >/dev/null 2>&1 && break
+# 1. dry run: the plan and the sbatch lines, nothing queued; a --time without room
+"$SW" run "$SWEEP" "${common[@]}" --dry-run > dry.out 2>&1
+rc=$?
+nwould=$(grep -c "^would submit: sbatch" dry.out)
+if [ $rc -eq 0 ] && [ "$nwould" -eq 2 ] && grep -q -- "--array=0-2 " dry.out && grep -q -- "--array=0-0 " dry.out \
+	&& [ -z "$(squeue -h)" ] && [ ! -e "$S/slurm/jobs.json" ] && grep -q "4 to submit" dry.out; then
+	pass "dry run: 2 arrays (3 + 1 tasks, MaxArraySize 3), nothing submitted"
+else fail "dry run: exit $rc, $(cat dry.out), squeue: $(squeue -h)"; fi
+"$SW" run "$SWEEP" --out "$tmp/t2" --slurm --time 00:02:00 --granflowd "$G" > t2.out 2>&1
+rc=$?
+[ $rc -eq 2 ] && grep -q "leaves no time to run" t2.out && [ -z "$(squeue -h)" ] \
+	&& pass "--time 00:02:00 refused: $(head -c 120 t2.out)" || fail "--time 00:02:00: exit $rc: $(cat t2.out)"
+
+# 2. one command: submit, follow, resubmit the cancelled task, table and figures
+"$SW" run "$SWEEP" "${common[@]}" --wait --probe --poll 1 --progress-every 1 > wait.out 2>&1 &
+waiter=$!
+jobs1=
+for _ in $(seq 1 240); do
+	[ -f "$S/slurm/jobs.json" ] && jobs1=$("$py" -c 'import json,sys; print(" ".join(str(r["job"]) for r in json.load(open(sys.argv[1]))))' "$S/slurm/jobs.json") \
+		&& [ "$(echo $jobs1 | wc -w)" -ge 2 ] && break
 	sleep 0.5
 done
-[ -n "$running" ] || die "no task of job $job started running"
-sleep 1
-running=$(squeue -h -r -j "$job" -t RUNNING -o %i 2>/dev/null | tr '\n' ' ')
-# shellcheck disable=SC2086
-scancel --batch --signal=TERM $running
-pass "SIGTERM to the batch shells of running tasks $running"
-wait_job "$job" 600 || die "job $job still queued after 600 s: $(squeue -r -j "$job")"
-"$SW" status "$tmp/sweep" --points > "$tmp/status1" 2>&1
-n_int=$(grep -c " interrupted " "$tmp/status1")
-n_done=$(grep -c " done " "$tmp/status1")
-if [ "$n_int" -ge 1 ] && [ $((n_int + n_done)) -eq 4 ]; then
-	pass "after SIGTERM: $n_int interrupted (checkpointed), $n_done done"
-else fail "after SIGTERM: $(cat "$tmp/status1")"; fi
-grep -q "passing SIGTERM to granflowd" "$tmp"/sweep/slurm/*.out && pass "run-point passed SIGTERM on to granflowd" \
-	|| fail "no 'passing SIGTERM' in the task logs"
-
-# the same command again: only the unfinished points are resubmitted, and resume
-submit
-[ $rc -eq 0 ] && [ -n "$job" ] && pass "resubmitted job $job: $(tail -n 1 "$tmp/submit.out")" \
-	|| die "resubmit: exit $rc: $(cat "$tmp/submit.out")"
-grep -q "$n_int of 4 points" "$tmp/submit.out" && pass "resubmitted only the $n_int unfinished points" \
-	|| fail "resubmission: $(cat "$tmp/submit.out")"
-wait_job "$job" 600 || die "job $job still queued after 600 s"
-"$SW" collect "$tmp/sweep" > "$tmp/collect.out" 2>&1 || fail "collect: $(cat "$tmp/collect.out")"
-"$py" - "$tmp/sweep" > "$tmp/chk" 2>&1 <<'EOP'
+[ "$(echo $jobs1 | wc -w)" -eq 2 ] && pass "submitted as two array jobs: $jobs1" || fail "array jobs: '$jobs1': $(cat wait.out)"
+grep -q "probe on .*reachable" wait.out && pass "probe job: $(grep 'probe on' wait.out)" || fail "probe: $(cat wait.out)"
+# hand edit of the template: kept, and used by the resubmission
+sed -i 's/^#SBATCH --requeue$/&\necho "hand edit kept"/' "$S/sweep.sbatch"
+# the same command again while they are queued: nothing submitted twice
+"$SW" run "$SWEEP" "${common[@]}" --no-finish > again.out 2>&1
+rc=$?
+if [ $rc -eq 0 ] && grep -q " 0 to submit" again.out && ! grep -q "^submitted job" again.out; then
+	pass "second submission while queued: $(head -n 1 again.out)"
+else fail "second submission: exit $rc: $(cat again.out)"; fi
+# cancel one running task once it has a snapshot
+victim=
+for _ in $(seq 1 240); do
+	for t in $(squeue -h -r -t RUNNING -o %i 2>/dev/null); do
+		pd=$(grep -l "\"slurm_job\": \"$t\"" "$S"/points/*/status.json 2>/dev/null | head -n 1)
+		[ -n "$pd" ] && ls "$(dirname "$pd")"/snapshots/snap-*.h5 >/dev/null 2>&1 && { victim=$t; vdir=$(dirname "$pd"); break 2; }
+	done
+	sleep 0.5
+done
+if [ -n "$victim" ]; then
+	scancel "$victim"
+	pass "cancelled running task $victim ($(basename "$vdir")) midway"
+else fail "no running task with a snapshot to cancel"; fi
+wait "$waiter"; rc=$?
+if [ $rc -eq 0 ] && grep -q "resubmitting, round 1" wait.out; then
+	pass "--wait: exit 0 after resubmitting: $(grep resubmitting wait.out | head -n 1)"
+else fail "--wait: exit $rc: $(tail -n 20 wait.out)"; fi
+eta_re='ETA [0-9]+:[0-9]{2}:[0-9]{2}  \(tasks: [1-9][0-9]* running'
+grep -Eq "$eta_re" wait.out && pass "progress with an ETA while tasks run: $(grep -E "$eta_re" wait.out | tail -n 1)" \
+	|| fail "no ETA line: $(cat wait.out)"
+grep -q "hand edit kept" "$S/sweep.sbatch" && grep -q "hand edit kept" "$S"/slurm/*.out \
+	&& pass "hand-edited sweep.sbatch kept and used by the resubmission" || fail "template edit lost or unused"
+"$py" - "$S" "${vdir:-none}" > chk 2>&1 <<'EOP'
 import csv, glob, json, math, os, sys
-d = sys.argv[1]
+d, vdir = sys.argv[1], sys.argv[2]
 rows = list(csv.DictReader(open(os.path.join(d, "table.csv"))))
 assert len(rows) == 4, "%d rows" % len(rows)
 for r in rows:
     assert r["phase"] == "done", (r["name"], r["phase"])
     for k in ("N1", "N1_stderr", "N1_c", "N1_c_stderr", "p", "mu"):
-        v = float(r[k])
-        assert math.isfinite(v), (r["name"], k, r[k])
+        assert math.isfinite(float(r[k])), (r["name"], k, r[k])
     assert float(r["N1_stderr"]) > 0
-resumed = 0
-for s in glob.glob(os.path.join(d, "points", "*", "status.json")):
-    st = json.load(open(s))
-    if st.get("resumed"):
-        resumed += 1
-        assert st["attempts"] == 2, st
-        err = open(os.path.join(os.path.dirname(s), "granflowd.err")).read()
-        assert "resuming from" in err, err[-300:]
-assert resumed >= 1, "no point resumed"
-print("slurm table ok: 4 rows, %d resumed" % resumed)
+st = json.load(open(os.path.join(vdir, "status.json")))
+assert st["attempts"] == 2 and st["resumed"], st
+err = open(os.path.join(vdir, "granflowd.err")).read()
+assert "resuming from" in err, err[-300:]
+snaps = glob.glob(os.path.join(d, "points", "*", "snapshots", "snap-*.h5"))
+assert len(snaps) == 4, "snapshots_after_done last: %d snapshots for 4 points" % len(snaps)
+for f in ("fig2a", "fig2b", "fig3", "fig6", "fig9", "relaxation"):
+    assert os.path.getsize(os.path.join(d, "figures", f + ".png")) > 5000, f
+recs = json.load(open(os.path.join(d, "slurm", "jobs.json")))
+arr = [r for r in recs if r["kind"] == "array"]
+pts = sorted(i for r in arr for t in json.load(open(os.path.join(d, "slurm", r["tasks_file"])))
+             for i in t)
+assert len(arr) == 3 and [r["tasks"] for r in arr[:2]] == [3, 1], recs
+assert len(pts) == 5 and len(set(pts)) == 4, pts
+print("slurm --wait ok: 4 rows done, %s resumed, 1 snapshot each, 6 figures, "
+      "points submitted %s" % (os.path.basename(vdir), pts))
 EOP
-grep -q "slurm table ok" "$tmp/chk" && pass "$(cat "$tmp/chk")" || fail "table: $(cat "$tmp/chk")"
-ls "$tmp"/sweep/slurm/*.out >/dev/null 2>&1 && pass "task logs in DIR/slurm/" || fail "no task logs"
-submit
-grep -q "nothing to submit" "$tmp/submit.out" && pass "third run: nothing to submit" \
-	|| fail "third run: $(cat "$tmp/submit.out")"
+grep -q "slurm --wait ok" chk && pass "$(cat chk)" || fail "table: $(cat chk)"
+"$SW" run "$SWEEP" "${common[@]}" --no-finish > third.out 2>&1
+rc=$?
+[ $rc -eq 0 ] && grep -q "4 done, 0 running, 0 queued, 0 failed, 0 to submit" third.out && grep -q "nothing queued" third.out \
+	&& pass "third run: $(head -n 1 third.out)" || fail "third run: exit $rc: $(cat third.out)"
+
+# 3. replicas, packed 2 points per task, arrays of 3 + 1 tasks, a dependent finish job
+cat > "$tmp/rep.yaml" <<EOS
+name: rep
+base: $(dirname "$SWEEP")/../../etc/granflow/scenes/usf-nu0.50-e0.70.yaml
+axes: {collisions.restitution: [0.7, 0.9]}
+replicas: 4
+snapshots_after_done: none
+set: {particles.count: 64, particles.area_fraction: 0.4, run.equilibrate: 50, run.measure: 600,
+      run.target_error: {}, observables: [temperature, shear_rate, stress]}
+EOS
+R="$tmp/rep"
+"$SW" run "$tmp/rep.yaml" --out "$R" --slurm --partition debug --time 00:05:00 --granflowd "$G" \
+	--points-per-task 2 --cpus-per-task 2 --sbatch-arg=--comment=granflowtest > rep.out 2>&1
+rc=$?
+fin=$(sed -n 's/^submitted job \([0-9]*\): collect + figures.*/\1/p' rep.out)
+[ $rc -eq 0 ] && [ -n "$fin" ] && [ "$(grep -c '^submitted job .*tasks of 2 point' rep.out)" -eq 2 ] \
+	&& pass "replica sweep: 2 arrays of 2-point tasks and finish job $fin" || fail "replica submit: exit $rc: $(cat rep.out)"
+wait_job "$fin" 300 || fail "finish job $fin still queued after 300 s"
+for _ in $(seq 1 20); do [ -f "$R/replicas.csv" ] && break; sleep 0.5; done
+grep -q "figures: wrote" "$R"/slurm/finish-"$fin".out && pass "finish job wrote the figures" \
+	|| fail "finish log: $(cat "$R"/slurm/finish-*.out)"
+"$py" - "$R" > chk 2>&1 <<'EOP'
+import csv, json, math, os, statistics, sys
+d = sys.argv[1]
+rows = list(csv.DictReader(open(os.path.join(d, "table.csv"))))
+reps = list(csv.DictReader(open(os.path.join(d, "replicas.csv"))))
+assert len(rows) == 8 and all(r["phase"] == "done" for r in rows), [r["phase"] for r in rows]
+assert len(reps) == 2, len(reps)
+for g in reps:
+    mine = [r for r in rows if r["collisions.restitution"] == g["collisions.restitution"]]
+    assert len(mine) == 4 and g["replicas_done"] == "4", g
+    assert sorted(int(r["run.seed"]) for r in mine) == [1, 2, 3, 4]
+    for q in ("T", "N1", "p"):
+        m = [float(r[q]) for r in mine]
+        s = [float(r[q + "_stderr"]) for r in mine]
+        sd = statistics.stdev(m)
+        want = (statistics.mean(m), sd / 2, statistics.median(s), statistics.median(s) / sd)
+        got = tuple(float(g[q + k]) for k in ("_mean", "_stderr", "_inrun_median", "_ratio"))
+        assert all(abs(a - b) <= 1e-9 * max(1, abs(a)) for a, b in zip(want, got)), (q, want, got)
+recs = json.load(open(os.path.join(d, "slurm", "jobs.json")))
+arr = [r for r in recs if r["kind"] == "array"]
+assert [r["tasks"] for r in arr] == [3, 1], arr
+for r in arr:
+    assert "--cpus-per-task=2" in r["sbatch"] and "--comment=granflowtest" in r["sbatch"], r
+    assert all(len(t) == 2 for t in json.load(open(os.path.join(d, "slurm", r["tasks_file"]))))
+snaps = [p for p in os.listdir(os.path.join(d, "points")) if os.path.isdir(os.path.join(d, "points", p, "snapshots"))]
+assert not snaps, "snapshots_after_done none left %s" % snaps
+print("replicas ok: 2 groups x 4 seeds, mean/scatter/in-run median/ratio recomputed, arrays 3 + 1 of 2-point tasks")
+EOP
+grep -q "replicas ok" chk && pass "$(cat chk)" || fail "replicas: $(cat chk)"
 
 echo "$passes passed, $fails failed"
 [ $fails -eq 0 ]
