@@ -208,12 +208,16 @@ def cmd_figures(a):
     for m in made:
         print("wrote %s.png and %s.csv" % (os.path.join(out, m), os.path.join(out, m)))
     for q in ("N1", "N1_c"):
-        for e, (cr, (lo, hi)) in sorted(zs.get(q, {}).items()):
-            if cr:
-                nb, err, n1, n2 = cr[0]
-                more = "" if len(cr) == 1 else " (%d sign changes; first shown)" % len(cr)
-                print("  %-5s = 0 at e = %-5g: nu_bar = %.4f +- %.4f (between %g and %g)%s"
-                      % (q, e, nb, err, n1, n2, more))
+        for e, (z, (lo, hi)) in sorted(zs.get(q, {}).items()):
+            if z["kind"] == "resolved":
+                print("  %-5s = 0 at e = %-5g: nu_bar = %.4f +- %.4f (between %g and %g)"
+                      % (q, e, z["nubar"], z["err"], z["lo"], z["hi"]))
+            elif z["kind"] == "unresolved":
+                print("  %-5s = 0 at e = %-5g: unresolved: somewhere in nu = %g..%g "
+                      "(%d sign change(s) of the means within 2 stderr of 0)"
+                      % (q, e, z["lo"], z["hi"], z["changes"]))
+            elif z["kind"] == "below":
+                print("  %-5s = 0 at e = %-5g: negative already at nu = %g" % (q, e, lo))
             else:
                 print("  %-5s = 0 at e = %-5g: no + to - sign change in nu = %g..%g"
                       % (q, e, lo, hi))

@@ -22,10 +22,16 @@ runs, so no covariance; the nu values are exact):
     s_nubar = (nu2 - nu1) / (y1 - y2)^2 * sqrt(y2^2 s1^2 + y1^2 s2^2).
 
 This is first-order propagation: it is meaningful while |y1 - y2| is large
-compared with s1 and s2; when it is not, the CSV still gives nu1, nu2 (the
-bracket, a safe bound) and the table says how many sign changes were seen (more
-than one + to - change means noise or a non-monotonic curve; the first one
-from the dilute side is plotted).
+compared with s1 and s2.  So a zero is drawn as a point nubar +- s_nubar only
+where the sign change is resolved (classify_zero): the points whose mean is
+more than 2 standard errors from 0 are ordered (every significantly positive
+one below every significantly negative one), there is at least one of each,
+and the means change sign exactly once between the last significant positive
+point and the first significant negative one (the bracket).  Otherwise it is
+"unresolved": drawn as the bracket (a bar from nu_lo to nu_hi, open marker)
+with a note; e.g. N1 within 2 sigma of 0 over a range of densities.  "none":
+no sign change up to the densest point (a red arrow); "below": negative
+already at the most dilute point.
 
 Relaxation models (paper section IV)
 ------------------------------------
@@ -131,6 +137,50 @@ class Data:
         return a[:, 0], a[:, 1], a[:, 2]
 
 
+def classify_zero(nu, y, s, k=2.0):
+    """The + to - zero of y(nu) (nu increasing): a dict with kind (resolved, unresolved,
+    none, below), nubar and its stderr (resolved only, else NaN), the bracket lo..hi,
+    the number of + to - changes of the means in all (changes) and in the bracket."""
+    nan = float("nan")
+    nu, y, s = (np.asarray(a, dtype=float) for a in (nu, y, s))
+    s = np.where(np.isfinite(s), s, 0.0)
+    allcr = crossings(nu, y, s)
+    res = {"kind": "none", "nubar": nan, "err": nan, "lo": nan, "hi": nan,
+           "changes": len(allcr), "in_bracket": 0}
+    if len(nu) == 0:
+        return res
+    pos = nu[y > k * s]
+    neg = nu[y < -k * s]
+    if len(pos) and len(neg) and pos.max() < neg.min():
+        lo, hi = pos.max(), neg.min()
+        inb = [c for c in allcr if c[2] >= lo and c[3] <= hi]
+        sel = (nu >= lo) & (nu <= hi)
+        ups = sum(1 for a, b in zip(y[sel][:-1], y[sel][1:]) if a < 0 < b)
+        res.update(lo=lo, hi=hi, in_bracket=len(inb))
+        if len(inb) == 1 and ups == 0:
+            res.update(kind="resolved", nubar=inb[0][0], err=inb[0][1])
+        else:
+            res["kind"] = "unresolved"
+        return res
+    if len(pos) and len(neg):           # not ordered: a non-monotonic or noisy curve
+        res.update(kind="unresolved", lo=neg.min(), hi=pos.max())
+        return res
+    if len(neg):                        # no significant positive point
+        hi = neg.min()
+        if hi <= nu.min() and not allcr:
+            res.update(kind="below", lo=nu.min(), hi=nu.min())
+        else:
+            res.update(kind="unresolved", lo=nu.min(), hi=hi)
+        return res
+    # no significant negative point
+    lo = pos.max() if len(pos) else nu.min()
+    if allcr or (len(pos) < len(nu) and y[-1] <= 0):
+        res.update(kind="unresolved", lo=lo, hi=nu.max())
+    else:
+        res.update(kind="none", lo=nu.max(), hi=nu.max())
+    return res
+
+
 def crossings(nu, y, s):
     """Every + to - sign change between neighbours in nu: (nubar, err, nu1, nu2)."""
     res = []
@@ -178,44 +228,108 @@ def pick_e(d, want):
     return min(d.es, key=lambda e: abs(e - want))
 
 
+def legend_right(fig, ax, **kw):
+    """A legend right of the axes, outside the data."""
+    h, l = ax.get_legend_handles_labels()
+    if h:
+        ax.legend(h, l, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0,
+                  fontsize=kw.get("fontsize", 9), frameon=False)
+
+
+def fit_limits(vals, pad=0.05, floor=None, ceil=None):
+    v = np.asarray([x for x in vals if math.isfinite(x)], dtype=float)
+    if not len(v):
+        return None
+    lo, hi = v.min(), v.max()
+    w = hi - lo if hi > lo else max(abs(hi), 1e-3)
+    lo, hi = lo - pad * w, hi + pad * w
+    if floor is not None:
+        lo = max(lo, floor)
+    if ceil is not None:
+        hi = min(hi, ceil)
+    return lo, hi
+
+
+def grid_shape(n):
+    cols = 1 if n == 1 else 2 if n <= 4 else 3 if n <= 9 else 4
+    return int(math.ceil(n / cols)), cols
+
+
+def small_multiples(n, title, sharey=True):
+    rows, cols = grid_shape(n)
+    fig, axs = plt.subplots(rows, cols, figsize=SIZE, dpi=DPI, sharex=True, sharey=sharey,
+                            squeeze=False)
+    flat = list(axs.ravel())
+    for a in flat[n:]:
+        a.set_visible(False)
+    fig.suptitle(title, fontsize=11)
+    return fig, flat[:n], rows, cols
+
+
+def label_outer(axes, rows, cols, xlabel, ylabel):
+    n = len(axes)
+    for i, a in enumerate(axes):
+        r, c = divmod(i, cols)
+        a.tick_params(labelsize=7)
+        if c == 0:
+            a.set_ylabel(ylabel, fontsize=8)
+        if r == rows - 1 or i + cols >= n:
+            a.set_xlabel(xlabel, fontsize=8)
+            a.xaxis.set_tick_params(labelbottom=True)
+
+
 # ---------------------------------------------------------------- figures
 
 def fig2a(d, out):
     es = [e for e in d.es if len(d.series(e, "N1")[0]) >= 1]
     if not es:
         return None
-    fig, ax = new_fig()
-    fig.subplots_adjust(top=0.92)
+    fig = plt.figure(figsize=SIZE, dpi=DPI)
+    ax = fig.add_axes([0.09, 0.10, 0.50, 0.80])
+    dense = fig.add_axes([0.66, 0.10, 0.20, 0.80])
     rows = []
-    ins = fig.add_axes([0.56, 0.50, 0.33, 0.33])
     unsteady = False
+    allnu, dense_nu = [], []
     for e, c in zip(es, colors(len(es))):
         nu, m, s = d.series(e, "N1")
-        ax.errorbar(nu, m, yerr=s, fmt="o-", ms=4, capsize=2, color=c, label="e = %g" % e)
+        allnu += list(nu)
+        ax.errorbar(nu, m, yerr=s, fmt="o-", ms=3, lw=1, capsize=2, color=c, label="e = %g" % e)
         lim = DILUTE * (1 - e * e)
-        ax.plot([0.004], [lim], marker=">", ms=11, color=c, clip_on=False, zorder=5)
         stat = [d.stationary(e, x) for x in nu]
         bad = np.array([not x for x in stat], dtype=bool)
         if bad.any():
             unsteady = True
-            for a_ in (ax, ins):
-                a_.plot(nu[bad], m[bad], "o", ms=9, mfc="none", mec="r", zorder=6)
+            for a_ in (ax, dense):
+                a_.plot(nu[bad], m[bad], "o", ms=8, mfc="none", mec="r", zorder=6)
         sel = nu >= 0.55
         if sel.any():
-            ins.errorbar(nu[sel], m[sel], yerr=s[sel], fmt="o-", ms=3, capsize=2, color=c)
+            dense.errorbar(nu[sel], m[sel], yerr=s[sel], fmt="o-", ms=3, lw=1, capsize=2,
+                           color=c)
+            dense_nu += list(nu[sel])
         for a, b, cc, st in zip(nu, m, s, stat):
             rows.append([e, a, b, cc, lim, int(st)])
-    ins.axhline(0, color="k", lw=0.8)
-    ins.set_xlabel(r"$\nu$ (dense limit)", fontsize=8)
-    ins.tick_params(labelsize=8)
-    if unsteady:
-        ax.plot([], [], "o", ms=9, mfc="none", mec="r", label="not steady (drift)")
+    xl = fit_limits(allnu, floor=0.0)
+    ax.set_xlim(*xl)
+    for e, c in zip(es, colors(len(es))):   # the dilute limits as arrows on the left axis
+        ax.plot([xl[0]], [DILUTE * (1 - e * e)], marker=">", ms=9, color=c, clip_on=False,
+                zorder=5)
     ax.axhline(0, color="k", lw=0.8)
-    ax.set_xlim(0, 0.9)
     ax.set_xlabel(r"area fraction $\nu$")
     ax.set_ylabel(r"$\mathcal{N}_1$")
-    ax.set_title(r"Fig. 2a: $\mathcal{N}_1(\nu)$; arrows: dilute limit $1.0448(1-e^2)$", fontsize=11)
-    ax.legend(loc="lower left", fontsize=9)
+    ax.set_title(r"Fig. 2a: $\mathcal{N}_1(\nu)$; $\blacktriangleright$: dilute limit "
+                 r"$1.0448(1-e^2)$", fontsize=10)
+    if dense_nu:
+        dense.axhline(0, color="k", lw=0.8)
+        dense.set_xlim(*fit_limits(dense_nu))
+        dense.set_title(r"dense: $\nu \geq 0.55$", fontsize=9)
+        dense.set_xlabel(r"$\nu$")
+        dense.tick_params(labelsize=8)
+    else:
+        dense.set_visible(False)
+    if unsteady:
+        ax.plot([], [], "o", ms=8, mfc="none", mec="r", label="not steady (drift)")
+    h, l = ax.get_legend_handles_labels()
+    fig.legend(h, l, loc="upper left", bbox_to_anchor=(0.87, 0.90), fontsize=8, frameon=False)
     save(fig, os.path.join(out, "fig2a.png"))
     write_csv(os.path.join(out, "fig2a.csv"),
               ["e", "nu", "N1", "N1_stderr", "N1_dilute_limit", "stationary"], rows)
@@ -227,6 +341,7 @@ def fig2b(d, out, want_e=None):
     if e is None or not d.has("N1_k"):
         return None
     fig, ax = new_fig()
+    fig.subplots_adjust(right=0.80)
     table = {}
     for q, mk, lab in (("N1", "o-", r"$\mathcal{N}_1$"), ("N1_k", "s--", r"$\mathcal{N}_1^k$"),
                        ("N1_c", "^-.", r"$\mathcal{N}_1^c$")):
@@ -235,10 +350,12 @@ def fig2b(d, out, want_e=None):
         for a, b, c in zip(nu, m, s):
             table.setdefault(a, {})[q] = (b, c)
     ax.axhline(0, color="k", lw=0.8)
+    ax.set_xlim(*fit_limits(list(table)))
     ax.set_xlabel(r"area fraction $\nu$")
     ax.set_ylabel("first normal stress difference")
-    ax.set_title(r"Fig. 2b: total, kinetic and collisional $\mathcal{N}_1$ at e = %g" % e)
-    ax.legend()
+    ax.set_title(r"Fig. 2b: total, kinetic and collisional $\mathcal{N}_1$ at e = %g" % e,
+                 fontsize=11)
+    legend_right(fig, ax)
     save(fig, os.path.join(out, "fig2b.png"))
     rows = []
     for nu in sorted(table):
@@ -252,66 +369,84 @@ def fig2b(d, out, want_e=None):
 
 
 def zeros(d):
-    """{q: {e: (crossing list, nu range)}} for q in N1, N1_c."""
+    """{q: {e: (classify_zero dict, (nu min, nu max))}} for q in N1, N1_c."""
     res = {}
     for q in ("N1", "N1_c"):
         res[q] = {}
         for e in d.es:
             nu, m, s = d.series(e, q)
             if len(nu) >= 2:
-                res[q][e] = (crossings(nu, m, s), (nu.min(), nu.max()))
+                res[q][e] = (classify_zero(nu, m, s), (nu.min(), nu.max()))
     return res
 
 
 def fig3(d, out, zs):
     rows = []
     fig, ax = new_fig()
-    any_pt = False
-    for q, mk, lab in (("N1_c", "o", r"zeros of $\mathcal{N}_1^c$"),
-                       ("N1", "^", r"zeros of $\mathcal{N}_1$")):
-        pts = []
-        for e, (cr, (lo, hi)) in sorted(zs.get(q, {}).items()):
-            if cr:
-                nb, err, n1, n2 = cr[0]
-                pts.append((nb, e, err))
-                rows.append([q, e, nb, err, n1, n2, len(cr), "%g..%g" % (lo, hi)])
+    fig.subplots_adjust(right=0.74, bottom=0.16)
+    xs, ys = [], []
+    notes = set()
+    for q, mk, ls, lab in (("N1_c", "o", "-", r"$\mathcal{N}_1^c$"),
+                           ("N1", "^", "--", r"$\mathcal{N}_1$")):
+        res, unres, none = [], [], []
+        for e, (z, (lo, hi)) in sorted(zs.get(q, {}).items()):
+            rows.append([q, e, z["kind"], z["nubar"], z["err"], z["lo"], z["hi"],
+                         z["changes"], z["in_bracket"], "%g..%g" % (lo, hi)])
+            xs += [lo, hi]
+            ys.append(e)
+            if z["kind"] == "resolved":
+                res.append((z["nubar"], e, z["err"]))
+            elif z["kind"] == "unresolved":
+                unres.append(((z["lo"] + z["hi"]) / 2, e, (z["hi"] - z["lo"]) / 2))
             else:
-                rows.append([q, e, float("nan"), float("nan"), float("nan"), float("nan"), 0,
-                             "%g..%g" % (lo, hi)])
-        if pts:
-            any_pt = True
-            a = np.array(pts)
-            ax.errorbar(a[:, 0], a[:, 1], xerr=a[:, 2], fmt=mk + ("-" if q == "N1_c" else "--"),
-                        ms=7, capsize=3, label=lab,
-                        mfc=("k" if q == "N1_c" else "none"), color="k")
+                none.append((z["kind"], hi if z["kind"] == "none" else lo, e))
+        if res:
+            a = np.array(res)
+            ax.errorbar(a[:, 0], a[:, 1], xerr=a[:, 2], fmt=mk + ls, ms=7, capsize=3,
+                        color="k", mfc="k" if q == "N1_c" else "w", lw=1,
+                        label="zero of %s" % lab)
+        if unres:
+            a = np.array(unres)
+            ax.errorbar(a[:, 0], a[:, 1], xerr=a[:, 2], fmt=mk, ms=7, capsize=5,
+                        color="0.45", mfc="w", elinewidth=2.5, alpha=0.9,
+                        label="%s: unresolved, bracket" % lab)
+            notes.add("unresolved")
+        for kind, x, e in none:
+            if kind == "none":
+                ax.annotate("", xy=(x + 0.015, e), xytext=(x, e),
+                            arrowprops=dict(arrowstyle="->", color="r"))
+                ax.plot([x], [e], marker=mk, mfc="none", mec="r", ms=7)
+                notes.add("none")
+            else:
+                ax.annotate("", xy=(x - 0.015, e), xytext=(x, e),
+                            arrowprops=dict(arrowstyle="->", color="b"))
+                notes.add("below")
     if not rows:
         plt.close(fig)
         return None
+    xl = fit_limits(xs + [x + 0.02 for x in xs], pad=0.04)
+    ax.set_xlim(*xl)
+    ax.set_ylim(*fit_limits(ys, pad=0.08))
     ax.set_xlabel(r"area fraction $\nu$")
     ax.set_ylabel("coefficient of restitution e")
-    ax.set_xlim(0.5, 0.85)
-    ax.set_ylim(0.25, 1.02)
-    ax.text(0.53, 0.55, r"$\mathcal{N}_1 > 0$", fontsize=13)
-    ax.text(0.79, 0.55, r"$\mathcal{N}_1 < 0$", fontsize=13)
-    # restitutions without a sign change inside the measured densities
-    for q, mk in (("N1_c", "o"), ("N1", "^")):
-        for e, (cr, (lo, hi)) in sorted(zs.get(q, {}).items()):
-            if not cr:
-                ax.annotate("", xy=(hi + 0.02, e), xytext=(hi, e),
-                            arrowprops=dict(arrowstyle="->", color="r"))
-                ax.plot([hi], [e], marker=mk, mfc="none", mec="r", ms=7)
-                if q == "N1":
-                    ax.text(hi - 0.006, e + 0.025, "no sign change up to %g" % hi,
-                            fontsize=8, color="r", ha="right", va="center")
-    ax.set_title(r"Fig. 3: sign change of $\mathcal{N}_1$ in the ($\nu$, e) plane")
-    if any_pt:
-        ax.legend(loc="upper right", fontsize=9)
-    else:
-        ax.text(0.55, 0.6, "no sign change inside the measured densities", fontsize=11)
+    ax.text(0.02, 0.02, r"$\mathcal{N}_1 > 0$", fontsize=12, transform=ax.transAxes)
+    ax.text(0.98, 0.02, r"$\mathcal{N}_1 < 0$", fontsize=12, transform=ax.transAxes,
+            ha="right")
+    ax.set_title(r"Fig. 3: sign change of $\mathcal{N}_1$ in the ($\nu$, e) plane", fontsize=11)
+    if "none" in notes:
+        ax.plot([], [], ">", color="r", mfc="none", label="no sign change\nup to the densest point")
+    if "below" in notes:
+        ax.plot([], [], "<", color="b", label="negative already\nat the most dilute point")
+    legend_right(fig, ax, fontsize=8)
+    if "unresolved" in notes:
+        fig.text(0.02, 0.02, "Unresolved: the means are within 2 standard errors of 0 between "
+                 "the bracket ends, or change sign more than once there;\nno zero is drawn "
+                 "for them (fig3.csv: kind, bracket nu_lo..nu_hi, sign changes).",
+                 fontsize=7.5, va="bottom")
     save(fig, os.path.join(out, "fig3.png"))
     write_csv(os.path.join(out, "fig3.csv"),
-              ["quantity", "e", "nu_bar", "nu_bar_stderr", "nu_below", "nu_above",
-               "sign_changes", "nu_range"], rows)
+              ["quantity", "e", "kind", "nu_bar", "nu_bar_stderr", "nu_lo", "nu_hi",
+               "sign_changes", "sign_changes_in_bracket", "nu_range"], rows)
     return "fig3"
 
 
@@ -322,18 +457,20 @@ def fig6(d, out, want_e=None):
     fig, (a1, a2) = new_fig(2)
     nu_p, fp, sp = d.series(e, "f_p")
     nu_m, fm, sm = d.series(e, "f_mu")
-    grid = np.linspace(0.01, 0.85, 200)
+    xl = fit_limits(list(nu_p) + list(nu_m), floor=0.0)
+    grid = np.linspace(max(0.005, xl[0]), min(0.85, xl[1]), 200)
     a1.errorbar(nu_p, fp, yerr=sp, fmt="o", ms=4, capsize=2, label="simulation")
     a1.plot(grid, [fp_theory(x, e) for x in grid], "-", label=r"$\nu[1+(1+e)\nu g]$, $g$ Henderson")
     a2.errorbar(nu_m, fm, yerr=sm, fmt="s", ms=4, capsize=2, color="C1", label="simulation")
     a2.plot(grid, [fmu_theory(x) for x in grid], "-", color="C2", label=r"appendix $f_\mu(\nu)$")
     for a, lab in ((a1, r"$f_p = p/\rho_p T$"), (a2, r"$f_\mu = \mu/\rho_p\sigma\sqrt{T}$")):
         a.set_yscale("log")
+        a.set_xlim(*xl)
         a.set_xlabel(r"area fraction $\nu$")
         a.set_ylabel(lab)
-        a.legend(fontsize=8, loc="upper left")
+        a.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
     fig.suptitle("Fig. 6: pressure and viscosity functions at e = %g" % e)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.09, right=0.97, bottom=0.26, top=0.90, wspace=0.3)
     save(fig, os.path.join(out, "fig6.png"))
     rows = []
     mu_by = {a: (b, c) for a, b, c in zip(nu_m, fm, sm)}
@@ -350,26 +487,36 @@ def fig9(d, out, zs):
     if not d.has("theta_av"):
         return None
     es = [e for e in d.es if len(d.series(e, "theta_av")[0])]
-    fig, ax = new_fig()
+    if not es:
+        return None
+    fig, axs, nr, nc = small_multiples(
+        len(es), "Fig. 9: mean collision angle per e; dashed: $-45^\\circ$\n"
+                 r"$\mathcal{N}_1 = 0$: grey band $\bar\nu \pm \sigma$ (resolved), "
+                 r"hatched: bracket (unresolved)")
     rows = []
-    for e, c in zip(es, colors(len(es))):
+    allnu = []
+    for ax, e in zip(axs, es):
         nu, m, s = d.series(e, "theta_av")
-        ax.errorbar(nu, m, yerr=s, fmt="o-", ms=4, capsize=2, color=c, label="e = %g" % e)
-        cr = zs.get("N1", {}).get(e, ([], None))[0]
-        nb = cr[0][0] if cr else float("nan")
-        if cr:
-            ax.annotate("", xy=(nb, -45), xytext=(0, 45), textcoords="offset points",
-                        arrowprops=dict(arrowstyle="->", color=c, lw=1.5))
+        allnu += list(nu)
+        ax.errorbar(nu, m, yerr=s, fmt="o-", ms=3, lw=1, capsize=1.5, color="C0")
+        ax.axhline(-45, color="k", lw=0.8, ls="--")
+        z = zs.get("N1", {}).get(e, (None, None))[0]
+        nb = float("nan")
+        if z and z["kind"] == "resolved":
+            nb = z["nubar"]
+            ax.axvspan(nb - z["err"], nb + z["err"], color="0.6", alpha=0.5, lw=0)
+            ax.axvline(nb, color="0.3", lw=1)
+        elif z and z["kind"] == "unresolved":
+            ax.axvspan(z["lo"], z["hi"], facecolor="none", edgecolor="0.5", hatch="///", lw=0)
+        ax.set_title("e = %g" % e, fontsize=8, pad=2)
         for a, b, cc in zip(nu, m, s):
-            rows.append([e, a, b, cc, nb])
-    ax.axhline(-45, color="k", lw=0.8, ls="--", label=r"$-45^\circ$")
-    ax.set_xlabel(r"area fraction $\nu$")
-    ax.set_ylabel(r"$\theta_{av}$ (degrees)")
-    ax.set_title(r"Fig. 9: mean collision angle; arrows: $\mathcal{N}_1 \approx 0$")
-    ax.legend(fontsize=9)
+            rows.append([e, a, b, cc, nb, z["kind"] if z else ""])
+    axs[0].set_xlim(*fit_limits(allnu))
+    label_outer(axs, nr, nc, r"area fraction $\nu$", r"$\theta_{av}$ (deg)")
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.09, top=0.87, hspace=0.35, wspace=0.08)
     save(fig, os.path.join(out, "fig9.png"))
     write_csv(os.path.join(out, "fig9.csv"),
-              ["e", "nu", "theta_av", "theta_av_stderr", "nu_bar_N1"], rows)
+              ["e", "nu", "theta_av", "theta_av_stderr", "nu_bar_N1", "N1_zero_kind"], rows)
     return "fig9"
 
 
@@ -390,9 +537,9 @@ def relax_point(n1, sn1, p, sp, mu, smu):
 def fig_relax(d, out):
     if not (d.has("N1") and d.has("p") and d.has("mu")):
         return None
-    fig, (a1, a2) = new_fig(2)
     rows = []
-    for e, c in zip(d.es, colors(len(d.es))):
+    per_e = []
+    for e in d.es:
         nus = sorted(k[1] for k in d.groups if k[0] == e)
         pts = []
         for nu in nus:
@@ -405,30 +552,37 @@ def fig_relax(d, out):
             r = relax_point(n1, sn1, p, sp, mu, smu)
             pts.append((nu,) + r)
             rows.append([e, nu, n1, mu / p] + list(r))
-        if not pts:
-            continue
-        a = np.array(pts, dtype=float)
-        a1.errorbar(a[:, 0], a[:, 3], yerr=a[:, 4], fmt="o-", ms=4, capsize=2, color=c,
-                    label="e = %g" % e)
-        a2.errorbar(a[:, 0], a[:, 1], yerr=a[:, 2], fmt="o-", ms=4, capsize=2, color=c,
-                    label="e = %g" % e)
-        a2.plot(a[:, 0], a[:, 7], ":", color=c)
-        zc = crossings(a[:, 0], -a[:, 3], a[:, 4]) if np.isfinite(a[:, 3]).all() else []
-        for z in zc[:1]:
-            a1.plot([z[0]], [0], marker="x", ms=10, color=c)
-    a1.axhline(0, color="k", lw=0.8)
-    a1.set_xlabel(r"area fraction $\nu$")
-    a1.set_ylabel(r"$\alpha\tau$ (eq. 15, units $1/\gamma$)")
-    a1.set_title(r"$\alpha\tau = -R/(1+\sqrt{1-R^2})$", fontsize=10)
-    a1.legend(fontsize=8)
-    for y in (-1, 1):
-        a2.axhline(y, color="grey", lw=0.8, ls="--")
-    a2.axhline(0, color="k", lw=0.8)
-    a2.set_xlabel(r"area fraction $\nu$")
-    a2.set_ylabel(r"$R = \mathcal{N}_1\, p/\mu$")
-    a2.set_title(r"eq. 15 needs $|R|\leq 1$; dotted: Jin-Slemrod", fontsize=10)
-    fig.suptitle("Section IV: relaxation-model parameter from measured N1, p, mu")
-    fig.tight_layout()
+        if pts:
+            per_e.append((e, np.array(pts, dtype=float)))
+    if not per_e:
+        return None
+    fig, axs, nr, nc = small_multiples(
+        len(per_e), r"Section IV: $R = \mathcal{N}_1 p/\mu$ (dots), eq. 15's "
+                    r"$\alpha\tau = -R/(1+\sqrt{1-R^2})$ (squares, $1/\gamma$), "
+                    r"Jin-Slemrod $R$ (dotted)")
+    allnu = []
+    for ax, (e, a) in zip(axs, per_e):
+        allnu += list(a[:, 0])
+        for y in (-1, 1):
+            ax.axhline(y, color="0.6", lw=0.7, ls="--")
+        ax.axhline(0, color="k", lw=0.7)
+        ax.errorbar(a[:, 0], a[:, 1], yerr=a[:, 2], fmt="o", ms=3, capsize=1.5, color="C0",
+                    label=r"$R$")
+        ok = np.isfinite(a[:, 3])
+        if ok.any():
+            ax.errorbar(a[ok, 0], a[ok, 3], yerr=a[ok, 4], fmt="s", ms=3, mfc="w", capsize=1.5,
+                        color="C3", label=r"$\alpha\tau$")
+        ax.plot(a[:, 0], a[:, 7], ":", color="C2", lw=1.2, label="Jin-Slemrod $R$")
+        ax.set_title("e = %g" % e, fontsize=8, pad=2)
+    axs[0].set_xlim(*fit_limits(allnu))
+    ys = [v for _, a in per_e for v in list(a[:, 1]) + list(a[:, 7])
+          + [x for x in a[:, 3] if math.isfinite(x)]]
+    yl = fit_limits([max(-3.0, min(3.0, v)) for v in ys] + [-1.05, 1.05])
+    axs[0].set_ylim(*yl)
+    label_outer(axs, nr, nc, r"area fraction $\nu$", "")
+    h, l = axs[0].get_legend_handles_labels()
+    fig.legend(h, l, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.90, hspace=0.35, wspace=0.08)
     save(fig, os.path.join(out, "relaxation.png"))
     write_csv(os.path.join(out, "relaxation.csv"),
               ["e", "nu", "N1", "mu_over_p", "R", "R_stderr", "alpha_tau", "alpha_tau_stderr",
