@@ -40,6 +40,7 @@ import yaml
 
 from . import spec as specmod
 
+STOP_SIGNALS = (-signal.SIGTERM, -signal.SIGINT, -signal.SIGHUP, -signal.SIGKILL)
 STATES = ("done", "running", "queued", "interrupted", "failed", "pending")
 
 
@@ -425,17 +426,27 @@ def slurm_task_id():
 class PointRunner:
     """Runs points; keeps the child processes so a signal can be forwarded."""
 
-    def __init__(self, plan):
+    def __init__(self, plan, own_session=True):
         self.plan = plan
         self.children = {}
+        self.signalled = set()
         self.lock = threading.Lock()
         self.stopping = False
+        # locally each granflowd gets a session of its own, so Ctrl-C reaches only the
+        # runner, which passes one SIGTERM on; in a Slurm task they stay in the task's
+        # process group, so the site's process tracking signals them too
+        self.own_session = own_session
 
-    def terminate_all(self, sig=signal.SIGTERM):
+    def terminate_all(self, sig=signal.SIGTERM, forward=True):
+        """Stop: start no more points; send SIG once to every running granflowd (a
+        second SIGTERM while it writes its final snapshot would cut that short)."""
         self.stopping = True
+        if not forward:
+            return
         with self.lock:
-            procs = list(self.children.values())
-        for p in procs:
+            procs = [(k, p) for k, p in self.children.items() if k not in self.signalled]
+            self.signalled.update(k for k, _ in procs)
+        for _, p in procs:
             try:
                 p.send_signal(sig)
             except OSError:
@@ -504,7 +515,8 @@ class PointRunner:
         st.write(pdir)
         t0 = time.time()
         try:
-            proc = subprocess.Popen(cmd, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL)
+            proc = subprocess.Popen(cmd, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL,
+                                    start_new_session=self.own_session)
         except OSError as e:
             fo.close()
             fe.close()
@@ -514,8 +526,9 @@ class PointRunner:
             return "failed", st
         with self.lock:
             self.children[pt["index"]] = proc
+            self.signalled.discard(pt["index"])
         if self.stopping:       # a signal came between the check and Popen
-            proc.send_signal(signal.SIGTERM)
+            self.terminate_all()
         rc = proc.wait()
         with self.lock:
             self.children.pop(pt["index"], None)
@@ -535,9 +548,18 @@ class PointRunner:
             st.last_stderr = last_line(errpath, off)
             st.write(pdir)
             return "interrupted", st
-        st.state = "failed"
-        st.last_stderr = last_line(errpath, off) or (
+        msg = last_line(errpath, off) or (
             "killed by signal %d" % -rc if rc < 0 else "(no stderr)")
+        time.sleep(0.3)         # let a stop signal that came with granflowd's reach us
+        if self.stopping or rc in STOP_SIGNALS:
+            # stopped from outside (scancel, a time limit, Ctrl-C) before or while it
+            # wrote its snapshot: resumable, from the newest snapshot there is
+            st.state = "interrupted"
+            st.last_stderr = "exit %d while stopping: %s" % (rc, msg)
+            st.write(pdir)
+            return "interrupted", st
+        st.state = "failed"
+        st.last_stderr = msg
         st.write(pdir)
         return "failed", st
 
@@ -618,9 +640,15 @@ class Rate:
 # ---------------------------------------------------------------- local pool
 
 def run_local(plan, jobs, retry_failed=False, quiet=False, every=10.0, indices=None,
-              label="sweep"):
-    """Run the unfinished points (all, or those in INDICES) with JOBS at once."""
-    runner = PointRunner(plan)
+              label="sweep", slurm_task=False):
+    """Run the unfinished points (all, or those in INDICES) with JOBS at once.
+
+    Locally SIGINT/SIGTERM are passed on to every granflowd (once).  In a Slurm task
+    (SLURM_TASK), SIGTERM came from Slurm to every process of the job (scancel, a time
+    limit, preemption), granflowd included, so it is not passed on; SIGUSR1 comes from
+    sweep.sbatch's trap when only the batch shell was signalled (--signal=B:TERM@...) and
+    is passed on as SIGTERM, unless a SIGTERM came within a second."""
+    runner = PointRunner(plan, own_session=not slurm_task)
     pts = plan["points"] if indices is None else [plan["points"][i] for i in indices]
     n = len(plan["points"])
     todo = []
@@ -662,15 +690,34 @@ def run_local(plan, jobs, retry_failed=False, quiet=False, every=10.0, indices=N
 
     old_handlers = {}
 
+    term_seen = []
+
     def on_signal(signum, frame):
+        name = signal.Signals(signum).name
+        if slurm_task and signum == signal.SIGTERM:
+            term_seen.append(time.time())
+            print("%s: %s from Slurm (granflowd got it too): stopping" % (label, name),
+                  file=sys.stderr, flush=True)
+            runner.terminate_all(forward=False)
+            return
+        if slurm_task and signum == signal.SIGUSR1:
+            def later():
+                time.sleep(1.0)
+                if not term_seen:
+                    print("%s: stop signal to the batch shell: passing SIGTERM to granflowd "
+                          "(checkpoint and exit)" % label, file=sys.stderr, flush=True)
+                    runner.terminate_all()
+            threading.Thread(target=later, daemon=True).start()
+            return
         if not runner.stopping:
-            print("\n%s: stopping: SIGTERM to %d running granflowd (each checkpoints); "
-                  "rerun the same command to resume" % (signal.Signals(signum).name,
-                                                      len(runner.children)), flush=True)
+            print("\n%s: stopping: passing SIGTERM to %d running granflowd (each checkpoints); "
+                  "rerun the same command to resume" % (name, len(runner.children)),
+                  file=sys.stderr, flush=True)
         runner.terminate_all()
 
     if threading.current_thread() is threading.main_thread():
-        for sg in (signal.SIGINT, signal.SIGTERM):
+        sigs = (signal.SIGINT, signal.SIGTERM) + ((signal.SIGUSR1,) if slurm_task else ())
+        for sg in sigs:
             old_handlers[sg] = signal.signal(sg, on_signal)
     threads = [threading.Thread(target=worker, daemon=True) for _ in range(max(1, jobs))]
     for t in threads:

@@ -27,7 +27,7 @@ import time
 from . import runner
 from .runner import RunError
 
-TEMPLATE_MARK = "granflow-sweep-template 2"
+TEMPLATE_MARK = "granflow-sweep-template 3"
 LIVE = {"PENDING", "RUNNING", "CONFIGURING", "COMPLETING", "REQUEUED", "REQUEUE_HOLD",
         "REQUEUE_FED", "RESIZING", "SUSPENDED", "SIGNALING", "STAGE_OUT", "STOPPED",
         "RESV_DEL_HOLD", "SPECIAL_EXIT"}
@@ -245,7 +245,10 @@ py={python}
 tool={tool}
 "$py" "$tool" run-task {out} "$1" "$SLURM_ARRAY_TASK_ID" &
 child=$!
-trap 'kill -TERM "$child" 2>/dev/null' TERM INT
+# SIGTERM to this shell alone (--signal=B:TERM@...) goes on as SIGUSR1: run-task then
+# passes SIGTERM to each granflowd, unless Slurm signalled every process of the job
+# (scancel, a time limit), granflowd included, which a second SIGTERM would disturb
+trap 'kill -USR1 "$child" 2>/dev/null' TERM INT
 while :; do
 	wait "$child"
 	rc=$?
@@ -526,7 +529,8 @@ def run_task_cli(out, tasks_file, index):
         return 1
     cpus = int(os.environ.get("SLURM_CPUS_PER_TASK", "1") or 1)
     c = runner.run_local(plan, max(1, cpus), retry_failed=True, every=60.0, indices=idx,
-                         label="task %d of %s:" % (index, os.path.basename(tf)))
+                         label="run-task %d of %s" % (index, os.path.basename(tf)),
+                         slurm_task=True)
     states = [runner.point_state(out, plan["points"][i])[0] for i in idx]
     del c
     print("run-task %d: %s" % (index, ", ".join("%s %s" % (plan["points"][i]["name"], s)

@@ -8,9 +8,10 @@
 #  2. `run SLURM4.yaml --slurm --wait --probe`: the probe job checks the compute
 #     node; the 4 points go as two arrays (MaxArraySize 3); a second submission
 #     while they are queued submits nothing; one running task is cancelled
-#     (scancel) midway, the waiting command resubmits it by itself (with the
-#     hand-edited sweep.sbatch), the point resumes from its snapshot, and the
-#     command ends with the table and the figures and exit 0;
+#     (scancel) midway and another one's batch shell gets SIGTERM (as from
+#     --signal=B:TERM@...); the waiting command resubmits both by itself (with
+#     the hand-edited sweep.sbatch), the points resume from their snapshots, and
+#     the command ends with the table and the figures and exit 0;
 #  3. a replica sweep (2 grid points x 4 seeds, N = 64) with --points-per-task 2
 #     --cpus-per-task 2: 4 tasks in arrays of 3 + 1, a dependent collect + figures
 #     job (afterany) writes replicas.csv whose means, scatter errors and in-run
@@ -72,21 +73,34 @@ rc=$?
 if [ $rc -eq 0 ] && grep -q " 0 to submit" again.out && ! grep -q "^submitted job" again.out; then
 	pass "second submission while queued: $(head -n 1 again.out)"
 else fail "second submission: exit $rc: $(cat again.out)"; fi
-# cancel one running task once it has a snapshot
-victim=
-for _ in $(seq 1 240); do
-	for t in $(squeue -h -r -t RUNNING -o %i 2>/dev/null); do
-		pd=$(grep -l "\"slurm_job\": \"$t\"" "$S"/points/*/status.json 2>/dev/null | head -n 1)
-		[ -n "$pd" ] && ls "$(dirname "$pd")"/snapshots/snap-*.h5 >/dev/null 2>&1 && { victim=$t; vdir=$(dirname "$pd"); break 2; }
+# running_task [EXCEPT]: a running task (not EXCEPT) whose point has a snapshot
+running_task() {
+	victim= vdir=
+	for _ in $(seq 1 240); do
+		for t in $(squeue -h -r -t RUNNING -o %i 2>/dev/null); do
+			[ "$t" = "${1:-}" ] && continue
+			pd=$(grep -l "\"slurm_job\": \"$t\"" "$S"/points/*/status.json 2>/dev/null | head -n 1)
+			[ -n "$pd" ] && ls "$(dirname "$pd")"/snapshots/snap-*.h5 >/dev/null 2>&1 \
+				&& { victim=$t; vdir=$(dirname "$pd"); return 0; }
+		done
+		sleep 0.5
 	done
-	sleep 0.5
-done
-if [ -n "$victim" ]; then
+	return 1
+}
+# one running task cancelled (Slurm signals all its processes), and the batch shell
+# of another one signalled alone (what --signal=B:TERM@... does before the time limit)
+if running_task; then
 	scancel "$victim"
-	pass "cancelled running task $victim ($(basename "$vdir")) midway"
+	v1=$victim vdir1=$vdir
+	pass "cancelled running task $v1 ($(basename "$vdir1")) midway"
 else fail "no running task with a snapshot to cancel"; fi
+if running_task "${v1:-}"; then
+	scancel --batch --signal=TERM "$victim"
+	v2=$victim vdir2=$vdir
+	pass "SIGTERM to the batch shell of running task $v2 ($(basename "$vdir2"))"
+else fail "no second running task with a snapshot"; fi
 wait "$waiter"; rc=$?
-if [ $rc -eq 0 ] && grep -q "resubmitting, round 1" wait.out; then
+if [ $rc -eq 0 ] && grep -q "2 point(s) unfinished (2 interrupted): resubmitting, round 1" wait.out; then
 	pass "--wait: exit 0 after resubmitting: $(grep resubmitting wait.out | head -n 1)"
 else fail "--wait: exit $rc: $(tail -n 20 wait.out)"; fi
 eta_re='ETA [0-9]+:[0-9]{2}:[0-9]{2}  \(tasks: [1-9][0-9]* running'
@@ -94,9 +108,12 @@ grep -Eq "$eta_re" wait.out && pass "progress with an ETA while tasks run: $(gre
 	|| fail "no ETA line: $(cat wait.out)"
 grep -q "hand edit kept" "$S/sweep.sbatch" && grep -q "hand edit kept" "$S"/slurm/*.out \
 	&& pass "hand-edited sweep.sbatch kept and used by the resubmission" || fail "template edit lost or unused"
-"$py" - "$S" "${vdir:-none}" > chk 2>&1 <<'EOP'
+grep -q "from Slurm (granflowd got it too)" "$S/slurm/${v1:-x}.out" && grep -q "passing SIGTERM to granflowd" "$S/slurm/${v2:-x}.out" \
+	&& pass "scancel: not passed on (granflowd got it); batch shell only: passed on" \
+	|| fail "signal logs: $(cat "$S/slurm/${v1:-x}.out" "$S/slurm/${v2:-x}.out")"
+"$py" - "$S" "${vdir1:-none}" "${vdir2:-none}" > chk 2>&1 <<'EOP'
 import csv, glob, json, math, os, sys
-d, vdir = sys.argv[1], sys.argv[2]
+d, vdirs = sys.argv[1], sys.argv[2:]
 rows = list(csv.DictReader(open(os.path.join(d, "table.csv"))))
 assert len(rows) == 4, "%d rows" % len(rows)
 for r in rows:
@@ -104,10 +121,11 @@ for r in rows:
     for k in ("N1", "N1_stderr", "N1_c", "N1_c_stderr", "p", "mu"):
         assert math.isfinite(float(r[k])), (r["name"], k, r[k])
     assert float(r["N1_stderr"]) > 0
-st = json.load(open(os.path.join(vdir, "status.json")))
-assert st["attempts"] == 2 and st["resumed"], st
-err = open(os.path.join(vdir, "granflowd.err")).read()
-assert "resuming from" in err, err[-300:]
+for vdir in vdirs:
+    st = json.load(open(os.path.join(vdir, "status.json")))
+    assert st["attempts"] == 2 and st["resumed"], st
+    err = open(os.path.join(vdir, "granflowd.err")).read()
+    assert "resuming from" in err, err[-300:]
 snaps = glob.glob(os.path.join(d, "points", "*", "snapshots", "snap-*.h5"))
 assert len(snaps) == 4, "snapshots_after_done last: %d snapshots for 4 points" % len(snaps)
 for f in ("fig2a", "fig2b", "fig3", "fig6", "fig9", "relaxation"):
@@ -116,10 +134,10 @@ recs = json.load(open(os.path.join(d, "slurm", "jobs.json")))
 arr = [r for r in recs if r["kind"] == "array"]
 pts = sorted(i for r in arr for t in json.load(open(os.path.join(d, "slurm", r["tasks_file"])))
              for i in t)
-assert len(arr) == 3 and [r["tasks"] for r in arr[:2]] == [3, 1], recs
-assert len(pts) == 5 and len(set(pts)) == 4, pts
+assert len(arr) == 3 and [r["tasks"] for r in arr] == [3, 1, 2], recs
+assert len(pts) == 6 and len(set(pts)) == 4, pts
 print("slurm --wait ok: 4 rows done, %s resumed, 1 snapshot each, 6 figures, "
-      "points submitted %s" % (os.path.basename(vdir), pts))
+      "points submitted %s" % (" and ".join(os.path.basename(v) for v in vdirs), pts))
 EOP
 grep -q "slurm --wait ok" chk && pass "$(cat chk)" || fail "table: $(cat chk)"
 "$SW" run "$SWEEP" "${common[@]}" --no-finish > third.out 2>&1
