@@ -3,6 +3,15 @@
 # failures, SIGTERM and resume (suite sweep); the same through a real single-node
 # Slurm started by the test as root (suite slurm; skipped without root or Slurm).
 sweep_tool = files('../../scripts/granflow-sweep')
+sweep_py = find_program('/usr/bin/python3', 'python3')
+
+# the package's pure helpers (tests/sweep/test_units.py, python3 -m unittest)
+test('sweep-units', sweep_py,
+  args : ['-m', 'unittest', 'test_units'],
+  workdir : meson.current_source_dir(),
+  env : ['PYTHONPATH=' + meson.project_source_root() / 'scripts', 'PYTHONDONTWRITEBYTECODE=1'],
+  suite : 'sweep',
+  timeout : 120)
 
 test('sweep-local', find_program('bash'),
   args : [files('test-local.sh'), granflowd.full_path(), sweep_tool, files('tiny.yaml')],

@@ -1,0 +1,294 @@
+"""Unit tests of granflow-sweep's pure helpers (suite sweep; python3 -m unittest).
+
+The package is found through PYTHONPATH (meson sets it to scripts/).  No
+granflowd and no Slurm: sweep files, ranges and replicas; Slurm time limits,
+the stop-signal margin, packing, chunking, `scontrol show config` and squeue
+parsing, the queue view from job records; PointStatus; the flock a running
+point holds, seen from another process; the point states; snapshot pruning;
+ETA; the replica statistics; the sign-change classification of the figures.
+"""
+
+import json
+import math
+import os
+import signal
+import statistics
+import sys
+import tempfile
+import time
+import unittest
+
+import numpy as np
+
+from granflow_sweep import figures, runner, slurm, spec, table
+from granflow_sweep.runner import RunError
+from granflow_sweep.spec import SweepError
+
+
+def sweep_file(d, text):
+    p = os.path.join(d, "s.yaml")
+    with open(p, "w") as f:
+        f.write(text)
+    return spec.load(p)
+
+
+class TestSpec(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.d = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_range_includes_to_and_rounds(self):
+        self.assertEqual(spec.expand_range("x", {"from": 0.1, "to": 0.3, "step": 0.05}),
+                         [0.1, 0.15, 0.2, 0.25, 0.3])
+        self.assertEqual(spec.expand_range("x", {"from": 1, "to": 7, "step": 3}), [1, 4, 7])
+        with self.assertRaisesRegex(SweepError, "step: must be > 0"):
+            spec.expand_range("x", {"from": 0, "to": 1, "step": 0})
+        with self.assertRaisesRegex(SweepError, "appears twice"):
+            spec.axis_values("x", [0.1, {"from": 0.1, "to": 0.2, "step": 0.1}])
+
+    def test_names(self):
+        self.assertEqual(spec.fmt_value(0.7), "0.700")
+        self.assertEqual(spec.fmt_value(0.7125), "0.7125")
+        self.assertEqual(spec.point_name({"collisions.restitution": 0.7,
+                                          "particles.area_fraction": 0.05,
+                                          "run.seed": 3}), "e0.700-nu0.050-seed3")
+
+    def test_replicas_count_and_list(self):
+        sw = sweep_file(self.d, "axes: {collisions.restitution: [0.7, 0.9]}\nreplicas: 3\n")
+        pts = sw.points()
+        self.assertEqual(len(pts), 6)
+        self.assertEqual([p["values"]["run.seed"] for p in pts], [1, 2, 3, 1, 2, 3])
+        self.assertEqual(pts[4]["group"], "e0.900")
+        self.assertEqual(pts[4]["name"], "e0.900-seed2")
+        self.assertIn("run.seed=2", sw.overrides(pts[4]))
+        sw = sweep_file(self.d, "replicas: [11, 5]\n")
+        self.assertEqual([p["name"] for p in sw.points()], ["seed11", "seed5"])
+
+    def test_replicas_errors(self):
+        for text, msg in (("replicas: 0\n", "1..100000"),
+                          ("replicas: [1, 1]\n", "appears twice"),
+                          ("replicas: [1.5]\n", "integer"),
+                          ("replicas: true\n", "count K"),
+                          ("axes: {run.seed: [1, 2]}\nreplicas: 2\n", "also given in axes"),
+                          ("set: {run.seed: 1}\nreplicas: 2\n", "also given in set")):
+            with self.assertRaisesRegex(SweepError, msg):
+                sweep_file(self.d, text)
+
+    def test_snapshots_after_done(self):
+        self.assertEqual(sweep_file(self.d, "replicas: 1\n").snapshots_after_done, "last")
+        self.assertEqual(sweep_file(self.d, "replicas: 1\nsnapshots_after_done: none\n")
+                         .snapshots_after_done, "none")
+        with self.assertRaisesRegex(SweepError, "snapshots_after_done: must be one of"):
+            sweep_file(self.d, "replicas: 1\nsnapshots_after_done: some\n")
+
+
+class TestSlurmHelpers(unittest.TestCase):
+    def test_parse_time(self):
+        cases = {"30": 1800, "5:30": 330, "01:02:03": 3723, "2-0": 172800,
+                 "1-02:30": 95400, "1-00:00:10": 86410}
+        for t, want in cases.items():
+            self.assertEqual(slurm.parse_time(t), want, t)
+        self.assertIsNone(slurm.parse_time(None))
+        with self.assertRaises(RunError):
+            slurm.parse_time("1h")
+
+    def test_signal_margin(self):
+        self.assertEqual(slurm.signal_margin(None), 120)
+        self.assertEqual(slurm.signal_margin(300), 30)
+        self.assertEqual(slurm.signal_margin(3600), 300)
+        self.assertEqual(slurm.signal_margin(1200), 120)
+        with self.assertRaisesRegex(RunError, "leaves no time to run"):
+            slurm.signal_margin(120)      # the issue's --time 00:02:00
+        # the smallest accepted limit leaves MIN_RUN seconds even if signalled 60 s early
+        t = 1
+        while True:
+            try:
+                m = slurm.signal_margin(t)
+                break
+            except RunError:
+                t += 1
+        self.assertEqual(t - m - slurm.SLACK, slurm.MIN_RUN)
+
+    def test_pack_chunk_ranges(self):
+        self.assertEqual(slurm.pack([0, 1, 2, 3, 4], 2), [[0, 1], [2, 3], [4]])
+        tasks = slurm.pack(list(range(2500)), 1)
+        ch = slurm.chunk(tasks, 1001)
+        self.assertEqual([len(c) for c in ch], [1001, 1001, 498])
+        self.assertEqual(sum(ch, []), tasks)
+        self.assertEqual(slurm.compress_ranges([5, 0, 1, 2, 7, 8]), "0-2,5,7-8")
+
+    def test_parse_config_squeue(self):
+        conf = slurm.parse_config("Configuration data as of 2026\nMaxArraySize            = 3\n"
+                                  "MaxJobCount = 10000\n")
+        self.assertEqual(conf["MaxArraySize"], "3")
+        q = slurm.parse_squeue("12_0 RUNNING\n12_1 PENDING\n13 COMPLETING\n")
+        self.assertEqual(q, {"12_0": "RUNNING", "12_1": "PENDING", "13": "COMPLETING"})
+
+    def test_live_view(self):
+        with tempfile.TemporaryDirectory() as out:
+            os.makedirs(os.path.join(out, "slurm"))
+            runner.write_json(os.path.join(out, "slurm", "t0.json"), [[0, 1], [2, 3], [4]])
+            runner.write_json(os.path.join(out, "slurm", "t1.json"), [[5]])
+            slurm.add_record(out, {"job": "12", "kind": "array", "tasks_file": "t0.json"})
+            slurm.add_record(out, {"job": "13", "kind": "array", "tasks_file": "t1.json"})
+            slurm.add_record(out, {"job": "14", "kind": "finish"})
+            q = {"12_0": "RUNNING", "12_2": "PENDING", "13_0": "COMPLETED", "14": "PENDING",
+                 "99_0": "RUNNING"}
+            queued, live, running, jobs = slurm.live_view(out, q)
+            self.assertEqual(queued, {0, 1, 4})
+            self.assertEqual((live, running, jobs), (2, 1, {"12"}))
+
+
+class TestRunnerState(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.out = self.tmp.name
+        self.pt = {"index": 0, "name": "p0", "values": {}}
+        self.pdir = runner.point_dir(self.out, self.pt)
+        os.makedirs(self.pdir)
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def test_status_roundtrip_keeps_unknown_keys(self):
+        st = runner.PointStatus(index=3, name="x", state="failed", exit_status=2,
+                                last_stderr="bad", extra={"note": "from a newer tool"})
+        st.write(self.pdir)
+        with open(os.path.join(self.pdir, "status.json")) as f:
+            d = json.load(f)
+        self.assertEqual(d["note"], "from a newer tool")
+        back = runner.PointStatus.read(self.pdir)
+        self.assertEqual(back, st)
+        self.assertEqual(runner.PointStatus.read(self.out), runner.PointStatus())
+
+    def _child_holding(self, path):
+        r, w = os.pipe()
+        pid = os.fork()
+        if pid == 0:
+            os.close(r)
+            runner.acquire_lock(path)
+            os.write(w, b"x")
+            time.sleep(30)
+            os._exit(0)
+        os.close(w)
+        os.read(r, 1)
+        os.close(r)
+        return pid
+
+    def test_lock_seen_from_another_process(self):
+        lk = os.path.join(self.pdir, "lock")
+        self.assertFalse(runner.lock_held(lk))          # no file
+        pid = self._child_holding(lk)
+        try:
+            self.assertTrue(runner.lock_held(lk))
+            self.assertIsNone(runner.acquire_lock(lk))
+            runner.PointStatus(state="running").write(self.pdir)
+            self.assertEqual(runner.point_state(self.out, self.pt)[0], "running")
+        finally:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        self.assertFalse(runner.lock_held(lk))
+        # running in status.json, but nobody holds the locks: interrupted
+        self.assertEqual(runner.point_state(self.out, self.pt)[0], "interrupted")
+        self.assertEqual(runner.point_state(self.out, self.pt, queued={0})[0], "queued")
+        open(os.path.join(self.pdir, "done"), "w").close()
+        self.assertEqual(runner.point_state(self.out, self.pt, queued={0})[0], "done")
+
+    def test_own_lock_counts_as_held(self):
+        lk = os.path.join(self.pdir, "runner.lock")
+        self.assertIsNotNone(runner.acquire_lock(lk))
+        try:
+            self.assertTrue(runner.point_locked(self.pdir))
+        finally:
+            runner.release_lock(lk)
+        self.assertFalse(runner.point_locked(self.pdir))
+
+    def test_prune_snapshots(self):
+        snaps = os.path.join(self.pdir, "snapshots")
+        os.makedirs(snaps)
+        names = ["snap-%015d.h5" % c for c in (100, 20000, 3000)]
+        for n in names:
+            with open(os.path.join(snaps, n), "wb") as f:
+                f.write(b"x" * 10)
+        self.assertEqual(runner.prune_snapshots(self.pdir, "keep"), 0)
+        self.assertEqual(runner.prune_snapshots(self.pdir, "last"), 20)
+        self.assertEqual(os.listdir(snaps), ["snap-%015d.h5" % 20000])
+        self.assertEqual(runner.prune_snapshots(self.pdir, "none"), 10)
+        self.assertFalse(os.path.exists(snaps))
+
+    def test_eta_and_progress(self):
+        self.assertEqual(runner.eta_seconds(0, 10.0, 2), 0.0)
+        self.assertEqual(runner.eta_seconds(5, 10.0, 2), 30.0)      # 3 waves of 2
+        self.assertIsNone(runner.eta_seconds(5, None, 2))
+        self.assertIsNone(runner.eta_seconds(5, 10.0, 0))           # nothing runs yet
+        self.assertEqual(runner.eta_seconds(10, 10.0, 2, rate=0.5), 20.0)
+        r = runner.Rate()
+        r.add(1, now=100.0)
+        r.add(2, now=110.0)
+        self.assertAlmostEqual(r.rate(now=120.0), 3 / 20.0)
+        c = {s: 0 for s in runner.STATES}
+        c.update(done=3, failed=1, queued=2, interrupted=1)
+        line = runner.progress_line(c, 7, 65)
+        self.assertEqual(line, "done 3/7  running 0  queued 2  failed 1  "
+                               "pending 1 (1 to resume)  ETA 0:01:05")
+
+
+class TestReplicaStats(unittest.TestCase):
+    def test_against_statistics(self):
+        means = [1.0, 1.4, 0.8, 1.2, float("nan")]
+        inrun = [0.1, 0.3, 0.2, 0.25, float("nan")]
+        mean, sd, se, med, ratio, rel = table.replica_stats(means, inrun)
+        m4 = means[:4]
+        self.assertAlmostEqual(mean, statistics.mean(m4))
+        self.assertAlmostEqual(sd, statistics.stdev(m4))
+        self.assertAlmostEqual(se, statistics.stdev(m4) / 2)
+        self.assertAlmostEqual(med, statistics.median(inrun[:4]))
+        self.assertAlmostEqual(ratio, statistics.median(inrun[:4]) / statistics.stdev(m4))
+        self.assertAlmostEqual(rel, 1 / math.sqrt(6))
+
+    def test_one_replica(self):
+        mean, sd, se, med, ratio, rel = table.replica_stats([2.0], [0.1])
+        self.assertEqual((mean, med), (2.0, 0.1))
+        self.assertTrue(all(math.isnan(x) for x in (sd, se, ratio, rel)))
+
+
+class TestZeros(unittest.TestCase):
+    nu = np.array([0.5, 0.55, 0.6, 0.65, 0.7])
+
+    def test_resolved(self):
+        y = np.array([0.3, 0.2, 0.05, -0.1, -0.3])
+        s = np.full(5, 0.01)
+        z = figures.classify_zero(self.nu, y, s)
+        self.assertEqual(z["kind"], "resolved")
+        self.assertAlmostEqual(z["nubar"], 0.6 + 0.05 * 0.05 / 0.15)
+        want = 0.05 / 0.15 ** 2 * math.sqrt(0.1 ** 2 * 1e-4 + 0.05 ** 2 * 1e-4)
+        self.assertAlmostEqual(z["err"], want)
+        self.assertEqual((z["lo"], z["hi"]), (0.6, 0.65))
+
+    def test_within_errors_is_unresolved(self):
+        # the issue's e = 0.99 case: within 1 sigma of 0 with three sign changes
+        y = np.array([0.01, -0.005, 0.004, -0.002, 0.003])
+        s = np.full(5, 0.01)
+        z = figures.classify_zero(self.nu, y, s)
+        self.assertEqual(z["kind"], "unresolved")
+        self.assertEqual(z["changes"], 2)
+        self.assertTrue(math.isnan(z["nubar"]))
+
+    def test_two_changes_in_bracket(self):
+        y = np.array([0.3, -0.001, 0.001, -0.001, -0.3])
+        s = np.full(5, 0.01)
+        z = figures.classify_zero(self.nu, y, s)
+        self.assertEqual((z["kind"], z["lo"], z["hi"], z["in_bracket"]),
+                         ("unresolved", 0.5, 0.7, 2))
+
+    def test_none_and_below(self):
+        s = np.full(5, 0.01)
+        self.assertEqual(figures.classify_zero(self.nu, np.full(5, 0.2), s)["kind"], "none")
+        self.assertEqual(figures.classify_zero(self.nu, np.full(5, -0.2), s)["kind"], "below")
+
+
+if __name__ == "__main__":
+    unittest.main()
