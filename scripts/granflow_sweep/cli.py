@@ -67,9 +67,7 @@ def cmd_run(a):
         pass                                         # the local pool always waits
     plan = runner.make_plan(sw, out, gd)
     # resolve (granflowd --check) every unfinished point's scene before anything runs
-    for pt in plan["points"]:
-        if runner.point_state(plan["out"], pt)[0] != "done":
-            runner.resolve_scene(plan, pt)
+    runner.resolve_all(plan, a.jobs)
     n = len(plan["points"])
     if a.slurm:
         if a.dry_run:

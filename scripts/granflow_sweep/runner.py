@@ -297,6 +297,23 @@ def resolve_scene(plan, pt, log=None):
     return scene
 
 
+def resolve_all(plan, jobs=None):
+    """resolve_scene for every point that is not done, JOBS (default: cores) at once;
+    the first refusal (in point order) is raised."""
+    import concurrent.futures
+    todo = [pt for pt in plan["points"]
+            if not os.path.exists(os.path.join(point_dir(plan["out"], pt), "scene.yaml"))
+            and not os.path.exists(os.path.join(point_dir(plan["out"], pt), "done"))]
+    if not todo:
+        return
+    with concurrent.futures.ThreadPoolExecutor(max(1, jobs or os.cpu_count() or 1)) as ex:
+        futs = [ex.submit(resolve_scene, plan, pt) for pt in todo]
+        errs = [f.exception() for f in futs]
+    for e in errs:
+        if e is not None:
+            raise e
+
+
 # ---------------------------------------------------------------- point state
 
 def scene_of(pdir):
