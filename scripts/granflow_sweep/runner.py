@@ -38,7 +38,6 @@ import time
 
 import yaml
 
-from . import spec as specmod
 
 STOP_SIGNALS = (-signal.SIGTERM, -signal.SIGINT, -signal.SIGHUP, -signal.SIGKILL)
 STATES = ("done", "running", "queued", "interrupted", "failed", "pending")
@@ -92,16 +91,6 @@ def fmt_secs(s):
         return "?"
     s = int(round(s))
     return "%d:%02d:%02d" % (s // 3600, (s // 60) % 60, s % 60)
-
-
-def pid_alive(pid):
-    try:
-        os.kill(pid, 0)
-        return True
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
 
 
 # ---------------------------------------------------------------- status.json
@@ -363,11 +352,15 @@ def point_state(out, pt, queued=None):
     st = PointStatus.read(pdir)
     if os.path.exists(os.path.join(pdir, "done")):
         return "done", st
-    if point_locked(pdir):
+    if lock_held(os.path.join(pdir, "runner.lock")):
+        return "running", st
+    s = st.state
+    # granflowd's own lock is looked at only where it decides something (a granflowd
+    # that outlived its runner), so that the probe rarely meets a starting granflowd
+    if s == "running" and lock_held(os.path.join(pdir, "lock")):
         return "running", st
     if queued is not None and pt["index"] in queued:
         return "queued", st
-    s = st.state
     if s == "running":
         return "interrupted", st    # its runner died (kill -9, node crash, time limit)
     if s in ("failed", "interrupted"):

@@ -14,8 +14,6 @@ squeue (pending, running, requeued, ...); it is running while its lock is held
 (runner.point_state).  The submitter never submits a queued or running point.
 """
 
-import json
-import math
 import os
 import re
 import shlex

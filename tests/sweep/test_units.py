@@ -13,7 +13,6 @@ import math
 import os
 import signal
 import statistics
-import sys
 import tempfile
 import time
 import unittest
