@@ -146,7 +146,10 @@ def cmd_status(a):
     plan = runner.load_plan(a.dir)
     queued, live, running = None, 0, 0
     if slurm.records(plan["out"]) and shutil.which("squeue"):
-        queued, live, running, _ = slurm.live_view(plan["out"])
+        try:
+            queued, live, running, _ = slurm.live_view(plan["out"])
+        except runner.RunError as e:
+            print("note: %s; queued points are shown as pending" % str(e).split(";")[0])
     c, walls = runner.counts(plan, queued)
     n = len(plan["points"])
     mean = sum(walls) / len(walls) if walls else None

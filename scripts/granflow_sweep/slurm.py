@@ -302,10 +302,14 @@ class Options:
         self.constraint = a.constraint
         self.mail_type = a.mail_type
         self.extra = list(a.sbatch_arg or [])
-        self.points_per_task = max(1, a.points_per_task or 1)
-        self.cpus = max(1, a.cpus_per_task or 1)
-        if a.array_max is not None and a.array_max < 1:
-            raise RunError("--array-max %d: must be >= 1" % a.array_max)
+        self.points_per_task = a.points_per_task
+        self.cpus = a.cpus_per_task
+        for flag, v in (("--array-max", a.array_max), ("--points-per-task", a.points_per_task),
+                        ("--cpus-per-task", a.cpus_per_task)):
+            if v is not None and v < 1:
+                raise RunError("%s %d: must be >= 1" % (flag, v))
+        if a.retries < 0:
+            raise RunError("--retries %d: must be >= 0" % a.retries)
 
     def site(self):
         """Options every job of the sweep gets."""
