@@ -40,7 +40,7 @@ def exit_code(c):
     return 0
 
 
-def finish(out, quiet=False):
+def finish(out):
     """collect + figures; returns the counts of the points."""
     from . import figures, table
     cols, rows = table.collect(out)
@@ -63,8 +63,6 @@ def cmd_run(a):
     gd = runner.find_granflowd(a.granflowd)
     out = a.out or os.path.join(os.getcwd(), "sweep-" + sw.name)
     opt = slurm.Options(a) if a.slurm else None     # bad --time etc. before anything
-    if a.wait and not a.slurm:
-        pass                                         # the local pool always waits
     plan = runner.make_plan(sw, out, gd)
     # resolve (granflowd --check) every unfinished point's scene before anything runs
     runner.resolve_all(plan, a.jobs)
@@ -77,14 +75,14 @@ def cmd_run(a):
             slurm.probe(plan, opt)
         jobs, todo, c = slurm.submit(plan, opt, a.retry_failed)
         if not a.wait:
-            queued, live, _, live_jobs = slurm.live_view(plan["out"])
+            live_jobs = slurm.live_view(plan["out"])[3]
             after = sorted(set(jobs) | live_jobs)
             if after and not a.no_finish:
                 slurm.submit_finish(plan, opt, after)
             if not after:
                 print("nothing queued: %d of %d points done" % (c["done"], n))
             return 1 if c["failed"] and not a.retry_failed else 0
-        c, rounds = slurm.follow(plan, opt, a.retries, a.retry_failed, poll=a.poll,
+        c, _rounds = slurm.follow(plan, opt, a.retries, a.retry_failed, poll=a.poll,
                                  every=a.progress_every)
     else:
         queued = None

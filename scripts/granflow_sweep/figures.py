@@ -4,7 +4,9 @@ Every figure is a PNG of 800 x 600 pixels (8 x 6 inches at 100 dpi, Agg backend)
 with the table behind it as a CSV of the same name beside it.
 
 Replicas (points that differ only in run.seed or another axis besides nu and e)
-are combined: mean of the replica means, standard error sqrt(sum s_i^2)/n.
+are combined: mean of the n replica means; its standard error from their
+scatter, sd/sqrt(n), when n >= 3, else from the runs' own errors,
+sqrt(sum s_i^2)/n.
 
 Sign changes (Fig. 3, the arrows of Fig. 9)
 -------------------------------------------
@@ -69,6 +71,7 @@ import numpy as np  # noqa: E402
 
 SIZE = (8, 6)
 DPI = 100
+REPLICA_SCATTER_MIN = 3   # replicas from which their scatter gives the error
 DILUTE = 1.0448           # N1 = 1.0448 (1 - e^2), Goldhirsch & Sela (paper eq. 10)
 
 
@@ -120,7 +123,12 @@ class Data:
             return float("nan"), float("nan"), 0
         n = len(ok)
         mean = sum(a for a, _ in ok) / n
-        err = math.sqrt(sum(b * b for _, b in ok)) / n
+        if n >= REPLICA_SCATTER_MIN:
+            # the scatter of independent replicas: right even where a run's own error
+            # is not (slow modes, issue 9)
+            err = math.sqrt(sum((a - mean) ** 2 for a, _ in ok) / (n - 1) / n)
+        else:
+            err = math.sqrt(sum(b * b for _, b in ok)) / n
         return mean, err, n
 
     def stationary(self, e, nu):

@@ -15,7 +15,8 @@
 #  3. a replica sweep (2 grid points x 4 seeds, N = 64) with --points-per-task 2
 #     --cpus-per-task 2: 4 tasks in arrays of 3 + 1, a dependent collect + figures
 #     job (afterany) writes replicas.csv whose means, scatter errors and in-run
-#     medians the test recomputes from table.csv.
+#     medians the test recomputes from table.csv;
+#  4. a failing point: --wait exits 1, a rerun keeps the failure and exits 1.
 # Stops every daemon it started on exit.  Exit 77 (skipped) if not root or
 # Slurm/munge is not installed (scripts/packages.txt lists slurm-wlm and munge).
 set -u
@@ -195,6 +196,22 @@ assert not snaps, "snapshots_after_done none left %s" % snaps
 print("replicas ok: 2 groups x 4 seeds, mean/scatter/in-run median/ratio recomputed, arrays 3 + 1 of 2-point tasks")
 EOP
 grep -q "replicas ok" chk && pass "$(cat chk)" || fail "replicas: $(cat chk)"
+
+# 4. a point that fails: --wait exits 1; the same command again keeps it (exit 1, nothing
+# submitted, counted as failed, not done)
+cat > "$tmp/bad.yaml" <<EOS
+base: $(dirname "$SWEEP")/../../etc/granflow/scenes/usf-nu0.50-e0.70.yaml
+axes: {particles.area_fraction: [0.4, 0.8]}
+set: {particles.count: 64, run.equilibrate: 10, run.measure: 50, run.target_error: {}}
+EOS
+"$SW" run "$tmp/bad.yaml" --out "$tmp/bad" --slurm --wait --poll 1 --time 00:05:00 --granflowd "$G" > bad1.out 2>&1
+rc1=$?
+"$SW" run "$tmp/bad.yaml" --out "$tmp/bad" --slurm --time 00:05:00 --granflowd "$G" > bad2.out 2>&1
+rc2=$?
+if [ $rc1 -eq 1 ] && grep -q "done 1/2  running 0  failed 1" bad1.out && [ $rc2 -eq 1 ] \
+	&& grep -q "1 done, 0 running, 0 queued, 1 failed (kept; --retry-failed resubmits them), 0 to submit" bad2.out; then
+	pass "failed point: --wait exits 1, the rerun keeps it: $(head -n 1 bad2.out)"
+else fail "failed point: exits $rc1, $rc2: $(cat bad1.out bad2.out)"; fi
 
 echo "$passes passed, $fails failed"
 [ $fails -eq 0 ]

@@ -254,6 +254,23 @@ class TestReplicaStats(unittest.TestCase):
         self.assertTrue(all(math.isnan(x) for x in (sd, se, ratio, rel)))
 
 
+class TestFigureData(unittest.TestCase):
+    def rows(self, means, errs):
+        return [{"phase": "done", "nu": 0.5, "e": 0.7, "N1": m, "N1_stderr": s}
+                for m, s in zip(means, errs)]
+
+    def test_replica_error_from_scatter(self):
+        d = figures.Data(self.rows([0.1, 0.3, 0.2], [0.001, 0.001, 0.001]))
+        m, err, n = d.value(0.7, 0.5, "N1")
+        self.assertEqual(n, 3)
+        self.assertAlmostEqual(m, 0.2)
+        self.assertAlmostEqual(err, statistics.stdev([0.1, 0.3, 0.2]) / math.sqrt(3))
+
+    def test_two_runs_use_their_own_errors(self):
+        d = figures.Data(self.rows([0.1, 0.3], [0.03, 0.04]))
+        self.assertAlmostEqual(d.value(0.7, 0.5, "N1")[1], 0.05 / 2)
+
+
 class TestZeros(unittest.TestCase):
     nu = np.array([0.5, 0.55, 0.6, 0.65, 0.7])
 
