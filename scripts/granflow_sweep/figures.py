@@ -297,7 +297,7 @@ def fig2a(d, out):
     dense = fig.add_axes([0.66, 0.10, 0.20, 0.80])
     rows = []
     unsteady = False
-    allnu, dense_nu = [], []
+    allnu, dense_nu, dense_y = [], [], []
     for e, c in zip(es, colors(len(es))):
         nu, m, s = d.series(e, "N1")
         allnu += list(nu)
@@ -314,6 +314,7 @@ def fig2a(d, out):
             dense.errorbar(nu[sel], m[sel], yerr=s[sel], fmt="o-", ms=3, lw=1, capsize=2,
                            color=c)
             dense_nu += list(nu[sel])
+            dense_y += list(m[sel] - s[sel]) + list(m[sel] + s[sel])
         for a, b, cc, st in zip(nu, m, s, stat):
             rows.append([e, a, b, cc, lim, int(st)])
     xl = fit_limits(allnu, floor=0.0)
@@ -329,6 +330,7 @@ def fig2a(d, out):
     if dense_nu:
         dense.axhline(0, color="k", lw=0.8)
         dense.set_xlim(*fit_limits(dense_nu))
+        dense.set_ylim(*fit_limits(dense_y + [0.0]))
         dense.set_title(r"dense: $\nu \geq 0.55$", fontsize=9)
         dense.set_xlabel(r"$\nu$")
         dense.tick_params(labelsize=8)
@@ -400,14 +402,17 @@ def fig3(d, out, zs):
         for e, (z, (lo, hi)) in sorted(zs.get(q, {}).items()):
             rows.append([q, e, z["kind"], z["nubar"], z["err"], z["lo"], z["hi"],
                          z["changes"], z["in_bracket"], "%g..%g" % (lo, hi)])
-            xs += [lo, hi]
             ys.append(e)
             if z["kind"] == "resolved":
                 res.append((z["nubar"], e, z["err"]))
+                xs += [z["nubar"] - z["err"], z["nubar"] + z["err"]]
             elif z["kind"] == "unresolved":
                 unres.append(((z["lo"] + z["hi"]) / 2, e, (z["hi"] - z["lo"]) / 2))
+                xs += [z["lo"], z["hi"]]
             else:
-                none.append((z["kind"], hi if z["kind"] == "none" else lo, e))
+                x = hi if z["kind"] == "none" else lo
+                none.append((z["kind"], x, e))
+                xs += [x - 0.02, x + 0.02]
         if res:
             a = np.array(res)
             ax.errorbar(a[:, 0], a[:, 1], xerr=a[:, 2], fmt=mk + ls, ms=7, capsize=3,
@@ -432,8 +437,7 @@ def fig3(d, out, zs):
     if not rows:
         plt.close(fig)
         return None
-    xl = fit_limits(xs + [x + 0.02 for x in xs], pad=0.04)
-    ax.set_xlim(*xl)
+    ax.set_xlim(*fit_limits(xs, pad=0.06))
     ax.set_ylim(*fit_limits(ys, pad=0.08))
     ax.set_xlabel(r"area fraction $\nu$")
     ax.set_ylabel("coefficient of restitution e")

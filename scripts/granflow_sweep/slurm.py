@@ -530,7 +530,7 @@ def run_task_cli(out, tasks_file, index):
         print("run-task: %s" % msg, file=sys.stderr)
         return 1
     cpus = int(os.environ.get("SLURM_CPUS_PER_TASK", "1") or 1)
-    c = runner.run_local(plan, max(1, cpus), retry_failed=True, every=60.0, indices=idx,
+    c = runner.run_local(plan, max(1, cpus), retry_failed=True, quiet=True, indices=idx,
                          label="run-task %d of %s" % (index, os.path.basename(tf)),
                          slurm_task=True)
     states = [runner.point_state(out, plan["points"][i])[0] for i in idx]
