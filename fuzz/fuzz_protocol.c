@@ -34,6 +34,7 @@
 #include "../src/daemon/control.h"
 
 /* granflowctl's printers, without its main. */
+#define GFCTL_NO_SUMMARY /* the printers only: no HDF5 in the harness */
 #define main granflowctl_main
 #include "../src/client/granflowctl.c"
 #undef main

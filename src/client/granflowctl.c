@@ -20,10 +20,18 @@
 
 #include "granflow/granflow.h"
 #include "granflow/protocol.h"
+#ifndef GFCTL_NO_SUMMARY
+#include "summary.h"
+#endif
 
 #define EXIT_REPLY_ERROR 1
 #define EXIT_USAGE 2
 #define EXIT_NO_DAEMON 3
+
+/* Where the unit granflowd@NAME keeps its socket and its state
+ * (RuntimeDirectory=, StateDirectory= of systemd/granflowd@.service.in). */
+#define GFCTL_RUN_DIR "/run/granflow"
+#define GFCTL_STATE_DIR "/var/lib/granflow"
 
 /* A reply can be long (series of up to GF_PROTO_SERIES_LIMIT_MAX points). */
 #define MAX_REPLY (64u << 20)
@@ -31,11 +39,12 @@
 static void usage(FILE *f)
 {
 	fprintf(f,
-"Usage: granflowctl [--socket PATH] [--state-dir DIR] [--human] [--timeout SEC]\n"
-"                   COMMAND [ARGS]\n"
+"Usage: granflowctl [OPTIONS] COMMAND [ARGS] [OPTIONS]\n"
+"       granflowctl summary [RESULTS.h5]\n"
 "\n"
 "Send one request to a running granflowd and print its reply: one JSON object\n"
 "on one line, or with --human a readable form.  Protocol version %d.\n"
+"Options may come before or after the command; '--' ends them.\n"
 "\n"
 "Commands:\n"
 "  status                       scene, phase, collisions, time, rate, ETA, last snapshot\n"
@@ -48,21 +57,49 @@ static void usage(FILE *f)
 "  checkpoint                   write a snapshot now; prints its path\n"
 "  stop                         final snapshot and results.h5, then granflowd exits 0\n"
 "  help                         the daemon's own list of commands\n"
+"  summary [RESULTS.h5]         the table of averages of a results file (no daemon\n"
+"                               needed; default: results.h5 of the run that\n"
+"                               --state-dir or --instance names, else\n"
+"                               ./granflow-state/results.h5)\n"
 "\n"
 "Options:\n"
 "  --socket PATH     control socket (default $RUNTIME_DIRECTORY/%s, else\n"
-"                    ./granflow-state/%s; STATE_DIR/%s with --state-dir)\n"
-"  --state-dir DIR   the daemon's state directory, whose %s is used\n"
+"                    ./granflow-state/%s)\n"
+"  --state-dir DIR   the daemon's state directory: DIR/%s\n"
+"  --instance NAME   the systemd instance granflowd@NAME: %s/NAME/%s\n"
+"                    (results in %s/NAME)\n"
 "  --human           readable output: status as key: value lines, observables as\n"
 "                    a table of mean ± stderr, series as two columns\n"
 "  --timeout SEC     wait at most SEC seconds for the reply (default 30)\n"
 "  -h, --help        this text\n"
 "  --version         program and protocol version\n"
 "\n"
-"Exit status: 0 success, 1 the daemon answered with an error, 2 usage error,\n"
-"3 no granflowd listening on the socket (or no reply in time).\n",
+"Exit status: 0 success, 1 the daemon answered with an error (summary: the file\n"
+"is unreadable or not a results file), 2 usage error, 3 no granflowd reachable\n"
+"on the socket (none listening, permission denied, or no reply in time).\n",
 		GF_PROTOCOL_VERSION, GF_PROTO_SERIES_LIMIT, GF_PROTO_SERIES_LIMIT_MAX,
-		GF_PROTO_SOCKET_NAME, GF_PROTO_SOCKET_NAME, GF_PROTO_SOCKET_NAME, GF_PROTO_SOCKET_NAME);
+		GF_PROTO_SOCKET_NAME, GF_PROTO_SOCKET_NAME, GF_PROTO_SOCKET_NAME,
+		GFCTL_RUN_DIR, GF_PROTO_SOCKET_NAME, GFCTL_STATE_DIR);
+}
+
+/* One line for a usage error, then where to read more. */
+static int usage_error(const char *fmt, const char *what)
+{
+	fprintf(stderr, "granflowctl: ");
+	fprintf(stderr, fmt, what);
+	fprintf(stderr, "; see 'granflowctl --help'\n");
+	return EXIT_USAGE;
+}
+
+/* An instance name is a scene name: A-Z a-z 0-9 . _ - + (no '/', not "." or ".."). */
+static int valid_instance(const char *s)
+{
+	if (!*s || !strcmp(s, ".") || !strcmp(s, "..") || strlen(s) > 100)
+		return 0;
+	for (; *s; s++)
+		if (!strchr("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._-+", *s))
+			return 0;
+	return 1;
 }
 
 static double mono_now(void)
@@ -192,48 +229,85 @@ static void print_human(const char *cmd, const json_t *r)
 
 int main(int argc, char **argv)
 {
-	enum { OPT_SOCKET = 256, OPT_STATE, OPT_HUMAN, OPT_TIMEOUT, OPT_VERSION };
+	enum { OPT_SOCKET = 256, OPT_STATE, OPT_INSTANCE, OPT_HUMAN, OPT_TIMEOUT, OPT_VERSION };
 	static const struct option opts[] = {
 		{ "socket", required_argument, NULL, OPT_SOCKET },
 		{ "state-dir", required_argument, NULL, OPT_STATE },
+		{ "instance", required_argument, NULL, OPT_INSTANCE },
 		{ "human", no_argument, NULL, OPT_HUMAN },
 		{ "timeout", required_argument, NULL, OPT_TIMEOUT },
 		{ "help", no_argument, NULL, 'h' },
 		{ "version", no_argument, NULL, OPT_VERSION },
 		{ NULL, 0, NULL, 0 },
 	};
-	const char *socket_path = NULL, *state_dir = NULL;
+	const char *socket_path = NULL, *state_dir = NULL, *instance = NULL;
 	int human = 0, c;
 	double timeout = 30;
 	char path[sizeof(((struct sockaddr_un *)0)->sun_path) + 64];
-	/* "+": stop at the command, so its arguments are never taken as options */
-	while ((c = getopt_long(argc, argv, "+h", opts, NULL)) != -1) {
+	/* Options anywhere (GNU permutation): `granflowctl status --human` never
+	 * sends --human to the daemon; `--` ends the options.  ":" first: report
+	 * a missing argument ourselves, in one line. */
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
 		switch (c) {
 		case OPT_SOCKET: socket_path = optarg; break;
 		case OPT_STATE: state_dir = optarg; break;
+		case OPT_INSTANCE:
+			if (!valid_instance(optarg))
+				return usage_error("--instance wants a scene name of A-Z a-z 0-9 . _ - + "
+						   "(got '%s')", optarg);
+			instance = optarg;
+			break;
 		case OPT_HUMAN: human = 1; break;
 		case OPT_TIMEOUT: {
 			char *end;
 			timeout = strtod(optarg, &end);
-			if (end == optarg || *end || !(timeout > 0) || timeout > 1e6) {
-				fprintf(stderr, "granflowctl: --timeout must be a number of seconds in (0, 1e6] "
-					"(got '%s')\n", optarg);
-				return EXIT_USAGE;
-			}
+			if (end == optarg || *end || !(timeout > 0) || timeout > 1e6)
+				return usage_error("--timeout must be a number of seconds in (0, 1e6] (got '%s')",
+						   optarg);
 			break;
 		}
 		case 'h': usage(stdout); return 0;
 		case OPT_VERSION:
 			printf("granflowctl %s (control protocol %d)\n", GF_VERSION_STRING, GF_PROTOCOL_VERSION);
 			return 0;
-		default: usage(stderr); return EXIT_USAGE;
+		case ':':
+			return usage_error("option '%s' needs an argument", argv[optind - 1]);
+		default: {
+			char shortopt[3] = { '-', (char)optopt, 0 };
+			return usage_error("unknown option '%s'", optopt ? shortopt : argv[optind - 1]);
+		}
 		}
 	}
-	if (optind >= argc) {
-		fprintf(stderr, "granflowctl: no command given; try 'granflowctl --help'\n");
-		return EXIT_USAGE;
-	}
+	if ((socket_path != NULL) + (state_dir != NULL) + (instance != NULL) > 1)
+		return usage_error("%s", "--socket, --state-dir and --instance name the same thing: give one");
+	if (optind >= argc)
+		return usage_error("%s", "no command given");
 	const char *cmd = argv[optind];
+
+	if (!strcmp(cmd, "summary")) {
+		if (argc - optind > 2)
+			return usage_error("%s", "summary takes at most one file");
+		char file[4096];
+		if (argc - optind == 2)
+			snprintf(file, sizeof(file), "%s", argv[optind + 1]);
+		else if (state_dir)
+			snprintf(file, sizeof(file), "%s/results.h5", state_dir);
+		else if (instance)
+			snprintf(file, sizeof(file), "%s/%s/results.h5", GFCTL_STATE_DIR, instance);
+		else
+			snprintf(file, sizeof(file), "./granflow-state/results.h5");
+#ifndef GFCTL_NO_SUMMARY
+		int rc = gfctl_summary(file, stdout);
+		if (fflush(stdout) != 0 || ferror(stdout)) {
+			fprintf(stderr, "granflowctl: Failed to write the summary: %s\n", strerror(errno));
+			return EXIT_REPLY_ERROR;
+		}
+		return rc;
+#else
+		return EXIT_USAGE;
+#endif
+	}
 
 	/* the request line */
 	char req[GF_PROTO_MAX_REQUEST + 1];
@@ -260,6 +334,8 @@ int main(int argc, char **argv)
 	/* the socket */
 	if (socket_path) {
 		snprintf(path, sizeof(path), "%s", socket_path);
+	} else if (instance) {
+		snprintf(path, sizeof(path), "%s/%s/%s", GFCTL_RUN_DIR, instance, GF_PROTO_SOCKET_NAME);
 	} else if (state_dir) {
 		snprintf(path, sizeof(path), "%s/%s", state_dir, GF_PROTO_SOCKET_NAME);
 	} else {
@@ -283,11 +359,15 @@ int main(int argc, char **argv)
 	}
 	if (connect(fd, (struct sockaddr *)&sa, sizeof(sa)) < 0) {
 		int e = errno;
-		if (e == ECONNREFUSED || e == ENOENT)
+		if (e == ECONNREFUSED || e == ENOENT || e == ENOTDIR)
 			fprintf(stderr, "granflowctl: no granflowd listening on %s (%s)\n", path,
-				e == ENOENT ? "no such file" : "connection refused");
+				e == ECONNREFUSED ? "connection refused" : "no such file");
+		else if (e == EACCES || e == EPERM)
+			fprintf(stderr, "granflowctl: permission denied on %s: the socket or its directory is "
+				"not open to this user (a service instance: join the group granflow, "
+				"docs/service.md)\n", path);
 		else
-			fprintf(stderr, "granflowctl: no granflowd listening on %s (%s)\n", path, strerror(e));
+			fprintf(stderr, "granflowctl: cannot connect to %s: %s\n", path, strerror(e));
 		close(fd);
 		return EXIT_NO_DAEMON;
 	}

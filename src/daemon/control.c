@@ -561,6 +561,31 @@ static int client_has_request(const struct client *cl)
 				cl->in_len == sizeof(cl->in));
 }
 
+/* Group access (granflowd --group-access, for the granflow group of the
+ * systemd unit): the socket is bound mode 0660 instead of 0600, and a client
+ * of another uid is accepted when it belongs to granflowd's group (its gid,
+ * or one of its supplementary groups: SO_PEERGROUPS). */
+static int group_access;
+
+void control_set_group_access(int on)
+{
+	group_access = on;
+}
+
+static int peer_in_group(int fd, const struct ucred *cred)
+{
+	gid_t mine = getegid(), groups[256];
+	if (cred->gid == mine)
+		return 1;
+	socklen_t len = sizeof(groups);
+	if (getsockopt(fd, SOL_SOCKET, SO_PEERGROUPS, groups, &len) < 0)
+		return 0;
+	for (size_t k = 0; k < len / sizeof(gid_t); k++)
+		if (groups[k] == mine)
+			return 1;
+	return 0;
+}
+
 static void accept_clients(control *c)
 {
 	for (int k = 0; k < ACCEPTS_PER_POLL; k++) {
@@ -578,7 +603,7 @@ static void accept_clients(control *c)
 			close(fd);
 			continue;
 		}
-		if (cred.uid != 0 && cred.uid != geteuid()) {
+		if (cred.uid != 0 && cred.uid != geteuid() && !(group_access && peer_in_group(fd, &cred))) {
 			fprintf(stderr, "granflowd: refusing client uid %u\n", (unsigned)cred.uid);
 			close(fd);
 			continue;
@@ -688,7 +713,7 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 		snprintf(err, errlen, "cannot create a socket: %s", strerror(-rc));
 		goto fail;
 	}
-	mode_t old = umask(0177);
+	mode_t old = umask(group_access ? 0117 : 0177);
 	rc = bind(c->fd, (struct sockaddr *)&sa, sizeof(sa)) < 0 ? -errno : 0;
 	umask(old);
 	if (rc < 0) {

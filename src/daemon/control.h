@@ -52,6 +52,9 @@ char *control_answer(const control_ops *ops, const char *line, size_t len);
  * 0700).  A stale socket is removed, a live one (another daemon answers) is
  * refused with -EADDRINUSE.  -errno and one sentence in err on failure. */
 int control_init(const char *path, const control_ops *ops, control **ret, char *err, size_t errlen);
+/* Before control_init: with on, the socket is mode 0660 and clients of
+ * granflowd's group (gid or supplementary) are accepted too. */
+void control_set_group_access(int on);
 /* Accept, read, answer and write whatever is ready, waiting at most
  * timeout_ms (0: never wait).  Returns the number of requests answered. */
 int control_poll(control *c, int timeout_ms);

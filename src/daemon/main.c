@@ -124,6 +124,7 @@ static void usage(FILE *f)
 "                    (default $STATE_DIRECTORY under systemd, else ./granflow-state)\n"
 "  --socket PATH     control socket, mode 0600 (default $RUNTIME_DIRECTORY/control.sock\n"
 "                    under systemd, else STATE_DIR/control.sock)\n"
+"  --group-access    socket mode 0660: members of granflowd's group may use it too\n"
 "  --resume FILE|latest  continue a run from a snapshot; `latest` takes the newest\n"
 "                    STATE_DIR/snapshots/snap-*.h5 that loads (damaged ones are\n"
 "                    skipped and logged) and starts a fresh run if there is none\n"
@@ -465,7 +466,7 @@ static void log_lines(const char *text)
 int main(int argc, char **argv)
 {
 	enum { OPT_SET = 256, OPT_STATE, OPT_SOCKET, OPT_RESUME, OPT_CHECK, OPT_PROGRESS,
-	       OPT_NOPROGRESS, OPT_VERSION };
+	       OPT_NOPROGRESS, OPT_VERSION, OPT_GROUP };
 	static const struct option opts[] = {
 		{ "set", required_argument, NULL, OPT_SET },
 		{ "state-dir", required_argument, NULL, OPT_STATE },
@@ -476,6 +477,7 @@ int main(int argc, char **argv)
 		{ "no-progress", no_argument, NULL, OPT_NOPROGRESS },
 		{ "help", no_argument, NULL, 'h' },
 		{ "version", no_argument, NULL, OPT_VERSION },
+		{ "group-access", no_argument, NULL, OPT_GROUP },
 		{ NULL, 0, NULL, 0 },
 	};
 	char err[8192];
@@ -487,8 +489,10 @@ int main(int argc, char **argv)
 	int nsets = 0, c;
 	if (!sets)
 		return EXIT_IO;
-	while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+	opterr = 0; /* a wrong option: one line of our own (below) */
+	while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
 		switch (c) {
+		case OPT_GROUP: control_set_group_access(1); break;
 		case OPT_SET: sets[nsets++] = optarg; break;
 		case OPT_STATE: state_dir = optarg; break;
 		case OPT_SOCKET: socket_path = optarg; break;
@@ -498,7 +502,14 @@ int main(int argc, char **argv)
 		case OPT_NOPROGRESS: show_progress = 0; break;
 		case 'h': usage(stdout); free(sets); return 0;
 		case OPT_VERSION: printf("granflowd %s\n", GF_VERSION_STRING); free(sets); return 0;
-		default: usage(stderr); free(sets); return EXIT_BADINPUT;
+		default:
+			if (optopt && c == '?')
+				fprintf(stderr, "granflowd: unknown option '-%c'; see 'granflowd --help'\n", optopt);
+			else
+				fprintf(stderr, "granflowd: %s option '%s'; see 'granflowd --help'\n",
+					c == ':' ? "missing the argument of" : "unknown", argv[optind - 1]);
+			free(sets);
+			return EXIT_BADINPUT;
 		}
 	}
 	if (optind < argc - 1) {
