@@ -28,13 +28,30 @@ subdir('bench')
 # sysconfdir/granflow/scenes/%i.yaml (prefix /usr: /usr/bin, /etc; the
 # default /usr/local: /usr/local/bin, /usr/local/etc).  tests/daemon verifies it.
 prefix = get_option('prefix')
+sysusersdir = prefix / 'lib' / 'sysusers.d'
 unit_conf = configuration_data()
 unit_conf.set('BINDIR', prefix / get_option('bindir'))
 unit_conf.set('SCENEDIR', prefix / get_option('sysconfdir') / 'granflow' / 'scenes')
+unit_conf.set('SYSUSERSDIR', sysusersdir)
 granflowd_unit = configure_file(input : 'systemd/granflowd@.service.in',
   output : 'granflowd@.service',
   configuration : unit_conf,
   install_dir : prefix / 'lib' / 'systemd' / 'system')
+# the user and group granflow the unit runs as (systemd-sysusers creates them)
+install_data('systemd/granflow.sysusers', rename : 'granflow.conf', install_dir : sysusersdir)
+
+# The Python tools: granflow-plot is one file; granflow-sweep finds its
+# package granflow_sweep beside itself (the source tree) or in
+# $datadir/granflow/python (installed).
+install_data('scripts/granflow-sweep', 'scripts/granflow-plot',
+  install_dir : get_option('bindir'), install_mode : 'rwxr-xr-x')
+install_subdir('scripts/granflow_sweep',
+  install_dir : get_option('datadir') / 'granflow' / 'python',
+  exclude_directories : ['__pycache__'])
+install_subdir('etc/granflow/sweeps', install_dir : get_option('sysconfdir') / 'granflow')
+
+# Man pages from scdoc sources (docs/man/*.scd).
+subdir('docs/man')
 
 subdir('tests')
 

@@ -563,7 +563,9 @@ if command -v systemd-analyze >/dev/null; then
 		fail "systemd-analyze verify (exit $rc): $out"
 	fi
 	for k in Type=notify Restart=on-failure "--resume latest" StateDirectory= RuntimeDirectory= \
-		TimeoutStopSec= WatchdogSec= "RestartPreventExitStatus=2" ProtectSystem=strict; do
+		TimeoutStopSec= WatchdogSec= "RestartPreventExitStatus=2" ProtectSystem=strict \
+		User=granflow Group=granflow StateDirectoryMode=0750 RuntimeDirectoryMode=0750 \
+		UMask=0027 --group-access; do
 		grep -q -- "$k" "$UNIT" || fail "the unit lacks $k"
 	done
 else
