@@ -52,8 +52,9 @@ source tree.
 	mean ± error (the error to two significant digits, the mean to the same
 	decimal place), unit, blocks, effective samples where the file has them,
 	the drift z between the halves of the measurement, then phase,
-	stationarity and verdict. An error that is NaN or flagged as not to be
-	trusted prints as *too short*. Without a file: results.h5 of the run
+	stationarity and verdict. An error that is NaN prints as *too short*;
+	one the file flags as not to be trusted (stderr\_status) prints the
+	reason instead (*too short*, *too few blocks*, ...). Without a file: results.h5 of the run
 	named by *--state-dir* or *--instance*, else
 	./granflow-state/results.h5.
 

@@ -3,7 +3,8 @@
  *
  * Reads /averages/<name> attributes mean, stderr, blocks and drift_z, and
  * where present unit (H5MD), n_eff (effective independent samples) and
- * error_trusted (0: the error is not to be trusted); /averages attributes
+ * stderr_status ("ok", or why the error is not given: "too short", ...;
+ * docs/errors.md); /averages attributes
  * phase, measured_collisions, measured_time, stationary, verdict; and
  * /parameters attributes for the header line.  Layout: docs/files.md.
  */
@@ -45,14 +46,15 @@ static const char *default_unit(const char *name)
 	return "";
 }
 
-char *gfctl_format_mean_error(char *buf, size_t len, double mean, double err, int trusted)
+char *gfctl_format_mean_error(char *buf, size_t len, double mean, double err, const char *status)
 {
 	if (!isfinite(mean)) {
 		snprintf(buf, len, "-");
 		return buf;
 	}
+	int trusted = !status || !*status || !strcmp(status, "ok");
 	if (!trusted || !isfinite(err) || !(err > 0)) {
-		snprintf(buf, len, "%.4g ± too short", mean);
+		snprintf(buf, len, "%.4g ± %s", mean, trusted ? "too short" : status);
 		return buf;
 	}
 	/* the error to two significant digits; the mean to the same place */
@@ -167,9 +169,10 @@ static int add_row(struct rows *rs, hid_t avg, const char *name)
 	}
 	struct row *r = &rs->r[rs->n++];
 	snprintf(r->name, sizeof(r->name), "%s", name);
-	double trusted = attr_num(g, "error_trusted");
+	char status[48];
+	attr_str(g, "stderr_status", status, sizeof(status));
 	gfctl_format_mean_error(r->value, sizeof(r->value), attr_num(g, "mean"), attr_num(g, "stderr"),
-				!(trusted == 0));
+				status);
 	attr_str(g, "unit", r->unit, sizeof(r->unit));
 	if (!r->unit[0])
 		snprintf(r->unit, sizeof(r->unit), "%s", default_unit(name));
@@ -301,7 +304,7 @@ int gfctl_summary(const char *path, FILE *out)
 				fprintf(out, "  %7s", "-");
 		}
 		if (isfinite(r->drift))
-			snprintf(buf, sizeof(buf), "%+.2f", r->drift);
+			snprintf(buf, sizeof(buf), "%+.2f", fabs(r->drift) < 0.005 ? 0.0 : r->drift);
 		else
 			snprintf(buf, sizeof(buf), "-");
 		fprintf(out, "  %7s\n", buf);

@@ -7,7 +7,8 @@
 # /run/granflow/NAME/control.sock; granflowd --group-access gives a 0660
 # socket that a member of its group may use and others may not;
 # `summary RESULTS.h5` prints every average of the file with matching digits
-# and its unit, "too short" where the error is NaN or flagged untrusted, and
+# and its unit, "too short" where the error is NaN, the file's stderr_status
+# where that is not "ok", and
 # refuses a snapshot or a non-HDF5 file.  Needs h5dump (hdf5-tools); the
 # flagged-error cases need python3-h5py; the other-user cases need root
 # (setpriv), else they are reported as skipped.
@@ -242,17 +243,21 @@ if /usr/bin/python3 -c 'import h5py' 2>/dev/null; then
 		with h5py.File(sys.argv[1], "a") as f:
 		    a = f["averages"]
 		    a["T"].attrs["stderr"] = np.nan
-		    a["N1"].attrs["error_trusted"] = np.int32(0)
+		    a["N1"].attrs["stderr_status"] = np.bytes_(b"too short")
+		    a["N1_k"].attrs["stderr_status"] = np.bytes_(b"too few blocks")
+		    a["N1_c"].attrs["stderr_status"] = np.bytes_(b"ok")
 		    a["p"].attrs["n_eff"] = 321.0
 		    a["mu"].attrs["unit"] = "rho_p sigma^2 gamma (from the file)"
 	EOF
 	run "$C" summary "$tmp/flagged.h5"
 	if [ "$rc" -eq 0 ] && grep -qE '^  T +[-0-9.e+]+ ± too short' "$tmp/out" &&
 		grep -qE '^  N1 +[-0-9.e+]+ ± too short' "$tmp/out" &&
+		grep -qE '^  N1_k +[-0-9.e+]+ ± too few blocks' "$tmp/out" &&
+		grep -qE '^  N1_c +[-0-9.]+ ± [0-9.]+ ' "$tmp/out" &&
 		grep -qE '^  p .* 321 ' "$tmp/out" && grep -q 'n_eff' "$tmp/out" &&
 		grep -qE '^  mu .*\(from the file\)' "$tmp/out" &&
 		! grep -qE '^  gamma_cal .*too short' "$tmp/out"; then
-		pass "summary: NaN and flagged errors print 'too short'; n_eff and the file's unit shown"
+		pass "summary: a NaN error prints 'too short', a stderr_status other than ok in its place; n_eff and the file's unit shown"
 	else
 		fail "summary of flagged errors: exit $rc: $out $err"
 	fi
