@@ -236,7 +236,9 @@ typedef struct gf_ervt_row {
 	double collisions_per_disk;   /* measured collisions per disk up to here */
 	double sim_time;              /* measured simulated time up to here */
 	double wall_seconds;          /* wall-clock seconds spent measuring up to here */
-	double err[GF_AVG_COUNT];     /* NAN where not measured or too few blocks */
+	double err[GF_AVG_COUNT];     /* NAN where not measured or not trusted */
+	int status[GF_AVG_COUNT];     /* GF_ERR_* of err (GF_ERR_OK where trusted) */
+	double mean[GF_AVG_COUNT];    /* the average over the same prefix */
 } gf_ervt_row;
 #define GF_ERVT_ROWS 5
 
@@ -248,11 +250,23 @@ typedef struct gf_report {
 	double measured_time;
 	uint64_t tc_elastic;          /* collisions made elastic by TC, whole run */
 	int have[GF_AVG_COUNT];       /* 1 where the scene measures it */
-	gf_estimate avg[GF_AVG_COUNT];
-	double drift_z[GF_AVG_COUNT]; /* (second half - first half) / error */
-	int stationary;               /* 0 if some drift_z exceeds GF_DRIFT_Z */
+	gf_estimate avg[GF_AVG_COUNT];   /* err NAN unless avg[k].status == GF_ERR_OK */
+	double tau_time[GF_AVG_COUNT];   /* integrated autocorrelation time, simulated time (1/gamma) */
+	double tau_collisions[GF_AVG_COUNT]; /* the same in collisions per disk */
+	double drift_z[GF_AVG_COUNT]; /* (second half - first half) / error; NAN if a half is too short */
+	int stationary;               /* 1 only if every measured average's |drift_z| <= GF_DRIFT_Z */
+	int judged;                   /* 1 if a drift was found or every measured average has a
+				       * drift z; 0: "too short to tell" (stationary is then 0) */
 	char verdict[256];            /* sentence on stationarity / targets */
 	int targets_met;
+	/* How much longer, per run.target_error entry (target > 0): from the current
+	 * trusted error, error ~ 1/sqrt(run length); 0 once reached, NAN while the
+	 * error is not trusted or where there is no target. */
+	double target[GF_AVG_COUNT];          /* the scene's target_error (0 = none) */
+	double need_collisions[GF_AVG_COUNT]; /* more collisions (all disks) */
+	double need_time[GF_AVG_COUNT];       /* more simulated time (1/gamma) */
+	double need_wall[GF_AVG_COUNT];       /* more wall seconds at the measured pace */
+	double wall_per_collision;            /* measured wall seconds / measured collisions */
 	int nrows;
 	gf_ervt_row rows[GF_ERVT_ROWS];
 } gf_report;

@@ -3,12 +3,15 @@
  * A gf_blocks holds the sums of nvar variables over consecutive blocks of
  * equal length (length counted in "elementary" blocks that the caller
  * adds one at a time).  Derived quantities (ratios such as N1 = (Pxx-Pyy)/p)
- * are functions of the summed variables; their standard error comes from a
- * jackknife over blocks, repeated at coarser and coarser blocking levels
- * (Flyvbjerg & Petersen 1989) and read off where it stops growing.
+ * are functions of the summed variables.  Their standard error comes from
+ * the integrated autocorrelation time of the jackknife pseudo-values of the
+ * stored blocks, summed over an automatically chosen window (the "Gamma
+ * method": Madras & Sokal 1988, Wolff 2004); below GF_MIN_NEFF independent
+ * samples the error is reported as unknown (NAN, status GF_ERR_TOO_SHORT).
  * Memory is bounded: when cap blocks are stored, neighbours are merged
  * pairwise and every stored block becomes twice as long.
- * Pure computation, no I/O; part of libgranflow_core.
+ * Pure computation, no I/O; part of libgranflow_core.  docs/errors.md
+ * describes the method, its tests and its thresholds.
  */
 #ifndef GRANFLOW_STATS_H
 #define GRANFLOW_STATS_H
@@ -37,12 +40,36 @@ typedef struct gf_blocks {
  * to sums over fewer blocks: for a plain mean, carry a count as a variable. */
 typedef double (*gf_stat_fn)(const double *sums, void *ctx);
 
+/* Fewest effective independent samples (elementary blocks used / 2 tau) an
+ * error is trusted from; below it the error is NAN and status
+ * GF_ERR_TOO_SHORT.  Chosen from the synthetic tests (docs/errors.md). */
+#define GF_MIN_NEFF 20.0
+/* Fewest stored blocks an error is computed from at all. */
+#define GF_MIN_BLOCKS 16
+
+/* Why an error is what it is. */
+enum {
+	GF_ERR_OK = 0,        /* trusted */
+	GF_ERR_TOO_SHORT,     /* fewer than GF_MIN_NEFF independent samples, or the
+			       * autocorrelation did not decay within the series */
+	GF_ERR_FEW_BLOCKS,    /* fewer than GF_MIN_BLOCKS stored blocks */
+	GF_ERR_UNDEFINED,     /* f is not finite on some block subset */
+};
+/* One phrase per status ("ok", "too short", ...); "unknown" otherwise. */
+const char *gf_err_reason(int status);
+
 /* Result of an estimate. */
 typedef struct gf_estimate {
 	double mean;          /* f(sum over all used blocks) */
-	double err;           /* standard error; NAN if fewer than 8 blocks */
-	int blocks;           /* blocks at the level the error was read at */
-	int level;            /* blocking level (0 = stored blocks) */
+	double err;           /* standard error; NAN unless status == GF_ERR_OK */
+	int blocks;           /* stored blocks used */
+	int level;            /* always 0 (errors are read on the stored blocks) */
+	int status;           /* GF_ERR_* */
+	int window;           /* lags (in stored blocks) summed into tau */
+	double tau;           /* integrated autocorrelation time in elementary blocks
+			       * (1/2 for independent ones); NAN if unknown */
+	double n_eff;         /* effective independent samples: elementary blocks / (2 tau) */
+	double err_raw;       /* the estimate before the too-short rule (diagnostics only) */
 } gf_estimate;
 
 gf_blocks *gf_blocks_new(int nvar, int cap);
@@ -58,7 +85,8 @@ int gf_blocks_estimate(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ct
 		       gf_estimate *ret);
 /* Stationarity: estimate f over the first and the second half of the stored
  * blocks (an odd middle block left out); ret_z = (f2 - f1) / sqrt(e1^2 + e2^2)
- * (NAN if a half has fewer than 8 blocks).  -EINVAL if fewer than 2 blocks. */
+ * (NAN unless both halves have a trusted error).  -EINVAL if fewer than 2
+ * blocks. */
 int gf_blocks_drift(const gf_blocks *b, gf_stat_fn f, void *ctx,
 		    double *ret_f1, double *ret_f2, double *ret_z);
 /* Drop all data, keep nvar and cap. */

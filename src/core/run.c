@@ -458,6 +458,8 @@ static void block_close(gf_run *r, double wall_now)
 	gf_blocks_add(r->wall, &w);
 }
 
+/* Every run.target_error entry reached by a trusted error (an error that
+ * is "too short to tell" never stops a run). */
 static int targets_reached(const gf_run *r)
 {
 	int any = 0;
@@ -467,9 +469,14 @@ static int targets_reached(const gf_run *r)
 		any = 1;
 		avg_ctx c = { r, k };
 		gf_estimate est;
-		if (gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &est) < 0)
+		if (k == GF_AVG_G_CONTACT) {
+			if (!r->gr_blk || gf_blocks_estimate(r->gr_blk, r->gr_blk->total, gcontact_fn,
+							     (void *)r, &est) < 0)
+				return 0;
+		} else if (gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &est) < 0) {
 			return 0;
-		if (!(est.err <= r->scene.target_error[k]) || est.blocks < 16)
+		}
+		if (est.status != GF_ERR_OK || !(est.err <= r->scene.target_error[k]))
 			return 0;
 	}
 	return any;
@@ -794,6 +801,72 @@ static double prefix_sum(const gf_blocks *b, int m, int v)
 	return s;
 }
 
+/* Estimate of average k over the first upto elementary blocks (g(sigma+)
+ * from the g(r) blocks, the rest from the main ones); -1 if none. */
+static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e)
+{
+	avg_ctx c = { r, k };
+	if (k == GF_AVG_G_CONTACT)
+		return r->gr_blk->n == 0 ? -1
+			: gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, e) < 0 ? -1 : 0;
+	return gf_blocks_estimate(r->blk, upto, avg_fn, &c, e) < 0 ? -1 : 0;
+}
+
+static int avg_drift(const gf_run *r, int k, double *z)
+{
+	avg_ctx c = { r, k };
+	double f1, f2;
+	if (k == GF_AVG_G_CONTACT)
+		return r->gr_blk->n == 0 ? -1
+			: gf_blocks_drift(r->gr_blk, gcontact_fn, (void *)r, &f1, &f2, z);
+	return gf_blocks_drift(r->blk, avg_fn, &c, &f1, &f2, z);
+}
+
+/* The verdict: NOT STEADY if some measured average drifts by more than
+ * GF_DRIFT_Z (trusted) errors between the halves; steady only if every
+ * measured average could be judged; otherwise it cannot be told yet. */
+static void report_verdict(const gf_run *r, gf_report *ret, int m)
+{
+	double worst = 0;
+	int worst_k = -1, unjudged = 0, first_unjudged = -1;
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		if (!ret->have[k])
+			continue;
+		if (!isfinite(ret->drift_z[k])) {
+			if (unjudged++ == 0)
+				first_unjudged = k;
+		} else if (fabs(ret->drift_z[k]) > worst) {
+			worst = fabs(ret->drift_z[k]);
+			worst_k = k;
+		}
+	}
+	ret->stationary = 0;
+	ret->judged = 1;
+	if (worst > GF_DRIFT_Z) {
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "NOT STEADY: %s differs between the first and second half of the measurement "
+			 "by %.1f standard errors; the averages are not steady-state values%s",
+			 gf_avg_name(worst_k), worst,
+			 r->scene.restitution == 1.0 && r->scene.shear_rate > 0
+				 ? " (elastic disks under shear heat up without bound)" : "");
+	} else if (m == 0) {
+		ret->judged = 0;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "no measured block yet: stationarity cannot be judged");
+	} else if (unjudged > 0) {
+		ret->judged = 0;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "too short to tell: %d average%s (%s first) %s no trusted error in each half of "
+			 "the measurement yet (%d blocks)", unjudged, unjudged > 1 ? "s" : "",
+			 gf_avg_name(first_unjudged), unjudged > 1 ? "have" : "has", m);
+	} else {
+		ret->stationary = 1;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "steady: no average drifts beyond %.0f standard errors between the halves of "
+			 "the measurement", GF_DRIFT_Z);
+	}
+}
+
 void gf_run_report(const gf_run *r, gf_report *ret)
 {
 	memset(ret, 0, sizeof(*ret));
@@ -802,51 +875,46 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 	ret->time = gf_engine_time(r->eng) * r->gs;
 	ret->tc_elastic = gf_engine_tc_count(r->eng);
 	int m = r->blk->n;
-	ret->measured_collisions = (uint64_t)prefix_sum(r->blk, m, V_NCOLL);
-	ret->measured_time = prefix_sum(r->blk, m, V_DUR) * r->gs;
-	ret->stationary = 1;
-	double worst = 0;
-	int worst_k = -1;
+	double meas_coll = prefix_sum(r->blk, m, V_NCOLL), meas_time = prefix_sum(r->blk, m, V_DUR);
+	double meas_wall = prefix_sum(r->wall, m, 0);
+	ret->measured_collisions = (uint64_t)meas_coll;
+	ret->measured_time = meas_time * r->gs;
+	ret->wall_per_collision = meas_coll > 0 ? meas_wall / meas_coll : NAN;
+	/* elementary blocks of the stored ones -> collisions per disk, time */
+	uint64_t used = (uint64_t)m * r->blk->width;
+	double coll_per_el = used ? meas_coll / r->n / (double)used : NAN;
+	double time_per_el = used ? meas_time * r->gs / (double)used : NAN;
 	for (int k = 0; k < GF_AVG_COUNT; k++) {
-		ret->avg[k].mean = ret->avg[k].err = NAN;
-		ret->drift_z[k] = NAN;
+		gf_estimate *e = &ret->avg[k];
+		e->mean = e->err = e->err_raw = e->tau = e->n_eff = NAN;
+		e->status = GF_ERR_FEW_BLOCKS;
+		ret->drift_z[k] = ret->tau_time[k] = ret->tau_collisions[k] = NAN;
+		ret->target[k] = r->scene.target_error[k];
+		ret->need_collisions[k] = ret->need_time[k] = ret->need_wall[k] = NAN;
 		if (!avg_measured(r, k) || m == 0)
 			continue;
 		ret->have[k] = 1;
-		avg_ctx c = { r, k };
-		if (k == GF_AVG_G_CONTACT) {
-			if (r->gr_blk->n == 0 ||
-			    gf_blocks_estimate(r->gr_blk, r->gr_blk->total, gcontact_fn, (void *)r, &ret->avg[k]) < 0)
-				ret->avg[k].mean = ret->avg[k].err = NAN;
+		if (avg_estimate(r, k, UINT64_MAX, e) < 0) {
+			e->mean = e->err = NAN;
+			e->status = GF_ERR_FEW_BLOCKS;
 			continue;
 		}
-		gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &ret->avg[k]);
-		double f1, f2, z;
-		if (gf_blocks_drift(r->blk, avg_fn, &c, &f1, &f2, &z) == 0 && isfinite(z)) {
+		/* g(r) blocks are as long as the main ones (closed together) */
+		ret->tau_time[k] = e->tau * time_per_el;
+		ret->tau_collisions[k] = e->tau * coll_per_el;
+		double z;
+		if (avg_drift(r, k, &z) == 0 && isfinite(z))
 			ret->drift_z[k] = z;
-			if ((k == GF_AVG_T || k == GF_AVG_P || k == GF_AVG_N1) && fabs(z) > worst) {
-				worst = fabs(z);
-				worst_k = k;
-			}
+		if (ret->target[k] > 0 && e->status == GF_ERR_OK) {
+			double more = e->err <= ret->target[k] ? 0.0
+				: (e->err / ret->target[k]) * (e->err / ret->target[k]) - 1.0;
+			ret->need_collisions[k] = more * meas_coll;
+			ret->need_time[k] = more * meas_time * r->gs;
+			ret->need_wall[k] = more * meas_wall;
 		}
 	}
 	ret->targets_met = r->targets_met;
-	if (worst > GF_DRIFT_Z) {
-		ret->stationary = 0;
-		snprintf(ret->verdict, sizeof(ret->verdict),
-			 "NOT STEADY: %s differs between the first and second half of the measurement "
-			 "by %.1f standard errors; the averages are not steady-state values%s",
-			 gf_avg_name(worst_k), worst,
-			 r->scene.restitution == 1.0 && r->scene.shear_rate > 0
-				 ? " (elastic disks under shear heat up without bound)" : "");
-	} else if (m < 16) {
-		snprintf(ret->verdict, sizeof(ret->verdict),
-			 "too few blocks (%d) to judge stationarity or errors reliably", m);
-	} else {
-		snprintf(ret->verdict, sizeof(ret->verdict),
-			 "steady: no drift beyond %.0f standard errors between the halves of the measurement",
-			 GF_DRIFT_Z);
-	}
+	report_verdict(r, ret, m);
 	/* error against run time: 1/16, 1/8, ..., 1 of the measured blocks */
 	uint64_t total = r->blk->total;
 	ret->nrows = 0;
@@ -861,17 +929,14 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 		row->sim_time = prefix_sum(r->blk, mb, V_DUR) * r->gs;
 		row->wall_seconds = prefix_sum(r->wall, mb, 0);
 		for (int k = 0; k < GF_AVG_COUNT; k++) {
-			row->err[k] = NAN;
-			if (!ret->have[k])
-				continue;
-			avg_ctx c = { r, k };
 			gf_estimate e;
-			if (k == GF_AVG_G_CONTACT) {
-				if (gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, &e) == 0)
-					row->err[k] = e.err;
-			} else if (gf_blocks_estimate(r->blk, upto, avg_fn, &c, &e) == 0) {
-				row->err[k] = e.err;
-			}
+			row->err[k] = row->mean[k] = NAN;
+			row->status[k] = GF_ERR_FEW_BLOCKS;
+			if (!ret->have[k] || avg_estimate(r, k, upto, &e) < 0)
+				continue;
+			row->err[k] = e.err;
+			row->mean[k] = e.mean;
+			row->status[k] = e.status;
 		}
 		ret->nrows++;
 	}

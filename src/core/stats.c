@@ -1,4 +1,4 @@
-/* stats.c - block sums of correlated series, jackknife errors read off a blocking plateau. */
+/* stats.c - block sums of correlated series; errors by the Gamma method on jackknife pseudo-values. */
 /*
  * Invariants of a gf_blocks between calls:
  *   0 <= n < cap, width a power of two, 0 <= pending_n < width,
@@ -17,11 +17,6 @@
 #include <string.h>
 
 #include "granflow/stats.h"
-
-/* Fewest blocks a jackknife error is computed from. */
-#define MIN_BLOCKS 8
-/* Blocking levels are bounded by log2(cap) < 31. */
-#define MAX_LEVELS 32
 
 gf_blocks *gf_blocks_new(int nvar, int cap)
 {
@@ -99,58 +94,106 @@ static void sum_blocks(const double *s, int nb, size_t nvar, double *tot)
 			tot[v] += s[j * nvar + v];
 }
 
-/* Jackknife standard error of f over nb blocks: tot and tmp are nvar
- * scratch, fk nb scratch.  NAN if f is NAN on any leave-one-out sum. */
-static double jackknife(const double *s, int nb, size_t nvar, gf_stat_fn f, void *ctx,
-			double *tot, double *tmp, double *fk)
+/* Jackknife pseudo-values of f over nb blocks: y[k] = nb f(all) -
+ * (nb - 1) f(all but block k), the block's linearised contribution to f
+ * (their mean is the bias-corrected f, their scatter that of f's
+ * influence function).  tot and tmp are nvar scratch.  Returns f(all), or
+ * NAN (y untouched beyond the first non-finite value) if f is not finite
+ * on some leave-one-out sum. */
+static double pseudo_values(const double *s, int nb, size_t nvar, gf_stat_fn f, void *ctx,
+			    double *tot, double *tmp, double *y)
 {
-	double fbar = 0, ss = 0;
+	double fall;
 
 	sum_blocks(s, nb, nvar, tot);
+	fall = f(tot, ctx);
+	if (!isfinite(fall))
+		return NAN;
 	for (int k = 0; k < nb; k++) {
 		for (size_t v = 0; v < nvar; v++)
 			tmp[v] = tot[v] - s[(size_t)k * nvar + v];
-		fk[k] = f(tmp, ctx);
-		fbar += fk[k];
+		double fk = f(tmp, ctx);
+		if (!isfinite(fk))
+			return NAN;
+		y[k] = nb * fall - (nb - 1.0) * fk;
 	}
-	fbar /= nb;
-	for (int k = 0; k < nb; k++)
-		ss += (fk[k] - fbar) * (fk[k] - fbar);
-	return sqrt((nb - 1.0) / nb * ss);
+	return fall;
 }
 
-/* Plateau rule (after Flyvbjerg & Petersen): the error estimate at level l,
- * from nb_l blocks, has a relative uncertainty of about 1/sqrt(2(nb_l-1)).
- * Take the first level whose successor does not exceed it by more than two
- * such uncertainties; while the error keeps growing (no plateau within the
- * levels available) take the largest, the least biased one.  A NAN level
- * is returned as it stands, so NAN propagates. */
-static int plateau(const double *err, const int *nb, int nlev)
+/* Autocovariance of y (mean ybar) at lag t, normalised by the nb - t pairs. */
+static double autocov(const double *y, int nb, double ybar, int t)
 {
-	int best = 0;
+	double c = 0;
 
-	for (int l = 0; l < nlev; l++)
-		if (isnan(err[l]))
-			return l;
-	for (int l = 0; l + 1 < nlev; l++)
-		if (err[l + 1] <= err[l] * (1 + 2 / sqrt(2.0 * (nb[l] - 1))))
-			return l;
-	for (int l = 1; l < nlev; l++)
-		if (err[l] > err[best])
-			best = l;
-	return best;
+	for (int k = 0; k + t < nb; k++)
+		c += (y[k] - ybar) * (y[k + t] - ybar);
+	return c / (nb - t);
 }
 
-/* Estimate f and its error over stored blocks [k0, k1): mean from the sum of
- * all of them, error from jackknives at levels 0, 1, ... (blocks merged
- * pairwise l times) while at least MIN_BLOCKS remain, read at the plateau.
+/* Error of the mean of the series y of nb (correlated) values by the Gamma
+ * method (U. Wolff, Comput. Phys. Commun. 156, 143 (2004); the windowing
+ * idea is Madras & Sokal, J. Stat. Phys. 50, 109 (1988)): the variance of
+ * the mean is C(W) / nb with C(W) = Gamma(0) + 2 sum_{t=1..W} Gamma(t), the
+ * window W the first one at which exp(-W/tau_W) - tau_W / sqrt(W nb) < 0,
+ * tau_W = GAMMA_S / ln((2 tau + 1) / (2 tau - 1)) from the integrated time
+ * tau(W) = C(W) / (2 Gamma(0)) so far (a truncation bias exp(-W/tau) traded
+ * against the statistical error of the sum, which grows like sqrt(W/nb)),
+ * and C(W) multiplied by 1 + (2W + 1) / nb for the bias of the subtracted
+ * mean.  Lags up to nb / 2 are tried; if the criterion is not met by then
+ * the series is shorter than its correlation can be measured on and
+ * *ret_found is 0.  Sets *ret_tau (in units of one element) and *ret_w. */
+#define GAMMA_S 3.0
+static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w, int *ret_found)
+{
+	double ybar = 0, g0, cw, tau = 0.5;
+	int w, wmax = nb / 2;
+
+	for (int k = 0; k < nb; k++)
+		ybar += y[k];
+	ybar /= nb;
+	g0 = autocov(y, nb, ybar, 0);
+	*ret_found = 1;
+	if (!(g0 > 0)) {
+		*ret_tau = 0.5;
+		*ret_w = 0;
+		return 0.0;
+	}
+	cw = g0;
+	for (w = 1; w <= wmax; w++) {
+		cw += 2 * autocov(y, nb, ybar, w);
+		tau = cw / (2 * g0);
+		if (tau <= 0.5)
+			break;
+		double tw = GAMMA_S / log((2 * tau + 1) / (2 * tau - 1));
+		if (exp(-w / tw) - tw / sqrt((double)w * nb) < 0)
+			break;
+	}
+	if (w > wmax) {
+		w = wmax;
+		*ret_found = 0;
+	}
+	cw *= 1 + (2.0 * w + 1) / nb;
+	if (!(cw > 0)) {
+		/* anticorrelation noise swamped the sum: no usable estimate */
+		*ret_found = 0;
+		cw = g0;
+	}
+	*ret_tau = cw / (2 * g0);
+	*ret_w = w;
+	return sqrt(cw / nb);
+}
+
+/* Estimate f and its error over stored blocks [k0, k1): mean from the sum
+ * of all of them, error from the Gamma method on their jackknife
+ * pseudo-values; trusted when there are GF_MIN_BLOCKS blocks or more, the
+ * window was found and the run holds GF_MIN_NEFF independent samples.
  * Works on a copy, so the stored blocks are only read, and only in range. */
 static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void *ctx,
 			  gf_estimate *ret)
 {
 	size_t nvar = (size_t)b->nvar;
-	int m = k1 - k0, nlev = 0, nb[MAX_LEVELS], l;
-	double err[MAX_LEVELS], *s, *tot, *tmp, *fk;
+	int m = k1 - k0, found, w;
+	double *s, *tot, *tmp, *y, fall, err, tau;
 
 	if (m < 1)
 		return -EINVAL;
@@ -159,27 +202,42 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 		return -ENOMEM;
 	tot = s + (size_t)m * nvar;
 	tmp = tot + nvar;
-	fk = tmp + nvar;
+	y = tmp + nvar;
 	memcpy(s, b->sum + (size_t)k0 * nvar, (size_t)m * nvar * sizeof(double));
 
 	sum_blocks(s, m, nvar, tot);
 	ret->mean = f(tot, ctx);
-	for (int n = m; n >= MIN_BLOCKS && nlev < MAX_LEVELS; n = merge_pairs(s, n, nvar)) {
-		nb[nlev] = n;
-		err[nlev++] = jackknife(s, n, nvar, f, ctx, tot, tmp, fk);
-	}
-	if (nlev == 0) {
-		ret->err = NAN;
-		ret->blocks = m;
-		ret->level = 0;
+	ret->err = ret->err_raw = ret->tau = ret->n_eff = NAN;
+	ret->blocks = m;
+	ret->level = 0;
+	ret->window = 0;
+	if (m < GF_MIN_BLOCKS) {
+		ret->status = GF_ERR_FEW_BLOCKS;
+	} else if (fall = pseudo_values(s, m, nvar, f, ctx, tot, tmp, y), isnan(fall)) {
+		ret->status = GF_ERR_UNDEFINED;
 	} else {
-		l = plateau(err, nb, nlev);
-		ret->err = err[l];
-		ret->blocks = nb[l];
-		ret->level = l;
+		err = gamma_method(y, m, &tau, &w, &found);
+		ret->err_raw = err;
+		ret->tau = tau * (double)b->width;
+		ret->n_eff = m / (2 * tau);
+		ret->window = w;
+		ret->status = found && ret->n_eff >= GF_MIN_NEFF ? GF_ERR_OK : GF_ERR_TOO_SHORT;
+		if (ret->status == GF_ERR_OK)
+			ret->err = err;
 	}
 	free(s);
 	return 0;
+}
+
+const char *gf_err_reason(int status)
+{
+	switch (status) {
+	case GF_ERR_OK: return "ok";
+	case GF_ERR_TOO_SHORT: return "too short";
+	case GF_ERR_FEW_BLOCKS: return "too few blocks";
+	case GF_ERR_UNDEFINED: return "undefined";
+	}
+	return "unknown";
 }
 
 int gf_blocks_estimate(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ctx,

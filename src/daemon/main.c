@@ -337,6 +337,42 @@ static void notify_status(struct daemon *d)
 		       (unsigned long long)rep.collisions, T);
 }
 
+/* The summary's table of averages (issue 9): a mean, its error or "too
+ * short" (with the reason), effective independent samples, correlation
+ * time in 1/gamma and collisions per disk, drift z; then what each
+ * run.target_error entry still needs. */
+static void print_averages(const gf_report *rep)
+{
+	printf("\n  %-20s %14s %12s %8s %9s %9s %8s\n", "average", "mean", "stderr", "n_eff",
+	       "tau", "tau coll", "drift z");
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		const gf_estimate *e = &rep->avg[k];
+		if (!rep->have[k])
+			continue;
+		printf("  %-20s %14.6g ", gf_avg_name(k), e->mean);
+		if (e->status == GF_ERR_OK)
+			printf("%12.3g", e->err);
+		else
+			printf("%12s", e->status == GF_ERR_TOO_SHORT ? "too short" : gf_err_reason(e->status));
+		printf(" %8.1f %9.3g %9.3g %8.2f\n", e->n_eff, rep->tau_time[k], rep->tau_collisions[k],
+		       rep->drift_z[k]);
+	}
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		if (!rep->have[k] || !(rep->target[k] > 0))
+			continue;
+		if (rep->avg[k].status != GF_ERR_OK)
+			printf("  target %s +-%g: error too short to tell; needed: unknown\n",
+			       gf_avg_name(k), rep->target[k]);
+		else if (rep->need_collisions[k] == 0)
+			printf("  target %s +-%g: reached (%.3g)\n", gf_avg_name(k), rep->target[k],
+			       rep->avg[k].err);
+		else
+			printf("  target %s +-%g: needed %.4g more collisions, t = %.4g, %.4g wall s\n",
+			       gf_avg_name(k), rep->target[k], rep->need_collisions[k], rep->need_time[k],
+			       rep->need_wall[k]);
+	}
+}
+
 /* wall: seconds this process ran, c_start: collisions it started from */
 static void print_summary(gf_run *r, const gf_report *rep, double wall, uint64_t c_start)
 {
@@ -359,13 +395,7 @@ static void print_summary(gf_run *r, const gf_report *rep, double wall, uint64_t
 	printf("  %s\n", rep->verdict);
 	if (rep->targets_met)
 		printf("  stopped early: every run.target_error was reached\n");
-	printf("\n  %-20s %14s %12s %8s %8s\n", "average", "mean", "stderr", "blocks", "drift z");
-	for (int k = 0; k < GF_AVG_COUNT; k++) {
-		if (!rep->have[k])
-			continue;
-		printf("  %-20s %14.6g %12.3g %8d %8.2f\n", gf_avg_name(k), rep->avg[k].mean,
-		       rep->avg[k].err, rep->avg[k].blocks, rep->drift_z[k]);
-	}
+	print_averages(rep);
 	if (rep->nrows > 0) {
 		static const int show[] = { GF_AVG_T, GF_AVG_P, GF_AVG_MU, GF_AVG_N1, GF_AVG_N1_K, GF_AVG_N1_C };
 		printf("\n  standard error against run time:\n  %8s %12s %10s %9s", "fraction",
@@ -379,8 +409,12 @@ static void print_summary(gf_run *r, const gf_report *rep, double wall, uint64_t
 			printf("  %8.4f %12.1f %10.4g %9.2f", row->fraction, row->collisions_per_disk,
 			       row->sim_time, row->wall_seconds);
 			for (size_t q = 0; q < sizeof(show) / sizeof(show[0]); q++)
-				if (rep->have[show[q]])
-					printf(" %10.3g", row->err[show[q]]);
+				if (rep->have[show[q]]) {
+					if (row->status[show[q]] == GF_ERR_OK)
+						printf(" %10.3g", row->err[show[q]]);
+					else
+						printf(" %10s", "too short");
+				}
 			printf("\n");
 		}
 	}

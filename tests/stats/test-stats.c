@@ -4,6 +4,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "granflow/stats.h"
 
@@ -125,13 +126,12 @@ static void test_merge(void)
 
 /* (2a) Error of the mean of one long AR(1), phi = 0.9, 2^16 samples, cap 256:
  * exact asymptotic error sigma_eps / (1 - phi) / sqrt(n) = 10 / 256.  The
- * store ends with 128 blocks of 512 samples, which is ~27 integrated
- * correlation times (tau = (1+phi)/(1-phi) = 19), so the blocking bias is
- * ~tau/512 ~ 4 %.  A jackknife error from nb blocks scatters by
- * 1/sqrt(2(nb-1)) relative: 6.3 % at nb = 128, 8.9 % at 64, 12.7 % at 32.
- * Requiring nb >= 32, 25 % is at least 2 sigma plus the bias, and 3.5 sigma
- * at the expected level 0 or 1.  The seed is fixed, so the test is
- * deterministic; the margin says it is not tuned to the seed. */
+ * store ends with 128 blocks of 512 samples, ~27 integrated correlation
+ * times each, so neighbouring blocks are nearly independent and the window
+ * stays short (W ~ 1-3): the error's relative scatter is about
+ * sqrt((2W + 1) / 128) < 0.25 (Madras & Sokal), 25 % is > 1 sigma at the
+ * worst window and 2-3 sigma at the usual one.  The seed is fixed, so the
+ * test is deterministic; the margin says it is not tuned to the seed. */
 static void test_ar1_error(void)
 {
 	const int n = 1 << 16;
@@ -143,38 +143,54 @@ static void test_ar1_error(void)
 	b = ar1_blocks(256, 0.9, n, 0);
 	CHECK(b->n == 128 && b->width == 512);
 	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
-	printf("ar1 phi=0.9 n=2^16: mean %.5f err %.5f exact %.5f (ratio %.3f) blocks %d level %d\n",
-	       e.mean, e.err, exact, e.err / exact, e.blocks, e.level);
-	CHECK(e.blocks >= 32 && e.blocks == 128 >> e.level);
+	printf("ar1 phi=0.9 n=2^16: mean %.5f err %.5f exact %.5f (ratio %.3f) blocks %d tau %.1f n_eff %.1f\n",
+	       e.mean, e.err, exact, e.err / exact, e.blocks, e.tau, e.n_eff);
+	CHECK(e.blocks == 128 && e.status == GF_ERR_OK);
+	/* tau = (1 + phi) / (2 (1 - phi)) = 9.5 samples is far below the stored
+	 * block (512): tau is only resolved to about half a block, an upper
+	 * bound; n_eff counts independent blocks */
+	CHECK(e.tau >= 9.5 && e.tau <= 512 && fabs(e.n_eff * 2 * e.tau - n) < 1e-6 * n);
 	CHECK(fabs(e.err / exact - 1) < 0.25);
 	CHECK(fabs(e.mean) < 4 * exact);
 	gf_blocks_free(b);
 }
 
-/* (2b) Coverage over 400 replicas of 2^12 samples, phi = 0.5, cap 64 (32
- * blocks of 128 samples, ~40 tau).  With an error from ~32 blocks the
- * t-ratio is roughly Student-t with 31 degrees of freedom, so
- * P(|mean| < 1.96 err) ~ 0.94.  The observed fraction is binomial with
- * sd sqrt(0.94 * 0.06 / 400) = 0.012; 0.90-0.98 is +-3.4 sd around 0.94
- * (a false failure ~1e-3 per seed), while an error off by 25 % moves the
- * coverage to 0.87 or 0.99 and fails. */
+/* (2b) Coverage over 400 replicas of 2^14 samples, phi = 0.5, cap 256 (128
+ * blocks of 128 samples, ~40 tau each), among the trusted ones.  The
+ * window sum has (2W + 1) / 128 relative variance, so the t-ratio is
+ * roughly Student-t with ~40 degrees of freedom: P(|mean| < 1.96 err) ~
+ * 0.945.  The observed fraction is binomial with sd sqrt(0.945 * 0.055 /
+ * 400) = 0.011; 0.91-0.98 is +-3.2 sd (a false failure ~1e-3 per seed),
+ * while an error off by 25 % moves the coverage to 0.88 or 0.99 and fails.
+ * (With 32 blocks the same series gives 0.86: a few blocks give a noisy
+ * error, as docs/errors.md says.) */
+#define COV_CAP 256
+#define COV_N (1 << 14)
 static void test_coverage(void)
 {
 	enum { R = 400 };
-	int hit = 0;
+	int hit = 0, short_ = 0;
 
 	rng_state = 77;
 	for (int r = 0; r < R; r++) {
-		gf_blocks *b = ar1_blocks(64, 0.5, 1 << 12, 0);
+		gf_blocks *b = ar1_blocks(COV_CAP, 0.5, COV_N, 0);
 		gf_estimate e;
 
 		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
-		CHECK(isfinite(e.err) && e.blocks >= 8);
+		CHECK(e.blocks == COV_CAP / 2);
+		if (e.status != GF_ERR_OK) {
+			CHECK(e.status == GF_ERR_TOO_SHORT && isnan(e.err) && e.n_eff < GF_MIN_NEFF);
+			short_ += 1;
+			continue;
+		}
 		hit += fabs(e.mean) < 1.96 * e.err;
 		gf_blocks_free(b);
 	}
-	printf("coverage phi=0.5 n=2^12, %d replicas: %.4f\n", R, (double)hit / R);
-	CHECK(hit >= 0.90 * R && hit <= 0.98 * R);
+	printf("coverage phi=0.5 n=2^14, %d replicas (%d too short): %.4f\n", R, short_,
+	       (double)hit / (R - short_));
+	/* 128 nearly independent blocks: n_eff ~ 128, never below 20 */
+	CHECK(short_ == 0);
+	CHECK(hit >= 0.91 * R && hit <= 0.98 * R);
 }
 
 /* (3) Weighted mean sum(w y) / sum(w) with weights w ~ U(0.5, 1.5) per sample
@@ -205,6 +221,7 @@ static void test_ratio(void)
 			gf_blocks_add(b, (double[]){ w, w * (mu + ar1_next(&a)) });
 		}
 		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+		CHECK(e.status == GF_ERR_OK);
 		s1 += e.mean;
 		s2 += e.mean * e.mean;
 		se2 += e.err * e.err;
@@ -218,34 +235,50 @@ static void test_ratio(void)
 	CHECK(fabs(rms / sd - 1) < 0.20);
 }
 
-/* (4) Drift.  Stationary: 200 replicas of 2^12 samples, phi = 0.5, cap 128
- * (64 blocks, 32 per half).  z is roughly Student-t with ~30 degrees of
- * freedom: P(|z| > 4) ~ 4e-4, so 2 or more of 200 (allowed: 1 %) has
- * probability ~3e-3.  Trend: a ramp a*t with a*n/2 = 10 * 4/sqrt(n), ten
- * times the combined error of the two half means (each sigma_inf/sqrt(n/2),
- * sigma_inf = 2); the ramp also inflates the errors (by ~1.2 at level 0),
- * and the plateau may be read a level higher: z ~ 6-8, still well above 4. */
+/* (4) Drift.  Stationary: 200 replicas of 2^14 samples, phi = 0.5, cap 256
+ * (128 blocks of 128 samples, 64 per half, each half n_eff ~ 64 > 20).  z
+ * is roughly Student-t with ~30 degrees of freedom or more: P(|z| > 4) ~
+ * 4e-4, so 2 or more of 200 (allowed: 1 %) has probability ~3e-3.  Trend: a
+ * ramp a*t with a*n/2 = 10 * 4/sqrt(n), ten times the combined error of the
+ * two half means (each sigma_inf/sqrt(n/2), sigma_inf = 2); the ramp also
+ * inflates the errors (it looks like a slow mode within each half), so z
+ * ends lower than 10, but well above 4. */
 static void test_drift(void)
 {
-	enum { R = 200, N = 1 << 12 };
+	enum { R = 200, N = 1 << 14 };
 	double f1, f2, z, s1 = 0, s2 = 0;
-	int bad = 0;
+	int bad = 0, unjudged = 0;
 	gf_blocks *b;
 
 	rng_state = 99;
 	for (int r = 0; r < R; r++) {
-		b = ar1_blocks(128, 0.5, N, 0);
+		b = ar1_blocks(256, 0.5, N, 0);
 		CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == 0);
-		CHECK(isfinite(z));
+		unjudged += !isfinite(z);
 		bad += fabs(z) >= 4;
 		gf_blocks_free(b);
 	}
-	printf("drift stationary: %d of %d with |z| >= 4\n", bad, R);
-	CHECK(bad <= R / 100);
+	printf("drift stationary: %d of %d with |z| >= 4, %d too short\n", bad, R, unjudged);
+	/* a half of 64 blocks is judged "too short" when noise in the window sum
+	 * makes tau look 1.6 times too long (n_eff < 20) or the window does not
+	 * close within 32 lags: a few per cent (4 of 200 with this seed) */
+	CHECK(bad <= R / 100 && unjudged <= R / 20);
 
-	b = ar1_blocks(128, 0.5, N, 80 / pow(N, 1.5));
+	/* the ramp: never judged steady (z > 4, or each half too short to tell) */
+	b = ar1_blocks(256, 0.5, N, 80 / pow(N, 1.5));
 	CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == 0);
 	printf("drift trend: f1 %.4f f2 %.4f z %.2f\n", f1, f2, z);
+	CHECK(f2 > f1 && !(z <= 4));
+	gf_blocks_free(b);
+
+	/* a step of 10 combined errors between the halves: z ~ 10, > 4 */
+	b = gf_blocks_new(2, 256);
+	CHECK(b);
+	ar1 a = ar1_start(0.5);
+	for (int t = 0; t < N; t++)
+		gf_blocks_add(b, (double[]){ 1, ar1_next(&a) + (t >= N / 2) * 40 / sqrt(N) });
+	CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == 0);
+	printf("drift step: f1 %.4f f2 %.4f z %.2f\n", f1, f2, z);
 	CHECK(f2 > f1 && z > 4);
 	gf_blocks_free(b);
 
@@ -263,8 +296,8 @@ static void test_drift(void)
 
 static int same_estimate(const gf_estimate *a, const gf_estimate *b)
 {
-	return a->mean == b->mean && a->err == b->err && a->blocks == b->blocks &&
-	       a->level == b->level;
+	return a->mean == b->mean && (a->err == b->err || (isnan(a->err) && isnan(b->err))) &&
+	       a->blocks == b->blocks && a->status == b->status && a->tau == b->tau;
 }
 
 /* (5) upto: estimating over the first quarter equals estimating a separate
@@ -327,7 +360,7 @@ static void test_upto(void)
 static void test_errors(void)
 {
 	gf_blocks *b;
-	gf_estimate e = { 2.385, 2.385, -1, -1 };
+	gf_estimate e = { .mean = 2.385, .err = 2.385, .blocks = -1, .level = -1 };
 	double f1 = 2.385, f2 = 2.385, z = 2.385;
 
 	CHECK(gf_blocks_new(1, 33) == NULL);
@@ -343,25 +376,119 @@ static void test_errors(void)
 	CHECK(e.mean == 2.385 && e.blocks == -1 && f1 == 2.385 && z == 2.385);
 
 	rng_state = 6;
-	for (int t = 0; t < 7; t++)
+	for (int t = 0; t < GF_MIN_BLOCKS - 1; t++)
 		gf_blocks_add(b, (double[]){ 1, 2.385 + rng_normal() });
 	CHECK(gf_blocks_estimate(b, 0, ratio, NULL, &e) == -EINVAL);
 	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
-	CHECK(isfinite(e.mean) && isnan(e.err) && e.blocks == 7 && e.level == 0);
+	CHECK(isfinite(e.mean) && isnan(e.err) && e.blocks == GF_MIN_BLOCKS - 1 && e.level == 0);
+	CHECK(e.status == GF_ERR_FEW_BLOCKS && strcmp(gf_err_reason(e.status), "too few blocks") == 0);
+	CHECK(strcmp(gf_err_reason(GF_ERR_TOO_SHORT), "too short") == 0);
 
 	/* A constant series (dyadic, so every sum is exact) has error 0 at level 0. */
 	gf_blocks_reset(b);
 	for (int t = 0; t < 100; t++)
 		gf_blocks_add(b, (double[]){ 1, 2.375 });
 	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
-	CHECK(e.mean == 2.375 && e.err == 0 && e.level == 0);
+	CHECK(e.mean == 2.375 && e.err == 0 && e.level == 0 && e.status == GF_ERR_OK);
 
 	/* NAN from f propagates, it does not break the estimate. */
 	CHECK(gf_blocks_estimate(b, b->total, nan_fn, NULL, &e) == 0);
-	CHECK(isnan(e.mean) && isnan(e.err));
+	CHECK(isnan(e.mean) && isnan(e.err) && e.status == GF_ERR_UNDEFINED);
 	CHECK(gf_blocks_drift(b, nan_fn, NULL, &f1, &f2, &z) == 0);
 	CHECK(isnan(f1) && isnan(f2) && isnan(z));
 	gf_blocks_free(b);
+}
+
+/* Exact variance of the mean of n values of a stationary AR(1) with
+ * lag-one correlation phi and variance v. */
+static double ar1_var_mean(double phi, double v, double n)
+{
+	return v / n * ((1 + phi) / (1 - phi) - 2 * phi * (1 - pow(phi, n)) / (n * (1 - phi) * (1 - phi)));
+}
+
+/* R realisations of n samples of x = fast + amp_slow * slow, where fast and
+ * slow are unit-variance AR(1)s with exponential correlation times tf and
+ * ts samples (ts = 0: no slow part), through a cap-512 store like a run's.
+ * Returns the mean over trusted realisations of reported / exact error
+ * (NAN if none), the fraction too short in *ret_short, and the scatter of
+ * the realisations' means over the exact error in *ret_scatter. */
+static double synthetic(int R, long n, double tf, double ts, double amp_slow, double *ret_short,
+			double *ret_scatter)
+{
+	double pf = exp(-1 / tf), ps = ts > 0 ? exp(-1 / ts) : 0;
+	double exact = sqrt(ar1_var_mean(pf, 1, n) + (ts > 0 ? ar1_var_mean(ps, amp_slow * amp_slow, n) : 0));
+	double sr = 0, sm = 0, sm2 = 0;
+	int ok = 0, too_short = 0;
+
+	for (int r = 0; r < R; r++) {
+		gf_blocks *b = gf_blocks_new(2, 512);
+		double xf = rng_normal(), xs = rng_normal();
+		gf_estimate e;
+
+		CHECK(b);
+		for (long t = 0; t < n; t++) {
+			xf = pf * xf + sqrt(1 - pf * pf) * rng_normal();
+			xs = ps * xs + sqrt(1 - ps * ps) * rng_normal();
+			gf_blocks_add(b, (double[]){ 1, xf + (ts > 0 ? amp_slow * xs : 0) });
+		}
+		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+		sm += e.mean;
+		sm2 += e.mean * e.mean;
+		if (e.status == GF_ERR_OK) {
+			ok++;
+			sr += e.err / exact;
+		} else {
+			CHECK(e.status == GF_ERR_TOO_SHORT && isnan(e.err));
+			too_short++;
+		}
+		gf_blocks_free(b);
+	}
+	*ret_short = (double)too_short / R;
+	*ret_scatter = sqrt((sm2 - sm * sm / R) / (R - 1)) / exact;
+	printf("synthetic tf=%g ts=%g amp=%g n=%ld: %d/%d trusted, reported/exact %.3f, "
+	       "scatter/exact %.3f\n", tf, ts, amp_slow, n, ok, R, ok ? sr / ok : NAN, *ret_scatter);
+	return ok ? sr / ok : NAN;
+}
+
+/* (7) The estimator against exact errors of synthetic series with slow modes,
+ * 200 realisations each, through a cap-512 store (256-511 stored blocks at
+ * the end, as in a run).  The accuracy asked of the mean reported error is
+ * 15 % (issue 9); its own sampling error is < 2 % here (the reported error
+ * scatters by < 25 % per realisation), so 15 % tests the bias, not luck.
+ * The scatter of the realisations' means must match the exact error within
+ * 4 / sqrt(2 * 199) = 28 % (a check of the generator and of `exact`).
+ *   - AR(1), tau 1 sample: right at any length.
+ *   - AR(1), tau 100: right from 82 correlation times on (n_eff ~ 40); too
+ *     short at 10 correlation times (n_eff ~ 5, a quarter of GF_MIN_NEFF)
+ *     nearly always, and at 20 (n_eff ~ 10) in most realisations.
+ *   - fast + slow (tau 1 and 100): with the slow part dominant in the error
+ *     (amplitude 0.3: 80 % of the error variance, 8 % of the series
+ *     variance) and hidden (amplitude 0.104: half the error variance, 1 % of
+ *     the series variance) right from 82 slow correlation times on.  At
+ *     fewer the hidden slow mode is invisible to any estimator of this kind
+ *     (the error is then too small by up to 25 %: docs/errors.md). */
+static void test_synthetic(void)
+{
+	enum { R = 200 };
+	double sh, sc, q;
+
+	rng_state = 2026;
+	q = synthetic(R, 4096, 1, 0, 0, &sh, &sc);
+	CHECK(sh == 0 && fabs(q - 1) < 0.15 && fabs(sc - 1) < 0.28);
+	q = synthetic(R, 1L << 17, 1, 0, 0, &sh, &sc);
+	CHECK(sh == 0 && fabs(q - 1) < 0.15 && fabs(sc - 1) < 0.28);
+	for (long n = 8192; n <= 16384; n *= 2) {
+		q = synthetic(R, n, 100, 0, 0, &sh, &sc);
+		CHECK(sh < 0.1 && fabs(q - 1) < 0.15 && fabs(sc - 1) < 0.28);
+		q = synthetic(R, n, 1, 100, 0.3, &sh, &sc);
+		CHECK(sh < 0.05 && fabs(q - 1) < 0.15 && fabs(sc - 1) < 0.28);
+		q = synthetic(R, n, 1, 100, 0.104, &sh, &sc);
+		CHECK(sh < 0.05 && fabs(q - 1) < 0.15 && fabs(sc - 1) < 0.28);
+	}
+	synthetic(R, 1024, 100, 0, 0, &sh, &sc);
+	CHECK(sh >= 0.95);
+	synthetic(R, 2048, 100, 0, 0, &sh, &sc);
+	CHECK(sh >= 0.75);
 }
 
 int main(void)
@@ -373,6 +500,7 @@ int main(void)
 	test_drift();
 	test_upto();
 	test_errors();
+	test_synthetic();
 	printf("test-stats: all checks passed\n");
 	return 0;
 }
