@@ -64,11 +64,22 @@
 #define GF_PF_VALUE       "value"         /* get: number; series: array of numbers */
 #define GF_PF_T           "t"             /* series: array of times (ascending) */
 /* observables */
-#define GF_PF_OBSERVABLES "observables"   /* object: name -> {mean, stderr, blocks} */
+#define GF_PF_OBSERVABLES "observables"   /* object: name -> {mean, stderr, stderr_reason, blocks,
+					   * n_eff, tau_time, tau_collisions, still_needed} */
 #define GF_PF_MEAN        "mean"          /* number|null */
 #define GF_PF_STDERR      "stderr"        /* number|null */
 #define GF_PF_BLOCKS      "blocks"        /* integer: blocks behind the error */
-#define GF_PF_STATIONARY  "stationary"    /* bool: no drift beyond GF_DRIFT_Z */
+#define GF_PF_STATIONARY  "stationary"    /* bool: no drift beyond GF_DRIFT_Z; null: too short to tell */
+/* observables (per average) and status (per target), issue 9 (docs/errors.md) */
+#define GF_PF_STDERR_REASON "stderr_reason" /* string: "ok", "too short", "too few blocks", "undefined" */
+#define GF_PF_N_EFF       "n_eff"         /* number|null: effective independent samples */
+#define GF_PF_TAU_TIME    "tau_time"      /* number|null: integrated correlation time, 1/gamma */
+#define GF_PF_TAU_COLL    "tau_collisions" /* number|null: the same in collisions per disk */
+#define GF_PF_NEEDED      "still_needed"  /* object|null: {target, collisions, time, wall_seconds} */
+#define GF_PF_TARGETS     "targets"       /* status: object: name -> {stderr, stderr_reason, target,
+					   * collisions, time, wall_seconds} */
+#define GF_PF_TARGET      "target"        /* number: run.target_error entry */
+#define GF_PF_WALL_SECONDS "wall_seconds" /* number|null */
 #define GF_PF_VERDICT     "verdict"       /* string: sentence on stationarity/targets */
 #define GF_PF_MEASURED_COLLISIONS "measured_collisions" /* integer */
 #define GF_PF_MEASURED_TIME "measured_time" /* number */

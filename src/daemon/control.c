@@ -194,6 +194,8 @@ static const gf_series *want_series(control *c, const char *cmd, const char *wor
 	return s;
 }
 
+static json_t *status_targets(control *c);
+
 static json_t *cmd_status(control *c, int argc, char **argv)
 {
 	control_status st;
@@ -203,7 +205,7 @@ static json_t *cmd_status(control *c, int argc, char **argv)
 	memset(&st, 0, sizeof(st));
 	c->ops.status(c->ops.ctx, &st);
 	snprintf(digest, sizeof(digest), "0x%016llx", (unsigned long long)st.digest);
-	return json_pack("{s:i,s:o,s:o,s:I,s:o,s:o,s:o,s:o,s:s,s:I}",
+	return json_pack("{s:i,s:o,s:o,s:I,s:o,s:o,s:o,s:o,s:s,s:I,s:o*}",
 			 GF_PF_PROTOCOL, GF_PROTOCOL_VERSION,
 			 GF_PF_SCENE, jstr(st.scene ? st.scene : ""),
 			 GF_PF_PHASE, jstr(st.phase ? st.phase : ""),
@@ -213,7 +215,8 @@ static json_t *cmd_status(control *c, int argc, char **argv)
 			 GF_PF_ETA, jnum(st.eta),
 			 GF_PF_LAST_SNAP, st.last_snapshot ? jstr(st.last_snapshot) : json_null(),
 			 GF_PF_DIGEST, digest,
-			 GF_PF_PID, (json_int_t)getpid());
+			 GF_PF_PID, (json_int_t)getpid(),
+			 GF_PF_TARGETS, status_targets(c));
 }
 
 static json_t *cmd_get(control *c, int argc, char **argv)
@@ -283,6 +286,51 @@ static json_t *cmd_series(control *c, int argc, char **argv)
 	return json_pack("{s:s,s:o,s:o}", GF_PF_NAME, argv[1], GF_PF_T, t, GF_PF_VALUE, v);
 }
 
+/* Issue 9: add to v (an average's or a target's object) why its stderr is
+ * what it is, and what its run.target_error still needs (null: no target,
+ * or the error is too short to tell); with all, also n_eff and the
+ * correlation time.  Returns v. */
+static json_t *error_fields(json_t *v, const gf_report *rep, int k, int all)
+{
+	json_t *need = json_null();
+	if (!v)
+		return NULL;
+	if (rep->target[k] > 0 && isfinite(rep->need_collisions[k]))
+		need = json_pack("{s:o,s:o,s:o,s:o}", GF_PF_TARGET, jnum(rep->target[k]),
+				 GF_PF_COLLISIONS, jnum(rep->need_collisions[k]),
+				 GF_PF_TIME, jnum(rep->need_time[k]),
+				 GF_PF_WALL_SECONDS, jnum(rep->need_wall[k]));
+	json_object_set_new(v, GF_PF_STDERR_REASON, json_string(gf_err_reason(rep->avg[k].status)));
+	json_object_set_new(v, GF_PF_NEEDED, need ? need : json_null());
+	if (all) {
+		json_object_set_new(v, GF_PF_N_EFF, jnum(rep->avg[k].n_eff));
+		json_object_set_new(v, GF_PF_TAU_TIME, jnum(rep->tau_time[k]));
+		json_object_set_new(v, GF_PF_TAU_COLL, jnum(rep->tau_collisions[k]));
+	}
+	return v;
+}
+
+/* Issue 9: status's `targets`: each run.target_error entry with its current
+ * error and what it still needs. */
+static json_t *status_targets(control *c)
+{
+	gf_report *rep = malloc(sizeof(*rep));
+	json_t *t = json_object();
+	if (!rep || !t) {
+		free(rep);
+		return t;
+	}
+	c->ops.report(c->ops.ctx, rep);
+	for (int k = 0; k < GF_AVG_COUNT; k++)
+		if (rep->target[k] > 0)
+			json_object_set_new(t, gf_avg_name(k),
+					    error_fields(json_pack("{s:o,s:o}", GF_PF_TARGET, jnum(rep->target[k]),
+								   GF_PF_STDERR, jnum(rep->avg[k].err)),
+							 rep, k, 0));
+	free(rep);
+	return t;
+}
+
 static json_t *cmd_observables(control *c, int argc, char **argv)
 {
 	if (argc != 1)
@@ -295,13 +343,14 @@ static json_t *cmd_observables(control *c, int argc, char **argv)
 	for (int k = 0; obs && k < GF_AVG_COUNT; k++) {
 		if (!rep->have[k])
 			continue;
-		json_object_set_new(obs, gf_avg_name(k),
-				    json_pack("{s:o,s:o,s:i}", GF_PF_MEAN, jnum(rep->avg[k].mean),
-					      GF_PF_STDERR, jnum(rep->avg[k].err),
-					      GF_PF_BLOCKS, rep->avg[k].blocks));
+		json_t *v = json_pack("{s:o,s:o,s:i}", GF_PF_MEAN, jnum(rep->avg[k].mean),
+				      GF_PF_STDERR, jnum(rep->avg[k].err),
+				      GF_PF_BLOCKS, rep->avg[k].blocks);
+		json_object_set_new(obs, gf_avg_name(k), error_fields(v, rep, k, 1));
 	}
-	json_t *r = json_pack("{s:o*,s:b,s:o,s:s,s:I,s:o}", GF_PF_OBSERVABLES, obs,
-			      GF_PF_STATIONARY, rep->stationary, GF_PF_VERDICT, jstr(rep->verdict),
+	json_t *r = json_pack("{s:o*,s:o,s:o,s:s,s:I,s:o}", GF_PF_OBSERVABLES, obs,
+			      GF_PF_STATIONARY, rep->judged ? json_boolean(rep->stationary) : json_null(),
+			      GF_PF_VERDICT, jstr(rep->verdict),
 			      GF_PF_PHASE, gf_phase_name(rep->phase),
 			      GF_PF_MEASURED_COLLISIONS, (json_int_t)rep->measured_collisions,
 			      GF_PF_MEASURED_TIME, jnum(rep->measured_time));

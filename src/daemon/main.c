@@ -304,6 +304,22 @@ static int ctl_stop(void *ctx, char *ret_path, size_t pathlen, char *err, size_t
 
 /* --------------------------------------------------------- progress, summary */
 
+/* Issue 9: what each run.target_error entry still needs, for the progress line. */
+static void progress_targets(const gf_report *rep)
+{
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		if (!rep->have[k] || !(rep->target[k] > 0))
+			continue;
+		if (!isfinite(rep->need_collisions[k]))
+			fprintf(stderr, "  %s→%g: too short to tell", gf_avg_name(k), rep->target[k]);
+		else if (rep->need_collisions[k] == 0)
+			fprintf(stderr, "  %s→%g: reached", gf_avg_name(k), rep->target[k]);
+		else
+			fprintf(stderr, "  %s→%g: needs %.3g coll, t %.3g, %.0f s", gf_avg_name(k),
+				rep->target[k], rep->need_collisions[k], rep->need_time[k], rep->need_wall[k]);
+	}
+}
+
 static void progress(struct daemon *d, int final)
 {
 	gf_run *r = d->run;
@@ -316,8 +332,13 @@ static void progress(struct daemon *d, int final)
 	fmt_eta(eta, sizeof(eta), rem > 0 && d->rate > 0 ? (double)rem / d->rate : NAN);
 	fprintf(stderr, "\r[%s] %.4g collisions  %.3g/s  ETA %s  T=%.4g", gf_phase_name(rep.phase),
 		(double)rep.collisions, d->rate, eta, T);
-	if (rep.have[GF_AVG_N1] && isfinite(rep.avg[GF_AVG_N1].mean))
-		fprintf(stderr, "  N1=%.4f±%.4f", rep.avg[GF_AVG_N1].mean, rep.avg[GF_AVG_N1].err);
+	if (rep.have[GF_AVG_N1] && isfinite(rep.avg[GF_AVG_N1].mean)) {
+		if (rep.avg[GF_AVG_N1].status == GF_ERR_OK)
+			fprintf(stderr, "  N1=%.4f±%.4f", rep.avg[GF_AVG_N1].mean, rep.avg[GF_AVG_N1].err);
+		else
+			fprintf(stderr, "  N1=%.4f±(too short)", rep.avg[GF_AVG_N1].mean);
+	}
+	progress_targets(&rep);
 	fprintf(stderr, "\033[K%s", final ? "\n" : "");
 	progress_visible = !final;
 }

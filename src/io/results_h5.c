@@ -215,6 +215,28 @@ static const char *avg_name(int i, char *err, size_t errlen)
 	return name && *name ? name : NULL;
 }
 
+/* Issue 9: why stderr is what it is ("ok", or NaN and "too short", ...),
+ * the effective independent samples, the correlation time (1/gamma and
+ * collisions per disk), the untrusted estimate, and what a target needs. */
+static int write_error_attrs(hid_t a, const gf_report *rep, int i, char *err, size_t errlen)
+{
+	const gf_estimate *e = &rep->avg[i];
+	int r;
+	if ((r = h5u_attr_string(a, "stderr_status", gf_err_reason(e->status), err, errlen)) < 0 ||
+	    (r = h5u_attr_double(a, "n_eff", e->n_eff, err, errlen)) < 0 ||
+	    (r = h5u_attr_double(a, "tau_time", rep->tau_time[i], err, errlen)) < 0 ||
+	    (r = h5u_attr_double(a, "tau_collisions", rep->tau_collisions[i], err, errlen)) < 0 ||
+	    (r = h5u_attr_double(a, "stderr_estimate", e->err_raw, err, errlen)) < 0)
+		return r;
+	if (rep->target[i] > 0 &&
+	    ((r = h5u_attr_double(a, "target_error", rep->target[i], err, errlen)) < 0 ||
+	     (r = h5u_attr_double(a, "needed_collisions", rep->need_collisions[i], err, errlen)) < 0 ||
+	     (r = h5u_attr_double(a, "needed_time", rep->need_time[i], err, errlen)) < 0 ||
+	     (r = h5u_attr_double(a, "needed_wall_seconds", rep->need_wall[i], err, errlen)) < 0))
+		return r;
+	return 0;
+}
+
 static int write_averages(hid_t file, const gf_report *rep, char *err, size_t errlen)
 {
 	const char *name;
@@ -226,6 +248,7 @@ static int write_averages(hid_t file, const gf_report *rep, char *err, size_t er
 		return (int)g;
 	if ((r = h5u_attr_string(g, "phase", gf_phase_name(rep->phase), err, errlen)) < 0 ||
 	    (r = h5u_attr_int(g, "stationary", rep->stationary, err, errlen)) < 0 ||
+	    (r = h5u_attr_int(g, "judged", rep->judged, err, errlen)) < 0 ||
 	    (r = h5u_attr_string(g, "verdict", rep->verdict, err, errlen)) < 0 ||
 	    (r = h5u_attr_int(g, "targets_met", rep->targets_met, err, errlen)) < 0 ||
 	    (r = h5u_attr_uint64(g, "measured_collisions", rep->measured_collisions, err,
@@ -248,7 +271,8 @@ static int write_averages(hid_t file, const gf_report *rep, char *err, size_t er
 		}
 		if ((r = h5u_attr_double(a, "mean", rep->avg[i].mean, err, errlen)) == 0 &&
 		    (r = h5u_attr_double(a, "stderr", rep->avg[i].err, err, errlen)) == 0 &&
-		    (r = h5u_attr_int(a, "blocks", rep->avg[i].blocks, err, errlen)) == 0)
+		    (r = h5u_attr_int(a, "blocks", rep->avg[i].blocks, err, errlen)) == 0 &&
+		    (r = write_error_attrs(a, rep, i, err, errlen)) == 0)
 			r = h5u_attr_double(a, "drift_z", rep->drift_z[i], err, errlen);
 		H5Gclose(a);
 		if (r < 0)
@@ -256,6 +280,45 @@ static int write_averages(hid_t file, const gf_report *rep, char *err, size_t er
 	}
 close_group:
 	H5Gclose(g);
+	return r;
+}
+
+/* Issue 9: column `name` gets an int attribute `trusted` per row (0 where
+ * the error is NaN because the prefix is too short to tell), and
+ * mean/<name> holds the average over each row's prefix. */
+static int write_ervt_flags(hid_t g, const gf_report *rep, int i, const char *name, char *err,
+			    size_t errlen)
+{
+	int ok[GF_ERVT_ROWS];
+	double mean[GF_ERVT_ROWS];
+	size_t n = (size_t)rep->nrows;
+	hid_t ds, mg;
+	int r;
+	for (size_t j = 0; j < n; j++) {
+		ok[j] = rep->rows[j].status[i] == GF_ERR_OK;
+		mean[j] = rep->rows[j].mean[i];
+	}
+	if (n > 0) {
+		ds = H5Dopen2(g, name, H5P_DEFAULT);
+		if (ds < 0) {
+			snprintf(err, errlen, "cannot reopen error_vs_runtime/%s", name);
+			return -EIO;
+		}
+		r = h5u_attr_int_array(ds, "trusted", ok, n, err, errlen);
+		H5Dclose(ds);
+		if (r < 0)
+			return r;
+	}
+	if (H5Lexists(g, "mean", H5P_DEFAULT) > 0)
+		mg = H5Gopen2(g, "mean", H5P_DEFAULT);
+	else
+		mg = h5u_group(g, "mean", err, errlen);
+	if (mg < 0) {
+		snprintf(err, errlen, "cannot create error_vs_runtime/mean");
+		return -EIO;
+	}
+	r = h5u_dataset_double(mg, name, mean, n, err, errlen);
+	H5Gclose(mg);
 	return r;
 }
 
@@ -299,6 +362,8 @@ static int write_ervt(hid_t file, const gf_report *rep, char *err, size_t errlen
 			goto close_group;
 		}
 		COLUMN(rep->rows[j].err[i], name);
+		if ((r = write_ervt_flags(g, rep, i, name, err, errlen)) < 0)
+			goto close_group;
 	}
 #undef COLUMN
 close_group:

@@ -132,7 +132,7 @@ r=$("$C" --socket "$sock" series gamma_cal)
 jcheck "series gamma_cal (default limit)" "$r" 'r["name"] == "gamma_cal" and 0 < len(r["t"]) <= 1000'
 sleep 0.5
 r=$("$C" --socket "$sock" observables)
-jcheck "observables" "$r" 'all(k in r["observables"] for k in ("T", "N1", "p", "mu", "gamma_cal")) and all(set(v) == {"mean", "stderr", "blocks"} for v in r["observables"].values()) and isinstance(r["stationary"], bool) and isinstance(r["verdict"], str)'
+jcheck "observables" "$r" 'all(k in r["observables"] for k in ("T", "N1", "p", "mu", "gamma_cal")) and all({"mean", "stderr", "stderr_reason", "blocks", "n_eff", "still_needed"} <= set(v) for v in r["observables"].values()) and r["stationary"] in (True, False, None) and isinstance(r["verdict"], str)'
 r=$("$C" --socket "$sock" crystal)
 jcheck "crystal" "$r" 'r["status"] == "not measured" and "note" in r'
 r=$("$C" --socket "$sock" help)

@@ -108,6 +108,20 @@ static void test_design_example(void)
 	CHECK(same(&s, &d));
 }
 
+/* Issue 9, item 6: the shipped default scene file resolves to the built-in
+ * default scene (so it runs the paper's 1000 + 15000 collisions per disk). */
+static void test_shipped_default(void)
+{
+	gf_scene s, d;
+	gf_scene_defaults(&s);
+	gf_scene_defaults(&d);
+	int r = gf_scene_load_file(fixture("../../../etc/granflow/scenes/usf-nu0.50-e0.70.yaml"), &s,
+				   err, sizeof err);
+	if (r)
+		fprintf(stderr, "%s\n", err);
+	CHECK(r == 0 && same(&s, &d));
+}
+
 static void test_full(gf_scene *ret)
 {
 	gf_scene s;
@@ -545,6 +559,7 @@ int main(int argc, char **argv)
 	test_defaults();
 	test_names();
 	test_design_example();
+	test_shipped_default();
 	test_full(&full);
 	test_empty();
 	test_round_trip(&full);

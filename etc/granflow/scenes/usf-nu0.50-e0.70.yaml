@@ -4,6 +4,7 @@
 # boundaries.  Run it with `granflowd usf-nu0.50-e0.70.yaml` or as the
 # service granflowd@usf-nu0.50-e0.70.  Every key has a documented default;
 # override one with --set KEY=VALUE (e.g. --set run.measure=2000).
+# This file resolves to the built-in default scene (granflowd --check).
 name: usf-nu0.50-e0.70
 particles: {count: 1024, area_fraction: 0.50, init: random}
 collisions: {restitution: 0.70, tc_time: 1.0e-6}   # tc_time 0 disables the TC model
@@ -12,7 +13,8 @@ run:
   seed: 42
   equilibrate: 1000                 # collisions per particle, not measured
   measure: 15000                    # collisions per particle measured; 0 = until stopped
-  target_error: {N1: 0.005}         # optional: stop early once reached
+  target_error: {}                  # e.g. {N1: 0.005}: stop early once every listed
+                                    # average has a trusted error this small
 observables: [temperature, shear_rate, stress, collision_angles]
 sampling: {series_every: 400, profile_bins: 20}
 snapshots: {every_collisions: 1.0e6, keep: 3}
