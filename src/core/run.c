@@ -332,6 +332,12 @@ static double bin_fn(const double *sums, void *ctx)
 	return sums[c->bin] / sums[nb] / (M_PI / nb);
 }
 
+/* What the slow-mode guards (below, before targets_reached) need for one range. */
+typedef struct guard { gf_estimate t; int have_t, covered; } guard;
+static void guard_range(const gf_run *r, uint64_t upto, guard *g);
+static void slow_guard(gf_estimate *e, const guard *g);
+static double prefix_sum(const gf_blocks *b, int m, int v);
+
 int gf_run_hist_bins(const gf_run *r, int which)
 {
 	switch (which) {
@@ -360,10 +366,13 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : r->ang_blk;
 	if (k->n == 0)
 		return -ENODATA;
+	guard tg;
+	guard_range(r, UINT64_MAX, &tg);
 	for (int b = 0; b < nb; b++) {
 		bin_ctx c = { r, which, b };
 		gf_estimate e;
 		if (gf_blocks_estimate(k, k->total, bin_fn, &c, &e) == 0) {
+			slow_guard(&e, &tg);
 			value[b] = e.mean;
 			err[b] = e.err;
 		}
@@ -458,6 +467,42 @@ static void block_close(gf_run *r, double wall_now)
 	gf_blocks_add(r->wall, &w);
 }
 
+/* The slow-mode guards (docs/errors.md).  An error computed on a range of
+ * the measurement is trusted only if, besides its own criteria,
+ *  - the temperature's error on the same range is trusted: T is the slow
+ *    hydrodynamic variable every other average scales with, so while its
+ *    autocorrelation is not resolved, no other average's is; and
+ *  - under shear with the stress measured, the range covers 2 GF_MIN_NEFF
+ *    decay times of the box's longest shear mode (k = 2 pi / L),
+ *    tau_box = rho L^2 / (4 pi^2 eta) = N / (16 pi mu) in 1/gamma, with the
+ *    viscosity mu from the same range: a mode that slow is invisible in a
+ *    shorter series, however short-correlated it looks.
+ */
+static void guard_range(const gf_run *r, uint64_t upto, guard *g)
+{
+	avg_ctx c = { r, GF_AVG_T };
+	g->have_t = avg_measured(r, GF_AVG_T) && gf_blocks_estimate(r->blk, upto, avg_fn, &c, &g->t) == 0;
+	g->covered = 1;
+	if (avg_measured(r, GF_AVG_MU)) {
+		uint64_t m = upto / r->blk->width;
+		int mb = m < (uint64_t)r->blk->n ? (int)m : r->blk->n;
+		double sums[V_COUNT] = { 0 };
+		for (int v = 0; v < V_COUNT; v++)
+			sums[v] = prefix_sum(r->blk, mb, v);
+		double mu = avg_value(r, GF_AVG_MU, sums), dur = sums[V_DUR] * r->gs;
+		double tau_box = r->n / (16.0 * M_PI * mu);
+		g->covered = mb > 0 && mu > 0 && dur >= 2.0 * GF_MIN_NEFF * tau_box;
+	}
+}
+
+static void slow_guard(gf_estimate *e, const guard *g)
+{
+	if (e->status == GF_ERR_OK && (!g->covered || (g->have_t && g->t.status != GF_ERR_OK))) {
+		e->status = GF_ERR_TOO_SHORT;
+		e->err = NAN;
+	}
+}
+
 /* Every run.target_error entry reached by a trusted error (an error that
  * is "too short to tell" never stops a run). */
 static int targets_reached(const gf_run *r)
@@ -476,6 +521,9 @@ static int targets_reached(const gf_run *r)
 		} else if (gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &est) < 0) {
 			return 0;
 		}
+		guard g;
+		guard_range(r, r->blk->total, &g);
+		slow_guard(&est, &g);
 		if (est.status != GF_ERR_OK || !(est.err <= r->scene.target_error[k]))
 			return 0;
 	}
@@ -884,6 +932,8 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 	uint64_t used = (uint64_t)m * r->blk->width;
 	double coll_per_el = used ? meas_coll / r->n / (double)used : NAN;
 	double time_per_el = used ? meas_time * r->gs / (double)used : NAN;
+	guard tg;
+	guard_range(r, UINT64_MAX, &tg);
 	for (int k = 0; k < GF_AVG_COUNT; k++) {
 		gf_estimate *e = &ret->avg[k];
 		e->mean = e->err = e->err_raw = e->tau = e->n_eff = NAN;
@@ -899,6 +949,7 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 			e->status = GF_ERR_FEW_BLOCKS;
 			continue;
 		}
+		slow_guard(e, &tg);
 		/* g(r) blocks are as long as the main ones (closed together) */
 		ret->tau_time[k] = e->tau * time_per_el;
 		ret->tau_collisions[k] = e->tau * coll_per_el;
@@ -928,12 +979,15 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 		row->collisions_per_disk = prefix_sum(r->blk, mb, V_NCOLL) / r->n;
 		row->sim_time = prefix_sum(r->blk, mb, V_DUR) * r->gs;
 		row->wall_seconds = prefix_sum(r->wall, mb, 0);
+		guard trow;
+		guard_range(r, upto, &trow);
 		for (int k = 0; k < GF_AVG_COUNT; k++) {
 			gf_estimate e;
 			row->err[k] = row->mean[k] = NAN;
 			row->status[k] = GF_ERR_FEW_BLOCKS;
 			if (!ret->have[k] || avg_estimate(r, k, upto, &e) < 0)
 				continue;
+			slow_guard(&e, &trow);
 			row->err[k] = e.err;
 			row->mean[k] = e.mean;
 			row->status[k] = e.status;

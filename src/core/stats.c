@@ -143,6 +143,8 @@ static double autocov(const double *y, int nb, double ybar, int t)
  * the series is shorter than its correlation can be measured on and
  * *ret_found is 0.  Sets *ret_tau (in units of one element) and *ret_w. */
 #define GAMMA_S 3.0
+/* Relative scatter below which a series is constant up to rounding. */
+#define ROUNDOFF 1e-12
 static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w, int *ret_found)
 {
 	double ybar = 0, g0, cw, tau = 0.5;
@@ -153,10 +155,12 @@ static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w,
 	ybar /= nb;
 	g0 = autocov(y, nb, ybar, 0);
 	*ret_found = 1;
-	if (!(g0 > 0)) {
+	if (!(g0 > ROUNDOFF * ROUNDOFF * ybar * ybar)) {
+		/* constant up to rounding (e.g. T of elastic disks without shear):
+		 * the error is the rounding scale, so that rounding drift is no drift */
 		*ret_tau = 0.5;
 		*ret_w = 0;
-		return 0.0;
+		return fmax(sqrt(g0 / nb), ROUNDOFF * fabs(ybar));
 	}
 	cw = g0;
 	for (w = 1; w <= wmax; w++) {
@@ -264,6 +268,9 @@ int gf_blocks_drift(const gf_blocks *b, gf_stat_fn f, void *ctx,
 		return r;
 	*ret_f1 = e1.mean;
 	*ret_f2 = e2.mean;
-	*ret_z = (e2.mean - e1.mean) / sqrt(e1.err * e1.err + e2.err * e2.err);
+	if (e1.err == 0 && e2.err == 0)    /* two exact values: equal or not */
+		*ret_z = e2.mean == e1.mean ? 0.0 : copysign(INFINITY, e2.mean - e1.mean);
+	else
+		*ret_z = (e2.mean - e1.mean) / sqrt(e1.err * e1.err + e2.err * e2.err);
 	return 0;
 }

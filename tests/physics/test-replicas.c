@@ -26,7 +26,7 @@ int main(void)
 	gf_scene_defaults(&s);
 	s.count = 256;
 	s.equilibrate = 500;
-	s.measure = 12000;
+	s.measure = 20000;
 	s.target_error[GF_AVG_N1] = 0;
 	for (int i = 0; i < K; i++) {
 		gf_report rep;

@@ -384,12 +384,13 @@ static void test_errors(void)
 	CHECK(e.status == GF_ERR_FEW_BLOCKS && strcmp(gf_err_reason(e.status), "too few blocks") == 0);
 	CHECK(strcmp(gf_err_reason(GF_ERR_TOO_SHORT), "too short") == 0);
 
-	/* A constant series (dyadic, so every sum is exact) has error 0 at level 0. */
+	/* A constant series (dyadic, so every sum is exact) has the rounding-scale
+	 * error 1e-12 relative (and a rounding drift is no drift). */
 	gf_blocks_reset(b);
 	for (int t = 0; t < 100; t++)
 		gf_blocks_add(b, (double[]){ 1, 2.375 });
 	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
-	CHECK(e.mean == 2.375 && e.err == 0 && e.level == 0 && e.status == GF_ERR_OK);
+	CHECK(e.mean == 2.375 && e.err == 1e-12 * 2.375 && e.level == 0 && e.status == GF_ERR_OK);
 
 	/* NAN from f propagates, it does not break the estimate. */
 	CHECK(gf_blocks_estimate(b, b->total, nan_fn, NULL, &e) == 0);
