@@ -7,6 +7,6 @@ axes:
 set:
   particles.count: 256
   run.equilibrate: 200
-  run.measure: 300
+  run.measure: 6000                 # long enough for trusted errors (docs/errors.md)
   run.target_error: {}
   observables: [temperature, shear_rate, stress, collision_angles]
