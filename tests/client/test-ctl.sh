@@ -245,7 +245,10 @@ if /usr/bin/python3 -c 'import h5py' 2>/dev/null; then
 		    a["T"].attrs["stderr"] = np.nan
 		    a["N1"].attrs["stderr_status"] = np.bytes_(b"too short")
 		    a["N1_k"].attrs["stderr_status"] = np.bytes_(b"too few blocks")
-		    a["N1_c"].attrs["stderr_status"] = np.bytes_(b"ok")
+		    # trusted errors print as numbers (the run itself may be too short)
+		    for k in ("N1_c", "gamma_cal"):
+		        a[k].attrs["stderr_status"] = np.bytes_(b"ok")
+		        a[k].attrs["stderr"] = 0.00123
 		    a["p"].attrs["n_eff"] = 321.0
 		    a["mu"].attrs["unit"] = "rho_p sigma^2 gamma (from the file)"
 	EOF
