@@ -169,6 +169,7 @@ const char *gf_engine_error(const gf_engine *e);
 int64_t gf_engine_n(const gf_engine *e);
 double gf_engine_sigma(const gf_engine *e);
 double gf_engine_time(const gf_engine *e);        /* absolute time of the last event */
+double gf_engine_time_origin(const gf_engine *e); /* absolute time of local time 0 (the epoch's start) */
 double gf_engine_le_offset(const gf_engine *e);   /* Lees-Edwards offset at that time, in [-L/2, L/2) */
 uint64_t gf_engine_collisions(const gf_engine *e);
 uint64_t gf_engine_events(const gf_engine *e);    /* all events, stale and bookkeeping included */
@@ -219,16 +220,22 @@ enum { GF_SERIES_T = 0, GF_SERIES_GAMMA_CAL,
        GF_SERIES_CRYSTAL_FRACTION, GF_SERIES_BAND_CENTRE, GF_SERIES_BAND_WIDTH, GF_SERIES_PSI6,
        GF_SERIES_COUNT };
 
-/* A sampled time series; memory is bounded: past cap points every other
- * point is dropped and `every` doubles. */
+/* A sampled time series: point k (from 0) is the k-th sample of the run.
+ * In memory are the last n of the count points pushed (point count - n
+ * first); all of them unless the caller stores the series elsewhere and
+ * says so with gf_run_series_stored, after which only the last
+ * GF_SERIES_TAIL stored points and the unstored ones stay. */
 typedef struct gf_series {
-	int64_t n, cap;
-	int64_t every;        /* collisions between stored points */
-	uint64_t *step;       /* collision count at each point */
+	int64_t n, cap;       /* points held, room */
+	int64_t every;        /* collisions between points */
+	uint64_t *step;       /* collision count at each point held */
 	double *time;
 	double *value;
 	uint64_t hash;        /* FNV-1a chained over every point ever pushed (digests) */
+	int64_t count;        /* points pushed since the run began */
+	int64_t stored;       /* points 0 .. stored-1 are in the caller's store */
 } gf_series;
+#define GF_SERIES_TAIL 100000
 
 /* One row of the error-against-run-time table. */
 typedef struct gf_ervt_row {
@@ -308,16 +315,19 @@ int gf_run_profiles(const gf_run *r, double *y, double *density, double *u, doub
 /* Exact state for snapshots: everything needed to continue bit for bit
  * (disks with their own times and counters, the calendar keys, cells, the
  * GSL RNG state, epoch and offset, accumulators, block averages, series,
- * phase).  The wall-clock column is saved too but never affects the run. */
-#define GF_STATE_VERSION 1
-/* Serialize into a malloc'd buffer; 0 or -ENOMEM. */
-int gf_run_save_state(const gf_run *r, void **ret_buf, size_t *ret_len);
-/* Rebuild a run from its (validated) scene and a buffer made by
- * gf_run_save_state: checks format version, sizes, the scene's N and every
- * length, finite values, and that no two disks overlap; -EINVAL with one
- * sentence otherwise.  Nothing is half-loaded: *ret is set only on success. */
-int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **ret,
-		      char *err, size_t errlen);
+ * phase) is a table of named fields: include/granflow/state.h.  The
+ * wall-clock column is saved too but never affects the run. */
+#define GF_STATE_VERSION 2
+/* The caller has stored points 0 .. upto-1 of series `which` (upto <= its
+ * count): the run may forget them but for the last GF_SERIES_TAIL, and a
+ * snapshot no longer carries them (it records the count a store must be
+ * cut back to). */
+void gf_run_series_stored(gf_run *r, int which, int64_t upto);
+/* After loading a state whose series were stored: put back the last n
+ * stored points (from the store) before the points held; 0, -EINVAL (n
+ * more than stored, or steps out of order) or -ENOMEM. */
+int gf_run_series_refill(gf_run *r, int which, int64_t n, const uint64_t *step,
+			 const double *time, const double *value);
 /* Digest of the dynamic state of the run (engine, blocks, series, phase;
  * wall-clock excluded): equal digests mean bitwise equal runs. */
 uint64_t gf_run_digest(const gf_run *r);

@@ -1074,6 +1074,7 @@ const char *gf_engine_error(const gf_engine *e) { return e->err; }
 int64_t gf_engine_n(const gf_engine *e) { return e->n; }
 double gf_engine_sigma(const gf_engine *e) { return e->sigma; }
 double gf_engine_time(const gf_engine *e) { return engine_abs_time(e, e->now); }
+double gf_engine_time_origin(const gf_engine *e) { return e->abs0; }
 uint64_t gf_engine_collisions(const gf_engine *e) { return e->ncollisions; }
 uint64_t gf_engine_events(const gf_engine *e) { return e->nevents; }
 uint64_t gf_engine_tc_count(const gf_engine *e) { return e->ntc; }
@@ -1257,122 +1258,146 @@ void gf_engine_raw(const gf_engine *e, double *xy, double *v, double *t_abs)
 	}
 }
 
-#define ENGINE_MAGIC 0x47464e45u /* "ENFG" */
+/* ------------------------------------------------------- exact state */
 
-void engine_save(const gf_engine *e, blob *b)
+#include "state_impl.h"
+
+/* GSL's MT19937 state (gsl/rng/mt.c): saved as 624 fixed-width words and
+ * the position, not as the ABI's unsigned longs. */
+typedef struct mt_state { unsigned long mt[GF_MT_N]; int mti; } mt_state;
+
+_Static_assert(sizeof(int) == 4 && sizeof(unsigned) == 4, "state fields assume 32-bit int");
+
+void engine_state_table(gf_engine *e, gf_state *st)
 {
-	uint32_t magic = ENGINE_MAGIC, dsz = sizeof(gf_disk);
-	BLOB_PUT(b, magic);
-	BLOB_PUT(b, dsz);
-	BLOB_PUT(b, e->cfg);
-	blob_put(b, e->d, sizeof(*e->d) * (size_t)e->n);
-	for (int32_t i = 0; i <= e->n; i++) {
-		double t = calendar_key(&e->cal, i);
-		BLOB_PUT(b, t);
-	}
-	BLOB_PUT(b, e->e);
-	BLOB_PUT(b, e->gamma);
-	BLOB_PUT(b, e->now);
-	BLOB_PUT(b, e->epoch);
-	BLOB_PUT(b, e->base);
-	BLOB_PUT(b, e->base_c);
-	BLOB_PUT(b, e->since_rebase);
-	BLOB_PUT(b, e->ncollisions);
-	BLOB_PUT(b, e->nevents);
-	BLOB_PUT(b, e->ntc);
-	BLOB_PUT(b, e->last_i);
-	BLOB_PUT(b, e->last_j);
-	BLOB_PUT(b, e->last_t);
-	BLOB_PUT(b, e->win_count);
-	BLOB_PUT(b, e->win_start);
-	BLOB_PUT(b, e->win_avg);
-	BLOB_PUT(b, e->sA1);
-	BLOB_PUT(b, e->sB1);
-	BLOB_PUT(b, e->sA2);
-	BLOB_PUT(b, e->sAB);
-	BLOB_PUT(b, e->sB2);
-	BLOB_PUT(b, e->acc);
-	BLOB_PUT(b, e->acc_t);
-	BLOB_PUT(b, e->A);
+	gf_engine_config *cfg = st->loading ? &st->cfg : &e->cfg;
+	int64_t n = e->n;
+	gf_disk *d = e->d;
+	gf_field *f;
+	/* the configuration the state was made for: compared on loading */
+	STATE_SCALAR(st, "engine/config", "n", GF_FT_I64, &cfg->n, "", "number of disks N");
+	STATE_SCALAR(st, "engine/config", "area_fraction", GF_FT_F64, &cfg->area_fraction, "", "nu");
+	STATE_SCALAR(st, "engine/config", "restitution", GF_FT_F64, &cfg->restitution, "", "e");
+	STATE_SCALAR(st, "engine/config", "tc_time", GF_FT_F64, &cfg->tc_time, "t", "TC model duration");
+	STATE_SCALAR(st, "engine/config", "shear_rate", GF_FT_F64, &cfg->shear_rate, "1/t", "gamma");
+	STATE_SCALAR(st, "engine/config", "temperature", GF_FT_F64, &cfg->temperature, "", "initial T");
+	STATE_SCALAR(st, "engine/config", "melt", GF_FT_F64, &cfg->melt, "", "melting collisions per disk");
+	STATE_SCALAR(st, "engine/config", "init", GF_FT_I32, &cfg->init, "", "GF_INIT_*");
+	STATE_SCALAR(st, "engine/config", "seed", GF_FT_U64, &cfg->seed, "", "RNG seed");
+	STATE_SCALAR(st, "engine/config", "acc_flags", GF_FT_U32, &cfg->acc_flags, "", "GF_ACC_* bits");
+	STATE_SCALAR(st, "engine/config", "angle_bins", GF_FT_I32, &cfg->angle_bins, "", "C(theta) bins");
+	STATE_SCALAR(st, "engine/config", "force_small", GF_FT_I32, &cfg->force_small, "", "all-pairs mode forced");
+	/* the disks: position, velocity and own time are the H5MD datasets, by
+	 * identity; the rest in storage order (which decides ties) */
+	/* (the range check runs before any scatter: the particles' rows are addressed by id) */
+	field_range(STATE_MEMBER(st, "disks", "id", GF_FT_I32, d, n, id, "",
+				 "identity of storage record i (its row in /particles/all)"), 0, (double)n - 1);
+	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].x, sizeof(*d), "L",
+		      "lab position at the disk's own time");
+	field_range(f, -2.0, 2.0)->row_of = &d[0].id;
+	f->row_stride = sizeof(*d);
+	f = state_add(st, "particles", "velocity", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].vx, sizeof(*d), "L/t",
+		      "lab velocity");
+	f->row_of = &d[0].id;
+	f->row_stride = sizeof(*d);
+	f = STATE_MEMBER(st, "particles", "local_time", GF_FT_F64, d, n, t, "t",
+			 "the disk's own time within the epoch: absolute time = @origin + local_time");
+	f->row_of = &d[0].id;
+	f->row_stride = sizeof(*d);
+	STATE_MEMBER(st, "disks", "cell", GF_FT_I32, d, n, cell, "", "cell index (cell mode)");
+	STATE_MEMBER(st, "disks", "ncoll", GF_FT_U64, d, n, ncoll, "", "collisions of the disk");
+	field_range(STATE_MEMBER(st, "disks", "ev_type", GF_FT_I32, d, n, ev_type, "",
+				 "pending event: 0 none, 1 collision, 2 crossing, 3 horizon"), EV_NONE, EV_HORIZON);
+	STATE_MEMBER(st, "disks", "ev_partner", GF_FT_I32, d, n, ev_partner, "", "collision partner or target cell");
+	field_range(STATE_MEMBER(st, "disks", "ev_wrap", GF_FT_I32, d, n, ev_wrap, "", "image shift of a crossing"), -1, 1);
+	STATE_MEMBER(st, "disks", "ev_pcount", GF_FT_U64, d, n, ev_pcount, "", "partner's ncoll at prediction");
+	field_flags(STATE_MEMBER(st, "disks", "t_last", GF_FT_F64, d, n, t_last, "t", "local time of the last collision"),
+		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
+	field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, d, n, cross_t, "t", "cached next cell crossing"),
+		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
+	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, d, n, cross_cell, "", "cached crossing's target cell");
+	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, d, n, cross_wrap, "", "cached crossing's image shift"), -1, 1);
+	/* the calendar: one key per disk and the epoch end (order rebuilt from the keys) */
+	f = state_add(st, "calendar", "key", GF_FT_F64, 1, (uint64_t)n + 1, 0, &e->cal.e[0].key,
+		      sizeof(e->cal.e[0]), "t", "event time of id (disks 0..N-1 in storage order, N the epoch end)");
+	field_flags(f, GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
+	/* clock and counters */
+	field_range(STATE_SCALAR(st, "engine", "restitution", GF_FT_F64, &e->e, "", "restitution in force"), 0, 1);
+	field_range(STATE_SCALAR(st, "engine", "shear_rate", GF_FT_F64, &e->gamma, "1/t", "shear rate in force"), 0, 1e300);
+	STATE_SCALAR(st, "engine", "now", GF_FT_F64, &e->now, "t", "local time of the last event");
+	STATE_SCALAR(st, "engine", "epoch", GF_FT_I64, &e->epoch, "", "epochs under shear: t_abs = epoch / gamma + t");
+	STATE_SCALAR(st, "engine", "base", GF_FT_F64, &e->base, "t", "time origin without shear");
+	STATE_SCALAR(st, "engine", "base_c", GF_FT_F64, &e->base_c, "t", "compensation term of base");
+	STATE_SCALAR(st, "engine", "since_rebase", GF_FT_U64, &e->since_rebase, "", "collisions since the last re-base");
+	STATE_SCALAR(st, "engine", "collisions", GF_FT_U64, &e->ncollisions, "", "collisions so far");
+	STATE_SCALAR(st, "engine", "events", GF_FT_U64, &e->nevents, "", "events so far");
+	STATE_SCALAR(st, "engine", "tc_count", GF_FT_U64, &e->ntc, "", "collisions made elastic by TC");
+	field_range(STATE_SCALAR(st, "engine", "last_i", GF_FT_I64, &e->last_i, "", "last collision's disk"), -1, (double)n - 1);
+	field_range(STATE_SCALAR(st, "engine", "last_j", GF_FT_I64, &e->last_j, "", "last collision's partner"), -1, (double)n - 1);
+	STATE_SCALAR(st, "engine", "last_t", GF_FT_F64, &e->last_t, "t", "last collision's time (NaN before the first)")
+		->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, "engine", "win_count", GF_FT_U64, &e->win_count, "", "collapse guard: collisions in the window");
+	STATE_SCALAR(st, "engine", "win_start", GF_FT_F64, &e->win_start, "t", "collapse guard: window start");
+	STATE_SCALAR(st, "engine", "win_avg", GF_FT_F64, &e->win_avg, "t", "collapse guard: mean window duration");
+	STATE_SCALAR(st, "engine", "sA1", GF_FT_F64, &e->sA1, "L/t", "kinetic sum of a = vx - gamma y(0)");
+	STATE_SCALAR(st, "engine", "sB1", GF_FT_F64, &e->sB1, "L/t", "kinetic sum of b = vy");
+	STATE_SCALAR(st, "engine", "sA2", GF_FT_F64, &e->sA2, "L^2/t^2", "kinetic sum of a^2");
+	STATE_SCALAR(st, "engine", "sAB", GF_FT_F64, &e->sAB, "L^2/t^2", "kinetic sum of a b");
+	STATE_SCALAR(st, "engine", "sB2", GF_FT_F64, &e->sB2, "L^2/t^2", "kinetic sum of b^2");
+	field_range(STATE_SCALAR(st, "engine", "acc", GF_FT_U32, &e->acc, "", "GF_ACC_* in force"), 0, 7);
+	STATE_SCALAR(st, "engine", "acc_t", GF_FT_F64, &e->acc_t, "t", "local time the kinetic integral has reached");
+	/* the accumulators since the last gf_engine_take_accum */
+	gf_accum *A = &e->A;
+	STATE_SCALAR(st, "engine/accum", "duration", GF_FT_F64, &A->duration, "t", "time covered");
+	STATE_ARRAY(st, "engine/accum", "kin", GF_FT_F64, A->kin, 3, "L^2/t", "integral of sum C (x) C: xx, xy, yy");
+	STATE_ARRAY(st, "engine/accum", "vir", GF_FT_F64, A->vir, 3, "L^2/t", "sum of r12 (x) I: xx, xy, yy");
+	STATE_SCALAR(st, "engine/accum", "diss", GF_FT_F64, &A->diss, "L^2/t^2", "kinetic energy lost");
+	STATE_SCALAR(st, "engine/accum", "collisions", GF_FT_U64, &A->collisions, "", "collisions");
+	STATE_SCALAR(st, "engine/accum", "tc_elastic", GF_FT_U64, &A->tc_elastic, "", "of which elastic by TC");
+	STATE_SCALAR(st, "engine/accum", "theta_up", GF_FT_F64, &A->theta_up, "rad", "sum of theta - pi, theta in [pi/2, pi)");
+	STATE_SCALAR(st, "engine/accum", "n_up", GF_FT_U64, &A->n_up, "", "number of those");
 	if (e->angle_bins > 0)
-		blob_put(b, e->angle_hist, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
-	uint64_t rs = gsl_rng_size(e->rng);
-	BLOB_PUT(b, rs);
-	blob_put(b, gsl_rng_state(e->rng), rs);
+		STATE_ARRAY(st, "engine", "angle_hist", GF_FT_U64, e->angle_hist, e->angle_bins, "",
+			    "collision angles folded into [0, pi), counts since the start");
+	/* the RNG: GSL mt19937 */
+	STATE_ARRAY(st, "rng", "mt", GF_FT_U32, st->mt, GF_MT_N, "", "MT19937 state words");
+	field_range(STATE_SCALAR(st, "rng", "mti", GF_FT_I32, &st->mti, "", "MT19937 position"), 0, GF_MT_N);
 }
 
-int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
+void engine_state_gather(const gf_engine *e, gf_state *st)
 {
-	uint32_t magic, dsz;
-	gf_engine_config cfg;
-	BLOB_GET(r, magic);
-	BLOB_GET(r, dsz);
-	BLOB_GET(r, cfg);
-	if (r->bad || magic != ENGINE_MAGIC || dsz != sizeof(gf_disk)) {
-		snprintf(err, errlen, "engine state has a foreign layout (magic %#x, record %u bytes)",
-			 magic, dsz);
+	const mt_state *m = gsl_rng_state(e->rng);
+	for (int k = 0; k < GF_MT_N; k++)
+		st->mt[k] = (uint32_t)m->mt[k];
+	st->mti = m->mti;
+}
+
+int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
+{
+	const gf_engine_config *q = &e->cfg, *c = &st->cfg;
+	if (c->n != q->n || c->area_fraction != q->area_fraction || c->restitution != q->restitution ||
+	    c->tc_time != q->tc_time || c->shear_rate != q->shear_rate ||
+	    c->temperature != q->temperature || c->melt != q->melt || c->init != q->init ||
+	    c->seed != q->seed || c->acc_flags != q->acc_flags || c->angle_bins != q->angle_bins ||
+	    c->force_small != q->force_small) {
+		snprintf(err, errlen, "state group /granflow/state/engine/config belongs to another "
+			 "configuration (N=%lld nu=%g e=%g rate=%g seed=%llu) than the scene",
+			 (long long)c->n, c->area_fraction, c->restitution, c->shear_rate,
+			 (unsigned long long)c->seed);
 		return -EINVAL;
 	}
-	const gf_engine_config *q = &e->cfg;
-	if (cfg.n != q->n || cfg.area_fraction != q->area_fraction || cfg.restitution != q->restitution ||
-	    cfg.tc_time != q->tc_time || cfg.shear_rate != q->shear_rate ||
-	    cfg.temperature != q->temperature || cfg.melt != q->melt || cfg.init != q->init ||
-	    cfg.seed != q->seed || cfg.acc_flags != q->acc_flags || cfg.angle_bins != q->angle_bins ||
-	    cfg.force_small != q->force_small) {
-		snprintf(err, errlen, "engine state belongs to another configuration (N=%lld nu=%g e=%g "
-			 "rate=%g seed=%llu) than the scene", (long long)cfg.n, cfg.area_fraction,
-			 cfg.restitution, cfg.shear_rate, (unsigned long long)cfg.seed);
+	if (strcmp(gsl_rng_name(e->rng), "mt19937") != 0 || gsl_rng_size(e->rng) != sizeof(mt_state)) {
+		snprintf(err, errlen, "this build's GSL mt19937 state is not %zu bytes", sizeof(mt_state));
 		return -EINVAL;
 	}
-	blob_get(r, e->d, sizeof(*e->d) * (size_t)e->n);
-	for (int32_t i = 0; i <= e->n; i++) {
-		double t;
-		BLOB_GET(r, t);
-		calendar_set(&e->cal, i, t);
-	}
-	BLOB_GET(r, e->e);
-	BLOB_GET(r, e->gamma);
-	BLOB_GET(r, e->now);
-	BLOB_GET(r, e->epoch);
-	BLOB_GET(r, e->base);
-	BLOB_GET(r, e->base_c);
-	BLOB_GET(r, e->since_rebase);
-	BLOB_GET(r, e->ncollisions);
-	BLOB_GET(r, e->nevents);
-	BLOB_GET(r, e->ntc);
-	BLOB_GET(r, e->last_i);
-	BLOB_GET(r, e->last_j);
-	BLOB_GET(r, e->last_t);
-	BLOB_GET(r, e->win_count);
-	BLOB_GET(r, e->win_start);
-	BLOB_GET(r, e->win_avg);
-	BLOB_GET(r, e->sA1);
-	BLOB_GET(r, e->sB1);
-	BLOB_GET(r, e->sA2);
-	BLOB_GET(r, e->sAB);
-	BLOB_GET(r, e->sB2);
-	BLOB_GET(r, e->acc);
-	BLOB_GET(r, e->acc_t);
-	BLOB_GET(r, e->A);
-	if (e->angle_bins > 0)
-		blob_get(r, e->angle_hist, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
-	uint64_t rs;
-	BLOB_GET(r, rs);
-	if (r->bad || rs != gsl_rng_size(e->rng)) {
-		snprintf(err, errlen, "engine state is truncated or its RNG state has %llu bytes",
-			 (unsigned long long)rs);
-		return -EINVAL;
-	}
-	blob_get(r, gsl_rng_state(e->rng), rs);
-	if (r->bad) {
-		snprintf(err, errlen, "engine state is truncated");
-		return -EINVAL;
-	}
+	mt_state *m = gsl_rng_state(e->rng);
+	for (int k = 0; k < GF_MT_N; k++)
+		m->mt[k] = st->mt[k];
+	m->mti = st->mti;
 	/* sanity of what was read: values, indices, times */
-	if (!(e->e == cfg.restitution || e->e == 1.0) || !(e->gamma == cfg.shear_rate || e->gamma == 0.0) ||
-	    !isfinite(e->now)) {
-		snprintf(err, errlen, "engine state holds restitution %g, shear rate %g, time %g that do "
-			 "not fit the scene", e->e, e->gamma, e->now);
+	if (!(e->e == c->restitution || e->e == 1.0) || !(e->gamma == c->shear_rate || e->gamma == 0.0)) {
+		snprintf(err, errlen, "state fields engine/restitution %g and engine/shear_rate %g do "
+			 "not fit the scene", e->e, e->gamma);
 		return -EINVAL;
 	}
 	e->epoch_half = e->gamma > 0 ? 0.5 / e->gamma : INFINITY;
@@ -1381,14 +1406,12 @@ int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
 	int32_t ncell = e->small ? 0 : e->ncol * e->nrow;
 	for (int32_t i = 0; i < e->n; i++) {
 		gf_disk *d = &e->d[i];
-		if (!isfinite(d->x) || !isfinite(d->y) || !isfinite(d->vx) || !isfinite(d->vy) ||
-		    !isfinite(d->t) || d->t > e->now || fabs(d->x) > 2.0 || fabs(d->y) > 2.0 ||
-		    d->ev_type < EV_NONE || d->ev_type > EV_HORIZON ||
-		    (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||
+		if (d->t > e->now || (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||
 		    (!e->small && (d->cell < 0 || d->cell >= ncell ||
 				   (d->ev_type == EV_CROSS && (d->ev_partner < 0 || d->ev_partner >= ncell))))) {
-			snprintf(err, errlen, "disk %d has an impossible state (x %g, y %g, v %g %g, own time %g, "
-				 "cell %d, event %d)", i, d->x, d->y, d->vx, d->vy, d->t, d->cell, d->ev_type);
+			snprintf(err, errlen, "disk record %d has an impossible state (own time %g after "
+				 "engine/now %g, or disks/cell %d, disks/ev_type %d, disks/ev_partner %d out "
+				 "of range)", i, d->t, e->now, d->cell, d->ev_type, d->ev_partner);
 			return -EINVAL;
 		}
 	}
@@ -1398,8 +1421,8 @@ int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
 	for (int32_t i = 0; i < e->n; i++) {
 		int32_t id = e->d[i].id;
 		if (id < 0 || id >= e->n || e->perm[id]++) {
-			snprintf(err, errlen, "disk record %d has identity %d, outside 0..%d or twice", i, id,
-				 e->n - 1);
+			snprintf(err, errlen, "state field /granflow/state/disks/id[%d] is %d, outside 0..%d "
+				 "or twice", i, id, e->n - 1);
 			return -EINVAL;
 		}
 	}
@@ -1411,7 +1434,7 @@ int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen)
 		for (int32_t i = 0; i < e->n; i++)
 			cell_insert(e, i, e->d[i].cell);
 		if (e->failed) {
-			snprintf(err, errlen, "the saved cells are impossible: %s", e->err);
+			snprintf(err, errlen, "the saved cells (disks/cell) are impossible: %s", e->err);
 			return -EINVAL;
 		}
 	}

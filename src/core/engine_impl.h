@@ -118,14 +118,10 @@ double engine_abs_time(const gf_engine *e, double t_local);
  * returns whether it is used.  Both scans give bitwise the same events. */
 int engine_set_simd(gf_engine *e, int on);
 
-/* exact state (engine.c) */
+/* exact state (engine.c; its fields: engine_state_table in state_impl.h) */
 #include "blob.h"
 gf_engine *engine_alloc(const gf_engine_config *cfg);
 double engine_min_distance(const gf_engine *e);
-void engine_save(const gf_engine *e, blob *b);
-/* Restore into an engine made by engine_alloc with the same cfg; 0 or
- * -EINVAL with a sentence in err. */
-int engine_load(gf_engine *e, blob_reader *r, char *err, size_t errlen);
 
 /* init.c */
 int init_positions(gf_engine *e, char *err, size_t errlen);

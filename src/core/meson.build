@@ -9,6 +9,7 @@ core_sources = files(
   'stats.c',
   'structure.c',
   'run.c',
+  'state.c',
 )
 # -ffp-contract=off: no fused multiply-add, so the results do not depend on
 # the instruction set chosen below (meson.options, -Dcpu=...).

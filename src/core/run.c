@@ -19,9 +19,9 @@
 #include "engine_impl.h"
 #include "granflow/scene_keys.h"
 #include "granflow/structure.h"
+#include "state_impl.h"
 
 #define BLOCK_CAP 512
-#define SERIES_CAP (1 << 22)
 /* collisions per disk between structure samples (g(r), psi6, crystal status):
  * one g(r) sample costs about 80 pair distances per disk, so sampling more
  * often would cost more than the dynamics; configurations this far apart
@@ -69,7 +69,10 @@ struct gf_run {
 	double block_s[3];         /* structure samples in the block: count, psi6, crystalline */
 	gf_crystal_report crys;
 	int have_crys;
+	uint64_t scene_hash;       /* scene_hash(&scene): a loaded state must carry the same */
 };
+
+static uint64_t scene_hash(const gf_scene *s);
 
 static inline int wants(const gf_run *r, unsigned obs) { return (r->scene.observables & obs) != 0; }
 
@@ -87,7 +90,7 @@ const char *gf_phase_name(int phase)
 
 static int series_init(gf_series *s, int64_t every)
 {
-	s->n = 0;
+	memset(s, 0, sizeof(*s));
 	s->cap = 1024;
 	s->every = every;
 	s->hash = FNV_INIT;
@@ -105,35 +108,51 @@ static void series_done(gf_series *s)
 	memset(s, 0, sizeof(*s));
 }
 
-/* Append a point; grows to SERIES_CAP, then keeps every other point. */
+/* Room for cap points: 0 or -ENOMEM (s unchanged). */
+static int series_reserve(gf_series *s, int64_t cap)
+{
+	if (cap <= s->cap)
+		return 0;
+	uint64_t *a = realloc(s->step, sizeof(*a) * (size_t)cap);
+	if (a) s->step = a;
+	double *b = realloc(s->time, sizeof(*b) * (size_t)cap);
+	if (b) s->time = b;
+	double *d = realloc(s->value, sizeof(*d) * (size_t)cap);
+	if (d) s->value = d;
+	if (!a || !b || !d)
+		return -ENOMEM;
+	s->cap = cap;
+	return 0;
+}
+
+/* Forget the oldest k points held (the caller has stored them). */
+static void series_drop(gf_series *s, int64_t k)
+{
+	if (k <= 0)
+		return;
+	s->n -= k;
+	memmove(s->step, s->step + k, sizeof(*s->step) * (size_t)s->n);
+	memmove(s->time, s->time + k, sizeof(*s->time) * (size_t)s->n);
+	memmove(s->value, s->value + k, sizeof(*s->value) * (size_t)s->n);
+}
+
+/* Append a point.  Points the caller has stored (gf_run_series_stored)
+ * are forgotten but for the last GF_SERIES_TAIL; the others are kept, so
+ * without a store the whole series stays in memory. */
 static void series_push(gf_series *s, uint64_t step, double t, double v)
 {
 	s->hash = fnv1a(s->hash, &step, sizeof(step));
 	s->hash = fnv1a(s->hash, &t, sizeof(t));
 	s->hash = fnv1a(s->hash, &v, sizeof(v));
+	s->count++;
 	if (s->n == s->cap) {
-		if (s->cap < SERIES_CAP) {
-			int64_t c = s->cap * 2;
-			uint64_t *a = realloc(s->step, sizeof(*a) * (size_t)c);
-			if (a) s->step = a;
-			double *b = realloc(s->time, sizeof(*b) * (size_t)c);
-			if (b) s->time = b;
-			double *d = realloc(s->value, sizeof(*d) * (size_t)c);
-			if (d) s->value = d;
-			if (a && b && d)
-				s->cap = c;
-		}
-		if (s->n == s->cap) {
-			for (int64_t k = 0; 2 * k < s->n; k++) {
-				s->step[k] = s->step[2 * k];
-				s->time[k] = s->time[2 * k];
-				s->value[k] = s->value[2 * k];
-			}
-			s->n = (s->n + 1) / 2;
-			s->every *= 2;
-			if ((step - s->step[0]) % (uint64_t)s->every)
-				return;
-		}
+		int64_t first = s->count - 1 - s->n, drop = s->stored - first;
+		if (drop > s->n - GF_SERIES_TAIL)
+			drop = s->n - GF_SERIES_TAIL;
+		if (drop >= s->n / 4)
+			series_drop(s, drop);
+		else if (series_reserve(s, 2 * s->cap) < 0)
+			series_drop(s, 1);   /* out of memory: lose the oldest point held */
 	}
 	s->step[s->n] = step;
 	s->time[s->n] = t;
@@ -492,36 +511,6 @@ static void start_measuring(gf_run *r, double wall_now)
 
 /* ------------------------------------------------------------ public */
 
-/* Two scenes are the same when every key's field is (the name compared as a
- * string, so bytes after its end and struct padding never matter). */
-static int scene_same(const gf_scene *a, const gf_scene *b)
-{
-	for (int k = 0; k < GF_SCENE_NKEYS; k++) {
-		const gf_scene_key *key = &gf_scene_keys[k];
-		const char *pa = (const char *)a + key->offset, *pb = (const char *)b + key->offset;
-		if (key->type == GF_KEY_STRING ? strncmp(pa, pb, key->size) != 0
-					       : memcmp(pa, pb, key->size) != 0)
-			return 0;
-	}
-	return 1;
-}
-
-/* A copy of s with every byte outside the keys' fields zero (padding, and
- * the tail of the name), so that saved states are reproducible byte for byte. */
-static void scene_canonical(const gf_scene *s, gf_scene *ret)
-{
-	memset(ret, 0, sizeof(*ret));
-	for (int k = 0; k < GF_SCENE_NKEYS; k++) {
-		const gf_scene_key *key = &gf_scene_keys[k];
-		const char *src = (const char *)s + key->offset;
-		char *dst = (char *)ret + key->offset;
-		if (key->type == GF_KEY_STRING)
-			strncpy(dst, src, key->size - 1);
-		else
-			memcpy(dst, src, key->size);
-	}
-}
-
 /* The engine configuration a scene asks for (zeroed first: it is saved
  * byte for byte in snapshots). */
 static gf_engine_config engine_config(const gf_scene *s)
@@ -634,6 +623,7 @@ static int run_create(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
 	if (!r)
 		return -ENOMEM;
 	r->scene = *s;
+	r->scene_hash = scene_hash(s);
 	r->n = (int)s->count;
 	r->gs = s->shear_rate > 0 ? s->shear_rate : 1.0;
 	*ret = r;
@@ -879,210 +869,226 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 
 /* ------------------------------------------------------- exact state */
 
-#define RUN_MAGIC 0x4e555247u /* "GRUN" */
+/* Modules of the series, as under /observables in results.h5. */
+static const char *const series_module[GF_SERIES_COUNT] = {
+	[GF_SERIES_T] = "series/T",
+	[GF_SERIES_GAMMA_CAL] = "series/gamma_cal",
+	[GF_SERIES_CRYSTAL_STATE] = "series/crystal_state",
+	[GF_SERIES_CRYSTAL_FRACTION] = "series/crystalline_fraction",
+	[GF_SERIES_BAND_CENTRE] = "series/band_centre",
+	[GF_SERIES_BAND_WIDTH] = "series/band_width",
+	[GF_SERIES_PSI6] = "series/psi6",
+};
+static const char *const blocks_module[4] = { "blocks/main", "blocks/wall", "blocks/gr", "blocks/angles" };
 
-static void blocks_save(blob *b, const gf_blocks *k)
+static void blocks_table(gf_state *st, const char *mod, gf_blocks *k, const char *what)
 {
-	BLOB_PUT(b, k->nvar);
-	BLOB_PUT(b, k->cap);
-	BLOB_PUT(b, k->n);
-	BLOB_PUT(b, k->width);
-	BLOB_PUT(b, k->pending_n);
-	BLOB_PUT(b, k->total);
-	blob_put(b, k->sum, sizeof(double) * (size_t)k->cap * (size_t)k->nvar);
-	blob_put(b, k->pending, sizeof(double) * (size_t)k->nvar);
+	field_range(STATE_SCALAR(st, mod, "nvar", GF_FT_I32, &k->nvar, "", "variables per block"), k->nvar, k->nvar);
+	field_range(STATE_SCALAR(st, mod, "cap", GF_FT_I32, &k->cap, "", "blocks stored before a merge"), k->cap, k->cap);
+	field_range(STATE_SCALAR(st, mod, "n", GF_FT_I32, &k->n, "", "blocks stored"), 0, k->cap);
+	STATE_SCALAR(st, mod, "width", GF_FT_U64, &k->width, "", "elementary blocks per stored block");
+	STATE_SCALAR(st, mod, "pending_n", GF_FT_U64, &k->pending_n, "", "elementary blocks in the pending block");
+	STATE_SCALAR(st, mod, "total", GF_FT_U64, &k->total, "", "elementary blocks added");
+	state_add(st, mod, "sum", GF_FT_F64, 2, (uint64_t)k->cap, (uint64_t)k->nvar, k->sum, 0, "", what);
+	STATE_ARRAY(st, mod, "pending", GF_FT_F64, k->pending, k->nvar, "", "sums of the pending block");
 }
 
-static int blocks_load(blob_reader *rd, gf_blocks *k)
+static int blocks_consistent(const gf_blocks *k)
 {
-	int nvar, cap, n;
-	BLOB_GET(rd, nvar);
-	BLOB_GET(rd, cap);
-	BLOB_GET(rd, n);
-	if (rd->bad || nvar != k->nvar || cap != k->cap || n < 0 || n > cap)
-		return -1;
-	k->n = n;
-	BLOB_GET(rd, k->width);
-	BLOB_GET(rd, k->pending_n);
-	BLOB_GET(rd, k->total);
-	blob_get(rd, k->sum, sizeof(double) * (size_t)k->cap * (size_t)k->nvar);
-	blob_get(rd, k->pending, sizeof(double) * (size_t)k->nvar);
-	if (rd->bad || k->width == 0 || (k->width & (k->width - 1)) || k->pending_n >= k->width ||
-	    k->total != (uint64_t)k->n * k->width + k->pending_n)
-		return -1;
-	return 0;
+	return k->width > 0 && !(k->width & (k->width - 1)) && k->pending_n < k->width &&
+	       k->total == (uint64_t)k->n * k->width + k->pending_n;
 }
 
-static void series_save(blob *b, const gf_series *s)
+/* Saved: the count, the hash and the points not yet in the caller's store
+ * (all of them without a store); loaded: those points are held again. */
+static void series_table(gf_state *st, const char *mod, gf_series *s)
 {
-	BLOB_PUT(b, s->n);
-	BLOB_PUT(b, s->every);
-	BLOB_PUT(b, s->hash);
-	blob_put(b, s->step, sizeof(*s->step) * (size_t)s->n);
-	blob_put(b, s->time, sizeof(*s->time) * (size_t)s->n);
-	blob_put(b, s->value, sizeof(*s->value) * (size_t)s->n);
+	int64_t held = s->count - s->stored;
+	if (held > s->n)
+		held = s->n;
+	if (held < 0)
+		held = 0;
+	field_range(STATE_SCALAR(st, mod, "count", GF_FT_I64, &s->count, "", "points pushed since the start"), 0, 9e18);
+	field_range(STATE_SCALAR(st, mod, "every", GF_FT_I64, &s->every, "", "collisions between points"), 1, 9e18);
+	STATE_SCALAR(st, mod, "hash", GF_FT_U64, &s->hash, "", "FNV-1a 64 over every point pushed (digest)");
+	uint64_t at = (uint64_t)(s->n - held);
+	gf_field *f[3] = {
+		STATE_ARRAY(st, mod, "step", GF_FT_U64, s->step + at, held, "", "collision count of the points not in the store"),
+		STATE_ARRAY(st, mod, "time", GF_FT_F64, s->time + at, held, "1/gamma", "their time"),
+		STATE_ARRAY(st, mod, "value", GF_FT_F64, s->value + at, held, "", "their value"),
+	};
+	for (int q = 0; q < 3; q++)
+		if (f[q]) {
+			f[q]->flags |= GF_FF_VARLEN;
+			f[q]->maxlen = (uint64_t)1 << 40;
+			if (q == 2)
+				f[q]->flags &= ~GF_FF_FINITE;   /* gamma_cal and the band may be NaN */
+		}
 }
 
-static int series_load(blob_reader *rd, gf_series *s)
+void run_state_table(gf_run *r, gf_state *st)
 {
-	int64_t n, every;
-	BLOB_GET(rd, n);
-	BLOB_GET(rd, every);
-	BLOB_GET(rd, s->hash);
-	if (rd->bad || n < 0 || n > SERIES_CAP || every < 1 || (size_t)n * 24 > rd->len - rd->pos)
-		return -1;
-	if (n > s->cap) {
-		uint64_t *a = realloc(s->step, sizeof(*a) * (size_t)n);
-		if (a) s->step = a;
-		double *t = realloc(s->time, sizeof(*t) * (size_t)n);
-		if (t) s->time = t;
-		double *v = realloc(s->value, sizeof(*v) * (size_t)n);
-		if (v) s->value = v;
-		if (!a || !t || !v)
-			return -1;
-		s->cap = n;
-	}
-	s->n = n;
-	s->every = every;
-	blob_get(rd, s->step, sizeof(*s->step) * (size_t)n);
-	blob_get(rd, s->time, sizeof(*s->time) * (size_t)n);
-	blob_get(rd, s->value, sizeof(*s->value) * (size_t)n);
-	return rd->bad ? -1 : 0;
-}
-
-int gf_run_save_state(const gf_run *r, void **ret_buf, size_t *ret_len)
-{
-	blob b = { 0 };
-	uint32_t magic = RUN_MAGIC, version = GF_STATE_VERSION;
-	BLOB_PUT(&b, magic);
-	BLOB_PUT(&b, version);
-	gf_scene canon;
-	scene_canonical(&r->scene, &canon);
-	BLOB_PUT(&b, canon);
-	engine_save(r->eng, &b);
-	BLOB_PUT(&b, r->phase);
-	BLOB_PUT(&b, r->meas_start);
-	BLOB_PUT(&b, r->next_block);
-	BLOB_PUT(&b, r->next_sample);
-	BLOB_PUT(&b, r->block_g);
-	BLOB_PUT(&b, r->targets_met);
-	blocks_save(&b, r->blk);
-	blocks_save(&b, r->wall);
-	for (int k = 0; k < GF_SERIES_COUNT; k++)
-		series_save(&b, &r->series[k]);
-	BLOB_PUT(&b, r->next_struct);
-	BLOB_PUT(&b, r->block_s);
-	BLOB_PUT(&b, r->crys);
-	BLOB_PUT(&b, r->have_crys);
-	BLOB_PUT(&b, r->prof_n);
+	const char *R = "run";
+	engine_state_table(r->eng, st);
+	field_range(STATE_SCALAR(st, R, "phase", GF_FT_I32, &r->phase, "", "0 equilibrating, 1 measuring, 2 done"),
+		    GF_PHASE_EQUILIBRATING, GF_PHASE_DONE);
+	STATE_SCALAR(st, R, "meas_start", GF_FT_U64, &r->meas_start, "", "collision count where measuring began");
+	STATE_SCALAR(st, R, "next_block", GF_FT_U64, &r->next_block, "", "collision count closing the current block");
+	STATE_SCALAR(st, R, "next_sample", GF_FT_U64, &r->next_sample, "", "collision count of the next series sample");
+	STATE_SCALAR(st, R, "next_struct", GF_FT_U64, &r->next_struct, "", "collision count of the next structure sample");
+	STATE_ARRAY(st, R, "block_g", GF_FT_F64, r->block_g, 2, "", "gamma_cal samples in the block: count, sum");
+	STATE_ARRAY(st, R, "block_s", GF_FT_F64, r->block_s, 3, "", "structure samples in the block: count, psi6, crystalline");
+	field_range(STATE_SCALAR(st, R, "targets_met", GF_FT_I32, &r->targets_met, "", "1 when the target errors were reached"), 0, 1);
+	STATE_SCALAR(st, R, "prof_n", GF_FT_F64, &r->prof_n, "", "profile samples summed");
 	if (r->prof_sum)
-		blob_put(&b, r->prof_sum, sizeof(double) * 5 * (size_t)r->scene.profile_bins);
-	if (r->gr_blk) {
-		blob_put(&b, r->gr_pending, sizeof(double) * ((size_t)r->scene.gr_bins + 1));
-		blocks_save(&b, r->gr_blk);
-	}
-	if (r->ang_blk) {
-		blob_put(&b, r->ang_prev, sizeof(*r->ang_prev) * (size_t)r->scene.angle_bins);
-		blocks_save(&b, r->ang_blk);
-	}
-	uint64_t check = fnv1a(FNV_INIT, b.p, b.len);
-	BLOB_PUT(&b, check);
-	if (b.oom) {
-		free(b.p);
-		return -ENOMEM;
-	}
-	*ret_buf = b.p;
-	*ret_len = b.len;
-	return 0;
+		state_add(st, R, "prof_sum", GF_FT_F64, 2, 5, (uint64_t)r->scene.profile_bins, r->prof_sum, 0, "",
+			  "sums over samples of density, u, du/dy, T, crystalline fraction per y bin");
+	if (r->gr_pending)
+		STATE_ARRAY(st, R, "gr_pending", GF_FT_F64, r->gr_pending, r->scene.gr_bins + 1, "",
+			    "g(r) counts of the current block, then its samples");
+	if (r->ang_prev)
+		STATE_ARRAY(st, R, "ang_prev", GF_FT_U64, r->ang_prev, r->scene.angle_bins, "",
+			    "engine angle histogram at the last block close");
+	const char *C = "crystal";
+	gf_crystal_report *c = &r->crys;
+	field_range(STATE_SCALAR(st, C, "have", GF_FT_I32, &r->have_crys, "", "1 once a status was sampled"), 0, 1);
+	field_range(STATE_SCALAR(st, C, "state", GF_FT_I32, &c->state, "", "0 fluid, 1 ordering, 2 crystal"), 0, 2);
+	STATE_SCALAR(st, C, "fraction", GF_FT_F64, &c->fraction, "", "crystalline disks / N");
+	STATE_SCALAR(st, C, "psi6", GF_FT_F64, &c->psi6, "", "global |<psi6>|");
+	STATE_SCALAR(st, C, "centre", GF_FT_F64, &c->centre, "L", "band centre (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "width", GF_FT_F64, &c->width, "L", "band width")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "since", GF_FT_F64, &c->since, "1/gamma", "time the current status began");
+	STATE_SCALAR(st, C, "time", GF_FT_F64, &c->time, "1/gamma", "time of the sample");
+	gf_blocks *blk[4] = { r->blk, r->wall, r->gr_blk, r->ang_blk };
+	static const char *const what[4] = {
+		("per stored block: duration, kinetic xx xy yy, collisional xx xy yy, dissipation, "
+		 "collisions, theta sum, n_up, gamma_cal samples and sum, structure samples, psi6, crystalline"),
+		"per stored block: wall-clock seconds",
+		"per stored block: g(r) counts per bin, then samples",
+		"per stored block: angle counts per bin, then their total",
+	};
+	for (int k = 0; k < 4; k++)
+		if (blk[k])
+			blocks_table(st, blocks_module[k], blk[k], what[k]);
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		series_table(st, series_module[k], &r->series[k]);
+	/* the scene the state belongs to: FNV-1a over every key's value */
+	STATE_SCALAR(st, R, "scene_hash", GF_FT_U64, st->loading ? &st->scene_hash : &r->scene_hash, "",
+		     "FNV-1a 64 over the scene's keys (gf_scene_keys order)");
 }
 
-int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **ret,
-		      char *err, size_t errlen)
+/* FNV-1a over each scene key's value (strings up to their end). */
+static uint64_t scene_hash(const gf_scene *s)
 {
-	blob_reader rd = { buf, len, 0, 0 };
-	uint32_t magic, version;
-	gf_scene saved;
-	uint64_t sum = 0;
-	if (len >= 16)   /* the checksum may sit at any byte offset of buf */
-		memcpy(&sum, (const char *)buf + len - 8, sizeof(sum));
-	if (len < 16 || fnv1a(FNV_INIT, buf, len - 8) != sum) {
-		snprintf(err, errlen, "run state is damaged (its internal checksum does not match)");
-		return -EINVAL;
+	uint64_t h = FNV_INIT;
+	for (int k = 0; k < GF_SCENE_NKEYS; k++) {
+		const gf_scene_key *key = &gf_scene_keys[k];
+		const char *p = (const char *)s + key->offset;
+		h = fnv1a(h, key->name, strlen(key->name) + 1);
+		h = fnv1a(h, p, key->type == GF_KEY_STRING ? strnlen(p, key->size) : key->size);
 	}
-	rd.len = len - 8;
-	BLOB_GET(&rd, magic);
-	BLOB_GET(&rd, version);
-	if (magic != RUN_MAGIC || version != GF_STATE_VERSION) {
-		snprintf(err, errlen, "run state has format version %u (magic %#x); this granflow reads "
-			 "version %d", version, magic, GF_STATE_VERSION);
-		return -EINVAL;
-	}
-	BLOB_GET(&rd, saved);
-	if (rd.bad || !scene_same(&saved, s)) {
-		snprintf(err, errlen, "run state was made by another scene than the one given "
-			 "(saved scene '%.100s', N=%lld)", saved.name, (long long)saved.count);
-		return -EINVAL;
-	}
+	return h;
+}
+
+int run_state_shell(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
+{
 	/* the same set-up as gf_run_new, without building an initial state */
 	gf_run *r;
 	int rc = run_create(s, &r, err, errlen);
 	if (rc < 0)
 		return rc;
 	rc = run_alloc(r, err, errlen);
-	if (rc < 0)
-		goto fail;
-	rc = engine_load(r->eng, &rd, err, errlen);
-	if (rc < 0)
-		goto fail;
-	r->sigma = gf_engine_sigma(r->eng);
-	BLOB_GET(&rd, r->phase);
-	BLOB_GET(&rd, r->meas_start);
-	BLOB_GET(&rd, r->next_block);
-	BLOB_GET(&rd, r->next_sample);
-	BLOB_GET(&rd, r->block_g);
-	BLOB_GET(&rd, r->targets_met);
-	rc = -EINVAL;
-	if (rd.bad || r->phase < GF_PHASE_EQUILIBRATING || r->phase > GF_PHASE_DONE ||
-	    blocks_load(&rd, r->blk) < 0 || blocks_load(&rd, r->wall) < 0) {
-		snprintf(err, errlen, "run state is truncated or its block averages are inconsistent");
-		goto fail;
+	if (rc < 0) {
+		gf_run_free(r);
+		return rc;
 	}
-	for (int k = 0; k < GF_SERIES_COUNT; k++)
-		if (series_load(&rd, &r->series[k]) < 0) {
-			snprintf(err, errlen, "run state is truncated or its series are inconsistent");
-			goto fail;
-		}
-	BLOB_GET(&rd, r->next_struct);
-	BLOB_GET(&rd, r->block_s);
-	BLOB_GET(&rd, r->crys);
-	BLOB_GET(&rd, r->have_crys);
-	BLOB_GET(&rd, r->prof_n);
-	if (r->prof_sum)
-		blob_get(&rd, r->prof_sum, sizeof(double) * 5 * (size_t)s->profile_bins);
-	if (r->gr_blk) {
-		blob_get(&rd, r->gr_pending, sizeof(double) * ((size_t)s->gr_bins + 1));
-		if (blocks_load(&rd, r->gr_blk) < 0)
-			rd.bad = 1;
-	}
-	if (r->ang_blk) {
-		blob_get(&rd, r->ang_prev, sizeof(*r->ang_prev) * (size_t)s->angle_bins);
-		if (blocks_load(&rd, r->ang_blk) < 0)
-			rd.bad = 1;
-	}
-	if (rd.bad) {
-		snprintf(err, errlen, "run state is truncated or its structure averages are inconsistent");
-		goto fail;
-	}
-	if (rd.pos != rd.len) {
-		snprintf(err, errlen, "run state has %zu unexpected trailing bytes", rd.len - rd.pos);
-		goto fail;
-	}
-	r->wall_started = 0;
 	*ret = r;
 	return 0;
-fail:
-	gf_run_free(r);
-	return rc;
+}
+
+int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
+{
+	if (st->scene_hash != r->scene_hash) {
+		snprintf(err, errlen, "state field /granflow/state/run/scene_hash says the state was made "
+			 "by another scene than the one given");
+		return -EINVAL;
+	}
+	int rc = engine_state_finish(r->eng, st, err, errlen);
+	if (rc < 0)
+		return rc;
+	r->sigma = gf_engine_sigma(r->eng);
+	gf_blocks *blk[4] = { r->blk, r->wall, r->gr_blk, r->ang_blk };
+	for (int k = 0; k < 4; k++)
+		if (blk[k] && !blocks_consistent(blk[k])) {
+			snprintf(err, errlen, "state group /granflow/state/%s is inconsistent (n %d, width %llu, "
+				 "pending_n %llu, total %llu)", blocks_module[k], blk[k]->n,
+				 (unsigned long long)blk[k]->width, (unsigned long long)blk[k]->pending_n,
+				 (unsigned long long)blk[k]->total);
+			return -EINVAL;
+		}
+	for (int k = 0; k < GF_SERIES_COUNT; k++) {
+		gf_series *s = &r->series[k];
+		const gf_field *f[3] = { gf_state_find(st, series_module[k], "step"),
+					 gf_state_find(st, series_module[k], "time"),
+					 gf_state_find(st, series_module[k], "value") };
+		int64_t held = (int64_t)f[0]->dims[0];
+		if ((int64_t)f[1]->dims[0] != held || (int64_t)f[2]->dims[0] != held || held > s->count) {
+			snprintf(err, errlen, "state group /granflow/state/%s holds %lld, %lld and %lld points "
+				 "in step, time and value for a count of %lld", series_module[k],
+				 (long long)f[0]->dims[0], (long long)f[1]->dims[0], (long long)f[2]->dims[0],
+				 (long long)s->count);
+			return -EINVAL;
+		}
+		if (series_reserve(s, held) < 0) {
+			snprintf(err, errlen, "out of memory for %lld points of %s", (long long)held, series_module[k]);
+			return -ENOMEM;
+		}
+		memcpy(s->step, f[0]->data, sizeof(*s->step) * (size_t)held);
+		memcpy(s->time, f[1]->data, sizeof(*s->time) * (size_t)held);
+		memcpy(s->value, f[2]->data, sizeof(*s->value) * (size_t)held);
+		s->n = held;
+		s->stored = s->count - held;
+	}
+	r->wall_started = 0;
+	return 0;
+}
+
+void gf_run_series_stored(gf_run *r, int which, int64_t upto)
+{
+	if (which < 0 || which >= GF_SERIES_COUNT)
+		return;
+	gf_series *s = &r->series[which];
+	if (upto > s->count)
+		upto = s->count;
+	if (upto > s->stored)
+		s->stored = upto;
+	/* forget what is stored, but for the tail */
+	int64_t first = s->count - s->n, drop = s->stored - first;
+	if (drop > s->n - GF_SERIES_TAIL)
+		drop = s->n - GF_SERIES_TAIL;
+	if (drop > 0 && drop >= s->n / 4)
+		series_drop(s, drop);
+}
+
+int gf_run_series_refill(gf_run *r, int which, int64_t n, const uint64_t *step,
+			 const double *time, const double *value)
+{
+	if (which < 0 || which >= GF_SERIES_COUNT)
+		return -EINVAL;
+	gf_series *s = &r->series[which];
+	int64_t first = s->count - s->n;
+	if (n < 0 || n > first || (n > 0 && s->n > 0 && step[n - 1] > s->step[0]))
+		return -EINVAL;
+	if (series_reserve(s, s->n + n) < 0)
+		return -ENOMEM;
+	memmove(s->step + n, s->step, sizeof(*s->step) * (size_t)s->n);
+	memmove(s->time + n, s->time, sizeof(*s->time) * (size_t)s->n);
+	memmove(s->value + n, s->value, sizeof(*s->value) * (size_t)s->n);
+	memcpy(s->step, step, sizeof(*s->step) * (size_t)n);
+	memcpy(s->time, time, sizeof(*s->time) * (size_t)n);
+	memcpy(s->value, value, sizeof(*s->value) * (size_t)n);
+	s->n += n;
+	return 0;
 }
 
 uint64_t gf_run_digest(const gf_run *r)
@@ -1098,7 +1104,7 @@ uint64_t gf_run_digest(const gf_run *r)
 	/* series: their running hashes stand for every point ever pushed */
 	for (int k = 0; k < GF_SERIES_COUNT; k++) {
 		const gf_series *s = &r->series[k];
-		h = fnv1a(h, &s->n, sizeof(s->n));
+		h = fnv1a(h, &s->count, sizeof(s->count));   /* = points held, before stores existed */
 		h = fnv1a(h, &s->hash, sizeof(s->hash));
 	}
 	const gf_blocks *hb[2] = { r->gr_blk, r->ang_blk };

@@ -1,32 +1,36 @@
 /* snapshot_h5.c - writes, checks, loads and prunes STATE_DIR/snapshots/snap-<collisions>.h5.
  *
- * Layout (documented in README.md, "Snapshots"):
+ * Layout (every state field: docs/state-format.md):
  *   /h5md                     version = [1, 1]; creator {name, version}; author {name}
  *   /parameters               time, collisions, sigma, box_length, shear_rate,
  *                             restitution, area_fraction, le_offset (as results.h5),
  *                             format_version (= GF_STATE_VERSION), program_version
- *   /particles/all/position   N x 2, each disk at its own time (gf_engine_raw)
- *   /particles/all/velocity   N x 2, lab frame
- *   /particles/all/local_time N, each disk's own absolute time
+ *   /particles/all/position   N x 2, each disk at its own time     } state fields
+ *   /particles/all/velocity   N x 2, lab frame                     } (module
+ *   /particles/all/local_time N, own time within the epoch; @origin } "particles"), by id
  *   /particles/all/position_sync  N x 2, synchronous and wrapped, for viewers
  *   /particles/all/psi6       N, |psi6| of each disk in the synchronous state (gf_psi6)
  *   /particles/all/energy     N, |c - gamma y x|^2 / (2 sigma^2 gamma^2) per disk, synchronous
  *   /particles/all/box        dimension = 2, boundary = [periodic, periodic];
  *                             dataset edges = [1, 1]
- *   /granflow                 checksum, digest, state_bytes
+ *   /granflow                 checksum, digest, fields
  *   /granflow/scene           the resolved scene text (gf_scene_format)
- *   /granflow/state           the exact run state (gf_run_save_state), uint8
+ *   /granflow/state/<module>  one group per module of the state table
+ *                             (include/granflow/state.h): scalars as
+ *                             attributes, arrays as datasets, little-endian
+ *                             fixed-width types
  *
  * Invariants a loaded file must satisfy, all checked before anything is
- * built: format_version == GF_STATE_VERSION; state_bytes equals the extent
- * of /granflow/state and is at most STATE_MAX; the scene text is at most
- * SCENE_MAX bytes; checksum == FNV-1a 64 over the state bytes followed by
- * the scene text bytes; the particle datasets have the scene's N rows; and
- * the rebuilt run's gf_run_digest equals the digest attribute.  The
- * particle datasets are copies for other tools; only /granflow/state is
- * read back into the run.
+ * built: format_version == GF_STATE_VERSION (a version-1 file, the raw
+ * byte dump of earlier releases, is refused with a sentence saying so);
+ * every field of the scene's table exists with exactly its type and shape;
+ * the scene text is at most SCENE_MAX bytes; checksum == FNV-1a 64 over
+ * the fields (gf_state_checksum) followed by the scene text; every value
+ * within its bounds and the cross-checks of gf_state_load; and the rebuilt
+ * run's gf_run_digest equals the digest attribute.
  */
 #include "granflow/io.h"
+#include "granflow/state.h"
 #include "granflow/structure.h"
 #include "h5util.h"
 
@@ -41,7 +45,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define STATE_MAX (16ull << 30) /* bytes of /granflow/state we accept */
 #define SCENE_MAX (1u << 20)    /* bytes of scene text, as gf_scene_load_string */
 #define SNAP_PREFIX "snap-"
 #define SNAP_SUFFIX ".h5"
@@ -50,10 +53,10 @@
 typedef struct snap_ctx {
 	gf_results_meta meta;
 	size_t n;
-	double *pos, *vel, *local_time, *pos_sync;
+	double *pos_sync;
 	double *psi6, *energy;   /* per disk, synchronous state: |psi6|, granular energy */
-	void *state;
-	size_t state_len;
+	double origin;           /* absolute time of local time 0 (local_time@origin) */
+	gf_state *state;
 	char *scene;
 	size_t scene_len;
 	uint64_t checksum, digest;
@@ -71,10 +74,216 @@ static uint64_t fnv1a(uint64_t h, const void *p, size_t n)
 	return h;
 }
 
-static uint64_t snapshot_checksum(const void *state, size_t state_len, const char *scene,
-				  size_t scene_len)
+static uint64_t snapshot_checksum(const gf_state *state, const char *scene, size_t scene_len)
 {
-	return fnv1a(fnv1a(0xcbf29ce484222325ull, state, state_len), scene, scene_len);
+	return fnv1a(gf_state_checksum(state, 0xcbf29ce484222325ull), scene, scene_len);
+}
+
+/* ------------------------------------------------------------ fields */
+
+static const struct { const char *name; } type_names[GF_FT_COUNT] = {
+	[GF_FT_F64] = {"float64"}, [GF_FT_U64] = {"uint64"}, [GF_FT_I64] = {"int64"},
+	[GF_FT_U32] = {"uint32"}, [GF_FT_I32] = {"int32"},
+};
+
+static hid_t file_type(int t)
+{
+	switch (t) {
+	case GF_FT_F64: return H5T_IEEE_F64LE;
+	case GF_FT_U64: return H5T_STD_U64LE;
+	case GF_FT_I64: return H5T_STD_I64LE;
+	case GF_FT_U32: return H5T_STD_U32LE;
+	default: return H5T_STD_I32LE;
+	}
+}
+
+static hid_t mem_type(int t)
+{
+	switch (t) {
+	case GF_FT_F64: return H5T_NATIVE_DOUBLE;
+	case GF_FT_U64: return H5T_NATIVE_UINT64;
+	case GF_FT_I64: return H5T_NATIVE_INT64;
+	case GF_FT_U32: return H5T_NATIVE_UINT32;
+	default: return H5T_NATIVE_INT32;
+	}
+}
+
+/* The group holding field f ("/granflow/state/<module>" or "/particles/all"). */
+static void field_group(const gf_field *f, char *buf, size_t len)
+{
+	if (!strcmp(f->module, "particles"))
+		snprintf(buf, len, "/particles/all");
+	else
+		snprintf(buf, len, "/granflow/state/%s", f->module);
+}
+
+/* Open (creating it and its parents when `create`) the group of f. */
+static hid_t open_field_group(hid_t file, const gf_field *f, int create)
+{
+	char path[256];
+	hid_t g, lcpl;
+
+	field_group(f, path, sizeof path);
+	h5u_quiet();
+	g = H5Gopen2(file, path, H5P_DEFAULT);
+	if (g >= 0 || !create)
+		return g;
+	lcpl = H5Pcreate(H5P_LINK_CREATE);
+	if (lcpl < 0)
+		return -1;
+	H5Pset_create_intermediate_group(lcpl, 1);
+	g = H5Gcreate2(file, path, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+	H5Pclose(lcpl);
+	return g;
+}
+
+/* One field: a scalar as an attribute of its module's group, an array as a
+ * dataset in it, stored with the field's little-endian fixed-width type. */
+static int write_field(hid_t file, const gf_field *f, char *err, size_t errlen)
+{
+	hsize_t dims[2] = {f->dims[0], f->dims[1]};
+	char path[256];
+	hid_t g, s, a;
+	int r = 0;
+
+	g = open_field_group(file, f, 1);
+	if (g < 0) {
+		gf_field_path(f, path, sizeof path);
+		snprintf(err, errlen, "H5Gcreate2 failed for the group of %s", path);
+		return -EIO;
+	}
+	if (f->rank > 0) {
+		r = h5u_dataset(g, f->name, file_type(f->type), mem_type(f->type), f->rank, dims,
+				f->data, err, errlen);
+	} else {
+		s = H5Screate(H5S_SCALAR);
+		a = s < 0 ? -1 : H5Acreate2(g, f->name, file_type(f->type), s, H5P_DEFAULT, H5P_DEFAULT);
+		if (a < 0 || H5Awrite(a, mem_type(f->type), f->data) < 0)
+			r = h5u_fail(err, errlen, "H5Acreate2/H5Awrite", "attribute", g, f->name);
+		if (a >= 0)
+			H5Aclose(a);
+		if (s >= 0)
+			H5Sclose(s);
+	}
+	H5Gclose(g);
+	return r;
+}
+
+/* Describe HDF5 type t ("float64", "int32", "a string") into buf. */
+static void type_name(hid_t t, char *buf, size_t len)
+{
+	H5T_class_t cls = H5Tget_class(t);
+	size_t size = H5Tget_size(t);
+
+	if (cls == H5T_FLOAT)
+		snprintf(buf, len, "float%zu", 8 * size);
+	else if (cls == H5T_INTEGER)
+		snprintf(buf, len, "%sint%zu", H5Tget_sign(t) == H5T_SGN_NONE ? "u" : "", 8 * size);
+	else
+		snprintf(buf, len, "HDF5 class %d", (int)cls);
+}
+
+/* Whether the file's type t is exactly field type ft (class, size, sign;
+ * either byte order, HDF5 converts). */
+static int type_matches(hid_t t, int ft)
+{
+	H5T_class_t cls = H5Tget_class(t);
+	size_t size = H5Tget_size(t);
+
+	if (ft == GF_FT_F64)
+		return cls == H5T_FLOAT && size == 8;
+	if (cls != H5T_INTEGER || size != gf_field_type_size(ft))
+		return 0;
+	return (H5Tget_sign(t) == H5T_SGN_NONE) == (ft == GF_FT_U64 || ft == GF_FT_U32);
+}
+
+/* Read field k of st from the file, checking it exists with exactly the
+ * field's type and shape (a GF_FF_VARLEN field takes the file's length). */
+static int read_field(hid_t file, gf_state *st, size_t k, char *err, size_t errlen)
+{
+	gf_field *f = gf_state_at(st, k);
+	char path[256], got[64];
+	hsize_t dims[2] = {0, 0};
+	hid_t g, o = -1, t = -1, s = -1;
+	int r = 0, rank;
+
+	gf_field_path(f, path, sizeof path);
+	g = open_field_group(file, f, 0);
+	if (g < 0) {
+		snprintf(err, errlen, "state field %s is missing (no group)", path);
+		return -EINVAL;
+	}
+	if (f->rank == 0) {
+		if (H5Aexists(g, f->name) <= 0 || (o = H5Aopen(g, f->name, H5P_DEFAULT)) < 0) {
+			snprintf(err, errlen, "state field %s is missing (an attribute of its group)", path);
+			r = -EINVAL;
+			goto close;
+		}
+		t = H5Aget_type(o);
+		s = H5Aget_space(o);
+	} else {
+		if (H5Lexists(g, f->name, H5P_DEFAULT) <= 0 || (o = H5Dopen2(g, f->name, H5P_DEFAULT)) < 0) {
+			snprintf(err, errlen, "state field %s is missing (a dataset)", path);
+			r = -EINVAL;
+			goto close;
+		}
+		t = H5Dget_type(o);
+		s = H5Dget_space(o);
+	}
+	if (t < 0 || s < 0) {
+		snprintf(err, errlen, "state field %s cannot be inspected", path);
+		r = -EINVAL;
+		goto close;
+	}
+	if (!type_matches(t, f->type)) {
+		type_name(t, got, sizeof got);
+		snprintf(err, errlen, "state field %s has type %s; the format says %s", path, got,
+			 type_names[f->type].name);
+		r = -EINVAL;
+		goto close;
+	}
+	rank = H5Sget_simple_extent_ndims(s);
+	if (rank >= 0 && rank <= 2)
+		H5Sget_simple_extent_dims(s, dims, NULL);
+	if (rank == f->rank && f->rank >= 1 && (f->flags & GF_FF_VARLEN) && dims[0] <= f->maxlen) {
+		r = gf_state_resize(st, k, dims[0]);
+		if (r < 0) {
+			snprintf(err, errlen, "out of memory for state field %s (%llu rows)", path,
+				 (unsigned long long)dims[0]);
+			goto close;
+		}
+	}
+	if (rank != f->rank || (rank >= 1 && dims[0] != f->dims[0]) ||
+	    (rank == 2 && dims[1] != f->dims[1])) {
+		if (f->rank == 0)
+			snprintf(err, errlen, "state field %s has rank %d; a scalar expected", path, rank);
+		else if (f->rank == 1)
+			snprintf(err, errlen, "state field %s has rank %d, %llu rows; [%llu] expected%s",
+				 path, rank, (unsigned long long)dims[0], (unsigned long long)f->dims[0],
+				 f->flags & GF_FF_VARLEN ? " (or any length)" : "");
+		else
+			snprintf(err, errlen, "state field %s has rank %d, shape [%llu][%llu]; [%llu][%llu] "
+				 "expected", path, rank, (unsigned long long)dims[0],
+				 (unsigned long long)dims[1], (unsigned long long)f->dims[0],
+				 (unsigned long long)f->dims[1]);
+		r = -EINVAL;
+		goto close;
+	}
+	if (gf_field_count(f) > 0 &&
+	    (f->rank == 0 ? H5Aread(o, mem_type(f->type), f->data)
+			  : H5Dread(o, mem_type(f->type), H5S_ALL, H5S_ALL, H5P_DEFAULT, f->data)) < 0) {
+		snprintf(err, errlen, "state field %s cannot be read (the file is damaged)", path);
+		r = -EINVAL;
+	}
+close:
+	if (s >= 0)
+		H5Sclose(s);
+	if (t >= 0)
+		H5Tclose(t);
+	if (o >= 0)
+		(f->rank == 0 ? H5Aclose : H5Dclose)(o);
+	H5Gclose(g);
+	return r;
 }
 
 /* ------------------------------------------------------------ directory */
@@ -209,28 +418,37 @@ static void prune(const char *dir, const char *just, int keep)
 
 /* ------------------------------------------------------------ write */
 
+/* Every state field, then the origin of local_time. */
+static int write_state(hid_t file, const snap_ctx *c, char *err, size_t errlen)
+{
+	size_t n = gf_state_count(c->state);
+	hid_t d;
+	int r;
+
+	for (size_t k = 0; k < n; k++)
+		if ((r = write_field(file, gf_state_at(c->state, k), err, errlen)) < 0)
+			return r;
+	d = H5Dopen2(file, "/particles/all/local_time", H5P_DEFAULT);
+	if (d < 0)
+		return h5u_fail(err, errlen, "H5Dopen2", "dataset", file, "/particles/all/local_time");
+	r = h5u_attr_double(d, "origin", c->origin, err, errlen);
+	H5Dclose(d);
+	return r;
+}
+
+/* The pictures for viewers beside the state's particle datasets, and the box. */
 static int write_particles(hid_t file, const snap_ctx *c, char *err, size_t errlen)
 {
 	static const char *const boundary[2] = {"periodic", "periodic"};
 	static const double edges[2] = {1.0, 1.0};
 	hsize_t dims[2] = {c->n, 2};
-	hid_t particles, all, box;
+	hid_t all, box;
 	int r;
 
-	particles = h5u_group(file, "particles", err, errlen);
-	if (particles < 0)
-		return (int)particles;
-	all = h5u_group(particles, "all", err, errlen);
-	if (all < 0) {
-		r = (int)all;
-		goto close_particles;
-	}
-	if ((r = h5u_dataset(all, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, dims,
-			     c->pos, err, errlen)) < 0 ||
-	    (r = h5u_dataset(all, "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, dims,
-			     c->vel, err, errlen)) < 0 ||
-	    (r = h5u_dataset_double(all, "local_time", c->local_time, c->n, err, errlen)) < 0 ||
-	    (r = h5u_dataset(all, "position_sync", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, dims,
+	all = H5Gopen2(file, "/particles/all", H5P_DEFAULT);
+	if (all < 0)
+		return h5u_fail(err, errlen, "H5Gopen2", "group", file, "/particles/all");
+	if ((r = h5u_dataset(all, "position_sync", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 2, dims,
 			     c->pos_sync, err, errlen)) < 0 ||
 	    (r = h5u_dataset_double(all, "psi6", c->psi6, c->n, err, errlen)) < 0 ||
 	    (r = h5u_dataset_double(all, "energy", c->energy, c->n, err, errlen)) < 0)
@@ -249,27 +467,22 @@ static int write_particles(hid_t file, const snap_ctx *c, char *err, size_t errl
 	H5Gclose(box);
 close_all:
 	H5Gclose(all);
-close_particles:
-	H5Gclose(particles);
 	return r;
 }
 
 static int write_granflow(hid_t file, const snap_ctx *c, char *err, size_t errlen)
 {
-	hsize_t dim = c->state_len;
 	hid_t g;
 	int r;
 
-	g = h5u_group(file, "granflow", err, errlen);
+	g = H5Gopen2(file, "/granflow", H5P_DEFAULT);
 	if (g < 0)
-		return (int)g;
+		return h5u_fail(err, errlen, "H5Gopen2", "group", file, "/granflow");
 	if ((r = h5u_attr_uint64(g, "checksum", c->checksum, err, errlen)) < 0 ||
 	    (r = h5u_attr_uint64(g, "digest", c->digest, err, errlen)) < 0 ||
-	    (r = h5u_attr_uint64(g, "state_bytes", (uint64_t)c->state_len, err, errlen)) < 0 ||
-	    (r = h5u_dataset_string(g, "scene", c->scene, err, errlen)) < 0)
+	    (r = h5u_attr_uint64(g, "fields", gf_state_count(c->state), err, errlen)) < 0)
 		goto close_group;
-	r = h5u_dataset(g, "state", H5T_STD_U8LE, H5T_NATIVE_UINT8, 1, &dim, c->state, err,
-			errlen);
+	r = h5u_dataset_string(g, "scene", c->scene, err, errlen);
 close_group:
 	H5Gclose(g);
 	return r;
@@ -292,7 +505,8 @@ static int fill_snapshot(hid_t file, void *ctx, char *err, size_t errlen)
 	H5Gclose(par);
 	if (r < 0)
 		return r;
-	if ((r = write_particles(file, c, err, errlen)) < 0 ||
+	if ((r = write_state(file, c, err, errlen)) < 0 ||
+	    (r = write_particles(file, c, err, errlen)) < 0 ||
 	    (r = write_granflow(file, c, err, errlen)) < 0)
 		return r;
 	return 0;
@@ -300,13 +514,10 @@ static int fill_snapshot(hid_t file, void *ctx, char *err, size_t errlen)
 
 static void snap_ctx_done(snap_ctx *c)
 {
-	free(c->pos);
-	free(c->vel);
-	free(c->local_time);
 	free(c->pos_sync);
 	free(c->psi6);
 	free(c->energy);
-	free(c->state);
+	gf_state_free(c->state);
 	free(c->scene);
 }
 
@@ -344,8 +555,7 @@ static int snap_pictures(snap_ctx *c, const double *v, double off, double gamma)
 	return r;
 }
 
-/* Everything the file holds, taken from the run; 0, -ENOMEM, -EFBIG (state
- * too large) or -EDOM (the scene text does not read back to the run's
+/* Everything the file holds, taken from the run; 0, -ENOMEM or -EDOM (the scene text does not read back to the run's
  * scene byte for byte). */
 static int snap_ctx_fill(snap_ctx *c, gf_run *run)
 {
@@ -366,15 +576,15 @@ static int snap_ctx_fill(snap_ctx *c, gf_run *run)
 		.le_offset = gf_engine_le_offset(e), .program = "granflow",
 		.version = GF_VERSION_STRING,
 	};
-	c->pos = malloc(sizeof(double) * 2 * (c->n ? c->n : 1));
-	c->vel = malloc(sizeof(double) * 2 * (c->n ? c->n : 1));
-	c->local_time = malloc(sizeof(double) * (c->n ? c->n : 1));
 	c->pos_sync = malloc(sizeof(double) * 2 * (c->n ? c->n : 1));
 	c->psi6 = malloc(sizeof(double) * (c->n ? c->n : 1));
 	c->energy = malloc(sizeof(double) * (c->n ? c->n : 1));
-	if (!c->pos || !c->vel || !c->local_time || !c->pos_sync || !c->psi6 || !c->energy)
+	if (!c->pos_sync || !c->psi6 || !c->energy)
 		return -ENOMEM;
-	gf_engine_raw(e, c->pos, c->vel, c->local_time);
+	r = gf_state_save(run, &c->state);
+	if (r < 0)
+		return r;
+	c->origin = gf_engine_time_origin(e);
 	{
 		/* synchronous lab velocities: a disk wrapped across y = +-1/2 has vx -+ gamma */
 		double *vsync = malloc(sizeof(double) * 2 * (c->n ? c->n : 1));
@@ -403,12 +613,7 @@ static int snap_ctx_fill(snap_ctx *c, gf_run *run)
 				 sizeof inner) < 0 || memcmp(&back, s, sizeof back) != 0)
 		return -EDOM;
 
-	r = gf_run_save_state(run, &c->state, &c->state_len);
-	if (r < 0)
-		return r;
-	if (c->state_len > STATE_MAX)
-		return -EFBIG;
-	c->checksum = snapshot_checksum(c->state, c->state_len, c->scene, c->scene_len);
+	c->checksum = snapshot_checksum(c->state, c->scene, c->scene_len);
 	c->digest = gf_run_digest(run);
 	return 0;
 }
@@ -449,7 +654,6 @@ int gf_snapshot_write(const char *state_dir, gf_run *run, int keep,
 	if (r < 0) {
 		snprintf(err, errlen, "Cannot write %s: %s.", path,
 			 r == -ENOMEM ? "out of memory collecting the run state" :
-			 r == -EFBIG ? "the run state exceeds 16 GiB" :
 			 r == -EDOM ? "the run's scene does not read back from its own text byte "
 				      "for byte, so the snapshot could not be loaded" :
 			 "the run state or scene cannot be serialized");
@@ -473,88 +677,19 @@ free_names:
 
 /* ------------------------------------------------------------ load */
 
-/* What a snapshot holds once its checks pass. */
-typedef struct snap_data {
-	void *state;
-	size_t state_len;
-	char *scene;
-	size_t scene_len;
-	uint64_t digest;
-	hsize_t n_pos, n_vel, n_time; /* rows of the particle datasets */
-} snap_data;
-
-static void snap_data_done(snap_data *d)
+/* /granflow attributes and the scene text. */
+static int read_granflow(hid_t file, uint64_t *ret_checksum, uint64_t *ret_digest, char **ret_scene,
+			 size_t *ret_len, char *err, size_t errlen)
 {
-	free(d->state);
-	free(d->scene);
-	memset(d, 0, sizeof *d);
-}
-
-/* Particle datasets: float, N x 2, N x 2, N; the row counts go to d. */
-static int read_particles(hid_t file, snap_data *d, char *err, size_t errlen)
-{
-	hsize_t dims[2];
-	hid_t particles, all;
-	int r;
-
-	particles = h5u_open_group(file, "particles", err, errlen);
-	if (particles < 0)
-		return (int)particles;
-	all = h5u_open_group(particles, "all", err, errlen);
-	if (all < 0) {
-		r = (int)all;
-		goto close_particles;
-	}
-	if ((r = h5u_dataset_shape(all, "position", H5T_FLOAT, 2, dims, err, errlen)) < 0)
-		goto close_all;
-	d->n_pos = dims[1] == 2 ? dims[0] : (hsize_t)-1;
-	if ((r = h5u_dataset_shape(all, "velocity", H5T_FLOAT, 2, dims, err, errlen)) < 0)
-		goto close_all;
-	d->n_vel = dims[1] == 2 ? dims[0] : (hsize_t)-1;
-	if ((r = h5u_dataset_shape(all, "local_time", H5T_FLOAT, 1, dims, err, errlen)) < 0)
-		goto close_all;
-	d->n_time = dims[0];
-close_all:
-	H5Gclose(all);
-close_particles:
-	H5Gclose(particles);
-	return r;
-}
-
-/* /granflow: attributes, scene text, state bytes, and the checksum. */
-static int read_granflow(hid_t file, snap_data *d, char *err, size_t errlen)
-{
-	uint64_t checksum, state_bytes;
 	hid_t g;
 	int r;
 
 	g = h5u_open_group(file, "granflow", err, errlen);
 	if (g < 0)
 		return (int)g;
-	if ((r = h5u_read_attr_uint64(g, "checksum", &checksum, err, errlen)) < 0 ||
-	    (r = h5u_read_attr_uint64(g, "digest", &d->digest, err, errlen)) < 0 ||
-	    (r = h5u_read_attr_uint64(g, "state_bytes", &state_bytes, err, errlen)) < 0)
-		goto close_group;
-	if (state_bytes == 0 || state_bytes > STATE_MAX || state_bytes > SIZE_MAX) {
-		r = -EINVAL;
-		snprintf(err, errlen, "attribute 'state_bytes' of /granflow is %" PRIu64
-			 " (1 to 16 GiB allowed)", state_bytes);
-		goto close_group;
-	}
-	r = h5u_read_dataset_string(g, "scene", SCENE_MAX, &d->scene, &d->scene_len, err,
-				    errlen);
-	if (r < 0)
-		goto close_group;
-	d->state_len = (size_t)state_bytes;
-	r = h5u_read_dataset_bytes(g, "state", d->state_len, &d->state, err, errlen);
-	if (r < 0)
-		goto close_group;
-	if (snapshot_checksum(d->state, d->state_len, d->scene, d->scene_len) != checksum) {
-		r = -EINVAL;
-		snprintf(err, errlen, "the checksum over /granflow/state and /granflow/scene "
-			 "does not match (the file is damaged)");
-	}
-close_group:
+	if ((r = h5u_read_attr_uint64(g, "checksum", ret_checksum, err, errlen)) == 0 &&
+	    (r = h5u_read_attr_uint64(g, "digest", ret_digest, err, errlen)) == 0)
+		r = h5u_read_dataset_string(g, "scene", SCENE_MAX, ret_scene, ret_len, err, errlen);
 	H5Gclose(g);
 	return r;
 }
@@ -571,7 +706,13 @@ static int read_versions(hid_t file, char *err, size_t errlen)
 	if (g < 0)
 		return (int)g;
 	r = h5u_read_attr_int64(g, "format_version", &format, err, errlen);
-	if (r == 0 && format != GF_STATE_VERSION) {
+	if (r == 0 && format == 1) {
+		r = -EINVAL;
+		snprintf(err, errlen, "format_version is 1, the raw byte dump of granflow before state "
+			 "format 2; this granflow reads only version %d (named fields under "
+			 "/granflow/state), so a version-1 snapshot cannot be resumed: start the run "
+			 "afresh, or resume it with the granflow that wrote it", GF_STATE_VERSION);
+	} else if (r == 0 && format != GF_STATE_VERSION) {
 		r = -EINVAL;
 		snprintf(err, errlen, "format_version is %" PRId64 " but this granflow reads "
 			 "version %d only", format, GF_STATE_VERSION);
@@ -583,14 +724,14 @@ static int read_versions(hid_t file, char *err, size_t errlen)
 	return r;
 }
 
-/* Open path read-only and read everything the checks need into d. */
-static int read_snapshot(const char *path, snap_data *d, char *err, size_t errlen)
+/* Open path read-only (-errno of open(2) for a missing or unreadable file,
+ * -EINVAL when it is not HDF5). */
+static hid_t open_snapshot(const char *path, char *err, size_t errlen)
 {
 	hid_t fapl, file;
 	htri_t is_h5;
 	int fd, r;
 
-	/* open(2) first, so a missing or unreadable file reports its errno. */
 	fd = open(path, O_RDONLY | O_CLOEXEC);
 	if (fd < 0) {
 		r = -errno;
@@ -618,76 +759,92 @@ static int read_snapshot(const char *path, snap_data *d, char *err, size_t errle
 		snprintf(err, errlen, "HDF5 cannot open it (truncated or damaged)");
 		return -EINVAL;
 	}
-	if ((r = read_versions(file, err, errlen)) == 0 &&
-	    (r = read_granflow(file, d, err, errlen)) == 0)
-		r = read_particles(file, d, err, errlen);
-	if (H5Fclose(file) < 0 && r == 0) {
-		r = -EIO;
-		snprintf(err, errlen, "H5Fclose failed");
+	return file;
+}
+
+/* Read, check and build: versions, scene, every field, checksum, load, digest. */
+static int load_run(hid_t file, const char *path, gf_scene *scene, gf_run **ret_run,
+		    char *err, size_t errlen)
+{
+	uint64_t checksum, digest;
+	char *text = NULL, *origin = NULL;
+	size_t text_len = 0;
+	gf_state *st = NULL;
+	gf_run *run = NULL;
+	int r;
+
+	if ((r = read_versions(file, err, errlen)) < 0 ||
+	    (r = read_granflow(file, &checksum, &digest, &text, &text_len, err, errlen)) < 0)
+		goto done;
+	if (asprintf(&origin, "%s:/granflow/scene", path) < 0) {
+		origin = NULL;
+		r = -ENOMEM;
+		snprintf(err, errlen, "out of memory");
+		goto done;
 	}
+	gf_scene_defaults(scene);
+	r = gf_scene_load_string(text, text_len, origin, scene, err, errlen);
 	if (r < 0)
-		snap_data_done(d);
+		goto done;
+	r = gf_state_open(scene, &st, err, errlen);
+	if (r < 0)
+		goto done;
+	for (size_t k = 0; k < gf_state_count(st); k++)
+		if ((r = read_field(file, st, k, err, errlen)) < 0)
+			goto done;
+	if (snapshot_checksum(st, text, text_len) != checksum) {
+		r = -EINVAL;
+		snprintf(err, errlen, "the checksum over the state fields and /granflow/scene "
+			 "does not match (the file is damaged)");
+		goto done;
+	}
+	r = gf_state_load(st, &run, err, errlen);
+	if (r < 0)
+		goto done;
+	if (gf_run_digest(run) != digest) {
+		r = -EINVAL;
+		snprintf(err, errlen, "the loaded state does not reproduce the digest "
+			 "recorded in /granflow");
+		run = gf_run_free(run);
+		goto done;
+	}
+	*ret_run = run;
+done:
+	gf_state_free(st);
+	free(text);
+	free(origin);
 	return r;
 }
 
 int gf_snapshot_load(const char *path, gf_scene *ret_scene, gf_run **ret_run,
 		     char *err, size_t errlen)
 {
-	char inner[512] = "", *origin = NULL;
-	snap_data d = {0};
+	char inner[512] = "";
 	gf_run *run = NULL;
 	gf_scene scene;
+	hid_t file;
 	int r;
 
 	if (!path || !*path || !ret_scene || !ret_run) {
 		snprintf(err, errlen, "Cannot load a snapshot: no path given.");
 		return -EINVAL;
 	}
-	r = read_snapshot(path, &d, inner, sizeof inner);
-	if (r < 0) {
-		/* Whatever HDF5 fails to read in a regular file is damage. */
+	file = open_snapshot(path, inner, sizeof inner);
+	if (file < 0) {
+		r = (int)file;
 		if (r == -EIO)
 			r = -EINVAL;
 		goto fail;
 	}
-	if (asprintf(&origin, "%s:/granflow/scene", path) < 0) {
-		origin = NULL;
-		r = -ENOMEM;
-		snprintf(inner, sizeof inner, "out of memory");
-		goto free_data;
-	}
-	gf_scene_defaults(&scene);
-	r = gf_scene_load_string(d.scene, d.scene_len, origin, &scene, inner, sizeof inner);
-	if (r < 0) {
-		if (r != -ENOMEM)
-			r = -EINVAL;
-		goto free_data;
-	}
-	if (d.n_pos != (hsize_t)scene.count || d.n_vel != (hsize_t)scene.count ||
-	    d.n_time != (hsize_t)scene.count) {
+	r = load_run(file, path, &scene, &run, inner, sizeof inner);
+	H5Fclose(file);
+	/* whatever HDF5 fails to read in a regular file is damage */
+	if (r < 0 && r != -ENOMEM)
 		r = -EINVAL;
-		snprintf(inner, sizeof inner, "/particles/all does not hold %" PRId64
-			 " disks as N x 2 position and velocity and N local_time", scene.count);
-		goto free_data;
+	if (r == 0) {
+		*ret_scene = scene;
+		*ret_run = run;
 	}
-	r = gf_run_load_state(&scene, d.state, d.state_len, &run, inner, sizeof inner);
-	if (r < 0) {
-		if (r != -ENOMEM)
-			r = -EINVAL;
-		goto free_data;
-	}
-	if (gf_run_digest(run) != d.digest) {
-		r = -EINVAL;
-		snprintf(inner, sizeof inner, "the loaded state does not reproduce the digest "
-			 "recorded in /granflow");
-		run = gf_run_free(run);
-		goto free_data;
-	}
-	*ret_scene = scene;
-	*ret_run = run;
-free_data:
-	snap_data_done(&d);
-	free(origin);
 fail:
 	if (r < 0) {
 		size_t n = strlen(inner);

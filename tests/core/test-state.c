@@ -1,10 +1,58 @@
 /* test-state.c - exact state: save, load, continue bit for bit; the saved
- * calendar against one rebuilt from the saved state; damaged buffers. */
+ * calendar against one rebuilt from the saved state; damaged fields. */
 #include <math.h>
 #include <string.h>
 #include "../check.h"
 #include "granflow/granflow.h"
+#include "granflow/state.h"
 #include "engine_impl.h"
+
+/* A copy of r through its field table (what a snapshot writes and reads);
+ * mutate, if given, edits the copied fields before loading. */
+static int copy_run(const gf_scene *s, const gf_run *r, gf_run **ret, char *err, size_t errlen,
+		    void (*mutate)(gf_state *dst, void *ctx), void *ctx)
+{
+	gf_state *src, *dst;
+	CHECK(gf_state_save(r, &src) == 0);
+	CHECKF(gf_state_open(s, &dst, err, errlen) == 0, "%s", err);
+	CHECK(gf_state_count(src) == gf_state_count(dst));
+	for (size_t k = 0; k < gf_state_count(src); k++) {
+		gf_field *a = gf_state_at(src, k), *b = gf_state_at(dst, k);
+		CHECK(!strcmp(a->module, b->module) && !strcmp(a->name, b->name) && a->type == b->type);
+		if (b->flags & GF_FF_VARLEN)
+			CHECK(gf_state_resize(dst, k, a->dims[0]) == 0);
+		CHECK(a->rank == b->rank && a->dims[0] == b->dims[0] && a->dims[1] == b->dims[1]);
+		memcpy(b->data, a->data, gf_field_count(a) * gf_field_type_size(a->type));
+	}
+	CHECK(gf_state_checksum(src, 1) == gf_state_checksum(dst, 1));
+	if (mutate)
+		mutate(dst, ctx);
+	int rc = gf_state_load(dst, ret, err, errlen);
+	gf_state_free(src);
+	gf_state_free(dst);
+	return rc;
+}
+
+/* Set value number `at` of a field (converted to its type). */
+static void set_value(gf_state *st, void *ctx)
+{
+	const struct { const char *module, *name; size_t at; double v; } *ed = ctx;
+	for (size_t k = 0; k < gf_state_count(st); k++) {
+		gf_field *f = gf_state_at(st, k);
+		if (strcmp(f->module, ed->module) || strcmp(f->name, ed->name))
+			continue;
+		char *p = (char *)f->data + ed->at * gf_field_type_size(f->type);
+		switch (f->type) {
+		case GF_FT_F64: { double v = ed->v; memcpy(p, &v, 8); break; }
+		case GF_FT_U64: { uint64_t v = (uint64_t)ed->v; memcpy(p, &v, 8); break; }
+		case GF_FT_I64: { int64_t v = (int64_t)ed->v; memcpy(p, &v, 8); break; }
+		case GF_FT_U32: { uint32_t v = (uint32_t)ed->v; memcpy(p, &v, 4); break; }
+		default: { int32_t v = (int32_t)ed->v; memcpy(p, &v, 4); break; }
+		}
+		return;
+	}
+	CHECKF(0, "no field %s/%s", ed->module, ed->name);
+}
 
 static gf_run *start(gf_scene *s, uint64_t collisions)
 {
@@ -33,14 +81,11 @@ static void continuation(double rate, double e, double nu)
 	gf_run *a = start(&s, 3000), *ref = start(&s, 3000);
 	/* save in the equilibration phase and again while measuring */
 	for (int stage = 0; stage < 2; stage++) {
-		void *buf; size_t len;
-		CHECK(gf_run_save_state(a, &buf, &len) == 0);
 		gf_run *b;
 		char err[512];
-		CHECKF(gf_run_load_state(&s, buf, len, &b, err, sizeof(err)) == 0, "%s", err);
+		CHECKF(copy_run(&s, a, &b, err, sizeof(err), NULL, NULL) == 0, "%s", err);
 		CHECK(gf_run_digest(a) == gf_run_digest(b));
 		CHECK(gf_run_phase(a) == gf_run_phase(b));
-		free(buf);
 		gf_run_free(a);
 		a = b;
 		CHECK(gf_run_step(a, 40000, 2.0) == 0);
@@ -71,12 +116,10 @@ static void calendar_rebuilt(void)
 	gf_scene_defaults(&s);
 	s.count = 400; s.area_fraction = 0.6; s.equilibrate = 50;
 	gf_run *a = start(&s, 12345);
-	void *buf; size_t len;
-	CHECK(gf_run_save_state(a, &buf, &len) == 0);
 	gf_run *b, *c;
 	char err[512];
-	CHECK(gf_run_load_state(&s, buf, len, &b, err, sizeof(err)) == 0);
-	CHECK(gf_run_load_state(&s, buf, len, &c, err, sizeof(err)) == 0);
+	CHECK(copy_run(&s, a, &b, err, sizeof(err), NULL, NULL) == 0);
+	CHECK(copy_run(&s, a, &c, err, sizeof(err), NULL, NULL) == 0);
 	engine_resync(gf_run_engine(c));    /* every disk synchronised, every event predicted anew */
 	gf_engine *eb = gf_run_engine(b), *ec = gf_run_engine(c);
 	/* 3000 collisions: 15 per disk, before round-off differences between the two
@@ -93,23 +136,41 @@ static void calendar_rebuilt(void)
 		       (long long)bi, (long long)bj, tb, (long long)ci, (long long)cj, tc);
 	}
 	printf("calendar: saved and rebuilt agree on the next 3000 collisions\n");
-	/* damaged buffers are refused, never half-loaded */
-	unsigned char *p = buf;
-	gf_run *d = (gf_run *)0x1;
-	for (size_t off = 0; off < len; off += len / 37 + 1) {
-		p[off] ^= 0x40;
-		CHECK(gf_run_load_state(&s, buf, len, &d, err, sizeof(err)) == -EINVAL);
+	/* damaged fields are refused with a sentence naming them, never half-loaded */
+	static const struct { const char *module, *name; size_t at; double v; const char *word; } bad[] = {
+		{ "particles", "position", 7, NAN, "/particles/all/position[3][1] is not a number" },
+		{ "particles", "position", 0, 3.0, "/particles/all/position[0][0] is out of range" },
+		{ "particles", "velocity", 5, INFINITY, "/particles/all/velocity[2][1] is infinite" },
+		{ "engine", "now", 0, NAN, "/granflow/state/engine/now is not a number" },
+		{ "engine", "restitution", 0, 1.5, "/granflow/state/engine/restitution is out of range" },
+		{ "disks", "ev_type", 11, 9, "/granflow/state/disks/ev_type[11] is out of range" },
+		{ "disks", "id", 4, 1000, "/granflow/state/disks/id[4] is out of range" },
+		{ "disks", "id", 4, 5, "is 5, outside 0..399 or twice" },
+		{ "rng", "mti", 0, 625, "/granflow/state/rng/mti is out of range" },
+		{ "run", "phase", 0, 3, "/granflow/state/run/phase is out of range" },
+		{ "blocks/main", "cap", 0, 256, "/granflow/state/blocks/main/cap is out of range" },
+		{ "blocks/main", "total", 0, 3, "/granflow/state/blocks/main is inconsistent" },
+		{ "engine/config", "seed", 0, 43, "/granflow/state/engine/config belongs to another configuration" },
+		{ "run", "scene_hash", 0, 1, "/granflow/state/run/scene_hash says the state was made by another scene" },
+		{ "calendar", "key", 2, NAN, "/granflow/state/calendar/key[2] is not a number" },
+	};
+	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+		gf_run *d = (gf_run *)0x1;
+		struct edit { const char *module, *name; size_t at; double v; } ed = {
+			bad[k].module, bad[k].name, bad[k].at, bad[k].v };
+		CHECK(copy_run(&s, a, &d, err, sizeof(err), set_value, &ed) == -EINVAL);
+		CHECKF(strstr(err, bad[k].word) != NULL, "%s.%s: '%s' lacks '%s'", bad[k].module, bad[k].name, err,
+		       bad[k].word);
 		CHECK(d == (gf_run *)0x1);
-		p[off] ^= 0x40;
 	}
-	CHECK(gf_run_load_state(&s, buf, len / 2, &d, err, sizeof(err)) == -EINVAL);
-	CHECK(gf_run_load_state(&s, buf, 3, &d, err, sizeof(err)) == -EINVAL);
+	printf("calendar: %zu damaged fields refused, each named\n", sizeof(bad) / sizeof(bad[0]));
+	/* another scene */
 	gf_scene other = s;
-	other.seed = 43;
-	CHECK(gf_run_load_state(&other, buf, len, &d, err, sizeof(err)) == -EINVAL);
+	other.equilibrate = 51;
+	gf_run *d = (gf_run *)0x1;
+	CHECK(copy_run(&other, a, &d, err, sizeof(err), NULL, NULL) == -EINVAL);
 	CHECKF(strstr(err, "another scene") != NULL, "%s", err);
 	CHECK(d == (gf_run *)0x1);
-	free(buf);
 	gf_run_free(a); gf_run_free(b); gf_run_free(c);
 }
 

@@ -1,4 +1,6 @@
 # snapshots: exact continuation, keep rule, damaged files and failed writes.
 test_snapshot = executable('test-snapshot', 'test-snapshot.c',
   dependencies : [io_dep])
-test('snapshot', test_snapshot, suite : 'io', timeout : 300)
+# argument: the directory of the committed fixtures (v1-n64.h5, v2-n64.h5)
+test('snapshot', test_snapshot, suite : 'io', timeout : 300,
+  args : [meson.current_source_dir() / 'fixtures'])

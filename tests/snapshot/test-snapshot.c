@@ -1,5 +1,6 @@
 /* test-snapshot.c - gf_snapshot_write/load/load_latest: exact continuation, keep rule, damaged files, failed writes. */
 #include "granflow/io.h"
+#include "granflow/state.h"
 #include "granflow/structure.h"
 
 #include <dirent.h>
@@ -235,18 +236,18 @@ static void expect_invalid(const char *path, const char *word)
 	CHECK(err[strlen(err) - 1] == '.');
 }
 
-/* Byte offset of /granflow/state's data in the file, and its length. */
-static void state_extent(const char *path, haddr_t *ret_off, hsize_t *ret_len)
+/* Byte offset of dataset name's data in the file, and its size in bytes. */
+static void dataset_extent(const char *path, const char *name, haddr_t *ret_off, hsize_t *ret_len)
 {
 	hid_t f, d, s;
 
 	f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
 	CHECK(f >= 0);
-	d = H5Dopen2(f, "/granflow/state", H5P_DEFAULT);
+	d = H5Dopen2(f, name, H5P_DEFAULT);
 	CHECK(d >= 0);
 	s = H5Dget_space(d);
 	CHECK(s >= 0);
-	CHECK(H5Sget_simple_extent_dims(s, ret_len, NULL) == 1);
+	*ret_len = H5Dget_storage_size(d);
 	*ret_off = H5Dget_offset(d);
 	CHECK(*ret_off != HADDR_UNDEF);
 	H5Sclose(s);
@@ -306,28 +307,26 @@ static uint64_t fnv1a(uint64_t h, const void *p, size_t n)
 	return h;
 }
 
-/* Rewrite /granflow/state and /granflow/scene with new content and a
- * consistent checksum and state_bytes: passes every file check, so what
- * remains is for the scene loader and gf_run_load_state to refuse. */
-static void rewrite_content(const char *path, const void *state, size_t state_len,
-			    const char *scene)
+/* The checksum a snapshot of st with scene text has. */
+static uint64_t checksum_of(const gf_state *st, const char *scene)
 {
-	hsize_t dim = state_len;
-	uint64_t sum, n = state_len;
+	return fnv1a(gf_state_checksum(st, 0xcbf29ce484222325ull), scene, strlen(scene));
+}
+
+/* Rewrite /granflow/scene with a consistent checksum for the state fields
+ * of run: passes the file checks, so what remains is for the scene loader
+ * and gf_state_load to refuse. */
+static void rewrite_scene(const char *path, const gf_run *run, const char *scene)
+{
+	uint64_t sum;
+	gf_state *st;
 	hid_t f, g, s, d, t;
 
 	f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
 	CHECK(f >= 0);
 	g = H5Gopen2(f, "/granflow", H5P_DEFAULT);
 	CHECK(g >= 0);
-	CHECK(H5Ldelete(g, "state", H5P_DEFAULT) >= 0);
 	CHECK(H5Ldelete(g, "scene", H5P_DEFAULT) >= 0);
-	s = H5Screate_simple(1, &dim, NULL);
-	d = H5Dcreate2(g, "state", H5T_STD_U8LE, s, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-	CHECK(d >= 0);
-	CHECK(H5Dwrite(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, state) >= 0);
-	H5Dclose(d);
-	H5Sclose(s);
 	t = H5Tcopy(H5T_C_S1);
 	H5Tset_size(t, strlen(scene) + 1);
 	s = H5Screate(H5S_SCALAR);
@@ -339,9 +338,55 @@ static void rewrite_content(const char *path, const void *state, size_t state_le
 	H5Tclose(t);
 	H5Gclose(g);
 	CHECK(H5Fclose(f) >= 0);
-	sum = fnv1a(fnv1a(0xcbf29ce484222325ull, state, state_len), scene, strlen(scene));
+	CHECK(gf_state_save(run, &st) == 0);
+	sum = checksum_of(st, scene);
+	gf_state_free(st);
 	patch_attr_int(path, "/granflow", "checksum", H5T_NATIVE_UINT64, &sum);
-	patch_attr_int(path, "/granflow", "state_bytes", H5T_NATIVE_UINT64, &n);
+}
+
+static hid_t mem_type_of(int t)
+{
+	switch (t) {
+	case GF_FT_F64: return H5T_NATIVE_DOUBLE;
+	case GF_FT_U64: return H5T_NATIVE_UINT64;
+	case GF_FT_I64: return H5T_NATIVE_INT64;
+	case GF_FT_U32: return H5T_NATIVE_UINT32;
+	default: return H5T_NATIVE_INT32;
+	}
+}
+
+/* Field f's group and values in file fh: compares type and values with f. */
+static void check_field_in_file(hid_t fh, const gf_field *f)
+{
+	char path[256], group[256];
+	size_t bytes = (size_t)gf_field_count(f) * gf_field_type_size(f->type);
+	void *got = malloc(bytes ? bytes : 1);
+	hid_t o, t;
+
+	CHECK(got != NULL);
+	gf_field_path(f, path, sizeof path);
+	snprintf(group, sizeof group, "%.*s", (int)(strrchr(path, '/') - path), path);
+	if (f->rank == 0) {
+		o = H5Aopen_by_name(fh, group, f->name, H5P_DEFAULT, H5P_DEFAULT);
+		CHECKF(o >= 0, "%s", path);
+		t = H5Aget_type(o);
+		CHECK(H5Aread(o, mem_type_of(f->type), got) >= 0);
+	} else {
+		o = H5Dopen2(fh, path, H5P_DEFAULT);
+		CHECKF(o >= 0, "%s", path);
+		t = H5Dget_type(o);
+		if (bytes)
+			CHECK(H5Dread(o, mem_type_of(f->type), H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
+	}
+	CHECKF(H5Tget_size(t) == gf_field_type_size(f->type) && H5Tget_order(t) == H5T_ORDER_LE &&
+	       H5Tget_class(t) == (f->type == GF_FT_F64 ? H5T_FLOAT : H5T_INTEGER), "%s", path);
+	CHECKF(memcmp(got, f->data, bytes) == 0, "%s", path);
+	H5Tclose(t);
+	if (f->rank == 0)
+		H5Aclose(o);
+	else
+		H5Dclose(o);
+	free(got);
 }
 
 static char *read_string_dataset(hid_t f, const char *name)
@@ -411,8 +456,7 @@ static void test_layout(const char *path, gf_run *run)
 	int version[2] = {0, 0}, fmt = 0, dimension = 0;
 	char *scene_text, *want_scene, bnd[2][16];
 	hid_t f, d, a, tp;
-	void *state;
-	size_t state_len;
+	gf_state *state;
 	int len;
 
 	CHECK(xy && v && t && got);
@@ -447,10 +491,12 @@ static void test_layout(const char *path, gf_run *run)
 	CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
 	CHECK(memcmp(got, v, sizeof(double) * 2 * NDISKS) == 0);
 	H5Dclose(d);
+	/* local_time: within the epoch, absolute = @origin + local_time exactly as the engine adds */
 	d = H5Dopen2(f, "/particles/all/local_time", H5P_DEFAULT);
 	CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
-	CHECK(memcmp(got, t, sizeof(double) * NDISKS) == 0);
 	H5Dclose(d);
+	for (int i = 0; i < NDISKS; i++)
+		CHECK(attr_double(f, "/particles/all/local_time", "origin") + got[i] == t[i]);
 	gf_engine_state(e, xy, NULL);
 	d = H5Dopen2(f, "/particles/all/position_sync", H5P_DEFAULT);
 	CHECK(d >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, got) >= 0);
@@ -515,21 +561,15 @@ static void test_layout(const char *path, gf_run *run)
 	CHECK(want_scene != NULL);
 	gf_scene_format(gf_run_scene(run), want_scene, (size_t)len + 1);
 	CHECK(strcmp(scene_text, want_scene) == 0);
-	CHECK(gf_run_save_state(run, &state, &state_len) == 0);
-	CHECK(attr_u64(f, "/granflow", "state_bytes") == state_len);
+	/* every state field, at its path, with its type and values */
+	CHECK(gf_state_save(run, &state) == 0);
+	for (size_t k = 0; k < gf_state_count(state); k++)
+		check_field_in_file(f, gf_state_at(state, k));
+	CHECK(attr_u64(f, "/granflow", "fields") == gf_state_count(state));
 	CHECK(attr_u64(f, "/granflow", "digest") == gf_run_digest(run));
-	CHECK(attr_u64(f, "/granflow", "checksum") ==
-	      fnv1a(fnv1a(0xcbf29ce484222325ull, state, state_len), want_scene,
-		    strlen(want_scene)));
-	d = H5Dopen2(f, "/granflow/state", H5P_DEFAULT);
-	CHECK(d >= 0);
-	unsigned char *sb = malloc(state_len);
-	CHECK(sb != NULL);
-	CHECK(H5Dread(d, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, sb) >= 0);
-	CHECK(memcmp(sb, state, state_len) == 0);
-	H5Dclose(d);
-	free(sb);
-	free(state);
+	CHECK(attr_u64(f, "/granflow", "checksum") == checksum_of(state, want_scene));
+	printf("snapshot layout: %zu state fields at their paths with their types\n", gf_state_count(state));
+	gf_state_free(state);
 	free(scene_text);
 	free(want_scene);
 	CHECK(H5Fclose(f) >= 0);
@@ -677,6 +717,195 @@ static void test_keep(void)
 	rm_tree(dir);
 }
 
+/* Replace field `name` of group `group` (a dataset, or an attribute if
+ * attr) by one of file type `type` with rank/dims, filled with value v
+ * converted by HDF5 (NaN stays NaN in a float type). */
+static void replace_object(const char *path, const char *group, const char *name, int attr,
+			   hid_t type, int rank, const hsize_t *dims, double v)
+{
+	hid_t f, g, sp, o;
+	hsize_t n = 1;
+
+	for (int k = 0; k < rank; k++)
+		n *= dims[k];
+	double *buf = malloc(sizeof(double) * (n ? n : 1));
+	CHECK(buf != NULL);
+	for (hsize_t k = 0; k < n; k++)
+		buf[k] = v;
+	f = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+	CHECK(f >= 0);
+	g = H5Gopen2(f, group, H5P_DEFAULT);
+	CHECK(g >= 0);
+	CHECK((attr ? H5Adelete(g, name) : H5Ldelete(g, name, H5P_DEFAULT)) >= 0);
+	sp = rank == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(rank, dims, NULL);
+	if (attr) {
+		o = H5Acreate2(g, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
+		CHECK(o >= 0 && H5Awrite(o, H5T_NATIVE_DOUBLE, buf) >= 0);
+		H5Aclose(o);
+	} else {
+		o = H5Dcreate2(g, name, type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+		CHECK(o >= 0 && (n == 0 || H5Dwrite(o, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf) >= 0));
+		H5Dclose(o);
+	}
+	H5Sclose(sp);
+	H5Gclose(g);
+	CHECK(H5Fclose(f) >= 0);
+	free(buf);
+}
+
+/* Set value number `at` of a state field in the file to v and make the
+ * checksum consistent again, so that the bounds are what refuses it. */
+static void patch_field_value(const char *path, const gf_run *run, const char *module,
+			      const char *name, size_t at, double v)
+{
+	char fpath[256];
+	gf_state *st;
+	gf_field *f = NULL;
+	hid_t fh, o;
+	uint64_t sum;
+	char *scene;
+
+	CHECK(gf_state_save(run, &st) == 0);
+	for (size_t k = 0; k < gf_state_count(st); k++) {
+		gf_field *g = gf_state_at(st, k);
+		if (!strcmp(g->module, module) && !strcmp(g->name, name))
+			f = g;
+	}
+	CHECKF(f != NULL, "%s/%s", module, name);
+	char *p = (char *)f->data + at * gf_field_type_size(f->type);
+	switch (f->type) {
+	case GF_FT_F64: memcpy(p, &v, 8); break;
+	case GF_FT_U64: { uint64_t x = (uint64_t)v; memcpy(p, &x, 8); break; }
+	case GF_FT_I64: { int64_t x = (int64_t)v; memcpy(p, &x, 8); break; }
+	case GF_FT_U32: { uint32_t x = (uint32_t)v; memcpy(p, &x, 4); break; }
+	default: { int32_t x = (int32_t)v; memcpy(p, &x, 4); break; }
+	}
+	fh = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+	CHECK(fh >= 0);
+	gf_field_path(f, fpath, sizeof fpath);
+	if (f->rank == 0) {
+		char group[256];
+		snprintf(group, sizeof group, "%.*s", (int)(strrchr(fpath, '/') - fpath), fpath);
+		hid_t g = H5Gopen2(fh, group, H5P_DEFAULT);
+		CHECK(g >= 0);
+		CHECK(H5Adelete(g, f->name) >= 0);
+		hid_t sp = H5Screate(H5S_SCALAR);
+		hid_t t = f->type == GF_FT_F64 ? H5T_IEEE_F64LE : f->type == GF_FT_U64 ? H5T_STD_U64LE :
+			  f->type == GF_FT_I64 ? H5T_STD_I64LE : f->type == GF_FT_U32 ? H5T_STD_U32LE : H5T_STD_I32LE;
+		o = H5Acreate2(g, f->name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+		CHECKF(o >= 0 && H5Awrite(o, mem_type_of(f->type), f->data) >= 0, "%s", fpath);
+		H5Sclose(sp);
+		H5Gclose(g);
+		H5Aclose(o);
+	} else {
+		o = H5Dopen2(fh, fpath, H5P_DEFAULT);
+		CHECK(o >= 0 && H5Dwrite(o, mem_type_of(f->type), H5S_ALL, H5S_ALL, H5P_DEFAULT, f->data) >= 0);
+		H5Dclose(o);
+	}
+	scene = read_string_dataset(fh, "/granflow/scene");
+	CHECK(H5Fclose(fh) >= 0);
+	sum = checksum_of(st, scene);
+	patch_attr_int(path, "/granflow", "checksum", H5T_NATIVE_UINT64, &sum);
+	free(scene);
+	gf_state_free(st);
+}
+
+/* Field by field: wrong type, wrong shape, missing, out of range, NaN:
+ * refused with a sentence naming the field. */
+static void test_fields_damaged(void)
+{
+	char *dir = make_tmpdir(), path[4096], *p;
+	unsigned char *buf;
+	size_t len;
+	gf_run *run = new_run();
+	hsize_t d1[1] = {NDISKS}, d2[2] = {NDISKS, 3}, d3[1] = {NDISKS - 1};
+	int rc, n = 0;
+
+	step(run, 12 * NDISKS);
+	rc = gf_snapshot_write(dir, run, 3, path, sizeof path, err, sizeof err);
+	CHECKM(rc == 0, err);
+	buf = read_all(path, &len);
+	p = join(dir, "snap-000000000000100.h5");
+	/* wrong type */
+	write_all(p, buf, len);
+	replace_object(p, "/granflow/state/disks", "ncoll", 0, H5T_IEEE_F64LE, 1, d1, 3);
+	expect_invalid(p, "state field /granflow/state/disks/ncoll has type float64; the format says uint64");
+	n++;
+	write_all(p, buf, len);
+	replace_object(p, "/granflow/state/engine", "collisions", 1, H5T_STD_I64LE, 0, NULL, 3);
+	expect_invalid(p, "state field /granflow/state/engine/collisions has type int64; the format says uint64");
+	n++;
+	write_all(p, buf, len);
+	replace_object(p, "/granflow/state/rng", "mt", 0, H5T_STD_U64LE, 1, (hsize_t[]){624}, 3);
+	expect_invalid(p, "state field /granflow/state/rng/mt has type uint64; the format says uint32");
+	n++;
+	/* wrong shape */
+	write_all(p, buf, len);
+	replace_object(p, "/particles/all", "position", 0, H5T_IEEE_F64LE, 2, d2, 0.1);
+	expect_invalid(p, "state field /particles/all/position has rank 2, shape [200][3]; [200][2] expected");
+	n++;
+	write_all(p, buf, len);
+	replace_object(p, "/particles/all", "local_time", 0, H5T_IEEE_F64LE, 1, d3, 0);
+	expect_invalid(p, "state field /particles/all/local_time has rank 1, 199 rows; [200] expected");
+	n++;
+	write_all(p, buf, len);
+	replace_object(p, "/granflow/state/engine", "now", 1, H5T_IEEE_F64LE, 1, (hsize_t[]){2}, 0);
+	expect_invalid(p, "state field /granflow/state/engine/now has rank 1; a scalar expected");
+	n++;
+	/* missing */
+	write_all(p, buf, len);
+	{
+		hid_t fh = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
+		CHECK(fh >= 0 && H5Adelete_by_name(fh, "/granflow/state/engine", "now", H5P_DEFAULT) >= 0);
+		CHECK(H5Fclose(fh) >= 0);
+	}
+	expect_invalid(p, "state field /granflow/state/engine/now is missing");
+	n++;
+	write_all(p, buf, len);
+	delete_link(p, "/granflow/state/calendar/key");
+	expect_invalid(p, "state field /granflow/state/calendar/key is missing");
+	n++;
+	write_all(p, buf, len);
+	delete_link(p, "/granflow/state/blocks/main");
+	expect_invalid(p, "state field /granflow/state/blocks/main/nvar is missing");
+	n++;
+	/* out of range, NaN (with a consistent checksum) */
+	write_all(p, buf, len);
+	patch_field_value(p, run, "disks", "ev_type", 17, 9);
+	expect_invalid(p, "state field /granflow/state/disks/ev_type[17] is out of range: 9 (allowed 0 to 3)");
+	n++;
+	write_all(p, buf, len);
+	patch_field_value(p, run, "rng", "mti", 0, 700);
+	expect_invalid(p, "state field /granflow/state/rng/mti is out of range");
+	n++;
+	write_all(p, buf, len);
+	patch_field_value(p, run, "particles", "velocity", 9, NAN);
+	expect_invalid(p, "state field /particles/all/velocity[4][1] is not a number");
+	n++;
+	write_all(p, buf, len);
+	patch_field_value(p, run, "engine/accum", "kin", 1, INFINITY);
+	expect_invalid(p, "state field /granflow/state/engine/accum/kin[1] is infinite");
+	n++;
+	write_all(p, buf, len);
+	patch_field_value(p, run, "disks", "id", 3, 4);
+	expect_invalid(p, "outside 0..199 or twice");
+	n++;
+	/* the patch helper itself is right: the same value loads */
+	write_all(p, buf, len);
+	patch_field_value(p, run, "engine", "collisions", 0, (double)collisions(run));
+	{
+		gf_run *back;
+		CHECKM(load(p, &back) == 0, err);
+		gf_run_free(back);
+	}
+	printf("damaged fields: %d refused with the field named\n", n);
+	CHECK(unlink(p) == 0);
+	free(p);
+	free(buf);
+	gf_run_free(run);
+	rm_tree(dir);
+}
+
 /* Damaged and foreign files are refused with a sentence naming them. */
 static void test_damaged(void)
 {
@@ -688,8 +917,6 @@ static void test_damaged(void)
 	gf_run *run = new_run(), *back;
 	uint64_t digest, u;
 	int v, rc, refused = 0, loaded = 0;
-	void *state;
-	size_t state_len;
 	hid_t f;
 
 	step(run, 12 * NDISKS);
@@ -713,11 +940,13 @@ static void test_damaged(void)
 	CHECK(load(p, &back) == -ENOENT && strstr(err, p));
 
 	/* one byte flipped inside the state data: the checksum says so */
-	state_extent(path, &soff, &slen);
-	CHECK(slen > 100 && soff + slen <= len);
-	for (i = 0; i < 5; i++) {
+	static const char *const flipped[3] = { "/particles/all/position", "/granflow/state/disks/ncoll",
+						"/granflow/state/calendar/key" };
+	for (i = 0; i < 6; i++) {
+		dataset_extent(path, flipped[i % 3], &soff, &slen);
+		CHECK(slen > 100 && soff + slen <= len);
 		write_all(p, buf, len);
-		flip_byte(p, (size_t)soff + (size_t)(slen * (2 * i + 1) / 10));
+		flip_byte(p, (size_t)soff + (size_t)(slen * (2 * i + 1) / 12));
 		expect_invalid(p, "checksum");
 	}
 	/* flips all over the file: refused, or (padding, viewer copies) the
@@ -743,22 +972,17 @@ static void test_damaged(void)
 	v = GF_STATE_VERSION + 1;
 	patch_attr_int(p, "/parameters", "format_version", H5T_NATIVE_INT, &v);
 	expect_invalid(p, "format_version");
+	/* version 1 (the byte dump): refused with a sentence saying so */
+	write_all(p, buf, len);
+	v = 1;
+	patch_attr_int(p, "/parameters", "format_version", H5T_NATIVE_INT, &v);
+	expect_invalid(p, "a version-1 snapshot cannot be resumed");
 	/* format_version of a wrong type */
 	write_all(p, buf, len);
 	f = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
 	CHECK(f >= 0 && H5Adelete_by_name(f, "/parameters", "format_version", H5P_DEFAULT) >= 0);
 	CHECK(H5Fclose(f) >= 0);
 	expect_invalid(p, "format_version");
-	/* state_bytes disagreeing with the dataset */
-	write_all(p, buf, len);
-	u = slen + 1;
-	patch_attr_int(p, "/granflow", "state_bytes", H5T_NATIVE_UINT64, &u);
-	expect_invalid(p, "state");
-	/* state_bytes beyond the limit */
-	write_all(p, buf, len);
-	u = 17ull << 30;
-	patch_attr_int(p, "/granflow", "state_bytes", H5T_NATIVE_UINT64, &u);
-	expect_invalid(p, "state_bytes");
 	/* checksum stored as a signed integer: wrong type */
 	write_all(p, buf, len);
 	{
@@ -792,47 +1016,40 @@ static void test_damaged(void)
 	write_all(p, buf, len);
 	delete_link(p, "/granflow");
 	expect_invalid(p, "granflow");
-	/* /granflow/state of the wrong type */
-	write_all(p, buf, len);
-	f = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
-	CHECK(f >= 0 && H5Ldelete(f, "/granflow/state", H5P_DEFAULT) >= 0);
-	{
-		hsize_t dz = slen;
-		hid_t sp = H5Screate_simple(1, &dz, NULL);
-		hid_t d = H5Dcreate2(f, "/granflow/state", H5T_IEEE_F64LE, sp, H5P_DEFAULT,
-				     H5P_DEFAULT, H5P_DEFAULT);
-		CHECK(d >= 0);
-		H5Dclose(d);
-		H5Sclose(sp);
-	}
-	CHECK(H5Fclose(f) >= 0);
-	expect_invalid(p, "wrong type");
 
-	/* consistent checksum but content the loaders refuse */
-	CHECK(gf_run_save_state(run, &state, &state_len) == 0);
+	/* consistent checksum but a scene the loaders refuse */
 	f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
 	CHECK(f >= 0);
 	good_text = read_string_dataset(f, "/granflow/scene");
 	H5Fclose(f);
 	write_all(p, buf, len);
-	rewrite_content(p, state, state_len, "particles: {count: 1}\n");
+	rewrite_scene(p, run, "particles: {count: 1}\n");
 	expect_invalid(p, ":/granflow/scene");
+	/* a scene of another N than the state fields */
 	write_all(p, buf, len);
-	rewrite_content(p, state, state_len / 2, good_text);
-	expect_invalid(p, NULL);
-	/* a scene of another N than the particle datasets */
-	write_all(p, buf, len);
-	rewrite_content(p, state, state_len, "particles: {count: 300}\n");
+	rewrite_scene(p, run, "particles: {count: 300}\n");
 	expect_invalid(p, "disks");
+	/* a scene of the same N but another seed: the configuration differs */
+	write_all(p, buf, len);
+	{
+		char *other = NULL;
+		CHECK(asprintf(&other, "%s\nrun: {seed: 4242}\n", good_text) >= 0);
+		gf_scene sc;
+		gf_scene_defaults(&sc);
+		if (gf_scene_load_string(other, strlen(other), "x", &sc, err, sizeof err) == 0) {
+			rewrite_scene(p, run, other);
+			expect_invalid(p, "another");
+		}
+		free(other);
+	}
 	/* the rewritten file with the same content still loads: the patch
 	 * helpers themselves are right */
 	write_all(p, buf, len);
-	rewrite_content(p, state, state_len, good_text);
+	rewrite_scene(p, run, good_text);
 	CHECKM(load(p, &back) == 0, err);
 	CHECK(gf_run_digest(back) == digest);
 	gf_run_free(back);
 
-	free(state);
 	free(good_text);
 	CHECK(unlink(p) == 0);
 	free(p);
@@ -882,7 +1099,7 @@ static void test_latest(void)
 	back = gf_run_free(back);
 
 	/* the newest damaged, plus a text file under an even newer name */
-	state_extent(path, &soff, &slen);
+	dataset_extent(path, "/particles/all/velocity", &soff, &slen);
 	flip_byte(path, (size_t)(soff + slen / 2));
 	p = join(snaps, "snap-999999999999999.h5");
 	write_all(p, "not hdf5\n", 9);
@@ -1039,14 +1256,90 @@ static void test_write_failure(void)
 	rm_tree(dir);
 }
 
-int main(void)
+/* ------------------------------------------------------------ fixtures */
+
+/* The scene of tests/snapshot/fixtures/v2-n64.h5 (written by
+ * `test-snapshot --write-fixture FILE` at GF_STATE_VERSION 2). */
+static void fixture_scene(gf_scene *s)
+{
+	gf_scene_defaults(s);
+	s->count = 64;
+	s->equilibrate = 5;
+	s->measure = 60;
+	s->series_every = 50;
+	s->observables = GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE | GF_OBS_STRESS | GF_OBS_CRYSTAL;
+	CHECKM(gf_scene_set(s, "name=fixture-v2", err, sizeof err) == 0, err);
+}
+#define FIXTURE_AT 1500   /* collisions when the fixture was written: measuring, mid-block */
+/* gf_run_digest at the end of the fixture's run, recorded when the fixture
+ * was written; a change that breaks old snapshots or the dynamics changes it. */
+#define FIXTURE_DIGEST 0x6a9c785568cd1b35ull
+
+static void write_fixture(const char *file)
+{
+	char *dir = make_tmpdir(), path[4096];
+	gf_scene s;
+	gf_run *r;
+
+	fixture_scene(&s);
+	CHECKM(gf_run_new(&s, &r, err, sizeof err) == 0, err);
+	CHECK(gf_run_step(r, FIXTURE_AT, 1.0) == 0);
+	CHECKM(gf_snapshot_write(dir, r, 2, path, sizeof path, err, sizeof err) == 0, err);
+	copy_file(path, file);
+	run_to_end(r);
+	printf("fixture %s written at %llu collisions; final digest 0x%016llx after %llu\n", file,
+	       (unsigned long long)FIXTURE_AT, (unsigned long long)gf_run_digest(r),
+	       (unsigned long long)collisions(r));
+	gf_run_free(r);
+	rm_tree(dir);
+}
+
+/* The committed snapshots: version 2 loads and continues to the recorded
+ * digest (and to an uninterrupted run's); version 1 is refused, saying so. */
+static void test_fixtures(const char *dir)
+{
+	char *v2 = join(dir, "v2-n64.h5"), *v1 = join(dir, "v1-n64.h5");
+	gf_scene s, want;
+	gf_run *r, *ref;
+
+	CHECKM(gf_snapshot_load(v2, &s, &r, err, sizeof err) == 0, err);
+	fixture_scene(&want);
+	CHECK(memcmp(&s, &want, sizeof s) == 0);
+	CHECK(collisions(r) == FIXTURE_AT);
+	run_to_end(r);
+	CHECKM(gf_run_new(&want, &ref, err, sizeof err) == 0, err);
+	CHECK(gf_run_step(ref, FIXTURE_AT, 1.0) == 0);
+	run_to_end(ref);
+	CHECK(gf_run_digest(r) == gf_run_digest(ref));
+	CHECKF(gf_run_digest(r) == FIXTURE_DIGEST, "fixture continued to digest 0x%016llx, recorded 0x%016llx",
+	       (unsigned long long)gf_run_digest(r), (unsigned long long)FIXTURE_DIGEST);
+	printf("fixture v2: continued from %d to %llu collisions, digest 0x%016llx as recorded\n", FIXTURE_AT,
+	       (unsigned long long)collisions(r), (unsigned long long)gf_run_digest(r));
+	gf_run_free(r);
+	gf_run_free(ref);
+	expect_invalid(v1, "a version-1 snapshot cannot be resumed");
+	printf("fixture v1: refused: %s\n", err);
+	free(v1);
+	free(v2);
+}
+
+int main(int argc, char **argv)
 {
 	H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+	if (argc == 3 && !strcmp(argv[1], "--write-fixture")) {
+		write_fixture(argv[2]);
+		return 0;
+	}
+	if (argc == 2) {
+		test_fixtures(argv[1]);
+		check_no_open_ids();
+	}
 	test_roundtrip();
 	printf("roundtrip ok\n");
 	test_keep();
 	printf("keep ok\n");
 	test_damaged();
+	test_fields_damaged();
 	printf("damaged ok\n");
 	test_latest();
 	printf("latest ok\n");
