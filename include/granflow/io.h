@@ -80,6 +80,32 @@ int gf_snapshot_load_latest(const char *state_dir, gf_scene *ret_scene, gf_run *
 			    char *ret_path, size_t pathlen, char *log, size_t loglen,
 			    char *err, size_t errlen);
 
+/* ------------------------------------------------------------- series store */
+
+/* The append-only store of the run's series, STATE_DIR/series.h5 (layout in
+ * src/io/store_h5.c and docs/state-format.md): snapshots carry only how many
+ * points of each series it holds, so their size does not grow with the run. */
+typedef struct gf_store gf_store;
+/* For a run that has no series point yet: create the store anew (replacing
+ * an old one).  For a resumed run: cut every series of the store back to
+ * the points the snapshot says are stored (gf_series.stored) and put the
+ * last GF_SERIES_TAIL of them back into the run (gf_run_series_refill).
+ * -EINVAL (store missing, damaged or shorter than the snapshot covers),
+ * -EIO, -ENOMEM, with one sentence in err naming the file. */
+int gf_store_open(const char *state_dir, gf_run *run, gf_store **ret, char *err, size_t errlen);
+/* Append the points the store lacks (with force = 0 only once there are
+ * several thousand), flush, close the file, and tell the run
+ * (gf_run_series_stored), which then forgets all but a tail of them.
+ * Call with force = 1 before every snapshot. */
+int gf_store_append(gf_store *st, gf_run *run, int force, char *err, size_t errlen);
+/* The whole series `which` (the store's points, then the run's newer ones)
+ * as a malloc'd gf_series for gf_results_write; *ret = NULL when the scene
+ * does not measure it.  Free with gf_store_series_free. */
+int gf_store_series(gf_store *st, const gf_run *run, int which, gf_series **ret,
+		    char *err, size_t errlen);
+void gf_store_series_free(gf_series *s);
+gf_store *gf_store_close(gf_store *st);
+
 #ifdef __cplusplus
 }
 #endif

@@ -205,6 +205,7 @@ struct daemon {
 	double digest_wall;          /* and when: status recomputes it at most every 5 s */
 	uint64_t digest;
 	int digest_valid;
+	gf_store *store;             /* STATE_DIR/series.h5, NULL if it could not be opened */
 };
 
 static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, char *err, size_t errlen)
@@ -215,8 +216,12 @@ static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, cha
 			 gf_engine_error(gf_run_engine(d->run)));
 		return -EINVAL;
 	}
-	int rc = gf_snapshot_write(d->state_dir, d->run, gf_run_scene(d->run)->snap_keep,
-				   path, sizeof(path), err, errlen);
+	/* the series store first: the snapshot records how much of it is written */
+	int rc = d->store ? gf_store_append(d->store, d->run, 1, err, errlen) : 0;
+	if (rc < 0)
+		return rc;
+	rc = gf_snapshot_write(d->state_dir, d->run, gf_run_scene(d->run)->snap_keep,
+			       path, sizeof(path), err, errlen);
 	if (rc < 0)
 		return rc;
 	snprintf(d->last_snap, sizeof(d->last_snap), "%s", path);
@@ -236,6 +241,30 @@ static int daemon_snapshot_logged(struct daemon *d, const char *why, int quiet)
 	else if (!quiet)
 		logmsg("%s snapshot %s", why, d->last_snap);
 	return rc;
+}
+
+/* The series store (state helper): opened once the run is made or resumed.
+ * Without it (a resumed run whose store is missing or damaged, a full disk)
+ * the run keeps its series in memory and in its snapshots, and results.h5
+ * has only what the run holds: said once in the log. */
+static void daemon_store_open(struct daemon *d)
+{
+	char err[1024];
+	if (gf_store_open(d->state_dir, d->run, &d->store, err, sizeof(err)) < 0) {
+		d->store = NULL;
+		logmsg("%s The series continue in memory and in the snapshots; results.h5 will hold "
+		       "only their points from now on.", err);
+	}
+}
+
+/* Hand new series points to the store once enough have gathered. */
+static void daemon_store_append(struct daemon *d)
+{
+	char err[1024];
+	if (d->store && gf_store_append(d->store, d->run, 0, err, sizeof(err)) < 0) {
+		logmsg("%s The series continue in memory and in the snapshots.", err);
+		d->store = gf_store_close(d->store);
+	}
 }
 
 static void ctl_status(void *ctx, control_status *ret)
@@ -387,7 +416,7 @@ static void print_summary(gf_run *r, const gf_report *rep, double wall, uint64_t
 	fflush(stdout);
 }
 
-static int write_results(gf_run *r, const char *state_dir, const gf_report *rep)
+static int write_results(gf_run *r, const char *state_dir, const gf_report *rep, gf_store *store)
 {
 	char path[PATH_MAX + 32], err[512];
 	const gf_scene *s = gf_run_scene(r);
@@ -402,10 +431,19 @@ static int write_results(gf_run *r, const char *state_dir, const gf_report *rep)
 		.area_fraction = s->area_fraction, .le_offset = gf_engine_le_offset(e),
 		.scene_text = text, .program = "granflow", .version = GF_VERSION_STRING,
 	};
+	/* whole series: from the store, the run holds only their tails */
 	const gf_series *series[GF_SERIES_COUNT];
-	for (int k = 0; k < GF_SERIES_COUNT; k++)
+	gf_series *full[GF_SERIES_COUNT] = { NULL };
+	int rc = 0;
+	for (int k = 0; k < GF_SERIES_COUNT; k++) {
 		series[k] = gf_run_series(r, k);
-	int rc = gf_results_write(path, &meta, rep, series, r, err, sizeof(err));
+		if (store && rc == 0 && (rc = gf_store_series(store, r, k, &full[k], err, sizeof(err))) == 0)
+			series[k] = full[k];
+	}
+	if (rc == 0)
+		rc = gf_results_write(path, &meta, rep, series, r, err, sizeof(err));
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		gf_store_series_free(full[k]);
 	free(text);
 	if (rc < 0) {
 		logmsg("Failed to write results: %s", err);
@@ -630,6 +668,7 @@ int main(int argc, char **argv)
 	}
 	d.run = run;
 	const gf_scene *s = gf_run_scene(run);
+	daemon_store_open(&d);
 
 	notify("READY=1");
 	uint64_t wd_usec = 0;
@@ -678,6 +717,7 @@ int main(int argc, char **argv)
 			c_prog = c1;
 			t_prog = now;
 		}
+		daemon_store_append(&d);
 		if (gf_run_phase(run) <= GF_PHASE_MEASURING) {
 			if (snap_every && c1 >= next_snap) {
 				next_snap = (c1 / snap_every + 1) * snap_every;
@@ -730,11 +770,12 @@ int main(int argc, char **argv)
 	gf_report rep;
 	gf_run_report(run, &rep);
 	print_summary(run, &rep, wall, c_start);
-	if (write_results(run, state_dir, &rep) < 0 && status == 0)
+	if (write_results(run, state_dir, &rep, d.store) < 0 && status == 0)
 		status = EXIT_IO;
 out:
 	control_flush(ctl, 1000);
 	control_finish(ctl);
+	gf_store_close(d.store);
 	gf_run_free(run);
 	return status;
 }
