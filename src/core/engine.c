@@ -1287,23 +1287,11 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_SCALAR(st, "engine/config", "acc_flags", GF_FT_U32, &cfg->acc_flags, "", "GF_ACC_* bits");
 	STATE_SCALAR(st, "engine/config", "angle_bins", GF_FT_I32, &cfg->angle_bins, "", "C(theta) bins");
 	STATE_SCALAR(st, "engine/config", "force_small", GF_FT_I32, &cfg->force_small, "", "all-pairs mode forced");
-	/* the disks: position, velocity and own time are the H5MD datasets, by
-	 * identity; the rest in storage order (which decides ties) */
+	/* the disks in storage order (which decides ties); position, velocity
+	 * and own time are the H5MD datasets below, by identity */
 	/* (the range check runs before any scatter: the particles' rows are addressed by id) */
 	field_range(STATE_MEMBER(st, "disks", "id", GF_FT_I32, d, n, id, "",
 				 "identity of storage record i (its row in /particles/all)"), 0, (double)n - 1);
-	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].x, sizeof(*d), "L",
-		      "lab position at the disk's own time");
-	field_range(f, -2.0, 2.0)->row_of = &d[0].id;
-	f->row_stride = sizeof(*d);
-	f = state_add(st, "particles", "velocity", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].vx, sizeof(*d), "L/t",
-		      "lab velocity");
-	f->row_of = &d[0].id;
-	f->row_stride = sizeof(*d);
-	f = STATE_MEMBER(st, "particles", "local_time", GF_FT_F64, d, n, t, "t",
-			 "the disk's own time within the epoch: absolute time = @origin + local_time");
-	f->row_of = &d[0].id;
-	f->row_stride = sizeof(*d);
 	STATE_MEMBER(st, "disks", "cell", GF_FT_I32, d, n, cell, "", "cell index (cell mode)");
 	STATE_MEMBER(st, "disks", "ncoll", GF_FT_U64, d, n, ncoll, "", "collisions of the disk");
 	field_range(STATE_MEMBER(st, "disks", "ev_type", GF_FT_I32, d, n, ev_type, "",
@@ -1317,6 +1305,19 @@ void engine_state_table(gf_engine *e, gf_state *st)
 		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
 	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, d, n, cross_cell, "", "cached crossing's target cell");
 	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, d, n, cross_wrap, "", "cached crossing's image shift"), -1, 1);
+	/* the H5MD particle datasets, rows by identity (after disks/id, which maps them) */
+	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].x, sizeof(*d), "L",
+		      "lab position at the disk's own time");
+	field_range(f, -2.0, 2.0)->row_of = &d[0].id;
+	f->row_stride = sizeof(*d);
+	f = state_add(st, "particles", "velocity", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].vx, sizeof(*d), "L/t",
+		      "lab velocity");
+	f->row_of = &d[0].id;
+	f->row_stride = sizeof(*d);
+	f = STATE_MEMBER(st, "particles", "local_time", GF_FT_F64, d, n, t, "t",
+			 "the disk's own time within the epoch: absolute time = @origin + local_time");
+	f->row_of = &d[0].id;
+	f->row_stride = sizeof(*d);
 	/* the calendar: one key per disk and the epoch end (order rebuilt from the keys) */
 	f = state_add(st, "calendar", "key", GF_FT_F64, 1, (uint64_t)n + 1, 0, &e->cal.e[0].key,
 		      sizeof(e->cal.e[0]), "t", "event time of id (disks 0..N-1 in storage order, N the epoch end)");
@@ -1346,6 +1347,9 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_SCALAR(st, "engine", "sB2", GF_FT_F64, &e->sB2, "L^2/t^2", "kinetic sum of b^2");
 	field_range(STATE_SCALAR(st, "engine", "acc", GF_FT_U32, &e->acc, "", "GF_ACC_* in force"), 0, 7);
 	STATE_SCALAR(st, "engine", "acc_t", GF_FT_F64, &e->acc_t, "t", "local time the kinetic integral has reached");
+	if (e->angle_bins > 0)
+		STATE_ARRAY(st, "engine", "angle_hist", GF_FT_U64, e->angle_hist, e->angle_bins, "",
+			    "collision angles folded into [0, pi), counts since the start");
 	/* the accumulators since the last gf_engine_take_accum */
 	gf_accum *A = &e->A;
 	STATE_SCALAR(st, "engine/accum", "duration", GF_FT_F64, &A->duration, "t", "time covered");
@@ -1356,9 +1360,6 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_SCALAR(st, "engine/accum", "tc_elastic", GF_FT_U64, &A->tc_elastic, "", "of which elastic by TC");
 	STATE_SCALAR(st, "engine/accum", "theta_up", GF_FT_F64, &A->theta_up, "rad", "sum of theta - pi, theta in [pi/2, pi)");
 	STATE_SCALAR(st, "engine/accum", "n_up", GF_FT_U64, &A->n_up, "", "number of those");
-	if (e->angle_bins > 0)
-		STATE_ARRAY(st, "engine", "angle_hist", GF_FT_U64, e->angle_hist, e->angle_bins, "",
-			    "collision angles folded into [0, pi), counts since the start");
 	/* the RNG: GSL mt19937 */
 	STATE_ARRAY(st, "rng", "mt", GF_FT_U32, st->mt, GF_MT_N, "", "MT19937 state words");
 	field_range(STATE_SCALAR(st, "rng", "mti", GF_FT_I32, &st->mti, "", "MT19937 position"), 0, GF_MT_N);

@@ -949,6 +949,9 @@ void run_state_table(gf_run *r, gf_state *st)
 	if (r->ang_prev)
 		STATE_ARRAY(st, R, "ang_prev", GF_FT_U64, r->ang_prev, r->scene.angle_bins, "",
 			    "engine angle histogram at the last block close");
+	/* the scene the state belongs to: FNV-1a over every key's value */
+	STATE_SCALAR(st, R, "scene_hash", GF_FT_U64, st->loading ? &st->scene_hash : &r->scene_hash, "",
+		     "FNV-1a 64 over the scene's keys (gf_scene_keys order)");
 	const char *C = "crystal";
 	gf_crystal_report *c = &r->crys;
 	field_range(STATE_SCALAR(st, C, "have", GF_FT_I32, &r->have_crys, "", "1 once a status was sampled"), 0, 1);
@@ -972,9 +975,6 @@ void run_state_table(gf_run *r, gf_state *st)
 			blocks_table(st, blocks_module[k], blk[k], what[k]);
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		series_table(st, series_module[k], &r->series[k]);
-	/* the scene the state belongs to: FNV-1a over every key's value */
-	STATE_SCALAR(st, R, "scene_hash", GF_FT_U64, st->loading ? &st->scene_hash : &r->scene_hash, "",
-		     "FNV-1a 64 over the scene's keys (gf_scene_keys order)");
 }
 
 /* FNV-1a over each scene key's value (strings up to their end). */
