@@ -278,6 +278,9 @@ int gf_run_phase(const gf_run *r);
 const gf_scene *gf_run_scene(const gf_run *r);
 gf_engine *gf_run_engine(gf_run *r);
 const gf_series *gf_run_series(const gf_run *r, int which);
+/* Name of series `which` as in results.h5 and the series store ("T",
+ * "gamma_cal", "crystal_state", ...); NULL if out of range. */
+const char *gf_series_name(int which);
 /* Averages, errors, drift and the error-against-run-time table so far. */
 void gf_run_report(const gf_run *r, gf_report *ret);
 /* Collisions still to go in the current plan (for ETA); 0 if open-ended. */

@@ -879,6 +879,11 @@ static const char *const series_module[GF_SERIES_COUNT] = {
 	[GF_SERIES_BAND_WIDTH] = "series/band_width",
 	[GF_SERIES_PSI6] = "series/psi6",
 };
+const char *gf_series_name(int which)
+{
+	return which >= 0 && which < GF_SERIES_COUNT ? series_module[which] + strlen("series/") : NULL;
+}
+
 static const char *const blocks_module[4] = { "blocks/main", "blocks/wall", "blocks/gr", "blocks/angles" };
 
 static void blocks_table(gf_state *st, const char *mod, gf_blocks *k, const char *what)

@@ -35,15 +35,6 @@
 #define STORE_CHUNK 4096     /* points per chunk */
 #define STORE_BATCH 8192     /* gf_store_append without force waits for this many new points */
 
-static const char *const series_name[GF_SERIES_COUNT] = {
-	[GF_SERIES_T] = "T",
-	[GF_SERIES_GAMMA_CAL] = "gamma_cal",
-	[GF_SERIES_CRYSTAL_STATE] = "crystal_state",
-	[GF_SERIES_CRYSTAL_FRACTION] = "crystalline_fraction",
-	[GF_SERIES_BAND_CENTRE] = "band_centre",
-	[GF_SERIES_BAND_WIDTH] = "band_width",
-	[GF_SERIES_PSI6] = "psi6",
-};
 static const char *const column[3] = {"step", "time", "value"};
 
 struct gf_store {
@@ -88,7 +79,7 @@ static int create_store(const char *path, const gf_run *run, char *err, size_t e
 	}
 	for (int k = 0; k < GF_SERIES_COUNT && r == 0; k++) {
 		const gf_series *s = series_of(run, k);
-		g = h5u_group(obs, series_name[k], err, errlen);
+		g = h5u_group(obs, gf_series_name(k), err, errlen);
 		if (g < 0) {
 			r = (int)g;
 			break;
@@ -135,40 +126,23 @@ static int64_t rows_of(hid_t d)
 	return ok ? (int64_t)n : -1;
 }
 
-/* Read rows [from, from + n) of dataset d into buf (column c). */
-static int read_rows(hid_t d, int c, int64_t from, int64_t n, void *buf)
+/* Read (write = 0) or write rows [from, from + n) of dataset d (column c)
+ * from or into buf; writing first extends d to from + n rows. */
+static int rows_io(hid_t d, int c, int64_t from, int64_t n, void *buf, int write)
 {
-	hsize_t start = (hsize_t)from, count = (hsize_t)n;
-	hid_t fs, ms;
+	hsize_t size = (hsize_t)(from + n), start = (hsize_t)from, count = (hsize_t)n;
+	hid_t fs = -1, ms = -1;
 	int r = 0;
 
 	if (n == 0)
 		return 0;
-	fs = H5Dget_space(d);
-	ms = H5Screate_simple(1, &count, NULL);
-	if (fs < 0 || ms < 0 || H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, NULL, &count, NULL) < 0 ||
-	    H5Dread(d, col_mem_type(c), ms, fs, H5P_DEFAULT, buf) < 0)
-		r = -EIO;
-	if (ms >= 0)
-		H5Sclose(ms);
-	if (fs >= 0)
-		H5Sclose(fs);
-	return r;
-}
-
-/* Append n rows from buf to dataset d, which holds `have` rows. */
-static int append_rows(hid_t d, int c, int64_t have, int64_t n, const void *buf)
-{
-	hsize_t size = (hsize_t)(have + n), start = (hsize_t)have, count = (hsize_t)n;
-	hid_t fs = -1, ms = -1;
-	int r = 0;
-
-	if (H5Dset_extent(d, &size) < 0)
+	if (write && H5Dset_extent(d, &size) < 0)
 		return -EIO;
 	fs = H5Dget_space(d);
 	ms = H5Screate_simple(1, &count, NULL);
 	if (fs < 0 || ms < 0 || H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, NULL, &count, NULL) < 0 ||
-	    H5Dwrite(d, col_mem_type(c), ms, fs, H5P_DEFAULT, buf) < 0)
+	    (write ? H5Dwrite(d, col_mem_type(c), ms, fs, H5P_DEFAULT, buf)
+		   : H5Dread(d, col_mem_type(c), ms, fs, H5P_DEFAULT, buf)) < 0)
 		r = -EIO;
 	if (ms >= 0)
 		H5Sclose(ms);
@@ -181,7 +155,7 @@ static hid_t open_column(hid_t file, int k, int c)
 {
 	char p[128];
 
-	snprintf(p, sizeof p, "/observables/%s/%s", series_name[k], column[c]);
+	snprintf(p, sizeof p, "/observables/%s/%s", gf_series_name(k), column[c]);
 	return H5Dopen2(file, p, H5P_DEFAULT);
 }
 
@@ -208,7 +182,7 @@ static int resume_store(gf_store *st, gf_run *run, char *err, size_t errlen)
 			d[c] = open_column(file, k, c);
 		if (d[0] < 0 || d[1] < 0 || d[2] < 0) {
 			r = -EINVAL;
-			snprintf(err, errlen, "The series store %s lacks /observables/%s.", st->path, series_name[k]);
+			snprintf(err, errlen, "The series store %s lacks /observables/%s.", st->path, gf_series_name(k));
 			goto next;
 		}
 		for (int c = 0; c < 3 && r == 0; c++) {
@@ -218,11 +192,11 @@ static int resume_store(gf_store *st, gf_run *run, char *err, size_t errlen)
 				r = -EINVAL;
 				snprintf(err, errlen, "The series store %s holds %lld points of %s/%s, fewer than "
 					 "the %lld the snapshot covers.", st->path, (long long)have,
-					 series_name[k], column[c], (long long)want);
+					 gf_series_name(k), column[c], (long long)want);
 			} else if (have > want && H5Dset_extent(d[c], &size) < 0) {
 				r = -EIO;
 				snprintf(err, errlen, "Cannot cut %s/%s of %s back to %lld points: H5Dset_extent "
-					 "failed.", series_name[k], column[c], st->path, (long long)want);
+					 "failed.", gf_series_name(k), column[c], st->path, (long long)want);
 			}
 		}
 		if (r < 0 || !s)
@@ -235,16 +209,16 @@ static int resume_store(gf_store *st, gf_run *run, char *err, size_t errlen)
 		if (!step || !time || !value) {
 			r = -ENOMEM;
 			snprintf(err, errlen, "Out of memory reading the series store %s.", st->path);
-		} else if (read_rows(d[0], 0, want - tail, tail, step) < 0 ||
-			   read_rows(d[1], 1, want - tail, tail, time) < 0 ||
-			   read_rows(d[2], 2, want - tail, tail, value) < 0) {
+		} else if (rows_io(d[0], 0, want - tail, tail, step, 0) < 0 ||
+			   rows_io(d[1], 1, want - tail, tail, time, 0) < 0 ||
+			   rows_io(d[2], 2, want - tail, tail, value, 0) < 0) {
 			r = -EINVAL;
-			snprintf(err, errlen, "Cannot read %s of the series store %s (damaged).", series_name[k],
+			snprintf(err, errlen, "Cannot read %s of the series store %s (damaged).", gf_series_name(k),
 				 st->path);
 		} else if (gf_run_series_refill(run, k, tail, step, time, value) < 0) {
 			r = -EINVAL;
 			snprintf(err, errlen, "The series store %s does not continue into the snapshot's %s.",
-				 st->path, series_name[k]);
+				 st->path, gf_series_name(k));
 		}
 		free(step);
 		free(time);
@@ -316,16 +290,16 @@ int gf_store_append(gf_store *st, gf_run *run, int force, char *err, size_t errl
 		if (from < 0) {
 			r = -EINVAL;
 			snprintf(err, errlen, "The run no longer holds points %lld.. of %s for the store.",
-				 (long long)st->len[k], series_name[k]);
+				 (long long)st->len[k], gf_series_name(k));
 			break;
 		}
-		const void *col[3] = {s->step + from, s->time + from, s->value + from};
+		void *col[3] = {s->step + from, s->time + from, s->value + from};
 		for (int c = 0; c < 3 && r == 0; c++) {
 			d = open_column(file, k, c);
-			if (d < 0 || append_rows(d, c, st->len[k], n, col[c]) < 0) {
+			if (d < 0 || rows_io(d, c, st->len[k], n, col[c], 1) < 0) {
 				r = -EIO;
 				snprintf(err, errlen, "Cannot append %lld points to %s/%s of %s.", (long long)n,
-					 series_name[k], column[c], st->path);
+					 gf_series_name(k), column[c], st->path);
 			}
 			if (d >= 0)
 				H5Dclose(d);
@@ -376,7 +350,7 @@ int gf_store_series(gf_store *st, const gf_run *run, int which, gf_series **ret,
 	int64_t stored = st->len[which], n = s->count, first = s->count - s->n;
 	if (stored < first) {
 		snprintf(err, errlen, "The run no longer holds points %lld.. of %s.", (long long)stored,
-			 series_name[which]);
+			 gf_series_name(which));
 		return -EINVAL;
 	}
 	out = calloc(1, sizeof(*out));
@@ -389,7 +363,7 @@ int gf_store_series(gf_store *st, const gf_run *run, int which, gf_series **ret,
 	out->value = malloc(sizeof(*out->value) * (size_t)(n ? n : 1));
 	if (!out->step || !out->time || !out->value) {
 		gf_store_series_free(out);
-		snprintf(err, errlen, "Out of memory for %lld points of %s.", (long long)n, series_name[which]);
+		snprintf(err, errlen, "Out of memory for %lld points of %s.", (long long)n, gf_series_name(which));
 		return -ENOMEM;
 	}
 	void *col[3] = {out->step, out->time, out->value};
@@ -398,7 +372,7 @@ int gf_store_series(gf_store *st, const gf_run *run, int which, gf_series **ret,
 		file = H5Fopen(st->path, H5F_ACC_RDONLY, H5P_DEFAULT);
 		for (int c = 0; c < 3 && r == 0; c++) {
 			d = file < 0 ? -1 : open_column(file, which, c);
-			if (d < 0 || rows_of(d) < stored || read_rows(d, c, 0, stored, col[c]) < 0)
+			if (d < 0 || rows_of(d) < stored || rows_io(d, c, 0, stored, col[c], 0) < 0)
 				r = -EIO;
 			if (d >= 0)
 				H5Dclose(d);
@@ -407,7 +381,7 @@ int gf_store_series(gf_store *st, const gf_run *run, int which, gf_series **ret,
 			H5Fclose(file);
 		if (r < 0) {
 			gf_store_series_free(out);
-			snprintf(err, errlen, "Cannot read %s from the series store %s.", series_name[which],
+			snprintf(err, errlen, "Cannot read %s from the series store %s.", gf_series_name(which),
 				 st->path);
 			return r;
 		}
