@@ -245,7 +245,8 @@ static int read_field(hid_t file, gf_state *st, size_t k, char *err, size_t errl
 	rank = H5Sget_simple_extent_ndims(s);
 	if (rank >= 0 && rank <= 2)
 		H5Sget_simple_extent_dims(s, dims, NULL);
-	if (rank == f->rank && f->rank >= 1 && (f->flags & GF_FF_VARLEN) && dims[0] <= f->maxlen) {
+	if (rank == f->rank && f->rank >= 1 && (f->flags & GF_FF_VARLEN) && dims[0] <= f->maxlen &&
+	    (hsize_t)H5Dget_storage_size(o) >= dims[0] * gf_field_type_size(f->type)) {
 		r = gf_state_resize(st, k, dims[0]);
 		if (r < 0) {
 			snprintf(err, errlen, "out of memory for state field %s (%llu rows)", path,
@@ -266,6 +267,15 @@ static int read_field(hid_t file, gf_state *st, size_t k, char *err, size_t errl
 				 "expected", path, rank, (unsigned long long)dims[0],
 				 (unsigned long long)dims[1], (unsigned long long)f->dims[0],
 				 (unsigned long long)f->dims[1]);
+		r = -EINVAL;
+		goto close;
+	}
+	/* a dataset that does not store all its values (a crafted extent, a
+	 * file cut short) is damage, not a request for memory */
+	if (f->rank > 0 && (hsize_t)H5Dget_storage_size(o) <
+			   (hsize_t)(gf_field_count(f) * gf_field_type_size(f->type))) {
+		snprintf(err, errlen, "state field %s does not store its %llu values (the file is damaged)",
+			 path, (unsigned long long)gf_field_count(f));
 		r = -EINVAL;
 		goto close;
 	}

@@ -852,6 +852,25 @@ static void test_fields_damaged(void)
 	replace_object(p, "/granflow/state/engine", "now", 1, H5T_IEEE_F64LE, 1, (hsize_t[]){2}, 0);
 	expect_invalid(p, "state field /granflow/state/engine/now has rank 1; a scalar expected");
 	n++;
+	/* a crafted extent: 2^30 points of T that the file does not store */
+	write_all(p, buf, len);
+	{
+		hsize_t big = (hsize_t)1 << 30, chunk = 1024;
+		hid_t fh = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT), sp, dcpl, ds;
+		CHECK(fh >= 0 && H5Ldelete(fh, "/granflow/state/series/T/time", H5P_DEFAULT) >= 0);
+		sp = H5Screate_simple(1, &big, NULL);
+		dcpl = H5Pcreate(H5P_DATASET_CREATE);
+		CHECK(H5Pset_chunk(dcpl, 1, &chunk) >= 0);
+		ds = H5Dcreate2(fh, "/granflow/state/series/T/time", H5T_IEEE_F64LE, sp, H5P_DEFAULT, dcpl,
+				H5P_DEFAULT);
+		CHECK(ds >= 0);
+		H5Dclose(ds);
+		H5Pclose(dcpl);
+		H5Sclose(sp);
+		CHECK(H5Fclose(fh) >= 0);
+	}
+	expect_invalid(p, "state field /granflow/state/series/T/time has rank 1, 1073741824 rows");
+	n++;
 	/* missing */
 	write_all(p, buf, len);
 	{
