@@ -1267,6 +1267,11 @@ void gf_engine_raw(const gf_engine *e, double *xy, double *v, double *t_abs)
 typedef struct mt_state { unsigned long mt[GF_MT_N]; int mti; } mt_state;
 
 _Static_assert(sizeof(int) == 4 && sizeof(unsigned) == 4, "state fields assume 32-bit int");
+/* A field added to one of these structs must be added to engine_state_table
+ * (or declared derived) before this compiles again. */
+_Static_assert(sizeof(gf_disk) == 192, "gf_disk changed: update engine_state_table");
+_Static_assert(sizeof(gf_accum) == 12 * 8, "gf_accum changed: update engine_state_table");
+_Static_assert(sizeof(gf_engine_config) == 11 * 8, "gf_engine_config changed: update engine_state_table");
 
 void engine_state_table(gf_engine *e, gf_state *st)
 {

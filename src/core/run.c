@@ -950,6 +950,12 @@ static void series_table(gf_state *st, const char *mod, gf_series *s)
 		}
 }
 
+/* A field added to one of these structs must be added to the table below
+ * (or declared derived) before this compiles again. */
+_Static_assert(sizeof(gf_crystal_report) == 8 + 11 * 8, "gf_crystal_report changed: update run_state_table");
+_Static_assert(sizeof(gf_blocks) == 4 * 3 + 4 + 3 * 8 + 2 * 8, "gf_blocks changed: update blocks_table");
+_Static_assert(sizeof(gf_series) == 9 * 8, "gf_series changed: update series_table");
+
 void run_state_table(gf_run *r, gf_state *st)
 {
 	const char *R = "run";
@@ -986,6 +992,16 @@ void run_state_table(gf_run *r, gf_state *st)
 	STATE_SCALAR(st, C, "width", GF_FT_F64, &c->width, "L", "band width")->flags &= ~GF_FF_FINITE;
 	STATE_SCALAR(st, C, "since", GF_FT_F64, &c->since, "1/gamma", "time the current status began");
 	STATE_SCALAR(st, C, "time", GF_FT_F64, &c->time, "1/gamma", "time of the sample");
+	STATE_SCALAR(st, C, "orientation", GF_FT_F64, &c->orientation, "deg",
+		     "band lattice bond against the flow (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "band_area_fraction", GF_FT_F64, &c->band_area_fraction, "",
+		     "area fraction inside the band (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "plug_velocity", GF_FT_F64, &c->plug_velocity, "gamma L",
+		     "mean vx of the band's disks (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "onset", GF_FT_F64, &c->onset, "1/gamma",
+		     "first crystal sample of the current episode (NaN if none open)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "last_crystal", GF_FT_F64, &c->last_crystal, "1/gamma",
+		     "time of the latest crystal sample (NaN if none)")->flags &= ~GF_FF_FINITE;
 	gf_blocks *blk[4] = { r->blk, r->wall, r->gr_blk, r->ang_blk };
 	static const char *const what[4] = {
 		("per stored block: duration, kinetic xx xy yy, collisional xx xy yy, dissipation, "

@@ -102,6 +102,9 @@ static void continuation(double rate, double e, double nu)
 		CHECK(memcmp(&ra.avg[k], &rb.avg[k], sizeof(ra.avg[k])) == 0);
 		CHECK(memcmp(&ra.drift_z[k], &rb.drift_z[k], sizeof(double)) == 0);
 	}
+	gf_crystal_report ca, cb;   /* not in the digest: the whole report, bit for bit */
+	CHECK(gf_run_crystal(a, &ca) == 0 && gf_run_crystal(ref, &cb) == 0);
+	CHECK(memcmp(&ca, &cb, sizeof(ca)) == 0);
 	printf("continuation rate=%g e=%g nu=%g: digest %016llx after %llu collisions\n", rate, e, nu,
 	       (unsigned long long)gf_run_digest(a), (unsigned long long)ra.collisions);
 	gf_run_free(a);
