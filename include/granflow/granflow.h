@@ -234,6 +234,9 @@ typedef struct gf_series {
 	uint64_t hash;        /* FNV-1a chained over every point ever pushed (digests) */
 	int64_t count;        /* points pushed since the run began */
 	int64_t stored;       /* points 0 .. stored-1 are in the caller's store */
+	uint64_t last_step;   /* the last point pushed (0, 0, 0 before the first): */
+	double last_time;     /* a resumed run checks that its store ends with it */
+	double last_value;
 } gf_series;
 #define GF_SERIES_TAIL 100000
 
@@ -339,7 +342,9 @@ int gf_run_profiles(const gf_run *r, double *y, double *density, double *u, doub
 void gf_run_series_stored(gf_run *r, int which, int64_t upto);
 /* After loading a state whose series were stored: put back the last n
  * stored points (from the store) before the points held; 0, -EINVAL (n
- * more than stored, or steps out of order) or -ENOMEM. */
+ * more than stored, steps out of order, or, when the state held no point,
+ * the last one is not the series' last point: another run's store) or
+ * -ENOMEM. */
 int gf_run_series_refill(gf_run *r, int which, int64_t n, const uint64_t *step,
 			 const double *time, const double *value);
 /* Digest of the dynamic state of the run (engine, blocks, series, phase;

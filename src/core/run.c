@@ -145,6 +145,9 @@ static void series_push(gf_series *s, uint64_t step, double t, double v)
 	s->hash = fnv1a(s->hash, &t, sizeof(t));
 	s->hash = fnv1a(s->hash, &v, sizeof(v));
 	s->count++;
+	s->last_step = step;
+	s->last_time = t;
+	s->last_value = v;
 	if (s->n == s->cap) {
 		int64_t first = s->count - 1 - s->n, drop = s->stored - first;
 		if (drop > s->n - GF_SERIES_TAIL)
@@ -935,6 +938,9 @@ static void series_table(gf_state *st, const char *mod, gf_series *s)
 	field_range(STATE_SCALAR(st, mod, "count", GF_FT_I64, &s->count, "", "points pushed since the start"), 0, 9e18);
 	field_range(STATE_SCALAR(st, mod, "every", GF_FT_I64, &s->every, "", "collisions between points"), 1, 9e18);
 	STATE_SCALAR(st, mod, "hash", GF_FT_U64, &s->hash, "", "FNV-1a 64 over every point pushed (digest)");
+	STATE_SCALAR(st, mod, "last_step", GF_FT_U64, &s->last_step, "", "the last point pushed: its collision count");
+	STATE_SCALAR(st, mod, "last_time", GF_FT_F64, &s->last_time, "1/gamma", "its time");
+	STATE_SCALAR(st, mod, "last_value", GF_FT_F64, &s->last_value, "", "its value (may be NaN)")->flags &= ~GF_FF_FINITE;
 	uint64_t at = (uint64_t)(s->n - held);
 	gf_field *f[3] = {
 		STATE_ARRAY(st, mod, "step", GF_FT_U64, s->step + at, held, "", "collision count of the points not in the store"),
@@ -954,7 +960,7 @@ static void series_table(gf_state *st, const char *mod, gf_series *s)
  * (or declared derived) before this compiles again. */
 _Static_assert(sizeof(gf_crystal_report) == 8 + 11 * 8, "gf_crystal_report changed: update run_state_table");
 _Static_assert(sizeof(gf_blocks) == 4 * 3 + 4 + 3 * 8 + 2 * 8, "gf_blocks changed: update blocks_table");
-_Static_assert(sizeof(gf_series) == 9 * 8, "gf_series changed: update series_table");
+_Static_assert(sizeof(gf_series) == 12 * 8, "gf_series changed: update series_table");
 
 void run_state_table(gf_run *r, gf_state *st)
 {
@@ -1118,6 +1124,11 @@ int gf_run_series_refill(gf_run *r, int which, int64_t n, const uint64_t *step,
 	gf_series *s = &r->series[which];
 	int64_t first = s->count - s->n;
 	if (n < 0 || n > first || (n > 0 && s->n > 0 && step[n - 1] > s->step[0]))
+		return -EINVAL;
+	/* nothing held: the store's last point must be the series' last (bitwise) */
+	if (n > 0 && s->n == 0 &&
+	    (step[n - 1] != s->last_step || memcmp(&time[n - 1], &s->last_time, sizeof(double)) ||
+	     memcmp(&value[n - 1], &s->last_value, sizeof(double))))
 		return -EINVAL;
 	if (series_reserve(s, s->n + n) < 0)
 		return -ENOMEM;

@@ -167,6 +167,35 @@ static void calendar_rebuilt(void)
 		CHECK(d == (gf_run *)0x1);
 	}
 	printf("calendar: %zu damaged fields refused, each named\n", sizeof(bad) / sizeof(bad[0]));
+	/* a stored series: the state carries no point of it; refilling from a
+	 * store checks that the store ends with the series' last point */
+	{
+		const gf_series *t = gf_run_series(a, GF_SERIES_T);
+		int64_t cnt = t->count, n = t->n;
+		CHECK(cnt > 3 && n == cnt);
+		uint64_t *st = malloc(sizeof(*st) * (size_t)n);
+		double *tt = malloc(sizeof(*tt) * (size_t)n), *vv = malloc(sizeof(*vv) * (size_t)n);
+		CHECK(st && tt && vv);
+		memcpy(st, t->step, sizeof(*st) * (size_t)n);
+		memcpy(tt, t->time, sizeof(*tt) * (size_t)n);
+		memcpy(vv, t->value, sizeof(*vv) * (size_t)n);
+		gf_run_series_stored(a, GF_SERIES_T, cnt);
+		gf_run *e;
+		CHECK(copy_run(&s, a, &e, err, sizeof(err), NULL, NULL) == 0);
+		CHECK(gf_run_series(e, GF_SERIES_T)->n == 0 && gf_run_series(e, GF_SERIES_T)->count == cnt);
+		CHECK(gf_run_digest(e) == gf_run_digest(a));
+		vv[n - 1] += 1e-9;   /* another run's store */
+		CHECK(gf_run_series_refill(e, GF_SERIES_T, 3, st + n - 3, tt + n - 3, vv + n - 3) == -EINVAL);
+		vv[n - 1] -= 1e-9;
+		CHECK(gf_run_series_refill(e, GF_SERIES_T, 3, st + n - 3, tt + n - 3, vv + n - 3) == 0);
+		CHECK(gf_run_series(e, GF_SERIES_T)->n == 3 &&
+		      gf_run_series(e, GF_SERIES_T)->value[2] == t->value[t->n - 1]);
+		gf_run_free(e);
+		free(st);
+		free(tt);
+		free(vv);
+		printf("calendar: a stored series is refilled only from a store that ends with its last point\n");
+	}
 	/* another scene */
 	gf_scene other = s;
 	other.equilibrate = 51;
