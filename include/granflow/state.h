@@ -29,7 +29,6 @@ enum {
 	GF_FF_FINITE = 1u << 0,   /* every value finite (F64) */
 	GF_FF_RANGE  = 1u << 1,   /* every value in [lo, hi] */
 	GF_FF_VARLEN = 1u << 2,   /* dims[0] is set by the loader, 0..maxlen */
-	GF_FF_ATTR   = 1u << 3,   /* a scalar written as an HDF5 attribute of its module */
 	GF_FF_NOINF  = 1u << 4,   /* F64: NaN refused, +-inf allowed (with GF_FF_RANGE: NaN refused) */
 };
 
