@@ -172,6 +172,7 @@ double gf_engine_time(const gf_engine *e);        /* absolute time of the last e
 double gf_engine_le_offset(const gf_engine *e);   /* Lees-Edwards offset at that time, in [-L/2, L/2) */
 uint64_t gf_engine_collisions(const gf_engine *e);
 uint64_t gf_engine_events(const gf_engine *e);    /* all events, stale and bookkeeping included */
+double gf_engine_next_time(const gf_engine *e);   /* absolute time of the next event; INFINITY if none */
 uint64_t gf_engine_tc_count(const gf_engine *e);  /* collisions made elastic by TC */
 int gf_engine_small_mode(const gf_engine *e);     /* 1 if all-pairs (no cell lists) */
 
@@ -267,6 +268,11 @@ gf_run *gf_run_free(gf_run *r);
  * clock in seconds (used only for the wall-seconds column).  Returns 0, or
  * a negative engine error (phase becomes GF_PHASE_FAILED). */
 int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now);
+/* The same, also stopping before the first event later than max_time
+ * (absolute simulated time; INFINITY for no limit).  Where a run stops does
+ * not change what it computes: any sequence of steps gives the same events
+ * and digest as one long step. */
+int gf_run_step_until(gf_run *r, uint64_t max_collisions, double max_time, double wall_now);
 int gf_run_phase(const gf_run *r);
 const gf_scene *gf_run_scene(const gf_run *r);
 gf_engine *gf_run_engine(gf_run *r);

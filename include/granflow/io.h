@@ -80,6 +80,16 @@ int gf_snapshot_load_latest(const char *state_dir, gf_scene *ret_scene, gf_run *
 			    char *ret_path, size_t pathlen, char *log, size_t loglen,
 			    char *err, size_t errlen);
 
+/* The run id (at most 63 bytes, "" for none) that every snapshot written
+ * from now on stores as the attribute /granflow@run_id and results.h5 as
+ * /parameters@run_id; the daemon sets it once per run. */
+void gf_io_set_run_id(const char *run_id);
+const char *gf_io_run_id(void);
+/* Read /granflow@run_id of the snapshot at path into buf: 0, -ENODATA if the
+ * snapshot has none (written before run ids), -EINVAL if path is not a
+ * regular HDF5 file (never opens a FIFO or a device), -errno. */
+int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif

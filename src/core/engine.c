@@ -686,9 +686,45 @@ static void cross(gf_engine *e, int32_t i, double t)
  * neighbours in memory: a counting sort into perm, then an in-place cycle
  * permutation of the records.  Only at synchronisation points, where every
  * event is predicted afresh afterwards, so no stored index survives it. */
+static int cell_key_cmp(const void *a, const void *b)
+{
+	const int32_t *p = a, *q = b;   /* (cell, index) pairs */
+	return p[0] != q[0] ? (p[0] > q[0]) - (p[0] < q[0]) : (p[1] > q[1]) - (p[1] < q[1]);
+}
+
+/* Far more cells than disks (dilute scenes: at nu = 1e-5 about 10^5 per
+ * disk): the order of the counting sort, by (cell, index), from a sort of
+ * the disks, so a rebuild costs O(N log N) and not O(cells). */
+static int sparse_cells(const gf_engine *e)
+{
+	return (int64_t)e->ncol * e->nrow > 8 * (int64_t)e->n;
+}
+
+static int32_t *perm_by_sort(gf_engine *e)
+{
+	int32_t n = e->n, *key = malloc(sizeof(*key) * 2 * (size_t)n);
+	if (!key)
+		return NULL;
+	for (int32_t i = 0; i < n; i++) {
+		key[2 * i] = e->d[i].cell;
+		key[2 * i + 1] = i;
+	}
+	qsort(key, (size_t)n, 2 * sizeof(*key), cell_key_cmp);
+	for (int32_t k = 0; k < n; k++)
+		e->perm[k] = key[2 * k + 1];
+	return key;
+}
+
 static void resort_by_cell(gf_engine *e)
 {
 	int32_t ncell = e->ncol * e->nrow, n = e->n;
+	if (sparse_cells(e) && e->perm) {
+		int32_t *key = perm_by_sort(e);
+		if (!key)   /* no memory: keep the order, lose nothing */
+			return;
+		free(key);
+		goto apply;
+	}
 	int32_t *start = calloc((size_t)ncell + 1, sizeof(*start));
 	if (!start || !e->perm) {   /* no memory: keep the order, lose nothing */
 		free(start);
@@ -701,6 +737,7 @@ static void resort_by_cell(gf_engine *e)
 	for (int32_t i = 0; i < n; i++)
 		e->perm[start[e->d[i].cell]++] = i;   /* perm[new] = old */
 	free(start);
+apply:
 	/* apply: record at new position k comes from old position perm[k] */
 	for (int32_t k = 0; k < n; k++) {
 		if (e->perm[k] < 0 || e->perm[k] == k)
@@ -724,6 +761,12 @@ static void resort_by_cell(gf_engine *e)
 void engine_rebuild(gf_engine *e)
 {
 	double tau = tau_at(e, e->now);
+	int32_t ncell = e->ncol * e->nrow;
+	int sparse = !e->small && sparse_cells(e);
+	if (sparse)   /* every occupied cell is some disk's: empty those, not all */
+		for (int32_t i = 0; i < e->n; i++)
+			if (e->d[i].cell >= 0 && e->d[i].cell < ncell)
+				e->cnt[e->d[i].cell] = 0;
 	if (!e->small) {
 		for (int32_t i = 0; i < e->n; i++) {
 			gf_disk *d = &e->d[i];
@@ -731,7 +774,8 @@ void engine_rebuild(gf_engine *e)
 			d->cell = cell_of_position(e, d->x, d->y, tau);
 		}
 		resort_by_cell(e);
-		cells_clear(e);
+		if (!sparse)
+			cells_clear(e);
 		for (int32_t i = 0; i < e->n; i++) {
 			cell_insert(e, i, e->d[i].cell);
 			crossing_refresh(e, &e->d[i]);
@@ -1076,6 +1120,11 @@ double gf_engine_sigma(const gf_engine *e) { return e->sigma; }
 double gf_engine_time(const gf_engine *e) { return engine_abs_time(e, e->now); }
 uint64_t gf_engine_collisions(const gf_engine *e) { return e->ncollisions; }
 uint64_t gf_engine_events(const gf_engine *e) { return e->nevents; }
+double gf_engine_next_time(const gf_engine *e)
+{
+	double t = calendar_top_time(&e->cal);
+	return t < INFINITY ? engine_abs_time(e, t) : t;
+}
 uint64_t gf_engine_tc_count(const gf_engine *e) { return e->ntc; }
 int gf_engine_small_mode(const gf_engine *e) { return e->small; }
 const uint64_t *gf_engine_angle_hist(const gf_engine *e) { return e->angle_hist; }

@@ -323,13 +323,15 @@ static double gcontact_fn(const double *sums, void *ctx)
 
 typedef struct bin_ctx { const gf_run *r; int which, bin; } bin_ctx;
 
+/* One bin of a histogram, on gf_run_hist's two-variable copy of the
+ * blocks: sums[0] the bin's count, sums[1] the normaliser. */
 static double bin_fn(const double *sums, void *ctx)
 {
 	const bin_ctx *c = ctx;
 	if (c->which == GF_HIST_GR)
-		return sums[c->bin] * c->r->gr_norm[c->bin] / sums[c->r->scene.gr_bins];
+		return sums[0] * c->r->gr_norm[c->bin] / sums[1];
 	int nb = c->r->scene.angle_bins;
-	return sums[c->bin] / sums[nb] / (M_PI / nb);
+	return sums[0] / sums[1] / (M_PI / nb);
 }
 
 int gf_run_hist_bins(const gf_run *r, int which)
@@ -360,14 +362,30 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : r->ang_blk;
 	if (k->n == 0)
 		return -ENODATA;
+	/* Each bin's estimate needs only its own count and the normaliser
+	 * (variable nb): run it on a two-variable copy of the blocks, so the
+	 * whole histogram costs O(bins x blocks), not O(bins^2 x blocks).  The
+	 * per-variable sums are the same additions, so the values are too. */
+	double *two = malloc(sizeof(double) * 2 * ((size_t)k->n + 1));
+	if (!two)
+		return -ENOMEM;
+	gf_blocks kb = { .nvar = 2, .cap = k->cap, .n = k->n, .width = k->width,
+			 .pending_n = k->pending_n, .total = k->total, .sum = two,
+			 .pending = two + 2 * (size_t)k->n };
+	kb.pending[0] = kb.pending[1] = 0;
 	for (int b = 0; b < nb; b++) {
 		bin_ctx c = { r, which, b };
 		gf_estimate e;
-		if (gf_blocks_estimate(k, k->total, bin_fn, &c, &e) == 0) {
+		for (int q = 0; q < k->n; q++) {
+			two[2 * q] = k->sum[(size_t)q * k->nvar + b];
+			two[2 * q + 1] = k->sum[(size_t)q * k->nvar + nb];
+		}
+		if (gf_blocks_estimate(&kb, kb.total, bin_fn, &c, &e) == 0) {
 			value[b] = e.mean;
 			err[b] = e.err;
 		}
 	}
+	free(two);
 	return 0;
 }
 
@@ -695,6 +713,11 @@ static inline uint64_t umin(uint64_t a, uint64_t b) { return a < b ? a : b; }
 
 int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 {
+	return gf_run_step_until(r, max_collisions, INFINITY, wall_now);
+}
+
+int gf_run_step_until(gf_run *r, uint64_t max_collisions, double max_time, double wall_now)
+{
 	if (r->phase == GF_PHASE_DONE || r->phase == GF_PHASE_FAILED)
 		return 0;
 	uint64_t c = gf_engine_collisions(r->eng);
@@ -744,11 +767,13 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 			next = umin(next, r->next_block);
 		if (next <= c)
 			next = c + 1;
-		int rc = gf_engine_advance(r->eng, next - c, INFINITY);
+		int rc = gf_engine_advance(r->eng, next - c, max_time);
 		if (rc < 0) {
 			r->phase = GF_PHASE_FAILED;
 			return rc;
 		}
+		if (gf_engine_collisions(r->eng) < next && gf_engine_next_time(r->eng) < INFINITY)
+			break;  /* the time limit: the next event lies beyond max_time */
 		if (gf_engine_collisions(r->eng) < next) {
 			/* nothing can collide any more (e.g. two disks flying apart) */
 			r->phase = GF_PHASE_DONE;

@@ -13,7 +13,9 @@
  * SIGTERM/SIGINT or at the end of the run) makes the exit status 3.  A
  * failed (numerical) state is never snapshotted.
  */
+#include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <limits.h>
 #include <math.h>
@@ -22,6 +24,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
+#include <sys/random.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -39,15 +43,22 @@
 #define EXIT_IO 3
 #define EXIT_NUMERIC 4
 
-#define SLICE_SECONDS 0.05      /* the socket is served at least this often */
-#define SLICE_MIN 1000
+/* Slices are bounded by wall time: each one gets a collision budget and a
+ * simulated-time budget (gf_run_step_until), both re-estimated after every
+ * slice from what the last one took, so that a slice lasts about
+ * SLICE_SECONDS whatever the scene (a dense run makes many collisions per
+ * second, a dilute one spends its time in cell crossings between them).
+ * Where a slice ends never changes the run (gf_run_step_until). */
+#define SLICE_SECONDS 0.02      /* the socket and signals are served this often */
+#define SLICE_GROW 4.0          /* a budget grows at most this much per slice */
 #define SLICE_MAX 100000000ull
 #define NOTIFY_STATUS_SECONDS 5.0
 
 /* Set by signal handlers, read by the main loop. */
-static volatile sig_atomic_t stop_signal;      /* first SIGTERM/SIGINT */
+static volatile sig_atomic_t stop_signal;      /* first stopping signal */
 static volatile sig_atomic_t stop_signals;     /* how many arrived */
 static volatile sig_atomic_t checkpoint_signal; /* SIGUSR1 */
+static volatile sig_atomic_t status_signal;    /* SIGUSR2 */
 static volatile sig_atomic_t final_written;    /* the final snapshot is on disk */
 
 static void on_stop_signal(int sig)
@@ -60,6 +71,52 @@ static void on_stop_signal(int sig)
 }
 
 static void on_usr1(int sig) { (void)sig; checkpoint_signal = 1; }
+static void on_usr2(int sig) { (void)sig; status_signal = 1; }
+
+/* Signals whose default action ends the process and that are not faults of
+ * the process itself: each ends the run like SIGTERM (final snapshot,
+ * results, exit 0).  The fault signals (SIGSEGV, SIGBUS, SIGFPE, SIGILL,
+ * SIGABRT, SIGSYS, SIGTRAP) keep their default action: the state may be
+ * broken, so nothing is saved; the snapshots on disk stay. */
+static const struct { int sig; const char *name; } stop_signals_list[] = {
+	{ SIGTERM, "SIGTERM" }, { SIGINT, "SIGINT" }, { SIGHUP, "SIGHUP" },
+	{ SIGQUIT, "SIGQUIT" }, { SIGALRM, "SIGALRM" }, { SIGVTALRM, "SIGVTALRM" },
+	{ SIGPROF, "SIGPROF" }, { SIGXCPU, "SIGXCPU" }, { SIGPWR, "SIGPWR" },
+	{ SIGIO, "SIGIO" },
+#ifdef SIGSTKFLT
+	{ SIGSTKFLT, "SIGSTKFLT" },
+#endif
+};
+
+static const char *signal_name(int sig, char *buf, size_t len)
+{
+	for (size_t k = 0; k < sizeof(stop_signals_list) / sizeof(stop_signals_list[0]); k++)
+		if (stop_signals_list[k].sig == sig)
+			return stop_signals_list[k].name;
+	if (sig >= SIGRTMIN && sig <= SIGRTMAX)
+		snprintf(buf, len, "SIGRTMIN+%d", sig - SIGRTMIN);
+	else
+		snprintf(buf, len, "signal %d", sig);
+	return buf;
+}
+
+static void install_signals(void)
+{
+	struct sigaction sa = { .sa_handler = on_stop_signal };
+	sigemptyset(&sa.sa_mask);
+	for (size_t k = 0; k < sizeof(stop_signals_list) / sizeof(stop_signals_list[0]); k++)
+		sigaction(stop_signals_list[k].sig, &sa, NULL);
+	for (int sig = SIGRTMIN; sig <= SIGRTMAX; sig++)
+		sigaction(sig, &sa, NULL);
+	sa.sa_handler = on_usr1;
+	sigaction(SIGUSR1, &sa, NULL);
+	sa.sa_handler = on_usr2;
+	sigaction(SIGUSR2, &sa, NULL);
+	/* a client gone mid-reply is an error of that send, not of the run;
+	 * a file-size limit makes the write fail with EFBIG (exit 3 at the end) */
+	signal(SIGPIPE, SIG_IGN);
+	signal(SIGXFSZ, SIG_IGN);
+}
 
 static double wall_clock(void)
 {
@@ -161,11 +218,11 @@ static int mkdir_p(const char *path)
 		if (*p != '/')
 			continue;
 		*p = 0;
-		if (mkdir(buf, 0755) < 0 && errno != EEXIST)
+		if (mkdir(buf, 0700) < 0 && errno != EEXIST)
 			return -errno;
 		*p = '/';
 	}
-	if (mkdir(buf, 0755) < 0 && errno != EEXIST)
+	if (mkdir(buf, 0700) < 0 && errno != EEXIST)
 		return -errno;
 	return 0;
 }
@@ -199,6 +256,8 @@ struct daemon {
 	double slice_rate;           /* smoothed rate of the slices themselves */
 	char last_snap[4096];        /* newest snapshot written or loaded; "" if none */
 	uint64_t last_snap_collisions;
+	long long last_snap_bytes;   /* its size, -1 if unknown */
+	double last_snap_seconds;    /* and how long writing it took */
 	int stop_requested;          /* by `stop` */
 	int stop_snapshot_failed;    /* the snapshot of `stop` failed */
 	uint64_t digest_at;          /* collisions at which digest was computed */
@@ -206,6 +265,24 @@ struct daemon {
 	uint64_t digest;
 	int digest_valid;
 };
+
+/* The name the snapshot of the current state gets must be free for a
+ * regular file: something else there (a directory, say) is moved aside to
+ * NAME.not-a-snapshot-<time> and logged, so the snapshot can be written. */
+static void snapshot_name_clear(const struct daemon *d)
+{
+	char path[4096], aside[4200];
+	struct stat st;
+	snprintf(path, sizeof(path), "%s/snapshots/snap-%015llu.h5", d->state_dir,
+		 (unsigned long long)gf_engine_collisions(gf_run_engine(d->run)));
+	if (lstat(path, &st) < 0 || S_ISREG(st.st_mode))
+		return;
+	snprintf(aside, sizeof(aside), "%s.not-a-snapshot-%lld", path, (long long)time(NULL));
+	if (rename(path, aside) == 0)
+		logmsg("%s is not a regular file; moved it aside to %s", path, aside);
+	else
+		logmsg("%s is not a regular file and cannot be moved aside: %s", path, strerror(errno));
+}
 
 static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, char *err, size_t errlen)
 {
@@ -215,10 +292,15 @@ static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, cha
 			 gf_engine_error(gf_run_engine(d->run)));
 		return -EINVAL;
 	}
+	snapshot_name_clear(d);
+	double t0 = wall_clock();
 	int rc = gf_snapshot_write(d->state_dir, d->run, gf_run_scene(d->run)->snap_keep,
 				   path, sizeof(path), err, errlen);
 	if (rc < 0)
 		return rc;
+	d->last_snap_seconds = wall_clock() - t0;
+	struct stat st;
+	d->last_snap_bytes = stat(path, &st) == 0 ? (long long)st.st_size : -1;
 	snprintf(d->last_snap, sizeof(d->last_snap), "%s", path);
 	d->last_snap_collisions = gf_engine_collisions(gf_run_engine(d->run));
 	if (ret_path)
@@ -226,15 +308,23 @@ static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, cha
 	return 0;
 }
 
-/* A snapshot outside the control socket; logs a failure once. */
-static int daemon_snapshot_logged(struct daemon *d, const char *why, int quiet)
+/* The log line of every snapshot: "WHAT snapshot PATH: C collisions,
+ * B bytes, written in S s". */
+static void log_snapshot(const struct daemon *d, const char *what)
+{
+	logmsg("%s snapshot %s: %llu collisions, %lld bytes, written in %.3f s", what, d->last_snap,
+	       (unsigned long long)d->last_snap_collisions, d->last_snap_bytes, d->last_snap_seconds);
+}
+
+/* A snapshot outside the control socket; logs it, or its failure. */
+static int daemon_snapshot_logged(struct daemon *d, const char *why)
 {
 	char err[1024];
 	int rc = daemon_snapshot(d, NULL, 0, err, sizeof(err));
 	if (rc < 0)
 		logmsg("Failed to write the %s snapshot: %s", why, err);
-	else if (!quiet)
-		logmsg("%s snapshot %s", why, d->last_snap);
+	else
+		log_snapshot(d, why);
 	return rc;
 }
 
@@ -284,7 +374,7 @@ static int ctl_checkpoint(void *ctx, char *ret_path, size_t pathlen, char *err, 
 	if (rc < 0)
 		logmsg("Failed to write the requested snapshot: %s", err);
 	else
-		logmsg("checkpoint: snapshot %s", d->last_snap);
+		log_snapshot(d, "checkpoint:");
 	return rc;
 }
 
@@ -297,7 +387,7 @@ static int ctl_stop(void *ctx, char *ret_path, size_t pathlen, char *err, size_t
 		d->stop_snapshot_failed = 1;
 		logmsg("stop requested; Failed to write the final snapshot: %s", err);
 	} else {
-		logmsg("stop requested; final snapshot %s", d->last_snap);
+		log_snapshot(d, "stop requested; final");
 	}
 	return rc;
 }
@@ -449,17 +539,217 @@ static int scene_same(const gf_scene *given, const gf_scene *snap, const char *s
 	return same;
 }
 
-/* Print each line of a skipped-snapshot log. */
-static void log_lines(const char *text)
+/* ------------------------------------------------------------ state directory */
+
+/* Take STATE_DIR/lock (flock, exclusive, for the life of the process) and
+ * write our pid into it.  -EWOULDBLOCK with *ret_holder the pid written by
+ * the process holding it (0 if unreadable), or -errno. */
+static int state_lock(const char *dir, int *ret_fd, long *ret_holder)
 {
-	while (text && *text) {
-		int n = (int)strcspn(text, "\n");
-		if (n > 0)
-			logmsg("%.*s", n, text);
-		text += n;
-		if (*text == '\n')
-			text++;
+	char path[PATH_MAX + 16], buf[32];
+	snprintf(path, sizeof(path), "%s/lock", dir);
+	int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0600);
+	if (fd < 0)
+		return -errno;
+	if (flock(fd, LOCK_EX | LOCK_NB) < 0) {
+		int e = errno;
+		ssize_t n = pread(fd, buf, sizeof(buf) - 1, 0);
+		buf[n > 0 ? n : 0] = 0;
+		*ret_holder = strtol(buf, NULL, 10);
+		close(fd);
+		return e == EWOULDBLOCK ? -EWOULDBLOCK : -e;
 	}
+	int len = snprintf(buf, sizeof(buf), "%ld\n", (long)getpid());
+	if (ftruncate(fd, 0) < 0 || pwrite(fd, buf, (size_t)len, 0) != len) {
+		int e = errno;
+		close(fd);
+		return -e;
+	}
+	*ret_fd = fd;
+	return 0;
+}
+
+/* Remove the temporary files (NAME.tmp-PID) that writers killed before
+ * their rename left in dir; we hold the lock, so no live granflowd owns
+ * any.  Only regular files are touched. */
+static void remove_stale_tmp(const char *dir)
+{
+	DIR *dp = opendir(dir);
+	struct dirent *de;
+	if (!dp)
+		return;
+	while ((de = readdir(dp))) {
+		char path[PATH_MAX + 300];
+		struct stat st;
+		if (!strstr(de->d_name, ".tmp-"))
+			continue;
+		snprintf(path, sizeof(path), "%s/%s", dir, de->d_name);
+		if (lstat(path, &st) < 0 || !S_ISREG(st.st_mode))
+			continue;
+		if (unlink(path) == 0)
+			logmsg("removed %s, left by a writer that did not finish", path);
+	}
+	closedir(dp);
+}
+
+/* A fresh run id: 16 hex digits from getrandom, else from time and pid. */
+static void new_run_id(char *buf, size_t len)
+{
+	uint64_t x;
+	if (getrandom(&x, sizeof(x), GRND_NONBLOCK) != (ssize_t)sizeof(x)) {
+		struct timespec ts;
+		clock_gettime(CLOCK_REALTIME, &ts);
+		x = ((uint64_t)ts.tv_sec * 1000000007ull) ^ ((uint64_t)ts.tv_nsec << 20) ^
+		    (uint64_t)getpid();
+	}
+	snprintf(buf, len, "%016llx", (unsigned long long)x);
+}
+
+/* STATE_DIR/run-id: the id of the run the directory holds ("" if none). */
+static void read_run_id_file(const char *dir, char *buf, size_t len)
+{
+	char path[PATH_MAX + 16];
+	snprintf(path, sizeof(path), "%s/run-id", dir);
+	buf[0] = 0;
+	int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
+	if (fd < 0)
+		return;
+	struct stat st;
+	ssize_t n = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) ? read(fd, buf, len - 1) : -1;
+	close(fd);
+	buf[n > 0 ? n : 0] = 0;
+	buf[strcspn(buf, " \t\r\n")] = 0;
+}
+
+static int write_run_id_file(const char *dir, const char *id)
+{
+	char path[PATH_MAX + 16], tmp[PATH_MAX + 48];
+	snprintf(path, sizeof(path), "%s/run-id", dir);
+	snprintf(tmp, sizeof(tmp), "%s.tmp-%ld", path, (long)getpid());
+	FILE *f = fopen(tmp, "w");
+	if (!f)
+		return -errno;
+	int ok = fprintf(f, "%s\n", id) > 0;
+	ok = fflush(f) == 0 && fsync(fileno(f)) == 0 && ok;
+	if (fclose(f) != 0 || !ok || rename(tmp, path) < 0) {
+		int e = errno ? errno : EIO;
+		unlink(tmp);
+		return -e;
+	}
+	return 0;
+}
+
+static int name_cmp(const void *a, const void *b)
+{
+	return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* --resume latest: the newest snapshot under STATE_DIR/snapshots that is a
+ * regular file, belongs to this directory's run (the id in STATE_DIR/run-id;
+ * without that file, the newest consistent snapshot's), loads, and whose
+ * name's collision count is the loaded state's.  Everything else is skipped
+ * and logged; nothing is opened before lstat says it is a regular file.
+ * 0 with the run, its path and run id ("" for a snapshot older than run
+ * ids); -ENOENT if there is no usable snapshot and none was damaged;
+ * -EINVAL if some were damaged and none usable; -ENOMEM. */
+static int resume_latest(const char *state_dir, const char *want_id, gf_scene *ret_scene,
+			 gf_run **ret_run, char *ret_path, size_t pathlen, char *ret_id, size_t idlen,
+			 char *err, size_t errlen)
+{
+	char dir[PATH_MAX + 16], msg[2048];
+	snprintf(dir, sizeof(dir), "%s/snapshots", state_dir);
+	DIR *dp = opendir(dir);
+	if (!dp) {
+		snprintf(err, errlen, "no snapshot directory %s", dir);
+		return -ENOENT;
+	}
+	char **names = NULL;
+	size_t n = 0, cap = 0;
+	struct dirent *de;
+	int rc = -ENOENT, damaged = 0;
+	while ((de = readdir(dp))) {
+		size_t l = strlen(de->d_name);
+		if (strncmp(de->d_name, "snap-", 5) || l < 9 || strcmp(de->d_name + l - 3, ".h5"))
+			continue;
+		if (n == cap) {
+			cap = cap ? 2 * cap : 16;
+			char **g = realloc(names, cap * sizeof(*g));
+			if (!g) {
+				rc = -ENOMEM;
+				break;
+			}
+			names = g;
+		}
+		if (!(names[n] = strdup(de->d_name))) {
+			rc = -ENOMEM;
+			break;
+		}
+		n++;
+	}
+	closedir(dp);
+	if (rc == -ENOMEM) {
+		snprintf(err, errlen, "out of memory listing %s", dir);
+	} else if (n > 1) {
+		qsort(names, n, sizeof(*names), name_cmp);
+	}
+	for (size_t i = n; rc == -ENOENT && i-- > 0;) {
+		char path[4096], got[64] = "", *end;
+		struct stat st;
+		if (snprintf(path, sizeof(path), "%s/%s", dir, names[i]) >= (int)sizeof(path))
+			continue;
+		if (lstat(path, &st) < 0 || !S_ISREG(st.st_mode)) {
+			logmsg("skipping %s: not a regular file", path);
+			continue;
+		}
+		errno = 0;
+		unsigned long long named = strtoull(names[i] + 5, &end, 10);
+		if (errno || end == names[i] + 5 || strcmp(end, ".h5")) {
+			logmsg("skipping %s: the name is not snap-<collisions>.h5", path);
+			continue;
+		}
+		int r = gf_snapshot_read_run_id(path, got, sizeof(got), msg, sizeof(msg));
+		if (r < 0)
+			got[0] = 0; /* none recorded; or the load below says what is wrong */
+		if (r == 0 && want_id[0] && strcmp(got, want_id)) {
+			logmsg("skipping %s: it belongs to run %s, this directory's run is %s", path,
+			       got, want_id);
+			continue;
+		}
+		gf_run *run = NULL;
+		r = gf_snapshot_load(path, ret_scene, &run, msg, sizeof(msg));
+		if (r == -ENOMEM) {
+			snprintf(err, errlen, "%s", msg);
+			rc = r;
+			break;
+		}
+		if (r < 0) {
+			logmsg("skipping damaged %s", msg);
+			damaged++;
+			continue;
+		}
+		uint64_t c = gf_engine_collisions(gf_run_engine(run));
+		if (c != named) {
+			logmsg("skipping %s: it holds the state at %llu collisions, not the %llu of its "
+			       "name (a renamed or foreign snapshot)", path, (unsigned long long)c, named);
+			gf_run_free(run);
+			continue;
+		}
+		snprintf(ret_path, pathlen, "%s", path);
+		snprintf(ret_id, idlen, "%s", got);
+		*ret_run = run;
+		rc = 0;
+	}
+	if (rc == -ENOENT && damaged > 0) {
+		snprintf(err, errlen, "Cannot resume from the latest snapshot: every snapshot of this "
+			 "run in %s that could be read is damaged (%d of them)", dir, damaged);
+		rc = -EINVAL;
+	} else if (rc == -ENOENT) {
+		snprintf(err, errlen, "no usable snapshot in %s", dir);
+	}
+	for (size_t i = 0; i < n; i++)
+		free(names[i]);
+	free(names);
+	return rc;
 }
 
 int main(int argc, char **argv)
@@ -509,6 +799,8 @@ int main(int argc, char **argv)
 	}
 	if (!state_dir || !*state_dir)
 		state_dir = "./granflow-state";
+	/* owner-only files and directories (snapshots, results, socket, lock) */
+	umask(077);
 	int scene_given = optind < argc || nsets > 0;
 
 	/* 1. the scene of the command line */
@@ -550,13 +842,26 @@ int main(int argc, char **argv)
 	if (realpath(state_dir, state_abs))
 		state_dir = state_abs;
 
-	struct sigaction sa = { .sa_handler = on_stop_signal };
-	sigemptyset(&sa.sa_mask);
-	sigaction(SIGINT, &sa, NULL);
-	sigaction(SIGTERM, &sa, NULL);
-	sa.sa_handler = on_usr1;
-	sigaction(SIGUSR1, &sa, NULL);
-	signal(SIGPIPE, SIG_IGN);
+	/* one daemon per state directory, for its whole life */
+	int lock_fd = -1;
+	long holder = 0;
+	rc = state_lock(state_dir, &lock_fd, &holder);
+	if (rc == -EWOULDBLOCK) {
+		fprintf(stderr, "granflowd: state directory %s is in use by granflowd pid %ld "
+			"(it holds %s/lock); stop it first or use another --state-dir\n",
+			state_dir, holder, state_dir);
+		return EXIT_BADINPUT;
+	}
+	if (rc < 0) {
+		fprintf(stderr, "granflowd: cannot lock state directory %s (%s/lock): %s\n",
+			state_dir, state_dir, strerror(-rc));
+		return EXIT_IO;
+	}
+	char snapdir[PATH_MAX + 16];
+	snprintf(snapdir, sizeof(snapdir), "%s/snapshots", state_dir);
+	remove_stale_tmp(state_dir);
+	remove_stale_tmp(snapdir);
+	install_signals();
 
 	/* 3. the control socket: binding it first also keeps a second daemon
 	 * off a state directory whose socket is live */
@@ -581,16 +886,16 @@ int main(int argc, char **argv)
 	/* 4. the run: resumed or new */
 	int status = 0;
 	gf_run *run = NULL;
+	char run_id[64] = "";
 	if (resume) {
 		gf_scene snap_scene;
-		char path[4096], log[8192] = "";
+		char path[4096], dir_id[64];
 		if (!strcmp(resume, "latest")) {
-			rc = gf_snapshot_load_latest(state_dir, &snap_scene, &run, path, sizeof(path),
-						     log, sizeof(log), err, sizeof(err));
-			log_lines(log);
+			read_run_id_file(state_dir, dir_id, sizeof(dir_id));
+			rc = resume_latest(state_dir, dir_id, &snap_scene, &run, path, sizeof(path),
+					   run_id, sizeof(run_id), err, sizeof(err));
 			if (rc == -ENOENT) {
-				logmsg("--resume latest: no snapshot in %s/snapshots yet; starting a fresh run",
-				       state_dir);
+				logmsg("--resume latest: %s; starting a fresh run", err);
 				run = NULL;
 			} else if (rc < 0) {
 				/* every snapshot damaged (-EINVAL) needs a human: exit 2
@@ -601,12 +906,20 @@ int main(int argc, char **argv)
 			}
 		} else {
 			snprintf(path, sizeof(path), "%s", resume);
+			struct stat st;
+			if (stat(resume, &st) == 0 && !S_ISREG(st.st_mode)) {
+				logmsg("--resume %s: not a regular file", resume);
+				status = EXIT_BADINPUT;
+				goto out;
+			}
 			rc = gf_snapshot_load(resume, &snap_scene, &run, err, sizeof(err));
 			if (rc < 0) {
 				logmsg("%s", err);
 				status = rc == -EINVAL || rc == -ENOENT ? EXIT_BADINPUT : EXIT_IO;
 				goto out;
 			}
+			if (gf_snapshot_read_run_id(resume, run_id, sizeof(run_id), err, sizeof(err)) < 0)
+				run_id[0] = 0;
 		}
 		if (run) {
 			if (scene_given && !scene_same(&scene, &snap_scene, path, err, sizeof(err))) {
@@ -621,6 +934,7 @@ int main(int argc, char **argv)
 		}
 	}
 	if (!run) {
+		run_id[0] = 0;
 		rc = gf_run_new(&scene, &run, err, sizeof(err));
 		if (rc < 0) {
 			fprintf(stderr, "granflowd: %s\n", err);
@@ -630,6 +944,16 @@ int main(int argc, char **argv)
 	}
 	d.run = run;
 	const gf_scene *s = gf_run_scene(run);
+	/* the run id: a resumed run keeps its snapshot's; a fresh one, or one
+	 * resumed from a snapshot older than run ids, gets a new one */
+	if (!run_id[0])
+		new_run_id(run_id, sizeof(run_id));
+	gf_io_set_run_id(run_id);
+	rc = write_run_id_file(state_dir, run_id);
+	if (rc < 0)
+		logmsg("cannot write %s/run-id: %s (--resume latest then takes the newest consistent "
+		       "snapshot of any run)", state_dir, strerror(-rc));
+	logmsg("run id %s", run_id);
 
 	notify("READY=1");
 	uint64_t wd_usec = 0;
@@ -647,17 +971,28 @@ int main(int argc, char **argv)
 	uint64_t next_snap = snap_every ? (gf_engine_collisions(eng) / snap_every + 1) * snap_every : 0;
 	double w0 = wall_clock(), last_print = 0, t_prog = w0, last_snap_wall = w0;
 	double last_status = 0, last_wd = 0;
-	uint64_t c_start = gf_engine_collisions(eng), c_prog = c_start, slice = SLICE_MIN;
+	uint64_t c_start = gf_engine_collisions(eng), c_prog = c_start;
+	/* the two budgets of a slice (see SLICE_SECONDS); the first slices are
+	 * tiny and the budgets grow by SLICE_GROW per slice to what fits */
+	double budget_c = 16, budget_t = 1e-9;
 	while (gf_run_phase(run) <= GF_PHASE_MEASURING && !stop_signal && !d.stop_requested) {
 		if (checkpoint_signal) {
 			checkpoint_signal = 0;
-			daemon_snapshot_logged(&d, "SIGUSR1", 0);
+			daemon_snapshot_logged(&d, "SIGUSR1");
 		}
-		uint64_t c0 = gf_engine_collisions(eng), n = slice;
+		if (status_signal) {
+			status_signal = 0;
+			logmsg("SIGUSR2: %s, %llu collisions, t = %.6g, %.3g collisions/s, last snapshot %s",
+			       gf_phase_name(gf_run_phase(run)),
+			       (unsigned long long)gf_engine_collisions(eng), gf_engine_time(eng),
+			       d.rate > 0 ? d.rate : d.slice_rate, d.last_snap[0] ? d.last_snap : "none");
+		}
+		uint64_t c0 = gf_engine_collisions(eng), n = (uint64_t)budget_c;
 		if (snap_every && next_snap > c0 && next_snap - c0 < n)
 			n = next_snap - c0;
+		double sim0 = gf_engine_time(eng), max_time = sim0 + budget_t;
 		double t0 = wall_clock();
-		rc = gf_run_step(run, n, t0);
+		rc = gf_run_step_until(run, n, max_time, t0);
 		double now = wall_clock();
 		uint64_t c1 = gf_engine_collisions(eng);
 		if (rc < 0) {
@@ -667,11 +1002,26 @@ int main(int argc, char **argv)
 			status = EXIT_NUMERIC;
 			break;
 		}
+		/* which budget ended the slice, and what would have fitted */
+		int by_time = c1 - c0 < n && gf_run_phase(run) <= GF_PHASE_MEASURING;
+		double el = now - t0, covered = by_time ? budget_t : gf_engine_time(eng) - sim0;
+		double fit = el > 0 ? SLICE_SECONDS / el : SLICE_GROW;
+		if (fit > SLICE_GROW)
+			fit = SLICE_GROW;
+		double fit_c = (double)(c1 - c0) * fit, fit_t = covered * fit;
+		if (by_time) {
+			budget_t = fit_t > 0 ? fit_t : budget_t * SLICE_GROW;
+			budget_c = 2 * fit_c;      /* loose: the time budget binds */
+		} else {
+			budget_c = fit_c;
+			budget_t = fit_t > 0 ? 2 * fit_t : budget_t * SLICE_GROW;
+		}
+		budget_c = budget_c < 1 ? 1 : budget_c > (double)SLICE_MAX ? (double)SLICE_MAX : budget_c;
+		if (!(budget_t > 0) || !isfinite(budget_t))
+			budget_t = 1e-9;
 		if (c1 > c0 && now > t0) {
 			double r = (double)(c1 - c0) / (now - t0);
 			d.slice_rate = d.slice_rate > 0 ? 0.7 * d.slice_rate + 0.3 * r : r;
-			double want = d.slice_rate * SLICE_SECONDS;
-			slice = want < SLICE_MIN ? SLICE_MIN : want > SLICE_MAX ? SLICE_MAX : (uint64_t)want;
 		}
 		if (now - t_prog > 1.0) {
 			d.rate = (double)(c1 - c_prog) / (now - t_prog);
@@ -681,11 +1031,11 @@ int main(int argc, char **argv)
 		if (gf_run_phase(run) <= GF_PHASE_MEASURING) {
 			if (snap_every && c1 >= next_snap) {
 				next_snap = (c1 / snap_every + 1) * snap_every;
-				daemon_snapshot_logged(&d, "periodic", 1);
+				daemon_snapshot_logged(&d, "periodic");
 				last_snap_wall = wall_clock();
 			}
 			if (s->snap_every_seconds > 0 && now - last_snap_wall >= s->snap_every_seconds) {
-				daemon_snapshot_logged(&d, "periodic", 1);
+				daemon_snapshot_logged(&d, "periodic");
 				last_snap_wall = wall_clock();
 			}
 		}
@@ -719,14 +1069,16 @@ int main(int argc, char **argv)
 		} else if (d.last_snap[0] && d.last_snap_collisions == gf_engine_collisions(eng) &&
 			   access(d.last_snap, F_OK) == 0) {
 			/* unchanged since the snapshot written or loaded */
-		} else if (daemon_snapshot_logged(&d, why, 0) < 0) {
+		} else if (daemon_snapshot_logged(&d, why) < 0) {
 			status = EXIT_IO;
 		}
 		final_written = status == 0;
 	}
-	if (stop_signal)
+	if (stop_signal) {
+		char name[32];
 		logmsg("stopped by %s; writing what was measured so far",
-		       stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+		       signal_name(stop_signal, name, sizeof(name)));
+	}
 	gf_report rep;
 	gf_run_report(run, &rep);
 	print_summary(run, &rep, wall, c_start);
@@ -736,5 +1088,6 @@ out:
 	control_flush(ctl, 1000);
 	control_finish(ctl);
 	gf_run_free(run);
+	close(lock_fd); /* the lock file stays; the lock goes with the descriptor */
 	return status;
 }

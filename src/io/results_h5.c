@@ -46,6 +46,18 @@ static const char *const series_names[GF_SERIES_COUNT] = {
 	[GF_SERIES_PSI6] = "psi6",
 };
 
+static char run_id[64];
+
+void gf_io_set_run_id(const char *id)
+{
+	snprintf(run_id, sizeof run_id, "%s", id ? id : "");
+}
+
+const char *gf_io_run_id(void)
+{
+	return run_id;
+}
+
 /* /parameters: the shared attributes, plus the resolved scene as a dataset
  * (the scene text may outgrow the 64 KiB an attribute can hold in the 1.8
  * file format). */
@@ -55,6 +67,8 @@ static int write_parameters(hid_t file, const gf_results_meta *m, char *err, siz
 	if (g < 0)
 		return (int)g;
 	int r = h5u_dataset_string(g, "scene", m->scene_text, err, errlen);
+	if (r == 0 && *gf_io_run_id())
+		r = h5u_attr_string(g, "run_id", gf_io_run_id(), err, errlen);
 	H5Gclose(g);
 	return r;
 }

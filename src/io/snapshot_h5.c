@@ -275,6 +275,59 @@ close_group:
 	return r;
 }
 
+/* /granflow@run_id, when the daemon has set one (gf_io_set_run_id). */
+static int write_run_id(hid_t file, char *err, size_t errlen)
+{
+	hid_t g;
+	int r;
+
+	if (!*gf_io_run_id())
+		return 0;
+	g = h5u_open_group(file, "granflow", err, errlen);
+	if (g < 0)
+		return (int)g;
+	r = h5u_attr_string(g, "run_id", gf_io_run_id(), err, errlen);
+	H5Gclose(g);
+	return r;
+}
+
+int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, size_t errlen)
+{
+	struct stat st;
+	hid_t file, g;
+	int r;
+
+	if (lstat(path, &st) < 0) {
+		r = -errno;
+		snprintf(err, errlen, "%s: %s", path, strerror(-r));
+		return r;
+	}
+	if (!S_ISREG(st.st_mode)) {
+		snprintf(err, errlen, "%s is not a regular file", path);
+		return -EINVAL;
+	}
+	h5u_quiet();
+	file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+	if (file < 0) {
+		snprintf(err, errlen, "HDF5 cannot open %s", path);
+		return -EINVAL;
+	}
+	g = h5u_open_group(file, "granflow", err, errlen);
+	if (g < 0) {
+		H5Fclose(file);
+		return -EINVAL;
+	}
+	if (H5Aexists(g, "run_id") <= 0) {
+		r = -ENODATA;
+		snprintf(err, errlen, "%s has no /granflow@run_id", path);
+	} else {
+		r = h5u_read_attr_string(g, "run_id", buf, len, err, errlen);
+	}
+	H5Gclose(g);
+	H5Fclose(file);
+	return r;
+}
+
 static int fill_snapshot(hid_t file, void *ctx, char *err, size_t errlen)
 {
 	const snap_ctx *c = ctx;
@@ -293,7 +346,8 @@ static int fill_snapshot(hid_t file, void *ctx, char *err, size_t errlen)
 	if (r < 0)
 		return r;
 	if ((r = write_particles(file, c, err, errlen)) < 0 ||
-	    (r = write_granflow(file, c, err, errlen)) < 0)
+	    (r = write_granflow(file, c, err, errlen)) < 0 ||
+	    (r = write_run_id(file, err, errlen)) < 0)
 		return r;
 	return 0;
 }

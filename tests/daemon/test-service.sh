@@ -424,11 +424,12 @@ echo "protocol part: ${SECONDS}s"
 scene=(--no-progress --set particles.count=512 --set run.equilibrate=300 --set run.measure=4700
 	--set snapshots.every_collisions=20000 --set snapshots.keep=3 --set run.seed=2385)
 
-# dump_results FILE: every dataset and attribute at full precision, the filename
-# and wall-clock objects (error_vs_runtime/wall_seconds) left out
+# dump_results FILE: every dataset and attribute at full precision, the filename,
+# the wall-clock objects (error_vs_runtime/wall_seconds) and the run id (each
+# run has its own) left out
 dump_results() {
 	h5dump -m %.17g "$1" | sed 1d | awk '
-		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "[^"]*wall[^"]*"/ { skip = 1; depth = 0 }
+		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id)"/ { skip = 1; depth = 0 }
 		skip == 1 { depth += gsub(/{/, "{"); depth -= gsub(/}/, "}"); if (depth <= 0) skip = 0; next }
 		{ print }'
 }
