@@ -137,9 +137,9 @@ const gf_scene_key gf_scene_keys[] = {
 	NUM("sampling.angle_bins", GF_KEY_INT, angle_bins, 1, 100000, 0, 72,
 	    "bins of the collision angle distribution C(theta) on [0, pi)"),
 	NUM("snapshots.every_collisions", GF_KEY_DOUBLE, snap_every_collisions, 0, 0,
-	    GF_KEY_NO_MAX, 1e6, "collisions between snapshots; 0 = only on request"),
+	    GF_KEY_NO_MAX, 0, "collisions between snapshots; 0 = off"),
 	NUM("snapshots.every_seconds", GF_KEY_DOUBLE, snap_every_seconds, 0, 0,
-	    GF_KEY_NO_MAX, 0, "wall-clock seconds between snapshots; 0 = off"),
+	    GF_KEY_NO_MAX, 600, "wall-clock seconds between snapshots; 0 = off"),
 	NUM("snapshots.keep", GF_KEY_INT, snap_keep, 2, 1000, 0, 3,
 	    "number of newest snapshots kept"),
 };

@@ -32,12 +32,30 @@
 #include "control.h"
 
 #define POLL_BUDGET_SECONDS 0.01
+/* Large `series` replies are written incrementally: the request copies the
+ * points (a memcpy), then each poll formats at most GEN_BUDGET_SECONDS of
+ * them over all clients, and only while the client has fewer than
+ * GEN_WATERMARK unsent bytes.  With the daemon's 20 ms slices a client
+ * looping on the largest legal series costs the run at most ~10 %. */
+#define DEFER_POINTS 1000
+#define GEN_BUDGET_SECONDS 0.0015
+#define GEN_WATERMARK (256u << 10)
+#define GEN_CHUNK (64u << 10)
 #define ACCEPTS_PER_POLL 64
 #define CLOSE_GRACE_SECONDS 5.0
 #define MAX_WORDS 8
 
+/* A series reply being written: a private copy of its points. */
+struct series_gen {
+	char name[32];
+	double *t, *v;          /* n points each */
+	int64_t n, i;           /* i: next point of the current array */
+	int stage;              /* 0 header, 1 t, 2 value, 3 done */
+};
+
 struct client {
 	int fd;
+	struct series_gen *gen; /* a reply in the making; requests wait behind it */
 	unsigned uid;
 	size_t in_len;
 	char in[GF_PROTO_MAX_REQUEST];
@@ -56,6 +74,8 @@ struct control {
 	dev_t dev;
 	ino_t ino;
 	control_ops ops;
+	int allow_defer;       /* 0 in control_answer: every reply whole */
+	struct series_gen *deferred; /* set by cmd_series for the caller to take */
 	int nclients;
 	unsigned rr;           /* rotates the first client served */
 	struct client *clients[CONTROL_MAX_CLIENTS];
@@ -270,6 +290,23 @@ static json_t *cmd_series(control *c, int argc, char **argv)
 	}
 	if (s->n - lo > limit)
 		lo = s->n - limit;
+	if (c->allow_defer && s->n - lo > DEFER_POINTS) {
+		struct series_gen *g = calloc(1, sizeof(*g));
+		size_t m = (size_t)(s->n - lo);
+		if (g)
+			g->t = malloc(2 * m * sizeof(double));
+		if (!g || !g->t) {
+			free(g);
+			return NULL;
+		}
+		g->v = g->t + m;
+		memcpy(g->t, s->time + lo, m * sizeof(double));
+		memcpy(g->v, s->value + lo, m * sizeof(double));
+		g->n = (int64_t)m;
+		snprintf(g->name, sizeof(g->name), "%s", argv[1]);
+		c->deferred = g;
+		return json_null();   /* a placeholder: the client writes g instead */
+	}
 	json_t *t = json_array(), *v = json_array();
 	if (!t || !v) {
 		json_decref(t);
@@ -422,6 +459,93 @@ static json_t *handle_line(control *c, const char *line, size_t len)
 
 /* ------------------------------------------------------------ clients */
 
+static void gen_free(struct series_gen *g)
+{
+	if (g)
+		free(g->t);
+	free(g);
+}
+
+/* A double as jansson's json_dumps writes a real (%.17g, at least one '.'
+ * or 'e', no '+' or leading zeros in the exponent), null if not finite:
+ * the incremental reply is byte for byte the one control_answer builds. */
+static int format_real(char *buf, double x)
+{
+	if (!isfinite(x)) {
+		memcpy(buf, "null", 4);
+		return 4;
+	}
+	int n = snprintf(buf, 40, "%.17g", x);
+	if (!strchr(buf, '.') && !strchr(buf, 'e')) {
+		memcpy(buf + n, ".0", 3);
+		n += 2;
+	}
+	char *e = strchr(buf, 'e');
+	if (e) {
+		char *start = e + 1, *end = start + 1;
+		if (*start == '-')
+			start++;
+		while (*end == '0')
+			end++;
+		if (end != start) {
+			memmove(start, end, strlen(end) + 1);
+			n -= (int)(end - start);
+		}
+	}
+	return n;
+}
+
+/* Append up to GEN_CHUNK bytes of cl's series reply, until deadline; frees
+ * the generator after the last byte.  -ENOMEM. */
+static int gen_step(struct client *cl, double deadline)
+{
+	struct series_gen *g = cl->gen;
+	if (cl->out_off > 0) {
+		memmove(cl->out, cl->out + cl->out_off, cl->out_len - cl->out_off);
+		cl->out_len -= cl->out_off;
+		cl->out_off = 0;
+	}
+	size_t need = cl->out_len + GEN_CHUNK + 128;
+	if (need > cl->out_cap) {
+		size_t cap = cl->out_cap ? cl->out_cap : 4096;
+		while (cap < need)
+			cap *= 2;
+		char *p = realloc(cl->out, cap);
+		if (!p)
+			return -ENOMEM;
+		cl->out = p;
+		cl->out_cap = cap;
+	}
+	char *o = cl->out + cl->out_len, *end = cl->out + cl->out_len + GEN_CHUNK;
+	int k = 0;
+	while (g->stage < 3 && o < end) {
+		if (g->stage == 0) {
+			o += sprintf(o, "{\"%s\":\"%s\",\"%s\":[", GF_PF_NAME, g->name, GF_PF_T);
+			g->stage = 1;
+			g->i = 0;
+			continue;
+		}
+		const double *a = g->stage == 1 ? g->t : g->v;
+		if (g->i == g->n) {
+			o += g->stage == 1 ? sprintf(o, "],\"%s\":[", GF_PF_VALUE) : sprintf(o, "]}\n");
+			g->stage++;
+			g->i = 0;
+			continue;
+		}
+		if (g->i > 0)
+			*o++ = ',';
+		o += format_real(o, a[g->i++]);
+		if (++k % 256 == 0 && mono_now() > deadline)
+			break;
+	}
+	cl->out_len = (size_t)(o - cl->out);
+	if (g->stage == 3) {
+		gen_free(g);
+		cl->gen = NULL;
+	}
+	return 0;
+}
+
 static void client_close(control *c, int idx)
 {
 	struct client *cl = c->clients[idx];
@@ -431,6 +555,7 @@ static void client_close(control *c, int idx)
 	for (int k = 0; k < 16 && recv(cl->fd, sink, sizeof(sink), MSG_DONTWAIT) > 0; k++)
 		;
 	close(cl->fd);
+	gen_free(cl->gen);
 	free(cl->out);
 	free(cl);
 	c->clients[idx] = c->clients[--c->nclients];
@@ -525,7 +650,7 @@ static void client_start_closing(struct client *cl)
 static int client_process(control *c, struct client *cl, double deadline, int *answered)
 {
 	int eof = cl->eof;
-	while (!cl->closing && (*answered == 0 || mono_now() < deadline)) {
+	while (!cl->closing && !cl->gen && (*answered == 0 || mono_now() < deadline)) {
 		char *nl = memchr(cl->in, '\n', cl->in_len);
 		size_t len;
 		if (nl) {
@@ -541,7 +666,15 @@ static int client_process(control *c, struct client *cl, double deadline, int *a
 		} else {
 			break;
 		}
-		int rc = client_queue(cl, handle_line(c, cl->in, len));
+		json_t *reply = handle_line(c, cl->in, len);
+		int rc = 0;
+		if (c->deferred) {
+			json_decref(reply);
+			cl->gen = c->deferred;
+			c->deferred = NULL;
+		} else {
+			rc = client_queue(cl, reply);
+		}
 		++*answered;
 		if (rc < 0)
 			return rc;
@@ -549,7 +682,7 @@ static int client_process(control *c, struct client *cl, double deadline, int *a
 		memmove(cl->in, cl->in + used, cl->in_len - used);
 		cl->in_len -= used;
 	}
-	if (eof && !cl->closing && cl->in_len == 0)
+	if (eof && !cl->closing && !cl->gen && cl->in_len == 0)
 		client_start_closing(cl);
 	return 0;
 }
@@ -557,8 +690,8 @@ static int client_process(control *c, struct client *cl, double deadline, int *a
 /* 1 if the client has a complete request waiting in its buffer. */
 static int client_has_request(const struct client *cl)
 {
-	return !cl->closing && (cl->eof || memchr(cl->in, '\n', cl->in_len) ||
-				cl->in_len == sizeof(cl->in));
+	return !cl->closing && !cl->gen && (cl->eof || memchr(cl->in, '\n', cl->in_len) ||
+					    cl->in_len == sizeof(cl->in));
 }
 
 static void accept_clients(control *c)
@@ -644,6 +777,7 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 	}
 	c->fd = -1;
 	c->ops = *ops;
+	c->allow_defer = 1;
 	snprintf(c->path, sizeof(c->path), "%s", path);
 
 	rc = mkdir_parents(path);
@@ -731,7 +865,8 @@ int control_poll(control *c, int timeout_ms)
 	int np = poll(c->pfd, (nfds_t)n, timeout_ms);
 	if (np < 0)
 		return errno == EINTR ? 0 : -errno;
-	double deadline = now + POLL_BUDGET_SECONDS;
+	double after = mono_now();
+	double deadline = after + POLL_BUDGET_SECONDS, gen_deadline = after + GEN_BUDGET_SECONDS;
 	int nold = c->nclients;
 	for (int k = 0; k < nold; k++)
 		c->clients[k]->revents = c->pfd[k + 1].revents;
@@ -756,8 +891,14 @@ int control_poll(control *c, int timeout_ms)
 			else if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
 				rc = -errno;
 		}
-		if (rc == 0 && (cl->eof || cl->in_len > 0) && !cl->closing &&
+		if (rc == 0 && (cl->eof || cl->in_len > 0) && !cl->closing && !cl->gen &&
 		    (answered == 0 || mono_now() < deadline))
+			rc = client_process(c, cl, deadline, &answered);
+		if (rc == 0 && cl->gen && cl->out_len - cl->out_off < GEN_WATERMARK &&
+		    mono_now() < gen_deadline)
+			rc = gen_step(cl, gen_deadline);
+		if (rc == 0 && !cl->gen && (cl->eof || cl->in_len > 0) && !cl->closing &&
+		    mono_now() < deadline)
 			rc = client_process(c, cl, deadline, &answered);
 		if (rc == 0 && cl->out_len > cl->out_off)
 			rc = client_write(cl);

@@ -60,8 +60,8 @@ static void test_defaults(void)
 	CHECK(s.gr_rmax == 5.0);
 	CHECK(s.gr_bins == 200);
 	CHECK(s.angle_bins == 72);
-	CHECK(s.snap_every_collisions == 1e6);
-	CHECK(s.snap_every_seconds == 0);
+	CHECK(s.snap_every_collisions == 0);
+	CHECK(s.snap_every_seconds == 600);
 	CHECK(s.snap_keep == 3);
 	CHECK(gf_scene_validate(&s, err, sizeof err) == 0);
 }

@@ -15,4 +15,4 @@ run:
   target_error: {N1: 0.005}         # optional: stop early once reached
 observables: [temperature, shear_rate, stress, collision_angles]
 sampling: {series_every: 400, profile_bins: 20}
-snapshots: {every_collisions: 1.0e6, keep: 3}
+snapshots: {every_seconds: 600, keep: 3}

@@ -16,4 +16,4 @@ run:
   measure: 15000                    # collisions per disk measured
 observables: [temperature, shear_rate, stress, pair_distribution, collision_angles, crystal]
 sampling: {series_every: 400, profile_bins: 20, gr_rmax: 5, gr_bins: 200, angle_bins: 72}
-snapshots: {every_collisions: 1.0e6, keep: 3}
+snapshots: {every_seconds: 600, keep: 3}
