@@ -41,6 +41,7 @@
 #define GEN_BUDGET_SECONDS 0.0015
 #define GEN_WATERMARK (256u << 10)
 #define GEN_CHUNK (64u << 10)
+#define STALL_SECONDS 5.0  /* a series reply that makes no progress this long: dropped */
 #define ACCEPTS_PER_POLL 64
 #define CLOSE_GRACE_SECONDS 5.0
 #define MAX_WORDS 8
@@ -56,6 +57,7 @@ struct series_gen {
 struct client {
 	int fd;
 	struct series_gen *gen; /* a reply in the making; requests wait behind it */
+	double stall_since;     /* when its unsent bytes last sat at GEN_WATERMARK; 0 */
 	unsigned uid;
 	size_t in_len;
 	char in[GF_PROTO_MAX_REQUEST];
@@ -902,11 +904,22 @@ int control_poll(control *c, int timeout_ms)
 			rc = client_process(c, cl, deadline, &answered);
 		if (rc == 0 && cl->out_len > cl->out_off)
 			rc = client_write(cl);
+		/* a client that does not read a series reply holds its copy of the
+		 * points: dropped like one whose backlog is full */
+		if (rc == 0 && cl->gen && cl->out_len - cl->out_off >= GEN_WATERMARK) {
+			if (cl->stall_since == 0)
+				cl->stall_since = now;
+			else if (now - cl->stall_since > STALL_SECONDS)
+				rc = -ENOBUFS;
+		} else {
+			cl->stall_since = 0;
+		}
 		if (rc == 0 && (re & (POLLERR | POLLNVAL)) && cl->closing)
 			rc = -EPIPE;
 		if (rc == -ENOBUFS)
 			fprintf(stderr, "granflowd: dropping a control client that does not read its "
-				"replies (more than %u bytes queued)\n", CONTROL_MAX_BACKLOG);
+				"replies (more than %u bytes queued, or a series reply stalled for %.0f s)\n",
+				CONTROL_MAX_BACKLOG, STALL_SECONDS);
 		if (rc < 0 || (cl->closing && (cl->out_len == cl->out_off || now > cl->close_by)))
 			cl->dead = 1;
 	}

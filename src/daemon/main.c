@@ -309,11 +309,19 @@ static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, cha
 }
 
 /* The log line of every snapshot: "WHAT snapshot PATH: C collisions,
- * B bytes, written in S s". */
+ * B bytes, written in S s, RSS R kB" (R: the daemon's resident memory). */
 static void log_snapshot(const struct daemon *d, const char *what)
 {
-	logmsg("%s snapshot %s: %llu collisions, %lld bytes, written in %.3f s", what, d->last_snap,
-	       (unsigned long long)d->last_snap_collisions, d->last_snap_bytes, d->last_snap_seconds);
+	long long pages = -1, rss = -1;
+	FILE *f = fopen("/proc/self/statm", "r");
+	if (f) {
+		if (fscanf(f, "%lld %lld", &pages, &rss) != 2)
+			rss = -1;
+		fclose(f);
+	}
+	logmsg("%s snapshot %s: %llu collisions, %lld bytes, written in %.3f s, RSS %lld kB", what,
+	       d->last_snap, (unsigned long long)d->last_snap_collisions, d->last_snap_bytes,
+	       d->last_snap_seconds, rss < 0 ? -1 : rss * (sysconf(_SC_PAGESIZE) / 1024));
 }
 
 /* A snapshot outside the control socket; logs it, or its failure. */

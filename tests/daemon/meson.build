@@ -30,3 +30,21 @@ test_control = executable('test-control', 'test-control.c', '../../src/daemon/co
   include_directories : include_directories('../../src/daemon'),
   dependencies : [io_dep, jansson_dep])
 test('control', test_control, suite : 'daemon', timeout : 60)
+
+# Issue 10's breaks, one check each: second daemon refused, modes, stale
+# temporaries, SIGHUP/SIGQUIT/SIGALRM/SIGUSR2, FIFO/directory/foreign
+# snapshots, replies under a series loop (tests/daemon/test-reliability.sh).
+test('reliability', find_program('bash'),
+  args : [files('test-reliability.sh'), granflowd.full_path(), granflowctl.full_path()],
+  depends : [granflowd, granflowctl],
+  suite : 'daemon',
+  timeout : 300)
+
+# scripts/soak --quick: N = 1024, 10^7 collisions, snapshots every second,
+# 4 kill -9 with --resume latest; digest and results equal the uninterrupted
+# run's, RSS flat.
+test('soak-quick', find_program('bash'),
+  args : [files('../../scripts/soak'), '--quick', '--build', meson.project_build_root()],
+  depends : [granflowd],
+  suite : 'daemon',
+  timeout : 600)

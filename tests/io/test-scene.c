@@ -105,6 +105,7 @@ static void test_design_example(void)
 	gf_scene_defaults(&d);
 	d.target_error[GF_AVG_N1] = 0.005;
 	d.observables |= GF_OBS_PAIR_DISTRIBUTION | GF_OBS_CRYSTAL;
+	d.snap_every_collisions = 1e6;   /* the example's own; the default is 0 */
 	CHECK(same(&s, &d));
 }
 
