@@ -12,12 +12,19 @@
  * /proc/PID/stat) is read at both meter replies too, for the collisions
  * per CPU second, which the machine's other load does not change.
  * COMMAND (default status) is what the clients send, for diagnosis.
- * CLIENTS = 0 only meters.  Everything is bounded: CLIENTS <= 256, RATE <=
- * 1000, SECONDS <= 600, and the run ends at most DRAIN_SECONDS after the
- * last send.  Prints one line of key=value pairs:
+ * CLIENTS = 0 only meters.  RATE = 0 is a closed loop: each client sends
+ * its next request as soon as the reply to the previous one is in (e.g.
+ * `series T limit=100000` as fast as the daemon answers).  With the
+ * environment variable SOCKET_LOAD_PROBE=R (R per second, <= 1000) one more
+ * connection sends `status` R times a second meanwhile and its reply
+ * latencies are reported apart (probe_*).  Reply lines of any length are
+ * read.  Everything is bounded: CLIENTS <= 256, RATE <= 1000, SECONDS <=
+ * 600, and the run ends at most DRAIN_SECONDS after the last send.  Prints
+ * one line of key=value pairs:
  *   rate=<collisions/s> seconds=<metered wall s> [cpu=<daemon CPU share>
  *   rate_cpu=<collisions per daemon CPU s>] sent=<n> replies=<n>
  *   errors=<n> skipped=<n> p50_ms= p90_ms= p99_ms= max_ms=
+ *   [probe_replies=<n> probe_p50_ms= probe_p90_ms= probe_p99_ms= probe_max_ms=]
  * Exit status 0, or 1 when the daemon could not be reached or a reply was
  * missing or malformed.
  */
@@ -38,6 +45,10 @@
 
 struct conn {
 	int fd;
+	int probe;                    /* the status probe (SOCKET_LOAD_PROBE) */
+	int long_line;                /* inside a reply line longer than buf */
+	int long_error;               /* and that line is an error */
+	double period;                /* 0: closed loop */
 	double next_send;
 	double sent_at[MAX_INFLIGHT]; /* ring of outstanding requests */
 	int head, count;
@@ -144,24 +155,32 @@ int main(int argc, char **argv)
 	char req[256];
 	snprintf(req, sizeof(req), "%s\n", argc > 6 ? argv[6] : "status");
 	size_t reqlen = strlen(req);
-	if (nc < 0 || nc > MAX_CLIENTS || !(rate > 0 && rate <= 1000) || !(seconds > 0 && seconds <= 600)) {
-		fprintf(stderr, "socket_load: CLIENTS 0..%d, RATE (0, 1000], SECONDS (0, 600]\n", MAX_CLIENTS);
+	const char *probe_env = getenv("SOCKET_LOAD_PROBE");
+	double probe_rate = probe_env ? atof(probe_env) : 0;
+	if (nc < 0 || nc > MAX_CLIENTS || !(rate >= 0 && rate <= 1000) || !(seconds > 0 && seconds <= 600) ||
+	    !(probe_rate >= 0 && probe_rate <= 1000)) {
+		fprintf(stderr, "socket_load: CLIENTS 0..%d, RATE [0, 1000], SECONDS (0, 600], "
+			"SOCKET_LOAD_PROBE [0, 1000]\n", MAX_CLIENTS);
 		return 2;
 	}
+	int nall = nc + (probe_rate > 0);
 	int mfd = dial(path);
 	if (mfd < 0) {
 		fprintf(stderr, "socket_load: cannot connect to %s: %s\n", path, strerror(-mfd));
 		return 1;
 	}
-	struct conn *c = calloc((size_t)(nc ? nc : 1), sizeof(*c));
-	size_t lat_cap = (size_t)((double)nc * rate * (seconds + 1)) + 16, nlat = 0;
-	double *lat = malloc(lat_cap * sizeof(*lat));
-	struct pollfd *pfd = calloc((size_t)nc + 1, sizeof(*pfd));
-	if (!c || !lat || !pfd) {
+	struct conn *c = calloc((size_t)(nall ? nall : 1), sizeof(*c));
+	size_t lat_cap = (size_t)((double)nc * (rate > 0 ? rate : 1000) * (seconds + 1)) + 16, nlat = 0;
+	size_t plat_cap = (size_t)(probe_rate * (seconds + 1)) + 16, nplat = 0;
+	double *lat = malloc(lat_cap * sizeof(*lat)), *plat = malloc(plat_cap * sizeof(*plat));
+	struct pollfd *pfd = calloc((size_t)nall + 1, sizeof(*pfd));
+	if (!c || !lat || !plat || !pfd) {
 		fprintf(stderr, "socket_load: out of memory\n");
 		return 1;
 	}
-	for (int k = 0; k < nc; k++) {
+	for (int k = 0; k < nall; k++) {
+		c[k].probe = k == nc;
+		c[k].period = c[k].probe ? 1.0 / probe_rate : rate > 0 ? 1.0 / rate : 0;
 		c[k].fd = dial(path);
 		if (c[k].fd < 0) {
 			fprintf(stderr, "socket_load: cannot connect client %d: %s\n", k, strerror(-c[k].fd));
@@ -178,11 +197,11 @@ int main(int argc, char **argv)
 		fprintf(stderr, "socket_load: no status reply on the meter connection\n");
 		return 1;
 	}
-	double period = 1.0 / rate, start = now_s(), stop_send = start + seconds;
-	long sent = 0, replies = 0, errors = 0, skipped = 0;
-	for (int k = 0; k < nc; k++)
-		c[k].next_send = start + period * k / nc;
-	if (nc == 0) {
+	double start = now_s(), stop_send = start + seconds;
+	long sent = 0, replies = 0, errors = 0, skipped = 0, psent = 0, preplies = 0;
+	for (int k = 0; k < nall; k++)
+		c[k].next_send = start + c[k].period * k / (nc ? nc : 1);
+	if (nall == 0) {
 		struct timespec ts = { (time_t)seconds, (long)((seconds - (double)(time_t)seconds) * 1e9) };
 		while (nanosleep(&ts, &ts) < 0 && errno == EINTR)
 			;
@@ -190,35 +209,40 @@ int main(int argc, char **argv)
 	for (;;) {
 		double now = now_s(), wake = now + 1.0;
 		int pending = 0;
-		for (int k = 0; k < nc; k++) {
+		for (int k = 0; k < nall; k++) {
 			struct conn *q = &c[k];
-			while (now < stop_send && q->next_send <= now) {
+			const char *rq = q->probe ? "status\n" : req;
+			size_t rl = q->probe ? 7 : reqlen;
+			while (now < stop_send && q->next_send <= now && (q->period > 0 || q->count == 0)) {
 				if (q->count == MAX_INFLIGHT) {
 					skipped++;
-				} else if (send(q->fd, req, reqlen, MSG_NOSIGNAL | MSG_DONTWAIT) == (ssize_t)reqlen) {
+				} else if (send(q->fd, rq, rl, MSG_NOSIGNAL | MSG_DONTWAIT) == (ssize_t)rl) {
 					q->sent_at[(q->head + q->count++) % MAX_INFLIGHT] = now;
-					sent++;
+					if (q->probe)
+						psent++;
+					else
+						sent++;
 				} else {
 					fprintf(stderr, "socket_load: send on client %d: %s\n", k, strerror(errno));
 					return 1;
 				}
-				q->next_send += period;
+				q->next_send = q->period > 0 ? q->next_send + q->period : now;
 			}
-			if (now < stop_send && q->next_send < wake)
+			if (now < stop_send && q->next_send < wake && (q->period > 0 || q->count == 0))
 				wake = q->next_send;
 			pending += q->count;
 		}
 		if (now >= stop_send && (pending == 0 || now > stop_send + DRAIN_SECONDS))
 			break;
-		for (int k = 0; k < nc; k++)
+		for (int k = 0; k < nall; k++)
 			pfd[k] = (struct pollfd){ .fd = c[k].fd, .events = POLLIN };
 		int ms = (int)((wake - now) * 1e3) + 1;
 		if (now >= stop_send)
 			ms = 100;
-		if (poll(pfd, (nfds_t)nc, ms) < 0 && errno != EINTR)
+		if (poll(pfd, (nfds_t)nall, ms) < 0 && errno != EINTR)
 			return 1;
 		double t = now_s();
-		for (int k = 0; k < nc; k++) {
+		for (int k = 0; k < nall; k++) {
 			struct conn *q = &c[k];
 			if (!(pfd[k].revents & (POLLIN | POLLHUP | POLLERR)))
 				continue;
@@ -233,14 +257,24 @@ int main(int argc, char **argv)
 			char *line = q->buf, *nl;
 			while ((nl = memchr(line, '\n', q->len - (size_t)(line - q->buf)))) {
 				*nl = 0;
-				if (q->count == 0 || strncmp(line, "{\"error\":", 9) == 0) {
+				int is_error = q->long_line ? q->long_error : strncmp(line, "{\"error\":", 9) == 0;
+				q->long_line = 0;
+				if (q->count == 0 || is_error) {
 					errors++;
 				} else {
 					double dt = t - q->sent_at[q->head];
-					if (nlat < lat_cap)
-						lat[nlat++] = dt;
-					replies++;
+					if (q->probe) {
+						if (nplat < plat_cap)
+							plat[nplat++] = dt;
+						preplies++;
+					} else {
+						if (nlat < lat_cap)
+							lat[nlat++] = dt;
+						replies++;
+					}
 				}
+				if (q->period == 0)
+					q->next_send = t;
 				if (q->count > 0) {
 					q->head = (q->head + 1) % MAX_INFLIGHT;
 					q->count--;
@@ -250,8 +284,11 @@ int main(int argc, char **argv)
 			q->len -= (size_t)(line - q->buf);
 			memmove(q->buf, line, q->len);
 			if (q->len == sizeof(q->buf)) {
-				fprintf(stderr, "socket_load: client %d: reply line too long\n", k);
-				return 1;
+				/* a long reply (series): keep reading, remember its start */
+				if (!q->long_line)
+					q->long_error = strncmp(q->buf, "{\"error\":", 9) == 0;
+				q->long_line = 1;
+				q->len = 0;
 			}
 		}
 	}
@@ -266,15 +303,24 @@ int main(int argc, char **argv)
 	if (cpu0 >= 0 && cpu1 > cpu0)
 		printf("cpu=%.3f rate_cpu=%.0f ", (cpu1 - cpu0) / (t1 - t0), (double)(c1 - c0) / (cpu1 - cpu0));
 	printf("sent=%ld replies=%ld errors=%ld skipped=%ld "
-	       "p50_ms=%.2f p90_ms=%.2f p99_ms=%.2f max_ms=%.2f\n",
+	       "p50_ms=%.2f p90_ms=%.2f p99_ms=%.2f max_ms=%.2f",
 	       sent, replies, errors, skipped,
 	       1e3 * pct(lat, nlat, 50), 1e3 * pct(lat, nlat, 90), 1e3 * pct(lat, nlat, 99),
 	       nlat ? 1e3 * lat[nlat - 1] : -1.0);
-	for (int k = 0; k < nc; k++)
+	if (probe_rate > 0) {
+		qsort(plat, nplat, sizeof(*plat), cmp_double);
+		printf(" probe_replies=%ld probe_p50_ms=%.2f probe_p90_ms=%.2f probe_p99_ms=%.2f "
+		       "probe_max_ms=%.2f", preplies, 1e3 * pct(plat, nplat, 50),
+		       1e3 * pct(plat, nplat, 90), 1e3 * pct(plat, nplat, 99),
+		       nplat ? 1e3 * plat[nplat - 1] : -1.0);
+	}
+	printf("\n");
+	for (int k = 0; k < nall; k++)
 		close(c[k].fd);
 	close(mfd);
 	free(c);
 	free(lat);
+	free(plat);
 	free(pfd);
-	return replies == sent && errors == 0 ? 0 : 1;
+	return replies == sent && preplies == psent && errors == 0 ? 0 : 1;
 }
