@@ -33,10 +33,13 @@
 
 #define POLL_BUDGET_SECONDS 0.01
 /* Large `series` replies are written incrementally: the request copies the
- * points (a memcpy), then each poll formats at most GEN_BUDGET_SECONDS of
- * them over all clients, and only while the client has fewer than
- * GEN_WATERMARK unsent bytes.  With the daemon's 20 ms slices a client
- * looping on the largest legal series costs the run at most ~10 %. */
+ * points (a memcpy), then each poll formats them for at most the work
+ * budget (CPU seconds of this thread; GEN_BUDGET_SECONDS unless the daemon
+ * sets it with control_set_work_budget, which it does to a fixed share of
+ * the CPU time of its last slice) over all clients, and only while the
+ * client has fewer than GEN_WATERMARK unsent bytes.  So a client looping on
+ * the largest legal series costs the run that share however busy the
+ * machine is. */
 #define DEFER_POINTS 1000
 #define GEN_BUDGET_SECONDS 0.0015
 #define GEN_WATERMARK (256u << 10)
@@ -77,12 +80,20 @@ struct control {
 	ino_t ino;
 	control_ops ops;
 	int allow_defer;       /* 0 in control_answer: every reply whole */
+	double gen_budget;     /* CPU seconds per poll for series replies */
 	struct series_gen *deferred; /* set by cmd_series for the caller to take */
 	int nclients;
 	unsigned rr;           /* rotates the first client served */
 	struct client *clients[CONTROL_MAX_CLIENTS];
 	struct pollfd pfd[CONTROL_MAX_CLIENTS + 1];
 };
+
+static double cpu_now(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 static double mono_now(void)
 {
@@ -497,7 +508,8 @@ static int format_real(char *buf, double x)
 	return n;
 }
 
-/* Append up to GEN_CHUNK bytes of cl's series reply, until deadline; frees
+/* Append up to GEN_CHUNK bytes of cl's series reply, until deadline (of
+ * cpu_now; 256 points at least); frees
  * the generator after the last byte.  -ENOMEM. */
 static int gen_step(struct client *cl, double deadline)
 {
@@ -537,7 +549,7 @@ static int gen_step(struct client *cl, double deadline)
 		if (g->i > 0)
 			*o++ = ',';
 		o += format_real(o, a[g->i++]);
-		if (++k % 256 == 0 && mono_now() > deadline)
+		if (++k % 256 == 0 && cpu_now() > deadline)
 			break;
 	}
 	cl->out_len = (size_t)(o - cl->out);
@@ -780,6 +792,7 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 	c->fd = -1;
 	c->ops = *ops;
 	c->allow_defer = 1;
+	c->gen_budget = GEN_BUDGET_SECONDS;
 	snprintf(c->path, sizeof(c->path), "%s", path);
 
 	rc = mkdir_parents(path);
@@ -867,8 +880,7 @@ int control_poll(control *c, int timeout_ms)
 	int np = poll(c->pfd, (nfds_t)n, timeout_ms);
 	if (np < 0)
 		return errno == EINTR ? 0 : -errno;
-	double after = mono_now();
-	double deadline = after + POLL_BUDGET_SECONDS, gen_deadline = after + GEN_BUDGET_SECONDS;
+	double deadline = mono_now() + POLL_BUDGET_SECONDS, gen_deadline = cpu_now() + c->gen_budget;
 	int nold = c->nclients;
 	for (int k = 0; k < nold; k++)
 		c->clients[k]->revents = c->pfd[k + 1].revents;
@@ -897,7 +909,7 @@ int control_poll(control *c, int timeout_ms)
 		    (answered == 0 || mono_now() < deadline))
 			rc = client_process(c, cl, deadline, &answered);
 		if (rc == 0 && cl->gen && cl->out_len - cl->out_off < GEN_WATERMARK &&
-		    mono_now() < gen_deadline)
+		    cpu_now() < gen_deadline)
 			rc = gen_step(cl, gen_deadline);
 		if (rc == 0 && !cl->gen && (cl->eof || cl->in_len > 0) && !cl->closing &&
 		    mono_now() < deadline)
@@ -928,6 +940,11 @@ int control_poll(control *c, int timeout_ms)
 		if (c->clients[k]->dead)
 			client_close(c, k);
 	return answered;
+}
+
+void control_set_work_budget(control *c, double cpu_seconds)
+{
+	c->gen_budget = cpu_seconds > 0 ? cpu_seconds : 0;
 }
 
 void control_flush(control *c, int timeout_ms)

@@ -55,6 +55,10 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 /* Accept, read, answer and write whatever is ready, waiting at most
  * timeout_ms (0: never wait).  Returns the number of requests answered. */
 int control_poll(control *c, int timeout_ms);
+/* CPU seconds (of the calling thread) each later control_poll may spend
+ * formatting large `series` replies, over all clients (default 1.5 ms; at
+ * least 256 points per pending reply and poll are formatted anyway). */
+void control_set_work_budget(control *c, double cpu_seconds);
 /* Try for at most timeout_ms to send every pending reply. */
 void control_flush(control *c, int timeout_ms);
 /* Close every client and the socket and remove the socket file; accepts

@@ -52,6 +52,7 @@
 #define SLICE_SECONDS 0.02      /* the socket and signals are served this often */
 #define SLICE_GROW 4.0          /* a budget grows at most this much per slice */
 #define SLICE_MAX 100000000ull
+#define REPLY_SHARE 0.06        /* large replies: this share of the last slice's CPU time */
 #define NOTIFY_STATUS_SECONDS 5.0
 
 /* Set by signal handlers, read by the main loop. */
@@ -116,6 +117,13 @@ static void install_signals(void)
 	 * a file-size limit makes the write fail with EFBIG (exit 3 at the end) */
 	signal(SIGPIPE, SIG_IGN);
 	signal(SIGXFSZ, SIG_IGN);
+}
+
+static double cpu_clock(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static double wall_clock(void)
@@ -503,12 +511,16 @@ static int write_results(gf_run *r, const char *state_dir, const gf_report *rep)
 	const gf_series *series[GF_SERIES_COUNT];
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		series[k] = gf_run_series(r, k);
+	double t0 = wall_clock();
 	int rc = gf_results_write(path, &meta, rep, series, r, err, sizeof(err));
 	free(text);
 	if (rc < 0) {
 		logmsg("Failed to write results: %s", err);
 		return rc;
 	}
+	struct stat st;
+	logmsg("results %s: %lld bytes, written in %.3f s", path,
+	       stat(path, &st) == 0 ? (long long)st.st_size : -1LL, wall_clock() - t0);
 	printf("\n  results: %s\n", path);
 	return 0;
 }
@@ -999,9 +1011,10 @@ int main(int argc, char **argv)
 		if (snap_every && next_snap > c0 && next_snap - c0 < n)
 			n = next_snap - c0;
 		double sim0 = gf_engine_time(eng), max_time = sim0 + budget_t;
-		double t0 = wall_clock();
+		double t0 = wall_clock(), cpu0 = cpu_clock();
 		rc = gf_run_step_until(run, n, max_time, t0);
 		double now = wall_clock();
+		control_set_work_budget(ctl, REPLY_SHARE * (cpu_clock() - cpu0));
 		uint64_t c1 = gf_engine_collisions(eng);
 		if (rc < 0) {
 			logmsg("numerical failure: %s", gf_engine_error(eng));
