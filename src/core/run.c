@@ -365,24 +365,36 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 	/* Each bin's estimate needs only its own count and the normaliser
 	 * (variable nb): run it on a two-variable copy of the blocks, so the
 	 * whole histogram costs O(bins x blocks), not O(bins^2 x blocks).  The
-	 * per-variable sums are the same additions, so the values are too. */
-	double *two = malloc(sizeof(double) * 2 * ((size_t)k->n + 1));
+	 * per-variable sums are the same additions, so the values are too.
+	 * Bins are read 64 at a time (a tile), row by row, to stay in cache. */
+	enum { TILE = 64 };
+	int m = k->n;
+	double *two = malloc(sizeof(double) * ((size_t)2 * m + 2 + (size_t)(TILE + 1) * m));
 	if (!two)
 		return -ENOMEM;
-	gf_blocks kb = { .nvar = 2, .cap = k->cap, .n = k->n, .width = k->width,
+	double *norm = two + 2 * (size_t)m + 2, *tile = norm + m;
+	for (int q = 0; q < m; q++)
+		norm[q] = k->sum[(size_t)q * k->nvar + nb];
+	gf_blocks kb = { .nvar = 2, .cap = k->cap, .n = m, .width = k->width,
 			 .pending_n = k->pending_n, .total = k->total, .sum = two,
-			 .pending = two + 2 * (size_t)k->n };
+			 .pending = two + 2 * (size_t)m };
 	kb.pending[0] = kb.pending[1] = 0;
-	for (int b = 0; b < nb; b++) {
-		bin_ctx c = { r, which, b };
-		gf_estimate e;
-		for (int q = 0; q < k->n; q++) {
-			two[2 * q] = k->sum[(size_t)q * k->nvar + b];
-			two[2 * q + 1] = k->sum[(size_t)q * k->nvar + nb];
-		}
-		if (gf_blocks_estimate(&kb, kb.total, bin_fn, &c, &e) == 0) {
-			value[b] = e.mean;
-			err[b] = e.err;
+	for (int b0 = 0; b0 < nb; b0 += TILE) {
+		int nt = nb - b0 < TILE ? nb - b0 : TILE;
+		for (int q = 0; q < m; q++)
+			for (int t = 0; t < nt; t++)
+				tile[(size_t)t * m + q] = k->sum[(size_t)q * k->nvar + b0 + t];
+		for (int t = 0; t < nt; t++) {
+			bin_ctx c = { r, which, b0 + t };
+			gf_estimate e;
+			for (int q = 0; q < m; q++) {
+				two[2 * q] = tile[(size_t)t * m + q];
+				two[2 * q + 1] = norm[q];
+			}
+			if (gf_blocks_estimate(&kb, kb.total, bin_fn, &c, &e) == 0) {
+				value[b0 + t] = e.mean;
+				err[b0 + t] = e.err;
+			}
 		}
 	}
 	free(two);

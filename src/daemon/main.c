@@ -9,9 +9,15 @@
  * Snapshot rule: a failed periodic snapshot (every snapshots.every_collisions
  * collisions, every snapshots.every_seconds wall seconds, `checkpoint`,
  * SIGUSR1) is reported and retried at the next interval while the run goes
- * on; the older snapshots stay.  A failed final snapshot (on `stop`,
- * SIGTERM/SIGINT or at the end of the run) makes the exit status 3.  A
+ * on; the older snapshots stay.  A failed final snapshot (on `stop`, a
+ * stopping signal or at the end of the run) makes the exit status 3.  A
  * failed (numerical) state is never snapshotted.
+ *
+ * Reliability (docs/reliability.md): an flock on STATE_DIR/lock for the
+ * life of the process, stale temporaries removed at start, a run id in
+ * STATE_DIR/run-id, snapshots and results, --resume latest restricted to
+ * this run's consistent regular files, every catchable terminating signal
+ * saving, umask 077, slices bounded by wall time.
  */
 #include <dirent.h>
 #include <errno.h>
@@ -190,9 +196,9 @@ static void usage(FILE *f)
 "  --socket PATH     control socket, mode 0600 (default $RUNTIME_DIRECTORY/control.sock\n"
 "                    under systemd, else STATE_DIR/control.sock)\n"
 "  --resume FILE|latest  continue a run from a snapshot; `latest` takes the newest\n"
-"                    STATE_DIR/snapshots/snap-*.h5 that loads (damaged ones are\n"
-"                    skipped and logged) and starts a fresh run if there is none\n"
-"                    (exit 2 if every one is damaged).\n"
+"                    STATE_DIR/snapshots/snap-*.h5 of this run that loads (damaged,\n"
+"                    foreign or renamed ones are skipped and logged) and starts a\n"
+"                    fresh run if there is none (exit 2 if every one is damaged).\n"
 "                    The scene comes from the snapshot; a SCENE.yaml or --set given\n"
 "                    as well must resolve to the same scene, else exit 2\n"
 "  --check           validate the scene, print it fully resolved, exit\n"
@@ -202,15 +208,24 @@ static void usage(FILE *f)
 "  --version         program version\n"
 "\n"
 "Snapshots (STATE_DIR/snapshots/snap-<collisions>.h5, the newest snapshots.keep\n"
-"kept) are written every snapshots.every_collisions collisions and every\n"
-"snapshots.every_seconds wall seconds (0 = off), on `granflowctl checkpoint`, on\n"
-"SIGUSR1 (the run goes on), at the end of the run, and on `granflowctl stop` or\n"
-"the first SIGTERM/SIGINT (then results.h5 is written and granflowd exits 0).\n"
-"A second SIGTERM/SIGINT exits at once: status 0 if the final snapshot was\n"
-"already written, else 3.  A failed periodic snapshot is reported and retried at\n"
-"the next interval, the older snapshots stay; a failed final snapshot on\n"
-"stop/SIGTERM/end of run makes the exit status 3.  A numerically failed state\n"
-"is never snapshotted.\n"
+"kept) are written every snapshots.every_seconds wall seconds (default 600) and\n"
+"every snapshots.every_collisions collisions (default 0 = off), on `granflowctl\n"
+"checkpoint`, on SIGUSR1 (the run goes on), at the end of the run, and on\n"
+"`granflowctl stop` or the first SIGTERM, SIGINT, SIGHUP, SIGQUIT (or SIGALRM,\n"
+"SIGXCPU, SIGPWR, real-time signals): then results.h5 is written and granflowd\n"
+"exits 0.  Each snapshot is logged with its size, write time and RSS.  SIGUSR2\n"
+"logs a status line.  A second stopping signal exits at once: status 0 if the\n"
+"final snapshot was already written, else 3.  A failed periodic snapshot is\n"
+"reported and retried at the next interval, the older snapshots stay; a failed\n"
+"final snapshot on stop/signal/end of run makes the exit status 3.  A\n"
+"numerically failed state is never snapshotted.\n"
+"\n"
+"One granflowd per state directory: it holds an flock on STATE_DIR/lock (with\n"
+"its pid) while it runs; a second one exits 2 naming the holder's pid.  Every\n"
+"run has a run id (STATE_DIR/run-id, /granflow@run_id in snapshots,\n"
+"/parameters@run_id in results.h5); --resume latest takes only snapshots of this\n"
+"run whose content matches their name and skips (and logs) anything else,\n"
+"non-regular files included.  Files are created 0600, directories 0700.\n"
 "\n"
 "Exit status: 0 finished (or stopped after a final snapshot), 2 bad input,\n"
 "3 I/O failure, 4 numerical failure (overlap, non-finite value, or inelastic\n"
@@ -511,7 +526,7 @@ static int write_results(gf_run *r, const char *state_dir, const gf_report *rep)
 	const gf_series *series[GF_SERIES_COUNT];
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		series[k] = gf_run_series(r, k);
-	double t0 = wall_clock();
+	double t0 = wall_clock(), cpu0 = cpu_clock();
 	int rc = gf_results_write(path, &meta, rep, series, r, err, sizeof(err));
 	free(text);
 	if (rc < 0) {
@@ -519,8 +534,9 @@ static int write_results(gf_run *r, const char *state_dir, const gf_report *rep)
 		return rc;
 	}
 	struct stat st;
-	logmsg("results %s: %lld bytes, written in %.3f s", path,
-	       stat(path, &st) == 0 ? (long long)st.st_size : -1LL, wall_clock() - t0);
+	logmsg("results %s: %lld bytes, written in %.3f s (%.3f s CPU)", path,
+	       stat(path, &st) == 0 ? (long long)st.st_size : -1LL, wall_clock() - t0,
+	       cpu_clock() - cpu0);
 	printf("\n  results: %s\n", path);
 	return 0;
 }
@@ -991,6 +1007,11 @@ int main(int argc, char **argv)
 	uint64_t next_snap = snap_every ? (gf_engine_collisions(eng) / snap_every + 1) * snap_every : 0;
 	double w0 = wall_clock(), last_print = 0, t_prog = w0, last_snap_wall = w0;
 	double last_status = 0, last_wd = 0;
+#ifdef GF_HAVE_SYSTEMD
+	int notify_socket = getenv("NOTIFY_SOCKET") != NULL;
+#else
+	int notify_socket = 0;
+#endif
 	uint64_t c_start = gf_engine_collisions(eng), c_prog = c_start;
 	/* the two budgets of a slice (see SLICE_SECONDS); the first slices are
 	 * tiny and the budgets grow by SLICE_GROW per slice to what fits */
@@ -1065,7 +1086,9 @@ int main(int argc, char **argv)
 			notify("WATCHDOG=1");
 			last_wd = now;
 		}
-		if (now - last_status >= NOTIFY_STATUS_SECONDS) {
+		/* gf_run_report costs O(blocks x bins) with g(r): only for a
+		 * service manager that listens */
+		if (notify_socket && now - last_status >= NOTIFY_STATUS_SECONDS) {
 			notify_status(&d);
 			last_status = now;
 		}
