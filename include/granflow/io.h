@@ -106,6 +106,16 @@ int gf_store_series(gf_store *st, const gf_run *run, int which, gf_series **ret,
 void gf_store_series_free(gf_series *s);
 gf_store *gf_store_close(gf_store *st);
 
+/* The run id (at most 63 bytes, "" for none) that every snapshot written
+ * from now on stores as the attribute /granflow@run_id and results.h5 as
+ * /parameters@run_id; the daemon sets it once per run. */
+void gf_io_set_run_id(const char *run_id);
+const char *gf_io_run_id(void);
+/* Read /granflow@run_id of the snapshot at path into buf: 0, -ENODATA if the
+ * snapshot has none (written before run ids), -EINVAL if path is not a
+ * regular HDF5 file (never opens a FIFO or a device), -errno. */
+int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, size_t errlen);
+
 #ifdef __cplusplus
 }
 #endif

@@ -9,11 +9,19 @@
  * Snapshot rule: a failed periodic snapshot (every snapshots.every_collisions
  * collisions, every snapshots.every_seconds wall seconds, `checkpoint`,
  * SIGUSR1) is reported and retried at the next interval while the run goes
- * on; the older snapshots stay.  A failed final snapshot (on `stop`,
- * SIGTERM/SIGINT or at the end of the run) makes the exit status 3.  A
+ * on; the older snapshots stay.  A failed final snapshot (on `stop`, a
+ * stopping signal or at the end of the run) makes the exit status 3.  A
  * failed (numerical) state is never snapshotted.
+ *
+ * Reliability (docs/reliability.md): an flock on STATE_DIR/lock for the
+ * life of the process, stale temporaries removed at start, a run id in
+ * STATE_DIR/run-id, snapshots and results, --resume latest restricted to
+ * this run's consistent regular files, every catchable terminating signal
+ * saving, umask 077, slices bounded by wall time.
  */
+#include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <getopt.h>
 #include <limits.h>
 #include <math.h>
@@ -22,6 +30,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
+#include <sys/random.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -39,15 +49,23 @@
 #define EXIT_IO 3
 #define EXIT_NUMERIC 4
 
-#define SLICE_SECONDS 0.05      /* the socket is served at least this often */
-#define SLICE_MIN 1000
+/* Slices are bounded by wall time: each one gets a collision budget and a
+ * simulated-time budget (gf_run_step_until), both re-estimated after every
+ * slice from what the last one took, so that a slice lasts about
+ * SLICE_SECONDS whatever the scene (a dense run makes many collisions per
+ * second, a dilute one spends its time in cell crossings between them).
+ * Where a slice ends never changes the run (gf_run_step_until). */
+#define SLICE_SECONDS 0.02      /* the socket and signals are served this often */
+#define SLICE_GROW 4.0          /* a budget grows at most this much per slice */
 #define SLICE_MAX 100000000ull
+#define REPLY_SHARE 0.06        /* large replies: this share of the last slice's CPU time */
 #define NOTIFY_STATUS_SECONDS 5.0
 
 /* Set by signal handlers, read by the main loop. */
-static volatile sig_atomic_t stop_signal;      /* first SIGTERM/SIGINT */
+static volatile sig_atomic_t stop_signal;      /* first stopping signal */
 static volatile sig_atomic_t stop_signals;     /* how many arrived */
 static volatile sig_atomic_t checkpoint_signal; /* SIGUSR1 */
+static volatile sig_atomic_t status_signal;    /* SIGUSR2 */
 static volatile sig_atomic_t final_written;    /* the final snapshot is on disk */
 
 static void on_stop_signal(int sig)
@@ -60,6 +78,59 @@ static void on_stop_signal(int sig)
 }
 
 static void on_usr1(int sig) { (void)sig; checkpoint_signal = 1; }
+static void on_usr2(int sig) { (void)sig; status_signal = 1; }
+
+/* Signals whose default action ends the process and that are not faults of
+ * the process itself: each ends the run like SIGTERM (final snapshot,
+ * results, exit 0).  The fault signals (SIGSEGV, SIGBUS, SIGFPE, SIGILL,
+ * SIGABRT, SIGSYS, SIGTRAP) keep their default action: the state may be
+ * broken, so nothing is saved; the snapshots on disk stay. */
+static const struct { int sig; const char *name; } stop_signals_list[] = {
+	{ SIGTERM, "SIGTERM" }, { SIGINT, "SIGINT" }, { SIGHUP, "SIGHUP" },
+	{ SIGQUIT, "SIGQUIT" }, { SIGALRM, "SIGALRM" }, { SIGVTALRM, "SIGVTALRM" },
+	{ SIGPROF, "SIGPROF" }, { SIGXCPU, "SIGXCPU" }, { SIGPWR, "SIGPWR" },
+	{ SIGIO, "SIGIO" },
+#ifdef SIGSTKFLT
+	{ SIGSTKFLT, "SIGSTKFLT" },
+#endif
+};
+
+static const char *signal_name(int sig, char *buf, size_t len)
+{
+	for (size_t k = 0; k < sizeof(stop_signals_list) / sizeof(stop_signals_list[0]); k++)
+		if (stop_signals_list[k].sig == sig)
+			return stop_signals_list[k].name;
+	if (sig >= SIGRTMIN && sig <= SIGRTMAX)
+		snprintf(buf, len, "SIGRTMIN+%d", sig - SIGRTMIN);
+	else
+		snprintf(buf, len, "signal %d", sig);
+	return buf;
+}
+
+static void install_signals(void)
+{
+	struct sigaction sa = { .sa_handler = on_stop_signal };
+	sigemptyset(&sa.sa_mask);
+	for (size_t k = 0; k < sizeof(stop_signals_list) / sizeof(stop_signals_list[0]); k++)
+		sigaction(stop_signals_list[k].sig, &sa, NULL);
+	for (int sig = SIGRTMIN; sig <= SIGRTMAX; sig++)
+		sigaction(sig, &sa, NULL);
+	sa.sa_handler = on_usr1;
+	sigaction(SIGUSR1, &sa, NULL);
+	sa.sa_handler = on_usr2;
+	sigaction(SIGUSR2, &sa, NULL);
+	/* a client gone mid-reply is an error of that send, not of the run;
+	 * a file-size limit makes the write fail with EFBIG (exit 3 at the end) */
+	signal(SIGPIPE, SIG_IGN);
+	signal(SIGXFSZ, SIG_IGN);
+}
+
+static double cpu_clock(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 static double wall_clock(void)
 {
@@ -124,11 +195,12 @@ static void usage(FILE *f)
 "                    (default $STATE_DIRECTORY under systemd, else ./granflow-state)\n"
 "  --socket PATH     control socket, mode 0600 (default $RUNTIME_DIRECTORY/control.sock\n"
 "                    under systemd, else STATE_DIR/control.sock)\n"
-"  --group-access    socket mode 0660: members of granflowd's group may use it too\n"
+"  --group-access    socket mode 0660, files 0640, directories 0750: members of\n"
+"                    granflowd's group may use the socket and read the results\n"
 "  --resume FILE|latest  continue a run from a snapshot; `latest` takes the newest\n"
-"                    STATE_DIR/snapshots/snap-*.h5 that loads (damaged ones are\n"
-"                    skipped and logged) and starts a fresh run if there is none\n"
-"                    (exit 2 if every one is damaged).\n"
+"                    STATE_DIR/snapshots/snap-*.h5 of this run that loads (damaged,\n"
+"                    foreign or renamed ones are skipped and logged) and starts a\n"
+"                    fresh run if there is none (exit 2 if every one is damaged).\n"
 "                    The scene comes from the snapshot; a SCENE.yaml or --set given\n"
 "                    as well must resolve to the same scene, else exit 2\n"
 "  --check           validate the scene, print it fully resolved, exit\n"
@@ -138,15 +210,24 @@ static void usage(FILE *f)
 "  --version         program version\n"
 "\n"
 "Snapshots (STATE_DIR/snapshots/snap-<collisions>.h5, the newest snapshots.keep\n"
-"kept) are written every snapshots.every_collisions collisions and every\n"
-"snapshots.every_seconds wall seconds (0 = off), on `granflowctl checkpoint`, on\n"
-"SIGUSR1 (the run goes on), at the end of the run, and on `granflowctl stop` or\n"
-"the first SIGTERM/SIGINT (then results.h5 is written and granflowd exits 0).\n"
-"A second SIGTERM/SIGINT exits at once: status 0 if the final snapshot was\n"
-"already written, else 3.  A failed periodic snapshot is reported and retried at\n"
-"the next interval, the older snapshots stay; a failed final snapshot on\n"
-"stop/SIGTERM/end of run makes the exit status 3.  A numerically failed state\n"
-"is never snapshotted.\n"
+"kept) are written every snapshots.every_seconds wall seconds (default 600) and\n"
+"every snapshots.every_collisions collisions (default 0 = off), on `granflowctl\n"
+"checkpoint`, on SIGUSR1 (the run goes on), at the end of the run, and on\n"
+"`granflowctl stop` or the first SIGTERM, SIGINT, SIGHUP, SIGQUIT (or SIGALRM,\n"
+"SIGXCPU, SIGPWR, real-time signals): then results.h5 is written and granflowd\n"
+"exits 0.  Each snapshot is logged with its size, write time and RSS.  SIGUSR2\n"
+"logs a status line.  A second stopping signal exits at once: status 0 if the\n"
+"final snapshot was already written, else 3.  A failed periodic snapshot is\n"
+"reported and retried at the next interval, the older snapshots stay; a failed\n"
+"final snapshot on stop/signal/end of run makes the exit status 3.  A\n"
+"numerically failed state is never snapshotted.\n"
+"\n"
+"One granflowd per state directory: it holds an flock on STATE_DIR/lock (with\n"
+"its pid) while it runs; a second one exits 2 naming the holder's pid.  Every\n"
+"run has a run id (STATE_DIR/run-id, /granflow@run_id in snapshots,\n"
+"/parameters@run_id in results.h5); --resume latest takes only snapshots of this\n"
+"run whose content matches their name and skips (and logs) anything else,\n"
+"non-regular files included.  Files are created 0600, directories 0700.\n"
 "\n"
 "Exit status: 0 finished (or stopped after a final snapshot), 2 bad input,\n"
 "3 I/O failure, 4 numerical failure (overlap, non-finite value, or inelastic\n"
@@ -162,11 +243,11 @@ static int mkdir_p(const char *path)
 		if (*p != '/')
 			continue;
 		*p = 0;
-		if (mkdir(buf, 0755) < 0 && errno != EEXIST)
+		if (mkdir(buf, 0700) < 0 && errno != EEXIST)
 			return -errno;
 		*p = '/';
 	}
-	if (mkdir(buf, 0755) < 0 && errno != EEXIST)
+	if (mkdir(buf, 0700) < 0 && errno != EEXIST)
 		return -errno;
 	return 0;
 }
@@ -200,6 +281,8 @@ struct daemon {
 	double slice_rate;           /* smoothed rate of the slices themselves */
 	char last_snap[4096];        /* newest snapshot written or loaded; "" if none */
 	uint64_t last_snap_collisions;
+	long long last_snap_bytes;   /* its size, -1 if unknown */
+	double last_snap_seconds;    /* and how long writing it took */
 	int stop_requested;          /* by `stop` */
 	int stop_snapshot_failed;    /* the snapshot of `stop` failed */
 	uint64_t digest_at;          /* collisions at which digest was computed */
@@ -209,6 +292,24 @@ struct daemon {
 	gf_store *store;             /* STATE_DIR/series.h5, NULL if it could not be opened */
 };
 
+/* The name the snapshot of the current state gets must be free for a
+ * regular file: something else there (a directory, say) is moved aside to
+ * NAME.not-a-snapshot-<time> and logged, so the snapshot can be written. */
+static void snapshot_name_clear(const struct daemon *d)
+{
+	char path[4096], aside[4200];
+	struct stat st;
+	snprintf(path, sizeof(path), "%s/snapshots/snap-%015llu.h5", d->state_dir,
+		 (unsigned long long)gf_engine_collisions(gf_run_engine(d->run)));
+	if (lstat(path, &st) < 0 || S_ISREG(st.st_mode))
+		return;
+	snprintf(aside, sizeof(aside), "%s.not-a-snapshot-%lld", path, (long long)time(NULL));
+	if (rename(path, aside) == 0)
+		logmsg("%s is not a regular file; moved it aside to %s", path, aside);
+	else
+		logmsg("%s is not a regular file and cannot be moved aside: %s", path, strerror(errno));
+}
+
 static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, char *err, size_t errlen)
 {
 	char path[4096];
@@ -217,6 +318,8 @@ static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, cha
 			 gf_engine_error(gf_run_engine(d->run)));
 		return -EINVAL;
 	}
+	snapshot_name_clear(d);
+	double t0 = wall_clock();
 	/* the series store first: the snapshot records how much of it is written */
 	int rc = d->store ? gf_store_append(d->store, d->run, 1, err, errlen) : 0;
 	if (rc < 0)
@@ -225,6 +328,9 @@ static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, cha
 			       path, sizeof(path), err, errlen);
 	if (rc < 0)
 		return rc;
+	d->last_snap_seconds = wall_clock() - t0;
+	struct stat st;
+	d->last_snap_bytes = stat(path, &st) == 0 ? (long long)st.st_size : -1;
 	snprintf(d->last_snap, sizeof(d->last_snap), "%s", path);
 	d->last_snap_collisions = gf_engine_collisions(gf_run_engine(d->run));
 	if (ret_path)
@@ -232,15 +338,31 @@ static int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, cha
 	return 0;
 }
 
-/* A snapshot outside the control socket; logs a failure once. */
-static int daemon_snapshot_logged(struct daemon *d, const char *why, int quiet)
+/* The log line of every snapshot: "WHAT snapshot PATH: C collisions,
+ * B bytes, written in S s, RSS R kB" (R: the daemon's resident memory). */
+static void log_snapshot(const struct daemon *d, const char *what)
+{
+	long long pages = -1, rss = -1;
+	FILE *f = fopen("/proc/self/statm", "r");
+	if (f) {
+		if (fscanf(f, "%lld %lld", &pages, &rss) != 2)
+			rss = -1;
+		fclose(f);
+	}
+	logmsg("%s snapshot %s: %llu collisions, %lld bytes, written in %.3f s, RSS %lld kB", what,
+	       d->last_snap, (unsigned long long)d->last_snap_collisions, d->last_snap_bytes,
+	       d->last_snap_seconds, rss < 0 ? -1 : rss * (sysconf(_SC_PAGESIZE) / 1024));
+}
+
+/* A snapshot outside the control socket; logs it, or its failure. */
+static int daemon_snapshot_logged(struct daemon *d, const char *why)
 {
 	char err[1024];
 	int rc = daemon_snapshot(d, NULL, 0, err, sizeof(err));
 	if (rc < 0)
 		logmsg("Failed to write the %s snapshot: %s", why, err);
-	else if (!quiet)
-		logmsg("%s snapshot %s", why, d->last_snap);
+	else
+		log_snapshot(d, why);
 	return rc;
 }
 
@@ -320,7 +442,7 @@ static int ctl_checkpoint(void *ctx, char *ret_path, size_t pathlen, char *err, 
 	if (rc < 0)
 		logmsg("Failed to write the requested snapshot: %s", err);
 	else
-		logmsg("checkpoint: snapshot %s", d->last_snap);
+		log_snapshot(d, "checkpoint:");
 	return rc;
 }
 
@@ -333,7 +455,7 @@ static int ctl_stop(void *ctx, char *ret_path, size_t pathlen, char *err, size_t
 		d->stop_snapshot_failed = 1;
 		logmsg("stop requested; Failed to write the final snapshot: %s", err);
 	} else {
-		logmsg("stop requested; final snapshot %s", d->last_snap);
+		log_snapshot(d, "stop requested; final");
 	}
 	return rc;
 }
@@ -502,6 +624,7 @@ static int write_results(gf_run *r, const char *state_dir, const gf_report *rep,
 		if (store && rc == 0 && (rc = gf_store_series(store, r, k, &full[k], err, sizeof(err))) == 0)
 			series[k] = full[k];
 	}
+	double t0 = wall_clock(), cpu0 = cpu_clock();
 	if (rc == 0)
 		rc = gf_results_write(path, &meta, rep, series, r, err, sizeof(err));
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
@@ -511,6 +634,10 @@ static int write_results(gf_run *r, const char *state_dir, const gf_report *rep,
 		logmsg("Failed to write results: %s", err);
 		return rc;
 	}
+	struct stat st;
+	logmsg("results %s: %lld bytes, written in %.3f s (%.3f s CPU)", path,
+	       stat(path, &st) == 0 ? (long long)st.st_size : -1LL, wall_clock() - t0,
+	       cpu_clock() - cpu0);
 	printf("\n  results: %s\n", path);
 	return 0;
 }
@@ -549,17 +676,217 @@ static int scene_same(const gf_scene *given, const gf_scene *snap, const char *s
 	return same;
 }
 
-/* Print each line of a skipped-snapshot log. */
-static void log_lines(const char *text)
+/* ------------------------------------------------------------ state directory */
+
+/* Take STATE_DIR/lock (flock, exclusive, for the life of the process) and
+ * write our pid into it.  -EWOULDBLOCK with *ret_holder the pid written by
+ * the process holding it (0 if unreadable), or -errno. */
+static int state_lock(const char *dir, int *ret_fd, long *ret_holder)
 {
-	while (text && *text) {
-		int n = (int)strcspn(text, "\n");
-		if (n > 0)
-			logmsg("%.*s", n, text);
-		text += n;
-		if (*text == '\n')
-			text++;
+	char path[PATH_MAX + 16], buf[32];
+	snprintf(path, sizeof(path), "%s/lock", dir);
+	int fd = open(path, O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0600);
+	if (fd < 0)
+		return -errno;
+	if (flock(fd, LOCK_EX | LOCK_NB) < 0) {
+		int e = errno;
+		ssize_t n = pread(fd, buf, sizeof(buf) - 1, 0);
+		buf[n > 0 ? n : 0] = 0;
+		*ret_holder = strtol(buf, NULL, 10);
+		close(fd);
+		return e == EWOULDBLOCK ? -EWOULDBLOCK : -e;
 	}
+	int len = snprintf(buf, sizeof(buf), "%ld\n", (long)getpid());
+	if (ftruncate(fd, 0) < 0 || pwrite(fd, buf, (size_t)len, 0) != len) {
+		int e = errno;
+		close(fd);
+		return -e;
+	}
+	*ret_fd = fd;
+	return 0;
+}
+
+/* Remove the temporary files (NAME.tmp-PID) that writers killed before
+ * their rename left in dir; we hold the lock, so no live granflowd owns
+ * any.  Only regular files are touched. */
+static void remove_stale_tmp(const char *dir)
+{
+	DIR *dp = opendir(dir);
+	struct dirent *de;
+	if (!dp)
+		return;
+	while ((de = readdir(dp))) {
+		char path[PATH_MAX + 300];
+		struct stat st;
+		if (!strstr(de->d_name, ".tmp-"))
+			continue;
+		snprintf(path, sizeof(path), "%s/%s", dir, de->d_name);
+		if (lstat(path, &st) < 0 || !S_ISREG(st.st_mode))
+			continue;
+		if (unlink(path) == 0)
+			logmsg("removed %s, left by a writer that did not finish", path);
+	}
+	closedir(dp);
+}
+
+/* A fresh run id: 16 hex digits from getrandom, else from time and pid. */
+static void new_run_id(char *buf, size_t len)
+{
+	uint64_t x;
+	if (getrandom(&x, sizeof(x), GRND_NONBLOCK) != (ssize_t)sizeof(x)) {
+		struct timespec ts;
+		clock_gettime(CLOCK_REALTIME, &ts);
+		x = ((uint64_t)ts.tv_sec * 1000000007ull) ^ ((uint64_t)ts.tv_nsec << 20) ^
+		    (uint64_t)getpid();
+	}
+	snprintf(buf, len, "%016llx", (unsigned long long)x);
+}
+
+/* STATE_DIR/run-id: the id of the run the directory holds ("" if none). */
+static void read_run_id_file(const char *dir, char *buf, size_t len)
+{
+	char path[PATH_MAX + 16];
+	snprintf(path, sizeof(path), "%s/run-id", dir);
+	buf[0] = 0;
+	int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
+	if (fd < 0)
+		return;
+	struct stat st;
+	ssize_t n = fstat(fd, &st) == 0 && S_ISREG(st.st_mode) ? read(fd, buf, len - 1) : -1;
+	close(fd);
+	buf[n > 0 ? n : 0] = 0;
+	buf[strcspn(buf, " \t\r\n")] = 0;
+}
+
+static int write_run_id_file(const char *dir, const char *id)
+{
+	char path[PATH_MAX + 16], tmp[PATH_MAX + 48];
+	snprintf(path, sizeof(path), "%s/run-id", dir);
+	snprintf(tmp, sizeof(tmp), "%s.tmp-%ld", path, (long)getpid());
+	FILE *f = fopen(tmp, "w");
+	if (!f)
+		return -errno;
+	int ok = fprintf(f, "%s\n", id) > 0;
+	ok = fflush(f) == 0 && fsync(fileno(f)) == 0 && ok;
+	if (fclose(f) != 0 || !ok || rename(tmp, path) < 0) {
+		int e = errno ? errno : EIO;
+		unlink(tmp);
+		return -e;
+	}
+	return 0;
+}
+
+static int name_cmp(const void *a, const void *b)
+{
+	return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* --resume latest: the newest snapshot under STATE_DIR/snapshots that is a
+ * regular file, belongs to this directory's run (the id in STATE_DIR/run-id;
+ * without that file, the newest consistent snapshot's), loads, and whose
+ * name's collision count is the loaded state's.  Everything else is skipped
+ * and logged; nothing is opened before lstat says it is a regular file.
+ * 0 with the run, its path and run id ("" for a snapshot older than run
+ * ids); -ENOENT if there is no usable snapshot and none was damaged;
+ * -EINVAL if some were damaged and none usable; -ENOMEM. */
+static int resume_latest(const char *state_dir, const char *want_id, gf_scene *ret_scene,
+			 gf_run **ret_run, char *ret_path, size_t pathlen, char *ret_id, size_t idlen,
+			 char *err, size_t errlen)
+{
+	char dir[PATH_MAX + 16], msg[2048];
+	snprintf(dir, sizeof(dir), "%s/snapshots", state_dir);
+	DIR *dp = opendir(dir);
+	if (!dp) {
+		snprintf(err, errlen, "no snapshot directory %s", dir);
+		return -ENOENT;
+	}
+	char **names = NULL;
+	size_t n = 0, cap = 0;
+	struct dirent *de;
+	int rc = -ENOENT, damaged = 0;
+	while ((de = readdir(dp))) {
+		size_t l = strlen(de->d_name);
+		if (strncmp(de->d_name, "snap-", 5) || l < 9 || strcmp(de->d_name + l - 3, ".h5"))
+			continue;
+		if (n == cap) {
+			cap = cap ? 2 * cap : 16;
+			char **g = realloc(names, cap * sizeof(*g));
+			if (!g) {
+				rc = -ENOMEM;
+				break;
+			}
+			names = g;
+		}
+		if (!(names[n] = strdup(de->d_name))) {
+			rc = -ENOMEM;
+			break;
+		}
+		n++;
+	}
+	closedir(dp);
+	if (rc == -ENOMEM) {
+		snprintf(err, errlen, "out of memory listing %s", dir);
+	} else if (n > 1) {
+		qsort(names, n, sizeof(*names), name_cmp);
+	}
+	for (size_t i = n; rc == -ENOENT && i-- > 0;) {
+		char path[4096], got[64] = "", *end;
+		struct stat st;
+		if (snprintf(path, sizeof(path), "%s/%s", dir, names[i]) >= (int)sizeof(path))
+			continue;
+		if (lstat(path, &st) < 0 || !S_ISREG(st.st_mode)) {
+			logmsg("skipping %s: not a regular file", path);
+			continue;
+		}
+		errno = 0;
+		unsigned long long named = strtoull(names[i] + 5, &end, 10);
+		if (errno || end == names[i] + 5 || strcmp(end, ".h5")) {
+			logmsg("skipping %s: the name is not snap-<collisions>.h5", path);
+			continue;
+		}
+		int r = gf_snapshot_read_run_id(path, got, sizeof(got), msg, sizeof(msg));
+		if (r < 0)
+			got[0] = 0; /* none recorded; or the load below says what is wrong */
+		if (r == 0 && want_id[0] && strcmp(got, want_id)) {
+			logmsg("skipping %s: it belongs to run %s, this directory's run is %s", path,
+			       got, want_id);
+			continue;
+		}
+		gf_run *run = NULL;
+		r = gf_snapshot_load(path, ret_scene, &run, msg, sizeof(msg));
+		if (r == -ENOMEM) {
+			snprintf(err, errlen, "%s", msg);
+			rc = r;
+			break;
+		}
+		if (r < 0) {
+			logmsg("skipping damaged %s", msg);
+			damaged++;
+			continue;
+		}
+		uint64_t c = gf_engine_collisions(gf_run_engine(run));
+		if (c != named) {
+			logmsg("skipping %s: it holds the state at %llu collisions, not the %llu of its "
+			       "name (a renamed or foreign snapshot)", path, (unsigned long long)c, named);
+			gf_run_free(run);
+			continue;
+		}
+		snprintf(ret_path, pathlen, "%s", path);
+		snprintf(ret_id, idlen, "%s", got);
+		*ret_run = run;
+		rc = 0;
+	}
+	if (rc == -ENOENT && damaged > 0) {
+		snprintf(err, errlen, "Cannot resume from the latest snapshot: every snapshot of this "
+			 "run in %s that could be read is damaged (%d of them)", dir, damaged);
+		rc = -EINVAL;
+	} else if (rc == -ENOENT) {
+		snprintf(err, errlen, "no usable snapshot in %s", dir);
+	}
+	for (size_t i = 0; i < n; i++)
+		free(names[i]);
+	free(names);
+	return rc;
 }
 
 int main(int argc, char **argv)
@@ -619,6 +946,9 @@ int main(int argc, char **argv)
 	}
 	if (!state_dir || !*state_dir)
 		state_dir = "./granflow-state";
+	/* owner-only files and directories (snapshots, results, socket, lock);
+	 * with --group-access the group may read them too (0640, 0750) */
+	umask(control_group_access() ? 027 : 077);
 	int scene_given = optind < argc || nsets > 0;
 
 	/* 1. the scene of the command line */
@@ -660,13 +990,26 @@ int main(int argc, char **argv)
 	if (realpath(state_dir, state_abs))
 		state_dir = state_abs;
 
-	struct sigaction sa = { .sa_handler = on_stop_signal };
-	sigemptyset(&sa.sa_mask);
-	sigaction(SIGINT, &sa, NULL);
-	sigaction(SIGTERM, &sa, NULL);
-	sa.sa_handler = on_usr1;
-	sigaction(SIGUSR1, &sa, NULL);
-	signal(SIGPIPE, SIG_IGN);
+	/* one daemon per state directory, for its whole life */
+	int lock_fd = -1;
+	long holder = 0;
+	rc = state_lock(state_dir, &lock_fd, &holder);
+	if (rc == -EWOULDBLOCK) {
+		fprintf(stderr, "granflowd: state directory %s is in use by granflowd pid %ld "
+			"(it holds %s/lock); stop it first or use another --state-dir\n",
+			state_dir, holder, state_dir);
+		return EXIT_BADINPUT;
+	}
+	if (rc < 0) {
+		fprintf(stderr, "granflowd: cannot lock state directory %s (%s/lock): %s\n",
+			state_dir, state_dir, strerror(-rc));
+		return EXIT_IO;
+	}
+	char snapdir[PATH_MAX + 16];
+	snprintf(snapdir, sizeof(snapdir), "%s/snapshots", state_dir);
+	remove_stale_tmp(state_dir);
+	remove_stale_tmp(snapdir);
+	install_signals();
 
 	/* 3. the control socket: binding it first also keeps a second daemon
 	 * off a state directory whose socket is live */
@@ -691,16 +1034,16 @@ int main(int argc, char **argv)
 	/* 4. the run: resumed or new */
 	int status = 0;
 	gf_run *run = NULL;
+	char run_id[64] = "";
 	if (resume) {
 		gf_scene snap_scene;
-		char path[4096], log[8192] = "";
+		char path[4096], dir_id[64];
 		if (!strcmp(resume, "latest")) {
-			rc = gf_snapshot_load_latest(state_dir, &snap_scene, &run, path, sizeof(path),
-						     log, sizeof(log), err, sizeof(err));
-			log_lines(log);
+			read_run_id_file(state_dir, dir_id, sizeof(dir_id));
+			rc = resume_latest(state_dir, dir_id, &snap_scene, &run, path, sizeof(path),
+					   run_id, sizeof(run_id), err, sizeof(err));
 			if (rc == -ENOENT) {
-				logmsg("--resume latest: no snapshot in %s/snapshots yet; starting a fresh run",
-				       state_dir);
+				logmsg("--resume latest: %s; starting a fresh run", err);
 				run = NULL;
 			} else if (rc < 0) {
 				/* every snapshot damaged (-EINVAL) needs a human: exit 2
@@ -711,12 +1054,20 @@ int main(int argc, char **argv)
 			}
 		} else {
 			snprintf(path, sizeof(path), "%s", resume);
+			struct stat st;
+			if (stat(resume, &st) == 0 && !S_ISREG(st.st_mode)) {
+				logmsg("--resume %s: not a regular file", resume);
+				status = EXIT_BADINPUT;
+				goto out;
+			}
 			rc = gf_snapshot_load(resume, &snap_scene, &run, err, sizeof(err));
 			if (rc < 0) {
 				logmsg("%s", err);
 				status = rc == -EINVAL || rc == -ENOENT ? EXIT_BADINPUT : EXIT_IO;
 				goto out;
 			}
+			if (gf_snapshot_read_run_id(resume, run_id, sizeof(run_id), err, sizeof(err)) < 0)
+				run_id[0] = 0;
 		}
 		if (run) {
 			if (scene_given && !scene_same(&scene, &snap_scene, path, err, sizeof(err))) {
@@ -731,6 +1082,7 @@ int main(int argc, char **argv)
 		}
 	}
 	if (!run) {
+		run_id[0] = 0;
 		rc = gf_run_new(&scene, &run, err, sizeof(err));
 		if (rc < 0) {
 			fprintf(stderr, "granflowd: %s\n", err);
@@ -740,6 +1092,16 @@ int main(int argc, char **argv)
 	}
 	d.run = run;
 	const gf_scene *s = gf_run_scene(run);
+	/* the run id: a resumed run keeps its snapshot's; a fresh one, or one
+	 * resumed from a snapshot older than run ids, gets a new one */
+	if (!run_id[0])
+		new_run_id(run_id, sizeof(run_id));
+	gf_io_set_run_id(run_id);
+	rc = write_run_id_file(state_dir, run_id);
+	if (rc < 0)
+		logmsg("cannot write %s/run-id: %s (--resume latest then takes the newest consistent "
+		       "snapshot of any run)", state_dir, strerror(-rc));
+	logmsg("run id %s", run_id);
 	daemon_store_open(&d);
 
 	notify("READY=1");
@@ -758,18 +1120,35 @@ int main(int argc, char **argv)
 	uint64_t next_snap = snap_every ? (gf_engine_collisions(eng) / snap_every + 1) * snap_every : 0;
 	double w0 = wall_clock(), last_print = 0, t_prog = w0, last_snap_wall = w0;
 	double last_status = 0, last_wd = 0;
-	uint64_t c_start = gf_engine_collisions(eng), c_prog = c_start, slice = SLICE_MIN;
+#ifdef GF_HAVE_SYSTEMD
+	int notify_socket = getenv("NOTIFY_SOCKET") != NULL;
+#else
+	int notify_socket = 0;
+#endif
+	uint64_t c_start = gf_engine_collisions(eng), c_prog = c_start;
+	/* the two budgets of a slice (see SLICE_SECONDS); the first slices are
+	 * tiny and the budgets grow by SLICE_GROW per slice to what fits */
+	double budget_c = 16, budget_t = 1e-9;
 	while (gf_run_phase(run) <= GF_PHASE_MEASURING && !stop_signal && !d.stop_requested) {
 		if (checkpoint_signal) {
 			checkpoint_signal = 0;
-			daemon_snapshot_logged(&d, "SIGUSR1", 0);
+			daemon_snapshot_logged(&d, "SIGUSR1");
 		}
-		uint64_t c0 = gf_engine_collisions(eng), n = slice;
+		if (status_signal) {
+			status_signal = 0;
+			logmsg("SIGUSR2: %s, %llu collisions, t = %.6g, %.3g collisions/s, last snapshot %s",
+			       gf_phase_name(gf_run_phase(run)),
+			       (unsigned long long)gf_engine_collisions(eng), gf_engine_time(eng),
+			       d.rate > 0 ? d.rate : d.slice_rate, d.last_snap[0] ? d.last_snap : "none");
+		}
+		uint64_t c0 = gf_engine_collisions(eng), n = (uint64_t)budget_c;
 		if (snap_every && next_snap > c0 && next_snap - c0 < n)
 			n = next_snap - c0;
-		double t0 = wall_clock();
-		rc = gf_run_step(run, n, t0);
+		double sim0 = gf_engine_time(eng), max_time = sim0 + budget_t;
+		double t0 = wall_clock(), cpu0 = cpu_clock();
+		rc = gf_run_step_until(run, n, max_time, t0);
 		double now = wall_clock();
+		control_set_work_budget(ctl, REPLY_SHARE * (cpu_clock() - cpu0));
 		uint64_t c1 = gf_engine_collisions(eng);
 		if (rc < 0) {
 			logmsg("numerical failure: %s", gf_engine_error(eng));
@@ -778,11 +1157,26 @@ int main(int argc, char **argv)
 			status = EXIT_NUMERIC;
 			break;
 		}
+		/* which budget ended the slice, and what would have fitted */
+		int by_time = c1 - c0 < n && gf_run_phase(run) <= GF_PHASE_MEASURING;
+		double el = now - t0, covered = by_time ? budget_t : gf_engine_time(eng) - sim0;
+		double fit = el > 0 ? SLICE_SECONDS / el : SLICE_GROW;
+		if (fit > SLICE_GROW)
+			fit = SLICE_GROW;
+		double fit_c = (double)(c1 - c0) * fit, fit_t = covered * fit;
+		if (by_time) {
+			budget_t = fit_t > 0 ? fit_t : budget_t * SLICE_GROW;
+			budget_c = 2 * fit_c;      /* loose: the time budget binds */
+		} else {
+			budget_c = fit_c;
+			budget_t = fit_t > 0 ? 2 * fit_t : budget_t * SLICE_GROW;
+		}
+		budget_c = budget_c < 1 ? 1 : budget_c > (double)SLICE_MAX ? (double)SLICE_MAX : budget_c;
+		if (!(budget_t > 0) || !isfinite(budget_t))
+			budget_t = 1e-9;
 		if (c1 > c0 && now > t0) {
 			double r = (double)(c1 - c0) / (now - t0);
 			d.slice_rate = d.slice_rate > 0 ? 0.7 * d.slice_rate + 0.3 * r : r;
-			double want = d.slice_rate * SLICE_SECONDS;
-			slice = want < SLICE_MIN ? SLICE_MIN : want > SLICE_MAX ? SLICE_MAX : (uint64_t)want;
 		}
 		if (now - t_prog > 1.0) {
 			d.rate = (double)(c1 - c_prog) / (now - t_prog);
@@ -793,11 +1187,11 @@ int main(int argc, char **argv)
 		if (gf_run_phase(run) <= GF_PHASE_MEASURING) {
 			if (snap_every && c1 >= next_snap) {
 				next_snap = (c1 / snap_every + 1) * snap_every;
-				daemon_snapshot_logged(&d, "periodic", 1);
+				daemon_snapshot_logged(&d, "periodic");
 				last_snap_wall = wall_clock();
 			}
 			if (s->snap_every_seconds > 0 && now - last_snap_wall >= s->snap_every_seconds) {
-				daemon_snapshot_logged(&d, "periodic", 1);
+				daemon_snapshot_logged(&d, "periodic");
 				last_snap_wall = wall_clock();
 			}
 		}
@@ -806,7 +1200,9 @@ int main(int argc, char **argv)
 			notify("WATCHDOG=1");
 			last_wd = now;
 		}
-		if (now - last_status >= NOTIFY_STATUS_SECONDS) {
+		/* gf_run_report costs O(blocks x bins) with g(r): only for a
+		 * service manager that listens */
+		if (notify_socket && now - last_status >= NOTIFY_STATUS_SECONDS) {
 			notify_status(&d);
 			last_status = now;
 		}
@@ -831,14 +1227,16 @@ int main(int argc, char **argv)
 		} else if (d.last_snap[0] && d.last_snap_collisions == gf_engine_collisions(eng) &&
 			   access(d.last_snap, F_OK) == 0) {
 			/* unchanged since the snapshot written or loaded */
-		} else if (daemon_snapshot_logged(&d, why, 0) < 0) {
+		} else if (daemon_snapshot_logged(&d, why) < 0) {
 			status = EXIT_IO;
 		}
 		final_written = status == 0;
 	}
-	if (stop_signal)
+	if (stop_signal) {
+		char name[32];
 		logmsg("stopped by %s; writing what was measured so far",
-		       stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+		       signal_name(stop_signal, name, sizeof(name)));
+	}
 	gf_report rep;
 	gf_run_report(run, &rep);
 	print_summary(run, &rep, wall, c_start);
@@ -849,5 +1247,6 @@ out:
 	control_finish(ctl);
 	gf_store_close(d.store);
 	gf_run_free(run);
+	close(lock_fd); /* the lock file stays; the lock goes with the descriptor */
 	return status;
 }
