@@ -68,12 +68,27 @@ static volatile sig_atomic_t checkpoint_signal; /* SIGUSR1 */
 static volatile sig_atomic_t status_signal;    /* SIGUSR2 */
 static volatile sig_atomic_t final_written;    /* the final snapshot is on disk */
 
+/* Monotonic seconds of the first stopping signal (clock_gettime is
+ * async-signal-safe). */
+static volatile double stop_first_at;
+#define STOP_REPEAT_GRACE 5.0   /* a repeat this soon after the first is the same request */
+
 static void on_stop_signal(int sig)
 {
-	/* The second one exits at once: 0 if the final snapshot is already
-	 * written, else 3 (the older snapshots are intact). */
-	if (stop_signals++ > 0)
+	/* A second one exits at once: 0 if the final snapshot is already
+	 * written, else 3 (the older snapshots are intact).  Repeats within
+	 * STOP_REPEAT_GRACE seconds of the first are taken as the same request:
+	 * Slurm's scancel, for one, signals every process of a job, so a
+	 * daemon under a batch shell that passes the signal on gets it twice. */
+	struct timespec ts;
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	double now = (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+	if (stop_signals++ > 0) {
+		if (now - stop_first_at < STOP_REPEAT_GRACE)
+			return;
 		_exit(final_written ? 0 : EXIT_IO);
+	}
+	stop_first_at = now;
 	stop_signal = sig;
 }
 

@@ -1287,6 +1287,10 @@ static void fixture_scene(gf_scene *s)
 	s->measure = 60;
 	s->series_every = 50;
 	s->observables = GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE | GF_OBS_STRESS | GF_OBS_CRYSTAL;
+	/* the fixture's own values of keys whose defaults may change later */
+	s->snap_every_collisions = 1e6;
+	s->snap_every_seconds = 0;
+	s->snap_keep = 3;
 	CHECKM(gf_scene_set(s, "name=fixture-v2", err, sizeof err) == 0, err);
 }
 #define FIXTURE_AT 1500   /* collisions when the fixture was written: measuring, mid-block */
