@@ -2,25 +2,42 @@
  *
  *   bench [--quick] [--out FILE]
  *   bench --case N NU elastic|sheared
+ *   bench --scaling [--out FILE]
+ *   bench --obs [N [NU]]
+ *   bench --obs-count WAY K [N [NU]]
  *
  * For N in {1024, 16384, 262144, 1000000} (--quick: 1024 and 16384) x
  * nu in {0.5, 0.8} x {elastic unsheared (e = 1, rate 0), sheared e = 0.7
  * rate 1}: create the engine (timed on its own: it includes the initial
- * placement and, above nu = 0.45, melting the lattice start), run a warm-up of
- * 2 collisions per disk, then time three windows of at least 7 collisions
- * per disk and 2 s each with CLOCK_MONOTONIC.  Reports collisions/s (the
- * median window) and the best window (the machine is shared: a window that
- * another job disturbed shows up as the low one), events per collision
- * (gf_engine_events / collisions over the timed part) and bytes per disk
- * ((VmRSS after creation - VmRSS before) / N, from /proc/self/status).
+ * placement, above nu = 0.45 the dense random start's Monte Carlo sweeps),
+ * run a warm-up of 2 collisions per disk, then time three windows of at
+ * least 7 collisions per disk and 2 s each with CLOCK_MONOTONIC.  Reports
+ * collisions/s (the median window) and the best window (the machine is
+ * shared: a window that another job disturbed shows up as the low one),
+ * events per collision (gf_engine_events / collisions over the timed part)
+ * and bytes per disk ((VmRSS after creation - VmRSS before) / N, from
+ * /proc/self/status).
  *
  * Each case runs in a child process (fork), so every case starts from the
  * same resident-memory baseline.  Prints a markdown table on stdout (and
- * into FILE with --out), one row per case as it finishes.  Exit 0, or 1 if a case failed (its row says why).
+ * into FILE with --out), one row per case as it finishes.  Exit 0, or 1 if
+ * a case failed (its row says why).
  *
  * --case runs one case in this process and adds the engine's digest after
  * the row: two builds that give the same digest made the same events, so
- * an optimisation can be checked for exactness and timed in one go.
+ * an optimisation can be checked for exactness and timed in one go
+ * (scripts/bench runs every case this way, and the peer beside it).
+ *
+ * --scaling: elastic unsheared at nu = 0.5 and 0.8 for N = 10^3, 3 10^3,
+ * ..., 10^7, one window of at least 2 collisions per disk and 2 s after a
+ * warm-up of 1 per disk (the same row layout).
+ *
+ * --obs: the paper's scene (scene defaults, N = 1024) run three ways -- the
+ * bare engine without accumulators, the engine with the accumulators of the
+ * default observables, and gf_run measuring them -- in interleaved windows;
+ * prints the median rates and the cost against the bare engine.
+ * --obs-count WAY K runs only way WAY (0, 1, 2) for K collisions after the
+ * warm-up inside bench_measured(), for callgrind --toggle-collect.
  */
 #include <math.h>
 #include <stdio.h>
@@ -66,8 +83,11 @@ static void emit(FILE *out, const char *row)
 	}
 }
 
-#define WINDOWS 3            /* timed windows per case */
-#define WINDOW_PER_DISK 7    /* collisions per disk in a window, at least */
+#define WINDOWS_MAX 3        /* timed windows per case */
+/* the default table: 3 windows of at least 7 collisions per disk and 2 s
+ * after a warm-up of 2 per disk; --scaling: 1 window of 2 per disk after 1 */
+static int WINDOWS = 3;
+static double WINDOW_PER_DISK = 7, WARMUP_PER_DISK = 2;
 #define WINDOW_S 2.0         /* seconds in a window, at least */
 #define DIGEST_PER_DISK 10   /* --case: digest after this many collisions per disk */
 
@@ -103,13 +123,13 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 		return 1;
 	}
 	uint64_t n = (uint64_t)n_disks;
-	rc = gf_engine_advance(e, 2 * n, INFINITY);
+	rc = gf_engine_advance(e, (uint64_t)(WARMUP_PER_DISK * (double)n), INFINITY);
 	/* WINDOWS timed windows, each of at least WINDOW_PER_DISK collisions
 	 * per disk and WINDOW_S seconds: the median is the rate, the best
 	 * shows what the machine gives when nothing else disturbs it */
 	uint64_t c0 = gf_engine_collisions(e), ev0 = gf_engine_events(e);
-	uint64_t mark = c0 + DIGEST_PER_DISK * n, digest = 0;
-	double rates[WINDOWS], wall = 0.0;
+	uint64_t mark = show_digest ? c0 + DIGEST_PER_DISK * n : 0, digest = 0;
+	double rates[WINDOWS_MAX], wall = 0.0;
 	uint64_t chunk = n > 100000 ? n : 100000;
 	for (int k = 0; k < WINDOWS && rc == 0; k++) {
 		uint64_t cw = gf_engine_collisions(e);
@@ -122,7 +142,8 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 			if (gf_engine_collisions(e) == mark)
 				digest = gf_engine_digest(e);
 			w = now() - w0;
-			if (gf_engine_collisions(e) - cw >= WINDOW_PER_DISK * n && w >= WINDOW_S)
+			if ((double)(gf_engine_collisions(e) - cw) >= WINDOW_PER_DISK * (double)n &&
+			    w >= WINDOW_S && (!show_digest || gf_engine_collisions(e) >= mark))
 				break;
 		}
 		rates[k] = (double)(gf_engine_collisions(e) - cw) / w;
@@ -152,16 +173,207 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 	return rc < 0;
 }
 
+/* Run one case in a child process, so that VmRSS starts from the same
+ * baseline (no heap reused from the previous case).  Returns 0 or 1. */
+static int fork_case(FILE *out, int64_t n, double nu, const char *name, double e_rest, double rate)
+{
+	char row[2048];
+	fflush(stdout);
+	if (out)
+		fflush(out);
+	pid_t pid = fork();
+	if (pid < 0) {
+		perror("fork");
+		return 1;
+	}
+	if (pid == 0)
+		_exit(run_case(out, n, nu, name, e_rest, rate));
+	int ws = 0;
+	if (waitpid(pid, &ws, 0) < 0 || !WIFEXITED(ws) || WEXITSTATUS(ws) != 0) {
+		if (!WIFEXITED(ws)) {
+			snprintf(row, sizeof(row), "| %lld | %.2f | %s | crashed (signal %d) | | | | | | |\n",
+				 (long long)n, nu, name, WIFSIGNALED(ws) ? WTERMSIG(ws) : 0);
+			emit(out, row);
+		}
+		return 1;
+	}
+	return 0;
+}
+
+/* ------------------------------------------------ cost of the observables */
+
+/* The three ways of running the paper's scene (scene defaults: N = 1024,
+ * nu = 0.5, e = 0.7, sheared, observables temperature, shear_rate, stress,
+ * collision_angles) compared by --obs: */
+enum { OBS_BARE, OBS_ACCUM, OBS_RUN, OBS_WAYS };
+static const char *const obs_way[OBS_WAYS] = {
+	"bare engine (no accumulators)",
+	"engine + the default observables' accumulators",
+	"gf_run, default observables (measuring)",
+};
+
+typedef struct obs_case {
+	gf_engine *e;
+	gf_run *r;
+} obs_case;
+
+static int obs_open(obs_case *c, int way, int64_t n, double nu)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = n;
+	s.area_fraction = nu;
+	s.equilibrate = 0;
+	s.measure = 0;                    /* open-ended */
+	s.snap_every_collisions = 0;
+	char err[1024];
+	memset(c, 0, sizeof(*c));
+	if (way == OBS_RUN) {
+		if (gf_run_new(&s, &c->r, err, sizeof(err)) < 0) {
+			fprintf(stderr, "bench: %s\n", err);
+			return -1;
+		}
+		c->e = gf_run_engine(c->r);
+		return 0;
+	}
+	gf_engine_config cfg = {
+		.n = n, .area_fraction = nu, .restitution = s.restitution, .tc_time = s.tc_time,
+		.shear_rate = s.shear_rate, .temperature = s.temperature, .melt = s.melt,
+		.init = s.init, .seed = s.seed,
+		.acc_flags = way == OBS_BARE ? 0 : GF_ACC_KINETIC | GF_ACC_VIRIAL | GF_ACC_ANGLES,
+		.angle_bins = way == OBS_BARE ? 0 : s.angle_bins,
+	};
+	if (gf_engine_new(&cfg, &c->e, err, sizeof(err)) < 0) {
+		fprintf(stderr, "bench: %s\n", err);
+		return -1;
+	}
+	return 0;
+}
+
+static void obs_close(obs_case *c)
+{
+	if (c->r)
+		gf_run_free(c->r);
+	else
+		gf_engine_free(c->e);
+}
+
+/* The measured part: k collisions.  Not inlined, so that callgrind can
+ * count it alone (--toggle-collect=bench_measured). */
+__attribute__((noinline)) int bench_measured(obs_case *c, uint64_t k)
+{
+	if (c->r) {
+		uint64_t stop = gf_engine_collisions(c->e) + k;
+		while (gf_engine_collisions(c->e) < stop) {
+			int rc = gf_run_step(c->r, stop - gf_engine_collisions(c->e), now());
+			if (rc < 0 || gf_run_phase(c->r) > GF_PHASE_MEASURING)
+				return -1;
+		}
+		return 0;
+	}
+	return gf_engine_advance(c->e, k, INFINITY);
+}
+
+/* --obs: rates of the three ways, in interleaved windows of at least 7
+ * collisions per disk and 2 s after a warm-up of 2 per disk each; the median
+ * of 3 windows per way.  --obs-count WAY K: warm-up, then only K collisions
+ * of way WAY in bench_measured, for callgrind. */
+static int obs_bench(int64_t n, double nu, int count_way, uint64_t count)
+{
+	obs_case c[OBS_WAYS];
+	int ways = count_way >= 0 ? 1 : OBS_WAYS;
+	for (int w = 0; w < ways; w++) {
+		int way = count_way >= 0 ? count_way : w;
+		if (obs_open(&c[w], way, n, nu) < 0 || bench_measured(&c[w], 2 * (uint64_t)n) < 0)
+			return 1;
+	}
+	if (count_way >= 0) {
+		int rc = bench_measured(&c[0], count);
+		printf("%s: %llu collisions measured, rc %d, digest %016llx\n", obs_way[count_way],
+		       (unsigned long long)count, rc, (unsigned long long)gf_engine_digest(c[0].e));
+		obs_close(&c[0]);
+		return rc < 0;
+	}
+	double rates[OBS_WAYS][3];
+	uint64_t chunk = n > 100000 ? (uint64_t)n : 100000;
+	for (int k = 0; k < 3; k++)
+		for (int w = 0; w < OBS_WAYS; w++) {
+			uint64_t c0 = gf_engine_collisions(c[w].e);
+			double t0 = now(), t = 0;
+			do {
+				if (bench_measured(&c[w], chunk) < 0)
+					return 1;
+				t = now() - t0;
+			} while (gf_engine_collisions(c[w].e) - c0 < 7 * (uint64_t)n || t < WINDOW_S);
+			rates[w][k] = (double)(gf_engine_collisions(c[w].e) - c0) / t;
+		}
+	printf("| way | collisions/s (median of 3) | windows | cost against bare |\n"
+	       "| --- | ---: | --- | ---: |\n");
+	double bare = 0;
+	for (int w = 0; w < OBS_WAYS; w++) {
+		double *r = rates[w];
+		double lo = fmin(r[0], fmin(r[1], r[2])), hi = fmax(r[0], fmax(r[1], r[2]));
+		double med = r[0] + r[1] + r[2] - lo - hi;
+		if (w == OBS_BARE)
+			bare = med;
+		printf("| %s | %.3g | %.3g %.3g %.3g | %+.1f %% |\n", obs_way[w], med, r[0], r[1], r[2],
+		       100.0 * (bare / med - 1.0));
+		obs_close(&c[w]);
+	}
+	return 0;
+}
+
+static void usage(FILE *f)
+{
+	fprintf(f, "Usage: bench [--quick] [--out FILE]\n"
+		"       bench --case N NU elastic|sheared\n"
+		"       bench --scaling [--out FILE]\n"
+		"       bench --obs [N [NU]]\n"
+		"       bench --obs-count WAY K [N [NU]]   (WAY 0 bare, 1 accumulators, 2 gf_run)\n"
+		"Engine throughput for N x nu x {elastic unsheared, sheared e=0.7};\n"
+		"prints a markdown table (and writes it to FILE).  --case runs one\n"
+		"case and prints the engine digest after it (same digest, same events).\n"
+		"--scaling: elastic unsheared nu = 0.5 and 0.8 for N = 10^3 ... 10^7, one\n"
+		"window of 2 collisions per disk after a warm-up of 1.  --obs: the default\n"
+		"observables' cost against the bare engine (paper's scene, default N = 1024).\n");
+}
+
 int main(int argc, char **argv)
 {
-	int quick = 0;
+	int quick = 0, scaling = 0;
 	const char *outpath = NULL;
 	for (int k = 1; k < argc; k++) {
 		if (!strcmp(argv[k], "--quick"))
 			quick = 1;
+		else if (!strcmp(argv[k], "--scaling"))
+			scaling = 1;
 		else if (!strcmp(argv[k], "--out") && k + 1 < argc)
 			outpath = argv[++k];
-		else if (!strcmp(argv[k], "--case") && k + 3 < argc) {
+		else if (!strcmp(argv[k], "--obs") || !strcmp(argv[k], "--obs-count")) {
+			int way = -1;
+			uint64_t count = 0;
+			int a = k + 1;
+			if (!strcmp(argv[k], "--obs-count")) {
+				if (a + 1 >= argc) {
+					usage(stderr);
+					return 2;
+				}
+				way = atoi(argv[a]);
+				count = strtoull(argv[a + 1], NULL, 10);
+				a += 2;
+				if (way < 0 || way >= OBS_WAYS || count == 0) {
+					usage(stderr);
+					return 2;
+				}
+			}
+			long long n = a < argc ? strtoll(argv[a], NULL, 10) : 1024;
+			double nu = a + 1 < argc ? strtod(argv[a + 1], NULL) : 0.5;
+			if (n < 2 || !(nu > 0 && nu < 0.9069)) {
+				usage(stderr);
+				return 2;
+			}
+			return obs_bench(n, nu, way, count);
+		} else if (!strcmp(argv[k], "--case") && k + 3 < argc) {
 			char *end1, *end2;
 			long long n = strtoll(argv[k + 1], &end1, 10);
 			double nu = strtod(argv[k + 2], &end2);
@@ -177,15 +389,11 @@ int main(int argc, char **argv)
 			return run_case(NULL, n, nu, sheared ? "sheared, e = 0.7" : "elastic, unsheared",
 					sheared ? 0.7 : 1.0, sheared ? 1.0 : 0.0);
 		} else if (!strcmp(argv[k], "--help") || !strcmp(argv[k], "-h")) {
-			printf("Usage: bench [--quick] [--out FILE]\n"
-			       "       bench --case N NU elastic|sheared\n"
-			       "Engine throughput for N x nu x {elastic unsheared, sheared e=0.7};\n"
-			       "prints a markdown table (and writes it to FILE).  --case runs one\n"
-			       "case and prints the engine digest after it (same digest, same events).\n");
+			usage(stdout);
 			return 0;
 		} else {
-			fprintf(stderr, "bench: unknown argument '%s' (usage: bench [--quick] [--out FILE])\n",
-				argv[k]);
+			fprintf(stderr, "bench: unknown argument '%s'\n", argv[k]);
+			usage(stderr);
 			return 2;
 		}
 	}
@@ -194,41 +402,32 @@ int main(int argc, char **argv)
 		perror(outpath);
 		return 2;
 	}
+	int status = 0;
+	emit(out, TABLE_HEAD);
+	if (scaling) {
+		static const int64_t sn[] = { 1000, 3000, 10000, 30000, 100000, 300000, 1000000,
+					      3000000, 10000000 };
+		WINDOWS = 1;
+		WINDOW_PER_DISK = 2;
+		WARMUP_PER_DISK = 1;
+		for (size_t a = 0; a < sizeof(sn) / sizeof(sn[0]); a++)
+			for (int b = 0; b < 2; b++)
+				status |= fork_case(out, sn[a], b ? 0.8 : 0.5, "elastic, unsheared", 1.0, 0.0);
+		if (out)
+			fclose(out);
+		return status;
+	}
 	static const int64_t ns[] = { 1024, 16384, 262144, 1000000 };
 	static const double nus[] = { 0.5, 0.8 };
 	static const struct { const char *name; double e, rate; } modes[] = {
 		{ "elastic, unsheared", 1.0, 0.0 },
 		{ "sheared, e = 0.7", 0.7, 1.0 },
 	};
-	int nn = quick ? 2 : 4, status = 0;
-	char row[2048];
-	emit(out, TABLE_HEAD);
+	int nn = quick ? 2 : 4;
 	for (int a = 0; a < nn; a++)
 		for (int b = 0; b < 2; b++)
-			for (int m = 0; m < 2; m++) {
-				/* each case in its own process, so that VmRSS starts from
-				 * the same baseline (no heap reused from the previous case) */
-				fflush(stdout);
-				if (out)
-					fflush(out);
-				pid_t pid = fork();
-				if (pid < 0) {
-					perror("fork");
-					return 1;
-				}
-				if (pid == 0)
-					_exit(run_case(out, ns[a], nus[b], modes[m].name, modes[m].e, modes[m].rate));
-				int ws = 0;
-				if (waitpid(pid, &ws, 0) < 0 || !WIFEXITED(ws) || WEXITSTATUS(ws) != 0) {
-					if (!WIFEXITED(ws)) {
-						snprintf(row, sizeof(row), "| %lld | %.2f | %s | crashed (signal %d) | | | | | | |\n",
-							 (long long)ns[a], nus[b], modes[m].name,
-							 WIFSIGNALED(ws) ? WTERMSIG(ws) : 0);
-						emit(out, row);
-					}
-					status = 1;
-				}
-			}
+			for (int m = 0; m < 2; m++)
+				status |= fork_case(out, ns[a], nus[b], modes[m].name, modes[m].e, modes[m].rate);
 	if (out)
 		fclose(out);
 	return status;

@@ -9,3 +9,7 @@ stress_check = executable('stress_check', 'stress-check.c',
 # scripts/bench-socket runs `socket_load`: 50 control clients in one poll loop.
 socket_load = executable('socket_load', 'socket-load.c',
   install : false)
+# start-check: creation time of the start, and its effect on equilibrated results.
+start_check = executable('start_check', 'start-check.c',
+  dependencies : [core_dep],
+  install : false)

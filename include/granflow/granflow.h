@@ -72,7 +72,7 @@ typedef struct gf_scene {
 	double area_fraction;
 	int init;                /* GF_INIT_* */
 	double temperature;      /* initial T of the Gaussian part (paper units) */
-	double melt;             /* elastic unsheared collisions per disk after a lattice start */
+	double melt;             /* per disk: init lattice, elastic collisions; init random above 0.45, MC sweeps */
 	/* collisions */
 	double restitution;
 	double tc_time;          /* TC model duration; 0 disables */
@@ -141,7 +141,7 @@ typedef struct gf_engine_config {
 	double tc_time;
 	double shear_rate;
 	double temperature;
-	double melt;          /* collisions per disk of elastic unsheared melting after a lattice start */
+	double melt;          /* per disk: lattice start, elastic unsheared collisions; dense random start, MC sweeps */
 	int init;
 	uint64_t seed;
 	unsigned acc_flags;   /* GF_ACC_* */

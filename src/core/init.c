@@ -1,17 +1,26 @@
 /* init.c - initial states: non-overlapping disks at any density, velocities.
  *
- * Below RSA_MAX_NU disks are placed by random sequential addition (the RSA
- * jamming limit in 2D is about 0.547, and attempts grow steeply before it).
- * Above, or with init: lattice, they start on the densest near-triangular
- * lattice with an even number of rows that fits N in the square box, with
- * randomly chosen vacant sites; the engine then melts it (elastic,
- * unsheared) for cfg.melt collisions per disk.  Everything draws from the
- * engine's GSL RNG, so the state is a function of the seed.
+ * init: random.  Up to RSA_MAX_NU disks are placed by random sequential
+ * addition (the RSA jamming limit in 2D is about 0.547, and attempts grow
+ * steeply before it).  Above (or if RSA runs out of attempts) the dense
+ * random start: the lattice below, then cfg.melt hard-disk Metropolis
+ * sweeps (mc_melt: cfg.melt * N single-disk trial moves), which sample the
+ * equilibrium hard-disk positions at this density; the velocities are then
+ * Maxwellian, independent of the positions as in equilibrium.  No
+ * event-driven melt: at N = 10^6 a sweep costs ~0.1 s, a collision per disk
+ * ~2.5 s.
+ * init: lattice.  The densest near-triangular lattice with an even number
+ * of rows that fits N in the square box, with randomly chosen vacant sites;
+ * the engine then melts it (elastic, unsheared) for cfg.melt collisions per
+ * disk (gf_engine_new).
+ * Everything draws from the engine's GSL RNG, so the state is a function of
+ * the seed.
  */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <gsl/gsl_randist.h>
 
 #include "engine_impl.h"
@@ -88,7 +97,7 @@ static double lattice_spacing(int32_t ncol, int32_t nrow)
 	return d;
 }
 
-static int place_lattice(gf_engine *e, char *err, size_t errlen)
+static int place_lattice(gf_engine *e, double *spacing, char *err, size_t errlen)
 {
 	int32_t n = e->n, best_c = 0, best_r = 0;
 	double best = 0.0;
@@ -110,6 +119,7 @@ static int place_lattice(gf_engine *e, char *err, size_t errlen)
 			 M_PI * e->sigma2 * n / 4.0, nu_max);
 		return -EINVAL;
 	}
+	*spacing = best;
 	int32_t sites = best_c * best_r;
 	int32_t *idx = malloc(sizeof(*idx) * (size_t)sites);
 	if (!idx)
@@ -131,12 +141,124 @@ static int place_lattice(gf_engine *e, char *err, size_t errlen)
 	return 0;
 }
 
-/* Returns 1 for a lattice start, 0 for a random one, or -errno. */
+/* Cell of coordinate u in [-1/2, 1/2) on m cells. */
+static inline int32_t mc_cell1(double u, int32_t m)
+{
+	int32_t c = (int32_t)((u + 0.5) * m);
+	return c < 0 ? 0 : c >= m ? m - 1 : c;
+}
+
+/* Sort the positions (x, y) by cell into (ox, oy), cell ranges in
+ * start[0..m*m] (counting sort; cnt: m*m scratch). */
+static void mc_sort(const double *x, const double *y, int32_t n, int32_t m, int32_t *start,
+		    int32_t *cnt, double *ox, double *oy)
+{
+	int32_t cells = m * m;
+	memset(cnt, 0, sizeof(*cnt) * (size_t)cells);
+	for (int32_t i = 0; i < n; i++)
+		cnt[mc_cell1(x[i], m) + m * mc_cell1(y[i], m)]++;
+	start[0] = 0;
+	for (int32_t c = 0; c < cells; c++) {
+		start[c + 1] = start[c] + cnt[c];
+		cnt[c] = start[c];
+	}
+	for (int32_t i = 0; i < n; i++) {
+		int32_t k = cnt[mc_cell1(x[i], m) + m * mc_cell1(y[i], m)]++;
+		ox[k] = x[i];
+		oy[k] = y[i];
+	}
+}
+
+/* Hard-disk Metropolis from the current (non-overlapping) positions:
+ * sweeps * N trial moves, each sweep over the disks in cell order, each
+ * disk displaced uniformly in [-delta, delta]^2 and kept if it overlaps
+ * nobody.  delta starts at the free gap of the start (at least 0.01 sigma)
+ * and is rescaled after each sweep towards an acceptance of MC_ACCEPT,
+ * within [1e-3, MC_DMAX] sigma.  The disks are sorted by cell (side >=
+ * sigma + MC_DMAX sigma) at the start of each sweep and stay in their
+ * sweep-start cell's list while they move: a disk moves by at most delta
+ * per coordinate in a sweep, so every disk within sigma of a trial position
+ * is listed in the 3 x 3 cells around the trial position's cell.  The positions are written back in
+ * cell order (storage sorted by cell, as the engine likes it).  Returns 0
+ * or -ENOMEM. */
+#define MC_ACCEPT 0.3
+#define MC_DMAX 0.5
+static int mc_melt(gf_engine *e, double sweeps, double gap)
+{
+	int32_t n = e->n, m = (int32_t)floor(1.0 / ((1.0 + MC_DMAX) * e->sigma));
+	uint64_t moves = (uint64_t)(sweeps * (double)n);
+	if (moves == 0)
+		return 0;
+	if (m > 16384) m = 16384;
+	if (m < 3) m = 1;   /* small boxes: one cell, every pair */
+	int32_t cells = m * m;
+	double *x = malloc(sizeof(*x) * (size_t)n), *y = malloc(sizeof(*y) * (size_t)n);
+	double *tx = malloc(sizeof(*tx) * (size_t)n), *ty = malloc(sizeof(*ty) * (size_t)n);
+	int32_t *start = malloc(sizeof(*start) * ((size_t)cells + 1));
+	int32_t *cnt = malloc(sizeof(*cnt) * (size_t)cells);
+	if (!x || !y || !tx || !ty || !start || !cnt) {
+		free(x); free(y); free(tx); free(ty); free(start); free(cnt);
+		return -ENOMEM;
+	}
+	for (int32_t i = 0; i < n; i++) {
+		tx[i] = e->d[i].x;
+		ty[i] = e->d[i].y;
+	}
+	double lim = e->sigma2 * (1.0 + 1e-9);
+	double delta = gap > 0.01 * e->sigma ? gap : 0.01 * e->sigma;
+	if (delta > MC_DMAX * e->sigma) delta = MC_DMAX * e->sigma;
+	for (uint64_t done = 0; done < moves;) {
+		mc_sort(tx, ty, n, m, start, cnt, x, y);
+		uint64_t acc = 0, tried = 0;
+		for (int32_t k = 0; k < n && done < moves; k++, done++, tried++) {
+			double px = le_wrap1(x[k] + delta * (2.0 * gsl_rng_uniform(e->rng) - 1.0));
+			double py = le_wrap1(y[k] + delta * (2.0 * gsl_rng_uniform(e->rng) - 1.0));
+			int32_t cx = mc_cell1(px, m), cy = mc_cell1(py, m), nb = m > 1 ? 3 : 1;
+			int32_t cols[3] = { cx, cx > 0 ? cx - 1 : m - 1, cx < m - 1 ? cx + 1 : 0 };
+			int32_t rows[3] = { cy, cy > 0 ? cy - 1 : m - 1, cy < m - 1 ? cy + 1 : 0 };
+			int ok = 1;
+			for (int32_t a = 0; a < nb && ok; a++)
+				for (int32_t b = 0; b < nb && ok; b++) {
+					int32_t c = cols[b] + m * rows[a];
+					for (int32_t j = start[c]; j < start[c + 1]; j++) {
+						double ux = le_wrap1(x[j] - px), uy = le_wrap1(y[j] - py);
+						if (j != k && ux * ux + uy * uy < lim) {
+							ok = 0;
+							break;
+						}
+					}
+				}
+			if (ok) {
+				x[k] = px;
+				y[k] = py;
+				acc++;
+			}
+		}
+		/* next sweep's step */
+		double f = (double)acc / (double)tried / MC_ACCEPT;
+		f = f < 0.5 ? 0.5 : f > 2.0 ? 2.0 : f;
+		delta *= f;
+		if (delta > MC_DMAX * e->sigma) delta = MC_DMAX * e->sigma;
+		if (delta < 1e-3 * e->sigma) delta = 1e-3 * e->sigma;
+		double *t;
+		t = tx; tx = x; x = t;
+		t = ty; ty = y; y = t;
+	}
+	for (int32_t i = 0; i < n; i++) {
+		e->d[i].x = tx[i];
+		e->d[i].y = ty[i];
+	}
+	free(x); free(y); free(tx); free(ty); free(start); free(cnt);
+	return 0;
+}
+
+/* Returns 1 for a lattice start (to be melted by collisions), 0 for a
+ * random one, or -errno. */
 int init_positions(gf_engine *e, char *err, size_t errlen)
 {
-	int want_random = e->cfg.init == GF_INIT_RANDOM && e->cfg.area_fraction <= RSA_MAX_NU;
-	if (want_random) {
-		int r = place_rsa(e);
+	int r;
+	if (e->cfg.init == GF_INIT_RANDOM && e->cfg.area_fraction <= RSA_MAX_NU) {
+		r = place_rsa(e);
 		if (r == 0)
 			return 0;
 		if (r == -ENOMEM) {
@@ -144,8 +266,14 @@ int init_positions(gf_engine *e, char *err, size_t errlen)
 			return r;
 		}
 	}
-	int r = place_lattice(e, err, errlen);
-	return r < 0 ? r : 1;
+	double spacing;
+	r = place_lattice(e, &spacing, err, errlen);
+	if (r < 0 || e->cfg.init == GF_INIT_LATTICE)
+		return r < 0 ? r : 1;
+	r = mc_melt(e, e->cfg.melt, spacing - e->sigma);
+	if (r < 0)
+		snprintf(err, errlen, "out of memory melting the start of %d disks", e->n);
+	return r;
 }
 
 /* Gaussian fluctuations with exactly zero mean and granular temperature T
