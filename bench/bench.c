@@ -3,8 +3,8 @@
  *   bench [--quick] [--out FILE]
  *   bench --case N NU elastic|sheared
  *   bench --scaling [--out FILE]
- *   bench --obs [N [NU]]
- *   bench --obs-count WAY K [N [NU]]
+ *   bench --obs [N [NU [elastic]]]
+ *   bench --obs-count WAY K [N [NU [elastic]]]
  *
  * For N in {1024, 16384, 262144, 1000000} (--quick: 1024 and 16384) x
  * nu in {0.5, 0.8} x {elastic unsheared (e = 1, rate 0), sheared e = 0.7
@@ -38,6 +38,7 @@
  * prints the median rates and the cost against the bare engine.
  * --obs-count WAY K runs only way WAY (0, 1, 2) for K collisions after the
  * warm-up inside bench_measured(), for callgrind --toggle-collect.
+ * elastic: e = 1 without shear instead of the scene's e = 0.7 sheared.
  */
 #include <math.h>
 #include <stdio.h>
@@ -217,12 +218,16 @@ typedef struct obs_case {
 	gf_run *r;
 } obs_case;
 
-static int obs_open(obs_case *c, int way, int64_t n, double nu)
+static int obs_open(obs_case *c, int way, int64_t n, double nu, int elastic)
 {
 	gf_scene s;
 	gf_scene_defaults(&s);
 	s.count = n;
 	s.area_fraction = nu;
+	if (elastic) {
+		s.restitution = 1.0;
+		s.shear_rate = 0.0;
+	}
 	s.equilibrate = 0;
 	s.measure = 0;                    /* open-ended */
 	s.snap_every_collisions = 0;
@@ -278,13 +283,13 @@ __attribute__((noinline)) int bench_measured(obs_case *c, uint64_t k)
  * collisions per disk and 2 s after a warm-up of 2 per disk each; the median
  * of 3 windows per way.  --obs-count WAY K: warm-up, then only K collisions
  * of way WAY in bench_measured, for callgrind. */
-static int obs_bench(int64_t n, double nu, int count_way, uint64_t count)
+static int obs_bench(int64_t n, double nu, int elastic, int count_way, uint64_t count)
 {
 	obs_case c[OBS_WAYS];
 	int ways = count_way >= 0 ? 1 : OBS_WAYS;
 	for (int w = 0; w < ways; w++) {
 		int way = count_way >= 0 ? count_way : w;
-		if (obs_open(&c[w], way, n, nu) < 0 || bench_measured(&c[w], 2 * (uint64_t)n) < 0)
+		if (obs_open(&c[w], way, n, nu, elastic) < 0 || bench_measured(&c[w], 2 * (uint64_t)n) < 0)
 			return 1;
 	}
 	if (count_way >= 0) {
@@ -328,8 +333,8 @@ static void usage(FILE *f)
 	fprintf(f, "Usage: bench [--quick] [--out FILE]\n"
 		"       bench --case N NU elastic|sheared\n"
 		"       bench --scaling [--out FILE]\n"
-		"       bench --obs [N [NU]]\n"
-		"       bench --obs-count WAY K [N [NU]]   (WAY 0 bare, 1 accumulators, 2 gf_run)\n"
+		"       bench --obs [N [NU [elastic]]]\n"
+		"       bench --obs-count WAY K [N [NU [elastic]]]   (WAY 0 bare, 1 accumulators, 2 gf_run)\n"
 		"Engine throughput for N x nu x {elastic unsheared, sheared e=0.7};\n"
 		"prints a markdown table (and writes it to FILE).  --case runs one\n"
 		"case and prints the engine digest after it (same digest, same events).\n"
@@ -372,7 +377,8 @@ int main(int argc, char **argv)
 				usage(stderr);
 				return 2;
 			}
-			return obs_bench(n, nu, way, count);
+			int elastic = a + 2 < argc && !strcmp(argv[a + 2], "elastic");
+			return obs_bench(n, nu, elastic, way, count);
 		} else if (!strcmp(argv[k], "--case") && k + 3 < argc) {
 			char *end1, *end2;
 			long long n = strtoll(argv[k + 1], &end1, 10);

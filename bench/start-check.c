@@ -2,6 +2,7 @@
  *
  *   start-check create N NU random|lattice [MELT]
  *   start-check effect [SEEDS [MEASURE [CASE [SEED0]]]]
+ *   start-check cands N NU elastic|sheared
  *
  * create: builds the engine for N disks at area fraction NU (e = 0.7,
  * sheared, the scene defaults otherwise) with init: random (above nu = 0.45
@@ -9,8 +10,9 @@
  * or init: lattice (a lattice melted by MELT elastic collisions per disk,
  * which was also init: random's start above 0.45 before the dense random
  * start), MELT defaulting to the scene's particles.melt.  Prints the
- * creation time (CLOCK_MONOTONIC), bytes per disk (VmRSS growth / N) and the
- * start's global |<psi6>| and mean |psi6| (gf_psi6).
+ * creation time (CLOCK_MONOTONIC, and the process's CPU seconds), bytes
+ * per disk (VmRSS growth / N) and the start's global |<psi6>| and mean
+ * |psi6| (gf_psi6).
  *
  * effect: for N = 1024 and the cases {nu = 0.5, e = 0.7, sheared},
  * {nu = 0.7, elastic, unsheared}, {nu = 0.8, elastic, unsheared}, runs the
@@ -29,6 +31,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sys/resource.h>
 
 #include "granflow/granflow.h"
 #include "granflow/structure.h"
@@ -38,6 +41,16 @@ static double now(void)
 	struct timespec ts;
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* CPU seconds (user + system) of this process: on a shared machine the
+ * creation's cost, where wall time also counts the other jobs. */
+static double cpu_s(void)
+{
+	struct rusage u;
+	getrusage(RUSAGE_SELF, &u);
+	return (double)u.ru_utime.tv_sec + 1e-6 * (double)u.ru_utime.tv_usec +
+	       (double)u.ru_stime.tv_sec + 1e-6 * (double)u.ru_stime.tv_usec;
 }
 
 static long long vmrss(void)
@@ -88,9 +101,9 @@ static int create(long long n, double nu, int init, double melt)
 	char err[1024];
 	gf_engine *e = NULL;
 	long long r0 = vmrss();
-	double t0 = now();
+	double t0 = now(), c0 = cpu_s();
 	int rc = gf_engine_new(&cfg, &e, err, sizeof(err));
-	double t = now() - t0;
+	double t = now() - t0, cpu = cpu_s() - c0;
 	long long r1 = vmrss();
 	if (rc < 0) {
 		fprintf(stderr, "start-check: %s\n", err);
@@ -98,9 +111,9 @@ static int create(long long n, double nu, int init, double melt)
 	}
 	double g = NAN, m = NAN;
 	start_psi6(e, &g, &m);
-	printf("create N=%lld nu=%.3f init=%s melt=%g: %.3f s, %.0f bytes/disk, start psi6 global %.4f "
+	printf("create N=%lld nu=%.3f init=%s melt=%g: %.3f s wall, %.3f s CPU, %.0f bytes/disk, start psi6 global %.4f "
 	       "mean|psi6| %.4f\n", n, nu, init ? "lattice" : "random",
-	       cfg.melt, t, (double)(r1 - r0) / (double)n, g, m);
+	       cfg.melt, t, cpu, (double)(r1 - r0) / (double)n, g, m);
 	gf_engine_free(e);
 	return 0;
 }
@@ -188,8 +201,65 @@ static int effect(int seeds, double measure, int only, uint64_t seed0)
 	return 0;
 }
 
+/* cands: the candidates a prediction scans, from the state after a warm-up
+ * of 2 collisions per disk: the engine's cell geometry (columns of the
+ * sheared frame s = x - tau y, of width >= 1.1181 sigma under shear, sigma
+ * without; rows >= sigma), and per disk the disks listed in its 3 x 3 cells,
+ * itself included (predict() scans them all; the AVX2 scan in groups of 4). */
+static int cands(long long n, double nu, int sheared)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	gf_engine_config cfg = {
+		.n = n, .area_fraction = nu, .restitution = sheared ? 0.7 : 1.0, .tc_time = s.tc_time,
+		.shear_rate = sheared ? 1.0 : 0.0, .temperature = s.temperature, .melt = s.melt,
+		.init = s.init, .seed = s.seed,
+	};
+	char err[1024];
+	gf_engine *e = NULL;
+	if (gf_engine_new(&cfg, &e, err, sizeof(err)) < 0 || gf_engine_advance(e, 2 * (uint64_t)n, INFINITY) < 0) {
+		fprintf(stderr, "start-check: %s\n", e ? gf_engine_error(e) : err);
+		return 1;
+	}
+	double sig = gf_engine_sigma(e), tau = sheared ? gf_engine_le_offset(e) : 0.0;
+	int ncol = (int)floor(1.0 / ((sheared ? 1.1181 : 1.0) * sig) * (1.0 - 1e-12));
+	int nrow = (int)floor(1.0 / sig * (1.0 - 1e-12));
+	double *xy = malloc(sizeof(double) * 2 * (size_t)n);
+	int *cnt = calloc((size_t)ncol * (size_t)nrow, sizeof(int)), *cell = malloc(sizeof(int) * (size_t)n);
+	if (!xy || !cnt || !cell)
+		return 1;
+	gf_engine_state(e, xy, NULL);
+	for (long long i = 0; i < n; i++) {
+		double y = xy[2 * i + 1], sx = xy[2 * i] - tau * y;
+		sx -= floor(sx + 0.5);
+		int c = (int)floor((sx + 0.5) * ncol), r = (int)floor((y + 0.5) * nrow);
+		c = c < 0 ? 0 : c >= ncol ? ncol - 1 : c;
+		r = r < 0 ? 0 : r >= nrow ? nrow - 1 : r;
+		cell[i] = c + ncol * r;
+		cnt[cell[i]]++;
+	}
+	double sum = 0, groups = 0;
+	for (long long i = 0; i < n; i++) {
+		int c0 = cell[i] % ncol, r0 = cell[i] / ncol, k = 0;
+		for (int dr = -1; dr <= 1; dr++)
+			for (int dc = -1; dc <= 1; dc++)
+				k += cnt[(c0 + dc + ncol) % ncol + ncol * ((r0 + dr + nrow) % nrow)];
+		sum += k;
+		groups += (k + 3) / 4;
+	}
+	printf("cands N=%lld nu=%.2f %s: cells %d x %d (%.3f x %.3f sigma), %.3f disks per cell, "
+	       "%.3f candidates per prediction (itself included), %.3f AVX2 groups of 4\n", n, nu,
+	       sheared ? "sheared" : "elastic", ncol, nrow, 1.0 / (ncol * sig), 1.0 / (nrow * sig),
+	       (double)n / ((double)ncol * nrow), sum / (double)n, groups / (double)n);
+	free(xy); free(cnt); free(cell);
+	gf_engine_free(e);
+	return 0;
+}
+
 int main(int argc, char **argv)
 {
+	if (argc >= 5 && !strcmp(argv[1], "cands"))
+		return cands(strtoll(argv[2], NULL, 10), strtod(argv[3], NULL), !strcmp(argv[4], "sheared"));
 	if (argc >= 5 && !strcmp(argv[1], "create")) {
 		long long n = strtoll(argv[2], NULL, 10);
 		double nu = strtod(argv[3], NULL);
@@ -212,6 +282,7 @@ int main(int argc, char **argv)
 		return effect(seeds, measure, only, seed0);
 	}
 	fprintf(stderr, "usage: start-check create N NU random|lattice [MELT]\n"
-		"       start-check effect [SEEDS [MEASURE [CASE [SEED0]]]]\n");
+		"       start-check effect [SEEDS [MEASURE [CASE [SEED0]]]]\n"
+		"       start-check cands N NU elastic|sheared\n");
 	return 2;
 }
