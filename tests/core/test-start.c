@@ -1,0 +1,96 @@
+/* test-start.c - the dense random start (init: random above nu = 0.45): a
+ * lattice melted by hard-disk Monte Carlo sweeps.  No two disks overlap (the
+ * closest pair over all pairs, by brute force here, and the engine's own
+ * check), the sweeps do melt the lattice's
+ * global orientational order, and the start is a function of the seed. */
+#include <math.h>
+#include <stdlib.h>
+#include "../check.h"
+#include "granflow/granflow.h"
+#include "granflow/structure.h"
+
+static gf_engine *make(int64_t n, double nu, int init, double melt, uint64_t seed)
+{
+	gf_engine_config c = {
+		.n = n, .area_fraction = nu, .restitution = 0.7, .tc_time = 1e-6, .shear_rate = 1.0,
+		.temperature = 1.0, .melt = melt, .init = init, .seed = seed,
+	};
+	char err[512];
+	gf_engine *g = NULL;
+	int rc = gf_engine_new(&c, &g, err, sizeof(err));
+	CHECKF(rc == 0, "gf_engine_new N=%lld nu=%g: %s", (long long)n, nu, err);
+	return g;
+}
+
+static double global_psi6(gf_engine *g)
+{
+	int n = (int)gf_engine_n(g);
+	double *xy = malloc(sizeof(double) * 2 * (size_t)n);
+	double *re = malloc(sizeof(double) * (size_t)n), *im = malloc(sizeof(double) * (size_t)n);
+	gf_structure_workspace *ws = gf_structure_workspace_new(n);
+	CHECK(xy && re && im && ws);
+	gf_engine_state(g, xy, NULL);
+	double glob = NAN, mabs = NAN;
+	CHECK(gf_psi6(ws, xy, n, gf_engine_sigma(g), gf_engine_le_offset(g), re, im, NULL) == 0);
+	CHECK(gf_psi6_summary(re, im, n, &glob, &mabs) == 0);
+	gf_structure_workspace_free(ws);
+	free(xy); free(re); free(im);
+	return glob;
+}
+
+/* Closest pair over all pairs of the start (time 0: the Lees-Edwards offset
+ * is 0, so the nearest image is the periodic one), in sigma. */
+static double closest_pair(gf_engine *g)
+{
+	int n = (int)gf_engine_n(g);
+	double *xy = malloc(sizeof(double) * 2 * (size_t)n), best = INFINITY;
+	CHECK(xy && gf_engine_le_offset(g) == 0.0);
+	gf_engine_state(g, xy, NULL);
+	for (int i = 0; i < n; i++)
+		for (int j = i + 1; j < n; j++) {
+			double dx = xy[2 * j] - xy[2 * i], dy = xy[2 * j + 1] - xy[2 * i + 1];
+			dx -= floor(dx + 0.5);
+			dy -= floor(dy + 0.5);
+			best = fmin(best, dx * dx + dy * dy);
+		}
+	free(xy);
+	return sqrt(best) / gf_engine_sigma(g);
+}
+
+int main(void)
+{
+	/* no overlaps: from one cell (N = 6, every pair) to dense and large */
+	static const struct { int64_t n; double nu; } cases[] = {
+		{ 6, 0.5 }, { 40, 0.7 }, { 1000, 0.46 }, { 1000, 0.6 }, { 4096, 0.8 }, { 2000, 0.88 },
+	};
+	for (size_t k = 0; k < sizeof(cases) / sizeof(cases[0]); k++) {
+		gf_engine *g = make(cases[k].n, cases[k].nu, GF_INIT_RANDOM, 20, 7 + k);
+		double md = closest_pair(g);
+		CHECK(gf_engine_min_distance(g) >= 1.0 - 1e-9);
+		printf("dense random start N=%lld nu=%.2f: closest pair %.9f sigma, global psi6 %.3f\n",
+		       (long long)cases[k].n, cases[k].nu, md, cases[k].n >= 40 ? global_psi6(g) : NAN);
+		CHECKF(md >= 1.0 - 1e-9, "N=%lld nu=%g: closest pair at %.12g sigma", (long long)cases[k].n,
+		       cases[k].nu, md);
+		CHECKF(gf_engine_advance(g, 20 * (uint64_t)cases[k].n, INFINITY) == 0, "%s", gf_engine_error(g));
+		gf_engine_free(g);
+	}
+
+	/* the sweeps melt the lattice: at nu = 0.5, N = 4096 the lattice (no
+	 * sweeps) has |<psi6>| near 1; 20 sweeps leave little of the orientational
+	 * order (0.08 here), 100 less still (0.005) */
+	gf_engine *g0 = make(4096, 0.5, GF_INIT_RANDOM, 0, 3);
+	gf_engine *g20 = make(4096, 0.5, GF_INIT_RANDOM, 20, 3);
+	gf_engine *g100 = make(4096, 0.5, GF_INIT_RANDOM, 100, 3);
+	double p0 = global_psi6(g0), p20 = global_psi6(g20), p100 = global_psi6(g100);
+	printf("nu=0.5 N=4096 global psi6: no sweeps %.4f, 20 sweeps %.4f, 100 sweeps %.4f\n", p0, p20, p100);
+	CHECK(p0 > 0.95);   /* near-triangular, with vacancies: not quite 1 */
+	CHECK(p20 < 0.3);
+	CHECK(p100 < p20);
+
+	/* a function of the seed */
+	gf_engine *a = make(4096, 0.5, GF_INIT_RANDOM, 20, 3), *b = make(4096, 0.5, GF_INIT_RANDOM, 20, 4);
+	CHECK(gf_engine_digest(a) == gf_engine_digest(g20));
+	CHECK(gf_engine_digest(b) != gf_engine_digest(g20));
+	gf_engine_free(g0); gf_engine_free(g20); gf_engine_free(g100); gf_engine_free(a); gf_engine_free(b);
+	return 0;
+}
