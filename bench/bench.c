@@ -49,30 +49,7 @@
 #include <unistd.h>
 
 #include "granflow/granflow.h"
-
-static double now(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-/* Resident set size in bytes, or -1. */
-static long long vmrss(void)
-{
-	FILE *f = fopen("/proc/self/status", "r");
-	char line[256];
-	long long kb = -1;
-	if (!f)
-		return -1;
-	while (fgets(line, sizeof(line), f))
-		if (!strncmp(line, "VmRSS:", 6)) {
-			kb = strtoll(line + 6, NULL, 10);
-			break;
-		}
-	fclose(f);
-	return kb < 0 ? -1 : kb * 1024;
-}
+#include "benchutil.h"
 
 static void emit(FILE *out, const char *row)
 {

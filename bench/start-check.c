@@ -35,13 +35,7 @@
 
 #include "granflow/granflow.h"
 #include "granflow/structure.h"
-
-static double now(void)
-{
-	struct timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "benchutil.h"
 
 /* CPU seconds (user + system) of this process: on a shared machine the
  * creation's cost, where wall time also counts the other jobs. */
@@ -51,22 +45,6 @@ static double cpu_s(void)
 	getrusage(RUSAGE_SELF, &u);
 	return (double)u.ru_utime.tv_sec + 1e-6 * (double)u.ru_utime.tv_usec +
 	       (double)u.ru_stime.tv_sec + 1e-6 * (double)u.ru_stime.tv_usec;
-}
-
-static long long vmrss(void)
-{
-	FILE *f = fopen("/proc/self/status", "r");
-	char line[256];
-	long long kb = -1;
-	if (!f)
-		return -1;
-	while (fgets(line, sizeof(line), f))
-		if (!strncmp(line, "VmRSS:", 6)) {
-			kb = strtoll(line + 6, NULL, 10);
-			break;
-		}
-	fclose(f);
-	return kb < 0 ? -1 : kb * 1024;
 }
 
 /* Global |<psi6>| and mean |psi6| of the engine's current state. */
