@@ -7,8 +7,8 @@
  * sweeps (mc_melt: cfg.melt * N single-disk trial moves), which sample the
  * equilibrium hard-disk positions at this density; the velocities are then
  * Maxwellian, independent of the positions as in equilibrium.  No
- * event-driven melt: at N = 10^6 a sweep costs ~0.1 s, a collision per disk
- * ~2.5 s.
+ * event-driven melt: at N = 10^6 a sweep costs ~0.15 CPU seconds, an
+ * elastic collision per disk ~3.5 (docs/benchmarks-engine.md).
  * init: lattice.  The densest near-triangular lattice with an even number
  * of rows that fits N in the square box, with randomly chosen vacant sites;
  * the engine then melts it (elastic, unsheared) for cfg.melt collisions per
@@ -177,10 +177,10 @@ static void mc_sort(const double *x, const double *y, int32_t n, int32_t m, int3
  * within [1e-3, MC_DMAX] sigma.  The disks are sorted by cell (side >=
  * sigma + MC_DMAX sigma) at the start of each sweep and stay in their
  * sweep-start cell's list while they move: a disk moves by at most delta
- * per coordinate in a sweep, so every disk within sigma of a trial position
- * is listed in the 3 x 3 cells around the trial position's cell.  The positions are written back in
- * cell order (storage sorted by cell, as the engine likes it).  Returns 0
- * or -ENOMEM. */
+ * per coordinate in a sweep, so every disk within sigma of a trial
+ * position is listed in the 3 x 3 cells around the trial position's cell.
+ * The positions are written back in cell order (storage sorted by cell, as
+ * the engine likes it).  Returns 0 or -ENOMEM. */
 #define MC_ACCEPT 0.3
 #define MC_DMAX 0.5
 static int mc_melt(gf_engine *e, double sweeps, double gap)
