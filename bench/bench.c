@@ -64,8 +64,8 @@ static void emit(FILE *out, const char *row)
 #define WINDOWS_MAX 3        /* timed windows per case */
 /* the default table: 3 windows of at least 7 collisions per disk and 2 s
  * after a warm-up of 2 per disk; --scaling: 1 window of 2 per disk after 1 */
-static int WINDOWS = 3;
-static double WINDOW_PER_DISK = 7, WARMUP_PER_DISK = 2;
+static int n_windows = 3;
+static double window_per_disk = 7, warmup_per_disk = 2;
 #define WINDOW_S 2.0         /* seconds in a window, at least */
 #define DIGEST_PER_DISK 10   /* --case: digest after this many collisions per disk */
 
@@ -101,15 +101,15 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 		return 1;
 	}
 	uint64_t n = (uint64_t)n_disks;
-	rc = gf_engine_advance(e, (uint64_t)(WARMUP_PER_DISK * (double)n), INFINITY);
-	/* WINDOWS timed windows, each of at least WINDOW_PER_DISK collisions
+	rc = gf_engine_advance(e, (uint64_t)(warmup_per_disk * (double)n), INFINITY);
+	/* n_windows timed windows, each of at least window_per_disk collisions
 	 * per disk and WINDOW_S seconds: the median is the rate, the best
 	 * shows what the machine gives when nothing else disturbs it */
 	uint64_t c0 = gf_engine_collisions(e), ev0 = gf_engine_events(e);
 	uint64_t mark = show_digest ? c0 + DIGEST_PER_DISK * n : 0, digest = 0;
 	double rates[WINDOWS_MAX], wall = 0.0;
 	uint64_t chunk = n > 100000 ? n : 100000;
-	for (int k = 0; k < WINDOWS && rc == 0; k++) {
+	for (int k = 0; k < n_windows && rc == 0; k++) {
 		uint64_t cw = gf_engine_collisions(e);
 		double w0 = now(), w = 0.0;
 		while (rc == 0) {
@@ -120,7 +120,7 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 			if (gf_engine_collisions(e) == mark)
 				digest = gf_engine_digest(e);
 			w = now() - w0;
-			if ((double)(gf_engine_collisions(e) - cw) >= WINDOW_PER_DISK * (double)n &&
+			if ((double)(gf_engine_collisions(e) - cw) >= window_per_disk * (double)n &&
 			    w >= WINDOW_S && (!show_digest || gf_engine_collisions(e) >= mark))
 				break;
 		}
@@ -132,13 +132,13 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 		snprintf(row, sizeof(row), "| %lld | %.2f | %s | %.3f | failed: %s | | | | | |\n",
 			 (long long)n_disks, nu, name, tcreate, gf_engine_error(e));
 	else {
-		/* median and best of the windows (WINDOWS = 3: sort three) */
-		for (int a = 0; a < WINDOWS; a++)
-			for (int b = a + 1; b < WINDOWS; b++)
+		/* median and best of the windows (at most 3: sort them) */
+		for (int a = 0; a < n_windows; a++)
+			for (int b = a + 1; b < n_windows; b++)
 				if (rates[b] < rates[a]) { double t = rates[a]; rates[a] = rates[b]; rates[b] = t; }
 		snprintf(row, sizeof(row),
 			 "| %lld | %.2f | %s | %.3f | %.3g | %.3g | %.3f | %.0f | %llu | %.2f |\n",
-			 (long long)n_disks, nu, name, tcreate, rates[WINDOWS / 2], rates[WINDOWS - 1],
+			 (long long)n_disks, nu, name, tcreate, rates[n_windows / 2], rates[n_windows - 1],
 			 dc ? (double)dev / (double)dc : NAN,
 			 r0 >= 0 && r1 >= 0 ? (double)(r1 - r0) / (double)n : NAN,
 			 (unsigned long long)dc, wall);
@@ -390,9 +390,9 @@ int main(int argc, char **argv)
 	if (scaling) {
 		static const int64_t sn[] = { 1000, 3000, 10000, 30000, 100000, 300000, 1000000,
 					      3000000, 10000000 };
-		WINDOWS = 1;
-		WINDOW_PER_DISK = 2;
-		WARMUP_PER_DISK = 1;
+		n_windows = 1;
+		window_per_disk = 2;
+		warmup_per_disk = 1;
 		for (size_t a = 0; a < sizeof(sn) / sizeof(sn[0]); a++)
 			for (int b = 0; b < 2; b++)
 				status |= fork_case(out, sn[a], b ? 0.8 : 0.5, "elastic, unsheared", 1.0, 0.0);
