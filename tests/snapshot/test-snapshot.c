@@ -1287,7 +1287,10 @@ static void fixture_scene(gf_scene *s)
 	s->measure = 60;
 	s->series_every = 50;
 	s->observables = GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE | GF_OBS_STRESS | GF_OBS_CRYSTAL;
-	/* the fixture's own values of keys whose defaults may change later */
+	/* the fixture's own values of keys whose defaults may change later; a
+	 * lattice start, which the default random start (melted by Monte Carlo
+	 * above nu = 0.45) may change beneath it, is kept as it is */
+	s->init = GF_INIT_LATTICE;
 	s->snap_every_collisions = 1e6;
 	s->snap_every_seconds = 0;
 	s->snap_keep = 3;
