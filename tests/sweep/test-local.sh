@@ -64,8 +64,19 @@ for k in need:
     assert k in rows[0], "no column " + k
 for r in rows:
     assert r["phase"] == "done", r["phase"]
-    for k in ("N1", "N1_stderr", "N1_c", "p", "mu", "wall_seconds"):
+    for k in ("N1", "N1_c", "p", "mu", "wall_seconds"):
         assert math.isfinite(float(r[k])), (r["name"], k, r[k])
+    # an error is a number where the point's results.h5 trusts it, and NaN
+    # (not a small number) where that says the run was too short
+    a = h5py.File("%s/points/%s/results.h5" % (d, r["name"]), "r")["averages"]
+    for k in ("N1", "p"):
+        st = a[k].attrs["stderr_status"]
+        st = st.decode() if isinstance(st, bytes) else str(st)
+        v = float(r[k + "_stderr"])
+        if st == "ok":
+            assert math.isfinite(v) and v == float(a[k].attrs["stderr"]), (r["name"], k, v)
+        else:
+            assert math.isnan(v), (r["name"], k, v, st)
     assert int(r["collisions"]) > 0
 t = h5py.File(d + "/table.h5", "r")["table"]
 assert t.shape == (4,), t.shape
