@@ -37,15 +37,6 @@ typedef struct results_ctx {
 	const gf_run *run;       /* NULL: no binned observables */
 } results_ctx;
 
-static const char *const series_names[GF_SERIES_COUNT] = {
-	[GF_SERIES_T] = "T",
-	[GF_SERIES_GAMMA_CAL] = "gamma_cal",
-	[GF_SERIES_CRYSTAL_STATE] = "crystal_state",
-	[GF_SERIES_CRYSTAL_FRACTION] = "crystalline_fraction",
-	[GF_SERIES_BAND_CENTRE] = "band_centre",
-	[GF_SERIES_BAND_WIDTH] = "band_width",
-	[GF_SERIES_PSI6] = "psi6",
-};
 
 static char run_id[64];
 
@@ -214,7 +205,7 @@ static int write_observables(hid_t file, const gf_series *const series[GF_SERIES
 		return (int)obs;
 	for (k = 0; series && k < GF_SERIES_COUNT && r == 0; k++)
 		if (series[k])
-			r = write_series(obs, series_names[k], series[k], err, errlen);
+			r = write_series(obs, gf_series_name(k), series[k], err, errlen);
 	if (r == 0 && run && (r = write_hists(obs, run, err, errlen)) == 0 &&
 	    (r = write_profiles(obs, run, err, errlen)) == 0)
 		r = write_crystal(obs, run, err, errlen);

@@ -18,6 +18,8 @@ G=${1:?usage: test-ctl.sh GRANFLOWD GRANFLOWCTL}
 C=${2:?usage: test-ctl.sh GRANFLOWD GRANFLOWCTL}
 G=$(realpath "$G")
 C=$(realpath "$C")
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-ctl.XXXXXX") || exit 1
 daemon=
 cleanup() {
@@ -27,18 +29,6 @@ cleanup() {
 trap cleanup EXIT
 cd "$tmp" || exit 1
 
-fails=0
-passes=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; passes=$((passes + 1)); }
-
-# run CMD...: sets $rc, $out (stdout), $err (stderr)
-run() {
-	"$@" >"$tmp/out" 2>"$tmp/err" </dev/null
-	rc=$?
-	out=$(cat "$tmp/out")
-	err=$(cat "$tmp/err")
-}
 
 # expect_usage DESC ARGS...: exit 2, one stderr line ending in the --help pointer, no stdout
 expect_usage() {

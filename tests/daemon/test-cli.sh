@@ -13,22 +13,12 @@ if ! command -v h5dump >/dev/null || ! command -v h5ls >/dev/null; then
 	echo "FAIL: h5dump and h5ls (hdf5-tools) are needed"
 	exit 1
 fi
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-cli.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT
 cd "$tmp" || exit 1
 
-fails=0
-passes=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; passes=$((passes + 1)); }
-
-# run CMD...: sets $rc, $out (stdout), $err (stderr)
-run() {
-	"$@" >"$tmp/out" 2>"$tmp/err" </dev/null
-	rc=$?
-	out=$(cat "$tmp/out")
-	err=$(cat "$tmp/err")
-}
 
 # expect_bad DESC PATTERN ARGS...: exit 2 with exactly one stderr line
 # matching every |-separated fixed string in PATTERN.
