@@ -267,6 +267,12 @@ typedef struct gf_report {
 	double need_time[GF_AVG_COUNT];       /* more simulated time (1/gamma) */
 	double need_wall[GF_AVG_COUNT];       /* more wall seconds at the measured pace */
 	double wall_per_collision;            /* measured wall seconds / measured collisions */
+	/* The box's longest shear mode (k = 2 pi / L of the peculiar u_x(y)), measured
+	 * under shear with the shear_rate observable (docs/errors.md): its decay time
+	 * (1/gamma; collisions per disk), NAN where not measured, and 1 if its own
+	 * error is trusted (the measurement covers 2 GF_MIN_NEFF such times). */
+	double slow_tau_time, slow_tau_collisions;
+	int slow_trusted;
 	int nrows;
 	gf_ervt_row rows[GF_ERVT_ROWS];
 } gf_report;

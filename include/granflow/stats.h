@@ -83,12 +83,30 @@ void gf_blocks_add(gf_blocks *b, const double *x);
  * cannot be allocated; ret is untouched on failure. */
 int gf_blocks_estimate(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ctx,
 		       gf_estimate *ret);
+/* Slow variables of a series (docs/errors.md, "slow modes"): n (<= 4) plain
+ * means f(sums, ctx[i]) of hydrodynamic modes slower than the series' own
+ * correlation looks.  The error of an average is then the Gamma method's on
+ * its pseudo-values plus what their regression on the slow variables'
+ * pseudo-values (their slow part) correlates beyond that window, summed up to
+ * the slow part's own window; the error is trusted only if that window is
+ * found too.  tau and n_eff include the slow part. */
+typedef struct gf_slow {
+	int n;
+	gf_stat_fn f;
+	void *const *ctx;
+} gf_slow;
+/* gf_blocks_estimate with slow variables (slow NULL or n 0: none). */
+int gf_blocks_estimate_slow(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ctx,
+			    const gf_slow *slow, gf_estimate *ret);
 /* Stationarity: estimate f over the first and the second half of the stored
  * blocks (an odd middle block left out); ret_z = (f2 - f1) / sqrt(e1^2 + e2^2)
  * (NAN unless both halves have a trusted error).  -EINVAL if fewer than 2
  * blocks. */
 int gf_blocks_drift(const gf_blocks *b, gf_stat_fn f, void *ctx,
 		    double *ret_f1, double *ret_f2, double *ret_z);
+/* gf_blocks_drift with slow variables (as gf_blocks_estimate_slow). */
+int gf_blocks_drift_slow(const gf_blocks *b, gf_stat_fn f, void *ctx, const gf_slow *slow,
+			 double *ret_f1, double *ret_f2, double *ret_z);
 /* Drop all data, keep nvar and cap. */
 void gf_blocks_reset(gf_blocks *b);
 

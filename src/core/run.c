@@ -30,7 +30,10 @@
 
 /* Summed variables of one block. */
 enum { V_DUR, V_KXX, V_KXY, V_KYY, V_CXX, V_CXY, V_CYY, V_DISS, V_NCOLL, V_TH, V_NUP,
-       V_NG, V_G, V_NS, V_PSI, V_CRY, V_COUNT };
+       V_NG, V_G, V_NS, V_PSI, V_CRY,
+       /* the box's longest shear mode (k = 2 pi / L): samples, the cos and sin
+	* amplitudes of the peculiar u_x(y) / (gamma L) and their squares' sum */
+       V_NM, V_MC, V_MS, V_ME, V_COUNT };
 
 struct gf_run {
 	gf_scene scene;
@@ -46,6 +49,7 @@ struct gf_run {
 	uint64_t next_sample;
 	gf_blocks *blk, *wall;
 	double block_g[2];         /* gamma_cal samples in the current block: count, sum */
+	double block_m[4];         /* shear-mode samples in the current block (V_NM..V_ME) */
 	double wall_mark;          /* wall clock at the last block end */
 	int wall_started;
 	int targets_met;
@@ -180,6 +184,25 @@ static double inst_gamma_cal(gf_run *r)
 	return (sw * syu - sy * su) / den / r->gs;
 }
 
+/* Amplitudes of the k = 2 pi / L mode of the peculiar streamwise velocity
+ * u_x = v_x - gamma y (positions and velocities as inst_gamma_cal left
+ * them in r->xy, r->v), in units of gamma L, added to the block's sums. */
+static void mode_sample(gf_run *r)
+{
+	double c = 0, s = 0, k = 2.0 * M_PI;
+	for (int i = 0; i < r->n; i++) {
+		double y = r->xy[2 * i + 1], u = r->v[2 * i] - r->gs * y;
+		c += u * cos(k * y);
+		s += u * sin(k * y);
+	}
+	c *= 2.0 / (r->n * r->gs);
+	s *= 2.0 / (r->n * r->gs);
+	r->block_m[0] += 1;
+	r->block_m[1] += c;
+	r->block_m[2] += s;
+	r->block_m[3] += c * c + s * s;
+}
+
 static void sample(gf_run *r)
 {
 	uint64_t c = gf_engine_collisions(r->eng);
@@ -193,6 +216,8 @@ static void sample(gf_run *r)
 			r->block_g[0] += 1;
 			r->block_g[1] += g;
 		}
+		if (r->phase == GF_PHASE_MEASURING && r->scene.shear_rate > 0)
+			mode_sample(r);
 	}
 }
 
@@ -352,10 +377,14 @@ static double bin_fn(const double *sums, void *ctx)
 }
 
 /* What the slow-mode guards (below, before targets_reached) need for one range. */
-typedef struct guard { gf_estimate t; int have_t, covered; } guard;
+typedef struct guard { gf_estimate t; double mode_tau; int have_t, covered, mode_ok; } guard;
+/* The slow variables of the main blocks (the box's shear mode), on the stack. */
+typedef struct slow_spec { avg_ctx c[3]; void *p[3]; gf_slow s; } slow_spec;
+static const gf_slow *slow_init(const gf_run *r, slow_spec *sp);
 static void guard_range(const gf_run *r, uint64_t upto, guard *g);
 static void slow_guard(gf_estimate *e, const guard *g);
 static double prefix_sum(const gf_blocks *b, int m, int v);
+static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e);
 
 int gf_run_hist_bins(const gf_run *r, int which)
 {
@@ -390,7 +419,8 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 	for (int b = 0; b < nb; b++) {
 		bin_ctx c = { r, which, b };
 		gf_estimate e;
-		if (gf_blocks_estimate(k, k->total, bin_fn, &c, &e) == 0) {
+		slow_spec sp;
+		if (gf_blocks_estimate_slow(k, k->total, bin_fn, &c, slow_init(r, &sp), &e) == 0) {
 			slow_guard(&e, &tg);
 			value[b] = e.mean;
 			err[b] = e.err;
@@ -459,6 +489,9 @@ static void block_close(gf_run *r, double wall_now)
 	x[V_NG] = r->block_g[0];
 	x[V_G] = r->block_g[1];
 	r->block_g[0] = r->block_g[1] = 0;
+	x[V_NM] = r->block_m[0]; x[V_MC] = r->block_m[1];
+	x[V_MS] = r->block_m[2]; x[V_ME] = r->block_m[3];
+	memset(r->block_m, 0, sizeof(r->block_m));
 	x[V_NS] = r->block_s[0];
 	x[V_PSI] = r->block_s[1];
 	x[V_CRY] = r->block_s[2];
@@ -497,10 +530,45 @@ static void block_close(gf_run *r, double wall_now)
  *    viscosity mu from the same range: a mode that slow is invisible in a
  *    shorter series, however short-correlated it looks.
  */
+static double mode_fn(const double *sums, void *ctx)
+{
+	const avg_ctx *c = ctx;
+	return sums[V_MC + c->which] / sums[V_NM];
+}
+
+/* The measured decay time of the box's longest shear mode over the first
+ * upto elementary blocks, in elementary blocks: the mean integrated
+ * autocorrelation time of its cos and sin amplitudes (for an exponential
+ * decay, the exponential time).  *trusted: both amplitudes' errors are
+ * trusted, i.e. the range covers 2 GF_MIN_NEFF such times.  NAN (and 0)
+ * where it is not measured (no shear, no shear_rate observable). */
+static double mode_tau(const gf_run *r, uint64_t upto, int *trusted)
+{
+	double tau = 0;
+	*trusted = 0;
+	if (!avg_measured(r, GF_AVG_GAMMA_CAL))
+		return NAN;
+	*trusted = 1;
+	for (int k = 0; k < 2; k++) {
+		avg_ctx c = { r, k };
+		gf_estimate e;
+		if (gf_blocks_estimate(r->blk, upto, mode_fn, &c, &e) < 0 || !isfinite(e.tau)) {
+			*trusted = 0;
+			return NAN;
+		}
+		*trusted &= e.status == GF_ERR_OK;
+		tau += 0.5 * e.tau;
+	}
+	return tau;
+}
+
 static void guard_range(const gf_run *r, uint64_t upto, guard *g)
 {
 	avg_ctx c = { r, GF_AVG_T };
-	g->have_t = avg_measured(r, GF_AVG_T) && gf_blocks_estimate(r->blk, upto, avg_fn, &c, &g->t) == 0;
+	slow_spec sp;
+	g->mode_tau = mode_tau(r, upto, &g->mode_ok);
+	g->have_t = avg_measured(r, GF_AVG_T) &&
+		gf_blocks_estimate_slow(r->blk, upto, avg_fn, &c, slow_init(r, &sp), &g->t) == 0;
 	g->covered = 1;
 	if (avg_measured(r, GF_AVG_MU)) {
 		uint64_t m = upto / r->blk->width;
@@ -531,17 +599,11 @@ static int targets_reached(const gf_run *r)
 		if (!(r->scene.target_error[k] > 0))
 			continue;
 		any = 1;
-		avg_ctx c = { r, k };
 		gf_estimate est;
-		if (k == GF_AVG_G_CONTACT) {
-			if (!r->gr_blk || gf_blocks_estimate(r->gr_blk, r->gr_blk->total, gcontact_fn,
-							     (void *)r, &est) < 0)
-				return 0;
-		} else if (gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &est) < 0) {
-			return 0;
-		}
 		guard g;
 		guard_range(r, r->blk->total, &g);
+		if ((k == GF_AVG_G_CONTACT && !r->gr_blk) || avg_estimate(r, k, r->blk->total, &est) < 0)
+			return 0;
 		slow_guard(&est, &g);
 		if (est.status != GF_ERR_OK || !(est.err <= r->scene.target_error[k]))
 			return 0;
@@ -562,6 +624,7 @@ static void start_measuring(gf_run *r, double wall_now)
 	r->wall_mark = wall_now;
 	r->wall_started = 1;
 	r->block_g[0] = r->block_g[1] = 0;
+	memset(r->block_m, 0, sizeof(r->block_m));
 }
 
 /* ------------------------------------------------------------ public */
@@ -870,23 +933,45 @@ static double prefix_sum(const gf_blocks *b, int m, int v)
 
 /* Estimate of average k over the first upto elementary blocks (g(sigma+)
  * from the g(r) blocks, the rest from the main ones); -1 if none. */
+/* The shear mode's cos and sin amplitudes and energy (V_MC, V_MS, V_ME) as
+ * slow variables, where they are sampled (the shear_rate observable under
+ * shear); none otherwise. */
+static const gf_slow *slow_init(const gf_run *r, slow_spec *sp)
+{
+	for (int i = 0; i < 3; i++) {
+		sp->c[i].r = r;
+		sp->c[i].which = i;
+		sp->p[i] = &sp->c[i];
+	}
+	sp->s.n = avg_measured(r, GF_AVG_GAMMA_CAL) ? 3 : 0;
+	sp->s.f = mode_fn;
+	sp->s.ctx = sp->p;
+	return &sp->s;
+}
+
+/* Estimate of average k over the first upto elementary blocks (g(sigma+)
+ * from the g(r) blocks, the rest from the main ones); -1 if none. */
 static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e)
 {
 	avg_ctx c = { r, k };
+	slow_spec sp;
+	const gf_slow *sl = slow_init(r, &sp);
 	if (k == GF_AVG_G_CONTACT)
 		return r->gr_blk->n == 0 ? -1
-			: gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, e) < 0 ? -1 : 0;
-	return gf_blocks_estimate(r->blk, upto, avg_fn, &c, e) < 0 ? -1 : 0;
+			: gf_blocks_estimate_slow(r->gr_blk, upto, gcontact_fn, (void *)r, sl, e) < 0 ? -1 : 0;
+	return gf_blocks_estimate_slow(r->blk, upto, avg_fn, &c, sl, e) < 0 ? -1 : 0;
 }
 
 static int avg_drift(const gf_run *r, int k, double *z)
 {
 	avg_ctx c = { r, k };
+	slow_spec sp;
+	const gf_slow *sl = slow_init(r, &sp);
 	double f1, f2;
 	if (k == GF_AVG_G_CONTACT)
 		return r->gr_blk->n == 0 ? -1
-			: gf_blocks_drift(r->gr_blk, gcontact_fn, (void *)r, &f1, &f2, z);
-	return gf_blocks_drift(r->blk, avg_fn, &c, &f1, &f2, z);
+			: gf_blocks_drift_slow(r->gr_blk, gcontact_fn, (void *)r, sl, &f1, &f2, z);
+	return gf_blocks_drift_slow(r->blk, avg_fn, &c, sl, &f1, &f2, z);
 }
 
 /* The verdict: NOT STEADY if some measured average drifts by more than
@@ -983,6 +1068,9 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 			ret->need_wall[k] = more * meas_wall;
 		}
 	}
+	ret->slow_tau_time = tg.mode_tau * time_per_el;
+	ret->slow_tau_collisions = tg.mode_tau * coll_per_el;
+	ret->slow_trusted = tg.mode_ok;
 	ret->targets_met = r->targets_met;
 	report_verdict(r, ret, m);
 	/* error against run time: 1/16, 1/8, ..., 1 of the measured blocks */
@@ -1103,6 +1191,7 @@ int gf_run_save_state(const gf_run *r, void **ret_buf, size_t *ret_len)
 	BLOB_PUT(&b, r->next_block);
 	BLOB_PUT(&b, r->next_sample);
 	BLOB_PUT(&b, r->block_g);
+	BLOB_PUT(&b, r->block_m);
 	BLOB_PUT(&b, r->targets_met);
 	blocks_save(&b, r->blk);
 	blocks_save(&b, r->wall);
@@ -1178,6 +1267,7 @@ int gf_run_load_state(const gf_scene *s, const void *buf, size_t len, gf_run **r
 	BLOB_GET(&rd, r->next_block);
 	BLOB_GET(&rd, r->next_sample);
 	BLOB_GET(&rd, r->block_g);
+	BLOB_GET(&rd, r->block_m);
 	BLOB_GET(&rd, r->targets_met);
 	rc = -EINVAL;
 	if (rd.bad || r->phase < GF_PHASE_EQUILIBRATING || r->phase > GF_PHASE_DONE ||
@@ -1229,6 +1319,7 @@ uint64_t gf_run_digest(const gf_run *r)
 	int64_t v[4] = { r->phase, (int64_t)r->meas_start, (int64_t)r->next_block, (int64_t)r->next_sample };
 	h = fnv1a(h, v, sizeof(v));
 	h = fnv1a(h, r->block_g, sizeof(r->block_g));
+	h = fnv1a(h, r->block_m, sizeof(r->block_m));
 	h = fnv1a(h, r->blk->sum, sizeof(double) * (size_t)r->blk->n * (size_t)r->blk->nvar);
 	h = fnv1a(h, r->blk->pending, sizeof(double) * (size_t)r->blk->nvar);
 	uint64_t bt[3] = { (uint64_t)r->blk->n, r->blk->width, r->blk->total };

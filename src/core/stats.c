@@ -187,13 +187,101 @@ static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w,
 	return sqrt(cw / nb);
 }
 
+/* Gamma(0) + 2 sum_{t=1..w} Gamma(t) of the series y (mean removed). */
+static double cov_sum(const double *y, int nb, int w)
+{
+	double ybar = 0, c;
+
+	for (int k = 0; k < nb; k++)
+		ybar += y[k];
+	ybar /= nb;
+	c = autocov(y, nb, ybar, 0);
+	for (int t = 1; t <= w && t < nb; t++)
+		c += 2 * autocov(y, nb, ybar, t);
+	return c;
+}
+
+/* The slow part of the error of f (docs/errors.md, "slow modes"): y, the
+ * pseudo-values of f, regressed on the pseudo-values x_j of the slow
+ * variables (least squares, centred), z = sum_j beta_j (x_j - mean); z
+ * carries y's slow part, so its autocovariances beyond y's window w, summed
+ * up to z's own window, are what y's window left out.  Returns that sum
+ * (>= 0; 0 if nothing is to add) in units of y^2, to be added to y's
+ * Gamma(0) + 2 sum Gamma(t); *ret_found is 0 if z's window was not found.
+ * x holds n x nb values, z nb scratch. */
+#define SLOW_MAX 4
+static double slow_part(const double *y, const double *x, int n, int nb, int w, double *z,
+			int *ret_found)
+{
+	double a[SLOW_MAX][SLOW_MAX + 1], xbar[SLOW_MAX], ybar = 0, tz;
+	int wz;
+
+	*ret_found = 1;
+	for (int k = 0; k < nb; k++)
+		ybar += y[k];
+	ybar /= nb;
+	for (int i = 0; i < n; i++) {
+		xbar[i] = 0;
+		for (int k = 0; k < nb; k++)
+			xbar[i] += x[(size_t)i * nb + k];
+		xbar[i] /= nb;
+	}
+	for (int i = 0; i < n; i++) {
+		for (int j = 0; j <= n; j++) {
+			double c = 0;
+			for (int k = 0; k < nb; k++)
+				c += (x[(size_t)i * nb + k] - xbar[i]) *
+					(j < n ? x[(size_t)j * nb + k] - xbar[j] : y[k] - ybar);
+			a[i][j] = c;
+		}
+	}
+	/* Gaussian elimination with partial pivoting; a degenerate variable
+	 * (constant, or a combination of the others) gets beta 0 */
+	int piv[SLOW_MAX];
+	double beta[SLOW_MAX] = { 0 };
+	for (int i = 0; i < n; i++)
+		piv[i] = -1;
+	for (int c = 0, r = 0; c < n && r < n; c++) {
+		int best = r;
+		for (int i = r + 1; i < n; i++)
+			if (fabs(a[i][c]) > fabs(a[best][c]))
+				best = i;
+		if (!(fabs(a[best][c]) > 1e-12 * (fabs(a[c][c]) + 1e-300)))
+			continue;
+		for (int j = 0; j <= n; j++) {
+			double t = a[r][j]; a[r][j] = a[best][j]; a[best][j] = t;
+		}
+		for (int i = 0; i < n; i++) {
+			if (i == r)
+				continue;
+			double q = a[i][c] / a[r][c];
+			for (int j = 0; j <= n; j++)
+				a[i][j] -= q * a[r][j];
+		}
+		piv[r++] = c;
+	}
+	for (int r = 0; r < n; r++)
+		if (piv[r] >= 0)
+			beta[piv[r]] = a[r][n] / a[r][piv[r]];
+	for (int k = 0; k < nb; k++) {
+		z[k] = 0;
+		for (int i = 0; i < n; i++)
+			z[k] += beta[i] * (x[(size_t)i * nb + k] - xbar[i]);
+	}
+	gamma_method(z, nb, &tz, &wz, ret_found);
+	if (wz <= w)
+		return 0;
+	double extra = (cov_sum(z, nb, wz) - cov_sum(z, nb, w)) * (1 + (2.0 * wz + 1) / nb);
+	return extra > 0 ? extra : 0;
+}
+
 /* Estimate f and its error over stored blocks [k0, k1): mean from the sum
  * of all of them, error from the Gamma method on their jackknife
  * pseudo-values; trusted when there are GF_MIN_BLOCKS blocks or more, the
  * window was found and the run holds GF_MIN_NEFF independent samples.
  * Works on a copy, so the stored blocks are only read, and only in range. */
 static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void *ctx,
-			  gf_estimate *ret)
+			  const gf_slow *slow, gf_estimate *ret)
 {
 	size_t nvar = (size_t)b->nvar;
 	int m = k1 - k0, found, w;
@@ -201,7 +289,8 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 
 	if (m < 1)
 		return -EINVAL;
-	s = malloc(((size_t)(m + 2) * nvar + (size_t)m) * sizeof(double));
+	int ns = slow && slow->n > 0 ? (slow->n < SLOW_MAX ? slow->n : SLOW_MAX) : 0;
+	s = malloc(((size_t)(m + 2) * nvar + (size_t)m * (size_t)(ns + 2)) * sizeof(double));
 	if (!s)
 		return -ENOMEM;
 	tot = s + (size_t)m * nvar;
@@ -221,6 +310,21 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 		ret->status = GF_ERR_UNDEFINED;
 	} else {
 		err = gamma_method(y, m, &tau, &w, &found);
+		if (ns > 0 && found) {
+			/* the slow variables' pseudo-values after y's, then z scratch */
+			double *x = y + m, *z = x + (size_t)ns * m;
+			int ok = 1, fz;
+			for (int i = 0; i < ns && ok; i++)
+				ok = !isnan(pseudo_values(s, m, nvar, slow->f, slow->ctx[i], tot, tmp,
+							  x + (size_t)i * m));
+			if (ok) {
+				double c = err * err * m, extra = slow_part(y, x, ns, m, w, z, &fz);
+				/* tau scales with the variance it is read from */
+				tau *= (c + extra) / c;
+				err = sqrt((c + extra) / m);
+				found = fz;
+			}
+		}
 		ret->err_raw = err;
 		ret->tau = tau * (double)b->width;
 		ret->n_eff = m / (2 * tau);
@@ -244,26 +348,32 @@ const char *gf_err_reason(int status)
 	return "unknown";
 }
 
-int gf_blocks_estimate(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ctx,
-		       gf_estimate *ret)
+int gf_blocks_estimate_slow(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ctx,
+			    const gf_slow *slow, gf_estimate *ret)
 {
 	uint64_t m = upto / b->width;
 
-	return estimate_range(b, 0, m < (uint64_t)b->n ? (int)m : b->n, f, ctx, ret);
+	return estimate_range(b, 0, m < (uint64_t)b->n ? (int)m : b->n, f, ctx, slow, ret);
+}
+
+int gf_blocks_estimate(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ctx,
+		       gf_estimate *ret)
+{
+	return gf_blocks_estimate_slow(b, upto, f, ctx, NULL, ret);
 }
 
 /* Compare f over the first and the last n/2 stored blocks (an odd middle
  * one is left out): z is their difference in combined standard errors. */
-int gf_blocks_drift(const gf_blocks *b, gf_stat_fn f, void *ctx,
-		    double *ret_f1, double *ret_f2, double *ret_z)
+int gf_blocks_drift_slow(const gf_blocks *b, gf_stat_fn f, void *ctx, const gf_slow *slow,
+			 double *ret_f1, double *ret_f2, double *ret_z)
 {
 	int h = b->n / 2, r;
 	gf_estimate e1, e2;
 
-	r = estimate_range(b, 0, h, f, ctx, &e1);
+	r = estimate_range(b, 0, h, f, ctx, slow, &e1);
 	if (r < 0)
 		return r;
-	r = estimate_range(b, b->n - h, b->n, f, ctx, &e2);
+	r = estimate_range(b, b->n - h, b->n, f, ctx, slow, &e2);
 	if (r < 0)
 		return r;
 	*ret_f1 = e1.mean;
@@ -273,4 +383,10 @@ int gf_blocks_drift(const gf_blocks *b, gf_stat_fn f, void *ctx,
 	else
 		*ret_z = (e2.mean - e1.mean) / sqrt(e1.err * e1.err + e2.err * e2.err);
 	return 0;
+}
+
+int gf_blocks_drift(const gf_blocks *b, gf_stat_fn f, void *ctx,
+		    double *ret_f1, double *ret_f2, double *ret_z)
+{
+	return gf_blocks_drift_slow(b, f, ctx, NULL, ret_f1, ret_f2, ret_z);
 }

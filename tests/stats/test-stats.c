@@ -492,6 +492,78 @@ static void test_synthetic(void)
 	CHECK(sh >= 0.75);
 }
 
+static double slow_var(const double *s, void *ctx)
+{
+	(void)ctx;
+	return s[2] / s[0];
+}
+
+/* (8) Slow variables (gf_blocks_estimate_slow): x = fast + amp * slow as in
+ * (7), and the slow AR(1) itself, seen through independent unit noise of
+ * its own (as a run sees its shear mode), as the slow variable.  Returns the
+ * mean reported / exact error over trusted realisations; *ret_plain the same
+ * without the slow variable. */
+static double synthetic_slow(int R, long n, double ts, double amp, double *ret_short,
+			     double *ret_plain)
+{
+	double pf = exp(-1.0), ps = exp(-1 / ts);
+	double exact = sqrt(ar1_var_mean(pf, 1, n) + ar1_var_mean(ps, amp * amp, n));
+	double sr = 0, sp = 0;
+	int ok = 0, okp = 0, too_short = 0;
+	void *ctx[1] = { NULL };
+	gf_slow slow = { 1, slow_var, ctx };
+
+	for (int r = 0; r < R; r++) {
+		gf_blocks *b = gf_blocks_new(3, 512);
+		double xf = rng_normal(), xs = rng_normal();
+		gf_estimate e, ep;
+
+		CHECK(b);
+		for (long t = 0; t < n; t++) {
+			xf = pf * xf + sqrt(1 - pf * pf) * rng_normal();
+			xs = ps * xs + sqrt(1 - ps * ps) * rng_normal();
+			gf_blocks_add(b, (double[]){ 1, xf + amp * xs, xs + rng_normal() });
+		}
+		CHECK(gf_blocks_estimate_slow(b, b->total, ratio, NULL, &slow, &e) == 0);
+		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &ep) == 0);
+		if (e.status == GF_ERR_OK) {
+			ok++;
+			sr += e.err / exact;
+		} else {
+			too_short++;
+		}
+		if (ep.status == GF_ERR_OK) {
+			okp++;
+			sp += ep.err / exact;
+		}
+		gf_blocks_free(b);
+	}
+	*ret_short = (double)too_short / R;
+	*ret_plain = okp ? sp / okp : NAN;
+	printf("slow variable ts=%g amp=%g n=%ld: %d/%d trusted, reported/exact %.3f "
+	       "(without the slow variable %.3f)\n", ts, amp, n, ok, R, ok ? sr / ok : NAN, *ret_plain);
+	return ok ? sr / ok : NAN;
+}
+
+/* The slow variable must make the hidden slow mode's share visible where the
+ * plain Gamma method misses it (20 and 40 slow correlation times), and must
+ * not inflate the error of a series that does not couple to it (amp 0). */
+static void test_slow_variables(void)
+{
+	enum { R = 200 };
+	double sh, qp, q;
+
+	rng_state = 77;
+	for (long n = 2048; n <= 4096; n *= 2) {
+		q = synthetic_slow(R, n, 100, 0.104, &sh, &qp);
+		CHECK(sh < 0.1 && fabs(q - 1) < 0.15);
+		q = synthetic_slow(R, n, 100, 0.05, &sh, &qp);
+		CHECK(sh < 0.1 && fabs(q - 1) < 0.15);
+		q = synthetic_slow(R, n, 100, 0, &sh, &qp);
+		CHECK(sh < 0.1 && fabs(q - 1) < 0.15);
+	}
+}
+
 int main(void)
 {
 	test_merge();
@@ -502,6 +574,7 @@ int main(void)
 	test_upto();
 	test_errors();
 	test_synthetic();
+	test_slow_variables();
 	printf("test-stats: all checks passed\n");
 	return 0;
 }
