@@ -419,8 +419,7 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 	for (int b = 0; b < nb; b++) {
 		bin_ctx c = { r, which, b };
 		gf_estimate e;
-		slow_spec sp;
-		if (gf_blocks_estimate_slow(k, k->total, bin_fn, &c, slow_init(r, &sp), &e) == 0) {
+		if (gf_blocks_estimate(k, k->total, bin_fn, &c, &e) == 0) {
 			slow_guard(&e, &tg);
 			value[b] = e.mean;
 			err[b] = e.err;
@@ -934,8 +933,9 @@ static double prefix_sum(const gf_blocks *b, int m, int v)
 /* Estimate of average k over the first upto elementary blocks (g(sigma+)
  * from the g(r) blocks, the rest from the main ones); -1 if none. */
 /* The shear mode's cos and sin amplitudes and energy (V_MC, V_MS, V_ME) as
- * slow variables, where they are sampled (the shear_rate observable under
- * shear); none otherwise. */
+ * slow variables of the main blocks, where they are sampled (the shear_rate
+ * observable under shear); none otherwise.  The g(r) and C(theta) stores
+ * hold other sums, so their estimates go without. */
 static const gf_slow *slow_init(const gf_run *r, slow_spec *sp)
 {
 	for (int i = 0; i < 3; i++) {
@@ -958,7 +958,7 @@ static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e)
 	const gf_slow *sl = slow_init(r, &sp);
 	if (k == GF_AVG_G_CONTACT)
 		return r->gr_blk->n == 0 ? -1
-			: gf_blocks_estimate_slow(r->gr_blk, upto, gcontact_fn, (void *)r, sl, e) < 0 ? -1 : 0;
+			: gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, e) < 0 ? -1 : 0;
 	return gf_blocks_estimate_slow(r->blk, upto, avg_fn, &c, sl, e) < 0 ? -1 : 0;
 }
 
@@ -970,7 +970,7 @@ static int avg_drift(const gf_run *r, int k, double *z)
 	double f1, f2;
 	if (k == GF_AVG_G_CONTACT)
 		return r->gr_blk->n == 0 ? -1
-			: gf_blocks_drift_slow(r->gr_blk, gcontact_fn, (void *)r, sl, &f1, &f2, z);
+			: gf_blocks_drift(r->gr_blk, gcontact_fn, (void *)r, &f1, &f2, z);
 	return gf_blocks_drift_slow(r->blk, avg_fn, &c, sl, &f1, &f2, z);
 }
 
