@@ -406,7 +406,7 @@ typedef struct guard { gf_estimate t; double mode_tau; int have_t, covered, mode
 typedef struct slow_spec { avg_ctx c[3]; void *p[3]; gf_slow s; } slow_spec;
 static const gf_slow *slow_init(const gf_run *r, slow_spec *sp);
 static void guard_range(const gf_run *r, uint64_t upto, guard *g);
-static void slow_guard(gf_estimate *e, const guard *g);
+static void slow_guard(gf_estimate *e, int k, const guard *g);
 static double prefix_sum(const gf_blocks *b, int m, int v);
 static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e);
 
@@ -470,7 +470,7 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 				two[2 * q + 1] = norm[q];
 			}
 			if (gf_blocks_estimate(&kb, kb.total, bin_fn, &c, &e) == 0) {
-				slow_guard(&e, &tg);
+				slow_guard(&e, -1, &tg);
 				value[b0 + t] = e.mean;
 				err[b0 + t] = e.err;
 			}
@@ -633,9 +633,14 @@ static void guard_range(const gf_run *r, uint64_t upto, guard *g)
 	}
 }
 
-static void slow_guard(gf_estimate *e, const guard *g)
+/* k: the average (-1 for a histogram bin).  gamma_cal is the shear mode's
+ * sin amplitude (their block means correlate by 0.9), so its error is
+ * trusted only if both mode amplitudes' errors are: a replica whose gamma_cal
+ * alone looks short-correlated is the one whose tau is underestimated. */
+static void slow_guard(gf_estimate *e, int k, const guard *g)
 {
-	if (e->status == GF_ERR_OK && (!g->covered || (g->have_t && g->t.status != GF_ERR_OK))) {
+	if (e->status == GF_ERR_OK && (!g->covered || (g->have_t && g->t.status != GF_ERR_OK) ||
+				       (k == GF_AVG_GAMMA_CAL && !g->mode_ok))) {
 		e->status = GF_ERR_TOO_SHORT;
 		e->err = NAN;
 	}
@@ -655,7 +660,7 @@ static int targets_reached(const gf_run *r)
 		guard_range(r, r->blk->total, &g);
 		if ((k == GF_AVG_G_CONTACT && !r->gr_blk) || avg_estimate(r, k, r->blk->total, &est) < 0)
 			return 0;
-		slow_guard(&est, &g);
+		slow_guard(&est, k, &g);
 		if (est.status != GF_ERR_OK || !(est.err <= r->scene.target_error[k]))
 			return 0;
 	}
@@ -1083,7 +1088,7 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 			e->status = GF_ERR_FEW_BLOCKS;
 			continue;
 		}
-		slow_guard(e, &tg);
+		slow_guard(e, k, &tg);
 		/* g(r) blocks are as long as the main ones (closed together) */
 		ret->tau_time[k] = e->tau * time_per_el;
 		ret->tau_collisions[k] = e->tau * coll_per_el;
@@ -1124,7 +1129,7 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 			row->status[k] = GF_ERR_FEW_BLOCKS;
 			if (!ret->have[k] || avg_estimate(r, k, upto, &e) < 0)
 				continue;
-			slow_guard(&e, &trow);
+			slow_guard(&e, k, &trow);
 			row->err[k] = e.err;
 			row->mean[k] = e.mean;
 			row->status[k] = e.status;
