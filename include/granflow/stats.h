@@ -83,7 +83,7 @@ void gf_blocks_add(gf_blocks *b, const double *x);
  * cannot be allocated; ret is untouched on failure. */
 int gf_blocks_estimate(const gf_blocks *b, uint64_t upto, gf_stat_fn f, void *ctx,
 		       gf_estimate *ret);
-/* Slow variables of a series (docs/errors.md, "slow modes"): n (<= 4) plain
+/* Slow variables of a series (docs/errors.md, "Slow variables"): n (<= 4) plain
  * means f(sums, ctx[i]) of hydrodynamic modes slower than the series' own
  * correlation looks.  The error of an average is then the Gamma method's on
  * its pseudo-values plus what their regression on the slow variables'

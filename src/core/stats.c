@@ -201,7 +201,7 @@ static double cov_sum(const double *y, int nb, int w)
 	return c;
 }
 
-/* The slow part of the error of f (docs/errors.md, "slow modes"): y, the
+/* The slow part of the error of f (docs/errors.md, "Slow variables"): y, the
  * pseudo-values of f, regressed on the pseudo-values x_j of the slow
  * variables (least squares, centred), z = sum_j beta_j (x_j - mean); z
  * carries y's slow part, so its autocovariances beyond y's window w, summed
