@@ -278,6 +278,12 @@ typedef struct gf_report {
 	double need_time[GF_AVG_COUNT];       /* more simulated time (1/gamma) */
 	double need_wall[GF_AVG_COUNT];       /* more wall seconds at the measured pace */
 	double wall_per_collision;            /* measured wall seconds / measured collisions */
+	/* The box's longest shear mode (k = 2 pi / L of the peculiar u_x(y)), measured
+	 * under shear with the shear_rate observable (docs/errors.md): its decay time
+	 * (1/gamma; collisions per disk), NAN where not measured, and 1 if its own
+	 * error is trusted (the measurement covers 2 GF_MIN_NEFF such times). */
+	double slow_tau_time, slow_tau_collisions;
+	int slow_trusted;
 	int nrows;
 	gf_ervt_row rows[GF_ERVT_ROWS];
 } gf_report;
@@ -354,7 +360,7 @@ int gf_run_profiles(const gf_run *r, double *y, double *density, double *u, doub
  * GSL RNG state, epoch and offset, accumulators, block averages, series,
  * phase) is a table of named fields: include/granflow/state.h.  The
  * wall-clock column is saved too but never affects the run. */
-#define GF_STATE_VERSION 2
+#define GF_STATE_VERSION 3
 /* The caller has stored points 0 .. upto-1 of series `which` (upto <= its
  * count): the run may forget them but for the last GF_SERIES_TAIL, and a
  * snapshot no longer carries them (it records the count a store must be

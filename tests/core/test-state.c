@@ -21,7 +21,7 @@ static int copy_run(const gf_scene *s, const gf_run *r, gf_run **ret, char *err,
 		CHECK(!strcmp(a->module, b->module) && !strcmp(a->name, b->name) && a->type == b->type);
 		if (b->flags & GF_FF_VARLEN)
 			CHECK(gf_state_resize(dst, k, a->dims[0]) == 0);
-		CHECK(a->rank == b->rank && a->dims[0] == b->dims[0] && a->dims[1] == b->dims[1]);
+		CHECKF(a->rank == b->rank && a->dims[0] == b->dims[0] && a->dims[1] == b->dims[1], "%s/%s: rank %d/%d dims %llu,%llu / %llu,%llu", a->module, a->name, a->rank, b->rank, (unsigned long long)a->dims[0], (unsigned long long)a->dims[1], (unsigned long long)b->dims[0], (unsigned long long)b->dims[1]);
 		memcpy(b->data, a->data, gf_field_count(a) * gf_field_type_size(a->type));
 	}
 	CHECK(gf_state_checksum(src, 1) == gf_state_checksum(dst, 1));

@@ -1277,8 +1277,8 @@ static void test_write_failure(void)
 
 /* ------------------------------------------------------------ fixtures */
 
-/* The scene of tests/snapshot/fixtures/v2-n64.h5 (written by
- * `test-snapshot --write-fixture FILE` at GF_STATE_VERSION 2). */
+/* The scene of tests/snapshot/fixtures/v3-n64.h5 (written by
+ * `test-snapshot --write-fixture FILE` at GF_STATE_VERSION 3). */
 static void fixture_scene(gf_scene *s)
 {
 	gf_scene_defaults(s);
@@ -1294,12 +1294,12 @@ static void fixture_scene(gf_scene *s)
 	s->snap_every_collisions = 1e6;
 	s->snap_every_seconds = 0;
 	s->snap_keep = 3;
-	CHECKM(gf_scene_set(s, "name=fixture-v2", err, sizeof err) == 0, err);
+	CHECKM(gf_scene_set(s, "name=fixture-v3", err, sizeof err) == 0, err);
 }
 #define FIXTURE_AT 1500   /* collisions when the fixture was written: measuring, mid-block */
 /* gf_run_digest at the end of the fixture's run, recorded when the fixture
  * was written; a change that breaks old snapshots or the dynamics changes it. */
-#define FIXTURE_DIGEST 0x6a9c785568cd1b35ull
+#define FIXTURE_DIGEST 0xb5e53f4aba6049abull
 
 static void write_fixture(const char *file)
 {
@@ -1320,15 +1320,16 @@ static void write_fixture(const char *file)
 	rm_tree(dir);
 }
 
-/* The committed snapshots: version 2 loads and continues to the recorded
- * digest (and to an uninterrupted run's); version 1 is refused, saying so. */
+/* The committed snapshots: version 3 loads and continues to the recorded
+ * digest (and to an uninterrupted run's); version 1 is refused, saying so,
+ * and version 2 (no shear-mode block sums) by its version. */
 static void test_fixtures(const char *dir)
 {
-	char *v2 = join(dir, "v2-n64.h5"), *v1 = join(dir, "v1-n64.h5");
+	char *v3 = join(dir, "v3-n64.h5"), *v2 = join(dir, "v2-n64.h5"), *v1 = join(dir, "v1-n64.h5");
 	gf_scene s, want;
 	gf_run *r, *ref;
 
-	CHECKM(gf_snapshot_load(v2, &s, &r, err, sizeof err) == 0, err);
+	CHECKM(gf_snapshot_load(v3, &s, &r, err, sizeof err) == 0, err);
 	fixture_scene(&want);
 	CHECK(memcmp(&s, &want, sizeof s) == 0);
 	CHECK(collisions(r) == FIXTURE_AT);
@@ -1339,14 +1340,17 @@ static void test_fixtures(const char *dir)
 	CHECK(gf_run_digest(r) == gf_run_digest(ref));
 	CHECKF(gf_run_digest(r) == FIXTURE_DIGEST, "fixture continued to digest 0x%016llx, recorded 0x%016llx",
 	       (unsigned long long)gf_run_digest(r), (unsigned long long)FIXTURE_DIGEST);
-	printf("fixture v2: continued from %d to %llu collisions, digest 0x%016llx as recorded\n", FIXTURE_AT,
+	printf("fixture v3: continued from %d to %llu collisions, digest 0x%016llx as recorded\n", FIXTURE_AT,
 	       (unsigned long long)collisions(r), (unsigned long long)gf_run_digest(r));
 	gf_run_free(r);
 	gf_run_free(ref);
 	expect_invalid(v1, "a version-1 snapshot cannot be resumed");
 	printf("fixture v1: refused: %s\n", err);
+	expect_invalid(v2, "format_version is 2");
+	printf("fixture v2: refused: %s\n", err);
 	free(v1);
 	free(v2);
+	free(v3);
 }
 
 int main(int argc, char **argv)
