@@ -83,6 +83,8 @@ typedef struct gf_scene {
 	double equilibrate;      /* collisions per disk, not measured */
 	double measure;          /* collisions per disk measured; 0 = until stopped */
 	double target_error[GF_AVG_COUNT]; /* 0 = none */
+	double until_time;       /* simulated time (1/gamma) at which the run ends; 0 = off */
+	double stop_after_crystal; /* end once a crystal episode has held this long (1/gamma); 0 = off */
 	/* observables */
 	unsigned observables;    /* GF_OBS_* bit set */
 	/* sampling */
@@ -255,7 +257,18 @@ typedef struct gf_report {
 	int targets_met;
 	int nrows;
 	gf_ervt_row rows[GF_ERVT_ROWS];
+	int stop_reason;              /* GF_STOP_*: why a done run ended (GF_STOP_NONE before) */
+	char stopped[192];            /* that reason as a sentence ("" before the end) */
 } gf_report;
+/* Why a run ended (gf_report.stop_reason; gf_stop_name: "measure", ...). */
+enum { GF_STOP_NONE = 0,     /* not ended (or failed) */
+       GF_STOP_MEASURE,      /* run.measure collisions per disk measured */
+       GF_STOP_TARGETS,      /* every run.target_error reached */
+       GF_STOP_UNTIL_TIME,   /* simulated time reached run.until_time */
+       GF_STOP_CRYSTAL,      /* a crystal episode held run.stop_after_crystal */
+       GF_STOP_NO_COLLISIONS, /* nothing can collide any more */
+       GF_STOP_COUNT };
+const char *gf_stop_name(int reason);
 #define GF_DRIFT_Z 4.0
 
 typedef struct gf_run gf_run;

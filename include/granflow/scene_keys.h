@@ -38,7 +38,7 @@ typedef struct gf_scene_key {
 	const char *doc;           /* one line */
 } gf_scene_key;
 
-#define GF_SCENE_NKEYS 22
+#define GF_SCENE_NKEYS 24
 extern const gf_scene_key gf_scene_keys[GF_SCENE_NKEYS];
 
 /* Longest key the loader looks up (a --set key or one mapping key of a

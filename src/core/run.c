@@ -712,6 +712,75 @@ gf_run *gf_run_free(gf_run *r)
 
 static inline uint64_t umin(uint64_t a, uint64_t b) { return a < b ? a : b; }
 
+/* The early stops of run.stop_after_crystal and run.until_time: functions
+ * of the saved state only, so that a resumed run stops where the
+ * uninterrupted one does and a done run can say why it ended. */
+static int crystal_held(const gf_run *r)
+{
+	const gf_crystal_report *c = &r->crys;
+	return r->scene.stop_after_crystal > 0 && r->have_crys && c->state == GF_CRYSTAL_CRYSTAL &&
+	       c->time - c->onset >= r->scene.stop_after_crystal; /* false while onset is NAN */
+}
+
+static int time_up(const gf_run *r)
+{
+	return r->scene.until_time > 0 && gf_engine_time(r->eng) * r->gs >= r->scene.until_time;
+}
+
+const char *gf_stop_name(int reason)
+{
+	static const char *const names[GF_STOP_COUNT] = {
+		"none", "measure", "targets", "until_time", "crystal", "no_collisions",
+	};
+	return reason >= 0 && reason < GF_STOP_COUNT ? names[reason] : NULL;
+}
+
+/* Why a done run ended, in the order gf_run_step checks. */
+static void stop_reason(const gf_run *r, gf_report *ret)
+{
+	const gf_scene *s = &r->scene;
+	uint64_t c = gf_engine_collisions(r->eng);
+	int why = GF_STOP_NONE;
+	if (r->phase == GF_PHASE_DONE) {
+		if (crystal_held(r))
+			why = GF_STOP_CRYSTAL;
+		else if (r->targets_met)
+			why = GF_STOP_TARGETS;
+		else if (s->measure > 0 && c >= r->eq_end && c - r->meas_start >= r->meas_target)
+			why = GF_STOP_MEASURE;
+		else if (time_up(r))
+			why = GF_STOP_UNTIL_TIME;
+		else
+			why = GF_STOP_NO_COLLISIONS;
+	}
+	ret->stop_reason = why;
+	switch (why) {
+	case GF_STOP_CRYSTAL:
+		snprintf(ret->stopped, sizeof(ret->stopped), "ended at t = %.6g: the crystal has held "
+			 "since its onset at t = %.6g, at least run.stop_after_crystal = %g",
+			 r->crys.time, r->crys.onset, s->stop_after_crystal);
+		break;
+	case GF_STOP_TARGETS:
+		snprintf(ret->stopped, sizeof(ret->stopped), "ended at t = %.6g: every run.target_error "
+			 "was reached", ret->time);
+		break;
+	case GF_STOP_MEASURE:
+		snprintf(ret->stopped, sizeof(ret->stopped), "ended at t = %.6g: run.measure = %g "
+			 "collisions per disk measured", ret->time, s->measure);
+		break;
+	case GF_STOP_UNTIL_TIME:
+		snprintf(ret->stopped, sizeof(ret->stopped), "ended at t = %.6g: run.until_time = %g "
+			 "reached", ret->time, s->until_time);
+		break;
+	case GF_STOP_NO_COLLISIONS:
+		snprintf(ret->stopped, sizeof(ret->stopped), "ended at t = %.6g: no disks can collide "
+			 "any more", ret->time);
+		break;
+	default:
+		ret->stopped[0] = '\0';
+	}
+}
+
 int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 {
 	if (r->phase == GF_PHASE_DONE || r->phase == GF_PHASE_FAILED)
@@ -736,6 +805,10 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 		if (r->ws && c >= r->next_struct) {
 			structure_sample(r);
 			r->next_struct = c + (uint64_t)STRUCT_PER_DISK * (uint64_t)r->n;
+			if (crystal_held(r)) {
+				r->phase = GF_PHASE_DONE;
+				break;
+			}
 		}
 		if (r->phase == GF_PHASE_MEASURING && c >= r->next_block) {
 			block_close(r, wall_now);
@@ -749,6 +822,10 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 				r->phase = GF_PHASE_DONE;
 				break;
 			}
+		}
+		if (time_up(r)) {
+			r->phase = GF_PHASE_DONE;
+			break;
 		}
 		if (c >= stop)
 			break;
@@ -894,6 +971,7 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 		}
 		ret->nrows++;
 	}
+	stop_reason(r, ret);
 }
 
 /* ------------------------------------------------------- exact state */

@@ -123,6 +123,10 @@ const gf_scene_key gf_scene_keys[] = {
 	    "collisions per disk measured; 0 = until stopped"),
 	{ "run.target_error", GF_KEY_TARGET_MAP, FIELD(target_error), 0, 0, 0, 0, NULL, NULL,
 	  "stop early once every listed average has reached this standard error" },
+	NUM("run.until_time", GF_KEY_DOUBLE, until_time, 0, 0, GF_KEY_NO_MAX, 0,
+	    "simulated time (1/gamma) at which the run ends, whatever it has measured; 0 = off"),
+	NUM("run.stop_after_crystal", GF_KEY_DOUBLE, stop_after_crystal, 0, 0, GF_KEY_NO_MAX, 0,
+	    "end once a crystal episode has held this long since its onset (1/gamma); 0 = off"),
 	{ "observables", GF_KEY_OBS_LIST, FIELD(observables), 0, 0, 0,
 	  GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE | GF_OBS_STRESS | GF_OBS_COLLISION_ANGLES,
 	  NULL, NULL, "observables computed and written; the others are skipped" },
@@ -428,6 +432,16 @@ int gf_scene_check(const gf_scene *s, int *ret_key, int *ret_other, char *err, s
 		}
 		if (r)
 			key = key_index("run.target_error");
+	}
+	/* the crystal stop needs the crystal status */
+	if (!r && s->stop_after_crystal > 0 && !(s->observables & GF_OBS_CRYSTAL)) {
+		char num[40];
+		gf_scene_format_double(s->stop_after_crystal, num, sizeof num);
+		snprintf(err, errlen, "key 'run.stop_after_crystal' may be > 0 only if 'observables' "
+			 "lists 'crystal' (got %s without it).", num);
+		key = key_index("run.stop_after_crystal");
+		other = key_index("observables");
+		r = -EINVAL;
 	}
 	if (r) {
 		if (ret_key)

@@ -363,6 +363,8 @@ static void print_summary(gf_run *r, const gf_report *rep, double wall, uint64_t
 	       (unsigned long long)rep->tc_elastic);
 	printf("  digest 0x%016llx\n", (unsigned long long)gf_run_digest(r));
 	printf("  %s\n", rep->verdict);
+	if (rep->stop_reason != GF_STOP_NONE)
+		printf("  %s (%s)\n", rep->stopped, gf_stop_name(rep->stop_reason));
 	if (rep->targets_met)
 		printf("  stopped early: every run.target_error was reached\n");
 	printf("\n  %-20s %14s %12s %8s %8s\n", "average", "mean", "stderr", "blocks", "drift z");

@@ -15,7 +15,7 @@
  *                      centre, width, orientation, band_area_fraction,
  *                      plug_velocity, onset: the latest status (crystal)
  *                      (these four only when a run is given and has data)
- *   /averages          phase, stationary, verdict, targets_met, measured_collisions,
+ *   /averages          phase, stationary, verdict, targets_met, stop_reason, stopped, measured_collisions,
  *                      measured_time, tc_elastic
  *   /averages/<name>   mean, stderr, blocks, drift_z
  *   /error_vs_runtime  fraction, collisions_per_disk, sim_time, wall_seconds,
@@ -233,6 +233,8 @@ static int write_averages(hid_t file, const gf_report *rep, char *err, size_t er
 	    (r = h5u_attr_int(g, "stationary", rep->stationary, err, errlen)) < 0 ||
 	    (r = h5u_attr_string(g, "verdict", rep->verdict, err, errlen)) < 0 ||
 	    (r = h5u_attr_int(g, "targets_met", rep->targets_met, err, errlen)) < 0 ||
+	    (r = h5u_attr_string(g, "stop_reason", gf_stop_name(rep->stop_reason), err, errlen)) < 0 ||
+	    (r = h5u_attr_string(g, "stopped", rep->stopped, err, errlen)) < 0 ||
 	    (r = h5u_attr_uint64(g, "measured_collisions", rep->measured_collisions, err,
 				 errlen)) < 0 ||
 	    (r = h5u_attr_double(g, "measured_time", rep->measured_time, err, errlen)) < 0 ||

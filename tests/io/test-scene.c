@@ -51,6 +51,7 @@ static void test_defaults(void)
 	CHECK(s.seed == 42);
 	CHECK(s.equilibrate == 1000);
 	CHECK(s.measure == 15000);
+	CHECK(s.until_time == 0 && s.stop_after_crystal == 0);
 	for (int i = 0; i < GF_AVG_COUNT; i++)
 		CHECK(s.target_error[i] == 0);
 	CHECK(s.observables == (GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE | GF_OBS_STRESS |
@@ -123,6 +124,7 @@ static void test_full(gf_scene *ret)
 	CHECK(s.seed == UINT64_MAX && s.equilibrate == 2500.5 && s.measure == 0);
 	CHECK(s.target_error[GF_AVG_N1] == 0.005 && s.target_error[GF_AVG_T] == 1e-3);
 	CHECK(s.target_error[GF_AVG_THETA_AV] == 0.25 && s.target_error[GF_AVG_MU] == 0);
+	CHECK(s.until_time == 1000 && s.stop_after_crystal == 200);
 	CHECK(s.observables == (GF_OBS_STRESS | GF_OBS_COLLISION_ANGLES | GF_OBS_CRYSTAL));
 	CHECK(s.series_every == 1000000 && s.profile_bins == 64 && s.gr_rmax == 7.5);
 	CHECK(s.gr_bins == 500 && s.angle_bins == 180);
@@ -251,6 +253,8 @@ static void test_bad_files(void)
 		{ "target-unlisted.yaml", 3, "'run.target_error'" },
 		{ "target-noshear.yaml", 2, "'run.target_error'" },
 		{ "target-negative.yaml", 2, "'run.target_error.N1'" },
+		{ "until-negative.yaml", 2, "'run.until_time'" },
+		{ "crystal-stop-unlisted.yaml", 2, "'run.stop_after_crystal'" },
 		{ "syntax.yaml", 3, "bad YAML syntax" },
 		{ "duplicate.yaml", 3, "'particles'" },
 		{ "duplicate-key.yaml", 3, "'particles.count'" },
@@ -269,6 +273,8 @@ static void test_bad_files(void)
 		{ "count-1.yaml", "[2, 100000000]" },
 		{ "keep-1.yaml", "[2, 1000]" },
 		{ "shear-negative.yaml", ">= 0" },
+		{ "until-negative.yaml", ">= 0" },
+		{ "crystal-stop-unlisted.yaml", "lists 'crystal'" },
 		{ "type-string.yaml", "(got many)" },
 		{ "type-mapping.yaml", "(got a mapping)" },
 		{ "nu-close.yaml", "(got 0.9069)" },
@@ -531,6 +537,23 @@ static void test_validate(void)
 	s.shear_rate = 0;
 	s.target_error[GF_AVG_N1] = 0.01;
 	CHECK(gf_scene_validate(&s, err, sizeof err) == 0);
+	/* the early stops: >= 0, and the crystal stop needs the crystal status */
+	gf_scene_defaults(&s);
+	s.until_time = -1;
+	CHECK(gf_scene_validate(&s, err, sizeof err) == -EINVAL && strstr(err, "'run.until_time'"));
+	s.until_time = INFINITY;
+	CHECK(gf_scene_validate(&s, err, sizeof err) == -EINVAL && strstr(err, "'run.until_time'"));
+	gf_scene_defaults(&s);
+	s.stop_after_crystal = 200;
+	int key = -2, other = -2;
+	CHECK(gf_scene_check(&s, &key, &other, err, sizeof err) == -EINVAL &&
+	      strstr(err, "'run.stop_after_crystal'") && strstr(err, "'crystal'"));
+	CHECK(key >= 0 && strcmp(gf_scene_keys[key].name, "run.stop_after_crystal") == 0);
+	CHECK(other >= 0 && strcmp(gf_scene_keys[other].name, "observables") == 0);
+	s.observables |= GF_OBS_CRYSTAL;
+	CHECK(gf_scene_validate(&s, err, sizeof err) == 0);
+	s.stop_after_crystal = -0.5;
+	CHECK(gf_scene_validate(&s, err, sizeof err) == -EINVAL && strstr(err, "'run.stop_after_crystal'"));
 }
 
 int main(int argc, char **argv)

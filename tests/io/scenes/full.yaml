@@ -19,6 +19,8 @@ run:
     N1: 0.005
     T: 1e-3
     theta_av: 0.25
+  until_time: 1000
+  stop_after_crystal: 200
 observables:
   - stress
   - collision_angles

@@ -1,0 +1,2 @@
+observables: [stress]
+run: {stop_after_crystal: 200}

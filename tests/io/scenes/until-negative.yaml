@@ -1,0 +1,2 @@
+run:
+  until_time: -1
