@@ -114,6 +114,7 @@ class PointStatus:
     last_stderr: str = ""
     wall_seconds: float = 0.0        # all attempts
     last_wall_seconds: float = 0.0
+    cpu_seconds: float = 0.0         # granflowd's user + system CPU time, all attempts
     snapshots: str = ""              # what was kept after done: keep, last, none
     extra: dict = dataclasses.field(default_factory=dict)
 
@@ -301,6 +302,16 @@ def resolve_all(plan, jobs=None):
     for e in errs:
         if e is not None:
             raise e
+
+
+def wait_cpu(proc):
+    """Wait for PROC; (its exit status as Popen.returncode, its user + system CPU seconds)."""
+    try:
+        _, status, ru = os.wait4(proc.pid, 0)
+    except ChildProcessError:       # reaped elsewhere
+        return proc.wait(), 0.0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return proc.returncode, ru.ru_utime + ru.ru_stime
 
 
 # ---------------------------------------------------------------- point state
@@ -539,9 +550,10 @@ class PointRunner:
             self.signalled.discard(pt["index"])
         if self.stopping:       # a signal came between the check and Popen
             self.terminate_all()
-        rc = proc.wait()
+        rc, cpu = wait_cpu(proc)
         with self.lock:
             self.children.pop(pt["index"], None)
+        st.cpu_seconds = float(st.cpu_seconds or 0.0) + cpu
         fo.close()
         fe.close()
         wall = time.time() - t0
