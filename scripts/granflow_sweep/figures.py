@@ -76,7 +76,7 @@ DILUTE = 1.0448           # N1 = 1.0448 (1 - e^2), Goldhirsch & Sela (paper eq. 
 
 
 # Henderson's g and the appendix's elastic f_mu: theory.py (beside Grad's inelastic theory)
-from . import theory  # noqa: E402
+from . import crystal_map, theory  # noqa: E402
 from .theory import fmu_elastic as fmu_theory, g_henderson  # noqa: E402
 
 
@@ -608,7 +608,7 @@ def make_all(rows, out, want_e=None, partial=False):
     made = []
     for f in (lambda: fig2a(d, out), lambda: fig2b(d, out, want_e), lambda: fig3(d, out, zs),
               lambda: fig6(d, out, want_e), lambda: fig9(d, out, zs), lambda: fig_relax(d, out),
-              lambda: theory.fig_grad(d, out)):
+              lambda: theory.fig_grad(d, out), lambda: crystal_map.figure(rows, out)):
         name = f()
         if name:
             made.append(name)

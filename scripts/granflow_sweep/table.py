@@ -1,5 +1,7 @@
 """collect: one row per point from DIR/points/*/results.h5 -> DIR/table.csv, DIR/table.h5;
-with replicas also one row per grid point -> DIR/replicas.csv and /replicas in table.h5.
+with replicas also one row per grid point -> DIR/replicas.csv and /replicas in table.h5;
+with the crystal observable the crystal map, one row per (N, t_c, nu, e) -> DIR/crystal_map.csv
+(crystal_map.py).
 
 Replicas: K runs of one grid point with different seeds.  For each average q,
 from the replicas that are done,
@@ -20,7 +22,7 @@ import os
 
 import numpy as np
 
-from . import runner
+from . import crystal_map, runner
 
 # averages in this order first, the rest alphabetically after them
 ORDER = ["T", "p", "mu", "N1", "N1_k", "N1_c", "f_p", "f_mu", "Z", "theta_av", "gamma_cal",
@@ -40,6 +42,7 @@ def read_point(out, pt):
     row["phase"] = state
     row["exit_status"] = "" if st.exit_status is None else st.exit_status
     row["wall_seconds"] = st.wall_seconds if st.attempts else float("nan")
+    row["cpu_seconds"] = float(st.get("cpu_seconds", 0.0) or 0.0) if st.attempts else float("nan")
     row["attempts"] = st.attempts
     avgs = {}
     path = os.path.join(pdir, "results.h5")
@@ -60,6 +63,7 @@ def read_point(out, pt):
                     for name, g in f["averages"].items():
                         avgs[name] = (float(g.attrs.get("mean", float("nan"))),
                                       float(g.attrs.get("stderr", float("nan"))))
+                read_crystal(f, row)
                 if "error_vs_runtime/wall_seconds" in f:
                     w = f["error_vs_runtime/wall_seconds"][:]
                     if len(w):
@@ -73,6 +77,26 @@ def read_point(out, pt):
         row["nu"] = (sc.get("particles") or {}).get("area_fraction", float("nan"))
         row["e"] = (sc.get("collisions") or {}).get("restitution", float("nan"))
     return row, avgs
+
+
+def read_crystal(f, row):
+    """The crystal map's columns of one results.h5 (crystal_map.POINT_COLS): the end time,
+    why the run ended, t_c from the resolved scene, the /observables/crystal attributes."""
+    if "observables/crystal" not in f:
+        return
+    import yaml
+    row["time"] = float(f["parameters"].attrs.get("time", float("nan")))
+    if "averages" in f:
+        row["stop_reason"] = _s(f["averages"].attrs.get("stop_reason", ""))
+    if "parameters/scene" in f:
+        try:
+            sc = yaml.safe_load(_s(f["parameters/scene"][()])) or {}
+            row["tc_time"] = float((sc.get("collisions") or {}).get("tc_time", float("nan")))
+        except (yaml.YAMLError, TypeError, ValueError):
+            pass
+    for k, v in f["observables/crystal"].attrs.items():
+        if k in crystal_map.ATTRS:
+            row["crystal_" + k] = _s(v) if isinstance(v, bytes) else float(v)
 
 
 def collect(out):
@@ -92,6 +116,8 @@ def collect(out):
     cols += ["collisions", "measured_collisions", "measured_time", "wall_seconds",
              "measure_wall_seconds", "attempts", "phase", "stationary", "targets_met",
              "exit_status", "verdict"]
+    if crystal_map.has_crystal(rows):
+        cols += [c for c in crystal_map.POINT_COLS if c not in cols]
     for row, avgs in zip(rows, allavg):
         for n in avg_names:
             m, s = avgs.get(n, (float("nan"), float("nan")))
@@ -102,6 +128,9 @@ def collect(out):
         rcols, rrows = replica_table(plan, rows, avg_names)
         write_csv(os.path.join(plan["out"], "replicas.csv"), rcols, rrows)
     write_h5(os.path.join(plan["out"], "table.h5"), cols, rows, plan, rcols, rrows)
+    if crystal_map.has_crystal(rows):
+        crystal_map.write_table(os.path.join(plan["out"], "crystal_map.csv"),
+                                crystal_map.cells(rows))
     return cols, rows
 
 

@@ -31,3 +31,13 @@ test('sweep-theory', find_program('python3'),
   args : ['-m', 'unittest', 'test_theory'],
   workdir : meson.current_source_dir(),
   suite : 'sweep')
+
+# the quick crystallization map (etc/granflow/sweeps/crystal-map-quick.yaml) through the
+# local pool; its crystal_map.csv recounted from the points' results.h5 and the early
+# stop checked against each point's crystal-state series
+test('sweep-crystal-map', find_program('bash'),
+  args : [files('test-crystal-map.sh'), granflowd.full_path(), sweep_tool,
+          files('../../etc/granflow/sweeps/crystal-map-quick.yaml')],
+  depends : granflowd,
+  suite : 'sweep',
+  timeout : 600)

@@ -1,0 +1,191 @@
+"""crystal_map: which cells of a sweep crystallize (issue 12 item 3, docs/crystal.md).
+
+A cell is one (N, t_c, nu, e); its points are the seeds (replicas) run there.
+Per point the table reads results.h5 (collect, table.read_point):
+/observables/crystal @state, @onset, @orientation, ..., /averages @stop_reason
+and /parameters @time (the end).  A seed *crystallizes* when its run was
+stopped by run.stop_after_crystal (the crystal held that long since its onset;
+stop_reason "crystal"), or when it ran to its end (run.until_time) with the
+last sample crystal inside an open crystal episode (@state crystal, @onset
+finite): a crystal sustained at the end that had not yet held so long.  A run
+whose last sample reads ordering inside an open episode (a band that dropped
+out for less than GF_CRYSTAL_GAP = 1 strain unit, or one that appeared only
+just before the end) is not counted; its onset is listed under `open`.
+
+Columns of crystal_map.csv (one row per cell, sorted by N, t_c, nu, e):
+
+    N, tc_time, nu, e     the cell
+    seeds                 points of the cell
+    done                  of which finished (phase done)
+    crystallized          done seeds that crystallize (above)
+    fraction              crystallized / done (nan while none is done)
+    held                  of which stopped by run.stop_after_crystal
+    fraction_held         held / done
+    open                  done seeds not counted whose run ended inside an open
+                          episode, "seed:onset"
+    onset_mean, onset_sd  mean and sample sd (ddof 1; nan below 2) of the onsets
+                          of the crystallized seeds, strain units
+    onsets                those onsets, by seed ("seed:onset", space separated)
+    orientations          their lattice orientations at the end, degrees in
+                          (-30, 30] ("seed:angle"; "nan" where the last sample
+                          read ordering inside an open episode)
+    held_for              t_end - onset of the crystallized seeds ("seed:duration")
+    t_end                 the end times of the done seeds ("seed:t")
+    cpu_seconds_mean      mean granflowd CPU seconds (user + system) per done seed
+    wall_seconds_mean     mean wall seconds per done seed
+"""
+
+import math
+import os
+
+import numpy as np
+
+# results.h5 /observables/crystal attributes copied into table.csv as crystal_<name>
+ATTRS = ("state", "onset", "since", "time", "orientation", "band_area_fraction",
+         "plug_velocity", "fraction", "psi6", "centre", "width")
+# extra per-point columns of a sweep with the crystal observable (table.csv)
+POINT_COLS = ["tc_time", "time", "stop_reason", "cpu_seconds"] + ["crystal_" + a for a in ATTRS]
+
+COLS = ["N", "tc_time", "nu", "e", "seeds", "done", "crystallized", "fraction", "held",
+        "fraction_held", "open", "onset_mean", "onset_sd", "onsets", "orientations", "held_for",
+        "t_end",
+        "cpu_seconds_mean", "wall_seconds_mean"]
+
+
+def _f(x):
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def has_crystal(rows):
+    return any(str(r.get("crystal_state", "")) not in ("", "nan") for r in rows)
+
+
+def crystallized(row):
+    """True if the point's run crystallized: held (stop_reason crystal) or crystal at its end."""
+    return (row.get("phase") == "done" and math.isfinite(_f(row.get("crystal_onset"))) and
+            (row.get("stop_reason") == "crystal" or row.get("crystal_state") == "crystal"))
+
+
+def _key(r):
+    return (int(_f(r.get("N"))) if math.isfinite(_f(r.get("N"))) else -1,
+            round(_f(r.get("tc_time")), 12), round(_f(r.get("nu")), 9), round(_f(r.get("e")), 9))
+
+
+def _seed(r):
+    s = r.get("seed", r.get("run.seed", ""))
+    return str(s)
+
+
+def _g(v):
+    return "nan" if not math.isfinite(v) else "%.4g" % v
+
+
+def cells(rows):
+    """The crystal map: a list of dicts with the COLS keys, sorted by (N, t_c, nu, e)."""
+    groups = {}
+    for r in rows:
+        groups.setdefault(_key(r), []).append(r)
+    out = []
+    for key in sorted(groups, key=lambda k: tuple(-1e300 if not (isinstance(x, int) or
+                                                                  math.isfinite(x)) else x
+                                                   for x in k)):
+        rs = groups[key]
+        done = [r for r in rs if r.get("phase") == "done"]
+        cry = [r for r in done if crystallized(r)]
+        held = [r for r in done if r.get("stop_reason") == "crystal"]
+        onsets = [_f(r.get("crystal_onset")) for r in cry]
+        n = len(done)
+        c = {"N": key[0], "tc_time": key[1], "nu": key[2], "e": key[3], "seeds": len(rs),
+             "done": n, "crystallized": len(cry), "held": len(held),
+             "fraction": len(cry) / n if n else float("nan"),
+             "fraction_held": len(held) / n if n else float("nan"),
+             "onset_mean": float(np.mean(onsets)) if onsets else float("nan"),
+             "onset_sd": float(np.std(onsets, ddof=1)) if len(onsets) >= 2 else float("nan"),
+             "onsets": " ".join("%s:%s" % (_seed(r), _g(_f(r.get("crystal_onset")))) for r in cry),
+             "orientations": " ".join("%s:%s" % (_seed(r), _g(_f(r.get("crystal_orientation"))))
+                                      for r in cry),
+             "open": " ".join("%s:%s" % (_seed(r), _g(_f(r.get("crystal_onset"))))
+                              for r in done if not crystallized(r)
+                              and math.isfinite(_f(r.get("crystal_onset")))),
+             "held_for": " ".join("%s:%s" % (_seed(r), _g(_f(r.get("time")) -
+                                                           _f(r.get("crystal_onset"))))
+                                  for r in cry),
+             "t_end": " ".join("%s:%s" % (_seed(r), _g(_f(r.get("time")))) for r in done)}
+        cpu = [_f(r.get("cpu_seconds")) for r in done]
+        cpu = [x for x in cpu if math.isfinite(x) and x > 0]
+        wall = [x for x in (_f(r.get("wall_seconds")) for r in done) if math.isfinite(x)]
+        c["cpu_seconds_mean"] = float(np.mean(cpu)) if cpu else float("nan")
+        c["wall_seconds_mean"] = float(np.mean(wall)) if wall else float("nan")
+        out.append(c)
+    return out
+
+
+def write_table(path, cs):
+    from . import table
+    table.write_csv(path, COLS, cs)
+
+
+def figure(rows, out):
+    """figures/crystal_map.png (+ crystal_map.csv): one panel per (N, t_c), nu down, e
+    across; the colour is the fraction of done seeds that crystallize, the text the
+    count, the mean onset and the orientations.  None if no point has the crystal status."""
+    if not has_crystal(rows):
+        return None
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from . import figures
+
+    cs = cells(rows)
+    write_table(os.path.join(out, "crystal_map.csv"), cs)
+    panels = sorted({(c["N"], c["tc_time"]) for c in cs})
+    nus = sorted({c["nu"] for c in cs}, reverse=True)
+    es = sorted({c["e"] for c in cs})
+    nr, nc = figures.grid_shape(len(panels))
+    fig, axs = plt.subplots(nr, nc, figsize=figures.SIZE, dpi=figures.DPI, squeeze=False)
+    flat = list(axs.ravel())
+    for a in flat[len(panels):]:
+        a.set_visible(False)
+    cmap = plt.get_cmap("Blues")
+    cmap.set_bad("0.85")
+    fsize = 7 if len(panels) > 2 else 8
+    for ax, (n, tc) in zip(flat, panels):
+        grid = np.full((len(nus), len(es)), np.nan)
+        for c in cs:
+            if (c["N"], c["tc_time"]) != (n, tc):
+                continue
+            i, j = nus.index(c["nu"]), es.index(c["e"])
+            grid[i, j] = c["fraction"]
+            if c["done"] == 0:
+                txt = "0/%d done" % c["seeds"]
+            else:
+                txt = "%d/%d" % (c["crystallized"], c["done"])
+                if c["done"] < c["seeds"]:
+                    txt += " (%d run)" % c["seeds"]
+                if c["crystallized"]:
+                    txt += "\nonset %s" % _g(c["onset_mean"])
+                    if math.isfinite(c["onset_sd"]):
+                        txt += "±%s" % _g(c["onset_sd"])
+                    ang = [p.split(":")[1] for p in c["orientations"].split()]
+                    txt += "\n" + " ".join(("%.0f°" % float(a)) if a != "nan" else "?"
+                                           for a in ang)
+            dark = math.isfinite(grid[i, j]) and grid[i, j] > 0.6
+            ax.text(j, i, txt, ha="center", va="center", fontsize=fsize,
+                    color="white" if dark else "black")
+        im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=0, vmax=1, aspect="auto",
+                       origin="upper")
+        ax.set_xticks(range(len(es)))
+        ax.set_xticklabels(["%g" % e for e in es], fontsize=8)
+        ax.set_yticks(range(len(nus)))
+        ax.set_yticklabels(["%g" % v for v in nus], fontsize=8)
+        ax.set_xlabel("e", fontsize=8)
+        ax.set_ylabel("ν", fontsize=8)
+        ax.set_title("N = %d, t_c = %g" % (n, tc), fontsize=9)
+    fig.suptitle("Crystallization map: fraction of seeds ending in a crystal "
+                 "(crystallized/done, mean onset ± sd, orientations)", fontsize=9)
+    fig.colorbar(im, ax=flat[:len(panels)], shrink=0.8, label="fraction crystallized")
+    figures.save(fig, os.path.join(out, "crystal_map.png"))
+    return "crystal_map"
