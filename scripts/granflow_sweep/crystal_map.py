@@ -166,9 +166,11 @@ def figure(rows, out):
                 if c["done"] < c["seeds"]:
                     txt += " (%d run)" % c["seeds"]
                 if c["crystallized"]:
-                    txt += "\nonset %s" % _g(c["onset_mean"])
+                    txt += "\nonset %.3g" % c["onset_mean"]
                     if math.isfinite(c["onset_sd"]):
-                        txt += "±%s" % _g(c["onset_sd"])
+                        txt += "±%.2g" % c["onset_sd"]
+                    if c["held"] < c["crystallized"]:
+                        txt += "\n(%d held)" % c["held"]
                     ang = [p.split(":")[1] for p in c["orientations"].split()]
                     txt += "\n" + " ".join(("%.0f°" % float(a)) if a != "nan" else "?"
                                            for a in ang)
