@@ -66,6 +66,14 @@ disk diameter. Without shear the initial T = 1 sets the time unit.
 	error, e.g. {N1: 0.005}. The averages must be measured by the
 	observables listed.
 
+*run.until\_time* (number ≥ 0, 0)
+	The run ends at this simulated time [1/γ], whatever it has measured, or
+	at run.measure, whichever comes first; 0 is off.
+
+*run.stop\_after\_crystal* (number ≥ 0, 0)
+	The run ends once a crystal episode has held this long since its onset
+	[1/γ]; needs crystal in observables; 0 is off.
+
 *observables* (list, [temperature, shear\_rate, stress, collision\_angles])
 	What is computed: temperature, shear\_rate, stress, pair\_distribution,
 	collision\_angles, crystal. Anything not listed costs nothing.
