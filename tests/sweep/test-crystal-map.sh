@@ -13,7 +13,10 @@
 #    >= 10, before t = 40, with @onset that episode's first sample; every other
 #    point has no such sample and ran to t >= 40 (stop_reason until_time);
 #  - the map has both outcomes (a crystal stop and a run to t = 40), and
-#    figures writes crystal_map.png (800 x 600) with its CSV.
+#    figures writes crystal_map.png (800 x 600) with its CSV;
+#  - one point of each outcome, run again with snapshots and resumed from one
+#    before its end, ends with the same digest at the same time for the same
+#    reason.
 set -u
 G=${1:?usage: test-crystal-map.sh GRANFLOWD GRANFLOW_SWEEP CRYSTAL-MAP-QUICK.yaml}
 SW=${2:?usage}
@@ -32,6 +35,28 @@ if [ $rc -ne 0 ]; then
 	exit 1
 fi
 echo "ok: the quick map ran (exit 0)"
+
+# a resumed run stops where the uninterrupted one does: one point stopped by the
+# crystal rule and one run to run.until_time, run again with snapshots, resumed
+# from a snapshot before the end: the same digest and the same end
+resumes=0
+for pt in nu0.800-e0.900-seed1 nu0.750-e0.700-seed1; do
+	sc="$tmp/m/points/$pt/scene.yaml"
+	"$G" "$sc" --no-progress --state-dir "$tmp/r-$pt" --set snapshots.every_collisions=100000 \
+		--set snapshots.keep=1000 > "full-$pt" 2>&1 || { echo "FAIL: $pt with snapshots"; exit 1; }
+	mid=$(ls "$tmp/r-$pt"/snapshots/snap-*.h5 | sed -n 2p)
+	"$G" --no-progress --state-dir "$tmp/s-$pt" --resume "$mid" > "res-$pt" 2>&1 ||
+		{ echo "FAIL: $pt resumed from $mid"; cat "res-$pt"; exit 1; }
+	a=$(grep -E "digest|ended at" "full-$pt"); b=$(grep -E "digest|ended at" "res-$pt")
+	c=$(grep -E "digest|ended at" "$tmp/m/points/$pt/granflowd.out")
+	if [ -z "$a" ] || [ "$a" != "$b" ] || [ "$a" != "$c" ] || ! grep -q "resumed at" "res-$pt"; then
+		echo "FAIL: $pt: the sweep's, the uninterrupted and the resumed runs differ:"
+		echo "$c"; echo "$a"; echo "$b"
+		exit 1
+	fi
+	echo "ok: $pt resumed from $(basename "$mid"): $(echo "$b" | tr '\n' ' ')"
+	resumes=$((resumes + 1))
+done
 
 "$py" - "$tmp/m" "$MAP" <<'EOP'
 import csv, glob, math, os, struct, sys
