@@ -60,7 +60,10 @@ def _f(x):
 
 
 def has_crystal(rows):
-    return any(str(r.get("crystal_state", "")) not in ("", "nan") for r in rows)
+    """True if some point has the crystal status (or a pending one will: tc_time is read
+    for points whose scene lists the crystal observable)."""
+    return any(str(r.get("crystal_state", "")) not in ("", "nan") or "tc_time" in r
+               for r in rows)
 
 
 def crystallized(row):
@@ -70,8 +73,12 @@ def crystallized(row):
 
 
 def _key(r):
-    return (int(_f(r.get("N"))) if math.isfinite(_f(r.get("N"))) else -1,
-            round(_f(r.get("tc_time")), 12), round(_f(r.get("nu")), 9), round(_f(r.get("e")), 9))
+    """(N, t_c, nu, e) of a row; -1 for a value that is missing (so that such rows group)."""
+    def num(x, nd):
+        v = _f(x)
+        return round(v, nd) if math.isfinite(v) else -1.0
+    return (int(num(r.get("N"), 0)), num(r.get("tc_time"), 12), num(r.get("nu"), 9),
+            num(r.get("e"), 9))
 
 
 def _seed(r):
@@ -89,9 +96,7 @@ def cells(rows):
     for r in rows:
         groups.setdefault(_key(r), []).append(r)
     out = []
-    for key in sorted(groups, key=lambda k: tuple(-1e300 if not (isinstance(x, int) or
-                                                                  math.isfinite(x)) else x
-                                                   for x in k)):
+    for key in sorted(groups):
         rs = groups[key]
         done = [r for r in rs if r.get("phase") == "done"]
         cry = [r for r in done if crystallized(r)]
@@ -164,7 +169,7 @@ def figure(rows, out):
             else:
                 txt = "%d/%d" % (c["crystallized"], c["done"])
                 if c["done"] < c["seeds"]:
-                    txt += " (%d run)" % c["seeds"]
+                    txt += " (of %d)" % c["seeds"]
                 if c["crystallized"]:
                     txt += "\nonset %.3g" % c["onset_mean"]
                     if math.isfinite(c["onset_sd"]):
@@ -172,8 +177,8 @@ def figure(rows, out):
                     if c["held"] < c["crystallized"]:
                         txt += "\n(%d held)" % c["held"]
                     ang = [p.split(":")[1] for p in c["orientations"].split()]
-                    txt += "\n" + " ".join(("%.0f°" % float(a)) if a != "nan" else "?"
-                                           for a in ang)
+                    txt += "\n" + " ".join(("%.0f°" % (float(a) + 0.0)).replace("-0°", "0°")
+                                           if a != "nan" else "?" for a in ang)
             dark = math.isfinite(grid[i, j]) and grid[i, j] > 0.6
             ax.text(j, i, txt, ha="center", va="center", fontsize=fsize,
                     color="white" if dark else "black")
@@ -183,11 +188,16 @@ def figure(rows, out):
         ax.set_xticklabels(["%g" % e for e in es], fontsize=8)
         ax.set_yticks(range(len(nus)))
         ax.set_yticklabels(["%g" % v for v in nus], fontsize=8)
-        ax.set_xlabel("e", fontsize=8)
-        ax.set_ylabel("ν", fontsize=8)
+        k = panels.index((n, tc))
+        if k // nc == nr - 1 or k + nc >= len(panels):
+            ax.set_xlabel("e", fontsize=8)
+        if k % nc == 0:
+            ax.set_ylabel("ν", fontsize=8)
         ax.set_title("N = %d, t_c = %g" % (n, tc), fontsize=9)
     fig.suptitle("Crystallization map: fraction of seeds ending in a crystal "
                  "(crystallized/done, mean onset ± sd, orientations)", fontsize=9)
-    fig.colorbar(im, ax=flat[:len(panels)], shrink=0.8, label="fraction crystallized")
+    fig.subplots_adjust(left=0.08, right=0.86, bottom=0.08, top=0.9, hspace=0.3, wspace=0.15)
+    cax = fig.add_axes([0.89, 0.2, 0.025, 0.6])
+    fig.colorbar(im, cax=cax, label="fraction crystallized")
     figures.save(fig, os.path.join(out, "crystal_map.png"))
     return "crystal_map"

@@ -76,6 +76,8 @@ def read_point(out, pt):
     if "nu" not in row:
         row["nu"] = (sc.get("particles") or {}).get("area_fraction", float("nan"))
         row["e"] = (sc.get("collisions") or {}).get("restitution", float("nan"))
+    if "tc_time" not in row and "crystal" in (sc.get("observables") or []):
+        row["tc_time"] = (sc.get("collisions") or {}).get("tc_time", float("nan"))
     return row, avgs
 
 
