@@ -19,7 +19,7 @@ import unittest
 
 import numpy as np
 
-from granflow_sweep import figures, runner, slurm, spec, table
+from granflow_sweep import crystal_map, figures, runner, slurm, spec, table
 from granflow_sweep.runner import RunError
 from granflow_sweep.spec import SweepError
 
@@ -304,6 +304,45 @@ class TestZeros(unittest.TestCase):
         s = np.full(5, 0.01)
         self.assertEqual(figures.classify_zero(self.nu, np.full(5, 0.2), s)["kind"], "none")
         self.assertEqual(figures.classify_zero(self.nu, np.full(5, -0.2), s)["kind"], "below")
+
+
+class TestCrystalMap(unittest.TestCase):
+    """crystal_map.cells: what counts as crystallized, per cell; pending points group by
+    their scene's values."""
+
+    def row(self, seed, phase="done", reason="until_time", state="fluid", onset=float("nan"),
+            orient=float("nan"), t=1000.0, nu=0.8, e=0.7, tc=1e-6, n=1024, cpu=100.0):
+        return {"N": n, "tc_time": tc, "nu": nu, "e": e, "seed": seed, "phase": phase,
+                "stop_reason": reason, "crystal_state": state, "crystal_onset": onset,
+                "crystal_orientation": orient, "time": t, "cpu_seconds": cpu,
+                "wall_seconds": 2 * cpu}
+
+    def test_cells(self):
+        nan = float("nan")
+        rows = [self.row(1, reason="crystal", state="crystal", onset=40.0, orient=9.5, t=240.0),
+                self.row(2, state="crystal", onset=900.0, orient=-3.0),       # crystal at the end
+                self.row(3, state="ordering", onset=999.5),                  # open, not counted
+                self.row(4),                                                 # fluid
+                self.row(1, phase="pending", reason="", state="", t=nan, e=0.9, cpu=nan),
+                self.row(2, phase="pending", reason="", state="", t=nan, e=0.9, cpu=nan,
+                         nu=nan)]
+        cs = crystal_map.cells(rows)
+        self.assertEqual([(c["nu"], c["e"]) for c in cs], [(-1.0, 0.9), (0.8, 0.7), (0.8, 0.9)])
+        c = cs[1]
+        self.assertEqual((c["seeds"], c["done"], c["crystallized"], c["held"]), (4, 4, 2, 1))
+        self.assertEqual((c["fraction"], c["fraction_held"]), (0.5, 0.25))
+        self.assertEqual(c["onsets"], "1:40 2:900")
+        self.assertEqual(c["orientations"], "1:9.5 2:-3")
+        self.assertEqual(c["held_for"], "1:200 2:100")
+        self.assertEqual(c["open"], "3:999.5")
+        self.assertAlmostEqual(c["onset_mean"], 470.0)
+        self.assertAlmostEqual(c["onset_sd"], statistics.stdev([40.0, 900.0]))
+        self.assertEqual(c["cpu_seconds_mean"], 100.0)
+        p = cs[2]
+        self.assertEqual((p["seeds"], p["done"], p["crystallized"]), (1, 0, 0))
+        self.assertTrue(math.isnan(p["fraction"]) and math.isnan(p["onset_mean"]))
+        self.assertTrue(crystal_map.has_crystal(rows))
+        self.assertFalse(crystal_map.has_crystal([{"N": 64, "nu": 0.5, "phase": "done"}]))
 
 
 if __name__ == "__main__":
