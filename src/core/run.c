@@ -351,6 +351,12 @@ static double bin_fn(const double *sums, void *ctx)
 	return sums[c->bin] / sums[nb] / (M_PI / nb);
 }
 
+/* What the slow-mode guards (below, before targets_reached) need for one range. */
+typedef struct guard { gf_estimate t; int have_t, covered; } guard;
+static void guard_range(const gf_run *r, uint64_t upto, guard *g);
+static void slow_guard(gf_estimate *e, const guard *g);
+static double prefix_sum(const gf_blocks *b, int m, int v);
+
 int gf_run_hist_bins(const gf_run *r, int which)
 {
 	switch (which) {
@@ -379,10 +385,13 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : r->ang_blk;
 	if (k->n == 0)
 		return -ENODATA;
+	guard tg;
+	guard_range(r, UINT64_MAX, &tg);
 	for (int b = 0; b < nb; b++) {
 		bin_ctx c = { r, which, b };
 		gf_estimate e;
 		if (gf_blocks_estimate(k, k->total, bin_fn, &c, &e) == 0) {
+			slow_guard(&e, &tg);
 			value[b] = e.mean;
 			err[b] = e.err;
 		}
@@ -477,6 +486,44 @@ static void block_close(gf_run *r, double wall_now)
 	gf_blocks_add(r->wall, &w);
 }
 
+/* The slow-mode guards (docs/errors.md).  An error computed on a range of
+ * the measurement is trusted only if, besides its own criteria,
+ *  - the temperature's error on the same range is trusted: T is the slow
+ *    hydrodynamic variable every other average scales with, so while its
+ *    autocorrelation is not resolved, no other average's is; and
+ *  - under shear with the stress measured, the range covers 2 GF_MIN_NEFF
+ *    decay times of the box's longest shear mode (k = 2 pi / L),
+ *    tau_box = rho L^2 / (4 pi^2 eta) = N / (16 pi mu) in 1/gamma, with the
+ *    viscosity mu from the same range: a mode that slow is invisible in a
+ *    shorter series, however short-correlated it looks.
+ */
+static void guard_range(const gf_run *r, uint64_t upto, guard *g)
+{
+	avg_ctx c = { r, GF_AVG_T };
+	g->have_t = avg_measured(r, GF_AVG_T) && gf_blocks_estimate(r->blk, upto, avg_fn, &c, &g->t) == 0;
+	g->covered = 1;
+	if (avg_measured(r, GF_AVG_MU)) {
+		uint64_t m = upto / r->blk->width;
+		int mb = m < (uint64_t)r->blk->n ? (int)m : r->blk->n;
+		double sums[V_COUNT] = { 0 };
+		for (int v = 0; v < V_COUNT; v++)
+			sums[v] = prefix_sum(r->blk, mb, v);
+		double mu = avg_value(r, GF_AVG_MU, sums), dur = sums[V_DUR] * r->gs;
+		double tau_box = r->n / (16.0 * M_PI * mu);
+		g->covered = mb > 0 && mu > 0 && dur >= 2.0 * GF_MIN_NEFF * tau_box;
+	}
+}
+
+static void slow_guard(gf_estimate *e, const guard *g)
+{
+	if (e->status == GF_ERR_OK && (!g->covered || (g->have_t && g->t.status != GF_ERR_OK))) {
+		e->status = GF_ERR_TOO_SHORT;
+		e->err = NAN;
+	}
+}
+
+/* Every run.target_error entry reached by a trusted error (an error that
+ * is "too short to tell" never stops a run). */
 static int targets_reached(const gf_run *r)
 {
 	int any = 0;
@@ -486,9 +533,17 @@ static int targets_reached(const gf_run *r)
 		any = 1;
 		avg_ctx c = { r, k };
 		gf_estimate est;
-		if (gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &est) < 0)
+		if (k == GF_AVG_G_CONTACT) {
+			if (!r->gr_blk || gf_blocks_estimate(r->gr_blk, r->gr_blk->total, gcontact_fn,
+							     (void *)r, &est) < 0)
+				return 0;
+		} else if (gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &est) < 0) {
 			return 0;
-		if (!(est.err <= r->scene.target_error[k]) || est.blocks < 16)
+		}
+		guard g;
+		guard_range(r, r->blk->total, &g);
+		slow_guard(&est, &g);
+		if (est.status != GF_ERR_OK || !(est.err <= r->scene.target_error[k]))
 			return 0;
 	}
 	return any;
@@ -890,6 +945,72 @@ static double prefix_sum(const gf_blocks *b, int m, int v)
 	return s;
 }
 
+/* Estimate of average k over the first upto elementary blocks (g(sigma+)
+ * from the g(r) blocks, the rest from the main ones); -1 if none. */
+static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e)
+{
+	avg_ctx c = { r, k };
+	if (k == GF_AVG_G_CONTACT)
+		return r->gr_blk->n == 0 ? -1
+			: gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, e) < 0 ? -1 : 0;
+	return gf_blocks_estimate(r->blk, upto, avg_fn, &c, e) < 0 ? -1 : 0;
+}
+
+static int avg_drift(const gf_run *r, int k, double *z)
+{
+	avg_ctx c = { r, k };
+	double f1, f2;
+	if (k == GF_AVG_G_CONTACT)
+		return r->gr_blk->n == 0 ? -1
+			: gf_blocks_drift(r->gr_blk, gcontact_fn, (void *)r, &f1, &f2, z);
+	return gf_blocks_drift(r->blk, avg_fn, &c, &f1, &f2, z);
+}
+
+/* The verdict: NOT STEADY if some measured average drifts by more than
+ * GF_DRIFT_Z (trusted) errors between the halves; steady only if every
+ * measured average could be judged; otherwise it cannot be told yet. */
+static void report_verdict(const gf_run *r, gf_report *ret, int m)
+{
+	double worst = 0;
+	int worst_k = -1, unjudged = 0, first_unjudged = -1;
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		if (!ret->have[k])
+			continue;
+		if (!isfinite(ret->drift_z[k])) {
+			if (unjudged++ == 0)
+				first_unjudged = k;
+		} else if (fabs(ret->drift_z[k]) > worst) {
+			worst = fabs(ret->drift_z[k]);
+			worst_k = k;
+		}
+	}
+	ret->stationary = 0;
+	ret->judged = 1;
+	if (worst > GF_DRIFT_Z) {
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "NOT STEADY: %s differs between the first and second half of the measurement "
+			 "by %.1f standard errors; the averages are not steady-state values%s",
+			 gf_avg_name(worst_k), worst,
+			 r->scene.restitution == 1.0 && r->scene.shear_rate > 0
+				 ? " (elastic disks under shear heat up without bound)" : "");
+	} else if (m == 0) {
+		ret->judged = 0;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "no measured block yet: stationarity cannot be judged");
+	} else if (unjudged > 0) {
+		ret->judged = 0;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "too short to tell: %d average%s (%s first) %s no trusted error in each half of "
+			 "the measurement yet (%d blocks)", unjudged, unjudged > 1 ? "s" : "",
+			 gf_avg_name(first_unjudged), unjudged > 1 ? "have" : "has", m);
+	} else {
+		ret->stationary = 1;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "steady: no average drifts beyond %.0f standard errors between the halves of "
+			 "the measurement", GF_DRIFT_Z);
+	}
+}
+
 void gf_run_report(const gf_run *r, gf_report *ret)
 {
 	memset(ret, 0, sizeof(*ret));
@@ -898,51 +1019,49 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 	ret->time = gf_engine_time(r->eng) * r->gs;
 	ret->tc_elastic = gf_engine_tc_count(r->eng);
 	int m = r->blk->n;
-	ret->measured_collisions = (uint64_t)prefix_sum(r->blk, m, V_NCOLL);
-	ret->measured_time = prefix_sum(r->blk, m, V_DUR) * r->gs;
-	ret->stationary = 1;
-	double worst = 0;
-	int worst_k = -1;
+	double meas_coll = prefix_sum(r->blk, m, V_NCOLL), meas_time = prefix_sum(r->blk, m, V_DUR);
+	double meas_wall = prefix_sum(r->wall, m, 0);
+	ret->measured_collisions = (uint64_t)meas_coll;
+	ret->measured_time = meas_time * r->gs;
+	ret->wall_per_collision = meas_coll > 0 ? meas_wall / meas_coll : NAN;
+	/* elementary blocks of the stored ones -> collisions per disk, time */
+	uint64_t used = (uint64_t)m * r->blk->width;
+	double coll_per_el = used ? meas_coll / r->n / (double)used : NAN;
+	double time_per_el = used ? meas_time * r->gs / (double)used : NAN;
+	guard tg;
+	guard_range(r, UINT64_MAX, &tg);
 	for (int k = 0; k < GF_AVG_COUNT; k++) {
-		ret->avg[k].mean = ret->avg[k].err = NAN;
-		ret->drift_z[k] = NAN;
+		gf_estimate *e = &ret->avg[k];
+		e->mean = e->err = e->err_raw = e->tau = e->n_eff = NAN;
+		e->status = GF_ERR_FEW_BLOCKS;
+		ret->drift_z[k] = ret->tau_time[k] = ret->tau_collisions[k] = NAN;
+		ret->target[k] = r->scene.target_error[k];
+		ret->need_collisions[k] = ret->need_time[k] = ret->need_wall[k] = NAN;
 		if (!avg_measured(r, k) || m == 0)
 			continue;
 		ret->have[k] = 1;
-		avg_ctx c = { r, k };
-		if (k == GF_AVG_G_CONTACT) {
-			if (r->gr_blk->n == 0 ||
-			    gf_blocks_estimate(r->gr_blk, r->gr_blk->total, gcontact_fn, (void *)r, &ret->avg[k]) < 0)
-				ret->avg[k].mean = ret->avg[k].err = NAN;
+		if (avg_estimate(r, k, UINT64_MAX, e) < 0) {
+			e->mean = e->err = NAN;
+			e->status = GF_ERR_FEW_BLOCKS;
 			continue;
 		}
-		gf_blocks_estimate(r->blk, r->blk->total, avg_fn, &c, &ret->avg[k]);
-		double f1, f2, z;
-		if (gf_blocks_drift(r->blk, avg_fn, &c, &f1, &f2, &z) == 0 && isfinite(z)) {
+		slow_guard(e, &tg);
+		/* g(r) blocks are as long as the main ones (closed together) */
+		ret->tau_time[k] = e->tau * time_per_el;
+		ret->tau_collisions[k] = e->tau * coll_per_el;
+		double z;
+		if (avg_drift(r, k, &z) == 0 && isfinite(z))
 			ret->drift_z[k] = z;
-			if ((k == GF_AVG_T || k == GF_AVG_P || k == GF_AVG_N1) && fabs(z) > worst) {
-				worst = fabs(z);
-				worst_k = k;
-			}
+		if (ret->target[k] > 0 && e->status == GF_ERR_OK) {
+			double more = e->err <= ret->target[k] ? 0.0
+				: (e->err / ret->target[k]) * (e->err / ret->target[k]) - 1.0;
+			ret->need_collisions[k] = more * meas_coll;
+			ret->need_time[k] = more * meas_time * r->gs;
+			ret->need_wall[k] = more * meas_wall;
 		}
 	}
 	ret->targets_met = r->targets_met;
-	if (worst > GF_DRIFT_Z) {
-		ret->stationary = 0;
-		snprintf(ret->verdict, sizeof(ret->verdict),
-			 "NOT STEADY: %s differs between the first and second half of the measurement "
-			 "by %.1f standard errors; the averages are not steady-state values%s",
-			 gf_avg_name(worst_k), worst,
-			 r->scene.restitution == 1.0 && r->scene.shear_rate > 0
-				 ? " (elastic disks under shear heat up without bound)" : "");
-	} else if (m < 16) {
-		snprintf(ret->verdict, sizeof(ret->verdict),
-			 "too few blocks (%d) to judge stationarity or errors reliably", m);
-	} else {
-		snprintf(ret->verdict, sizeof(ret->verdict),
-			 "steady: no drift beyond %.0f standard errors between the halves of the measurement",
-			 GF_DRIFT_Z);
-	}
+	report_verdict(r, ret, m);
 	/* error against run time: 1/16, 1/8, ..., 1 of the measured blocks */
 	uint64_t total = r->blk->total;
 	ret->nrows = 0;
@@ -956,18 +1075,18 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 		row->collisions_per_disk = prefix_sum(r->blk, mb, V_NCOLL) / r->n;
 		row->sim_time = prefix_sum(r->blk, mb, V_DUR) * r->gs;
 		row->wall_seconds = prefix_sum(r->wall, mb, 0);
+		guard trow;
+		guard_range(r, upto, &trow);
 		for (int k = 0; k < GF_AVG_COUNT; k++) {
-			row->err[k] = NAN;
-			if (!ret->have[k])
-				continue;
-			avg_ctx c = { r, k };
 			gf_estimate e;
-			if (k == GF_AVG_G_CONTACT) {
-				if (gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, &e) == 0)
-					row->err[k] = e.err;
-			} else if (gf_blocks_estimate(r->blk, upto, avg_fn, &c, &e) == 0) {
-				row->err[k] = e.err;
-			}
+			row->err[k] = row->mean[k] = NAN;
+			row->status[k] = GF_ERR_FEW_BLOCKS;
+			if (!ret->have[k] || avg_estimate(r, k, upto, &e) < 0)
+				continue;
+			slow_guard(&e, &trow);
+			row->err[k] = e.err;
+			row->mean[k] = e.mean;
+			row->status[k] = e.status;
 		}
 		ret->nrows++;
 	}
