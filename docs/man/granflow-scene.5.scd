@@ -67,12 +67,12 @@ disk diameter. Without shear the initial T = 1 sets the time unit.
 	observables listed.
 
 *run.until\_time* (number ≥ 0, 0)
-	The run ends at this simulated time [1/γ], whatever it has measured, or
-	at run.measure, whichever comes first; 0 is off.
+	The run ends at this simulated time (in 1/γ), whatever it has measured,
+	or at run.measure, whichever comes first; 0 is off.
 
 *run.stop\_after\_crystal* (number ≥ 0, 0)
-	The run ends once a crystal episode has held this long since its onset
-	[1/γ]; needs crystal in observables; 0 is off.
+	The run ends once a crystal episode has held this long (in 1/γ) since
+	its onset; needs crystal in observables; 0 is off.
 
 *observables* (list, [temperature, shear\_rate, stress, collision\_angles])
 	What is computed: temperature, shear\_rate, stress, pair\_distribution,
