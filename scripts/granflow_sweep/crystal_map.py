@@ -31,6 +31,11 @@ Columns of crystal_map.csv (one row per cell, sorted by N, t_c, nu, e):
                           read ordering inside an open episode)
     held_for              t_end - onset of the crystallized seeds ("seed:duration")
     t_end                 the end times of the done seeds ("seed:t")
+    fraction_min          the smallest crystalline fraction of each done seed before its
+                          onset (whole run if none), "seed:f": whether the lattice start
+                          melted (a sheared fluid at nu = 0.8 reads 0.5-0.6, the lattice
+                          0.87); a crystal whose seed never went below ~0.75 is the start
+                          that never melted, not one that formed from the fluid
     cpu_seconds_mean      mean granflowd CPU seconds (user + system) per done seed
     wall_seconds_mean     mean wall seconds per done seed
 """
@@ -44,11 +49,12 @@ import numpy as np
 ATTRS = ("state", "onset", "since", "time", "orientation", "band_area_fraction",
          "plug_velocity", "fraction", "psi6", "centre", "width")
 # extra per-point columns of a sweep with the crystal observable (table.csv)
-POINT_COLS = ["tc_time", "time", "stop_reason", "cpu_seconds"] + ["crystal_" + a for a in ATTRS]
+POINT_COLS = (["tc_time", "time", "stop_reason", "cpu_seconds"] + ["crystal_" + a for a in ATTRS]
+              + ["crystal_fraction_min"])
 
 COLS = ["N", "tc_time", "nu", "e", "seeds", "done", "crystallized", "fraction", "held",
         "fraction_held", "open", "onset_mean", "onset_sd", "onsets", "orientations", "held_for",
-        "t_end",
+        "t_end", "fraction_min",
         "cpu_seconds_mean", "wall_seconds_mean"]
 
 
@@ -57,6 +63,19 @@ def _f(x):
         return float(x)
     except (TypeError, ValueError):
         return float("nan")
+
+
+def fraction_min(times, values, onset):
+    """The smallest crystalline fraction (the crystalline_fraction series) before ONSET, or
+    over the whole run when ONSET is not finite: whether the lattice start melted (at
+    nu = 0.8 a sheared fluid reads about 0.5-0.6, the lattice 0.87)."""
+    t = np.asarray(times, dtype=float)
+    v = np.asarray(values, dtype=float)
+    on = _f(onset)
+    if math.isfinite(on) and np.any(t < on):
+        v = v[t < on]
+    v = v[np.isfinite(v)]
+    return float(v.min()) if len(v) else float("nan")
 
 
 def has_crystal(rows):
@@ -118,6 +137,8 @@ def cells(rows):
              "held_for": " ".join("%s:%s" % (_seed(r), _g(_f(r.get("time")) -
                                                            _f(r.get("crystal_onset"))))
                                   for r in cry),
+             "fraction_min": " ".join("%s:%s" % (_seed(r), _g(_f(r.get("crystal_fraction_min"))))
+                                      for r in done),
              "t_end": " ".join("%s:%s" % (_seed(r), _g(_f(r.get("time")))) for r in done)}
         cpu = [_f(r.get("cpu_seconds")) for r in done]
         cpu = [x for x in cpu if math.isfinite(x) and x > 0]
@@ -174,6 +195,10 @@ def figure(rows, out):
                     txt += "\nonset %.3g" % c["onset_mean"]
                     if math.isfinite(c["onset_sd"]):
                         txt += "±%.2g" % c["onset_sd"]
+                    fm = [_f(p.split(":")[1]) for p in c["fraction_min"].split()]
+                    fm = [x for x in fm if math.isfinite(x)]
+                    if fm:
+                        txt += "\nf_min %.2f-%.2f" % (min(fm), max(fm))
                     if c["held"] < c["crystallized"]:
                         txt += "\n(%d held)" % c["held"]
                     ang = [p.split(":")[1] for p in c["orientations"].split()]
@@ -194,8 +219,9 @@ def figure(rows, out):
         if k % nc == 0:
             ax.set_ylabel("ν", fontsize=8)
         ax.set_title("N = %d, t_c = %g" % (n, tc), fontsize=9)
-    fig.suptitle("Crystallization map: fraction of seeds ending in a crystal "
-                 "(crystallized/done, mean onset ± sd, orientations)", fontsize=9)
+    fig.suptitle("Crystallization map: fraction of seeds ending in a crystal (crystallized/done,\n"
+                 "mean onset ± sd, orientations, smallest crystalline fraction before the onset)",
+                 fontsize=9)
     fig.subplots_adjust(left=0.08, right=0.86, bottom=0.08, top=0.9, hspace=0.3, wspace=0.15)
     cax = fig.add_axes([0.89, 0.2, 0.025, 0.6])
     fig.colorbar(im, cax=cax, label="fraction crystallized")

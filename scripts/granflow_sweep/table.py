@@ -99,6 +99,10 @@ def read_crystal(f, row):
     for k, v in f["observables/crystal"].attrs.items():
         if k in crystal_map.ATTRS:
             row["crystal_" + k] = _s(v) if isinstance(v, bytes) else float(v)
+    if "observables/crystalline_fraction/value" in f:
+        row["crystal_fraction_min"] = crystal_map.fraction_min(
+            f["observables/crystalline_fraction/time"][:],
+            f["observables/crystalline_fraction/value"][:], row.get("crystal_onset"))
 
 
 def collect(out):

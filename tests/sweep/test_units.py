@@ -344,6 +344,13 @@ class TestCrystalMap(unittest.TestCase):
         self.assertTrue(crystal_map.has_crystal(rows))
         self.assertFalse(crystal_map.has_crystal([{"N": 64, "nu": 0.5, "phase": "done"}]))
 
+    def test_fraction_min(self):
+        t, v = [0.0, 1.0, 2.0, 3.0], [0.87, 0.5, 0.7, 0.4]
+        self.assertEqual(crystal_map.fraction_min(t, v, 2.5), 0.5)   # before the onset
+        self.assertEqual(crystal_map.fraction_min(t, v, 0.5), 0.87)
+        self.assertEqual(crystal_map.fraction_min(t, v, float("nan")), 0.4)  # whole run
+        self.assertEqual(crystal_map.fraction_min(t, v, 0.0), 0.4)   # nothing before it
+
 
 if __name__ == "__main__":
     unittest.main()
