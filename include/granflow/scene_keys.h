@@ -25,6 +25,10 @@ enum gf_key_type {
 #define GF_KEY_MIN_OPEN 1u  /* value > min rather than >= min */
 #define GF_KEY_MAX_OPEN 2u  /* value < max rather than <= max */
 #define GF_KEY_NO_MAX   4u  /* no upper bound */
+/* A key added after state format 2 (a GF_KEY_DOUBLE): part of the scene hash
+ * of a saved state only when set off its default, so that states written
+ * before the key existed still belong to their scene. */
+#define GF_KEY_LATE     8u
 
 typedef struct gf_scene_key {
 	const char *name;          /* dotted path */

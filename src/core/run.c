@@ -1220,13 +1220,16 @@ void run_state_table(gf_run *r, gf_state *st)
 		series_table(st, series_module[k], &r->series[k]);
 }
 
-/* FNV-1a over each scene key's value (strings up to their end). */
+/* FNV-1a over each scene key's value (strings up to their end; a GF_KEY_LATE key
+ * only when off its default). */
 static uint64_t scene_hash(const gf_scene *s)
 {
 	uint64_t h = FNV_INIT;
 	for (int k = 0; k < GF_SCENE_NKEYS; k++) {
 		const gf_scene_key *key = &gf_scene_keys[k];
 		const char *p = (const char *)s + key->offset;
+		if ((key->flags & GF_KEY_LATE) && *(const double *)p == key->def)
+			continue;
 		h = fnv1a(h, key->name, strlen(key->name) + 1);
 		h = fnv1a(h, p, key->type == GF_KEY_STRING ? strnlen(p, key->size) : key->size);
 	}
