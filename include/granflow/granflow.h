@@ -72,7 +72,7 @@ typedef struct gf_scene {
 	double area_fraction;
 	int init;                /* GF_INIT_* */
 	double temperature;      /* initial T of the Gaussian part (paper units) */
-	double melt;             /* elastic unsheared collisions per disk after a lattice start */
+	double melt;             /* per disk: init lattice, elastic collisions; init random above 0.45, MC sweeps */
 	/* collisions */
 	double restitution;
 	double tc_time;          /* TC model duration; 0 disables */
@@ -143,7 +143,7 @@ typedef struct gf_engine_config {
 	double tc_time;
 	double shear_rate;
 	double temperature;
-	double melt;          /* collisions per disk of elastic unsheared melting after a lattice start */
+	double melt;          /* per disk: lattice start, elastic unsheared collisions; dense random start, MC sweeps */
 	int init;
 	uint64_t seed;
 	unsigned acc_flags;   /* GF_ACC_* */
@@ -175,6 +175,7 @@ double gf_engine_time_origin(const gf_engine *e); /* absolute time of local time
 double gf_engine_le_offset(const gf_engine *e);   /* Lees-Edwards offset at that time, in [-L/2, L/2) */
 uint64_t gf_engine_collisions(const gf_engine *e);
 uint64_t gf_engine_events(const gf_engine *e);    /* all events, stale and bookkeeping included */
+double gf_engine_next_time(const gf_engine *e);   /* absolute time of the next event; INFINITY if none */
 uint64_t gf_engine_tc_count(const gf_engine *e);  /* collisions made elastic by TC */
 int gf_engine_small_mode(const gf_engine *e);     /* 1 if all-pairs (no cell lists) */
 
@@ -304,6 +305,11 @@ gf_run *gf_run_free(gf_run *r);
  * clock in seconds (used only for the wall-seconds column).  Returns 0, or
  * a negative engine error (phase becomes GF_PHASE_FAILED). */
 int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now);
+/* The same, also stopping before the first event later than max_time
+ * (absolute simulated time; INFINITY for no limit).  Where a run stops does
+ * not change what it computes: any sequence of steps gives the same events
+ * and digest as one long step. */
+int gf_run_step_until(gf_run *r, uint64_t max_collisions, double max_time, double wall_now);
 int gf_run_phase(const gf_run *r);
 const gf_scene *gf_run_scene(const gf_run *r);
 gf_engine *gf_run_engine(gf_run *r);

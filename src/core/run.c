@@ -364,13 +364,15 @@ static double gcontact_fn(const double *sums, void *ctx)
 
 typedef struct bin_ctx { const gf_run *r; int which, bin; } bin_ctx;
 
+/* One bin of a histogram, on gf_run_hist's two-variable copy of the
+ * blocks: sums[0] the bin's count, sums[1] the normaliser. */
 static double bin_fn(const double *sums, void *ctx)
 {
 	const bin_ctx *c = ctx;
 	if (c->which == GF_HIST_GR)
-		return sums[c->bin] * c->r->gr_norm[c->bin] / sums[c->r->scene.gr_bins];
+		return sums[0] * c->r->gr_norm[c->bin] / sums[1];
 	int nb = c->r->scene.angle_bins;
-	return sums[c->bin] / sums[nb] / (M_PI / nb);
+	return sums[0] / sums[1] / (M_PI / nb);
 }
 
 /* What the slow-mode guards (below, before targets_reached) need for one range. */
@@ -407,17 +409,45 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : r->ang_blk;
 	if (k->n == 0)
 		return -ENODATA;
+	/* Each bin's estimate needs only its own count and the normaliser
+	 * (variable nb): run it on a two-variable copy of the blocks, so the
+	 * whole histogram costs O(bins x blocks), not O(bins^2 x blocks).  The
+	 * per-variable sums are the same additions, so the values are too.
+	 * Bins are read 64 at a time (a tile), row by row, to stay in cache. */
+	enum { TILE = 64 };
 	guard tg;
 	guard_range(r, UINT64_MAX, &tg);
-	for (int b = 0; b < nb; b++) {
-		bin_ctx c = { r, which, b };
-		gf_estimate e;
-		if (gf_blocks_estimate(k, k->total, bin_fn, &c, &e) == 0) {
-			slow_guard(&e, &tg);
-			value[b] = e.mean;
-			err[b] = e.err;
+	int m = k->n;
+	double *two = malloc(sizeof(double) * ((size_t)2 * m + 2 + (size_t)(TILE + 1) * m));
+	if (!two)
+		return -ENOMEM;
+	double *norm = two + 2 * (size_t)m + 2, *tile = norm + m;
+	for (int q = 0; q < m; q++)
+		norm[q] = k->sum[(size_t)q * k->nvar + nb];
+	gf_blocks kb = { .nvar = 2, .cap = k->cap, .n = m, .width = k->width,
+			 .pending_n = k->pending_n, .total = k->total, .sum = two,
+			 .pending = two + 2 * (size_t)m };
+	kb.pending[0] = kb.pending[1] = 0;
+	for (int b0 = 0; b0 < nb; b0 += TILE) {
+		int nt = nb - b0 < TILE ? nb - b0 : TILE;
+		for (int q = 0; q < m; q++)
+			for (int t = 0; t < nt; t++)
+				tile[(size_t)t * m + q] = k->sum[(size_t)q * k->nvar + b0 + t];
+		for (int t = 0; t < nt; t++) {
+			bin_ctx c = { r, which, b0 + t };
+			gf_estimate e;
+			for (int q = 0; q < m; q++) {
+				two[2 * q] = tile[(size_t)t * m + q];
+				two[2 * q + 1] = norm[q];
+			}
+			if (gf_blocks_estimate(&kb, kb.total, bin_fn, &c, &e) == 0) {
+				slow_guard(&e, &tg);
+				value[b0 + t] = e.mean;
+				err[b0 + t] = e.err;
+			}
 		}
 	}
+	free(two);
 	return 0;
 }
 
@@ -831,6 +861,11 @@ static void stop_reason(const gf_run *r, gf_report *ret)
 
 int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 {
+	return gf_run_step_until(r, max_collisions, INFINITY, wall_now);
+}
+
+int gf_run_step_until(gf_run *r, uint64_t max_collisions, double max_time, double wall_now)
+{
 	if (r->phase == GF_PHASE_DONE || r->phase == GF_PHASE_FAILED)
 		return 0;
 	uint64_t c = gf_engine_collisions(r->eng);
@@ -888,11 +923,13 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 			next = umin(next, r->next_block);
 		if (next <= c)
 			next = c + 1;
-		int rc = gf_engine_advance(r->eng, next - c, INFINITY);
+		int rc = gf_engine_advance(r->eng, next - c, max_time);
 		if (rc < 0) {
 			r->phase = GF_PHASE_FAILED;
 			return rc;
 		}
+		if (gf_engine_collisions(r->eng) < next && gf_engine_next_time(r->eng) < INFINITY)
+			break;  /* the time limit: the next event lies beyond max_time */
 		if (gf_engine_collisions(r->eng) < next) {
 			/* nothing can collide any more (e.g. two disks flying apart) */
 			r->phase = GF_PHASE_DONE;

@@ -32,12 +32,35 @@
 #include "control.h"
 
 #define POLL_BUDGET_SECONDS 0.01
+/* Large `series` replies are written incrementally: the request copies the
+ * points (a memcpy), then each poll formats them for at most the work
+ * budget (CPU seconds of this thread; GEN_BUDGET_SECONDS unless the daemon
+ * sets it with control_set_work_budget, which it does to a fixed share of
+ * the CPU time of its last slice) over all clients, and only while the
+ * client has fewer than GEN_WATERMARK unsent bytes.  So a client looping on
+ * the largest legal series costs the run that share however busy the
+ * machine is. */
+#define DEFER_POINTS 1000
+#define GEN_BUDGET_SECONDS 0.0015
+#define GEN_WATERMARK (256u << 10)
+#define GEN_CHUNK (64u << 10)
+#define STALL_SECONDS 5.0  /* a series reply that makes no progress this long: dropped */
 #define ACCEPTS_PER_POLL 64
 #define CLOSE_GRACE_SECONDS 5.0
 #define MAX_WORDS 8
 
+/* A series reply being written: a private copy of its points. */
+struct series_gen {
+	char name[32];
+	double *t, *v;          /* n points each */
+	int64_t n, i;           /* i: next point of the current array */
+	int stage;              /* 0 header, 1 t, 2 value, 3 done */
+};
+
 struct client {
 	int fd;
+	struct series_gen *gen; /* a reply in the making; requests wait behind it */
+	double stall_since;     /* when its unsent bytes last sat at GEN_WATERMARK; 0 */
 	unsigned uid;
 	size_t in_len;
 	char in[GF_PROTO_MAX_REQUEST];
@@ -56,11 +79,21 @@ struct control {
 	dev_t dev;
 	ino_t ino;
 	control_ops ops;
+	int allow_defer;       /* 0 in control_answer: every reply whole */
+	double gen_budget;     /* CPU seconds per poll for series replies */
+	struct series_gen *deferred; /* set by cmd_series for the caller to take */
 	int nclients;
 	unsigned rr;           /* rotates the first client served */
 	struct client *clients[CONTROL_MAX_CLIENTS];
 	struct pollfd pfd[CONTROL_MAX_CLIENTS + 1];
 };
+
+static double cpu_now(void)
+{
+	struct timespec ts;
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 static double mono_now(void)
 {
@@ -274,6 +307,23 @@ static json_t *cmd_series(control *c, int argc, char **argv)
 	}
 	if (s->n - lo > limit)
 		lo = s->n - limit;
+	if (c->allow_defer && s->n - lo > DEFER_POINTS) {
+		struct series_gen *g = calloc(1, sizeof(*g));
+		size_t m = (size_t)(s->n - lo);
+		if (g)
+			g->t = malloc(2 * m * sizeof(double));
+		if (!g || !g->t) {
+			free(g);
+			return NULL;
+		}
+		g->v = g->t + m;
+		memcpy(g->t, s->time + lo, m * sizeof(double));
+		memcpy(g->v, s->value + lo, m * sizeof(double));
+		g->n = (int64_t)m;
+		snprintf(g->name, sizeof(g->name), "%s", argv[1]);
+		c->deferred = g;
+		return json_null();   /* a placeholder: the client writes g instead */
+	}
 	json_t *t = json_array(), *v = json_array();
 	if (!t || !v) {
 		json_decref(t);
@@ -482,6 +532,94 @@ static json_t *handle_line(control *c, const char *line, size_t len)
 
 /* ------------------------------------------------------------ clients */
 
+static void gen_free(struct series_gen *g)
+{
+	if (g)
+		free(g->t);
+	free(g);
+}
+
+/* A double as jansson's json_dumps writes a real (%.17g, at least one '.'
+ * or 'e', no '+' or leading zeros in the exponent), null if not finite:
+ * the incremental reply is byte for byte the one control_answer builds. */
+static int format_real(char *buf, double x)
+{
+	if (!isfinite(x)) {
+		memcpy(buf, "null", 4);
+		return 4;
+	}
+	int n = snprintf(buf, 40, "%.17g", x);
+	if (!strchr(buf, '.') && !strchr(buf, 'e')) {
+		memcpy(buf + n, ".0", 3);
+		n += 2;
+	}
+	char *e = strchr(buf, 'e');
+	if (e) {
+		char *start = e + 1, *end = start + 1;
+		if (*start == '-')
+			start++;
+		while (*end == '0')
+			end++;
+		if (end != start) {
+			memmove(start, end, strlen(end) + 1);
+			n -= (int)(end - start);
+		}
+	}
+	return n;
+}
+
+/* Append up to GEN_CHUNK bytes of cl's series reply, until deadline (of
+ * cpu_now; 256 points at least); frees
+ * the generator after the last byte.  -ENOMEM. */
+static int gen_step(struct client *cl, double deadline)
+{
+	struct series_gen *g = cl->gen;
+	if (cl->out_off > 0) {
+		memmove(cl->out, cl->out + cl->out_off, cl->out_len - cl->out_off);
+		cl->out_len -= cl->out_off;
+		cl->out_off = 0;
+	}
+	size_t need = cl->out_len + GEN_CHUNK + 128;
+	if (need > cl->out_cap) {
+		size_t cap = cl->out_cap ? cl->out_cap : 4096;
+		while (cap < need)
+			cap *= 2;
+		char *p = realloc(cl->out, cap);
+		if (!p)
+			return -ENOMEM;
+		cl->out = p;
+		cl->out_cap = cap;
+	}
+	char *o = cl->out + cl->out_len, *end = cl->out + cl->out_len + GEN_CHUNK;
+	int k = 0;
+	while (g->stage < 3 && o < end) {
+		if (g->stage == 0) {
+			o += sprintf(o, "{\"%s\":\"%s\",\"%s\":[", GF_PF_NAME, g->name, GF_PF_T);
+			g->stage = 1;
+			g->i = 0;
+			continue;
+		}
+		const double *a = g->stage == 1 ? g->t : g->v;
+		if (g->i == g->n) {
+			o += g->stage == 1 ? sprintf(o, "],\"%s\":[", GF_PF_VALUE) : sprintf(o, "]}\n");
+			g->stage++;
+			g->i = 0;
+			continue;
+		}
+		if (g->i > 0)
+			*o++ = ',';
+		o += format_real(o, a[g->i++]);
+		if (++k % 256 == 0 && cpu_now() > deadline)
+			break;
+	}
+	cl->out_len = (size_t)(o - cl->out);
+	if (g->stage == 3) {
+		gen_free(g);
+		cl->gen = NULL;
+	}
+	return 0;
+}
+
 static void client_close(control *c, int idx)
 {
 	struct client *cl = c->clients[idx];
@@ -491,6 +629,7 @@ static void client_close(control *c, int idx)
 	for (int k = 0; k < 16 && recv(cl->fd, sink, sizeof(sink), MSG_DONTWAIT) > 0; k++)
 		;
 	close(cl->fd);
+	gen_free(cl->gen);
 	free(cl->out);
 	free(cl);
 	c->clients[idx] = c->clients[--c->nclients];
@@ -585,7 +724,7 @@ static void client_start_closing(struct client *cl)
 static int client_process(control *c, struct client *cl, double deadline, int *answered)
 {
 	int eof = cl->eof;
-	while (!cl->closing && (*answered == 0 || mono_now() < deadline)) {
+	while (!cl->closing && !cl->gen && (*answered == 0 || mono_now() < deadline)) {
 		char *nl = memchr(cl->in, '\n', cl->in_len);
 		size_t len;
 		if (nl) {
@@ -601,7 +740,15 @@ static int client_process(control *c, struct client *cl, double deadline, int *a
 		} else {
 			break;
 		}
-		int rc = client_queue(cl, handle_line(c, cl->in, len));
+		json_t *reply = handle_line(c, cl->in, len);
+		int rc = 0;
+		if (c->deferred) {
+			json_decref(reply);
+			cl->gen = c->deferred;
+			c->deferred = NULL;
+		} else {
+			rc = client_queue(cl, reply);
+		}
 		++*answered;
 		if (rc < 0)
 			return rc;
@@ -609,7 +756,7 @@ static int client_process(control *c, struct client *cl, double deadline, int *a
 		memmove(cl->in, cl->in + used, cl->in_len - used);
 		cl->in_len -= used;
 	}
-	if (eof && !cl->closing && cl->in_len == 0)
+	if (eof && !cl->closing && !cl->gen && cl->in_len == 0)
 		client_start_closing(cl);
 	return 0;
 }
@@ -617,8 +764,8 @@ static int client_process(control *c, struct client *cl, double deadline, int *a
 /* 1 if the client has a complete request waiting in its buffer. */
 static int client_has_request(const struct client *cl)
 {
-	return !cl->closing && (cl->eof || memchr(cl->in, '\n', cl->in_len) ||
-				cl->in_len == sizeof(cl->in));
+	return !cl->closing && !cl->gen && (cl->eof || memchr(cl->in, '\n', cl->in_len) ||
+					    cl->in_len == sizeof(cl->in));
 }
 
 /* Group access (granflowd --group-access, for the granflow group of the
@@ -630,6 +777,11 @@ static int group_access;
 void control_set_group_access(int on)
 {
 	group_access = on;
+}
+
+int control_group_access(void)
+{
+	return group_access;
 }
 
 static int peer_in_group(int fd, const struct ucred *cred)
@@ -729,6 +881,8 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 	}
 	c->fd = -1;
 	c->ops = *ops;
+	c->allow_defer = 1;
+	c->gen_budget = GEN_BUDGET_SECONDS;
 	snprintf(c->path, sizeof(c->path), "%s", path);
 
 	rc = mkdir_parents(path);
@@ -816,7 +970,7 @@ int control_poll(control *c, int timeout_ms)
 	int np = poll(c->pfd, (nfds_t)n, timeout_ms);
 	if (np < 0)
 		return errno == EINTR ? 0 : -errno;
-	double deadline = now + POLL_BUDGET_SECONDS;
+	double deadline = mono_now() + POLL_BUDGET_SECONDS, gen_deadline = cpu_now() + c->gen_budget;
 	int nold = c->nclients;
 	for (int k = 0; k < nold; k++)
 		c->clients[k]->revents = c->pfd[k + 1].revents;
@@ -841,16 +995,33 @@ int control_poll(control *c, int timeout_ms)
 			else if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
 				rc = -errno;
 		}
-		if (rc == 0 && (cl->eof || cl->in_len > 0) && !cl->closing &&
+		if (rc == 0 && (cl->eof || cl->in_len > 0) && !cl->closing && !cl->gen &&
 		    (answered == 0 || mono_now() < deadline))
+			rc = client_process(c, cl, deadline, &answered);
+		if (rc == 0 && cl->gen && cl->out_len - cl->out_off < GEN_WATERMARK &&
+		    cpu_now() < gen_deadline)
+			rc = gen_step(cl, gen_deadline);
+		if (rc == 0 && !cl->gen && (cl->eof || cl->in_len > 0) && !cl->closing &&
+		    mono_now() < deadline)
 			rc = client_process(c, cl, deadline, &answered);
 		if (rc == 0 && cl->out_len > cl->out_off)
 			rc = client_write(cl);
+		/* a client that does not read a series reply holds its copy of the
+		 * points: dropped like one whose backlog is full */
+		if (rc == 0 && cl->gen && cl->out_len - cl->out_off >= GEN_WATERMARK) {
+			if (cl->stall_since == 0)
+				cl->stall_since = now;
+			else if (now - cl->stall_since > STALL_SECONDS)
+				rc = -ENOBUFS;
+		} else {
+			cl->stall_since = 0;
+		}
 		if (rc == 0 && (re & (POLLERR | POLLNVAL)) && cl->closing)
 			rc = -EPIPE;
 		if (rc == -ENOBUFS)
 			fprintf(stderr, "granflowd: dropping a control client that does not read its "
-				"replies (more than %u bytes queued)\n", CONTROL_MAX_BACKLOG);
+				"replies (more than %u bytes queued, or a series reply stalled for %.0f s)\n",
+				CONTROL_MAX_BACKLOG, STALL_SECONDS);
 		if (rc < 0 || (cl->closing && (cl->out_len == cl->out_off || now > cl->close_by)))
 			cl->dead = 1;
 	}
@@ -859,6 +1030,11 @@ int control_poll(control *c, int timeout_ms)
 		if (c->clients[k]->dead)
 			client_close(c, k);
 	return answered;
+}
+
+void control_set_work_budget(control *c, double cpu_seconds)
+{
+	c->gen_budget = cpu_seconds > 0 ? cpu_seconds : 0;
 }
 
 void control_flush(control *c, int timeout_ms)

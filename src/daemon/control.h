@@ -57,9 +57,15 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 /* Before control_init: with on, the socket is mode 0660 and clients of
  * granflowd's group (gid or supplementary) are accepted too. */
 void control_set_group_access(int on);
+/* Whether group access was asked for. */
+int control_group_access(void);
 /* Accept, read, answer and write whatever is ready, waiting at most
  * timeout_ms (0: never wait).  Returns the number of requests answered. */
 int control_poll(control *c, int timeout_ms);
+/* CPU seconds (of the calling thread) each later control_poll may spend
+ * formatting large `series` replies, over all clients (default 1.5 ms; at
+ * least 256 points per pending reply and poll are formatted anyway). */
+void control_set_work_budget(control *c, double cpu_seconds);
 /* Try for at most timeout_ms to send every pending reply. */
 void control_flush(control *c, int timeout_ms);
 /* Close every client and the socket and remove the socket file; accepts

@@ -61,8 +61,8 @@ static void test_defaults(void)
 	CHECK(s.gr_rmax == 5.0);
 	CHECK(s.gr_bins == 200);
 	CHECK(s.angle_bins == 72);
-	CHECK(s.snap_every_collisions == 1e6);
-	CHECK(s.snap_every_seconds == 0);
+	CHECK(s.snap_every_collisions == 0);
+	CHECK(s.snap_every_seconds == 600);
 	CHECK(s.snap_keep == 3);
 	CHECK(gf_scene_validate(&s, err, sizeof err) == 0);
 }
@@ -106,6 +106,7 @@ static void test_design_example(void)
 	gf_scene_defaults(&d);
 	d.target_error[GF_AVG_N1] = 0.005;
 	d.observables |= GF_OBS_PAIR_DISTRIBUTION | GF_OBS_CRYSTAL;
+	d.snap_every_collisions = 1e6;   /* the example's own; the default is 0 */
 	CHECK(same(&s, &d));
 }
 

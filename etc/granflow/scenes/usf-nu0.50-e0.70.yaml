@@ -17,4 +17,4 @@ run:
                                     # average has a trusted error this small
 observables: [temperature, shear_rate, stress, collision_angles]
 sampling: {series_every: 400, profile_bins: 20}
-snapshots: {every_collisions: 1.0e6, keep: 3}
+snapshots: {every_seconds: 600, keep: 3}
