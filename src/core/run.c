@@ -872,6 +872,12 @@ static int time_up(const gf_run *r)
 	return r->scene.until_time > 0 && gf_engine_time(r->eng) * r->gs >= r->scene.until_time;
 }
 
+/* run.until_time in engine time (INFINITY when off). */
+static double until_engine_time(const gf_run *r)
+{
+	return r->scene.until_time > 0 ? r->scene.until_time / r->gs : INFINITY;
+}
+
 const char *gf_stop_name(int reason)
 {
 	static const char *const names[GF_STOP_COUNT] = {
@@ -990,13 +996,29 @@ int gf_run_step_until(gf_run *r, uint64_t max_collisions, double max_time, doubl
 			next = umin(next, r->next_block);
 		if (next <= c)
 			next = c + 1;
-		int rc = gf_engine_advance(r->eng, next - c, max_time);
+		/* run.until_time caps the engine's time too, so where the run ends
+		 * never depends on how the caller slices it: every event up to
+		 * until_time, then the first collision after it */
+		double until = until_engine_time(r), tmax = max_time < until ? max_time : until;
+		int rc = gf_engine_advance(r->eng, next - c, tmax);
 		if (rc < 0) {
 			r->phase = GF_PHASE_FAILED;
 			return rc;
 		}
-		if (gf_engine_collisions(r->eng) < next && gf_engine_next_time(r->eng) < INFINITY)
-			break;  /* the time limit: the next event lies beyond max_time */
+		if (gf_engine_collisions(r->eng) < next && gf_engine_next_time(r->eng) < INFINITY) {
+			if (tmax < until || !(gf_engine_next_time(r->eng) > until))
+				break;  /* the time limit: the next event lies beyond max_time */
+			rc = gf_engine_advance(r->eng, 1, INFINITY);
+			if (rc < 0) {
+				r->phase = GF_PHASE_FAILED;
+				return rc;
+			}
+			if (time_up(r)) {
+				r->phase = GF_PHASE_DONE;
+				break;
+			}
+			continue;
+		}
 		if (gf_engine_collisions(r->eng) < next) {
 			/* nothing can collide any more (e.g. two disks flying apart) */
 			r->phase = GF_PHASE_DONE;

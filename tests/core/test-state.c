@@ -206,11 +206,46 @@ static void calendar_rebuilt(void)
 	gf_run_free(a); gf_run_free(b); gf_run_free(c);
 }
 
+/* run.until_time ends a run at the same state however it is sliced: by
+ * collision counts, by simulated-time budgets, or in one call. */
+static void until_time_slicing(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 200; s.equilibrate = 10; s.measure = 0; s.series_every = 23;
+	s.until_time = 7.25;
+	uint64_t d[3];
+	double t[3];
+	for (int way = 0; way < 3; way++) {
+		char err[512];
+		gf_run *r;
+		CHECKF(gf_run_new(&s, &r, err, sizeof(err)) == 0, "%s", err);
+		while (gf_run_phase(r) <= GF_PHASE_MEASURING) {
+			if (way == 0)
+				CHECK(gf_run_step(r, UINT64_MAX / 4, 0.0) == 0);
+			else if (way == 1)
+				CHECK(gf_run_step(r, 97, 0.0) == 0);
+			else
+				CHECK(gf_run_step_until(r, UINT64_MAX / 4, gf_engine_time(gf_run_engine(r)) + 0.0137, 0.0) == 0);
+		}
+		CHECK(gf_run_phase(r) == GF_PHASE_DONE);
+		d[way] = gf_run_digest(r);
+		t[way] = gf_engine_time(gf_run_engine(r));
+		gf_run_free(r);
+	}
+	CHECKF(d[0] == d[1] && d[0] == d[2], "until_time: digests %016llx %016llx %016llx",
+	       (unsigned long long)d[0], (unsigned long long)d[1], (unsigned long long)d[2]);
+	CHECK(t[0] >= 7.25 && t[0] < 7.25 + 0.05);
+	printf("until_time: the same digest %016llx at t = %.6f in three slicings\n",
+	       (unsigned long long)d[0], t[0]);
+}
+
 int main(void)
 {
 	continuation(1.0, 0.7, 0.5);
 	continuation(0.0, 0.9, 0.3);   /* unsheared: compensated time base */
 	continuation(1.0, 0.8, 0.75);  /* lattice start, melted */
 	calendar_rebuilt();
+	until_time_slicing();
 	return 0;
 }
