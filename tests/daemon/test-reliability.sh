@@ -101,34 +101,22 @@ h5dump -a /parameters/run_id "$tmp/a/results.h5" | grep -q "\"$(cat "$tmp/a/run-
 	fail "run id $(cat "$tmp/a/run-id") not in results/snapshot"
 
 # ------------------------------------------------------------ SIGQUIT, SIGALRM
-for sig in QUIT ALRM; do
+# and the same stop request twice (TERM2: scancel signals every process of a
+# job): each one final snapshot and results, exit 0
+for sig in QUIT ALRM TERM2; do
 	d="$tmp/s$sig"
 	"$G" "${open_run[@]}" --state-dir "$d" >/dev/null 2>"$d.err" &
 	p=$!
 	pids+=("$p")
 	wait_for "$d.err" "run id"
 	sleep 0.3
-	kill -"$sig" "$p"
+	if [ "$sig" = TERM2 ]; then kill -TERM "$p"; kill -TERM "$p"; else kill -"$sig" "$p"; fi
 	wait "$p"
 	rc=$?
-	[ "$rc" = 0 ] && grep -q "stopped by SIG$sig" "$d.err" && [ -f "$d/results.h5" ] &&
+	[ "$rc" = 0 ] && grep -q "stopped by SIG${sig%2}" "$d.err" && [ -f "$d/results.h5" ] &&
 		ls "$d/snapshots"/snap-*.h5 >/dev/null 2>&1 &&
 		pass "SIG$sig: final snapshot and results, exit 0" || fail "SIG$sig: exit $rc, $(tail -n 3 "$d.err")"
 done
-# the same stop request twice (scancel signals every process of a job): one final snapshot, exit 0
-d="$tmp/sTERM2"
-"$G" "${open_run[@]}" --state-dir "$d" >/dev/null 2>"$d.err" &
-p=$!
-pids+=("$p")
-wait_for "$d.err" "run id"
-sleep 0.3
-kill -TERM "$p"; kill -TERM "$p"
-wait "$p"
-rc=$?
-[ "$rc" = 0 ] && grep -q "stopped by SIGTERM" "$d.err" && [ -f "$d/results.h5" ] &&
-	ls "$d/snapshots"/snap-*.h5 >/dev/null 2>&1 &&
-	pass "SIGTERM twice at once: taken as one request, final snapshot and results, exit 0" ||
-	fail "SIGTERM twice: exit $rc, $(tail -n 3 "$d.err")"
 # modes of what the daemon created (STATE_DIR made by it)
 d="$tmp/sQUIT"
 m=$(mode_of "$d")/$(mode_of "$d/snapshots")/$(mode_of "$d/results.h5")/$(mode_of "$(ls "$d/snapshots"/snap-*.h5 | tail -n 1)")/$(mode_of "$d/lock")/$(mode_of "$d/run-id")
