@@ -198,8 +198,10 @@ def cmd_collect(a):
 
 def cmd_figures(a):
     from . import figures, table
-    cols, rows = table.collect(a.dir)
-    out = a.out or os.path.join(a.dir, "figures")
+    rows = []
+    for dr in a.dir:    # several sweeps (e.g. the nubar-*.yaml grids) make one set of figures
+        rows += table.collect(dr)[1]
+    out = a.out or os.path.join(a.dir[0], "figures")
     made, d, zs = figures.make_all(rows, out, a.e, a.partial)
     if d.skipped:
         print("note: %d unfinished point(s) left out%s" % (
@@ -356,8 +358,9 @@ def parser():
                                    "fig9 (theta_av, -45 deg, N1 = 0 marked) and relaxation "
                                    "(eq. 15's alpha*tau).  Figures the data cannot support "
                                    "are left out.")
-    f.add_argument("dir", metavar="DIR")
-    f.add_argument("--out", metavar="FIGDIR", help="default DIR/figures")
+    f.add_argument("dir", metavar="DIR", nargs="+",
+                   help="sweep directory; several: their points in one set of figures")
+    f.add_argument("--out", metavar="FIGDIR", help="default DIR/figures (the first DIR)")
     f.add_argument("--e", type=float, help="restitution for fig2b and fig6 (default: nearest 0.7)")
     f.add_argument("--partial", action="store_true",
                    help="also use interrupted points' partial results")

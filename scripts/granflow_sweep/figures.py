@@ -127,6 +127,13 @@ class Data:
             err = math.sqrt(sum(b * b for _, b in ok)) / n
         return mean, err, n
 
+    def replicas(self, e, nu, q):
+        """The replica means of q at (e, nu) and their in-run errors (NaN where untrusted)."""
+        rs = self.groups.get((e, nu), [])
+        m = [_f(r.get(q)) for r in rs]
+        s = [_f(r.get(q + "_stderr")) for r in rs]
+        return [a for a in m if math.isfinite(a)], [b for a, b in zip(m, s) if math.isfinite(a)]
+
     def stationary(self, e, nu):
         """False if any replica at (e, nu) was reported not steady."""
         return all(str(r.get("stationary", "1")) not in ("0",) for r in self.groups.get((e, nu), []))
@@ -182,6 +189,142 @@ def classify_zero(nu, y, s, k=2.0):
         res.update(kind="unresolved", lo=lo, hi=nu.max())
     else:
         res.update(kind="none", lo=nu.max(), hi=nu.max())
+    return res
+
+
+FIT_HALF = 0.035      # densities within this of the first estimate enter the zero's fit
+FIT_MIN_POINTS = 3
+FIT_SLOPE_SIGMAS = 3.0   # the fitted slope must differ from 0 by this many of its errors
+QUAD_CHI2 = 2.0          # linear chi^2/dof above this (with >= 5 points): try a quadratic
+BOOT = 2000              # bootstrap resamples of the replicas (a check of the error)
+
+
+def _wls(x, y, w, deg):
+    """Weighted least squares y ~ sum_k c_k x^k (k = 0..deg): coefficients, their
+    covariance (from the weights alone) and chi^2."""
+    X = np.vander(x, deg + 1, increasing=True)
+    A = X.T @ (X * w[:, None])
+    cov = np.linalg.inv(A)
+    c = cov @ (X.T @ (w * y))
+    r = y - X @ c
+    return c, cov, float(np.sum(w * r * r))
+
+
+def _root(c, x0=0.0):
+    """The root of the polynomial c (increasing powers) nearest x0; NaN if none is real."""
+    if len(c) == 2:
+        return -c[0] / c[1] if c[1] != 0 else float("nan")
+    a, b, cc = c[2], c[1], c[0]
+    disc = b * b - 4 * a * cc
+    if disc < 0 or a == 0:
+        return float("nan")
+    r = [(-b + sq) / (2 * a) for sq in (math.sqrt(disc), -math.sqrt(disc))]
+    return min(r, key=lambda t: abs(t - x0))
+
+
+def fit_zero(nu, reps, errs, center, boot=BOOT):
+    """nu_bar from a weighted least-squares fit of y(nu) near its + to - zero.
+
+    nu: the densities; reps[i]: the replica means at nu[i] (one value per seed);
+    errs[i]: their in-run standard errors; center: the first estimate of the zero (the
+    interpolated sign change).  The points within FIT_HALF of center are used (at least
+    the FIT_MIN_POINTS nearest).  The variance of a point's mean is the replica scatter
+    pooled over the fitted points (V / n_i; near the zero the scatter hardly changes
+    with nu, and pooling gives V sum(n_i - 1) degrees of freedom instead of n_i - 1
+    each) when they have 4 or more degrees of freedom, else the in-run errors
+    (sum err^2 / n_i^2).  The fit is linear in nu; with 5 or more points and a linear
+    chi^2/dof above QUAD_CHI2 a quadratic is used instead.  nu_bar is the root nearest
+    center, its error the first-order propagation of the coefficients' covariance
+    (for the line y = a + b x: var = (var_a + 2 x cov_ab + x^2 var_b) / b^2 at the
+    root x), times sqrt(chi^2/dof) when that is above 1.  The zero counts only if the
+    slope at the root is negative by more than FIT_SLOPE_SIGMAS of its error and the
+    root lies within the fitted densities.  A bootstrap over the replicas (each
+    point's seeds resampled with replacement, the fit repeated `boot` times, seed 0)
+    gives a second error, err_boot (NaN with fewer than 3 replicas per point).
+    Returns a dict (ok, nubar, err, err_boot, slope, slope_err, deg, points, lo, hi,
+    chi2_dof, errors: 'scatter' or 'in-run', reason) or None when nothing can be
+    fitted."""
+    nu = np.asarray(nu, dtype=float)
+    if not len(nu) or not math.isfinite(center):
+        return None
+    order = np.argsort(np.abs(nu - center))
+    sel = [i for i in order if abs(nu[i] - center) <= FIT_HALF + 1e-12]
+    if len(sel) < FIT_MIN_POINTS:
+        sel = list(order[:FIT_MIN_POINTS])
+    sel = sorted(sel, key=lambda i: nu[i])
+    if len(sel) < FIT_MIN_POINTS:
+        return None
+    R = [np.asarray([v for v in reps[i] if math.isfinite(v)], dtype=float) for i in sel]
+    E = [np.asarray([v for v, m in zip(errs[i], reps[i]) if math.isfinite(m)], dtype=float)
+         for i in sel]
+    if any(len(r) == 0 for r in R):
+        return None
+    n = np.array([len(r) for r in R], dtype=float)
+    x = nu[sel] - center
+    m = np.array([r.mean() for r in R])
+    dof = float(np.sum(n - 1))
+    if dof >= 4:
+        V = sum(float(np.sum((r - r.mean()) ** 2)) for r in R) / dof
+        var = V / n
+        how = "scatter"
+    else:
+        var = np.array([float(np.sum(e ** 2)) / len(e) ** 2 if len(e) and np.all(np.isfinite(e))
+                        else float("nan") for e in E])
+        how = "in-run"
+    if not np.all(np.isfinite(var)) or np.any(var <= 0):
+        return None
+    w = 1.0 / var
+
+    def solve(ym, deg):
+        c, cov, chi2 = _wls(x, ym, w, deg)
+        return c, cov, chi2, _root(c)
+
+    deg = 1
+    c, cov, chi2, r = solve(m, 1)
+    k = len(sel)
+    if k >= 5 and chi2 / (k - 2) > QUAD_CHI2:
+        c2, cov2, chi22, r2 = solve(m, 2)
+        if math.isfinite(r2):
+            deg, c, cov, chi2, r = 2, c2, cov2, chi22, r2
+    ndof = k - (deg + 1)
+    chi2_dof = chi2 / ndof if ndof > 0 else float("nan")
+    infl = math.sqrt(chi2_dof) if math.isfinite(chi2_dof) and chi2_dof > 1 else 1.0
+    res = {"ok": False, "nubar": float("nan"), "err": float("nan"), "err_boot": float("nan"),
+           "slope": float("nan"), "slope_err": float("nan"), "deg": deg, "points": k,
+           "lo": float(nu[sel[0]]), "hi": float(nu[sel[-1]]), "chi2_dof": chi2_dof,
+           "errors": how, "reason": ""}
+    if not math.isfinite(r):
+        res["reason"] = "the fit has no real root"
+        return res
+    g = np.array([r ** j for j in range(deg + 1)])           # d y / d c at the root
+    dpoly = np.array([j * r ** (j - 1) if j else 0.0 for j in range(deg + 1)])
+    slope = float(dpoly @ c)
+    slope_err = float(math.sqrt(dpoly @ cov @ dpoly)) * infl
+    res.update(slope=slope, slope_err=slope_err)
+    if slope == 0:
+        res["reason"] = "zero slope"
+        return res
+    err = math.sqrt(float(g @ cov @ g)) / abs(slope) * infl
+    res.update(nubar=center + r, err=err)
+    if not (slope < 0 and -slope > FIT_SLOPE_SIGMAS * slope_err):
+        res["reason"] = "slope %.3g +- %.3g not significantly negative" % (slope, slope_err)
+    elif not (x[0] <= r <= x[-1]):
+        res["reason"] = "root outside the fitted densities %g..%g" % (res["lo"], res["hi"])
+    else:
+        res["ok"] = True
+    if boot and np.all(n >= 3):
+        rng = np.random.default_rng(0)
+        mb = np.array([rr[rng.integers(0, len(rr), (boot, len(rr)))].mean(axis=1) for rr in R])
+        X = np.vander(x, deg + 1, increasing=True)
+        cb = cov @ (X.T @ (w[:, None] * mb))              # (deg + 1, boot): every refit at once
+        if deg == 1:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                roots = -cb[0] / cb[1]
+        else:
+            roots = np.array([_root(cb[:, j], r) for j in range(boot)])
+        roots = roots[np.isfinite(roots)]
+        if len(roots) > boot // 2:
+            res["err_boot"] = float(np.std(roots, ddof=1))
     return res
 
 
@@ -374,65 +517,143 @@ def fig2b(d, out, want_e=None):
     return "fig2b"
 
 
+def zero_of(d, e, q):
+    """classify_zero of q(nu) at e, refined by fit_zero where a sign change is seen.
+
+    The first estimate is the interpolated + to - change of the means (the resolved
+    one, else the first in the bracket, else the first anywhere).  Where the fit
+    accepts its zero (significant negative slope, root inside the fitted densities),
+    the result is `resolved` with the fit's nubar and err (method `fit`; the fit's
+    err_boot, points, chi2_dof, deg and errors kept): this resolves zeros that the
+    neighbour rule cannot, e.g. several densities each within 2 sigma of 0 on a
+    significant common slope.  Otherwise classify_zero's result stands (method
+    `interpolation` when resolved)."""
+    nu, m, s = d.series(e, q)
+    if len(nu) < 2:
+        return None
+    z = classify_zero(nu, m, s)
+    z.update(method="interpolation" if z["kind"] == "resolved" else "", fit=None)
+    if z["kind"] in ("resolved", "unresolved"):
+        cr = crossings(nu, m, s)
+        inb = [c for c in cr if math.isfinite(z["lo"]) and c[2] >= z["lo"] and c[3] <= z["hi"]]
+        center = z["nubar"] if z["kind"] == "resolved" else (inb or cr or [(float("nan"),)])[0][0]
+        reps = [d.replicas(e, v, q) for v in nu]
+        fz = fit_zero(nu, [r[0] for r in reps], [r[1] for r in reps], center)
+        z["fit"] = fz
+        if fz and fz["ok"]:
+            z.update(kind="resolved", nubar=fz["nubar"], err=fz["err"], method="fit")
+    return z, (nu.min(), nu.max())
+
+
 def zeros(d):
-    """{q: {e: (classify_zero dict, (nu min, nu max))}} for q in N1, N1_c."""
+    """{q: {e: (zero_of dict, (nu min, nu max))}} for q in N1, N1_c."""
     res = {}
     for q in ("N1", "N1_c"):
         res[q] = {}
         for e in d.es:
-            nu, m, s = d.series(e, q)
-            if len(nu) >= 2:
-                res[q][e] = (classify_zero(nu, m, s), (nu.min(), nu.max()))
+            z = zero_of(d, e, q)
+            if z:
+                res[q][e] = z
     return res
 
 
-def fig3(d, out, zs):
+def split_by_count(rows):
+    """{N: rows} (N as in table.csv's N column; '' when unknown)."""
+    out = {}
+    for r in rows:
+        n = _f(r.get("N"))
+        out.setdefault(int(n) if math.isfinite(n) else "", []).append(r)
+    return out
+
+
+def main_count(by_n):
+    """The N with the most (e, nu) grid points (ties: the larger N)."""
+    def key(n):
+        g = {(r.get("e"), r.get("nu")) for r in by_n[n]}
+        return (len(g), n if isinstance(n, int) else -1)
+    return max(by_n, key=key)
+
+
+# The paper's nu_bar (N1 = 0; Alam & Luding 2003, section III.A and Fig. 3): 0.725 at
+# e = 0.7, 0.67 at e = 0.9, ~0.62 as e -> 1 (drawn at e = 1).
+PAPER_NUBAR = ((0.7, 0.725), (0.9, 0.67), (1.0, 0.62))
+N_MARKERS = ("s", "D", "v", "p", "h")
+
+
+def fig3(d, out, zs, by_n=None):
+    """Zeros of N1 and N1_c in the (nu, e) plane.  zs: zeros() of the main system size;
+    by_n: {N: zeros()} of other sizes (drawn as extra N1 markers, shifted in e so the
+    bars do not overlap).  The paper's values are marked as red stars."""
     rows = []
     fig, ax = new_fig()
-    fig.subplots_adjust(right=0.74, bottom=0.16)
+    fig.subplots_adjust(right=0.70, bottom=0.16)
     xs, ys = [], []
     notes = set()
-    for q, mk, ls, lab in (("N1_c", "o", "-", r"$\mathcal{N}_1^c$"),
-                           ("N1", "^", "--", r"$\mathcal{N}_1$")):
-        res, unres, none = [], [], []
-        for e, (z, (lo, hi)) in sorted(zs.get(q, {}).items()):
-            rows.append([q, e, z["kind"], z["nubar"], z["err"], z["lo"], z["hi"],
-                         z["changes"], z["in_bracket"], "%g..%g" % (lo, hi)])
-            ys.append(e)
-            if z["kind"] == "resolved":
-                res.append((z["nubar"], e, z["err"]))
-                xs += [z["nubar"] - z["err"], z["nubar"] + z["err"]]
-            elif z["kind"] == "unresolved":
-                unres.append(((z["lo"] + z["hi"]) / 2, e, (z["hi"] - z["lo"]) / 2))
-                xs += [z["lo"], z["hi"]]
-            else:
-                x = hi if z["kind"] == "none" else lo
-                none.append((z["kind"], x, e))
-                xs += [x - 0.02, x + 0.02]
-        if res:
-            a = np.array(res)
-            ax.errorbar(a[:, 0], a[:, 1], xerr=a[:, 2], fmt=mk + ls, ms=7, capsize=3,
-                        color="k", mfc="k" if q == "N1_c" else "w", lw=1,
-                        label="zero of %s" % lab)
-        if unres:
-            a = np.array(unres)
-            ax.errorbar(a[:, 0], a[:, 1], xerr=a[:, 2], fmt=mk, ms=7, capsize=5,
-                        color="0.45", mfc="w", elinewidth=2.5, alpha=0.9,
-                        label="%s: unresolved, bracket" % lab)
-            notes.add("unresolved")
-        for kind, x, e in none:
-            if kind == "none":
-                ax.annotate("", xy=(x + 0.015, e), xytext=(x, e),
-                            arrowprops=dict(arrowstyle="->", color="r"))
-                ax.plot([x], [e], marker=mk, mfc="none", mec="r", ms=7)
-                notes.add("none")
-            else:
-                ax.annotate("", xy=(x - 0.015, e), xytext=(x, e),
-                            arrowprops=dict(arrowstyle="->", color="b"))
-                notes.add("below")
+    main_n = (by_n or {}).get("_main", "")
+    sets = [(main_n, zs, True)] + [(n, z, False) for n, z in sorted(
+        ((k, v) for k, v in (by_n or {}).items() if k != "_main"), key=lambda t: str(t[0]))]
+    for si, (nval, zsn, is_main) in enumerate(sets):
+        for q, mk, ls, lab in (("N1_c", "o", "-", r"$\mathcal{N}_1^c$"),
+                               ("N1", "^", "--", r"$\mathcal{N}_1$")):
+            if not is_main and q != "N1":
+                for e, (z, (lo, hi)) in sorted(zsn.get(q, {}).items()):
+                    rows.append(_fig3_row(q, nval, e, z, lo, hi))
+                continue
+            res, unres, none = [], [], []
+            for e, (z, (lo, hi)) in sorted(zsn.get(q, {}).items()):
+                rows.append(_fig3_row(q, nval, e, z, lo, hi))
+                ys.append(e)
+                if z["kind"] == "resolved":
+                    res.append((z["nubar"], e, z["err"]))
+                    xs += [z["nubar"] - z["err"], z["nubar"] + z["err"]]
+                elif z["kind"] == "unresolved":
+                    unres.append(((z["lo"] + z["hi"]) / 2, e, (z["hi"] - z["lo"]) / 2))
+                    xs += [z["lo"], z["hi"]]
+                else:
+                    x = hi if z["kind"] == "none" else lo
+                    none.append((z["kind"], x, e))
+                    xs += [x - 0.02, x + 0.02]
+            nlab = (", N = %s" % nval) if nval != "" and len(sets) > 1 else ""
+            if not is_main:
+                if res:
+                    a = np.array(res)
+                    mk2 = N_MARKERS[(si - 1) % len(N_MARKERS)]
+                    ax.errorbar(a[:, 0], a[:, 1] + 0.008 * (si if si % 2 else -si), xerr=a[:, 2],
+                                fmt=mk2, ms=5, capsize=2, color="C%d" % (si - 1), mfc="w",
+                                lw=1, label="zero of %s%s" % (lab, nlab))
+                continue
+            if res:
+                a = np.array(res)
+                ax.errorbar(a[:, 0], a[:, 1], xerr=a[:, 2], fmt=mk + ls, ms=7, capsize=3,
+                            color="k", mfc="k" if q == "N1_c" else "w", lw=1,
+                            label="zero of %s%s" % (lab, nlab))
+            if unres:
+                a = np.array(unres)
+                ax.errorbar(a[:, 0], a[:, 1], xerr=a[:, 2], fmt=mk, ms=7, capsize=5,
+                            color="0.45", mfc="w", elinewidth=2.5, alpha=0.9,
+                            label="%s: unresolved, bracket" % lab)
+                notes.add("unresolved")
+            for kind, x, e in none:
+                if kind == "none":
+                    ax.annotate("", xy=(x + 0.015, e), xytext=(x, e),
+                                arrowprops=dict(arrowstyle="->", color="r"))
+                    ax.plot([x], [e], marker=mk, mfc="none", mec="r", ms=7)
+                    notes.add("none")
+                else:
+                    ax.annotate("", xy=(x - 0.015, e), xytext=(x, e),
+                                arrowprops=dict(arrowstyle="->", color="b"))
+                    notes.add("below")
     if not rows:
         plt.close(fig)
         return None
+    pe = [(e, nb) for e, nb in PAPER_NUBAR]
+    ax.plot([nb for _, nb in pe], [e for e, _ in pe], "*", color="r", ms=12, mfc="none",
+            mew=1.3, zorder=5, label="paper: zero of %s\n(0.725, 0.67; 0.62 as e$\\to$1)"
+            % r"$\mathcal{N}_1$")
+    ax.annotate(r"e$\to$1", xy=(0.62, 1.0), xytext=(6, -3), textcoords="offset points",
+                fontsize=8, color="r")
+    xs += [nb for _, nb in pe]
+    ys += [e for e, _ in pe]
     ax.set_xlim(*fit_limits(xs, pad=0.06))
     ax.set_ylim(*fit_limits(ys, pad=0.08))
     ax.set_xlabel(r"area fraction $\nu$")
@@ -446,16 +667,30 @@ def fig3(d, out, zs):
     if "below" in notes:
         ax.plot([], [], "<", color="b", label="negative already\nat the most dilute point")
     legend_right(fig, ax, fontsize=8)
-    if "unresolved" in notes:
-        fig.text(0.02, 0.02, "Unresolved: the means are within 2 standard errors of 0 between "
-                 "the bracket ends, or change sign more than once there;\nno zero is drawn "
-                 "for them (fig3.csv: kind, bracket nu_lo..nu_hi, sign changes).",
-                 fontsize=7.5, va="bottom")
+    fig.text(0.02, 0.02, r"$\bar\nu$ $\pm$ 1 standard error: weighted linear fit of the replica "
+             "means near the zero (fig3.csv: method, points, chi2/dof, bootstrap error)."
+             + ("\nUnresolved: the means are within 2 standard errors of 0 between the bracket "
+                "ends and no fit resolves the zero; no zero is drawn." if "unresolved" in notes
+                else ""), fontsize=7.5, va="bottom")
     save(fig, os.path.join(out, "fig3.png"))
     write_csv(os.path.join(out, "fig3.csv"),
-              ["quantity", "e", "kind", "nu_bar", "nu_bar_stderr", "nu_lo", "nu_hi",
-               "sign_changes", "sign_changes_in_bracket", "nu_range"], rows)
+              ["quantity", "N", "e", "kind", "nu_bar", "nu_bar_stderr", "nu_lo", "nu_hi",
+               "sign_changes", "sign_changes_in_bracket", "nu_range", "method",
+               "fit_points", "fit_nu_lo", "fit_nu_hi", "fit_degree", "fit_chi2_dof",
+               "fit_errors", "fit_slope", "fit_slope_stderr", "nu_bar_bootstrap_stderr",
+               "fit_nu_bar", "fit_nu_bar_stderr", "fit_note"], rows)
     return "fig3"
+
+
+def _fig3_row(q, nval, e, z, lo, hi):
+    fz = z.get("fit") or {}
+    nan = float("nan")
+    return [q, nval, e, z["kind"], z["nubar"], z["err"], z["lo"], z["hi"],
+            z["changes"], z["in_bracket"], "%g..%g" % (lo, hi), z.get("method", ""),
+            fz.get("points", ""), fz.get("lo", nan), fz.get("hi", nan), fz.get("deg", ""),
+            fz.get("chi2_dof", nan), fz.get("errors", ""), fz.get("slope", nan),
+            fz.get("slope_err", nan), fz.get("err_boot", nan), fz.get("nubar", nan),
+            fz.get("err", nan), fz.get("reason", "")]
 
 
 def fig6(d, out, want_e=None):
@@ -604,9 +839,20 @@ def fig_relax(d, out):
 def make_all(rows, out, want_e=None, partial=False):
     os.makedirs(out, exist_ok=True)
     d = Data(rows, partial=partial)
-    zs = zeros(d)
+    # the zeros per system size: several N (a size study) would otherwise be pooled as
+    # replicas; the N with the most grid points gives zs (fig3's main line, fig9, the
+    # printed nu_bar), the others are drawn as extra markers in fig3
+    by_rows = split_by_count(rows)
+    by_n = None
+    if len(by_rows) > 1:
+        mn = main_count(by_rows)
+        zs = zeros(Data(by_rows[mn], partial=partial))
+        by_n = {n: zeros(Data(r, partial=partial)) for n, r in by_rows.items() if n != mn}
+        by_n["_main"] = mn
+    else:
+        zs = zeros(d)
     made = []
-    for f in (lambda: fig2a(d, out), lambda: fig2b(d, out, want_e), lambda: fig3(d, out, zs),
+    for f in (lambda: fig2a(d, out), lambda: fig2b(d, out, want_e), lambda: fig3(d, out, zs, by_n),
               lambda: fig6(d, out, want_e), lambda: fig9(d, out, zs), lambda: fig_relax(d, out),
               lambda: theory.fig_grad(d, out), lambda: crystal_map.figure(rows, out)):
         name = f()

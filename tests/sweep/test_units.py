@@ -306,6 +306,60 @@ class TestZeros(unittest.TestCase):
         self.assertEqual(figures.classify_zero(self.nu, np.full(5, -0.2), s)["kind"], "below")
 
 
+class TestFitZero(unittest.TestCase):
+    """fit_zero against synthetic lines with a known zero: the reported error must match
+    the scatter of the fitted zeros over many realisations (the pull's sd near 1)."""
+    nu = np.array([0.70, 0.71, 0.72, 0.73, 0.74])
+
+    def realise(self, rng, f, sd, k=3):
+        reps = [list(f(v) + sd * rng.standard_normal(k)) for v in self.nu]
+        errs = [[sd] * k for _ in self.nu]
+        return reps, errs
+
+    def pulls(self, f, nu0, sd, k=3, n=400, center=None):
+        rng = np.random.default_rng(7)
+        p, boot = [], []
+        for _ in range(n):
+            reps, errs = self.realise(rng, f, sd, k)
+            z = figures.fit_zero(self.nu, reps, errs, nu0 + 0.004 if center is None else center)
+            self.assertTrue(z["ok"], z["reason"])
+            p.append((z["nubar"] - nu0) / z["err"])
+            boot.append(z["err_boot"] / z["err"])
+        return np.array(p), np.array(boot)
+
+    def test_line_pulls(self):
+        # N1 = -0.9 (nu - 0.7237), replica sd 0.002 (N = 1024, 15000 collisions per disk)
+        p, boot = self.pulls(lambda v: -0.9 * (v - 0.7237), 0.7237, 0.002)
+        self.assertLess(abs(p.mean()), 4 * 1 / math.sqrt(len(p)))
+        self.assertTrue(0.85 < p.std() < 1.2, p.std())
+        # the bootstrap of 3 replicas per point is biased low by sqrt((k-1)/k) ~ 0.82
+        self.assertTrue(0.65 < np.median(boot) < 1.05, np.median(boot))
+
+    def test_flat_slope_is_not_a_zero(self):
+        rng = np.random.default_rng(3)
+        reps, errs = self.realise(rng, lambda v: 0.0005 - 0.001 * (v - 0.72), 0.002)
+        z = figures.fit_zero(self.nu, reps, errs, 0.72)
+        self.assertFalse(z["ok"])
+        self.assertIn("slope", z["reason"])
+
+    def test_curved_uses_a_quadratic(self):
+        f = lambda v: -1.5 * (v - 0.715) + 60 * (v - 0.715) ** 2
+        rng = np.random.default_rng(5)
+        reps, errs = self.realise(rng, f, 0.0002, k=4)
+        z = figures.fit_zero(self.nu, reps, errs, 0.715)
+        self.assertEqual(z["deg"], 2)
+        self.assertLess(abs(z["nubar"] - 0.715), 4 * z["err"])
+
+    def test_in_run_errors_with_one_replica(self):
+        rng = np.random.default_rng(11)
+        reps, errs = self.realise(rng, lambda v: -0.9 * (v - 0.72), 0.002, k=1)
+        z = figures.fit_zero(self.nu, reps, errs, 0.72)
+        self.assertEqual(z["errors"], "in-run")
+        self.assertTrue(math.isnan(z["err_boot"]))
+        # 5 points, sd 0.002, slope -0.9: err = sqrt(var_a) / 0.9 at the centre of the grid
+        self.assertAlmostEqual(z["err"], 0.002 / math.sqrt(5) / 0.9, delta=0.0012)
+
+
 class TestCrystalMap(unittest.TestCase):
     """crystal_map.cells: what counts as crystallized, per cell; pending points group by
     their scene's values."""
