@@ -193,7 +193,8 @@ def classify_zero(nu, y, s, k=2.0):
 
 
 FIT_HALF = 0.035      # densities within this of the first estimate enter the zero's fit
-FIT_MIN_POINTS = 3
+FIT_MIN_POINTS = 3       # a fit needs this many densities
+FIT_NEAREST = 5          # and takes at least this many nearest ones when there are
 FIT_SLOPE_SIGMAS = 3.0   # the fitted slope must differ from 0 by this many of its errors
 QUAD_CHI2 = 2.0          # linear chi^2/dof above this (with >= 5 points): try a quadratic
 BOOT = 2000              # bootstrap resamples of the replicas (a check of the error)
@@ -227,8 +228,9 @@ def fit_zero(nu, reps, errs, center, boot=BOOT):
 
     nu: the densities; reps[i]: the replica means at nu[i] (one value per seed);
     errs[i]: their in-run standard errors; center: the first estimate of the zero (the
-    interpolated sign change).  The points within FIT_HALF of center are used (at least
-    the FIT_MIN_POINTS nearest).  The variance of a point's mean is the replica scatter
+    interpolated sign change).  The points within FIT_HALF of center are used, at least
+    the FIT_NEAREST nearest (a coarse grid, or a shallow N1 as at e = 0.99), at least
+    FIT_MIN_POINTS in all.  The variance of a point's mean is the replica scatter
     pooled over the fitted points (V / n_i; near the zero the scatter hardly changes
     with nu, and pooling gives V sum(n_i - 1) degrees of freedom instead of n_i - 1
     each) when they have 4 or more degrees of freedom, else the in-run errors
@@ -249,8 +251,8 @@ def fit_zero(nu, reps, errs, center, boot=BOOT):
         return None
     order = np.argsort(np.abs(nu - center))
     sel = [i for i in order if abs(nu[i] - center) <= FIT_HALF + 1e-12]
-    if len(sel) < FIT_MIN_POINTS:
-        sel = list(order[:FIT_MIN_POINTS])
+    if len(sel) < FIT_NEAREST:
+        sel = list(order[:FIT_NEAREST])
     sel = sorted(sel, key=lambda i: nu[i])
     if len(sel) < FIT_MIN_POINTS:
         return None

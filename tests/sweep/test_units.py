@@ -306,6 +306,34 @@ class TestZeros(unittest.TestCase):
         self.assertEqual(figures.classify_zero(self.nu, np.full(5, -0.2), s)["kind"], "below")
 
 
+class TestZeroOf(unittest.TestCase):
+    def rows(self, seed):
+        # e = 0.99-like: N1 = -0.05 (nu - 0.625), replica sd 0.0012, 6 densities x 6 seeds
+        rng = np.random.default_rng(seed)
+        rows = []
+        for nu in (0.58, 0.60, 0.62, 0.64, 0.66):
+            for k in range(6):
+                y = -0.05 * (nu - 0.625) + 0.0012 * rng.standard_normal()
+                rows.append({"phase": "done", "nu": str(nu), "e": "0.99", "seed": str(k),
+                             "N1": str(y), "N1_stderr": "0.0012"})
+        return figures.Data(rows)
+
+    def test_fit_resolves_what_neighbours_cannot(self):
+        # the first realisation whose means change sign twice (the neighbour rule:
+        # unresolved); the common slope still fixes the zero
+        for seed in range(200):
+            d = self.rows(seed)
+            nu, m, s = d.series(0.99, "N1")
+            if figures.classify_zero(nu, m, s)["kind"] == "unresolved":
+                break
+        else:
+            self.fail("no unresolved realisation")
+        z, _ = figures.zero_of(d, 0.99, "N1")
+        self.assertEqual((z["kind"], z["method"]), ("resolved", "fit"))
+        self.assertLess(abs(z["nubar"] - 0.625), 4 * z["err"])
+        self.assertLess(z["err"], 0.02)
+
+
 class TestFitZero(unittest.TestCase):
     """fit_zero against synthetic lines with a known zero: the reported error must match
     the scatter of the fitted zeros over many realisations (the pull's sd near 1)."""
