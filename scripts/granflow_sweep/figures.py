@@ -660,17 +660,20 @@ def fig3(d, out, zs, by_n=None):
     ax.set_ylim(*fit_limits(ys, pad=0.08))
     ax.set_xlabel(r"area fraction $\nu$")
     ax.set_ylabel("coefficient of restitution e")
+    # the sign labels where the zeros are not: the line runs from low nu at high e
+    # to high nu at low e
     ax.text(0.02, 0.02, r"$\mathcal{N}_1 > 0$", fontsize=12, transform=ax.transAxes)
-    ax.text(0.98, 0.02, r"$\mathcal{N}_1 < 0$", fontsize=12, transform=ax.transAxes,
-            ha="right")
+    ax.text(0.98, 0.96, r"$\mathcal{N}_1 < 0$", fontsize=12, transform=ax.transAxes,
+            ha="right", va="top")
     ax.set_title(r"Fig. 3: sign change of $\mathcal{N}_1$ in the ($\nu$, e) plane", fontsize=11)
     if "none" in notes:
         ax.plot([], [], ">", color="r", mfc="none", label="no sign change\nup to the densest point")
     if "below" in notes:
         ax.plot([], [], "<", color="b", label="negative already\nat the most dilute point")
     legend_right(fig, ax, fontsize=8)
-    fig.text(0.02, 0.02, r"$\bar\nu$ $\pm$ 1 standard error: weighted linear fit of the replica "
-             "means near the zero (fig3.csv: method, points, chi2/dof, bootstrap error)."
+    fig.text(0.02, 0.02, r"$\bar\nu$ $\pm$ 1 standard error: weighted least-squares line (quadratic "
+             "where a line does not fit) through the replica means near the zero\n(fig3.csv: "
+             "method, points, chi2/dof, bootstrap error); other sizes shifted in e for legibility."
              + ("\nUnresolved: the means are within 2 standard errors of 0 between the bracket "
                 "ends and no fit resolves the zero; no zero is drawn." if "unresolved" in notes
                 else ""), fontsize=7.5, va="bottom")
