@@ -3,6 +3,9 @@
 # per disk, 3 replicas (seeds 1..3) at each density of a grid fine enough
 # near the zero that nubar-locate.yaml found.  nu_bar and its error come from a
 # linear fit of N1(nu) to the replica means (figures.py, fit_zero; docs/physics.md).
+# Not steady at these run lengths: near the zero the flow makes 170-800 (e = 0.3)
+# collisions per disk per unit strain, so 1000 + 15000 cover only 10-64/gamma
+# (docs/physics.md); session 4 ran its e = 0.3 half only and gives no nu_bar.
 #   granflow-sweep run etc/granflow/sweeps/nubar-e0.3-0.5.yaml --out sweeps/nubar-e0.3-0.5
 #   granflow-sweep figures sweeps/nubar-e0.3-0.5 sweeps/nubar-...    (fig3 from all of them)
 name: nubar-e0.3-0.5

@@ -4,7 +4,8 @@
 # near the zero that nubar-locate.yaml found.  nu_bar and its error come from a
 # linear fit of N1(nu) to the replica means (figures.py, fit_zero; docs/physics.md).
 # At e = 0.99 N1 is small (dilute limit 1.0448 (1 - e^2) = 0.021) and its slope
-# in nu is ~5 times smaller than at e = 0.95, so twice the replicas.
+# in nu ~6 times smaller than at e = 0.95 (measured -0.044 against -0.25 at the
+# zero), so twice the replicas and a wider grid: nu_bar = 0.628 +- 0.004.
 #   granflow-sweep run etc/granflow/sweeps/nubar-e0.99.yaml --out sweeps/nubar-e0.99
 #   granflow-sweep figures sweeps/nubar-e0.99 sweeps/nubar-...    (fig3 from all of them)
 name: nubar-e0.99
