@@ -286,14 +286,22 @@ static int push_apart(gf_engine *e, double sigma, double maxpush)
 	int32_t *next = malloc(sizeof(*next) * (size_t)n), *prev = malloc(sizeof(*prev) * (size_t)n);
 	int32_t *cell = malloc(sizeof(*cell) * (size_t)n), *queue = malloc(sizeof(*queue) * (size_t)n);
 	unsigned char *queued = malloc((size_t)n);
-	if (!head || !next || !prev || !cell || !queue || !queued) {
+	/* positions in flat arrays: the disk records are large, and the pushes
+	 * jump about (half the cost at N = 10^6) */
+	double *px = malloc(sizeof(*px) * (size_t)n), *py = malloc(sizeof(*py) * (size_t)n);
+	if (!head || !next || !prev || !cell || !queue || !queued || !px || !py) {
 		free(head); free(next); free(prev); free(cell); free(queue); free(queued);
+		free(px); free(py);
 		return -ENOMEM;
+	}
+	for (int32_t i = 0; i < n; i++) {
+		px[i] = e->d[i].x;
+		py[i] = e->d[i].y;
 	}
 	for (int32_t c = 0; c < cells; c++)
 		head[c] = -1;
 	for (int32_t i = n - 1; i >= 0; i--) {
-		int32_t c = mc_cell1(e->d[i].x, m) + m * mc_cell1(e->d[i].y, m);
+		int32_t c = mc_cell1(px[i], m) + m * mc_cell1(py[i], m);
 		cell[i] = c;
 		prev[i] = -1;
 		next[i] = head[c];
@@ -310,7 +318,7 @@ static int push_apart(gf_engine *e, double sigma, double maxpush)
 		qhead = qhead + 1 == n ? 0 : qhead + 1;
 		qlen--;
 		queued[k] = 0;
-		int32_t cx = mc_cell1(e->d[k].x, m), cy = mc_cell1(e->d[k].y, m), nb = m > 1 ? 3 : 1;
+		int32_t cx = mc_cell1(px[k], m), cy = mc_cell1(py[k], m), nb = m > 1 ? 3 : 1;
 		int32_t cols[3] = { cx, cx > 0 ? cx - 1 : m - 1, cx < m - 1 ? cx + 1 : 0 };
 		int32_t rows[3] = { cy, cy > 0 ? cy - 1 : m - 1, cy < m - 1 ? cy + 1 : 0 };
 		for (int32_t a = 0; a < nb; a++)
@@ -318,7 +326,7 @@ static int push_apart(gf_engine *e, double sigma, double maxpush)
 				int32_t c = cols[b] + m * rows[a];
 				for (int32_t j = head[c], jn; j >= 0; j = jn) {
 					jn = next[j];
-					double ux = le_wrap1(e->d[j].x - e->d[k].x), uy = le_wrap1(e->d[j].y - e->d[k].y);
+					double ux = le_wrap1(px[j] - px[k]), uy = le_wrap1(py[j] - py[k]);
 					double d2 = ux * ux + uy * uy;
 					if (j == k || !(d2 < lim))
 						continue;
@@ -329,9 +337,9 @@ static int push_apart(gf_engine *e, double sigma, double maxpush)
 					double sgn[2] = { -h, h };
 					for (int q = 0; q < 2; q++) {
 						int32_t i = pair[q];
-						e->d[i].x = le_wrap1(e->d[i].x + sgn[q] * ux);
-						e->d[i].y = le_wrap1(e->d[i].y + sgn[q] * uy);
-						int32_t ci = mc_cell1(e->d[i].x, m) + m * mc_cell1(e->d[i].y, m);
+						px[i] = le_wrap1(px[i] + sgn[q] * ux);
+						py[i] = le_wrap1(py[i] + sgn[q] * uy);
+						int32_t ci = mc_cell1(px[i], m) + m * mc_cell1(py[i], m);
 						if (ci != cell[i]) {   /* relink; the walk goes on in j's old cell via jn */
 							if (prev[i] >= 0) next[prev[i]] = next[i];
 							else head[cell[i]] = next[i];
@@ -354,7 +362,12 @@ static int push_apart(gf_engine *e, double sigma, double maxpush)
 				}
 			}
 	}
+	for (int32_t i = 0; i < n; i++) {
+		e->d[i].x = px[i];
+		e->d[i].y = py[i];
+	}
 	free(head); free(next); free(prev); free(cell); free(queue); free(queued);
+	free(px); free(py);
 	return qlen > 0 ? -EAGAIN : 0;
 }
 
