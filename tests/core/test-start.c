@@ -1,8 +1,11 @@
 /* test-start.c - the dense random start (init: random above nu = 0.45): a
- * lattice melted by hard-disk Monte Carlo sweeps.  No two disks overlap (the
- * closest pair over all pairs, by brute force here, and the engine's own
- * check), the sweeps do melt the lattice's
- * global orientational order, and the start is a function of the seed. */
+ * lattice melted by hard-disk Monte Carlo sweeps up to nu = 0.72, the
+ * dense fluid start (compressed from nu = 0.3) from 0.72 to 0.82.  No two
+ * disks overlap (the closest pair over all pairs, by brute force here, and
+ * the engine's own check), the sweeps do melt the lattice's global
+ * orientational order, the fluid start at nu = 0.75 and 0.8 is as
+ * disordered as an equilibrium hard-disk fluid, and the start is a function
+ * of the seed. */
 #include <math.h>
 #include <stdlib.h>
 #include "../check.h"
@@ -22,20 +25,34 @@ static gf_engine *make(int64_t n, double nu, int init, double melt, uint64_t see
 	return g;
 }
 
-static double global_psi6(gf_engine *g)
+/* Global |<psi6>| of the configuration, and into *cryst (if not NULL) the
+ * crystalline fraction by the crystal status's rule (structure.h: |psi6| >
+ * GF_CRYSTAL_PSI6 and at least GF_CRYSTAL_NEIGH neighbours). */
+static double order(gf_engine *g, double *cryst)
 {
 	int n = (int)gf_engine_n(g);
 	double *xy = malloc(sizeof(double) * 2 * (size_t)n);
 	double *re = malloc(sizeof(double) * (size_t)n), *im = malloc(sizeof(double) * (size_t)n);
+	int *nn = malloc(sizeof(int) * (size_t)n);
 	gf_structure_workspace *ws = gf_structure_workspace_new(n);
-	CHECK(xy && re && im && ws);
+	CHECK(xy && re && im && nn && ws);
 	gf_engine_state(g, xy, NULL);
 	double glob = NAN, mabs = NAN;
-	CHECK(gf_psi6(ws, xy, n, gf_engine_sigma(g), gf_engine_le_offset(g), re, im, NULL) == 0);
+	CHECK(gf_psi6(ws, xy, n, gf_engine_sigma(g), gf_engine_le_offset(g), re, im, nn) == 0);
 	CHECK(gf_psi6_summary(re, im, n, &glob, &mabs) == 0);
+	int c = 0;
+	for (int i = 0; i < n; i++)
+		c += hypot(re[i], im[i]) > GF_CRYSTAL_PSI6 && nn[i] >= GF_CRYSTAL_NEIGH;
+	if (cryst)
+		*cryst = (double)c / n;
 	gf_structure_workspace_free(ws);
-	free(xy); free(re); free(im);
+	free(xy); free(re); free(im); free(nn);
 	return glob;
+}
+
+static double global_psi6(gf_engine *g)
+{
+	return order(g, NULL);
 }
 
 /* Closest pair over all pairs of the start (time 0: the Lees-Edwards offset
@@ -62,6 +79,7 @@ int main(void)
 	/* no overlaps: from one cell (N = 6, every pair) to dense and large */
 	static const struct { int64_t n; double nu; } cases[] = {
 		{ 6, 0.5 }, { 40, 0.7 }, { 1000, 0.46 }, { 1000, 0.6 }, { 4096, 0.8 }, { 2000, 0.88 },
+		{ 20, 0.76 }, { 40, 0.8 }, { 1000, 0.73 }, { 1024, 0.82 },
 	};
 	for (size_t k = 0; k < sizeof(cases) / sizeof(cases[0]); k++) {
 		gf_engine *g = make(cases[k].n, cases[k].nu, GF_INIT_RANDOM, 20, 7 + k);
@@ -86,6 +104,62 @@ int main(void)
 	CHECK(p0 > 0.95);   /* near-triangular, with vacancies: not quite 1 */
 	CHECK(p20 < 0.3);
 	CHECK(p100 < p20);
+
+	/* the dense fluid start is a fluid.  The independent reference: the
+	 * equilibrium hard-disk fluid at nu = 0.68 (below freezing), N = 4096,
+	 * from the lattice (init: lattice) melted by 300 elastic unsheared
+	 * collisions per disk, then sampled 4 times 100 collisions per disk
+	 * apart, 2 seeds.  Global |<psi6>| is a sum of N local phases
+	 * correlated over a few spacings, so its scale is that of the fluid's
+	 * correlation area over N, not 0: the check is on the RMS over seeds,
+	 * at most 3 times the reference's RMS (for Rayleigh-distributed values
+	 * the 3-over-8 sample RMS ratio stays below 2.4 with 99.9 %
+	 * probability; the unmelted lattice reads ~0.95, 18 times it).  The
+	 * crystalline fraction of a fluid rises with density; the start's must
+	 * stay within 0.1 of the fluid at 0.68 (the lattice start at nu = 0.8
+	 * after 20 sweeps read 0.87). */
+	double ref2 = 0, refc = 0;
+	int refk = 0;
+	for (uint64_t seed = 21; seed <= 22; seed++) {
+		gf_engine_config c = {
+			.n = 4096, .area_fraction = 0.68, .restitution = 1.0, .tc_time = 0, .shear_rate = 0,
+			.temperature = 1.0, .melt = 300, .init = GF_INIT_LATTICE, .seed = seed,
+		};
+		char err[512];
+		gf_engine *r = NULL;
+		CHECKF(gf_engine_new(&c, &r, err, sizeof(err)) == 0, "%s", err);
+		for (int k = 0; k < 4; k++) {
+			CHECKF(gf_engine_advance(r, 100 * 4096, INFINITY) == 0, "%s", gf_engine_error(r));
+			double cf, p = order(r, &cf);
+			ref2 += p * p;
+			refc += cf;
+			refk++;
+		}
+		gf_engine_free(r);
+	}
+	double ref_rms = sqrt(ref2 / refk);
+	refc /= refk;
+	printf("reference fluid nu=0.68 N=4096 (%d samples): RMS global psi6 %.4f, crystalline %.4f\n", refk,
+	       ref_rms, refc);
+	CHECK(ref_rms < 0.2);   /* the reference itself melted */
+	static const double fluid_nu[] = { 0.75, 0.8 };
+	for (int k = 0; k < 2; k++) {
+		double p2 = 0, cs = 0;
+		for (uint64_t seed = 31; seed <= 33; seed++) {
+			gf_engine *f = make(4096, fluid_nu[k], GF_INIT_RANDOM, 20, seed);
+			double cf, p = order(f, &cf);
+			printf("fluid start nu=%.2f N=4096 seed %llu: global psi6 %.4f, crystalline %.4f\n",
+			       fluid_nu[k], (unsigned long long)seed, p, cf);
+			p2 += p * p;
+			cs += cf;
+			gf_engine_free(f);
+		}
+		double rms = sqrt(p2 / 3), cm = cs / 3;
+		printf("fluid start nu=%.2f: RMS global psi6 %.4f (%.2f x the reference), crystalline %.4f "
+		       "(reference %+.4f)\n", fluid_nu[k], rms, rms / ref_rms, cm, cm - refc);
+		CHECKF(rms <= 3 * ref_rms, "nu=%g: RMS global psi6 %.4f > 3 x %.4f", fluid_nu[k], rms, ref_rms);
+		CHECKF(cm <= refc + 0.1, "nu=%g: crystalline %.4f > %.4f + 0.1", fluid_nu[k], cm, refc);
+	}
 
 	/* a function of the seed */
 	gf_engine *a = make(4096, 0.5, GF_INIT_RANDOM, 20, 3), *b = make(4096, 0.5, GF_INIT_RANDOM, 20, 4);
