@@ -227,3 +227,37 @@ def figure(rows, out):
     fig.colorbar(im, cax=cax, label="fraction crystallized")
     figures.save(fig, os.path.join(out, "crystal_map.png"))
     return "crystal_map"
+
+
+def main(argv=None):
+    """One map from several sweeps (each a product of its axes, so the cells a claim needs
+    may sit in different sweep directories): reads DIR/table.csv of each (run `granflow-sweep
+    collect DIR` first; a finished `run` has), writes OUT/crystal_map.csv and
+    OUT/crystal_map.png.
+        PYTHONPATH=scripts python3 -m granflow_sweep.crystal_map --out OUT DIR [DIR ...]"""
+    import argparse
+    import csv
+    p = argparse.ArgumentParser(prog="python3 -m granflow_sweep.crystal_map",
+                                description=main.__doc__.split("\n")[0])
+    p.add_argument("--out", required=True, help="directory for crystal_map.csv and .png")
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="sweep directories (with table.csv)")
+    a = p.parse_args(argv)
+    rows = []
+    for d in a.dirs:
+        path = os.path.join(d, "table.csv")
+        if not os.path.isfile(path):
+            p.error("%s: no table.csv (run `granflow-sweep collect %s` first)" % (d, d))
+        with open(path, newline="") as f:
+            rows += list(csv.DictReader(f))
+    os.makedirs(a.out, exist_ok=True)
+    if figure(rows, a.out) is None:
+        p.error("no point of %s has the crystal status" % " ".join(a.dirs))
+    for c in cells(rows):
+        print("N=%d t_c=%g nu=%g e=%g: %d/%d crystallized (%d held)  onsets %s  orientations %s"
+              % (c["N"], c["tc_time"], c["nu"], c["e"], c["crystallized"], c["done"], c["held"],
+                 c["onsets"] or "-", c["orientations"] or "-"))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
