@@ -103,14 +103,16 @@ const gf_scene_key gf_scene_keys[] = {
 	    GF_KEY_MIN_OPEN | GF_KEY_MAX_OPEN, 0.5,
 	    "area fraction nu, below close packing pi/(2 sqrt 3)"),
 	{ "particles.init", GF_KEY_ENUM, FIELD(init), 0, 0, 0, GF_INIT_RANDOM, NULL, init_names,
-	  "initial positions: random (RSA up to nu = 0.45, above it a lattice melted by "
-	  "hard-disk Monte Carlo) or lattice (melted by collisions)" },
+	  "initial positions: random (RSA up to nu = 0.45, to 0.72 a lattice melted by "
+	  "hard-disk Monte Carlo, to 0.82 a fluid compressed from nu = 0.3, above a lattice "
+	  "again) or lattice (melted by collisions)" },
 	NUM("particles.temperature", GF_KEY_DOUBLE, temperature, 0, 0,
 	    GF_KEY_MIN_OPEN | GF_KEY_NO_MAX, 1.0,
 	    "initial granular temperature T of the Gaussian velocity part"),
 	NUM("particles.melt", GF_KEY_DOUBLE, melt, 0, 0, GF_KEY_NO_MAX, 20,
 	    "per disk: with init: lattice, elastic unsheared collisions after the lattice start; "
-	    "with init: random above nu = 0.45, hard-disk Monte Carlo sweeps"),
+	    "with init: random above nu = 0.45, hard-disk Monte Carlo sweeps (after the "
+	    "compression from 0.72 to 0.82)"),
 	NUM("collisions.restitution", GF_KEY_DOUBLE, restitution, 0, 1, 0, 0.7,
 	    "normal coefficient of restitution e"),
 	NUM("collisions.tc_time", GF_KEY_DOUBLE, tc_time, 0, 0, GF_KEY_NO_MAX, 1e-6,
