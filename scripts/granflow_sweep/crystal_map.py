@@ -234,7 +234,7 @@ def main(argv=None):
     may sit in different sweep directories): reads DIR/table.csv of each (run `granflow-sweep
     collect DIR` first; a finished `run` has), writes OUT/crystal_map.csv and
     OUT/crystal_map.png.
-        PYTHONPATH=scripts python3 -m granflow_sweep.crystal_map --out OUT DIR [DIR ...]"""
+        PYTHONPATH=scripts /usr/bin/python3 -m granflow_sweep.crystal_map --out OUT DIR [DIR ...]"""
     import argparse
     import csv
     p = argparse.ArgumentParser(prog="python3 -m granflow_sweep.crystal_map",
