@@ -40,7 +40,7 @@ echo "ok: the quick map ran (exit 0)"
 # crystal rule and one run to run.until_time, run again with snapshots, resumed
 # from a snapshot before the end: the same digest and the same end
 resumes=0
-for pt in nu0.800-e0.900-seed1 nu0.750-e0.700-seed1; do
+for pt in nu0.800-e0.900-seed3 nu0.750-e0.700-seed1; do
 	sc="$tmp/m/points/$pt/scene.yaml"
 	"$G" "$sc" --no-progress --state-dir "$tmp/r-$pt" --set snapshots.every_collisions=100000 \
 		--set snapshots.keep=1000 > "full-$pt" 2>&1 || { echo "FAIL: $pt with snapshots"; exit 1; }

@@ -124,15 +124,16 @@ axes: {run.seed: [1]}"
 bad scenekey "particles.colour" "axes: {particles.colour: [1, 2]}"
 bad scenevalue "area_fraction" "axes: {particles.area_fraction: [0.5, 0.95]}"
 
-# 6. a failing point is recorded (64 disks cannot start at nu = 0.8: granflowd exit 2)
+# 6. a failing point is recorded (64 disks cannot start at nu = 0.85: granflowd exit 2;
+# at 0.8 the dense fluid start places them)
 cat > "$tmp/failing.yaml" <<EOS
 base: $ROOT/etc/granflow/scenes/usf-nu0.50-e0.70.yaml
-axes: {particles.area_fraction: [0.8]}
+axes: {particles.area_fraction: [0.85]}
 set: {particles.count: 64, run.equilibrate: 10, run.measure: 20}
 EOS
 "$SW" run "$tmp/failing.yaml" --out "$tmp/f" --jobs 1 --granflowd "$G" > out6 2>&1
 rc=$?
-"$py" - "$tmp/f/points/nu0.800/status.json" > chk 2>&1 <<'EOP'
+"$py" - "$tmp/f/points/nu0.850/status.json" > chk 2>&1 <<'EOP'
 import json, sys
 s = json.load(open(sys.argv[1]))
 assert s["state"] == "failed" and s["exit_status"] == 2, s
