@@ -32,10 +32,11 @@ Columns of crystal_map.csv (one row per cell, sorted by N, t_c, nu, e):
     held_for              t_end - onset of the crystallized seeds ("seed:duration")
     t_end                 the end times of the done seeds ("seed:t")
     fraction_min          the smallest crystalline fraction of each done seed before its
-                          onset (whole run if none), "seed:f": whether the lattice start
-                          melted (a sheared fluid at nu = 0.8 reads 0.5-0.6, the lattice
-                          0.87); a crystal whose seed never went below ~0.75 is the start
-                          that never melted, not one that formed from the fluid
+                          onset (whole run if none), "seed:f": whether the run started from
+                          (or melted into) a fluid (at nu = 0.8 a sheared fluid reads
+                          0.3-0.5, the dense fluid start 0.40, the lattice 0.87); a crystal
+                          whose seed never went below ~0.75 is a start that never melted,
+                          not one that formed from the fluid
     cpu_seconds_mean      mean granflowd CPU seconds (user + system) per done seed
     wall_seconds_mean     mean wall seconds per done seed
 """
