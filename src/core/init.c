@@ -513,6 +513,10 @@ int init_positions(gf_engine *e, char *err, size_t errlen)
 	}
 	double spacing;
 	r = place_lattice(e, &spacing, err, errlen);
+	if (r == -EINVAL && e->cfg.init == GF_INIT_RANDOM && nu > FLUID_MIN_NU && nu <= FLUID_MAX_NU) {
+		size_t l = strlen(err);
+		snprintf(err + l, errlen - l, " (the dense fluid start jammed too)");
+	}
 	if (r < 0 || e->cfg.init == GF_INIT_LATTICE)
 		return r < 0 ? r : 1;
 	/* the first step: the lattice's free gap, at least 0.01 sigma */
