@@ -153,10 +153,11 @@ static inline int32_t mc_cell1(double u, int32_t m)
 	return c < 0 ? 0 : c >= m ? m - 1 : c;
 }
 
-/* Sort the positions (x, y) by cell into (ox, oy), cell ranges in
- * start[0..m*m] (counting sort; cnt: m*m scratch). */
-static void mc_sort(const double *x, const double *y, int32_t n, int32_t m, int32_t *start,
-		    int32_t *cnt, double *ox, double *oy)
+/* Sort the positions (x, y) by cell into (ox, oy), and g into og along
+ * with them unless g is NULL (the diameters of compress_start), cell
+ * ranges in start[0..m*m] (counting sort; cnt: m*m scratch). */
+static void mc_sort(const double *x, const double *y, const double *g, int32_t n, int32_t m,
+		    int32_t *start, int32_t *cnt, double *ox, double *oy, double *og)
 {
 	int32_t cells = m * m;
 	memset(cnt, 0, sizeof(*cnt) * (size_t)cells);
@@ -171,6 +172,8 @@ static void mc_sort(const double *x, const double *y, int32_t n, int32_t m, int3
 		int32_t k = cnt[mc_cell1(x[i], m) + m * mc_cell1(y[i], m)]++;
 		ox[k] = x[i];
 		oy[k] = y[i];
+		if (g)
+			og[k] = g[i];
 	}
 }
 
@@ -189,6 +192,18 @@ static void mc_sort(const double *x, const double *y, int32_t n, int32_t m, int3
  * the engine likes it).  Returns 0 or -ENOMEM. */
 #define MC_ACCEPT 0.3
 #define MC_DMAX 0.5
+
+/* The next sweep's step after acc of tried moves were kept: scaled by the
+ * acceptance over MC_ACCEPT (by 0.5 to 2), within [1e-3, MC_DMAX] sigma. */
+static double mc_step(double delta, uint64_t acc, uint64_t tried, double sigma)
+{
+	double f = (double)acc / (double)tried / MC_ACCEPT;
+	f = f < 0.5 ? 0.5 : f > 2.0 ? 2.0 : f;
+	delta *= f;
+	if (delta > MC_DMAX * sigma) delta = MC_DMAX * sigma;
+	if (delta < 1e-3 * sigma) delta = 1e-3 * sigma;
+	return delta;
+}
 static int mc_melt(gf_engine *e, double sigma, double sweeps, double *delta_io)
 {
 	int32_t n = e->n, m = (int32_t)floor(1.0 / ((1.0 + MC_DMAX) * e->sigma));
@@ -213,7 +228,7 @@ static int mc_melt(gf_engine *e, double sigma, double sweeps, double *delta_io)
 	double lim = sigma * sigma * (1.0 + 1e-9);
 	double delta = *delta_io;
 	for (uint64_t done = 0; done < moves;) {
-		mc_sort(tx, ty, n, m, start, cnt, x, y);
+		mc_sort(tx, ty, NULL, n, m, start, cnt, x, y, NULL);
 		uint64_t acc = 0, tried = 0;
 		for (int32_t k = 0; k < n && done < moves; k++, done++, tried++) {
 			double px = le_wrap1(x[k] + delta * (2.0 * gsl_rng_uniform(e->rng) - 1.0));
@@ -239,12 +254,7 @@ static int mc_melt(gf_engine *e, double sigma, double sweeps, double *delta_io)
 				acc++;
 			}
 		}
-		/* next sweep's step */
-		double f = (double)acc / (double)tried / MC_ACCEPT;
-		f = f < 0.5 ? 0.5 : f > 2.0 ? 2.0 : f;
-		delta *= f;
-		if (delta > MC_DMAX * sigma) delta = MC_DMAX * sigma;
-		if (delta < 1e-3 * sigma) delta = 1e-3 * sigma;
+		delta = mc_step(delta, acc, tried, sigma);
 		double *t;
 		t = tx; tx = x; x = t;
 		t = ty; ty = y; y = t;
@@ -419,21 +429,7 @@ static int compress_start(gf_engine *e, double *delta)
 	}
 	double dl = 0.1 * s0, st2 = st * st;
 	for (int sw = 0; sw < FLUID_SWEEPS; sw++) {
-		/* counting sort by cell of (tx, ty, tg) into (x, y, g) */
-		memset(cnt, 0, sizeof(*cnt) * (size_t)cells);
-		for (int32_t i = 0; i < n; i++)
-			cnt[mc_cell1(tx[i], m) + m * mc_cell1(ty[i], m)]++;
-		start[0] = 0;
-		for (int32_t c = 0; c < cells; c++) {
-			start[c + 1] = start[c] + cnt[c];
-			cnt[c] = start[c];
-		}
-		for (int32_t i = 0; i < n; i++) {
-			int32_t k = cnt[mc_cell1(tx[i], m) + m * mc_cell1(ty[i], m)]++;
-			x[k] = tx[i];
-			y[k] = ty[i];
-			g[k] = tg[i];
-		}
+		mc_sort(tx, ty, tg, n, m, start, cnt, x, y, g);
 		uint64_t acc = 0;
 		for (int32_t k = 0; k < n; k++) {
 			double px = le_wrap1(x[k] + dl * (2.0 * gsl_rng_uniform(e->rng) - 1.0));
@@ -464,11 +460,7 @@ static int compress_start(gf_engine *e, double *delta)
 				acc++;
 			}
 		}
-		double f = (double)acc / (double)n / MC_ACCEPT;
-		f = f < 0.5 ? 0.5 : f > 2.0 ? 2.0 : f;
-		dl *= f;
-		if (dl > MC_DMAX * st) dl = MC_DMAX * st;
-		if (dl < 1e-3 * st) dl = 1e-3 * st;
+		dl = mc_step(dl, acc, (uint64_t)n, st);
 		double *t;
 		t = tx; tx = x; x = t;
 		t = ty; ty = y; y = t;
