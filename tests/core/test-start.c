@@ -112,9 +112,9 @@ int main(void)
 	 * apart, 2 seeds.  Global |<psi6>| is a sum of N local phases
 	 * correlated over a few spacings, so its scale is that of the fluid's
 	 * correlation area over N, not 0: the check is on the RMS over seeds,
-	 * at most 3 times the reference's RMS (for Rayleigh-distributed values
-	 * the 3-over-8 sample RMS ratio stays below 2.4 with 99.9 %
-	 * probability; the unmelted lattice reads ~0.95, 18 times it).  The
+	 * at most 3 times the reference's RMS (for independent Rayleigh values
+	 * the RMS ratio of 3 over 8 samples exceeds 2.6 with 0.1 %, 3 with
+	 * 0.02 % probability; the unmelted lattice reads ~0.95, 14 times it).  The
 	 * crystalline fraction of a fluid rises with density; the start's must
 	 * stay within 0.1 of the fluid at 0.68 (the lattice start at nu = 0.8
 	 * after 20 sweeps read 0.87). */
