@@ -64,7 +64,7 @@ int calendar_init(calendar *c, int32_t n)
 	c->n = n;
 	c->pf = -1;
 	c->nb = n / 4 + 2;
-	c->heap = malloc(sizeof(*c->heap) * (size_t)n);
+	c->heap = big_alloc(sizeof(*c->heap) * (size_t)n);
 	c->e = big_alloc(sizeof(*c->e) * (size_t)n);
 	c->head = malloc(sizeof(*c->head) * ((size_t)c->nb + 1));
 	if (!c->heap || !c->e || !c->head) {
@@ -225,6 +225,24 @@ static void pour(calendar *c, int32_t k)
 		sift_down(c, i);
 }
 
+/* The heap has room for every id (all of them are in it while every key is
+ * infinite, as after calendar_init), but holds some 13 once there are
+ * finite keys: give the pages beyond the first 64 KiB back, or they stay
+ * resident at 16 bytes per id (they come back zeroed if ever touched again). */
+static void heap_release(calendar *c)
+{
+#ifdef MADV_DONTNEED
+	size_t page = 4096, keep = 65536;
+	size_t bytes = sizeof(*c->heap) * (size_t)c->n;
+	uintptr_t lo = ((uintptr_t)c->heap + keep + page - 1) / page * page;
+	uintptr_t hi = ((uintptr_t)c->heap + bytes) / page * page;
+	if (hi > lo)
+		(void)madvise((void *)lo, hi - lo, MADV_DONTNEED);
+#else
+	(void)c;
+#endif
+}
+
 /* Rebuild everything from the keys, heap left empty unless every key is
  * infinite.  The bucket width is 8 / n times the mean distance of the
  * finite keys ahead of the earliest, which in the engine's runs pours some
@@ -250,6 +268,8 @@ static void rebuild(calendar *c)
 	if (!(width > 0) || !isfinite(width) || !isfinite(1.0 / width))
 		width = 1.0;
 	c->rwidth = 1.0 / width;
+	if (c->all_heap)
+		heap_release(c);
 	c->nheap = 0;
 	c->pf = -1;
 	for (int32_t k = 0; k <= c->nb; k++)

@@ -224,10 +224,11 @@ static inline void first_upcross2(double A, double B, double c0, double c1, doub
 
 /* Next crossing of disk i out of its cell: time (local), target cell and the
  * y image shift (+1: through y = +1/2, -1: through y = -1/2). */
-static double crossing_time(const gf_engine *e, const gf_disk *d, int32_t *ret_cell, int32_t *ret_wrap)
+static double crossing_time(const gf_engine *e, const gf_pos *d, int32_t cell, int32_t *ret_cell,
+			    int32_t *ret_wrap)
 {
 	int32_t col, row;
-	cell_col_row(e, d->cell, &col, &row);
+	cell_col_row(e, cell, &col, &row);
 	double g = e->gamma;
 	/* s(t_p + u) = s0 + B u + A u^2 */
 	double s0 = d->x - g * d->t * d->y;
@@ -274,10 +275,109 @@ static double crossing_time(const gf_engine *e, const gf_disk *d, int32_t *ret_c
 	return d->t + best;
 }
 
-static inline void crossing_refresh(const gf_engine *e, gf_disk *d)
+/* ---------------------------------------------- kept crossings (e->xo) */
+
+static inline uint32_t xo_hash(int32_t i, int32_t cap)
 {
-	if (!e->small)
-		d->cross_t = crossing_time(e, d, &d->cross_cell, &d->cross_wrap);
+	return ((uint32_t)i * 2654435761u) & (uint32_t)(cap - 1);
+}
+
+static xover *xo_find(const gf_engine *e, int32_t i)
+{
+	for (uint32_t h = xo_hash(i, e->xo_cap);; h = (h + 1) & (uint32_t)(e->xo_cap - 1))
+		if (!e->xo[h].used || e->xo[h].i == i)
+			return &e->xo[h];
+}
+
+static int xo_grow(gf_engine *e)
+{
+	int32_t cap = e->xo_cap ? 2 * e->xo_cap : 64;
+	xover *old = e->xo, *nw = calloc((size_t)cap, sizeof(*nw));
+	if (!nw)
+		return -ENOMEM;
+	int32_t ocap = e->xo_cap;
+	e->xo = nw;
+	e->xo_cap = cap;
+	for (int32_t k = 0; k < ocap; k++)
+		if (old[k].used)
+			*xo_find(e, old[k].i) = old[k];
+	free(old);
+	return 0;
+}
+
+/* Keep crossing (t, cell, wrap) for disk i. */
+static void xo_put(gf_engine *e, int32_t i, double t, int32_t cell, int32_t wrap)
+{
+	if (2 * (e->xo_n + 1) > e->xo_cap && xo_grow(e) < 0) {
+		fail(e, ENOMEM, "out of memory for the kept crossings (%d)", e->xo_n);
+		return;
+	}
+	xover *x = xo_find(e, i);
+	if (!x->used)
+		e->xo_n++;
+	*x = (xover){ t, i, cell, wrap, 1 };
+	e->d[i].flags |= DF_XO;
+}
+
+/* Forget disk i's kept crossing (linear probing: shift the cluster back). */
+static void xo_del(gf_engine *e, int32_t i)
+{
+	xover *x = xo_find(e, i);
+	e->d[i].flags &= (uint8_t)~DF_XO;
+	if (!x->used)
+		return;
+	uint32_t m = (uint32_t)(e->xo_cap - 1), h = (uint32_t)(x - e->xo);
+	e->xo[h].used = 0;
+	e->xo_n--;
+	for (uint32_t k = (h + 1) & m; e->xo[k].used; k = (k + 1) & m) {
+		uint32_t home = xo_hash(e->xo[k].i, e->xo_cap);
+		/* entry k may move to the hole h if its home is not in (h, k] */
+		if (((k - home) & m) >= ((k - h) & m)) {
+			e->xo[h] = e->xo[k];
+			e->xo[k].used = 0;
+			h = k;
+		}
+	}
+}
+
+static void xo_clear(gf_engine *e)
+{
+	for (int32_t i = 0; i < e->n; i++)
+		e->d[i].flags &= (uint8_t)~DF_XO;
+	if (e->xo)
+		memset(e->xo, 0, sizeof(*e->xo) * (size_t)e->xo_cap);
+	e->xo_n = 0;
+}
+
+/* Disk i's next crossing: kept, or from its position and cell. */
+static inline double crossing_of(const gf_engine *e, int32_t i, int32_t *cell, int32_t *wrap)
+{
+	if (__builtin_expect(e->d[i].flags & DF_XO, 0)) {
+		const xover *x = xo_find(e, i);
+		*cell = x->cell;
+		*wrap = x->wrap;
+		return x->t;
+	}
+	return crossing_time(e, &e->p[i], e->d[i].cell, cell, wrap);
+}
+
+/* Disk i's position and cell changed together with its crossing (a
+ * collision, a crossing): a kept crossing no longer applies. */
+static inline void crossing_refresh(gf_engine *e, int32_t i)
+{
+	if (__builtin_expect(e->d[i].flags & DF_XO, 0))
+		xo_del(e, i);
+}
+
+/* Disk i is about to move on without a new crossing (a collision refused
+ * by round-off): keep the crossing of where it is now. */
+static void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was)
+{
+	if (e->small || (e->d[i].flags & DF_XO))
+		return;
+	int32_t cell, wrap;
+	double t = crossing_time(e, was, e->d[i].cell, &cell, &wrap);
+	xo_put(e, i, t, cell, wrap);
 }
 
 /* ------------------------------------------------------------- prediction */
@@ -306,7 +406,7 @@ static inline double contact_time(gf_engine *e, double dx, double dy, double wx,
 	return t_now + c / (-b + sqrt(D));
 }
 
-static inline void pair_at(const gf_disk *di, const gf_disk *dj, double t_now,
+static inline void pair_at(const gf_pos *di, const gf_pos *dj, double t_now,
 			   double *dx, double *dy, double *wx, double *wy)
 {
 	double ti = t_now - di->t, tj = t_now - dj->t;
@@ -339,7 +439,7 @@ static double horizon(const gf_engine *e)
 {
 	double vmax = 0.0;
 	for (int32_t k = 0; k < e->n; k++) {
-		double v = e->d[k].vx * e->d[k].vx + e->d[k].vy * e->d[k].vy;
+		double v = e->p[k].vx * e->p[k].vx + e->p[k].vy * e->p[k].vy;
 		if (v > vmax) vmax = v;
 	}
 	return 0.125 / (2.0 * sqrt(vmax) + e->gamma + 1e-300);
@@ -382,7 +482,7 @@ static void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int32_t nc
 	double g = e->gamma, s2 = e->sigma2;
 	for (int32_t q = 0; q < nc; q++) {
 		int32_t j = cand[q];
-		const gf_disk *dj = &e->d[j];
+		const gf_pos *dj = &e->p[j];
 		double uj = t_now - dj->t;
 		double dx = dj->x + dj->vx * uj - ref[0], dy = dj->y + dj->vy * uj - ref[1];
 		double wx = dj->vx - ref[2], wy = dj->vy - ref[3];
@@ -412,11 +512,11 @@ static void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
 		      const double ref[4], double t_now, double tau, pick *p)
 {
 	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
-	const double *bx = (const double *)((const char *)e->d + offsetof(gf_disk, x));
-	const double *by = (const double *)((const char *)e->d + offsetof(gf_disk, y));
-	const double *bvx = (const double *)((const char *)e->d + offsetof(gf_disk, vx));
-	const double *bvy = (const double *)((const char *)e->d + offsetof(gf_disk, vy));
-	const double *bt = (const double *)((const char *)e->d + offsetof(gf_disk, t));
+	const double *bx = (const double *)((const char *)e->p + offsetof(gf_pos, x));
+	const double *by = (const double *)((const char *)e->p + offsetof(gf_pos, y));
+	const double *bvx = (const double *)((const char *)e->p + offsetof(gf_pos, vx));
+	const double *bvy = (const double *)((const char *)e->p + offsetof(gf_pos, vy));
+	const double *bt = (const double *)((const char *)e->p + offsetof(gf_pos, t));
 	const __m256d xi = _mm256_set1_pd(ref[0]), yi = _mm256_set1_pd(ref[1]);
 	const __m256d vxi = _mm256_set1_pd(ref[2]), vyi = _mm256_set1_pd(ref[3]);
 	const __m256d tn = _mm256_set1_pd(t_now), vtau = _mm256_set1_pd(tau);
@@ -424,8 +524,8 @@ static void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
 	const __m256d half = _mm256_set1_pd(0.5), mhalf = _mm256_set1_pd(-0.5);
 	const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
 	const __m256d m2 = _mm256_set1_pd(-2.0), shrink = _mm256_set1_pd(1.0 - 1e-9);
-	enum { STRIDE = sizeof(gf_disk) / sizeof(double) };
-	_Static_assert(sizeof(gf_disk) % sizeof(double) == 0, "disk records in whole doubles");
+	enum { STRIDE = sizeof(gf_pos) / sizeof(double) };
+	_Static_assert(sizeof(gf_pos) % sizeof(double) == 0, "disk records in whole doubles");
 	for (int32_t q = 0; q < nc; q += 4) {
 		__m256i idx = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)&cand[q]));
 		idx = _mm256_mul_epi32(idx, _mm256_set1_epi64x(STRIDE));
@@ -472,7 +572,8 @@ static void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
 /* Compute disk i's next event from time e->now; returns its time. */
 static double predict(gf_engine *e, int32_t i)
 {
-	gf_disk *di = &e->d[i];
+	gf_pos *di = &e->p[i];
+	gf_disk *dd = &e->d[i];
 	double t_now = e->now, tau = tau_at(e, t_now);
 	double best;
 	int32_t type, partner = -1, wrap = 0;
@@ -483,7 +584,7 @@ static double predict(gf_engine *e, int32_t i)
 			if (j == i)
 				continue;
 			double dx, dy, wx, wy;
-			pair_at(di, &e->d[j], t_now, &dx, &dy, &wx, &wy);
+			pair_at(di, &e->p[j], t_now, &dx, &dy, &wx, &wy);
 			double k = floor(dy + 0.5);
 			dy -= k; dx -= k * tau; wx -= k * e->gamma;
 			dx -= floor(dx + 0.5);
@@ -497,12 +598,10 @@ static double predict(gf_engine *e, int32_t i)
 				}
 		}
 	} else {
-		best = di->cross_t;
+		best = crossing_of(e, i, &partner, &wrap);
 		if (best < t_now)
 			best = t_now;
 		type = EV_CROSS;
-		partner = di->cross_cell;
-		wrap = di->cross_wrap;
 		/* disk i at t_now, once */
 		double ui = t_now - di->t;
 		double xi = di->x + di->vx * ui, yi = di->y + di->vy * ui, vxi = di->vx, vyi = di->vy;
@@ -510,7 +609,7 @@ static double predict(gf_engine *e, int32_t i)
 		 * counts: each cell's whole array is copied, the count says how much
 		 * of it is kept */
 		int32_t cand[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
-		neighbour_cells(e, di->cell, nb);
+		neighbour_cells(e, dd->cell, nb);
 		const int32_t *cellv = e->cellv;
 		const uint8_t *cnt = e->cnt;
 #pragma GCC unroll 9
@@ -535,10 +634,10 @@ static double predict(gf_engine *e, int32_t i)
 	if (isnan(best))
 		fail(e, GF_ENONFINITE, "disk %d got a non-finite event time at t = %.12g", i,
 		     engine_abs_time(e, t_now));
-	di->ev_type = type;
-	di->ev_partner = partner;
-	di->ev_wrap = wrap;
-	di->ev_pcount = type == EV_COLL ? e->d[partner].ncoll : 0;
+	dd->ev_type = (int8_t)type;
+	dd->ev_partner = partner;
+	dd->ev_wrap = (int8_t)wrap;
+	dd->ev_pcount = type == EV_COLL ? e->d[partner].ncoll : 0;
 	return best;
 }
 
@@ -549,7 +648,7 @@ static inline void repredict(gf_engine *e, int32_t i)
 
 /* --------------------------------------------------------------- motion */
 
-static inline void disk_advance(gf_engine *e, gf_disk *d, double t)
+static inline void disk_advance(gf_engine *e, gf_pos *d, double t)
 {
 	double u = t - d->t;
 	d->x += d->vx * u;
@@ -562,7 +661,7 @@ static inline void disk_advance(gf_engine *e, gf_disk *d, double t)
 }
 
 /* Peculiar-velocity coordinates of a disk relative to local time 0. */
-static inline double kin_a(const gf_engine *e, const gf_disk *d)
+static inline double kin_a(const gf_engine *e, const gf_pos *d)
 {
 	return d->vx - e->gamma * (d->y - d->vy * d->t);
 }
@@ -571,7 +670,7 @@ static void sums_recompute(gf_engine *e)
 {
 	double A1 = 0, B1 = 0, A2 = 0, AB = 0, B2 = 0;
 	for (int32_t i = 0; i < e->n; i++) {
-		double a = kin_a(e, &e->d[i]), b = e->d[i].vy;
+		double a = kin_a(e, &e->p[i]), b = e->p[i].vy;
 		A1 += a; B1 += b; A2 += a * a; AB += a * b; B2 += b * b;
 	}
 	e->sA1 = A1; e->sB1 = B1; e->sA2 = A2; e->sAB = AB; e->sB2 = B2;
@@ -599,11 +698,13 @@ static void accum_integrate(gf_engine *e, double t)
 static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 {
 	gf_disk *di = &e->d[i], *dj = &e->d[j];
-	disk_advance(e, di, t);
-	disk_advance(e, dj, t);
+	gf_pos *pi = &e->p[i], *pj = &e->p[j];
+	const gf_pos wi = *pi, wj = *pj;   /* for crossing_keep */
+	disk_advance(e, pi, t);
+	disk_advance(e, pj, t);
 	double tau = tau_at(e, t);
-	double dx = dj->x - di->x, dy = dj->y - di->y;
-	double wx = dj->vx - di->vx, wy = dj->vy - di->vy;
+	double dx = pj->x - pi->x, dy = pj->y - pi->y;
+	double wx = pj->vx - pi->vx, wy = pj->vy - pi->vy;
 	if (e->small)
 		nearest_image(e, tau, &dx, &dy, &wx);
 	else
@@ -615,14 +716,14 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		ea = 1.0;
 		tc = 1;
 	}
-	double ai = kin_a(e, di), bi = di->vy, aj = kin_a(e, dj), bj = dj->vy;
+	double ai = kin_a(e, pi), bi = pi->vy, aj = kin_a(e, pj), bj = pj->vy;
 	accum_integrate(e, t);
 	collide_result r;
-	if (collide_pair(dx, dy, wx, wy, ea, &di->vx, &di->vy, &dj->vx, &dj->vy, &r) == 0) {
+	if (collide_pair(dx, dy, wx, wy, ea, &pi->vx, &pi->vy, &pj->vx, &pj->vy, &r) == 0) {
 		if (!isfinite(r.J))
 			fail(e, GF_ENONFINITE, "disks %d and %d got a non-finite impulse at t = %.12g",
 			     di->id, dj->id, engine_abs_time(e, t));
-		double ai2 = kin_a(e, di), bi2 = di->vy, aj2 = kin_a(e, dj), bj2 = dj->vy;
+		double ai2 = kin_a(e, pi), bi2 = pi->vy, aj2 = kin_a(e, pj), bj2 = pj->vy;
 		e->sA1 += (ai2 - ai) + (aj2 - aj);
 		e->sB1 += (bi2 - bi) + (bj2 - bj);
 		e->sA2 += (ai2 * ai2 - ai * ai) + (aj2 * aj2 - aj * aj);
@@ -659,8 +760,11 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->last_i = di->id;
 		e->last_j = dj->id;
 		e->last_t = engine_abs_time(e, t);
-		crossing_refresh(e, di);
-		crossing_refresh(e, dj);
+		crossing_refresh(e, i);
+		crossing_refresh(e, j);
+	} else {
+		crossing_keep(e, i, &wi);
+		crossing_keep(e, j, &wj);
 	}
 	repredict(e, i);
 	repredict(e, j);
@@ -669,16 +773,17 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 static void cross(gf_engine *e, int32_t i, double t)
 {
 	gf_disk *d = &e->d[i];
-	disk_advance(e, d, t);
+	gf_pos *p = &e->p[i];
+	disk_advance(e, p, t);
 	if (d->ev_wrap) {
 		double k = d->ev_wrap;
-		d->y -= k;
-		d->x = le_wrap1(d->x - k * tau_at(e, t));
-		d->vx -= k * e->gamma;
+		p->y -= k;
+		p->x = le_wrap1(p->x - k * tau_at(e, t));
+		p->vx -= k * e->gamma;
 	}
 	cell_remove(e, i);
 	cell_insert(e, i, d->ev_partner);
-	crossing_refresh(e, d);
+	crossing_refresh(e, i);
 	repredict(e, i);
 }
 
@@ -700,7 +805,7 @@ static int sparse_cells(const gf_engine *e)
 	return (int64_t)e->ncol * e->nrow > 8 * (int64_t)e->n;
 }
 
-static int32_t *perm_by_sort(gf_engine *e)
+static int32_t *perm_by_sort(gf_engine *e, int32_t *perm)
 {
 	int32_t n = e->n, *key = malloc(sizeof(*key) * 2 * (size_t)n);
 	if (!key)
@@ -711,23 +816,29 @@ static int32_t *perm_by_sort(gf_engine *e)
 	}
 	qsort(key, (size_t)n, 2 * sizeof(*key), cell_key_cmp);
 	for (int32_t k = 0; k < n; k++)
-		e->perm[k] = key[2 * k + 1];
+		perm[k] = key[2 * k + 1];
 	return key;
 }
 
 static void resort_by_cell(gf_engine *e)
 {
 	int32_t ncell = e->ncol * e->nrow, n = e->n;
-	if (sparse_cells(e) && e->perm) {
-		int32_t *key = perm_by_sort(e);
-		if (!key)   /* no memory: keep the order, lose nothing */
+	/* the permutation only lives here (4 bytes per disk not kept) */
+	int32_t *perm = malloc(sizeof(*perm) * (size_t)n);
+	if (!perm)   /* no memory: keep the order, lose nothing */
+		return;
+	if (sparse_cells(e)) {
+		int32_t *key = perm_by_sort(e, perm);
+		if (!key) {
+			free(perm);
 			return;
+		}
 		free(key);
 		goto apply;
 	}
 	int32_t *start = calloc((size_t)ncell + 1, sizeof(*start));
-	if (!start || !e->perm) {   /* no memory: keep the order, lose nothing */
-		free(start);
+	if (!start) {
+		free(perm);
 		return;
 	}
 	for (int32_t i = 0; i < n; i++)
@@ -735,26 +846,30 @@ static void resort_by_cell(gf_engine *e)
 	for (int32_t c = 0; c < ncell; c++)
 		start[c + 1] += start[c];
 	for (int32_t i = 0; i < n; i++)
-		e->perm[start[e->d[i].cell]++] = i;   /* perm[new] = old */
+		perm[start[e->d[i].cell]++] = i;   /* perm[new] = old */
 	free(start);
 apply:
 	/* apply: record at new position k comes from old position perm[k] */
 	for (int32_t k = 0; k < n; k++) {
-		if (e->perm[k] < 0 || e->perm[k] == k)
+		if (perm[k] < 0 || perm[k] == k)
 			continue;
 		gf_disk tmp = e->d[k];
+		gf_pos ptmp = e->p[k];
 		int32_t dst = k;
 		for (;;) {
-			int32_t src = e->perm[dst];
-			e->perm[dst] = -1;
+			int32_t src = perm[dst];
+			perm[dst] = -1;
 			if (src == k) {
 				e->d[dst] = tmp;
+				e->p[dst] = ptmp;
 				break;
 			}
 			e->d[dst] = e->d[src];
+			e->p[dst] = e->p[src];
 			dst = src;
 		}
 	}
+	free(perm);
 }
 
 /* Cells from positions, kinetic sums, every disk's event, the epoch event. */
@@ -769,17 +884,16 @@ void engine_rebuild(gf_engine *e)
 				e->cnt[e->d[i].cell] = 0;
 	if (!e->small) {
 		for (int32_t i = 0; i < e->n; i++) {
-			gf_disk *d = &e->d[i];
-			le_wrap(&d->x, &d->y, &d->vx, tau, e->gamma);
-			d->cell = cell_of_position(e, d->x, d->y, tau);
+			gf_pos *p = &e->p[i];
+			le_wrap(&p->x, &p->y, &p->vx, tau, e->gamma);
+			e->d[i].cell = cell_of_position(e, p->x, p->y, tau);
 		}
+		xo_clear(e);   /* every crossing from the positions now */
 		resort_by_cell(e);
 		if (!sparse)
 			cells_clear(e);
-		for (int32_t i = 0; i < e->n; i++) {
+		for (int32_t i = 0; i < e->n; i++)
 			cell_insert(e, i, e->d[i].cell);
-			crossing_refresh(e, &e->d[i]);
-		}
 	}
 	sums_recompute(e);
 	for (int32_t i = 0; i < e->n; i++)
@@ -794,12 +908,12 @@ static void sync_and_shift(gf_engine *e, double t, double shift)
 {
 	accum_integrate(e, t);
 	for (int32_t i = 0; i < e->n; i++) {
-		gf_disk *d = &e->d[i];
+		gf_pos *d = &e->p[i];
 		double u = t - d->t;
 		d->x += d->vx * u;
 		d->y += d->vy * u;
 		d->t = t - shift;
-		d->t_last -= shift;
+		e->d[i].t_last -= shift;
 	}
 	e->now = t - shift;
 	e->acc_t = e->now;
@@ -894,7 +1008,7 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 			 * fetch its record while this one is handled */
 			int32_t nx = calendar_second(&e->cal);
 			if (nx >= 0 && nx < e->n)
-				__builtin_prefetch(&e->d[nx]);
+				__builtin_prefetch(&e->d[nx]), __builtin_prefetch(&e->p[nx]);
 			calendar_prefetch_step(&e->cal);
 		}
 		switch (d->ev_type) {
@@ -918,7 +1032,7 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 			cross(e, id, t);
 			break;
 		case EV_HORIZON:
-			disk_advance(e, d, t);
+			disk_advance(e, &e->p[id], t);
 			repredict(e, id);
 			break;
 		default:
@@ -964,7 +1078,7 @@ static int engine_configure(gf_engine *e, double restitution, double gamma)
 static void reset_clock(gf_engine *e)
 {
 	for (int32_t i = 0; i < e->n; i++) {
-		e->d[i].t = 0.0;
+		e->p[i].t = 0.0;
 		e->d[i].t_last = -INFINITY;
 		e->d[i].ncoll = 0;
 	}
@@ -1013,16 +1127,18 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	engine_set_simd(e, 1);
 	e->prefetch = e->n > PREFETCH_N;
 	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);
+	e->p = big_alloc(sizeof(*e->p) * (size_t)e->n);
 	if (e->d)
 		memset(e->d, 0, sizeof(*e->d) * (size_t)e->n);
+	if (e->p)
+		memset(e->p, 0, sizeof(*e->p) * (size_t)e->n);
 	e->rng = gsl_rng_alloc(gsl_rng_mt19937);
-	e->perm = malloc(sizeof(*e->perm) * (size_t)e->n);
 	if (e->d)
 		for (int32_t i = 0; i < e->n; i++)
 			e->d[i].id = i;
 	if (cfg->angle_bins > 0)
 		e->angle_hist = calloc((size_t)cfg->angle_bins, sizeof(*e->angle_hist));
-	if (!e->d || !e->rng || !e->perm || (cfg->angle_bins > 0 && !e->angle_hist) ||
+	if (!e->d || !e->p || !e->rng || (cfg->angle_bins > 0 && !e->angle_hist) ||
 	    calendar_init(&e->cal, e->n + 1) < 0)
 		return gf_engine_free(e);
 	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
@@ -1067,11 +1183,11 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 		}
 		sync_and_shift(e, e->now, e->now);
 		for (int32_t i = 0; i < e->n; i++)
-			le_wrap(&e->d[i].x, &e->d[i].y, &e->d[i].vx, 0.0, 0.0);
+			le_wrap(&e->p[i].x, &e->p[i].y, &e->p[i].vx, 0.0, 0.0);
 		/* the melted state has the fluctuations; add the shear profile */
 		init_velocities(e, cfg->temperature, -1.0);
 		for (int32_t i = 0; i < e->n; i++)
-			e->d[i].vx += cfg->shear_rate * e->d[i].y;
+			e->p[i].vx += cfg->shear_rate * e->p[i].y;
 	} else {
 		init_velocities(e, cfg->temperature, cfg->shear_rate);
 	}
@@ -1103,7 +1219,8 @@ gf_engine *gf_engine_free(gf_engine *e)
 	free(e->angle_hist);
 	free(e->cellv);
 	free(e->cnt);
-	free(e->perm);
+	free(e->xo);
+	free(e->p);
 	free(e->d);
 	free(e);
 	return NULL;
@@ -1147,11 +1264,11 @@ void gf_engine_state(const gf_engine *e, double *xy, double *v)
 {
 	double tau = tau_at(e, e->now);
 	for (int32_t i = 0; i < e->n; i++) {
-		const gf_disk *d = &e->d[i];
+		const gf_pos *d = &e->p[i];
 		double u = e->now - d->t;
 		double x = d->x + d->vx * u, y = d->y + d->vy * u, vx = d->vx;
 		le_wrap(&x, &y, &vx, tau, e->gamma);
-		int32_t k = d->id;
+		int32_t k = e->d[i].id;
 		if (xy) { xy[2 * k] = x; xy[2 * k + 1] = y; }
 		if (v) { v[2 * k] = vx; v[2 * k + 1] = d->vy; }
 	}
@@ -1176,7 +1293,7 @@ void gf_engine_momentum(const gf_engine *e, double p[2])
 {
 	double px = 0, py = 0;
 	for (int32_t i = 0; i < e->n; i++) {
-		const gf_disk *d = &e->d[i];
+		const gf_pos *d = &e->p[i];
 		double y = d->y + d->vy * (e->now - d->t);
 		px += d->vx - e->gamma * y;
 		py += d->vy;
@@ -1189,7 +1306,7 @@ double gf_engine_kinetic_energy(const gf_engine *e)
 {
 	double k = 0;
 	for (int32_t i = 0; i < e->n; i++) {
-		const gf_disk *d = &e->d[i];
+		const gf_pos *d = &e->p[i];
 		double y = d->y + d->vy * (e->now - d->t);
 		double cx = d->vx - e->gamma * y;
 		k += 0.5 * (cx * cx + d->vy * d->vy);
@@ -1204,25 +1321,25 @@ double engine_min_distance(const gf_engine *e)
 {
 	double tau = tau_at(e, e->now), best = INFINITY;
 	for (int32_t i = 0; i < e->n; i++) {
-		const gf_disk *di = &e->d[i];
+		const gf_pos *di = &e->p[i];
 		if (e->small) {
 			for (int32_t j = i + 1; j < e->n; j++) {
 				double dx, dy, wx, wy;
-				pair_at(di, &e->d[j], e->now, &dx, &dy, &wx, &wy);
+				pair_at(di, &e->p[j], e->now, &dx, &dy, &wx, &wy);
 				nearest_image(e, tau, &dx, &dy, &wx);
 				best = fmin(best, dx * dx + dy * dy);
 			}
 			continue;
 		}
 		int32_t nb[9];
-		neighbour_cells(e, di->cell, nb);
+		neighbour_cells(e, e->d[i].cell, nb);
 		for (int k = 0; k < 9; k++)
 			for (int32_t q = 0; q < e->cnt[nb[k]]; q++) {
 				int32_t j = e->cellv[(size_t)nb[k] * CELL_CAP + q];
 				if (j <= i)
 					continue;
 				double dx, dy, wx, wy;
-				pair_at(di, &e->d[j], e->now, &dx, &dy, &wx, &wy);
+				pair_at(di, &e->p[j], e->now, &dx, &dy, &wx, &wy);
 				le_min_image(&dx, &dy, &wx, tau, e->gamma);
 				best = fmin(best, dx * dx + dy * dy);
 			}
@@ -1245,13 +1362,13 @@ double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *re
 	int64_t bi = -1, bj = -1;
 	gf_engine *m = (gf_engine *)e; /* contact_time may only record an overlap */
 	for (int32_t k = 0; k < e->n; k++)
-		vmax = fmax(vmax, hypot(e->d[k].vx, e->d[k].vy));
+		vmax = fmax(vmax, hypot(e->p[k].vx, e->p[k].vy));
 	for (int R = 1; R <= 64; R++) {
 		best = INFINITY;
 		for (int32_t i = 0; i < e->n; i++)
 			for (int32_t j = i + 1; j < e->n; j++) {
 				double dx, dy, wx, wy;
-				pair_at(&e->d[i], &e->d[j], e->now, &dx, &dy, &wx, &wy);
+				pair_at(&e->p[i], &e->p[j], e->now, &dx, &dy, &wx, &wy);
 				double k = floor(dy + 0.5);
 				dy -= k; dx -= k * tau; wx -= k * e->gamma;
 				dx -= floor(dx + 0.5);
@@ -1277,11 +1394,47 @@ double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *re
 /* The digest covers every field that determines the future of the run
  * (the order of disks within a cell never changes an outcome: ties are
  * broken by disk index, and a restored engine refills the cells). */
+/* The disk as the digest sees it: the single 192-byte record the engine
+ * kept before its split into gf_pos and gf_disk (padding zero), with the
+ * crossing it cached, so that digests recorded before the split (docs,
+ * tests/snapshot's fixture) still name the same states. */
+typedef struct digest_disk {
+	double x, y, vx, vy, t;
+	int32_t cell, id;
+	uint64_t ncoll;
+	int32_t ev_type, ev_partner, ev_wrap;
+	uint64_t ev_pcount;
+	double t_last, cross_t;
+	int32_t cross_cell, cross_wrap;
+	uint64_t pad[3];
+	int32_t pad2;
+} __attribute__((aligned(64))) digest_disk;
+_Static_assert(sizeof(digest_disk) == 192, "the digest's disk record is the old layout");
+
+/* Disk i's next crossing as the state shows it (cell mode; zero in the
+ * all-pairs mode, where it was never set). */
+static double crossing_state(const gf_engine *e, int32_t i, int32_t *cell, int32_t *wrap)
+{
+	if (e->small) {
+		*cell = *wrap = 0;
+		return 0.0;
+	}
+	return crossing_of(e, i, cell, wrap);
+}
+
 uint64_t gf_engine_digest(const gf_engine *e)
 {
 	uint64_t h = FNV_INIT;
 	for (int32_t i = 0; i < e->n; i++) {
-		gf_disk d = e->d[i];
+		digest_disk d;
+		memset(&d, 0, sizeof(d));
+		const gf_pos *p = &e->p[i];
+		const gf_disk *c = &e->d[i];
+		d.x = p->x; d.y = p->y; d.vx = p->vx; d.vy = p->vy; d.t = p->t;
+		d.cell = c->cell; d.id = c->id; d.ncoll = c->ncoll;
+		d.ev_type = c->ev_type; d.ev_partner = c->ev_partner; d.ev_wrap = c->ev_wrap;
+		d.ev_pcount = c->ev_pcount; d.t_last = c->t_last;
+		d.cross_t = crossing_state(e, i, &d.cross_cell, &d.cross_wrap);
 		h = fnv1a(h, &d, sizeof(d));
 	}
 	for (int32_t i = 0; i <= e->n; i++) {
@@ -1299,8 +1452,8 @@ uint64_t gf_engine_digest(const gf_engine *e)
 void gf_engine_raw(const gf_engine *e, double *xy, double *v, double *t_abs)
 {
 	for (int32_t i = 0; i < e->n; i++) {
-		const gf_disk *d = &e->d[i];
-		int32_t k = d->id;
+		const gf_pos *d = &e->p[i];
+		int32_t k = e->d[i].id;
 		if (xy) { xy[2 * k] = d->x; xy[2 * k + 1] = d->y; }
 		if (v) { v[2 * k] = d->vx; v[2 * k + 1] = d->vy; }
 		if (t_abs) t_abs[k] = engine_abs_time(e, d->t);
@@ -1318,7 +1471,14 @@ typedef struct mt_state { unsigned long mt[GF_MT_N]; int mti; } mt_state;
 _Static_assert(sizeof(int) == 4 && sizeof(unsigned) == 4, "state fields assume 32-bit int");
 /* A field added to one of these structs must be added to engine_state_table
  * (or declared derived) before this compiles again. */
-_Static_assert(sizeof(gf_disk) == 192, "gf_disk changed: update engine_state_table");
+_Static_assert(sizeof(gf_disk) == 40, "gf_disk changed: update engine_state_table");
+_Static_assert(sizeof(gf_pos) == 40, "gf_pos changed: update engine_state_table");
+
+/* The disk fields a snapshot holds that are not stored as they are saved:
+ * ev_type and ev_wrap (bytes in gf_disk, I32 in the file) and the crossing
+ * (not stored at all, see engine_impl.h), filled by engine_state_gather
+ * and read back by engine_state_finish. */
+typedef struct disk_scratch { double cross_t; int32_t ev_type, ev_wrap, cross_cell, cross_wrap; } disk_scratch;
 _Static_assert(sizeof(gf_accum) == 12 * 8, "gf_accum changed: update engine_state_table");
 _Static_assert(sizeof(gf_engine_config) == 11 * 8, "gf_engine_config changed: update engine_state_table");
 
@@ -1327,7 +1487,15 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	gf_engine_config *cfg = st->loading ? &st->cfg : &e->cfg;
 	int64_t n = e->n;
 	gf_disk *d = e->d;
+	gf_pos *p = e->p;
 	gf_field *f;
+	free(st->disks);
+	st->disks = calloc(n > 0 ? (size_t)n : 1, sizeof(disk_scratch));
+	if (!st->disks) {
+		st->oom = 1;
+		return;
+	}
+	disk_scratch *x = st->disks;
 	/* the configuration the state was made for: compared on loading */
 	STATE_SCALAR(st, "engine/config", "n", GF_FT_I64, &cfg->n, "", "number of disks N");
 	STATE_SCALAR(st, "engine/config", "area_fraction", GF_FT_F64, &cfg->area_fraction, "", "nu");
@@ -1348,27 +1516,27 @@ void engine_state_table(gf_engine *e, gf_state *st)
 				 "identity of storage record i (its row in /particles/all)"), 0, (double)n - 1);
 	STATE_MEMBER(st, "disks", "cell", GF_FT_I32, d, n, cell, "", "cell index (cell mode)");
 	STATE_MEMBER(st, "disks", "ncoll", GF_FT_U64, d, n, ncoll, "", "collisions of the disk");
-	field_range(STATE_MEMBER(st, "disks", "ev_type", GF_FT_I32, d, n, ev_type, "",
+	field_range(STATE_MEMBER(st, "disks", "ev_type", GF_FT_I32, x, n, ev_type, "",
 				 "pending event: 0 none, 1 collision, 2 crossing, 3 horizon"), EV_NONE, EV_HORIZON);
 	STATE_MEMBER(st, "disks", "ev_partner", GF_FT_I32, d, n, ev_partner, "", "collision partner or target cell");
-	field_range(STATE_MEMBER(st, "disks", "ev_wrap", GF_FT_I32, d, n, ev_wrap, "", "image shift of a crossing"), -1, 1);
+	field_range(STATE_MEMBER(st, "disks", "ev_wrap", GF_FT_I32, x, n, ev_wrap, "", "image shift of a crossing"), -1, 1);
 	STATE_MEMBER(st, "disks", "ev_pcount", GF_FT_U64, d, n, ev_pcount, "", "partner's ncoll at prediction");
 	field_flags(STATE_MEMBER(st, "disks", "t_last", GF_FT_F64, d, n, t_last, "t", "local time of the last collision"),
 		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
-	field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, d, n, cross_t, "t", "cached next cell crossing"),
+	field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, x, n, cross_t, "t", "next cell crossing"),
 		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
-	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, d, n, cross_cell, "", "cached crossing's target cell");
-	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, d, n, cross_wrap, "", "cached crossing's image shift"), -1, 1);
+	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, x, n, cross_cell, "", "next crossing's target cell");
+	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, x, n, cross_wrap, "", "next crossing's image shift"), -1, 1);
 	/* the H5MD particle datasets, rows by identity (after disks/id, which maps them) */
-	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].x, sizeof(*d), "L",
+	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &p[0].x, sizeof(*p), "L",
 		      "lab position at the disk's own time");
 	field_range(f, -2.0, 2.0)->row_of = &d[0].id;
 	f->row_stride = sizeof(*d);
-	f = state_add(st, "particles", "velocity", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].vx, sizeof(*d), "L/t",
+	f = state_add(st, "particles", "velocity", GF_FT_F64, 2, (uint64_t)n, 2, &p[0].vx, sizeof(*p), "L/t",
 		      "lab velocity");
 	f->row_of = &d[0].id;
 	f->row_stride = sizeof(*d);
-	f = STATE_MEMBER(st, "particles", "local_time", GF_FT_F64, d, n, t, "t",
+	f = STATE_MEMBER(st, "particles", "local_time", GF_FT_F64, p, n, t, "t",
 			 "the disk's own time within the epoch: absolute time = @origin + local_time");
 	f->row_of = &d[0].id;
 	f->row_stride = sizeof(*d);
@@ -1425,6 +1593,14 @@ void engine_state_gather(const gf_engine *e, gf_state *st)
 	for (int k = 0; k < GF_MT_N; k++)
 		st->mt[k] = (uint32_t)m->mt[k];
 	st->mti = m->mti;
+	disk_scratch *x = st->disks;
+	if (!x)
+		return;
+	for (int32_t i = 0; i < e->n; i++) {
+		x[i].ev_type = e->d[i].ev_type;
+		x[i].ev_wrap = e->d[i].ev_wrap;
+		x[i].cross_t = crossing_state(e, i, &x[i].cross_cell, &x[i].cross_wrap);
+	}
 }
 
 int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
@@ -1459,28 +1635,37 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 	origin_refresh(e);
 	cell_geometry(e);
 	int32_t ncell = e->small ? 0 : e->ncol * e->nrow;
+	const disk_scratch *x = st->disks;
 	for (int32_t i = 0; i < e->n; i++) {
 		gf_disk *d = &e->d[i];
-		if (d->t > e->now || (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||
+		d->ev_type = (int8_t)x[i].ev_type;   /* both range-checked on loading */
+		d->ev_wrap = (int8_t)x[i].ev_wrap;
+		d->flags = 0;
+		if (e->p[i].t > e->now || (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||
 		    (!e->small && (d->cell < 0 || d->cell >= ncell ||
 				   (d->ev_type == EV_CROSS && (d->ev_partner < 0 || d->ev_partner >= ncell))))) {
 			snprintf(err, errlen, "disk record %d has an impossible state (own time %g after "
 				 "engine/now %g, or disks/cell %d, disks/ev_type %d, disks/ev_partner %d out "
-				 "of range)", i, d->t, e->now, d->cell, d->ev_type, d->ev_partner);
+				 "of range)", i, e->p[i].t, e->now, d->cell, d->ev_type, d->ev_partner);
 			return -EINVAL;
 		}
 	}
 	/* every identity once */
-	for (int32_t i = 0; i < e->n; i++)
-		e->perm[i] = 0;
+	uint8_t *seen = calloc(e->n > 0 ? (size_t)e->n : 1, 1);
+	if (!seen) {
+		snprintf(err, errlen, "out of memory for checking disks/id");
+		return -ENOMEM;
+	}
 	for (int32_t i = 0; i < e->n; i++) {
 		int32_t id = e->d[i].id;
-		if (id < 0 || id >= e->n || e->perm[id]++) {
+		if (id < 0 || id >= e->n || seen[id]++) {
 			snprintf(err, errlen, "state field /granflow/state/disks/id[%d] is %d, outside 0..%d "
 				 "or twice", i, id, e->n - 1);
+			free(seen);
 			return -EINVAL;
 		}
 	}
+	free(seen);
 	if (!e->small) {
 		if (cells_alloc(e) < 0) {
 			snprintf(err, errlen, "out of memory for the cells");
@@ -1491,6 +1676,25 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 		if (e->failed) {
 			snprintf(err, errlen, "the saved cells (disks/cell) are impossible: %s", e->err);
 			return -EINVAL;
+		}
+		/* a saved crossing that is not the one of the position (a disk moved
+		 * on by a refused collision) is kept as it was */
+		xo_clear(e);
+		for (int32_t i = 0; i < e->n; i++) {
+			int32_t cell, wrap;
+			double t = crossing_time(e, &e->p[i], e->d[i].cell, &cell, &wrap);
+			if (!memcmp(&t, &x[i].cross_t, sizeof t) && cell == x[i].cross_cell && wrap == x[i].cross_wrap)
+				continue;
+			if (x[i].cross_cell < 0 || x[i].cross_cell >= ncell) {
+				snprintf(err, errlen, "state field /granflow/state/disks/cross_cell[%d] is %d, "
+					 "outside 0..%d", i, x[i].cross_cell, ncell - 1);
+				return -EINVAL;
+			}
+			xo_put(e, i, x[i].cross_t, x[i].cross_cell, x[i].cross_wrap);
+		}
+		if (e->failed) {
+			snprintf(err, errlen, "%s", e->err);
+			return -ENOMEM;
 		}
 	}
 	calendar_heapify(&e->cal);

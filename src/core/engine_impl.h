@@ -30,30 +30,45 @@
 
 enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3 };
 
-/* One disk: 128 bytes, 64-byte aligned, so the fields the prediction loop
- * reads for every neighbour (position, velocity, own time) sit in
- * one cache line. */
-typedef struct gf_disk {
-	/* hot: read for every neighbour in predict() */
+/* A disk is two records, 80 bytes in all (with the calendar entry and the
+ * cells, ~120 bytes per disk at N = 10^6): what predict() reads for every
+ * candidate (gf_pos, 40 bytes, in e->p), and the rest (gf_disk, 40 bytes,
+ * in e->d), both indexed by storage index.  At N = 1024 the scan's records
+ * (40 KB) stay in the L1d; at large N a candidate costs one or two cache
+ * lines instead of a 128-byte record's two.  The next cell crossing is not
+ * stored: predict() computes it from gf_pos and the cell (crossing_time),
+ * which gives bitwise the value a cache refreshed after every collision
+ * and crossing held, except after a collision refused by round-off
+ * (collide_pair: the pair recedes), which advances both disks without
+ * refreshing; the crossing computed before that advance is kept for such
+ * disks in a small side table (e->xo, flag DF_XO) until their next
+ * collision, crossing or rebuild, so the event sequence is exactly what it
+ * was with the cached crossing (and snapshots keep their disks/cross_*
+ * fields, derived on saving, compared on loading). */
+typedef struct gf_pos {
 	double x, y;        /* lab position at t */
 	double vx, vy;      /* lab velocity */
 	double t;           /* own time (local) */
+} gf_pos;
+
+enum { DF_XO = 1 };      /* gf_disk.flags: the crossing is in the side table */
+
+typedef struct gf_disk {
+	uint64_t ncoll;     /* collision counter: invalidates partners' events */
+	uint64_t ev_pcount; /* EV_COLL: partner's ncoll at prediction */
+	double t_last;      /* local time of the last collision (TC model) */
 	int32_t cell;       /* current cell (cell mode) */
 	int32_t id;         /* the disk's identity (its index at creation): storage is
 	                       re-sorted by cell at every epoch, outputs use id */
-	uint64_t ncoll;     /* collision counter: invalidates partners' events */
-	/* the disk's own bookkeeping */
-	int32_t ev_type;    /* EV_* */
 	int32_t ev_partner; /* EV_COLL: partner; EV_CROSS: target cell */
-	int32_t ev_wrap;    /* EV_CROSS: y image shift applied when crossing (-1, 0, 1) */
-	uint64_t ev_pcount; /* EV_COLL: partner's ncoll at prediction */
-	double t_last;      /* local time of the last collision (TC model) */
-	double cross_t;     /* cached next cell crossing (local time), valid while the */
-	int32_t cross_cell; /* trajectory and cell are unchanged: refreshed by */
-	int32_t cross_wrap; /* crossing_refresh() after every collision and crossing */
-	uint64_t pad[3];
-	int32_t pad2;
-} __attribute__((aligned(64))) gf_disk;
+	int8_t ev_type;     /* EV_* */
+	int8_t ev_wrap;     /* EV_CROSS: y image shift applied when crossing (-1, 0, 1) */
+	uint8_t flags;      /* DF_* */
+	uint8_t pad;
+} gf_disk;
+
+/* A crossing kept for a disk whose position moved on without it (see above). */
+typedef struct xover { double t; int32_t i, cell, wrap, used; } xover;
 
 #define CELL_CAP 4
 
@@ -64,7 +79,10 @@ struct gf_engine {
 	double e;            /* restitution in force */
 	double gamma;        /* shear rate in force */
 	double tc;           /* TC duration */
-	gf_disk *d;
+	gf_pos *p;           /* kinematics by storage index */
+	gf_disk *d;          /* the rest, same index */
+	xover *xo;           /* open-addressing table by storage index, xo_cap slots */
+	int32_t xo_cap, xo_n;
 	calendar cal;        /* ids 0..n-1 disks, n the epoch end */
 
 	/* cells (cell mode) */
@@ -98,7 +116,6 @@ struct gf_engine {
 	unsigned acc;
 	double acc_t;        /* local time the kinetic integral has reached */
 	gf_accum A;
-	int32_t *perm;       /* scratch for re-sorting storage by cell */
 	uint64_t *angle_hist;
 	int angle_bins;
 

@@ -59,13 +59,13 @@ static int place_rsa(gf_engine *e)
 			for (int dx = -reach; dx <= reach && ok; dx++) {
 				int32_t c = ((cx + dx + m) % m) + m * ((cy + dy + m) % m);
 				for (int32_t j = head[c]; j >= 0 && ok; j = next[j]) {
-					double ux = le_wrap1(e->d[j].x - x), uy = le_wrap1(e->d[j].y - y);
+					double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
 					if (ux * ux + uy * uy < e->sigma2 * (1.0 + 1e-9))
 						ok = 0;
 				}
 				if (m < 3) { /* tiny boxes: check everyone */
 					for (int32_t j = 0; j < placed && ok; j++) {
-						double ux = le_wrap1(e->d[j].x - x), uy = le_wrap1(e->d[j].y - y);
+						double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
 						if (ux * ux + uy * uy < e->sigma2 * (1.0 + 1e-9))
 							ok = 0;
 					}
@@ -74,8 +74,8 @@ static int place_rsa(gf_engine *e)
 		if (!ok)
 			continue;
 		int32_t c = cx + m * cy;
-		e->d[placed].x = x;
-		e->d[placed].y = y;
+		e->p[placed].x = x;
+		e->p[placed].y = y;
 		next[placed] = head[c];
 		head[c] = placed;
 		placed++;
@@ -134,8 +134,8 @@ static int place_lattice(gf_engine *e, double *spacing, char *err, size_t errlen
 	for (int32_t k = 0; k < n; k++) {
 		int32_t s = idx[k], col = s % best_c, row = s / best_c;
 		double ax = 1.0 / best_c, ay = 1.0 / best_r;
-		e->d[k].x = le_wrap1(-0.5 + (col + 0.25 + 0.5 * (row % 2)) * ax);
-		e->d[k].y = -0.5 + (row + 0.5) * ay;
+		e->p[k].x = le_wrap1(-0.5 + (col + 0.25 + 0.5 * (row % 2)) * ax);
+		e->p[k].y = -0.5 + (row + 0.5) * ay;
 	}
 	free(idx);
 	return 0;
@@ -201,8 +201,8 @@ static int mc_melt(gf_engine *e, double sweeps, double gap)
 		return -ENOMEM;
 	}
 	for (int32_t i = 0; i < n; i++) {
-		tx[i] = e->d[i].x;
-		ty[i] = e->d[i].y;
+		tx[i] = e->p[i].x;
+		ty[i] = e->p[i].y;
 	}
 	double lim = e->sigma2 * (1.0 + 1e-9);
 	double delta = gap > 0.01 * e->sigma ? gap : 0.01 * e->sigma;
@@ -245,8 +245,8 @@ static int mc_melt(gf_engine *e, double sweeps, double gap)
 		t = ty; ty = y; y = t;
 	}
 	for (int32_t i = 0; i < n; i++) {
-		e->d[i].x = tx[i];
-		e->d[i].y = ty[i];
+		e->p[i].x = tx[i];
+		e->p[i].y = ty[i];
 	}
 	free(x); free(y); free(tx); free(ty); free(start); free(cnt);
 	return 0;
@@ -285,23 +285,23 @@ void init_velocities(gf_engine *e, double T, double gamma)
 	double s = e->sigma * sqrt(T);
 	if (gamma >= 0.0)
 		for (int32_t i = 0; i < n; i++) {
-			e->d[i].vx = gsl_ran_gaussian_ziggurat(e->rng, s);
-			e->d[i].vy = gsl_ran_gaussian_ziggurat(e->rng, s);
+			e->p[i].vx = gsl_ran_gaussian_ziggurat(e->rng, s);
+			e->p[i].vy = gsl_ran_gaussian_ziggurat(e->rng, s);
 		}
 	double mx = 0, my = 0;
-	for (int32_t i = 0; i < n; i++) { mx += e->d[i].vx; my += e->d[i].vy; }
+	for (int32_t i = 0; i < n; i++) { mx += e->p[i].vx; my += e->p[i].vy; }
 	mx /= n; my /= n;
 	double k = 0;
 	for (int32_t i = 0; i < n; i++) {
-		e->d[i].vx -= mx;
-		e->d[i].vy -= my;
-		k += e->d[i].vx * e->d[i].vx + e->d[i].vy * e->d[i].vy;
+		e->p[i].vx -= mx;
+		e->p[i].vy -= my;
+		k += e->p[i].vx * e->p[i].vx + e->p[i].vy * e->p[i].vy;
 	}
 	double f = k > 0 ? sqrt(2.0 * n * e->sigma2 * T / k) : 0.0;
 	for (int32_t i = 0; i < n; i++) {
-		e->d[i].vx *= f;
-		e->d[i].vy *= f;
+		e->p[i].vx *= f;
+		e->p[i].vy *= f;
 		if (gamma > 0.0)
-			e->d[i].vx += gamma * e->d[i].y;
+			e->p[i].vx += gamma * e->p[i].y;
 	}
 }

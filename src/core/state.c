@@ -97,6 +97,7 @@ gf_state *gf_state_free(gf_state *st)
 	for (size_t k = 0; k < st->n; k++)
 		free(st->f[k].data);
 	free(st->f);
+	free(st->disks);
 	gf_run_free(st->run);
 	free(st);
 	return NULL;

@@ -28,6 +28,7 @@ struct gf_state {
 	int32_t mti;
 	gf_engine_config cfg;
 	uint64_t scene_hash;
+	void *disks;             /* the engine's per-disk scratch (engine_state_table) */
 };
 
 /* Add a field of rank 0, 1 (d0 rows) or 2 (d0 x d1); returns it (NULL
