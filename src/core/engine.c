@@ -16,6 +16,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef __GLIBC__
+#include <malloc.h>   /* malloc_trim */
+#endif
+
 #include "engine_impl.h"
 #include "collide.h"
 #include "lees_edwards.h"
@@ -805,11 +809,9 @@ static int sparse_cells(const gf_engine *e)
 	return (int64_t)e->ncol * e->nrow > 8 * (int64_t)e->n;
 }
 
-static int32_t *perm_by_sort(gf_engine *e, int32_t *perm)
+static void perm_by_sort(gf_engine *e, int32_t *perm, int32_t *key)
 {
-	int32_t n = e->n, *key = malloc(sizeof(*key) * 2 * (size_t)n);
-	if (!key)
-		return NULL;
+	int32_t n = e->n;
 	for (int32_t i = 0; i < n; i++) {
 		key[2 * i] = e->d[i].cell;
 		key[2 * i + 1] = i;
@@ -817,37 +819,35 @@ static int32_t *perm_by_sort(gf_engine *e, int32_t *perm)
 	qsort(key, (size_t)n, 2 * sizeof(*key), cell_key_cmp);
 	for (int32_t k = 0; k < n; k++)
 		perm[k] = key[2 * k + 1];
-	return key;
 }
 
+/* The scratch of the sort (perm, and the counting sort's starts or the
+ * sorted keys) lives in the cell arrays, which engine_rebuild refills right
+ * after: a temporary as large as the cells, freed again, would stay in the
+ * process (malloc keeps it) and count ~10 bytes per disk.  A separate
+ * allocation only when the cells are too few for it. */
 static void resort_by_cell(gf_engine *e)
 {
 	int32_t ncell = e->ncol * e->nrow, n = e->n;
-	/* the permutation only lives here (4 bytes per disk not kept) */
-	int32_t *perm = malloc(sizeof(*perm) * (size_t)n);
-	if (!perm)   /* no memory: keep the order, lose nothing */
+	int sparse = sparse_cells(e);
+	size_t need = (size_t)n + (sparse ? 2 * (size_t)n : (size_t)ncell + 1);
+	size_t have = (size_t)ncell * CELL_CAP;
+	int32_t *scratch = need <= have ? e->cellv : malloc(sizeof(*scratch) * need);
+	if (!scratch)   /* no memory: keep the order, lose nothing */
 		return;
-	if (sparse_cells(e)) {
-		int32_t *key = perm_by_sort(e, perm);
-		if (!key) {
-			free(perm);
-			return;
-		}
-		free(key);
+	int32_t *perm = scratch, *rest = scratch + n;
+	if (sparse) {
+		perm_by_sort(e, perm, rest);
 		goto apply;
 	}
-	int32_t *start = calloc((size_t)ncell + 1, sizeof(*start));
-	if (!start) {
-		free(perm);
-		return;
-	}
+	int32_t *start = rest;
+	memset(start, 0, sizeof(*start) * ((size_t)ncell + 1));
 	for (int32_t i = 0; i < n; i++)
 		start[e->d[i].cell + 1]++;
 	for (int32_t c = 0; c < ncell; c++)
 		start[c + 1] += start[c];
 	for (int32_t i = 0; i < n; i++)
 		perm[start[e->d[i].cell]++] = i;   /* perm[new] = old */
-	free(start);
 apply:
 	/* apply: record at new position k comes from old position perm[k] */
 	for (int32_t k = 0; k < n; k++) {
@@ -869,7 +869,8 @@ apply:
 			dst = src;
 		}
 	}
-	free(perm);
+	if (scratch != e->cellv)
+		free(scratch);
 }
 
 /* Cells from positions, kinetic sums, every disk's event, the epoch event. */
@@ -1200,6 +1201,12 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 		r = -EDOM;
 		goto fail;
 	}
+#ifdef __GLIBC__
+	/* the start's temporaries (lattice sites, Monte Carlo cells: some 4 MB at
+	 * N = 10^6) fall below malloc's raised mmap threshold and would stay in
+	 * the process after their free: ~4 bytes per disk for nothing */
+	malloc_trim(0);
+#endif
 	*ret = e;
 	return 0;
 oom:
