@@ -240,6 +240,81 @@ static void until_time_slicing(void)
 	       (unsigned long long)d[0], t[0]);
 }
 
+/* Every saved disks/cross_t one ulp later: no longer the crossing of the
+ * saved position, so each is kept in the engine's side table on loading. */
+static void later_crossings(gf_state *st, void *ctx)
+{
+	(void)ctx;
+	for (size_t k = 0; k < gf_state_count(st); k++) {
+		gf_field *f = gf_state_at(st, k);
+		if (strcmp(f->module, "disks") || strcmp(f->name, "cross_t"))
+			continue;
+		double *v = f->data;
+		for (uint64_t i = 0; i < f->dims[0]; i++)
+			if (isfinite(v[i]))
+				v[i] = nextafter(v[i], INFINITY);
+	}
+}
+
+/* The side table's invariants: one flag per entry, and every entry
+ * reachable by linear probing from its home slot. */
+static void kept_consistent(const gf_engine *e)
+{
+	int32_t flagged = 0, used = 0;
+	for (int32_t i = 0; i < e->n; i++)
+		flagged += (e->d[i].flags & DF_XO) != 0;
+	for (int32_t h = 0; h < e->xo_cap; h++) {
+		if (!e->xo[h].used)
+			continue;
+		used++;
+		int32_t i = e->xo[h].i;
+		CHECKF(i >= 0 && i < e->n && (e->d[i].flags & DF_XO), "slot %d: disk %d not flagged", h, i);
+		uint32_t m = (uint32_t)e->xo_cap - 1, k = ((uint32_t)i * 2654435761u) & m;
+		for (; k != (uint32_t)h; k = (k + 1) & m)
+			CHECKF(e->xo[k].used, "slot %d (disk %d) unreachable from its home", h, i);
+	}
+	CHECKF(flagged == used && used == e->xo_n, "flags %d, entries %d, count %d", flagged, used, e->xo_n);
+}
+
+/* Crossings that are not the ones of the disks' positions (what a collision
+ * refused by round-off leaves, engine_impl.h): kept on loading, saved again
+ * as they were, dropped at each disk's next collision or crossing, and a
+ * run holding them resumes bit for bit. */
+static void kept_crossings(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 400; s.equilibrate = 50;
+	gf_run *a = start(&s, 5000), *b, *c;
+	char err[512];
+	CHECKF(copy_run(&s, a, &b, err, sizeof(err), later_crossings, NULL) == 0, "%s", err);
+	gf_engine *eb = gf_run_engine(b);
+	int32_t kept = eb->xo_n;
+	CHECKF(kept > eb->n / 2, "%d of %d crossings kept", kept, eb->n);
+	kept_consistent(eb);
+	CHECKF(copy_run(&s, b, &c, err, sizeof(err), NULL, NULL) == 0, "%s", err);
+	CHECK(gf_run_digest(b) == gf_run_digest(c) && gf_run_engine(c)->xo_n == kept);
+	CHECK(gf_run_digest(a) != gf_run_digest(b));   /* the digest sees the kept crossings */
+	for (int k = 0; k < 20; k++) {
+		CHECK(gf_run_step(b, 300, 2.0) == 0);
+		CHECK(gf_run_step(c, 300, 2.0) == 0);
+		CHECK(gf_run_digest(b) == gf_run_digest(c));
+		kept_consistent(eb);
+		if (k == 9) {   /* resume again while entries remain */
+			gf_run *d;
+			CHECKF(copy_run(&s, c, &d, err, sizeof(err), NULL, NULL) == 0, "%s", err);
+			CHECK(gf_run_digest(c) == gf_run_digest(d) && gf_run_engine(d)->xo_n == gf_run_engine(c)->xo_n);
+			gf_run_free(c);
+			c = d;
+		}
+	}
+	CHECKF(eb->xo_n < kept / 10, "%d of %d kept crossings left after 6000 collisions", eb->xo_n, kept);
+	printf("kept crossings: %d on loading, %d left after 6000 collisions, runs agree\n", kept, eb->xo_n);
+	gf_run_free(a);
+	gf_run_free(b);
+	gf_run_free(c);
+}
+
 int main(void)
 {
 	continuation(1.0, 0.7, 0.5);
@@ -247,5 +322,6 @@ int main(void)
 	continuation(1.0, 0.8, 0.75);  /* lattice start, melted */
 	calendar_rebuilt();
 	until_time_slicing();
+	kept_crossings();
 	return 0;
 }
