@@ -1530,10 +1530,10 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_MEMBER(st, "disks", "ev_pcount", GF_FT_U64, d, n, ev_pcount, "", "partner's ncoll at prediction");
 	field_flags(STATE_MEMBER(st, "disks", "t_last", GF_FT_F64, d, n, t_last, "t", "local time of the last collision"),
 		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
-	field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, x, n, cross_t, "t", "next cell crossing"),
+	field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, x, n, cross_t, "t", "cached next cell crossing"),
 		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
-	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, x, n, cross_cell, "", "next crossing's target cell");
-	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, x, n, cross_wrap, "", "next crossing's image shift"), -1, 1);
+	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, x, n, cross_cell, "", "cached crossing's target cell");
+	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, x, n, cross_wrap, "", "cached crossing's image shift"), -1, 1);
 	/* the H5MD particle datasets, rows by identity (after disks/id, which maps them) */
 	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &p[0].x, sizeof(*p), "L",
 		      "lab position at the disk's own time");
