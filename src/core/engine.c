@@ -228,8 +228,9 @@ static inline void first_upcross2(double A, double B, double c0, double c1, doub
 
 /* Next crossing of disk i out of its cell: time (local), target cell and the
  * y image shift (+1: through y = +1/2, -1: through y = -1/2). */
-static double crossing_time(const gf_engine *e, const gf_pos *d, int32_t cell, int32_t *ret_cell,
-			    int32_t *ret_wrap)
+__attribute__((always_inline))   /* in predict(), a call costs ~30 instructions of saved registers */
+static inline double crossing_time(const gf_engine *e, const gf_pos *d, int32_t cell, int32_t *ret_cell,
+				   int32_t *ret_wrap)
 {
 	int32_t col, row;
 	cell_col_row(e, cell, &col, &row);
