@@ -19,8 +19,12 @@ static inline void *big_alloc(size_t bytes)
 	size_t size = (bytes + align - 1) / align * align;
 	void *p = aligned_alloc(align, size ? size : align);
 #ifdef MADV_HUGEPAGE
-	if (p && align == BIGMEM_HUGE)
-		(void)madvise(p, size, MADV_HUGEPAGE);
+	/* only the whole huge pages of what is asked for: the partly used last
+	 * one, as a huge page, would be resident in full once touched (up to
+	 * 2 MB per array, ~5 bytes per disk at N = 10^6 over the engine's four) */
+	size_t whole = bytes / BIGMEM_HUGE * BIGMEM_HUGE;
+	if (p && align == BIGMEM_HUGE && whole > 0)
+		(void)madvise(p, whole, MADV_HUGEPAGE);
 #endif
 	return p;
 }
