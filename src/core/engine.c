@@ -1009,8 +1009,10 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 			/* the next event is most likely the second in the calendar now:
 			 * fetch its record while this one is handled */
 			int32_t nx = calendar_second(&e->cal);
-			if (nx >= 0 && nx < e->n)
-				__builtin_prefetch(&e->d[nx]), __builtin_prefetch(&e->p[nx]);
+			if (nx >= 0 && nx < e->n) {
+				__builtin_prefetch(&e->d[nx]);
+				__builtin_prefetch(&e->p[nx]);
+			}
 			calendar_prefetch_step(&e->cal);
 		}
 		switch (d->ev_type) {

@@ -30,21 +30,20 @@
 
 enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3 };
 
-/* A disk is two records, 80 bytes in all (with the calendar entry and the
- * cells, ~120 bytes per disk at N = 10^6): what predict() reads for every
- * candidate (gf_pos, 40 bytes, in e->p), and the rest (gf_disk, 40 bytes,
- * in e->d), both indexed by storage index.  At N = 1024 the scan's records
- * (40 KB) stay in the L1d; at large N a candidate costs one or two cache
- * lines instead of a 128-byte record's two.  The next cell crossing is not
- * stored: predict() computes it from gf_pos and the cell (crossing_time),
- * which gives bitwise the value a cache refreshed after every collision
- * and crossing held, except after a collision refused by round-off
- * (collide_pair: the pair recedes), which advances both disks without
- * refreshing; the crossing computed before that advance is kept for such
- * disks in a small side table (e->xo, flag DF_XO) until their next
- * collision, crossing or rebuild, so the event sequence is exactly what it
- * was with the cached crossing (and snapshots keep their disks/cross_*
- * fields, derived on saving, compared on loading). */
+/* A disk is two records of 40 bytes, both indexed by storage index: what
+ * predict() reads for every candidate (gf_pos, in e->p) and the rest
+ * (gf_disk, in e->d); with the calendar entry and the cells 122-126 bytes
+ * per disk at N = 10^6 (docs/benchmarks-engine.md, section 7).  At
+ * N = 1024 the scan's records (40 KB) stay in the L1d.  The next cell
+ * crossing is not stored: predict() computes it from gf_pos and the cell
+ * (crossing_time), bitwise the value a cache refreshed after every
+ * collision and crossing held, except after a collision refused by
+ * round-off (collide_pair: the pair recedes), which advances both disks
+ * without refreshing; the crossing of the position before that advance is
+ * kept for such disks in a small side table (e->xo, flag DF_XO) until
+ * their next collision, crossing or rebuild.  So the event sequence is the
+ * one of the cached crossing, and snapshots keep their disks/cross_*
+ * fields (derived on saving, compared on loading). */
 typedef struct gf_pos {
 	double x, y;        /* lab position at t */
 	double vx, vy;      /* lab velocity */
