@@ -32,7 +32,7 @@ enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3 };
 
 /* A disk is two records of 40 bytes, both indexed by storage index: what
  * predict() reads for every candidate (gf_pos, in e->p) and the rest
- * (gf_disk, in e->d); with the calendar entry and the cells 122-126 bytes
+ * (gf_disk, in e->d); with the calendar entry and the cells 113-126 bytes
  * per disk at N = 10^6 (docs/benchmarks-engine.md, section 7).  At
  * N = 1024 the scan's records (40 KB) stay in the L1d.  The next cell
  * crossing is not stored: predict() computes it from gf_pos and the cell
