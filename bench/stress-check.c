@@ -79,6 +79,15 @@ static int parse_double(const char *s, double *ret)
 	return 0;
 }
 
+/* sum over collisions of r12 (x) I (xx, xy, yy), as src/observe/stress.c */
+static void virial_hook(void *ctx, const gf_collision *c)
+{
+	double *vir = ctx, w = c->dist * c->J;
+	vir[0] += w * c->kx * c->kx;
+	vir[1] += w * c->kx * c->ky;
+	vir[2] += w * c->ky * c->ky;
+}
+
 int main(int argc, char **argv)
 {
 	enum { O_N = 256, O_NU, O_E, O_RATE, O_TC, O_SEED, O_COLL, O_SLICE, O_INIT };
@@ -160,6 +169,8 @@ int main(int argc, char **argv)
 		return 2;
 	}
 	gf_accum a;
+	double vir[3] = { 0, 0, 0 };   /* the virial, summed by the collision hook */
+	gf_engine_observe(e, virial_hook, vir);
 	gf_engine_take_accum(e, &a); /* start clean */
 	double K0 = gf_engine_kinetic_energy(e);
 	double dmin = INFINITY, pmax = 0, worst_bal = 0;
@@ -180,6 +191,8 @@ int main(int argc, char **argv)
 		}
 		slices++;
 		gf_engine_take_accum(e, &a);
+		double avir[3] = { vir[0], vir[1], vir[2] };
+		vir[0] = vir[1] = vir[2] = 0;
 		double K1 = gf_engine_kinetic_energy(e);
 		double t = gf_engine_time(e);
 
@@ -196,8 +209,8 @@ int main(int argc, char **argv)
 			break;
 		}
 		if (!isfinite(K1) || !isfinite(a.duration) || !isfinite(a.kin[0]) || !isfinite(a.kin[1]) ||
-		    !isfinite(a.kin[2]) || !isfinite(a.vir[0]) || !isfinite(a.vir[1]) ||
-		    !isfinite(a.vir[2]) || !isfinite(a.diss) || !isfinite(t)) {
+		    !isfinite(a.kin[2]) || !isfinite(avir[0]) || !isfinite(avir[1]) ||
+		    !isfinite(avir[2]) || !isfinite(a.diss) || !isfinite(t)) {
 			snprintf(viol, sizeof(viol), "non-finite kinetic energy, time or accumulator at t = %.12g", t);
 			break;
 		}
@@ -226,7 +239,7 @@ int main(int argc, char **argv)
 		/* energy balance over the slice */
 		if (gf_engine_collisions(e) > before || a.duration > 0) {
 			double dK = K1 - K0;
-			double W = -gamma * (a.kin[1] + a.vir[1]);
+			double W = -gamma * (a.kin[1] + avir[1]);
 			double D = a.diss;
 			double scale = (s.restitution < 1.0 && gamma > 0) ? D : fmax(fabs(W), 1e-9 * K1);
 			double mis = fabs(dK - (W - D));

@@ -30,8 +30,9 @@ enum {
 	GF_OBS_PAIR_DISTRIBUTION = 1u << 3, /* g(r) */
 	GF_OBS_COLLISION_ANGLES  = 1u << 4, /* C(theta), theta_av */
 	GF_OBS_CRYSTAL           = 1u << 5, /* psi6, profiles, crystal status */
+	GF_OBS_LOCAL_FLOW        = 1u << 6, /* T_local, N1_local, N1_k_local (needs stress) */
 };
-#define GF_OBS_COUNT 6
+#define GF_OBS_COUNT 7
 
 enum { GF_INIT_RANDOM = 0, GF_INIT_LATTICE = 1 };
 
@@ -61,8 +62,15 @@ enum {
 	GF_AVG_G_CONTACT,    /* g(sigma+), extrapolated from g(r) (pair_distribution) */
 	GF_AVG_PSI6,         /* global |<psi6>| (crystal) */
 	GF_AVG_CRYSTALLINE,  /* fraction of crystalline disks (crystal) */
+	/* averages added after state format 3 (a scene's run.target_error hash
+	 * covers them only when set: GF_AVG_FORMAT3) */
+	GF_AVG_T_LOCAL,      /* T about the measured profile (local_flow) */
+	GF_AVG_N1_LOCAL,     /* N1 with the kinetic stress about it */
+	GF_AVG_N1_K_LOCAL,   /* its kinetic part */
 	GF_AVG_COUNT
 };
+
+#define GF_AVG_FORMAT3 (GF_AVG_CRYSTALLINE + 1)
 
 /* The resolved scene: every key of DESIGN.md's scene file. */
 typedef struct gf_scene {
@@ -115,26 +123,44 @@ unsigned gf_obs_lookup(const char *name);
 
 typedef struct gf_engine gf_engine;
 
-/* What the engine accumulates between two calls of gf_engine_take_accum.
+/* What the engine accumulates between two calls of gf_engine_take_accum:
+ * the time integral of its own kinetic sums, the energy its collisions
+ * lost and its collision counters.
  * Times are simulated times; tensors are raw sums in engine units
- * (m = 1, L = 1); gf_run converts to the paper's scaling. */
+ * (m = 1, L = 1); gf_run converts to the paper's scaling.  Everything a
+ * collision contributes beyond that (virial, angles) is the
+ * observers' (gf_collision, src/observe/). */
 typedef struct gf_accum {
 	double duration;      /* simulated time covered */
 	double kin[3];        /* integral over time of sum_i C_i (x) C_i: xx, xy, yy */
-	double vir[3];        /* sum over collisions of r12 (x) I: xx, xy, yy */
 	double diss;          /* sum over collisions of the kinetic energy lost */
 	uint64_t collisions;  /* collisions in the interval */
 	uint64_t tc_elastic;  /* of which made elastic by the TC model */
-	double theta_up;      /* sum of theta - pi over collisions with theta in [pi/2, pi) */
-	uint64_t n_up;        /* number of those */
 } gf_accum;
 
-/* Flags selecting which accumulators run inside the collision loop. */
+/* Accumulator flags of the engine configuration.  The engine itself reads
+ * only GF_ACC_KINETIC (the kinetic time integral); the other two record,
+ * in the configuration and so in a saved state, which collision observers
+ * the run attached (stress, collision angles). */
 enum {
 	GF_ACC_KINETIC   = 1u << 0,
 	GF_ACC_VIRIAL    = 1u << 1,
 	GF_ACC_ANGLES    = 1u << 2,
 };
+
+/* One collision as the engine hands it to its observers, after the
+ * velocities changed (the observers see nothing else of the engine). */
+typedef struct gf_collision {
+	double t;             /* absolute simulated time */
+	double kx, ky;        /* unit vector from disk 2 to disk 1 at contact */
+	double J;             /* impulse on disk 1 along k, (1 + e) k.c21 / 2 (m = 1) */
+	double dist;          /* |r1 - r2| at contact */
+	double dE;            /* kinetic energy lost */
+	int32_t i, j;         /* the disks' identities */
+	int tc;               /* 1 if the TC model made it elastic */
+} gf_collision;
+typedef void (*gf_collision_fn)(void *ctx, const gf_collision *c);
+#define GF_ENGINE_OBSERVERS 8
 
 typedef struct gf_engine_config {
 	int64_t n;
@@ -147,7 +173,7 @@ typedef struct gf_engine_config {
 	int init;
 	uint64_t seed;
 	unsigned acc_flags;   /* GF_ACC_* */
-	int angle_bins;       /* histogram of theta folded into [0, pi); 0 = none */
+	int angle_bins;       /* the run's C(theta) bins (recorded, not used by the engine); 0 = none */
 	int force_small;      /* tests: 1 = all-pairs mode even for large N */
 } gf_engine_config;
 
@@ -190,10 +216,12 @@ void gf_engine_raw(const gf_engine *e, double *xy, double *v, double *t_abs);
 void gf_engine_kinetic(const gf_engine *e, double ret_s[3]);
 /* Fetch the accumulators since the previous call (or creation) and reset. */
 void gf_engine_take_accum(gf_engine *e, gf_accum *ret);
-/* Collision-angle histogram since creation (angle_bins counts); NULL if off. */
-const uint64_t *gf_engine_angle_hist(const gf_engine *e);
 /* Change which accumulators run (GF_ACC_*); takes effect at once. */
 void gf_engine_set_accum(gf_engine *e, unsigned acc_flags);
+/* Call fn(ctx, collision) after every collision from now on (at most
+ * GF_ENGINE_OBSERVERS, called in the order added); 0 or -ENOSPC.  Observers
+ * are not part of the engine's state: a loaded engine has none. */
+int gf_engine_observe(gf_engine *e, gf_collision_fn fn, void *ctx);
 
 /* Tests and diagnostics. */
 /* O(N^2) search over all pairs and images for the next collision from the

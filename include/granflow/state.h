@@ -72,7 +72,8 @@ uint64_t gf_field_count(const gf_field *f);
  * "/particles/all/<name>" for module "particles"; like snprintf. */
 int gf_field_path(const gf_field *f, char *buf, size_t len);
 /* FNV-1a 64 chained from h over every field's module, name, type, shape
- * and little-endian values, in table order. */
+ * and little-endian values, in the format's order (format 3's fields in
+ * their order, src/core/state_order.h, then the others in table order). */
 uint64_t gf_state_checksum(const gf_state *st, uint64_t h);
 /* Check every field against its bounds, put the values into the run made
  * by gf_state_open and cross-check what one field cannot (sizes against the

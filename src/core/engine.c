@@ -631,26 +631,6 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->A.collisions++;
 		e->A.diss += r.dE;
 		e->A.tc_elastic += (uint64_t)tc;
-		if (e->acc & GF_ACC_VIRIAL) {
-			double s = r.dist * r.J;
-			e->A.vir[0] += s * r.kx * r.kx;
-			e->A.vir[1] += s * r.kx * r.ky;
-			e->A.vir[2] += s * r.ky * r.ky;
-		}
-		if (e->acc & GF_ACC_ANGLES) {
-			double th = atan2(r.ky, r.kx);
-			if (th < 0.0) th += M_PI;
-			if (th >= M_PI) th -= M_PI;
-			if (e->angle_hist) {
-				int b = (int)(th / M_PI * e->angle_bins);
-				if (b >= e->angle_bins) b = e->angle_bins - 1;
-				e->angle_hist[b]++;
-			}
-			if (th >= 0.5 * M_PI) {
-				e->A.theta_up += th - M_PI;
-				e->A.n_up++;
-			}
-		}
 		e->ntc += (uint64_t)tc;
 		di->t_last = dj->t_last = t;
 		di->ncoll++;
@@ -659,6 +639,13 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->last_i = di->id;
 		e->last_j = dj->id;
 		e->last_t = engine_abs_time(e, t);
+		if (e->nobs) {
+			/* the observers' view: the event, nothing of the engine */
+			gf_collision ev = { .t = e->last_t, .kx = r.kx, .ky = r.ky, .J = r.J, .dist = r.dist,
+					    .dE = r.dE, .i = di->id, .j = dj->id, .tc = tc };
+			for (int k = 0; k < e->nobs; k++)
+				e->obs[k].fn(e->obs[k].ctx, &ev);
+		}
 		crossing_refresh(e, di);
 		crossing_refresh(e, dj);
 	}
@@ -980,8 +967,6 @@ static void reset_clock(gf_engine *e)
 	e->win_avg = 0.0;
 	e->acc_t = 0.0;
 	memset(&e->A, 0, sizeof(e->A));
-	if (e->angle_hist)
-		memset(e->angle_hist, 0, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
 }
 
 int engine_set_simd(gf_engine *e, int on)
@@ -1009,7 +994,6 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	e->acc = cfg->acc_flags;
 	e->win_len = (uint64_t)(e->n > 1000 ? e->n : 1000);
 	e->rebase_every = 10 * (uint64_t)e->n;
-	e->angle_bins = cfg->angle_bins;
 	engine_set_simd(e, 1);
 	e->prefetch = e->n > PREFETCH_N;
 	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);
@@ -1020,10 +1004,7 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	if (e->d)
 		for (int32_t i = 0; i < e->n; i++)
 			e->d[i].id = i;
-	if (cfg->angle_bins > 0)
-		e->angle_hist = calloc((size_t)cfg->angle_bins, sizeof(*e->angle_hist));
-	if (!e->d || !e->rng || !e->perm || (cfg->angle_bins > 0 && !e->angle_hist) ||
-	    calendar_init(&e->cal, e->n + 1) < 0)
+	if (!e->d || !e->rng || !e->perm || calendar_init(&e->cal, e->n + 1) < 0)
 		return gf_engine_free(e);
 	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
 	return e;
@@ -1100,7 +1081,6 @@ gf_engine *gf_engine_free(gf_engine *e)
 	calendar_done(&e->cal);
 	if (e->rng)
 		gsl_rng_free(e->rng);
-	free(e->angle_hist);
 	free(e->cellv);
 	free(e->cnt);
 	free(e->perm);
@@ -1128,8 +1108,17 @@ double gf_engine_next_time(const gf_engine *e)
 }
 uint64_t gf_engine_tc_count(const gf_engine *e) { return e->ntc; }
 int gf_engine_small_mode(const gf_engine *e) { return e->small; }
-const uint64_t *gf_engine_angle_hist(const gf_engine *e) { return e->angle_hist; }
 void gf_engine_set_accum(gf_engine *e, unsigned acc_flags) { e->acc = acc_flags; }
+
+int gf_engine_observe(gf_engine *e, gf_collision_fn fn, void *ctx)
+{
+	if (e->nobs >= GF_ENGINE_OBSERVERS)
+		return -ENOSPC;
+	e->obs[e->nobs].fn = fn;
+	e->obs[e->nobs].ctx = ctx;
+	e->nobs++;
+	return 0;
+}
 
 double gf_engine_le_offset(const gf_engine *e)
 {
@@ -1319,7 +1308,7 @@ _Static_assert(sizeof(int) == 4 && sizeof(unsigned) == 4, "state fields assume 3
 /* A field added to one of these structs must be added to engine_state_table
  * (or declared derived) before this compiles again. */
 _Static_assert(sizeof(gf_disk) == 192, "gf_disk changed: update engine_state_table");
-_Static_assert(sizeof(gf_accum) == 12 * 8, "gf_accum changed: update engine_state_table");
+_Static_assert(sizeof(gf_accum) == 7 * 8, "gf_accum changed: update engine_state_table");
 _Static_assert(sizeof(gf_engine_config) == 11 * 8, "gf_engine_config changed: update engine_state_table");
 
 void engine_state_table(gf_engine *e, gf_state *st)
@@ -1401,19 +1390,14 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_SCALAR(st, "engine", "sB2", GF_FT_F64, &e->sB2, "L^2/t^2", "kinetic sum of b^2");
 	field_range(STATE_SCALAR(st, "engine", "acc", GF_FT_U32, &e->acc, "", "GF_ACC_* in force"), 0, 7);
 	STATE_SCALAR(st, "engine", "acc_t", GF_FT_F64, &e->acc_t, "t", "local time the kinetic integral has reached");
-	if (e->angle_bins > 0)
-		STATE_ARRAY(st, "engine", "angle_hist", GF_FT_U64, e->angle_hist, e->angle_bins, "",
-			    "collision angles folded into [0, pi), counts since the start");
-	/* the accumulators since the last gf_engine_take_accum */
+	/* the accumulators since the last gf_engine_take_accum (the rest of
+	 * engine/accum is the observers': src/observe/) */
 	gf_accum *A = &e->A;
 	STATE_SCALAR(st, "engine/accum", "duration", GF_FT_F64, &A->duration, "t", "time covered");
 	STATE_ARRAY(st, "engine/accum", "kin", GF_FT_F64, A->kin, 3, "L^2/t", "integral of sum C (x) C: xx, xy, yy");
-	STATE_ARRAY(st, "engine/accum", "vir", GF_FT_F64, A->vir, 3, "L^2/t", "sum of r12 (x) I: xx, xy, yy");
 	STATE_SCALAR(st, "engine/accum", "diss", GF_FT_F64, &A->diss, "L^2/t^2", "kinetic energy lost");
 	STATE_SCALAR(st, "engine/accum", "collisions", GF_FT_U64, &A->collisions, "", "collisions");
 	STATE_SCALAR(st, "engine/accum", "tc_elastic", GF_FT_U64, &A->tc_elastic, "", "of which elastic by TC");
-	STATE_SCALAR(st, "engine/accum", "theta_up", GF_FT_F64, &A->theta_up, "rad", "sum of theta - pi, theta in [pi/2, pi)");
-	STATE_SCALAR(st, "engine/accum", "n_up", GF_FT_U64, &A->n_up, "", "number of those");
 	/* the RNG: GSL mt19937 */
 	STATE_ARRAY(st, "rng", "mt", GF_FT_U32, st->mt, GF_MT_N, "", "MT19937 state words");
 	field_range(STATE_SCALAR(st, "rng", "mti", GF_FT_I32, &st->mti, "", "MT19937 position"), 0, GF_MT_N);

@@ -99,8 +99,9 @@ struct gf_engine {
 	double acc_t;        /* local time the kinetic integral has reached */
 	gf_accum A;
 	int32_t *perm;       /* scratch for re-sorting storage by cell */
-	uint64_t *angle_hist;
-	int angle_bins;
+	/* collision observers (gf_engine_observe): not part of the state */
+	struct { gf_collision_fn fn; void *ctx; } obs[GF_ENGINE_OBSERVERS];
+	int nobs;
 
 	int simd;            /* predict() scans candidates with AVX2 (engine_set_simd) */
 	int prefetch;        /* predict() prefetches the candidates' records (large N) */

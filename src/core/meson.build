@@ -10,6 +10,13 @@ core_sources = files(
   'structure.c',
   'run.c',
   'state.c',
+  # the observe layer (src/observe/observe.h): one file per observable
+  '../observe/registry.c',
+  '../observe/temperature.c',
+  '../observe/stress.c',
+  '../observe/shear_rate.c',
+  '../observe/angles.c',
+  '../observe/local_flow.c',
 )
 # -ffp-contract=off: no fused multiply-add, so the results do not depend on
 # the instruction set chosen below (meson.options, -Dcpu=...).

@@ -20,6 +20,7 @@
 #include "granflow/scene_keys.h"
 #include "granflow/structure.h"
 #include "state_impl.h"
+#include "../observe/observe.h"
 
 #define BLOCK_CAP 512
 /* collisions per disk between structure samples (g(r), psi6, crystal status):
@@ -28,12 +29,8 @@
  * are still strongly correlated, so little is lost */
 #define STRUCT_PER_DISK 5
 
-/* Summed variables of one block. */
-enum { V_DUR, V_KXX, V_KXY, V_KYY, V_CXX, V_CXY, V_CYY, V_DISS, V_NCOLL, V_TH, V_NUP,
-       V_NG, V_G, V_NS, V_PSI, V_CRY,
-       /* the box's longest shear mode (k = 2 pi / L): samples, the cos and sin
-	* amplitudes of the peculiar u_x(y) / (gamma L) and their squares' sum */
-       V_NM, V_MC, V_MS, V_ME, V_COUNT };
+/* The main blocks' variables: observe.h's V_* (V_LEGACY of them), then
+ * those of the observables added since that the scene lists. */
 
 struct gf_run {
 	gf_scene scene;
@@ -48,14 +45,14 @@ struct gf_run {
 	uint64_t next_block;       /* collision count where the current block ends */
 	uint64_t next_sample;
 	gf_blocks *blk, *wall;
-	double block_g[2];         /* gamma_cal samples in the current block: count, sum */
-	double block_m[4];         /* shear-mode samples in the current block (V_NM..V_ME) */
+	int nvar;                  /* variables of the main blocks */
+	double *row;               /* nvar: the block being closed */
+	void *obs[OBS_NDEFS];      /* each observable's own state (src/observe/) */
 	double wall_mark;          /* wall clock at the last block end */
 	int wall_started;
 	int targets_met;
 	gf_series series[GF_SERIES_COUNT];
-	double *xy, *v;            /* scratch for gamma_cal */
-	double *bin_v, *bin_n, *bin_y;
+	double *xy, *v;            /* the synchronous state at a sample */
 	/* structure (pair_distribution, crystal): sampled every STRUCT_PER_DISK N collisions */
 	gf_structure_workspace *ws;
 	gf_profiles *prof;
@@ -65,9 +62,6 @@ struct gf_run {
 	double *gr_norm;           /* g_k = counts_k * gr_norm[k] / samples */
 	double *gr_scratch;        /* gr_bins, for the contact value */
 	gf_blocks *gr_blk;         /* gr_bins + 1 */
-	gf_blocks *ang_blk;        /* angle_bins + 1 (counts, total) */
-	uint64_t *ang_prev;        /* engine histogram at the last block close */
-	double *ang_buf;           /* angle_bins + 1 scratch */
 	double *prof_sum;          /* 5 x profile_bins sums over measured samples */
 	double prof_n;
 	double block_s[3];         /* structure samples in the block: count, psi6, crystalline */
@@ -79,6 +73,17 @@ struct gf_run {
 static uint64_t scene_hash(const gf_scene *s);
 
 static inline int wants(const gf_run *r, unsigned obs) { return (r->scene.observables & obs) != 0; }
+/* Does the scene list observable k of obs_table? */
+static inline int obs_active(const gf_run *r, int k) { return wants(r, obs_table[k]->on); }
+
+/* The observables' view of the run. */
+static obs_run obs_view(const gf_run *r, const double *xy, const double *v)
+{
+	obs_run c = { .scene = &r->scene, .eng = r->eng, .n = r->n, .sigma = r->sigma, .gs = r->gs,
+		      .measuring = r->phase == GF_PHASE_MEASURING, .series = (gf_series *)r->series,
+		      .xy = xy, .v = v };
+	return c;
+}
 
 const char *gf_phase_name(int phase)
 {
@@ -143,7 +148,7 @@ static void series_drop(gf_series *s, int64_t k)
 /* Append a point.  Points the caller has stored (gf_run_series_stored)
  * are forgotten but for the last GF_SERIES_TAIL; the others are kept, so
  * without a store the whole series stays in memory. */
-static void series_push(gf_series *s, uint64_t step, double t, double v)
+void obs_series_push(gf_series *s, uint64_t step, double t, double v)
 {
 	s->hash = fnv1a(s->hash, &step, sizeof(step));
 	s->hash = fnv1a(s->hash, &t, sizeof(t));
@@ -167,80 +172,21 @@ static void series_push(gf_series *s, uint64_t step, double t, double v)
 	s->n++;
 }
 
-/* ----------------------------------------------------- instantaneous */
+/* ------------------------------------------------------ series ticks */
 
-static double inst_temperature(const gf_run *r)
-{
-	double s[3];
-	gf_engine_kinetic(r->eng, s);
-	return (s[0] + s[2]) / (2.0 * r->n * r->sigma * r->sigma * r->gs * r->gs);
-}
-
-/* Slope of the mean streamwise velocity over profile_bins bins across y. */
-static double inst_gamma_cal(gf_run *r)
-{
-	int nb = r->scene.profile_bins;
-	gf_engine_state(r->eng, r->xy, r->v);
-	memset(r->bin_v, 0, sizeof(*r->bin_v) * (size_t)nb);
-	memset(r->bin_n, 0, sizeof(*r->bin_n) * (size_t)nb);
-	memset(r->bin_y, 0, sizeof(*r->bin_y) * (size_t)nb);
-	for (int i = 0; i < r->n; i++) {
-		int b = (int)((r->xy[2 * i + 1] + 0.5) * nb);
-		if (b < 0) b = 0;
-		if (b >= nb) b = nb - 1;
-		r->bin_v[b] += r->v[2 * i];
-		r->bin_y[b] += r->xy[2 * i + 1];
-		r->bin_n[b] += 1.0;
-	}
-	double sw = 0, sy = 0, su = 0, syy = 0, syu = 0;
-	for (int b = 0; b < nb; b++) {
-		if (r->bin_n[b] == 0)
-			continue;
-		/* the bin's mean position, not its centre: no bias from uneven filling */
-		double y = r->bin_y[b] / r->bin_n[b], u = r->bin_v[b] / r->bin_n[b];
-		sw += 1; sy += y; su += u; syy += y * y; syu += y * u;
-	}
-	double den = sw * syy - sy * sy;
-	if (sw < 2 || den <= 0)
-		return NAN;
-	return (sw * syu - sy * su) / den / r->gs;
-}
-
-/* Amplitudes of the k = 2 pi / L mode of the peculiar streamwise velocity
- * u_x = v_x - gamma y (positions and velocities as inst_gamma_cal left
- * them in r->xy, r->v), in units of gamma L, added to the block's sums. */
-static void mode_sample(gf_run *r)
-{
-	double c = 0, s = 0, k = 2.0 * M_PI;
-	for (int i = 0; i < r->n; i++) {
-		double y = r->xy[2 * i + 1], u = r->v[2 * i] - r->gs * y;
-		c += u * cos(k * y);
-		s += u * sin(k * y);
-	}
-	c *= 2.0 / (r->n * r->gs);
-	s *= 2.0 / (r->n * r->gs);
-	r->block_m[0] += 1;
-	r->block_m[1] += c;
-	r->block_m[2] += s;
-	r->block_m[3] += c * c + s * s;
-}
-
+/* Every observable with a tick, in table order, with the synchronous
+ * state if one of them reads it. */
 static void sample(gf_run *r)
 {
-	uint64_t c = gf_engine_collisions(r->eng);
-	double t = gf_engine_time(r->eng);
-	if (r->scene.observables & (GF_OBS_TEMPERATURE | GF_OBS_STRESS))
-		series_push(&r->series[GF_SERIES_T], c, t * r->gs, inst_temperature(r));
-	if (r->scene.observables & GF_OBS_SHEAR_RATE) {
-		double g = inst_gamma_cal(r);
-		series_push(&r->series[GF_SERIES_GAMMA_CAL], c, t * r->gs, g);
-		if (r->phase == GF_PHASE_MEASURING && isfinite(g)) {
-			r->block_g[0] += 1;
-			r->block_g[1] += g;
-		}
-		if (r->phase == GF_PHASE_MEASURING && r->scene.shear_rate > 0)
-			mode_sample(r);
-	}
+	int state = 0;
+	for (int k = 0; k < OBS_NDEFS; k++)
+		state |= obs_active(r, k) && obs_table[k]->tick && obs_table[k]->needs_state;
+	if (state)
+		gf_engine_state(r->eng, r->xy, r->v);
+	obs_run c = obs_view(r, state ? r->xy : NULL, state ? r->v : NULL);
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (obs_active(r, k) && obs_table[k]->tick)
+			obs_table[k]->tick(r->obs[k], &c);
 }
 
 const char *gf_crystal_state_name(int state)
@@ -293,11 +239,11 @@ static void structure_sample(gf_run *r)
 			r->crys.width = cs.width;
 			r->crys.time = t;
 			r->have_crys = 1;
-			series_push(&r->series[GF_SERIES_CRYSTAL_STATE], c, t, (double)cs.state);
-			series_push(&r->series[GF_SERIES_CRYSTAL_FRACTION], c, t, cs.fraction);
-			series_push(&r->series[GF_SERIES_BAND_CENTRE], c, t, cs.centre);
-			series_push(&r->series[GF_SERIES_BAND_WIDTH], c, t, cs.width);
-			series_push(&r->series[GF_SERIES_PSI6], c, t, cs.psi6_global);
+			obs_series_push(&r->series[GF_SERIES_CRYSTAL_STATE], c, t, (double)cs.state);
+			obs_series_push(&r->series[GF_SERIES_CRYSTAL_FRACTION], c, t, cs.fraction);
+			obs_series_push(&r->series[GF_SERIES_BAND_CENTRE], c, t, cs.centre);
+			obs_series_push(&r->series[GF_SERIES_BAND_WIDTH], c, t, cs.width);
+			obs_series_push(&r->series[GF_SERIES_PSI6], c, t, cs.psi6_global);
 		}
 		if (measuring) {
 			int nb = r->scene.profile_bins;
@@ -327,40 +273,16 @@ static void structure_sample(gf_run *r)
 
 typedef struct avg_ctx { const gf_run *r; int which; } avg_ctx;
 
-/* Value of average `which` from block sums s (paper units). */
+/* Value of average `which` from block sums s (paper units): the
+ * observable's that gives it, or the structure samples'. */
 static double avg_value(const gf_run *r, int which, const double *s)
 {
-	double dur = s[V_DUR], g = r->gs, N = r->n, s2 = r->sigma * r->sigma;
-	double ps = M_PI / (4.0 * g * g) / dur;   /* raw sum -> rho_p sigma^2 gamma^2 units, A = 1 */
-	double kxx = s[V_KXX] * ps, kxy = s[V_KXY] * ps, kyy = s[V_KYY] * ps;
-	double cxx = s[V_CXX] * ps, cxy = s[V_CXY] * ps, cyy = s[V_CYY] * ps;
-	double T = (s[V_KXX] + s[V_KYY]) / dur / (2.0 * N * s2 * g * g);
-	double pxx = kxx + cxx, pyy = kyy + cyy, pxy = kxy + cxy;
-	double p = 0.5 * (pxx + pyy);
-	double mu = -pxy;
-	double D = s[V_DISS] / dur * M_PI / (4.0 * g * g * g);
+	int k = obs_of_avg(which);
+	if (k >= 0) {
+		obs_run c = obs_view(r, NULL, NULL);
+		return obs_table[k]->value(r->obs[k], &c, which, s);
+	}
 	switch (which) {
-	case GF_AVG_T: return T;
-	case GF_AVG_GAMMA_CAL: return s[V_G] / s[V_NG];
-	case GF_AVG_P: return p;
-	case GF_AVG_MU: return mu;
-	case GF_AVG_N1: return (pxx - pyy) / p;
-	case GF_AVG_N1_K: return (kxx - kyy) / p;
-	case GF_AVG_N1_C: return (cxx - cyy) / p;
-	case GF_AVG_F_P: return p / T;
-	case GF_AVG_F_MU: return mu / sqrt(T);
-	case GF_AVG_Z: return p / T / r->scene.area_fraction;
-	case GF_AVG_THETA_AV: return s[V_TH] / s[V_NUP] * 180.0 / M_PI;
-	case GF_AVG_P_K_XX: return kxx;
-	case GF_AVG_P_K_XY: return kxy;
-	case GF_AVG_P_K_YY: return kyy;
-	case GF_AVG_P_C_XX: return cxx;
-	case GF_AVG_P_C_XY: return cxy;
-	case GF_AVG_P_C_YY: return cyy;
-	case GF_AVG_DISSIPATION: return D;
-	case GF_AVG_SHEAR_WORK: return mu;
-	case GF_AVG_F_D: return D / pow(T, 1.5);
-	case GF_AVG_COLL_FREQ: return 2.0 * s[V_NCOLL] / (N * dur) / g;
 	case GF_AVG_PSI6: return s[V_PSI] / s[V_NS];
 	case GF_AVG_CRYSTALLINE: return s[V_CRY] / s[V_NS];
 	}
@@ -414,7 +336,8 @@ int gf_run_hist_bins(const gf_run *r, int which)
 {
 	switch (which) {
 	case GF_HIST_GR: return r->gr_blk ? r->scene.gr_bins : 0;
-	case GF_HIST_CTHETA: case GF_HIST_CTHETA_THEORY: return r->ang_blk ? r->scene.angle_bins : 0;
+	case GF_HIST_CTHETA: case GF_HIST_CTHETA_THEORY:
+		return obs_angles_blocks(r->obs[OBS_ANGLES]) ? r->scene.angle_bins : 0;
 	}
 	return 0;
 }
@@ -435,7 +358,7 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 			err[b] = 0.0;
 		return 0;
 	}
-	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : r->ang_blk;
+	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : obs_angles_blocks(r->obs[OBS_ANGLES]);
 	if (k->n == 0)
 		return -ENODATA;
 	/* Each bin's estimate needs only its own count and the normaliser
@@ -517,6 +440,8 @@ static int avg_measured(const gf_run *r, int which)
 	case GF_AVG_COLL_FREQ: return 1;
 	case GF_AVG_G_CONTACT: return (o & GF_OBS_PAIR_DISTRIBUTION) != 0;
 	case GF_AVG_PSI6: case GF_AVG_CRYSTALLINE: return (o & GF_OBS_CRYSTAL) != 0;
+	case GF_AVG_T_LOCAL: case GF_AVG_N1_LOCAL: case GF_AVG_N1_K_LOCAL:
+		return (o & GF_OBS_LOCAL_FLOW) != 0;
 	case GF_AVG_MU: case GF_AVG_F_MU: case GF_AVG_SHEAR_WORK:
 		return (o & GF_OBS_STRESS) && shear;
 	default: return (o & GF_OBS_STRESS) != 0;
@@ -529,20 +454,16 @@ static void block_close(gf_run *r, double wall_now)
 {
 	gf_accum a;
 	gf_engine_take_accum(r->eng, &a);
-	double x[V_COUNT] = { 0 };
+	double *x = r->row;
+	memset(x, 0, sizeof(double) * (size_t)r->nvar);
 	x[V_DUR] = a.duration;
 	x[V_KXX] = a.kin[0]; x[V_KXY] = a.kin[1]; x[V_KYY] = a.kin[2];
-	x[V_CXX] = a.vir[0]; x[V_CXY] = a.vir[1]; x[V_CYY] = a.vir[2];
 	x[V_DISS] = a.diss;
 	x[V_NCOLL] = (double)a.collisions;
-	x[V_TH] = a.theta_up;
-	x[V_NUP] = (double)a.n_up;
-	x[V_NG] = r->block_g[0];
-	x[V_G] = r->block_g[1];
-	r->block_g[0] = r->block_g[1] = 0;
-	x[V_NM] = r->block_m[0]; x[V_MC] = r->block_m[1];
-	x[V_MS] = r->block_m[2]; x[V_ME] = r->block_m[3];
-	memset(r->block_m, 0, sizeof(r->block_m));
+	obs_run c = obs_view(r, NULL, NULL);
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (obs_active(r, k) && obs_table[k]->block)
+			obs_table[k]->block(r->obs[k], &c, x);
 	x[V_NS] = r->block_s[0];
 	x[V_PSI] = r->block_s[1];
 	x[V_CRY] = r->block_s[2];
@@ -551,18 +472,6 @@ static void block_close(gf_run *r, double wall_now)
 	if (r->gr_blk) {
 		gf_blocks_add(r->gr_blk, r->gr_pending);
 		memset(r->gr_pending, 0, sizeof(double) * (size_t)(r->scene.gr_bins + 1));
-	}
-	if (r->ang_blk) {
-		int nb = r->scene.angle_bins;
-		const uint64_t *h = gf_engine_angle_hist(r->eng);
-		double tot = 0, *buf = r->ang_buf;
-		for (int b = 0; b < nb; b++) {
-			buf[b] = (double)(h[b] - r->ang_prev[b]);
-			tot += buf[b];
-			r->ang_prev[b] = h[b];
-		}
-		buf[nb] = tot;
-		gf_blocks_add(r->ang_blk, buf);
 	}
 	double w = r->wall_started ? wall_now - r->wall_mark : 0.0;
 	r->wall_mark = wall_now;
@@ -624,8 +533,8 @@ static void guard_range(const gf_run *r, uint64_t upto, guard *g)
 	if (avg_measured(r, GF_AVG_MU)) {
 		uint64_t m = upto / r->blk->width;
 		int mb = m < (uint64_t)r->blk->n ? (int)m : r->blk->n;
-		double sums[V_COUNT] = { 0 };
-		for (int v = 0; v < V_COUNT; v++)
+		double *sums = r->row;   /* scratch: no block closes meanwhile */
+		for (int v = 0; v < r->nvar; v++)
 			sums[v] = prefix_sum(r->blk, mb, v);
 		double mu = avg_value(r, GF_AVG_MU, sums), dur = sums[V_DUR] * r->gs;
 		double tau_box = r->n / (16.0 * M_PI * mu);
@@ -673,14 +582,13 @@ static void start_measuring(gf_run *r, double wall_now)
 	gf_engine_take_accum(r->eng, &discard);
 	r->phase = GF_PHASE_MEASURING;
 	r->meas_start = gf_engine_collisions(r->eng);
-	if (r->ang_prev)
-		memcpy(r->ang_prev, gf_engine_angle_hist(r->eng),
-		       sizeof(*r->ang_prev) * (size_t)r->scene.angle_bins);
+	obs_run c = obs_view(r, NULL, NULL);
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (obs_active(r, k) && obs_table[k]->start)
+			obs_table[k]->start(r->obs[k], &c);
 	r->next_block = r->meas_start + r->block_len;
 	r->wall_mark = wall_now;
 	r->wall_started = 1;
-	r->block_g[0] = r->block_g[1] = 0;
-	memset(r->block_m, 0, sizeof(r->block_m));
 }
 
 /* ------------------------------------------------------------ public */
@@ -712,6 +620,37 @@ static gf_engine_config engine_config(const gf_scene *s)
 	return c;
 }
 
+/* Every observable's state (all of them: a format-3 row is in every
+ * scene's table), set up for those the scene lists, their collision hooks
+ * attached, their block variables counted into r->nvar. */
+static int obs_alloc(gf_run *r, char *err, size_t errlen)
+{
+	obs_run c = obs_view(r, NULL, NULL);
+	r->nvar = V_LEGACY;
+	for (int k = 0; k < OBS_NDEFS; k++) {
+		const obs_def *d = obs_table[k];
+		r->obs[k] = calloc(1, d->size ? d->size : 1);
+		if (!r->obs[k]) {
+			snprintf(err, errlen, "out of memory for the observable %s", d->name);
+			return -ENOMEM;
+		}
+		if (!obs_active(r, k))
+			continue;
+		if (d->init) {
+			int rc = d->init(r->obs[k], &c, r->nvar, err, errlen);
+			if (rc < 0)
+				return rc;
+		}
+		if (d->nvar)
+			r->nvar += d->nvar(&r->scene);
+		if (d->collision && gf_engine_observe(r->eng, d->collision, r->obs[k]) < 0) {
+			snprintf(err, errlen, "more than %d collision observers", GF_ENGINE_OBSERVERS);
+			return -ENOSPC;
+		}
+	}
+	return 0;
+}
+
 /* Everything but the engine state: sizes, blocks, series, scratch.  On a
  * resume (r->eng == NULL) also the engine's memory, without a state. */
 static int run_alloc(gf_run *r, char *err, size_t errlen)
@@ -727,14 +666,15 @@ static int run_alloc(gf_run *r, char *err, size_t errlen)
 	r->eq_end = (uint64_t)llround(s->equilibrate * s->count);
 	r->meas_target = (uint64_t)llround(s->measure * s->count);
 	r->block_len = (uint64_t)(s->count / 2 > 0 ? s->count / 2 : 1);
-	r->blk = gf_blocks_new(V_COUNT, BLOCK_CAP);
+	int rc = obs_alloc(r, err, errlen);
+	if (rc < 0)
+		return rc;
+	r->blk = gf_blocks_new(r->nvar, BLOCK_CAP);
 	r->wall = gf_blocks_new(1, BLOCK_CAP);
+	r->row = calloc((size_t)r->nvar, sizeof(double));
 	r->xy = malloc(sizeof(double) * 2 * (size_t)r->n);
 	r->v = malloc(sizeof(double) * 2 * (size_t)r->n);
-	r->bin_v = malloc(sizeof(double) * (size_t)s->profile_bins);
-	r->bin_n = malloc(sizeof(double) * (size_t)s->profile_bins);
-	r->bin_y = malloc(sizeof(double) * (size_t)s->profile_bins);
-	if (!r->blk || !r->wall || !r->xy || !r->v || !r->bin_v || !r->bin_n || !r->bin_y)
+	if (!r->blk || !r->wall || !r->row || !r->xy || !r->v)
 		goto oom;
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		if (series_init(&r->series[k], k <= GF_SERIES_GAMMA_CAL ? s->series_every
@@ -773,13 +713,6 @@ static int run_alloc(gf_run *r, char *err, size_t errlen)
 				 "the %g g(r) allows; lower it", s->gr_rmax, s->gr_rmax * r->sigma, GF_GR_RMAX_BOX);
 			return -EINVAL;
 		}
-	}
-	if (s->observables & GF_OBS_COLLISION_ANGLES) {
-		r->ang_blk = gf_blocks_new(s->angle_bins + 1, BLOCK_CAP);
-		r->ang_prev = calloc((size_t)s->angle_bins, sizeof(*r->ang_prev));
-		r->ang_buf = calloc((size_t)s->angle_bins + 1, sizeof(double));
-		if (!r->ang_blk || !r->ang_prev || !r->ang_buf)
-			goto oom;
 	}
 	return 0;
 oom:
@@ -835,11 +768,14 @@ gf_run *gf_run_free(gf_run *r)
 	gf_blocks_free(r->wall);
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		series_done(&r->series[k]);
+	for (int k = 0; k < OBS_NDEFS; k++) {
+		if (r->obs[k] && obs_table[k]->done)
+			obs_table[k]->done(r->obs[k]);
+		free(r->obs[k]);
+	}
+	free(r->row);
 	free(r->xy);
 	free(r->v);
-	free(r->bin_v);
-	free(r->bin_n);
-	free(r->bin_y);
 	gf_structure_workspace_free(r->ws);
 	gf_profiles_free(r->prof);
 	free(r->gr_tmp);
@@ -847,9 +783,6 @@ gf_run *gf_run_free(gf_run *r)
 	free(r->gr_norm);
 	free(r->gr_scratch);
 	gf_blocks_free(r->gr_blk);
-	gf_blocks_free(r->ang_blk);
-	free(r->ang_prev);
-	free(r->ang_buf);
 	free(r->prof_sum);
 	free(r);
 	return NULL;
@@ -948,8 +881,9 @@ int gf_run_step_until(gf_run *r, uint64_t max_collisions, double max_time, doubl
 		r->wall_mark = wall_now;
 		r->wall_started = 1;
 	}
-	int want_series = (r->scene.observables &
-			   (GF_OBS_TEMPERATURE | GF_OBS_STRESS | GF_OBS_SHEAR_RATE)) != 0;
+	int want_series = 0;
+	for (int k = 0; k < OBS_NDEFS; k++)
+		want_series |= obs_active(r, k) && obs_table[k]->tick;
 	while (r->phase <= GF_PHASE_MEASURING) {
 		c = gf_engine_collisions(r->eng);
 		if (want_series && c >= r->next_sample) {
@@ -1257,7 +1191,7 @@ const char *gf_series_name(int which)
 
 static const char *const blocks_module[4] = { "blocks/main", "blocks/wall", "blocks/gr", "blocks/angles" };
 
-static void blocks_table(gf_state *st, const char *mod, gf_blocks *k, const char *what)
+void obs_state_blocks(gf_state *st, const char *mod, gf_blocks *k, const char *what)
 {
 	field_range(STATE_SCALAR(st, mod, "nvar", GF_FT_I32, &k->nvar, "", "variables per block"), k->nvar, k->nvar);
 	field_range(STATE_SCALAR(st, mod, "cap", GF_FT_I32, &k->cap, "", "blocks stored before a merge"), k->cap, k->cap);
@@ -1326,9 +1260,6 @@ void run_state_table(gf_run *r, gf_state *st)
 	STATE_SCALAR(st, R, "next_block", GF_FT_U64, &r->next_block, "", "collision count closing the current block");
 	STATE_SCALAR(st, R, "next_sample", GF_FT_U64, &r->next_sample, "", "collision count of the next series sample");
 	STATE_SCALAR(st, R, "next_struct", GF_FT_U64, &r->next_struct, "", "collision count of the next structure sample");
-	STATE_ARRAY(st, R, "block_g", GF_FT_F64, r->block_g, 2, "", "gamma_cal samples in the block: count, sum");
-	STATE_ARRAY(st, R, "block_m", GF_FT_F64, r->block_m, 4, "",
-		    "shear-mode samples in the block: count, cos and sin amplitude sums, energy sum");
 	STATE_ARRAY(st, R, "block_s", GF_FT_F64, r->block_s, 3, "", "structure samples in the block: count, psi6, crystalline");
 	field_range(STATE_SCALAR(st, R, "targets_met", GF_FT_I32, &r->targets_met, "", "1 when the target errors were reached"), 0, 1);
 	STATE_SCALAR(st, R, "prof_n", GF_FT_F64, &r->prof_n, "", "profile samples summed");
@@ -1338,9 +1269,6 @@ void run_state_table(gf_run *r, gf_state *st)
 	if (r->gr_pending)
 		STATE_ARRAY(st, R, "gr_pending", GF_FT_F64, r->gr_pending, r->scene.gr_bins + 1, "",
 			    "g(r) counts of the current block, then its samples");
-	if (r->ang_prev)
-		STATE_ARRAY(st, R, "ang_prev", GF_FT_U64, r->ang_prev, r->scene.angle_bins, "",
-			    "engine angle histogram at the last block close");
 	/* the scene the state belongs to: FNV-1a over every key's value */
 	STATE_SCALAR(st, R, "scene_hash", GF_FT_U64, st->loading ? &st->scene_hash : &r->scene_hash, "",
 		     "FNV-1a 64 over the scene's keys (gf_scene_keys order)");
@@ -1364,18 +1292,21 @@ void run_state_table(gf_run *r, gf_state *st)
 		     "first crystal sample of the current episode (NaN if none open)")->flags &= ~GF_FF_FINITE;
 	STATE_SCALAR(st, C, "last_crystal", GF_FT_F64, &c->last_crystal, "1/gamma",
 		     "time of the latest crystal sample (NaN if none)")->flags &= ~GF_FF_FINITE;
-	gf_blocks *blk[4] = { r->blk, r->wall, r->gr_blk, r->ang_blk };
-	static const char *const what[4] = {
+	gf_blocks *blk[3] = { r->blk, r->wall, r->gr_blk };
+	static const char *const what[3] = {
 		("per stored block: duration, kinetic xx xy yy, collisional xx xy yy, dissipation, "
 		 "collisions, theta sum, n_up, gamma_cal samples and sum, structure samples, psi6, crystalline, "
-		 "shear-mode samples, cos and sin amplitude sums, energy sum"),
+		 "shear-mode samples, cos and sin amplitude sums, energy sum; then the variables of "
+		 "the observables added since format 3 that the scene lists (src/observe/)"),
 		"per stored block: wall-clock seconds",
 		"per stored block: g(r) counts per bin, then samples",
-		"per stored block: angle counts per bin, then their total",
 	};
-	for (int k = 0; k < 4; k++)
+	for (int k = 0; k < 3; k++)
 		if (blk[k])
-			blocks_table(st, blocks_module[k], blk[k], what[k]);
+			obs_state_blocks(st, blocks_module[k], blk[k], what[k]);
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (obs_table[k]->state)
+			obs_table[k]->state(r->obs[k], st, obs_active(r, k));
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		series_table(st, series_module[k], &r->series[k]);
 }
@@ -1391,6 +1322,17 @@ static uint64_t scene_hash(const gf_scene *s)
 		if ((key->flags & GF_KEY_LATE) && *(const double *)p == key->def)
 			continue;
 		h = fnv1a(h, key->name, strlen(key->name) + 1);
+		if (key->type == GF_KEY_TARGET_MAP) {
+			/* format 3's averages as then; a later one only when set */
+			const double *t = (const double *)p;
+			h = fnv1a(h, t, sizeof(double) * GF_AVG_FORMAT3);
+			for (int a = GF_AVG_FORMAT3; a < GF_AVG_COUNT; a++)
+				if (t[a] != 0) {
+					h = fnv1a(h, gf_avg_name(a), strlen(gf_avg_name(a)) + 1);
+					h = fnv1a(h, &t[a], sizeof(t[a]));
+				}
+			continue;
+		}
 		h = fnv1a(h, p, key->type == GF_KEY_STRING ? strnlen(p, key->size) : key->size);
 	}
 	return h;
@@ -1423,7 +1365,7 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
 	if (rc < 0)
 		return rc;
 	r->sigma = gf_engine_sigma(r->eng);
-	gf_blocks *blk[4] = { r->blk, r->wall, r->gr_blk, r->ang_blk };
+	gf_blocks *blk[4] = { r->blk, r->wall, r->gr_blk, obs_angles_blocks(r->obs[OBS_ANGLES]) };
 	for (int k = 0; k < 4; k++)
 		if (blk[k] && !blocks_consistent(blk[k])) {
 			snprintf(err, errlen, "state group /granflow/state/%s is inconsistent (n %d, width %llu, "
@@ -1507,8 +1449,7 @@ uint64_t gf_run_digest(const gf_run *r)
 	uint64_t h = gf_engine_digest(r->eng);
 	int64_t v[4] = { r->phase, (int64_t)r->meas_start, (int64_t)r->next_block, (int64_t)r->next_sample };
 	h = fnv1a(h, v, sizeof(v));
-	h = fnv1a(h, r->block_g, sizeof(r->block_g));
-	h = fnv1a(h, r->block_m, sizeof(r->block_m));
+	h = obs_table[OBS_SHEAR_RATE]->digest(r->obs[OBS_SHEAR_RATE], h);   /* format 3's place */
 	h = fnv1a(h, r->blk->sum, sizeof(double) * (size_t)r->blk->n * (size_t)r->blk->nvar);
 	h = fnv1a(h, r->blk->pending, sizeof(double) * (size_t)r->blk->nvar);
 	uint64_t bt[3] = { (uint64_t)r->blk->n, r->blk->width, r->blk->total };
@@ -1519,7 +1460,7 @@ uint64_t gf_run_digest(const gf_run *r)
 		h = fnv1a(h, &s->count, sizeof(s->count));   /* = points held, before stores existed */
 		h = fnv1a(h, &s->hash, sizeof(s->hash));
 	}
-	const gf_blocks *hb[2] = { r->gr_blk, r->ang_blk };
+	const gf_blocks *hb[2] = { r->gr_blk, obs_angles_blocks(r->obs[OBS_ANGLES]) };
 	for (int k = 0; k < 2; k++)
 		if (hb[k]) {
 			h = fnv1a(h, hb[k]->sum, sizeof(double) * (size_t)hb[k]->n * (size_t)hb[k]->nvar);
@@ -1528,5 +1469,9 @@ uint64_t gf_run_digest(const gf_run *r)
 	if (r->prof_sum)
 		h = fnv1a(h, r->prof_sum, sizeof(double) * 5 * (size_t)r->scene.profile_bins);
 	h = fnv1a(h, &r->next_struct, sizeof(r->next_struct));
+	/* the observables added since format 3 (absent from its digests) */
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (k != OBS_SHEAR_RATE && obs_active(r, k) && obs_table[k]->digest)
+			h = obs_table[k]->digest(r->obs[k], h);
 	return h;
 }

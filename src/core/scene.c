@@ -16,11 +16,6 @@
 
 /* ------------------------------------------------------------- names */
 
-static const char *const obs_names[GF_OBS_COUNT] = {
-	"temperature", "shear_rate", "stress", "pair_distribution",
-	"collision_angles", "crystal",
-};
-
 /* Each average with the observables that measure it (any one suffices) and
  * whether it is meaningless without shear. */
 static const struct {
@@ -52,6 +47,9 @@ static const struct {
 	[GF_AVG_G_CONTACT]   = { "g_contact", GF_OBS_PAIR_DISTRIBUTION, 0 },
 	[GF_AVG_PSI6]        = { "psi6", GF_OBS_CRYSTAL, 0 },
 	[GF_AVG_CRYSTALLINE] = { "crystalline_fraction", GF_OBS_CRYSTAL, 0 },
+	[GF_AVG_T_LOCAL]     = { "T_local", GF_OBS_LOCAL_FLOW, 0 },
+	[GF_AVG_N1_LOCAL]    = { "N1_local", GF_OBS_LOCAL_FLOW, 0 },
+	[GF_AVG_N1_K_LOCAL]  = { "N1_k_local", GF_OBS_LOCAL_FLOW, 0 },
 };
 
 const char *gf_avg_name(int avg)
@@ -67,21 +65,7 @@ int gf_avg_lookup(const char *name)
 	return -1;
 }
 
-const char *gf_obs_name(unsigned bit)
-{
-	for (int i = 0; i < GF_OBS_COUNT; i++)
-		if (bit == 1u << i)
-			return obs_names[i];
-	return NULL;
-}
-
-unsigned gf_obs_lookup(const char *name)
-{
-	for (int i = 0; i < GF_OBS_COUNT; i++)
-		if (strcmp(name, obs_names[i]) == 0)
-			return 1u << i;
-	return 0;
-}
+/* gf_obs_name and gf_obs_lookup: src/observe/registry.c, the observables' table. */
 
 /* ------------------------------------------------------------- the table */
 
@@ -284,7 +268,7 @@ void gf_scene_key_describe(const gf_scene_key *k, char *buf, size_t len)
 		for (int i = 0; i < GF_OBS_COUNT; i++)
 			used += (size_t)snprintf(buf + (used < len ? used : len),
 						 used < len ? len - used : 0,
-						 "%s %s", i ? "," : "", obs_names[i]);
+						 "%s %s", i ? "," : "", gf_obs_name(1u << i));
 		return;
 	}
 	case GF_KEY_TARGET_MAP:
@@ -421,7 +405,7 @@ int gf_scene_check(const gf_scene *s, int *ret_key, int *ret_other, char *err, s
 			for (int b = 0; b < GF_OBS_COUNT; b++)
 				if (avg_info[a].needs & (1u << b))
 					snprintf(obs + strlen(obs), sizeof obs - strlen(obs), "%s'%s'",
-						 obs[0] ? " or " : "", obs_names[b]);
+						 obs[0] ? " or " : "", gf_obs_name(1u << b));
 			snprintf(err, errlen, "key 'run.target_error' may set a target on '%s' only "
 				 "if 'observables' lists %s (got a target on '%s' without it).",
 				 avg_info[a].name, obs, avg_info[a].name);
@@ -444,6 +428,13 @@ int gf_scene_check(const gf_scene *s, int *ret_key, int *ret_other, char *err, s
 			 "lists 'crystal' (got %s without it).", num);
 		key = key_index("run.stop_after_crystal");
 		other = key_index("observables");
+		r = -EINVAL;
+	}
+	/* N1_local takes the collisional stress from the stress observable */
+	if (!r && (s->observables & GF_OBS_LOCAL_FLOW) && !(s->observables & GF_OBS_STRESS)) {
+		snprintf(err, errlen, "key 'observables' may list 'local_flow' only together with "
+			 "'stress' (its N1_local uses the collisional stress).");
+		key = key_index("observables");
 		r = -EINVAL;
 	}
 	if (r) {

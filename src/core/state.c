@@ -256,15 +256,41 @@ static uint64_t hash_le(uint64_t h, const void *p, size_t n, size_t width)
 #endif
 }
 
+static uint64_t field_hash(uint64_t h, const gf_field *f)
+{
+	h = fnv1a(h, f->module, strlen(f->module) + 1);
+	h = fnv1a(h, f->name, strlen(f->name) + 1);
+	uint64_t head[3] = { (uint64_t)f->type, rows_of(f), cols_of(f) };
+	h = hash_le(h, head, sizeof(head), 8);
+	return hash_le(h, f->data, (size_t)gf_field_count(f) * type_size[f->type], type_size[f->type]);
+}
+
+/* Is f the field named by path ("module/name")? */
+static int field_is(const gf_field *f, const char *path)
+{
+	size_t ml = strlen(f->module);
+	return strncmp(path, f->module, ml) == 0 && path[ml] == '/' && strcmp(path + ml + 1, f->name) == 0;
+}
+
+#include "state_order.h"
+#define V3_FIELDS (sizeof(state_v3_order) / sizeof(state_v3_order[0]))
+
+/* The format's order (state_order.h), not the table's: the fields of
+ * format 3 in their order, then the others in table order. */
 uint64_t gf_state_checksum(const gf_state *st, uint64_t h)
 {
+	for (size_t q = 0; q < V3_FIELDS; q++)
+		for (size_t k = 0; k < st->n; k++)
+			if (field_is(&st->f[k], state_v3_order[q])) {
+				h = field_hash(h, &st->f[k]);
+				break;
+			}
 	for (size_t k = 0; k < st->n; k++) {
-		const gf_field *f = &st->f[k];
-		h = fnv1a(h, f->module, strlen(f->module) + 1);
-		h = fnv1a(h, f->name, strlen(f->name) + 1);
-		uint64_t head[3] = { (uint64_t)f->type, rows_of(f), cols_of(f) };
-		h = hash_le(h, head, sizeof(head), 8);
-		h = hash_le(h, f->data, (size_t)gf_field_count(f) * type_size[f->type], type_size[f->type]);
+		size_t q = 0;
+		while (q < V3_FIELDS && !field_is(&st->f[k], state_v3_order[q]))
+			q++;
+		if (q == V3_FIELDS)
+			h = field_hash(h, &st->f[k]);
 	}
 	return h;
 }

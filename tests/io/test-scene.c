@@ -73,7 +73,7 @@ static void test_names(void)
 		"T", "gamma_cal", "p", "mu", "N1", "N1_k", "N1_c", "f_p", "f_mu", "Z",
 		"theta_av", "P_k_xx", "P_k_xy", "P_k_yy", "P_c_xx", "P_c_xy", "P_c_yy",
 		"dissipation", "shear_work", "f_D", "collision_frequency", "g_contact", "psi6",
-		"crystalline_fraction",
+		"crystalline_fraction", "T_local", "N1_local", "N1_k_local",
 	};
 	for (int i = 0; i < GF_AVG_COUNT; i++) {
 		CHECK(strcmp(gf_avg_name(i), avg[i]) == 0);
@@ -86,6 +86,18 @@ static void test_names(void)
 	CHECK(gf_obs_lookup("entropy") == 0);
 	CHECK(strcmp(gf_obs_name(GF_OBS_PAIR_DISTRIBUTION), "pair_distribution") == 0);
 	CHECK(gf_obs_name(3) == NULL && gf_obs_name(0) == NULL);
+	CHECK(gf_obs_lookup("local_flow") == GF_OBS_LOCAL_FLOW);
+	/* local_flow needs stress (its N1_local takes the collisional stress) */
+	{
+		gf_scene s;
+		char err[512];
+		gf_scene_defaults(&s);
+		s.observables = GF_OBS_TEMPERATURE | GF_OBS_LOCAL_FLOW;
+		CHECK(gf_scene_validate(&s, err, sizeof err) == -EINVAL);
+		CHECK(strstr(err, "'local_flow' only together with 'stress'") != NULL);
+		s.observables |= GF_OBS_STRESS;
+		CHECK(gf_scene_validate(&s, err, sizeof err) == 0);
+	}
 	/* sections of the table are contiguous (format and the children lists rely on it) */
 	for (size_t i = 1; i < GF_SCENE_NKEYS; i++) {
 		const char *a = gf_scene_keys[i - 1].name, *b = gf_scene_keys[i].name;
@@ -210,7 +222,8 @@ static void random_scene(gf_scene *s)
 		}
 	}
 	s->observables = GF_OBS_STRESS | GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE |
-			 GF_OBS_COLLISION_ANGLES | GF_OBS_PAIR_DISTRIBUTION | GF_OBS_CRYSTAL;
+			 GF_OBS_COLLISION_ANGLES | GF_OBS_PAIR_DISTRIBUTION | GF_OBS_CRYSTAL |
+			 GF_OBS_LOCAL_FLOW;
 	s->shear_rate = 0.1 + 0.1 * 0.2;  /* not exactly representable */
 	for (int a = 0; a < GF_AVG_COUNT; a++)
 		if (uniform() < 0.5)

@@ -1,0 +1,134 @@
+/* angles.c - the collision angles: C(theta) and theta_av.
+ *
+ * theta is the direction of the contact vector k (from disk 2 to disk 1)
+ * folded into [0, pi); C(theta) is its histogram (angle_bins bins, per
+ * block, with jackknife errors per bin) and theta_av the mean of theta - pi
+ * over the collisions with theta in [pi/2, pi), in degrees (the paper's
+ * Fig. 7: the preferred direction of collisions under shear).
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "observe.h"
+
+#define BLOCK_CAP 512
+
+typedef struct angles {
+	int nb;               /* angle_bins (0: not measured) */
+	uint64_t *hist;       /* counts since the run began */
+	uint64_t *prev;       /* hist at the last block close */
+	double *buf;          /* nb + 1 scratch */
+	double theta_up;      /* since the last block close: sum of theta - pi, theta in [pi/2, pi) */
+	uint64_t n_up;        /* number of those */
+	gf_blocks *blk;       /* per block: counts per bin, then their total */
+} angles;
+
+static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t errlen)
+{
+	(void)var0;
+	angles *o = self;
+	if (!(c->scene->observables & GF_OBS_COLLISION_ANGLES))
+		return 0;
+	int nb = o->nb = c->scene->angle_bins;
+	o->hist = calloc((size_t)nb, sizeof(*o->hist));
+	o->prev = calloc((size_t)nb, sizeof(*o->prev));
+	o->buf = calloc((size_t)nb + 1, sizeof(*o->buf));
+	o->blk = gf_blocks_new(nb + 1, BLOCK_CAP);
+	if (!o->hist || !o->prev || !o->buf || !o->blk) {
+		snprintf(err, errlen, "out of memory for %d collision-angle bins", nb);
+		return -ENOMEM;
+	}
+	return 0;
+}
+
+static void angles_done(void *self)
+{
+	angles *o = self;
+	free(o->hist);
+	free(o->prev);
+	free(o->buf);
+	gf_blocks_free(o->blk);
+}
+
+static void angles_collision(void *self, const gf_collision *ev)
+{
+	angles *o = self;
+	double th = atan2(ev->ky, ev->kx);
+	if (th < 0.0) th += M_PI;
+	if (th >= M_PI) th -= M_PI;
+	int b = (int)(th / M_PI * o->nb);
+	if (b >= o->nb) b = o->nb - 1;
+	o->hist[b]++;
+	if (th >= 0.5 * M_PI) {
+		o->theta_up += th - M_PI;
+		o->n_up++;
+	}
+}
+
+static void angles_start(void *self, const obs_run *c)
+{
+	(void)c;
+	angles *o = self;
+	o->theta_up = 0;
+	o->n_up = 0;
+	if (o->prev)
+		memcpy(o->prev, o->hist, sizeof(*o->prev) * (size_t)o->nb);
+}
+
+static void angles_block(void *self, const obs_run *c, double *x)
+{
+	(void)c;
+	angles *o = self;
+	x[V_TH] = o->theta_up;
+	x[V_NUP] = (double)o->n_up;
+	o->theta_up = 0;
+	o->n_up = 0;
+	if (!o->blk)
+		return;
+	double tot = 0;
+	for (int b = 0; b < o->nb; b++) {
+		o->buf[b] = (double)(o->hist[b] - o->prev[b]);
+		tot += o->buf[b];
+		o->prev[b] = o->hist[b];
+	}
+	o->buf[o->nb] = tot;
+	gf_blocks_add(o->blk, o->buf);
+}
+
+static void angles_state(void *self, gf_state *st, int active)
+{
+	angles *o = self;
+	/* format 3's names: the engine held the histogram and the sums then */
+	if (active)
+		STATE_ARRAY(st, "engine", "angle_hist", GF_FT_U64, o->hist, o->nb, "",
+			    "collision angles folded into [0, pi), counts since the start");
+	STATE_SCALAR(st, "engine/accum", "theta_up", GF_FT_F64, &o->theta_up, "rad", "sum of theta - pi, theta in [pi/2, pi)");
+	STATE_SCALAR(st, "engine/accum", "n_up", GF_FT_U64, &o->n_up, "", "number of those");
+	if (active) {
+		STATE_ARRAY(st, "run", "ang_prev", GF_FT_U64, o->prev, o->nb, "",
+			    "angle histogram at the last block close");
+		obs_state_blocks(st, "blocks/angles", o->blk, "per stored block: angle counts per bin, then their total");
+	}
+}
+
+gf_blocks *obs_angles_blocks(void *self) { return ((angles *)self)->blk; }
+
+static double angles_value(const void *self, const obs_run *c, int avg, const double *s)
+{
+	(void)self;
+	(void)c;
+	(void)avg;
+	return s[V_TH] / s[V_NUP] * 180.0 / M_PI;
+}
+
+static const int angles_avgs[] = { GF_AVG_THETA_AV, -1 };
+
+const obs_def obs_angles = {
+	.name = "collision_angles", .bit = GF_OBS_COLLISION_ANGLES, .on = GF_OBS_COLLISION_ANGLES,
+	.size = sizeof(angles),
+	.init = angles_init, .done = angles_done, .collision = angles_collision,
+	.start = angles_start, .block = angles_block, .state = angles_state,
+	.avgs = angles_avgs, .value = angles_value,
+};
