@@ -1,0 +1,121 @@
+/* test-observe.c - the observe layer: the local-flow temperature and stress.
+ *
+ * 1. A synthetic plug flow (two bands sliding at +-U, not gamma y): the
+ *    local-flow sums give, computed by hand, the thermal part only, while
+ *    the temperature about gamma y also counts the bands' motion.
+ * 2. The default scene (uniform shear) with local_flow at N = 256: the
+ *    run's T_local equals a brute-force computation from gf_engine_state at
+ *    the same series ticks, and T_local agrees with T within their errors.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "../check.h"
+#include "granflow/granflow.h"
+#include "../../src/observe/observe.h"
+
+/* Two bands: y < 0 moves at -U, y >= 0 at +U; each slab holds an even
+ * number of disks with thermal velocities +-w (x) and +-w2 (y) in
+ * alternation, so every slab's mean is exactly its band's velocity. */
+static void plug(void)
+{
+	enum { NB = 8, PER = 6, N = NB * PER };
+	const double U = 0.37, w = 0.021, w2 = 0.013, gamma = 1.0;
+	double xy[2 * N], v[2 * N];
+	for (int b = 0; b < NB; b++)
+		for (int q = 0; q < PER; q++) {
+			int i = b * PER + q;
+			double y = -0.5 + (b + (q + 0.5) / PER) / NB, sgn = q % 2 ? 1.0 : -1.0;
+			xy[2 * i] = 0.1 * q;
+			xy[2 * i + 1] = y;
+			v[2 * i] = (y < 0 ? -U : U) + sgn * w;
+			v[2 * i + 1] = -sgn * w2;
+		}
+	double p[4 + 3 * NB] = { 0 };
+	local_flow_add(p, NB, xy, v, N, gamma);
+	local_flow_add(p, NB, xy, v, N, gamma);   /* two ticks of the same configuration */
+	double k[3];
+	local_flow_kinetic(p, NB, k);
+	/* by hand: c = (v_x - gamma y, v_y); the reference is gamma y plus the
+	 * slab's mean of c, so what is left is the thermal part and the slope
+	 * gamma (y - ybar_b) of the reference inside each slab */
+	double hxx = 0, hxy = 0, hyy = 0, gxx = 0, gyy = 0;
+	for (int b = 0; b < NB; b++) {
+		double ybar = 0;
+		for (int q = 0; q < PER; q++)
+			ybar += xy[2 * (b * PER + q) + 1] / PER;
+		for (int q = 0; q < PER; q++) {
+			int i = b * PER + q;
+			double sgn = q % 2 ? 1.0 : -1.0, y = xy[2 * i + 1];
+			double cx = sgn * w - gamma * (y - ybar), cy = -sgn * w2;
+			hxx += cx * cx; hxy += cx * cy; hyy += cy * cy;
+			double gx = v[2 * i] - gamma * y;
+			gxx += gx * gx; gyy += v[2 * i + 1] * v[2 * i + 1];
+		}
+	}
+	CHECKF(fabs(k[0] - hxx) < 1e-12 * hxx && fabs(k[1] - hxy) < 1e-12 * hxx &&
+	       fabs(k[2] - hyy) < 1e-12 * hyy, "K_local %.15g %.15g %.15g, by hand %.15g %.15g %.15g",
+	       k[0], k[1], k[2], hxx, hxy, hyy);
+	/* about gamma y the bands' motion is heat: many times the thermal part */
+	CHECKF(gxx + gyy > 20 * (hxx + hyy), "T about gamma y %.6g against local %.6g", gxx + gyy, hxx + hyy);
+	printf("plug: K_local = (%.6g, %.3g, %.6g) as by hand; about gamma y %.4g times more\n",
+	       k[0], k[1], k[2], (gxx + gyy) / (hxx + hyy));
+}
+
+static void uniform_shear(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 256;
+	s.equilibrate = 200;
+	s.measure = 3000;
+	s.observables |= GF_OBS_LOCAL_FLOW;
+	char err[512];
+	gf_run *r;
+	CHECKF(gf_run_new(&s, &r, err, sizeof err) == 0, "%s", err);
+	gf_engine *e = gf_run_engine(r);
+	int nb = s.profile_bins, n = (int)s.count;
+	double *p = calloc((size_t)(4 + 3 * nb), sizeof(double));
+	double *xy = malloc(sizeof(double) * 2 * (size_t)n), *v = malloc(sizeof(double) * 2 * (size_t)n);
+	uint64_t eq_end = (uint64_t)(s.equilibrate * n);
+	CHECK(p && xy && v);
+	/* the run samples at every series_every collisions from the start, at
+	 * the end of a step of that many; the samples of the measurement are
+	 * those after eq_end up to its end (where the last block closes) */
+	uint64_t end = eq_end + (uint64_t)(s.measure * n);
+	while (gf_run_phase(r) <= GF_PHASE_MEASURING) {
+		CHECK(gf_run_step(r, (uint64_t)s.series_every, 0.0) == 0);
+		uint64_t c = gf_engine_collisions(e);
+		CHECK(c % (uint64_t)s.series_every == 0);
+		if (c > eq_end && c <= end) {
+			gf_engine_state(e, xy, v);
+			local_flow_add(p, nb, xy, v, n, s.shear_rate);
+		}
+	}
+	gf_report rep;
+	gf_run_report(r, &rep);
+	CHECK(rep.have[GF_AVG_T_LOCAL] && rep.have[GF_AVG_N1_LOCAL] && rep.have[GF_AVG_N1_K_LOCAL]);
+	double k[3];
+	local_flow_kinetic(p, nb, k);
+	double sigma = gf_engine_sigma(e);
+	double T_bf = (k[0] + k[2]) / (2.0 * n * sigma * sigma);
+	const gf_estimate *tl = &rep.avg[GF_AVG_T_LOCAL], *t = &rep.avg[GF_AVG_T];
+	CHECKF(fabs(tl->mean - T_bf) < 1e-9 * T_bf, "T_local %.15g, brute force %.15g", tl->mean, T_bf);
+	double err2 = isfinite(t->err) ? t->err : 0.01 * t->mean;
+	CHECKF(fabs(tl->mean - t->mean) < 3 * err2, "T_local %.6g against T %.6g +- %.3g", tl->mean,
+	       t->mean, t->err);
+	printf("uniform shear N=%d: T = %.5g +- %.2g, T_local = %.5g +- %.2g (brute force %.5g), "
+	       "N1 = %.4g, N1_local = %.4g, N1_k = %.4g, N1_k_local = %.4g\n", n, t->mean, t->err,
+	       tl->mean, tl->err, T_bf, rep.avg[GF_AVG_N1].mean, rep.avg[GF_AVG_N1_LOCAL].mean,
+	       rep.avg[GF_AVG_N1_K].mean, rep.avg[GF_AVG_N1_K_LOCAL].mean);
+	free(p); free(xy); free(v);
+	gf_run_free(r);
+}
+
+int main(void)
+{
+	plug();
+	uniform_shear();
+	printf("test-observe: all passed\n");
+	return 0;
+}
