@@ -13,12 +13,7 @@
 #include "granflow/io.h"
 #include "granflow/scene_keys.h"
 
-#define CHECK(x) do { \
-	if (!(x)) { \
-		fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #x); \
-		exit(1); \
-	} \
-} while (0)
+#include "../check.h"
 
 static const char *dir;
 static char err[2048];

@@ -8,13 +8,7 @@
 
 #include "granflow/stats.h"
 
-/* Never compiled out. */
-#define CHECK(e) do { \
-	if (!(e)) { \
-		fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #e); \
-		exit(1); \
-	} \
-} while (0)
+#include "../check.h"
 
 /* splitmix64: small, seedable, good enough for test inputs. */
 static uint64_t rng_state;

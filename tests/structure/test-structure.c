@@ -11,21 +11,7 @@
 
 #include "granflow/structure.h"
 
-/* Never compiled out. */
-#define CHECK(e) do { \
-	if (!(e)) { \
-		fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #e); \
-		exit(1); \
-	} \
-} while (0)
-#define CHECKF(e, ...) do { \
-	if (!(e)) { \
-		fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #e); \
-		fprintf(stderr, __VA_ARGS__); \
-		fputc('\n', stderr); \
-		exit(1); \
-	} \
-} while (0)
+#include "../check.h"
 
 static gsl_rng *rng;
 
