@@ -82,22 +82,33 @@ int gf_snapshot_load_latest(const char *state_dir, gf_scene *ret_scene, gf_run *
 
 /* ------------------------------------------------------------- series store */
 
-/* The append-only store of the run's series, STATE_DIR/series.h5 (layout in
- * src/io/store_h5.c and docs/state-format.md): snapshots carry only how many
- * points of each series it holds, so their size does not grow with the run. */
+/* The append-only store of the run's series: raw columns in
+ * STATE_DIR/series.d/ and their H5MD index STATE_DIR/series.h5 (layout in
+ * src/io/store_h5.c and docs/state-format.md, crash safety in
+ * docs/reliability.md): snapshots carry only how many points of each series
+ * it holds, so their size does not grow with the run. */
 typedef struct gf_store gf_store;
 /* For a run that has no series point yet: create the store anew (replacing
  * an old one).  For a resumed run: cut every series of the store back to
- * the points the snapshot says are stored (gf_series.stored) and put the
- * last GF_SERIES_TAIL of them back into the run (gf_run_series_refill).
- * -EINVAL (store missing, damaged or shorter than the snapshot covers),
- * -EIO, -ENOMEM, with one sentence in err naming the file. */
-int gf_store_open(const char *state_dir, gf_run *run, gf_store **ret, char *err, size_t errlen);
+ * the points the snapshot says are stored (gf_series.stored), put the last
+ * GF_SERIES_TAIL of them back into the run (gf_run_series_refill) and
+ * rewrite the index.  What it repaired (points after the snapshot cut off,
+ * a missing or damaged index rebuilt, an old store converted) is put in
+ * log as sentences ("" if nothing; log may be NULL).  -EINVAL (points the
+ * snapshot covers missing, or a store of another run), -EIO, -ENOMEM, with
+ * one sentence in err naming the file. */
+int gf_store_open(const char *state_dir, gf_run *run, gf_store **ret, char *log, size_t loglen,
+		  char *err, size_t errlen);
 /* Append the points the store lacks (with force = 0 only once there are
- * several thousand), flush, close the file, and tell the run
+ * several thousand) and rewrite the index, and tell the run
  * (gf_run_series_stored), which then forgets all but a tail of them.
- * Call with force = 1 before every snapshot. */
+ * Call with force = 1 before every snapshot: the points are then on disk
+ * (fdatasync) before the snapshot says they are stored. */
 int gf_store_append(gf_store *st, gf_run *run, int force, char *err, size_t errlen);
+/* Points [from, from + n) of series `which` from the store (it holds the
+ * first gf_series.stored of them) into step, time, value. */
+int gf_store_read(const gf_store *st, int which, int64_t from, int64_t n, uint64_t *step, double *time,
+		  double *value, char *err, size_t errlen);
 /* The whole series `which` (the store's points, then the run's newer ones)
  * as a malloc'd gf_series for gf_results_write; *ret = NULL when the scene
  * does not measure it.  Free with gf_store_series_free. */

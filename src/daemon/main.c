@@ -387,11 +387,13 @@ static int daemon_snapshot_logged(struct daemon *d, const char *why)
  * has only what the run holds: said once in the log. */
 static void daemon_store_open(struct daemon *d)
 {
-	char err[1024];
-	if (gf_store_open(d->state_dir, d->run, &d->store, err, sizeof(err)) < 0) {
+	char err[1024], log[2048];
+	if (gf_store_open(d->state_dir, d->run, &d->store, log, sizeof(log), err, sizeof(err)) < 0) {
 		d->store = NULL;
 		logmsg("%s The series continue in memory and in the snapshots; results.h5 will hold "
 		       "only their points from now on.", err);
+	} else if (log[0]) {
+		logmsg("series store: %s", log);
 	}
 }
 

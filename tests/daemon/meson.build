@@ -48,3 +48,17 @@ test('soak-quick', find_program('bash'),
   depends : [granflowd],
   suite : 'daemon',
   timeout : 600)
+
+# kill -9 inside series store writes (an LD_PRELOAD shim SIGKILLs granflowd
+# at a random write, fsync, truncate or rename of the store, whole, torn or
+# skipped), resumed again and again: digest, results.h5 and series.h5 bitwise
+# the uninterrupted run's; a store damaged from outside is rebuilt or said
+# lost, never a crash (tests/daemon/test-longrun-kill.sh).
+killshim = shared_module('killshim', 'killshim.c',
+  dependencies : cc.find_library('dl', required : false),
+  override_options : ['b_sanitize=none'])
+test('longrun-kill', find_program('bash'),
+  args : [files('test-longrun-kill.sh'), granflowd.full_path(), killshim.full_path()],
+  depends : [granflowd, killshim],
+  suite : 'daemon',
+  timeout : 600)

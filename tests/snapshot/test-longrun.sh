@@ -25,7 +25,7 @@ scene=(--set particles.count=$N --set observables=[temperature] --set sampling.s
 digest_of() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1" | tail -n 1; }
 # every dataset and attribute at full precision, wall-clock objects left out
 dump() {
-	h5dump -m %.17g "$1" | sed 1d | awk '
+	HDF5_EXTFILE_PREFIX='${ORIGIN}' h5dump -m %.17g "$1" | sed 1d | awk '
 		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id)"/ { skip = 1; depth = 0 }
 		skip == 1 { depth += gsub(/{/, "{"); depth -= gsub(/}/, "}"); if (depth <= 0) skip = 0; next }
 		{ print }'
