@@ -308,8 +308,9 @@ static int raw_fit(gf_store *st, int k, int64_t want, char *log, size_t loglen, 
 					 "before the snapshot is lost.", st->dir, rel, (long long)have, (long long)want);
 				return r;
 			}
-			log_add(log, loglen, "Copied %lld points of %s from the old series store %s into %s/%s.",
-				(long long)n, rel, st->path, st->dir, rel);
+			if (c == 0)
+				log_add(log, loglen, "Copied %lld points of %s from the old series store %s into "
+					"%s/" STORE_RAW "/.", (long long)n, gf_series_name(k), st->path, st->dir);
 		} else if (sb.st_size != (off_t)want * POINT) {
 			if (ftruncate(fd, (off_t)want * POINT) < 0) {
 				int r = -errno;
