@@ -37,6 +37,7 @@
 #endif
 
 #define SHEAR_CELL_FACTOR 1.1181   /* > sqrt(1 + 1/4): contact span in s at |tau| <= 1/2 */
+#define CELLS_PER_DISK 128         /* at most this many cells per disk (cell_geometry) */
 #define OVERLAP_TOL 2e-9           /* relative in d^2: d < sigma (1 - 1e-9) is an error */
 #define PREFETCH_N 100000         /* prefetch candidates' records above this many disks */
 #define COLLAPSE_RATIO 1e-7        /* a window of collisions this much faster than usual */
@@ -75,26 +76,30 @@ static inline int32_t cell_index(const gf_engine *e, int32_t col, int32_t row)
 	return col + e->ncol * row;
 }
 
+static int cells_grow(gf_engine *e);
+
 /* Cells hold up to CELL_CAP disk indices in a small array: a cell is at most
  * 1.4 x 1.25 sigma, which four disks can't be packed beyond (split it in
- * 2 x 2 parts, each with a diagonal below sigma); more means an overlap. */
+ * 2 x 2 parts, each with a diagonal below sigma); more means an overlap.
+ * Cells of a capped grid (cell_geometry) are larger: there a full cell
+ * gets more room for all (cells_grow). */
 static void cell_insert(gf_engine *e, int32_t i, int32_t c)
 {
 	e->d[i].cell = c;
 	int32_t k = e->cnt[c];
-	if (k >= CELL_CAP) {
+	if (k >= e->ccap && (!e->capped || cells_grow(e) < 0)) {
 		fail(e, GF_EOVERLAP, "cell %d would hold more than %d disks (disk %d joining): disks "
-		     "overlap at t = %.12g", c, CELL_CAP, i, engine_abs_time(e, e->now));
+		     "overlap at t = %.12g", c, e->ccap, i, engine_abs_time(e, e->now));
 		return;
 	}
-	e->cellv[(size_t)c * CELL_CAP + k] = i;
+	e->cellv[(size_t)c * e->ccap + k] = i;
 	e->cnt[c] = (uint8_t)(k + 1);
 }
 
 static void cell_remove(gf_engine *e, int32_t i)
 {
 	int32_t c = e->d[i].cell, k = e->cnt[c];
-	int32_t *v = &e->cellv[(size_t)c * CELL_CAP];
+	int32_t *v = &e->cellv[(size_t)c * e->ccap];
 	for (int32_t q = 0; q < k; q++)
 		if (v[q] == i) {
 			v[q] = v[k - 1];   /* order within a cell never matters: ties go by index */
@@ -112,10 +117,38 @@ static int cells_alloc(gf_engine *e)
 {
 	free(e->cellv);
 	free(e->cnt);
+	free(e->cand);
+	e->cand = NULL;
+	e->ccap = CELL_CAP;
 	size_t nc = (size_t)e->ncol * (size_t)e->nrow;
 	e->cellv = big_alloc(sizeof(*e->cellv) * nc * CELL_CAP);
 	e->cnt = calloc(nc, 1);
 	return e->cellv && e->cnt ? 0 : -ENOMEM;
+}
+
+/* A cell of a capped grid is full: twice the room in every cell (at most
+ * 255, the counts are bytes), the disks kept in their cells and order. */
+static int cells_grow(gf_engine *e)
+{
+	int32_t cap = e->ccap * 2 > 255 ? 255 : e->ccap * 2;
+	size_t nc = (size_t)e->ncol * (size_t)e->nrow;
+	if (cap <= e->ccap)
+		return -ENOSPC;
+	int32_t *v = big_alloc(sizeof(*v) * nc * (size_t)cap);
+	int32_t *cand = malloc(sizeof(*cand) * (size_t)(9 * cap + CELL_CAP));
+	if (!v || !cand) {
+		free(v);
+		free(cand);
+		return -ENOMEM;
+	}
+	for (size_t c = 0; c < nc; c++)
+		memcpy(&v[c * (size_t)cap], &e->cellv[c * (size_t)e->ccap], sizeof(*v) * e->cnt[c]);
+	free(e->cellv);
+	free(e->cand);
+	e->cellv = v;
+	e->cand = cand;
+	e->ccap = cap;
+	return 0;
 }
 
 static int32_t cell_of_position(const gf_engine *e, double x, double y, double tau)
@@ -509,14 +542,23 @@ static double predict(gf_engine *e, int32_t i)
 		/* gather the candidates of the 3 x 3 cells without branching on the
 		 * counts: each cell's whole array is copied, the count says how much
 		 * of it is kept */
-		int32_t cand[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
+		int32_t own[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
+		int32_t *cand = own;
 		neighbour_cells(e, di->cell, nb);
 		const int32_t *cellv = e->cellv;
 		const uint8_t *cnt = e->cnt;
+		if (e->ccap == CELL_CAP) {
 #pragma GCC unroll 9
-		for (int k = 0; k < 9; k++) {
-			memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
-			nc += cnt[nb[k]];
+			for (int k = 0; k < 9; k++) {
+				memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
+				nc += cnt[nb[k]];
+			}
+		} else {   /* a capped grid whose cells grew */
+			cand = e->cand;
+			for (int k = 0; k < 9; k++) {
+				memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
+				nc += cnt[nb[k]];
+			}
 		}
 		pick pk = { best, type, partner };
 		const double ref[4] = { xi, yi, vxi, vyi };
@@ -933,11 +975,24 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 
 /* ------------------------------------------------------------ public API */
 
+/* Cells at least f sigma wide and sigma high, as small as that allows, but
+ * at most CELLS_PER_DISK per disk: at nu = 1e-5 the sigma-sized grid has
+ * pi / (4 f nu) ~ 7e4 cells per disk (1.2 GB and seconds to build at
+ * N = 1024, and ~10^4 crossings per collision).  The cap binds below
+ * nu = pi / (4 f CELLS_PER_DISK) = 0.0055 (0.0061 without shear); larger
+ * cells find the same neighbours, they only hold more disks (cells_grow). */
 static void cell_geometry(gf_engine *e)
 {
 	double f = e->gamma > 0 ? SHEAR_CELL_FACTOR : 1.0;
 	e->ncol = (int32_t)floor(1.0 / (f * e->sigma) * (1.0 - 1e-12));
 	e->nrow = (int32_t)floor(1.0 / e->sigma * (1.0 - 1e-12));
+	double cells = (double)e->ncol * e->nrow, most = (double)CELLS_PER_DISK * e->n;
+	e->capped = cells > most;
+	if (e->capped) {
+		double s = sqrt(most / cells);
+		e->ncol = (int32_t)floor(e->ncol * s);
+		e->nrow = (int32_t)floor(e->nrow * s);
+	}
 	if (e->ncol < 1) e->ncol = 1;
 	if (e->nrow < 1) e->nrow = 1;
 	e->wcol = 1.0 / e->ncol;
@@ -1103,6 +1158,7 @@ gf_engine *gf_engine_free(gf_engine *e)
 	free(e->angle_hist);
 	free(e->cellv);
 	free(e->cnt);
+	free(e->cand);
 	free(e->perm);
 	free(e->d);
 	free(e);
@@ -1218,7 +1274,7 @@ double engine_min_distance(const gf_engine *e)
 		neighbour_cells(e, di->cell, nb);
 		for (int k = 0; k < 9; k++)
 			for (int32_t q = 0; q < e->cnt[nb[k]]; q++) {
-				int32_t j = e->cellv[(size_t)nb[k] * CELL_CAP + q];
+				int32_t j = e->cellv[(size_t)nb[k] * e->ccap + q];
 				if (j <= i)
 					continue;
 				double dx, dy, wx, wy;

@@ -72,8 +72,12 @@ struct gf_engine {
 	int32_t ncol, nrow;
 	double wcol, hrow;
 	double inv_ncol;     /* 1 / ncol, for cell_col_row() */
-	int32_t *cellv;      /* ncol*nrow cells of CELL_CAP disk indices */
+	int32_t *cellv;      /* ncol*nrow cells of ccap disk indices */
 	uint8_t *cnt;        /* disks in each cell */
+	int32_t ccap;        /* room per cell: CELL_CAP; more only on a capped grid (cells_grow) */
+	int capped;          /* the grid was capped at CELLS_PER_DISK cells per disk: cells
+	                        larger than the packing bound of CELL_CAP */
+	int32_t *cand;       /* capped grid with ccap > CELL_CAP: 9 * ccap + CELL_CAP candidates */
 
 	/* time */
 	double now;          /* local time of the last event */

@@ -24,9 +24,48 @@ static gf_engine *make(int64_t n, double nu, double e, double rate, uint64_t see
 /* At each of `steps` collisions, the O(N^2) search over all pairs and
  * images from the synchronous state must name the collision the engine
  * then performs: same pair, same time within 1e-10. */
+static void bruteforce_steps(gf_engine *g, int64_t n, double nu, double e, double rate, int steps, int small);
+
 static void against_bruteforce(int64_t n, double nu, double e, double rate, int steps, int small)
 {
-	gf_engine *g = make(n, nu, e, rate, 1234 + (uint64_t)n, small);
+	bruteforce_steps(make(n, nu, e, rate, 1234 + (uint64_t)n, small), n, nu, e, rate, steps, small);
+}
+
+/* A dilute scene (nu = 1e-3: 700 sigma-sized cells per disk) gets a grid
+ * capped at CELLS_PER_DISK (128) cells per disk, cells ~2.5 sigma: against
+ * brute force as it is, and with nine disks moved into one cell (a 3 x 3
+ * square of spacing 1.05 sigma), more than CELL_CAP, so the cells' room
+ * grows (cells_grow). */
+static void capped_grid(double rate)
+{
+	const int64_t n = 64;
+	const double nu = 1e-3;
+	gf_engine *g = make(n, nu, 0.8, rate, 77, 0);
+	CHECKF(g->capped && !g->small && (int64_t)g->ncol * g->nrow <= 128 * n,
+	       "nu = 1e-3: grid %d x %d, capped %d", g->ncol, g->nrow, g->capped);
+	bruteforce_steps(g, n, nu, 0.8, rate, 2000, 0);
+
+	g = make(n, nu, 0.8, rate, 78, 0);
+	for (int32_t i = 0; i < g->n; i++)
+		CHECK(g->d[i].t == g->now);   /* a synchronous start */
+	/* the centre of cell (10, 10) in the sheared frame s = x - tau y */
+	double tau = gf_engine_le_offset(g), y0 = -0.5 + 10.5 * g->hrow, s0 = -0.5 + 10.5 * g->wcol;
+	for (int k = 0; k < 9; k++) {
+		g->d[k].y = y0 + (k / 3 - 1) * 1.05 * g->sigma;
+		g->d[k].x = s0 + (k % 3 - 1) * 1.05 * g->sigma + tau * g->d[k].y;
+	}
+	engine_rebuild(g);
+	int same = 0;
+	for (int k = 0; k < 9; k++)
+		same += g->d[k].cell == g->d[0].cell;
+	CHECKF(same > CELL_CAP && g->ccap > CELL_CAP && !g->failed, "%d of the cluster in one cell, cell room %d (%s)",
+	       same, g->ccap, g->failed ? gf_engine_error(g) : "");
+	CHECKF(gf_engine_min_distance(g) >= 1.0, "the cluster overlaps another disk");
+	bruteforce_steps(g, n, nu, 0.8, rate, 2000, 0);
+}
+
+static void bruteforce_steps(gf_engine *g, int64_t n, double nu, double e, double rate, int steps, int small)
+{
 	int mism = 0;
 	for (int k = 0; k < steps; k++) {
 		int64_t bi, bj, ei, ej;
@@ -46,9 +85,9 @@ static void against_bruteforce(int64_t n, double nu, double e, double rate, int 
 		}
 	}
 	CHECKF(mism < steps / 1000 + 2, "%d tie mismatches", mism);
-	printf("bruteforce N=%lld nu=%.2f e=%.2f rate=%g %s: %d collisions match (t=%.4g, %d ties)\n",
-	       (long long)n, nu, e, rate, gf_engine_small_mode(g) ? "all-pairs" : "cells", steps,
-	       gf_engine_time(g), mism);
+	printf("bruteforce N=%lld nu=%.3g e=%.2f rate=%g %s: %d collisions match (t=%.4g, %d ties)\n",
+	       (long long)n, nu, e, rate, gf_engine_small_mode(g) ? "all-pairs" : g->capped ? "capped cells" : "cells",
+	       steps, gf_engine_time(g), mism);
 	gf_engine_free(g);
 }
 
@@ -137,6 +176,8 @@ int main(void)
 	against_bruteforce(16, 0.4, 1.0, 0.0, 100000, 0);
 	against_bruteforce(3, 0.5, 0.9, 1.0, 20000, 0);
 	against_bruteforce(2, 0.3, 0.8, 1.0, 5000, 0);
+	capped_grid(1.0);
+	capped_grid(0.0);
 	determinism();
 	scans_agree(2000, 0.5, 0.7, 1.0);
 	scans_agree(2000, 0.8, 1.0, 0.0);
