@@ -47,12 +47,12 @@ static void capped_grid(double rate)
 
 	g = make(n, nu, 0.8, rate, 78, 0);
 	for (int32_t i = 0; i < g->n; i++)
-		CHECK(g->d[i].t == g->now);   /* a synchronous start */
+		CHECK(g->p[i].t == g->now);   /* a synchronous start */
 	/* the centre of cell (10, 10) in the sheared frame s = x - tau y */
 	double tau = gf_engine_le_offset(g), y0 = -0.5 + 10.5 * g->hrow, s0 = -0.5 + 10.5 * g->wcol;
 	for (int k = 0; k < 9; k++) {
-		g->d[k].y = y0 + (k / 3 - 1) * 1.05 * g->sigma;
-		g->d[k].x = s0 + (k % 3 - 1) * 1.05 * g->sigma + tau * g->d[k].y;
+		g->p[k].y = y0 + (k / 3 - 1) * 1.05 * g->sigma;
+		g->p[k].x = s0 + (k % 3 - 1) * 1.05 * g->sigma + tau * g->p[k].y;
 	}
 	engine_rebuild(g);
 	int same = 0;
