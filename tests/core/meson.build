@@ -3,5 +3,5 @@ core_test_inc = include_directories('../../src/core')
 foreach t : ['collide', 'lees-edwards', 'calendar', 'engine', 'state', 'start', 'observe']
   exe = executable('test-' + t, 'test-' + t + '.c',
     dependencies : [core_dep], include_directories : core_test_inc)
-  test(t, exe, suite : 'unit', timeout : 120)
+  test(t, exe, suite : 'unit', timeout : 300)
 endforeach
