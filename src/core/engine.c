@@ -41,6 +41,7 @@
 #endif
 
 #define SHEAR_CELL_FACTOR 1.1181   /* > sqrt(1 + 1/4): contact span in s at |tau| <= 1/2 */
+#define CELLS_PER_DISK 128         /* at most this many cells per disk (cell_geometry) */
 #define OVERLAP_TOL 2e-9           /* relative in d^2: d < sigma (1 - 1e-9) is an error */
 #define PREFETCH_N 100000         /* prefetch candidates' records above this many disks */
 #define COLLAPSE_RATIO 1e-7        /* a window of collisions this much faster than usual */
@@ -79,26 +80,30 @@ static inline int32_t cell_index(const gf_engine *e, int32_t col, int32_t row)
 	return col + e->ncol * row;
 }
 
+static int cells_grow(gf_engine *e);
+
 /* Cells hold up to CELL_CAP disk indices in a small array: a cell is at most
  * 1.4 x 1.25 sigma, which four disks can't be packed beyond (split it in
- * 2 x 2 parts, each with a diagonal below sigma); more means an overlap. */
+ * 2 x 2 parts, each with a diagonal below sigma); more means an overlap.
+ * Cells of a capped grid (cell_geometry) are larger: there a full cell
+ * gets more room for all (cells_grow). */
 static void cell_insert(gf_engine *e, int32_t i, int32_t c)
 {
 	e->d[i].cell = c;
 	int32_t k = e->cnt[c];
-	if (k >= CELL_CAP) {
+	if (k >= e->ccap && (!e->capped || cells_grow(e) < 0)) {
 		fail(e, GF_EOVERLAP, "cell %d would hold more than %d disks (disk %d joining): disks "
-		     "overlap at t = %.12g", c, CELL_CAP, i, engine_abs_time(e, e->now));
+		     "overlap at t = %.12g", c, e->ccap, i, engine_abs_time(e, e->now));
 		return;
 	}
-	e->cellv[(size_t)c * CELL_CAP + k] = i;
+	e->cellv[(size_t)c * e->ccap + k] = i;
 	e->cnt[c] = (uint8_t)(k + 1);
 }
 
 static void cell_remove(gf_engine *e, int32_t i)
 {
 	int32_t c = e->d[i].cell, k = e->cnt[c];
-	int32_t *v = &e->cellv[(size_t)c * CELL_CAP];
+	int32_t *v = &e->cellv[(size_t)c * e->ccap];
 	for (int32_t q = 0; q < k; q++)
 		if (v[q] == i) {
 			v[q] = v[k - 1];   /* order within a cell never matters: ties go by index */
@@ -116,10 +121,38 @@ static int cells_alloc(gf_engine *e)
 {
 	free(e->cellv);
 	free(e->cnt);
+	free(e->cand);
+	e->cand = NULL;
+	e->ccap = CELL_CAP;
 	size_t nc = (size_t)e->ncol * (size_t)e->nrow;
 	e->cellv = big_alloc(sizeof(*e->cellv) * nc * CELL_CAP);
 	e->cnt = calloc(nc, 1);
 	return e->cellv && e->cnt ? 0 : -ENOMEM;
+}
+
+/* A cell of a capped grid is full: twice the room in every cell (at most
+ * 255, the counts are bytes), the disks kept in their cells and order. */
+static int cells_grow(gf_engine *e)
+{
+	int32_t cap = e->ccap * 2 > 255 ? 255 : e->ccap * 2;
+	size_t nc = (size_t)e->ncol * (size_t)e->nrow;
+	if (cap <= e->ccap)
+		return -ENOSPC;
+	int32_t *v = big_alloc(sizeof(*v) * nc * (size_t)cap);
+	int32_t *cand = malloc(sizeof(*cand) * (size_t)(9 * cap + CELL_CAP));
+	if (!v || !cand) {
+		free(v);
+		free(cand);
+		return -ENOMEM;
+	}
+	for (size_t c = 0; c < nc; c++)
+		memcpy(&v[c * (size_t)cap], &e->cellv[c * (size_t)e->ccap], sizeof(*v) * e->cnt[c]);
+	free(e->cellv);
+	free(e->cand);
+	e->cellv = v;
+	e->cand = cand;
+	e->ccap = cap;
+	return 0;
 }
 
 static int32_t cell_of_position(const gf_engine *e, double x, double y, double tau)
@@ -613,14 +646,23 @@ static double predict(gf_engine *e, int32_t i)
 		/* gather the candidates of the 3 x 3 cells without branching on the
 		 * counts: each cell's whole array is copied, the count says how much
 		 * of it is kept */
-		int32_t cand[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
+		int32_t own[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
+		int32_t *cand = own;
 		neighbour_cells(e, dd->cell, nb);
 		const int32_t *cellv = e->cellv;
 		const uint8_t *cnt = e->cnt;
+		if (e->ccap == CELL_CAP) {
 #pragma GCC unroll 9
-		for (int k = 0; k < 9; k++) {
-			memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
-			nc += cnt[nb[k]];
+			for (int k = 0; k < 9; k++) {
+				memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
+				nc += cnt[nb[k]];
+			}
+		} else {   /* a capped grid whose cells grew */
+			cand = e->cand;
+			for (int k = 0; k < 9; k++) {
+				memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
+				nc += cnt[nb[k]];
+			}
 		}
 		pick pk = { best, type, partner };
 		const double ref[4] = { xi, yi, vxi, vyi };
@@ -737,26 +779,6 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->A.collisions++;
 		e->A.diss += r.dE;
 		e->A.tc_elastic += (uint64_t)tc;
-		if (e->acc & GF_ACC_VIRIAL) {
-			double s = r.dist * r.J;
-			e->A.vir[0] += s * r.kx * r.kx;
-			e->A.vir[1] += s * r.kx * r.ky;
-			e->A.vir[2] += s * r.ky * r.ky;
-		}
-		if (e->acc & GF_ACC_ANGLES) {
-			double th = atan2(r.ky, r.kx);
-			if (th < 0.0) th += M_PI;
-			if (th >= M_PI) th -= M_PI;
-			if (e->angle_hist) {
-				int b = (int)(th / M_PI * e->angle_bins);
-				if (b >= e->angle_bins) b = e->angle_bins - 1;
-				e->angle_hist[b]++;
-			}
-			if (th >= 0.5 * M_PI) {
-				e->A.theta_up += th - M_PI;
-				e->A.n_up++;
-			}
-		}
 		e->ntc += (uint64_t)tc;
 		di->t_last = dj->t_last = t;
 		di->ncoll++;
@@ -765,6 +787,13 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->last_i = di->id;
 		e->last_j = dj->id;
 		e->last_t = engine_abs_time(e, t);
+		if (e->nobs) {
+			/* the observers' view: the event, nothing of the engine */
+			gf_collision ev = { .t = e->last_t, .kx = r.kx, .ky = r.ky, .J = r.J, .dist = r.dist,
+					    .dE = r.dE, .i = di->id, .j = dj->id, .tc = tc };
+			for (int k = 0; k < e->nobs; k++)
+				e->obs[k].fn(e->obs[k].ctx, &ev);
+		}
 		crossing_refresh(e, i);
 		crossing_refresh(e, j);
 	} else {
@@ -1051,11 +1080,24 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 
 /* ------------------------------------------------------------ public API */
 
+/* Cells at least f sigma wide and sigma high, as small as that allows, but
+ * at most CELLS_PER_DISK per disk: at nu = 1e-5 the sigma-sized grid has
+ * pi / (4 f nu) ~ 7e4 cells per disk (1.2 GB and seconds to build at
+ * N = 1024, and ~10^4 crossings per collision).  The cap binds below
+ * nu = pi / (4 f CELLS_PER_DISK) = 0.0055 (0.0061 without shear); larger
+ * cells find the same neighbours, they only hold more disks (cells_grow). */
 static void cell_geometry(gf_engine *e)
 {
 	double f = e->gamma > 0 ? SHEAR_CELL_FACTOR : 1.0;
 	e->ncol = (int32_t)floor(1.0 / (f * e->sigma) * (1.0 - 1e-12));
 	e->nrow = (int32_t)floor(1.0 / e->sigma * (1.0 - 1e-12));
+	double cells = (double)e->ncol * e->nrow, most = (double)CELLS_PER_DISK * e->n;
+	e->capped = cells > most;
+	if (e->capped) {
+		double s = sqrt(most / cells);
+		e->ncol = (int32_t)floor(e->ncol * s);
+		e->nrow = (int32_t)floor(e->nrow * s);
+	}
 	if (e->ncol < 1) e->ncol = 1;
 	if (e->nrow < 1) e->nrow = 1;
 	e->wcol = 1.0 / e->ncol;
@@ -1098,8 +1140,6 @@ static void reset_clock(gf_engine *e)
 	e->win_avg = 0.0;
 	e->acc_t = 0.0;
 	memset(&e->A, 0, sizeof(e->A));
-	if (e->angle_hist)
-		memset(e->angle_hist, 0, sizeof(*e->angle_hist) * (size_t)e->angle_bins);
 }
 
 int engine_set_simd(gf_engine *e, int on)
@@ -1127,7 +1167,6 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	e->acc = cfg->acc_flags;
 	e->win_len = (uint64_t)(e->n > 1000 ? e->n : 1000);
 	e->rebase_every = 10 * (uint64_t)e->n;
-	e->angle_bins = cfg->angle_bins;
 	engine_set_simd(e, 1);
 	e->prefetch = e->n > PREFETCH_N;
 	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);
@@ -1140,10 +1179,7 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	if (e->d)
 		for (int32_t i = 0; i < e->n; i++)
 			e->d[i].id = i;
-	if (cfg->angle_bins > 0)
-		e->angle_hist = calloc((size_t)cfg->angle_bins, sizeof(*e->angle_hist));
-	if (!e->d || !e->p || !e->rng || (cfg->angle_bins > 0 && !e->angle_hist) ||
-	    calendar_init(&e->cal, e->n + 1) < 0)
+	if (!e->d || !e->p || !e->rng || calendar_init(&e->cal, e->n + 1) < 0)
 		return gf_engine_free(e);
 	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
 	return e;
@@ -1226,11 +1262,11 @@ gf_engine *gf_engine_free(gf_engine *e)
 	calendar_done(&e->cal);
 	if (e->rng)
 		gsl_rng_free(e->rng);
-	free(e->angle_hist);
 	free(e->cellv);
 	free(e->cnt);
 	free(e->xo);
 	free(e->p);
+	free(e->cand);
 	free(e->d);
 	free(e);
 	return NULL;
@@ -1255,8 +1291,17 @@ double gf_engine_next_time(const gf_engine *e)
 }
 uint64_t gf_engine_tc_count(const gf_engine *e) { return e->ntc; }
 int gf_engine_small_mode(const gf_engine *e) { return e->small; }
-const uint64_t *gf_engine_angle_hist(const gf_engine *e) { return e->angle_hist; }
 void gf_engine_set_accum(gf_engine *e, unsigned acc_flags) { e->acc = acc_flags; }
+
+int gf_engine_observe(gf_engine *e, gf_collision_fn fn, void *ctx)
+{
+	if (e->nobs >= GF_ENGINE_OBSERVERS)
+		return -ENOSPC;
+	e->obs[e->nobs].fn = fn;
+	e->obs[e->nobs].ctx = ctx;
+	e->nobs++;
+	return 0;
+}
 
 double gf_engine_le_offset(const gf_engine *e)
 {
@@ -1345,7 +1390,7 @@ double engine_min_distance(const gf_engine *e)
 		neighbour_cells(e, e->d[i].cell, nb);
 		for (int k = 0; k < 9; k++)
 			for (int32_t q = 0; q < e->cnt[nb[k]]; q++) {
-				int32_t j = e->cellv[(size_t)nb[k] * CELL_CAP + q];
+				int32_t j = e->cellv[(size_t)nb[k] * e->ccap + q];
 				if (j <= i)
 					continue;
 				double dx, dy, wx, wy;
@@ -1489,7 +1534,7 @@ _Static_assert(sizeof(gf_pos) == 40, "gf_pos changed: update engine_state_table"
  * (not stored at all, see engine_impl.h), filled by engine_state_gather
  * and read back by engine_state_finish. */
 typedef struct disk_scratch { double cross_t; int32_t ev_type, ev_wrap, cross_cell, cross_wrap; } disk_scratch;
-_Static_assert(sizeof(gf_accum) == 12 * 8, "gf_accum changed: update engine_state_table");
+_Static_assert(sizeof(gf_accum) == 7 * 8, "gf_accum changed: update engine_state_table");
 _Static_assert(sizeof(gf_engine_config) == 11 * 8, "gf_engine_config changed: update engine_state_table");
 
 void engine_state_table(gf_engine *e, gf_state *st)
@@ -1579,19 +1624,14 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_SCALAR(st, "engine", "sB2", GF_FT_F64, &e->sB2, "L^2/t^2", "kinetic sum of b^2");
 	field_range(STATE_SCALAR(st, "engine", "acc", GF_FT_U32, &e->acc, "", "GF_ACC_* in force"), 0, 7);
 	STATE_SCALAR(st, "engine", "acc_t", GF_FT_F64, &e->acc_t, "t", "local time the kinetic integral has reached");
-	if (e->angle_bins > 0)
-		STATE_ARRAY(st, "engine", "angle_hist", GF_FT_U64, e->angle_hist, e->angle_bins, "",
-			    "collision angles folded into [0, pi), counts since the start");
-	/* the accumulators since the last gf_engine_take_accum */
+	/* the accumulators since the last gf_engine_take_accum (the rest of
+	 * engine/accum is the observers': src/observe/) */
 	gf_accum *A = &e->A;
 	STATE_SCALAR(st, "engine/accum", "duration", GF_FT_F64, &A->duration, "t", "time covered");
 	STATE_ARRAY(st, "engine/accum", "kin", GF_FT_F64, A->kin, 3, "L^2/t", "integral of sum C (x) C: xx, xy, yy");
-	STATE_ARRAY(st, "engine/accum", "vir", GF_FT_F64, A->vir, 3, "L^2/t", "sum of r12 (x) I: xx, xy, yy");
 	STATE_SCALAR(st, "engine/accum", "diss", GF_FT_F64, &A->diss, "L^2/t^2", "kinetic energy lost");
 	STATE_SCALAR(st, "engine/accum", "collisions", GF_FT_U64, &A->collisions, "", "collisions");
 	STATE_SCALAR(st, "engine/accum", "tc_elastic", GF_FT_U64, &A->tc_elastic, "", "of which elastic by TC");
-	STATE_SCALAR(st, "engine/accum", "theta_up", GF_FT_F64, &A->theta_up, "rad", "sum of theta - pi, theta in [pi/2, pi)");
-	STATE_SCALAR(st, "engine/accum", "n_up", GF_FT_U64, &A->n_up, "", "number of those");
 	/* the RNG: GSL mt19937 */
 	STATE_ARRAY(st, "rng", "mt", GF_FT_U32, st->mt, GF_MT_N, "", "MT19937 state words");
 	field_range(STATE_SCALAR(st, "rng", "mti", GF_FT_I32, &st->mti, "", "MT19937 position"), 0, GF_MT_N);
