@@ -3,6 +3,12 @@
 #
 #   pass MSG / fail MSG   count and print one check ("ok: ..." / "FAIL: ...")
 #   run CMD...            run CMD with no stdin; sets $rc, $out (stdout), $err (stderr)
+#   dump_h5 FILE          every dataset and attribute of FILE at full precision,
+#                         wall-clock objects and the run id left out (to compare runs);
+#                         external files (the series store's) found beside FILE
+#   digest_of OUT         the last "  digest 0x..." of granflowd's stdout OUT
+#   same_as_ref NAME DIR OUT  pass if OUT's digest is $ref and DIR/results.h5,
+#                         DIR/series.h5 dump as $tmp/ref.results, $tmp/ref.store
 
 fails=0
 passes=0
@@ -14,4 +20,26 @@ run() {
 	rc=$?
 	out=$(cat "$tmp/out")
 	err=$(cat "$tmp/err")
+}
+
+dump_h5() {
+	HDF5_EXTFILE_PREFIX='${ORIGIN}' h5dump -m %.17g "$1" | sed 1d | awk '
+		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id)"/ { skip = 1; depth = 0 }
+		skip == 1 { depth += gsub(/{/, "{"); depth -= gsub(/}/, "}"); if (depth <= 0) skip = 0; next }
+		{ print }'
+}
+
+digest_of() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1" | tail -n 1; }
+
+same_as_ref() {
+	local d
+	d=$(digest_of "$3")
+	[ "$d" = "$ref" ] || { fail "$1: digest '$d' differs from $ref: $(tail -n 2 "$2.err" 2>/dev/null)"; return; }
+	dump_h5 "$2/results.h5" >"$tmp/cmp.results"
+	cmp -s "$tmp/ref.results" "$tmp/cmp.results" ||
+		{ fail "$1: results.h5 differs: $(diff "$tmp/ref.results" "$tmp/cmp.results" | head -n 6)"; return; }
+	dump_h5 "$2/series.h5" >"$tmp/cmp.store"
+	cmp -s "$tmp/ref.store" "$tmp/cmp.store" ||
+		{ fail "$1: series.h5 differs: $(diff "$tmp/ref.store" "$tmp/cmp.store" | head -n 6)"; return; }
+	pass "$1: digest $d, results.h5 and series.h5 equal the uninterrupted run's"
 }

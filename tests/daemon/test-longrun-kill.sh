@@ -26,9 +26,6 @@ SHIM=$(realpath "${2:?usage: test-longrun-kill.sh GRANFLOWD KILLSHIM.so}")
 command -v h5dump >/dev/null || { echo "FAIL: h5dump is needed"; exit 1; }
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-kill.XXXXXX") || exit 1
 trap 'rm -rf "$tmp"' EXIT
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; }
 seed=${KILL_SEED:-$(( $(date +%s) % 100000 ))}
 RANDOM=$seed
 echo "KILL_SEED=$seed"
@@ -38,37 +35,17 @@ scene=(--no-progress --set particles.count=$N --set observables=[temperature] --
        --set run.equilibrate=100 --set run.measure=$(( 2000000 / N - 100 ))
        --set snapshots.every_collisions=40000 --set snapshots.every_seconds=0 --set snapshots.keep=4
        --set run.seed=11)
-digest_of() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1" | tail -n 1; }
-# every dataset and attribute at full precision, wall-clock objects and the run id left out
-dump() {
-	HDF5_EXTFILE_PREFIX='${ORIGIN}' h5dump -m %.17g "$1" | sed 1d | awk '
-		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id)"/ { skip = 1; depth = 0 }
-		skip == 1 { depth += gsub(/{/, "{"); depth -= gsub(/}/, "}"); if (depth <= 0) skip = 0; next }
-		{ print }'
-}
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
 
 "$G" "${scene[@]}" --state-dir "$tmp/ref" >"$tmp/ref.out" 2>"$tmp/ref.err" ||
 	{ echo "FAIL: uninterrupted run: $(tail -n 3 "$tmp/ref.err")"; exit 1; }
 ref=$(digest_of "$tmp/ref.out")
-dump "$tmp/ref/results.h5" >"$tmp/ref.results"
-dump "$tmp/ref/series.h5" >"$tmp/ref.store"
+dump_h5 "$tmp/ref/results.h5" >"$tmp/ref.results"
+dump_h5 "$tmp/ref/series.h5" >"$tmp/ref.store"
 grep -q 'DATASPACE  SIMPLE { ( 19[0-9]\{4\} )' "$tmp/ref.store" ||
 	fail "the uninterrupted run's store does not hold ~2*10^5 T points"
 echo "uninterrupted: digest $ref"
 
-# compare NAME DIR OUT: digest, results.h5 and series.h5 equal the uninterrupted run's
-compare() {
-	local d
-	d=$(digest_of "$3")
-	[ "$d" = "$ref" ] || { fail "$1: digest '$d' differs from $ref"; return; }
-	dump "$2/results.h5" >"$tmp/cmp.results"
-	cmp -s "$tmp/ref.results" "$tmp/cmp.results" ||
-		{ fail "$1: results.h5 differs: $(diff "$tmp/ref.results" "$tmp/cmp.results" | head -n 6)"; return; }
-	dump "$2/series.h5" >"$tmp/cmp.store"
-	cmp -s "$tmp/ref.store" "$tmp/cmp.store" ||
-		{ fail "$1: series.h5 differs: $(diff "$tmp/ref.store" "$tmp/cmp.store" | head -n 6)"; return; }
-	pass "$1: digest $d, results.h5 and series.h5 equal the uninterrupted run's"
-}
 
 # (a) lives killed inside store writes
 KMAX=${KMAX:-90}
@@ -112,7 +89,7 @@ index=$(grep -c '^killshim: SIGKILL .*series\.h5' "$tmp/a.err")
 	fail "(a) a life lost the store: $(grep -m1 'series continue in memory' "$tmp/a.err")"
 ! grep -qi 'damaged\|lost' "$tmp/a.err" ||
 	fail "(a) damage reported: $(grep -m1 -i 'damaged\|lost' "$tmp/a.err")"
-compare "(a) $kills x SIGKILL inside store writes + resume latest" "$st" "$tmp/a.out"
+same_as_ref "(a) $kills x SIGKILL inside store writes + resume latest" "$st" "$tmp/a.out"
 
 # (b) damage from outside, resumed from the oldest kept snapshot
 old=$(ls "$st"/snapshots/snap-*.h5 | head -n 1)
@@ -128,11 +105,11 @@ damage() {   # NAME COMMAND...: copy (a), damage it, resume from its oldest snap
 damage "deleted" rm series.h5
 grep -q 'series store: .*index .*series.h5 was damaged (missing.*rebuilt it' "$tmp/b.err" ||
 	fail "(b) series.h5 deleted: no rebuild line: $(grep -i series "$tmp/b.err" | head -n 3)"
-compare "(b) series.h5 deleted, rebuilt" "$tmp/b" "$tmp/b.out"
+same_as_ref "(b) series.h5 deleted, rebuilt" "$tmp/b" "$tmp/b.out"
 damage "garbage" sh -c 'head -c 5000 /dev/urandom >series.h5'
 grep -q 'series store: .*series.h5 was damaged.*rebuilt it' "$tmp/b.err" ||
 	fail "(b) series.h5 garbage: no rebuild line: $(grep -i series "$tmp/b.err" | head -n 3)"
-compare "(b) series.h5 overwritten with garbage, rebuilt" "$tmp/b" "$tmp/b.out"
+same_as_ref "(b) series.h5 overwritten with garbage, rebuilt" "$tmp/b" "$tmp/b.out"
 damage "cut" truncate -s 800 series.d/T.value
 rc=$?
 if [ "$rc" = 0 ] && grep -q 'series.d/T.value holds 100 points, fewer than the .* snapshot covers.*lost' "$tmp/b.err" &&

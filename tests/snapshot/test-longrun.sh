@@ -14,29 +14,19 @@ tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-long.XXXXXX") || exit 1
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done; rm -rf "$tmp"; }
 trap cleanup EXIT
-fails=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; }
 
 N=256
 scene=(--set particles.count=$N --set observables=[temperature] --set sampling.series_every=10
        --set run.equilibrate=100 --set run.measure=$(( 10000000 / N - 100 + 1 ))
        --set snapshots.every_collisions=1000000 --set snapshots.keep=1000 --set run.seed=7)
-digest_of() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1" | tail -n 1; }
-# every dataset and attribute at full precision, wall-clock objects left out
-dump() {
-	HDF5_EXTFILE_PREFIX='${ORIGIN}' h5dump -m %.17g "$1" | sed 1d | awk '
-		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id)"/ { skip = 1; depth = 0 }
-		skip == 1 { depth += gsub(/{/, "{"); depth -= gsub(/}/, "}"); if (depth <= 0) skip = 0; next }
-		{ print }'
-}
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
 
 SECONDS=0
 "$G" "${scene[@]}" --state-dir "$tmp/ref" >"$tmp/ref.out" 2>"$tmp/ref.err" ||
 	{ echo "FAIL: uninterrupted run: $(tail -n 3 "$tmp/ref.err")"; exit 1; }
 ref=$(digest_of "$tmp/ref.out")
-dump "$tmp/ref/results.h5" >"$tmp/ref.results"
-dump "$tmp/ref/series.h5" >"$tmp/ref.store"
+dump_h5 "$tmp/ref/results.h5" >"$tmp/ref.results"
+dump_h5 "$tmp/ref/series.h5" >"$tmp/ref.store"
 echo "uninterrupted: digest $ref, ${SECONDS}s"
 
 # sizes of the snapshots, oldest first
@@ -53,25 +43,12 @@ else
 	fail "${#snaps[@]} snapshots, $points T points: last $last bytes, first $first"
 fi
 
-# compare NAME DIR OUT: digest, results.h5 and series.h5 equal the uninterrupted run's
-compare() {
-	local d
-	d=$(digest_of "$3")
-	[ "$d" = "$ref" ] || { fail "$1: digest '$d' differs from $ref: $(tail -n 2 "$2.err" 2>/dev/null)"; return; }
-	dump "$2/results.h5" >"$tmp/cmp.results"
-	cmp -s "$tmp/ref.results" "$tmp/cmp.results" ||
-		{ fail "$1: results.h5 differs: $(diff "$tmp/ref.results" "$tmp/cmp.results" | head -n 6)"; return; }
-	dump "$2/series.h5" >"$tmp/cmp.store"
-	cmp -s "$tmp/ref.store" "$tmp/cmp.store" ||
-		{ fail "$1: series.h5 differs: $(diff "$tmp/ref.store" "$tmp/cmp.store" | head -n 6)"; return; }
-	pass "$1: digest $d, results.h5 and series.h5 equal the uninterrupted run's"
-}
 
 # (a) the finished run's directory, resumed from its middle snapshot
 cp -a "$tmp/ref" "$tmp/a"
 mid=$(ls "$tmp"/a/snapshots/snap-*.h5 | sed -n 5p)
 "$G" --resume "$mid" --state-dir "$tmp/a" >"$tmp/a.out" 2>"$tmp/a.err"
-compare "(a) resume from $(basename "$mid") with the whole run in the store" "$tmp/a" "$tmp/a.out"
+same_as_ref "(a) resume from $(basename "$mid") with the whole run in the store" "$tmp/a" "$tmp/a.out"
 
 # (b) kill -9 at three moments, then --resume latest
 "$G" "${scene[@]}" --state-dir "$tmp/b" >"$tmp/b.out" 2>"$tmp/b.err" &
@@ -88,7 +65,7 @@ done
 wait "$pid"
 grep -c '^granflowd: resuming from' "$tmp/b.err" | grep -q '^3$' ||
 	fail "(b): not every restart resumed from a snapshot: $(grep -i 'resum\|fresh' "$tmp/b.err" | head -n 4)"
-compare "(b) 3 x kill -9 + resume latest" "$tmp/b" "$tmp/b.out"
+same_as_ref "(b) 3 x kill -9 + resume latest" "$tmp/b" "$tmp/b.out"
 echo "${SECONDS}s"
 [ "$fails" = 0 ] || { echo "test-longrun: $fails failed"; exit 1; }
 echo "test-longrun: all passed"
