@@ -4,7 +4,7 @@
 # points), 10^7 collisions, a snapshot every 10^6 kept; the last snapshot is at
 # most 1.1 x the first.  Then the series store: (a) resumed from a middle
 # snapshot while the store already holds the whole run (it is cut back,
-# H5Dset_extent), (b) kill -9 at three moments, each followed by --resume
+# ftruncate of series.d/), (b) kill -9 at three moments, each followed by --resume
 # latest; in both the digest, results.h5 and the store (series.h5) are
 # bitwise the uninterrupted run's.  Needs h5dump.
 set -u
