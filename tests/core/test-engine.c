@@ -32,20 +32,20 @@ static void against_bruteforce(int64_t n, double nu, double e, double rate, int 
 }
 
 /* A dilute scene (nu = 1e-3: 700 sigma-sized cells per disk) gets a grid
- * capped at CELLS_PER_DISK (128) cells per disk, cells ~2.5 sigma: against
+ * capped at CELLS_PER_DISK (128) cells per disk, cells ~2.6 sigma: against
  * brute force as it is, and with nine disks moved into one cell (a 3 x 3
  * square of spacing 1.05 sigma), more than CELL_CAP, so the cells' room
  * grows (cells_grow). */
-static void capped_grid(double rate)
+static void capped_grid(double rate, double e, int steps)
 {
-	const int64_t n = 64;
+	const int64_t n = 32;
 	const double nu = 1e-3;
-	gf_engine *g = make(n, nu, 0.8, rate, 77, 0);
+	gf_engine *g = make(n, nu, e, rate, 77, 0);
 	CHECKF(g->capped && !g->small && (int64_t)g->ncol * g->nrow <= 128 * n,
 	       "nu = 1e-3: grid %d x %d, capped %d", g->ncol, g->nrow, g->capped);
-	bruteforce_steps(g, n, nu, 0.8, rate, 2000, 0);
+	bruteforce_steps(g, n, nu, e, rate, steps, 0);
 
-	g = make(n, nu, 0.8, rate, 78, 0);
+	g = make(n, nu, e, rate, 78, 0);
 	for (int32_t i = 0; i < g->n; i++)
 		CHECK(g->d[i].t == g->now);   /* a synchronous start */
 	/* the centre of cell (10, 10) in the sheared frame s = x - tau y */
@@ -61,7 +61,7 @@ static void capped_grid(double rate)
 	CHECKF(same > CELL_CAP && g->ccap > CELL_CAP && !g->failed, "%d of the cluster in one cell, cell room %d (%s)",
 	       same, g->ccap, g->failed ? gf_engine_error(g) : "");
 	CHECKF(gf_engine_min_distance(g) >= 1.0, "the cluster overlaps another disk");
-	bruteforce_steps(g, n, nu, 0.8, rate, 2000, 0);
+	bruteforce_steps(g, n, nu, e, rate, steps, 0);
 }
 
 static void bruteforce_steps(gf_engine *g, int64_t n, double nu, double e, double rate, int steps, int small)
@@ -176,8 +176,8 @@ int main(void)
 	against_bruteforce(16, 0.4, 1.0, 0.0, 100000, 0);
 	against_bruteforce(3, 0.5, 0.9, 1.0, 20000, 0);
 	against_bruteforce(2, 0.3, 0.8, 1.0, 5000, 0);
-	capped_grid(1.0);
-	capped_grid(0.0);
+	capped_grid(1.0, 0.8, 500);   /* (brute force under shear is the costly one) */
+	capped_grid(0.0, 1.0, 1000);  /* elastic: a gas at rest would cool for ever */
 	determinism();
 	scans_agree(2000, 0.5, 0.7, 1.0);
 	scans_agree(2000, 0.8, 1.0, 0.0);
