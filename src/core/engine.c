@@ -88,8 +88,12 @@ static void cell_insert(gf_engine *e, int32_t i, int32_t c)
 	e->d[i].cell = c;
 	int32_t k = e->cnt[c];
 	if (k >= e->ccap && (!e->capped || cells_grow(e) < 0)) {
-		fail(e, GF_EOVERLAP, "cell %d would hold more than %d disks (disk %d joining): disks "
-		     "overlap at t = %.12g", c, e->ccap, i, engine_abs_time(e, e->now));
+		if (e->capped)   /* 255 disks in a cell of a dilute scene, or out of memory */
+			fail(e, GF_EOVERLAP, "cell %d of the dilute grid cannot hold more than %d disks (disk "
+			     "%d joining) at t = %.12g", c, e->ccap, i, engine_abs_time(e, e->now));
+		else
+			fail(e, GF_EOVERLAP, "cell %d would hold more than %d disks (disk %d joining): disks "
+			     "overlap at t = %.12g", c, CELL_CAP, i, engine_abs_time(e, e->now));
 		return;
 	}
 	e->cellv[(size_t)c * e->ccap + k] = i;
