@@ -85,7 +85,6 @@ static void test_names(void)
 	/* local_flow needs stress (its N1_local takes the collisional stress) */
 	{
 		gf_scene s;
-		char err[512];
 		gf_scene_defaults(&s);
 		s.observables = GF_OBS_TEMPERATURE | GF_OBS_LOCAL_FLOW;
 		CHECK(gf_scene_validate(&s, err, sizeof err) == -EINVAL);
