@@ -153,7 +153,8 @@ enum {
 typedef struct gf_collision {
 	double t;             /* absolute simulated time */
 	double kx, ky;        /* unit vector from disk 2 to disk 1 at contact */
-	double J;             /* impulse on disk 1 along k, (1 + e) k.c21 / 2 (m = 1) */
+	double kc;            /* k . c21 before the collision (> 0: approaching) */
+	double J;             /* impulse on disk 1 along k, (1 + e) kc / 2 (m = 1) */
 	double dist;          /* |r1 - r2| at contact */
 	double dE;            /* kinetic energy lost */
 	int32_t i, j;         /* the disks' identities */

@@ -2,14 +2,12 @@
 #ifndef GF_COLLIDE_H
 #define GF_COLLIDE_H
 
-/* Result of one collision, for the accumulators. */
-typedef struct collide_result {
-	double kx, ky;   /* unit vector from disk 2 to disk 1 at contact */
-	double kc;       /* k . c21 before the collision (> 0: approaching) */
-	double J;        /* impulse on disk 1 along k: (1 + e) kc / 2, m = 1 */
-	double dE;       /* kinetic energy lost: (1 - e^2) kc^2 / 4 */
-	double dist;     /* |r1 - r2| at contact */
-} collide_result;
+#include "granflow/granflow.h"
+
+/* Result of one collision: the event the observers see (granflow.h), of
+ * which collide_pair fills kx, ky, kc, J, dE and dist; the engine adds the
+ * time, the pair and the TC flag. */
+typedef gf_collision collide_result;
 
 /* Collide disk 1 with disk 2, whose centre is at r2 - r1 = (dx, dy) and
  * whose velocity relative to disk 1 is c21 = (wx, wy) (both for the image of

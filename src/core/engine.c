@@ -641,10 +641,12 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->last_t = engine_abs_time(e, t);
 		if (e->nobs) {
 			/* the observers' view: the event, nothing of the engine */
-			gf_collision ev = { .t = e->last_t, .kx = r.kx, .ky = r.ky, .J = r.J, .dist = r.dist,
-					    .dE = r.dE, .i = di->id, .j = dj->id, .tc = tc };
+			r.t = e->last_t;
+			r.i = di->id;
+			r.j = dj->id;
+			r.tc = tc;
 			for (int k = 0; k < e->nobs; k++)
-				e->obs[k].fn(e->obs[k].ctx, &ev);
+				e->obs[k].fn(e->obs[k].ctx, &r);
 		}
 		crossing_refresh(e, di);
 		crossing_refresh(e, dj);

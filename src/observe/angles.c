@@ -23,7 +23,15 @@ typedef struct angles {
 	double theta_up;      /* since the last block close: sum of theta - pi, theta in [pi/2, pi) */
 	uint64_t n_up;        /* number of those */
 	gf_blocks *blk;       /* per block: counts per bin, then their total */
+	/* bin_fast: the sines sb[b] of the boundaries b pi / nb below pi / 2
+	 * (b = 1 .. nh; sb[nh + 1] = 2 stops the search) and guess[q], the
+	 * number of them <= q / ng */
+	double *sb;
+	int32_t *guess;
+	int nh, ng;
+	double ngd, nbd;      /* ng, nb */
 } angles;
+
 
 static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t errlen)
 {
@@ -32,6 +40,7 @@ static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t
 	if (!(c->scene->observables & GF_OBS_COLLISION_ANGLES))
 		return 0;
 	int nb = o->nb = c->scene->angle_bins;
+	o->nbd = nb;
 	o->hist = calloc((size_t)nb, sizeof(*o->hist));
 	o->prev = calloc((size_t)nb, sizeof(*o->prev));
 	o->buf = calloc((size_t)nb + 1, sizeof(*o->buf));
@@ -39,6 +48,24 @@ static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t
 	if (!o->hist || !o->prev || !o->buf || !o->blk) {
 		snprintf(err, errlen, "out of memory for %d collision-angle bins", nb);
 		return -ENOMEM;
+	}
+	o->nh = (nb - 1) / 2;   /* b pi / nb < pi / 2 */
+	o->ng = 2 * nb;
+	o->sb = malloc(sizeof(double) * ((size_t)o->nh + 2));
+	o->guess = malloc(sizeof(int32_t) * ((size_t)o->ng + 1));
+	if (!o->sb || !o->guess) {
+		snprintf(err, errlen, "out of memory for %d collision-angle bins", nb);
+		return -ENOMEM;
+	}
+	o->sb[0] = -1.0;
+	for (int b = 1; b <= o->nh; b++)
+		o->sb[b] = sin(b * M_PI / nb);
+	o->sb[o->nh + 1] = 2.0;
+	o->ngd = o->ng;
+	for (int q = 0, b = 0; q <= o->ng; q++) {
+		while (b < o->nh && o->sb[b + 1] <= (double)q / o->ng)
+			b++;
+		o->guess[q] = b;
 	}
 	return 0;
 }
@@ -49,16 +76,52 @@ static void angles_done(void *self)
 	free(o->hist);
 	free(o->prev);
 	free(o->buf);
+	free(o->sb);
+	free(o->guess);
 	gf_blocks_free(o->blk);
 }
+
+/* The bin of the folded angle without atan2, where that is sure to be the
+ * bin atan2 gives: for theta in (0, pi/2) (the other half needs theta
+ * itself, for theta_av), from s = sin theta, the folded contact vector's
+ * y component: a table lookup guesses the bin, the sines of the boundaries
+ * settle it.  The exact angle of (kx, ky) is within 3e-13 of asin s (|k| =
+ * 1 to an ulp, cos theta > 1e-3), so where s is more than 1e-9 from every
+ * boundary's sine the angle is more than 1e-9 from the boundary, while
+ * atan2, the folding by + pi and theta / pi * nb err by a few 1e-16: the
+ * same bin.  -1 otherwise (the caller uses atan2). */
+static inline int bin_fast(const angles *o, double kx, double ky)
+{
+	/* most collisions under shear are in the other half (kx, ky of
+	 * opposite signs): out first; folded, the direction is (|kx|, |ky|) */
+	if (!(kx * ky > 0))
+		return -1;
+	ky = fabs(ky);
+	if (!(fabs(kx) > 1e-3))
+		return -1;
+	int b = o->guess[(int)(ky * o->ngd)];
+	while (o->sb[b + 1] <= ky)
+		b++;
+	/* sb[0] = -1 and sb[nh + 1] = 2 pass both tests */
+	if (ky - o->sb[b] <= 1e-9 || o->sb[b + 1] - ky <= 1e-9)
+		return -1;
+	return b;
+}
+
+int angles_bin_fast(const void *self, double kx, double ky) { return bin_fast(self, kx, ky); }
 
 static void angles_collision(void *self, const gf_collision *ev)
 {
 	angles *o = self;
+	int fb = bin_fast(o, ev->kx, ev->ky);
+	if (fb >= 0) {
+		o->hist[fb]++;
+		return;
+	}
 	double th = atan2(ev->ky, ev->kx);
 	if (th < 0.0) th += M_PI;
 	if (th >= M_PI) th -= M_PI;
-	int b = (int)(th / M_PI * o->nb);
+	int b = (int)(th / M_PI * o->nbd);
 	if (b >= o->nb) b = o->nb - 1;
 	o->hist[b]++;
 	if (th >= 0.5 * M_PI) {

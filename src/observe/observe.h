@@ -91,6 +91,11 @@ void obs_stress_of(const obs_run *c, const double *s, obs_tensors *ret);
 
 /* The collision-angle observable's C(theta) blocks (NULL if not measured). */
 gf_blocks *obs_angles_blocks(void *self);
+/* The bin of the contact direction (kx, ky) folded into [0, pi) for the
+ * collision-angle observable's state self, where that is surely the one
+ * atan2 gives; -1 where atan2 must decide (for tests). */
+int angles_bin_fast(const void *self, double kx, double ky);
+extern const obs_def obs_angles;
 
 /* The local-flow observable's sums (local_flow.c), for tests: add one
  * configuration to p (L_BINS + 3 nb values: ticks, sum c (x) c, per slab

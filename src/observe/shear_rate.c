@@ -17,6 +17,7 @@ typedef struct shear_rate {
 	double block_g[2];    /* gamma_cal samples in the current block: count, sum */
 	double block_m[4];    /* shear-mode samples in the block (V_NM..V_ME) */
 	double *bin_v, *bin_n, *bin_y;
+	double *cosk, *sink;  /* n: cos and sin of k y per disk (one tick) */
 } shear_rate;
 
 static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, size_t errlen)
@@ -27,7 +28,9 @@ static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, si
 	o->bin_v = malloc(sizeof(double) * nb);
 	o->bin_n = malloc(sizeof(double) * nb);
 	o->bin_y = malloc(sizeof(double) * nb);
-	if (!o->bin_v || !o->bin_n || !o->bin_y) {
+	o->cosk = malloc(sizeof(double) * (size_t)c->n);
+	o->sink = malloc(sizeof(double) * (size_t)c->n);
+	if (!o->bin_v || !o->bin_n || !o->bin_y || !o->cosk || !o->sink) {
 		snprintf(err, errlen, "out of memory for %zu profile bins", nb);
 		return -ENOMEM;
 	}
@@ -40,22 +43,62 @@ static void shear_rate_done(void *self)
 	free(o->bin_v);
 	free(o->bin_n);
 	free(o->bin_y);
+	free(o->cosk);
+	free(o->sink);
 }
 
-/* Slope of the mean streamwise velocity over profile_bins bins across y. */
-static double gamma_cal(shear_rate *o, const obs_run *c)
+static inline int bin_of(double y, int nb)
+{
+	int b = (int)((y + 0.5) * nb);
+	if (b < 0) b = 0;
+	if (b >= nb) b = nb - 1;
+	return b;
+}
+
+/* The slope of the mean streamwise velocity over profile_bins bins across
+ * y (NAN if fewer than two bins hold disks); with `mode`, also the
+ * amplitudes of the k = 2 pi / L mode of the peculiar streamwise velocity
+ * u_x = v_x - gamma y in units of gamma L, added to the block's sums.  One
+ * pass over the disks for both: each sum is added to in disk order, as by
+ * two passes. */
+static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 {
 	int nb = c->scene->profile_bins;
 	memset(o->bin_v, 0, sizeof(*o->bin_v) * (size_t)nb);
 	memset(o->bin_n, 0, sizeof(*o->bin_n) * (size_t)nb);
 	memset(o->bin_y, 0, sizeof(*o->bin_y) * (size_t)nb);
-	for (int i = 0; i < c->n; i++) {
-		int b = (int)((c->xy[2 * i + 1] + 0.5) * nb);
-		if (b < 0) b = 0;
-		if (b >= nb) b = nb - 1;
-		o->bin_v[b] += c->v[2 * i];
-		o->bin_y[b] += c->xy[2 * i + 1];
-		o->bin_n[b] += 1.0;
+	if (mode) {
+		double cs = 0, sn = 0, k = 2.0 * M_PI, gs = c->gs;
+		/* the trigonometry first: a loop without calls keeps the sums in registers */
+		for (int i = 0; i < c->n; i++) {
+			double a = k * c->xy[2 * i + 1];
+			o->cosk[i] = cos(a);
+			o->sink[i] = sin(a);
+		}
+		for (int i = 0; i < c->n; i++) {
+			double y = c->xy[2 * i + 1], vx = c->v[2 * i];
+			int b = bin_of(y, nb);
+			o->bin_v[b] += vx;
+			o->bin_y[b] += y;
+			o->bin_n[b] += 1.0;
+			double u = vx - gs * y;
+			cs += u * o->cosk[i];
+			sn += u * o->sink[i];
+		}
+		cs *= 2.0 / (c->n * c->gs);
+		sn *= 2.0 / (c->n * c->gs);
+		o->block_m[0] += 1;
+		o->block_m[1] += cs;
+		o->block_m[2] += sn;
+		o->block_m[3] += cs * cs + sn * sn;
+	} else {
+		for (int i = 0; i < c->n; i++) {
+			double y = c->xy[2 * i + 1];
+			int b = bin_of(y, nb);
+			o->bin_v[b] += c->v[2 * i];
+			o->bin_y[b] += y;
+			o->bin_n[b] += 1.0;
+		}
 	}
 	double sw = 0, sy = 0, su = 0, syy = 0, syu = 0;
 	for (int b = 0; b < nb; b++) {
@@ -71,36 +114,16 @@ static double gamma_cal(shear_rate *o, const obs_run *c)
 	return (sw * syu - sy * su) / den / c->gs;
 }
 
-/* Amplitudes of the k = 2 pi / L mode of the peculiar streamwise velocity
- * u_x = v_x - gamma y, in units of gamma L, added to the block's sums. */
-static void mode_sample(shear_rate *o, const obs_run *c)
-{
-	double cs = 0, sn = 0, k = 2.0 * M_PI;
-	for (int i = 0; i < c->n; i++) {
-		double y = c->xy[2 * i + 1], u = c->v[2 * i] - c->gs * y;
-		cs += u * cos(k * y);
-		sn += u * sin(k * y);
-	}
-	cs *= 2.0 / (c->n * c->gs);
-	sn *= 2.0 / (c->n * c->gs);
-	o->block_m[0] += 1;
-	o->block_m[1] += cs;
-	o->block_m[2] += sn;
-	o->block_m[3] += cs * cs + sn * sn;
-}
-
 static void shear_rate_tick(void *self, const obs_run *c)
 {
 	shear_rate *o = self;
-	double g = gamma_cal(o, c);
+	double g = gamma_cal(o, c, c->measuring && c->scene->shear_rate > 0);
 	obs_series_push(&c->series[GF_SERIES_GAMMA_CAL], gf_engine_collisions(c->eng),
 			gf_engine_time(c->eng) * c->gs, g);
 	if (c->measuring && isfinite(g)) {
 		o->block_g[0] += 1;
 		o->block_g[1] += g;
 	}
-	if (c->measuring && c->scene->shear_rate > 0)
-		mode_sample(o, c);
 }
 
 static void shear_rate_start(void *self, const obs_run *c)

@@ -112,8 +112,59 @@ static void uniform_shear(void)
 	gf_run_free(r);
 }
 
+/* The bin the collision-angle observable took with atan2 before the fast path. */
+static int bin_atan2(double kx, double ky, int nb)
+{
+	double th = atan2(ky, kx);
+	if (th < 0.0) th += M_PI;
+	if (th >= M_PI) th -= M_PI;
+	int b = (int)(th / M_PI * nb);
+	return b >= nb ? nb - 1 : b;
+}
+
+/* angles_bin_fast gives atan2's bin wherever it gives one: random
+ * directions, and directions a few ulp either side of every boundary. */
+static void angle_bins(void)
+{
+	static const int nbs[] = { 1, 2, 3, 7, 72, 180, 1000, 4096 };
+	uint64_t x = 88172645463325252ull, fast = 0, all = 0;
+	for (size_t q = 0; q < sizeof nbs / sizeof nbs[0]; q++) {
+		int nb = nbs[q];
+		gf_scene s;
+		gf_scene_defaults(&s);
+		s.angle_bins = nb;
+		obs_run c = { .scene = &s, .n = 2 };
+		char err[256];
+		void *self = calloc(1, obs_angles.size);
+		CHECK(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0);
+		for (int k = 0; k < 400000; k++) {
+			x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+			double a = (double)(x >> 11) / 9007199254740992.0 * 2.0 * M_PI - M_PI;
+			if (k % 2) {   /* at a boundary, nudged by up to 8 ulp, in either half-plane */
+				int b = (int)(x % (uint64_t)(nb + 1));
+				a = b * M_PI / nb - (x >> 63 ? M_PI : 0.0);
+				for (int u = (int)(x >> 40) % 17 - 8; u != 0; u += u > 0 ? -1 : 1)
+					a = nextafter(a, u > 0 ? 10.0 : -10.0);
+			}
+			double kx = cos(a), ky = sin(a);
+			int f = angles_bin_fast(self, kx, ky);
+			all++;
+			if (f < 0)
+				continue;
+			fast++;
+			CHECKF(f == bin_atan2(kx, ky, nb), "nb %d angle %.17g: fast bin %d, atan2 bin %d",
+			       nb, a, f, bin_atan2(kx, ky, nb));
+		}
+		obs_angles.done(self);
+		free(self);
+	}
+	printf("angle bins: %llu of %llu directions binned without atan2, each as atan2 bins it\n",
+	       (unsigned long long)fast, (unsigned long long)all);
+}
+
 int main(void)
 {
+	angle_bins();
 	plug();
 	uniform_shear();
 	printf("test-observe: all passed\n");
