@@ -354,6 +354,17 @@ const gf_series *gf_run_series(const gf_run *r, int which);
 const char *gf_series_name(int which);
 /* Averages, errors, drift and the error-against-run-time table so far. */
 void gf_run_report(const gf_run *r, gf_report *ret);
+/* The block values of average k so far, oldest first: the average of each
+ * stored block from that block's own sums (blocks of *ret_width elementary
+ * blocks of N/2 collisions; the store merges neighbours as the run grows,
+ * so there are at most GF_RUN_BLOCKS_MAX), with the simulated time
+ * (1/gamma) and the collision count at its end; any output pointer may be
+ * NULL, the others hold GF_RUN_BLOCKS_MAX values.  Returns the number of
+ * blocks (0 before the first closes), -EINVAL (no such average) or
+ * -ENODATA (the scene does not measure it). */
+#define GF_RUN_BLOCKS_MAX 512
+int gf_run_avg_blocks(const gf_run *r, int k, double *time, double *value, uint64_t *collisions,
+		      uint64_t *ret_width);
 /* Collisions still to go in the current plan (for ETA); 0 if open-ended. */
 uint64_t gf_run_remaining(const gf_run *r);
 const char *gf_phase_name(int phase);

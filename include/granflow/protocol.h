@@ -30,15 +30,16 @@
 
 /* Commands (first word of a request). */
 #define GF_CMD_STATUS      "status"       /* status */
-#define GF_CMD_GET         "get"          /* get T|gamma_cal */
-#define GF_CMD_SERIES      "series"       /* series T|gamma_cal [since=TIME] [limit=N] */
+#define GF_CMD_GET         "get"          /* get NAME [blocks] */
+#define GF_CMD_SERIES      "series"       /* series NAME [since=TIME] [limit=N] [blocks] */
 #define GF_CMD_OBSERVABLES "observables"  /* observables */
 #define GF_CMD_CRYSTAL     "crystal"      /* crystal */
 #define GF_CMD_CHECKPOINT  "checkpoint"   /* checkpoint */
 #define GF_CMD_STOP        "stop"         /* stop */
 #define GF_CMD_HELP        "help"         /* help */
 
-/* Series names accepted by get and series. */
+/* Series names accepted by get and series (sampled; any other NAME is an
+ * average, gf_avg_name, answered with its block values). */
 #define GF_SERIES_NAME_T         "T"
 #define GF_SERIES_NAME_GAMMA_CAL "gamma_cal"
 /* Options of series. */
@@ -63,6 +64,9 @@
 #define GF_PF_NAME        "name"          /* string: series name */
 #define GF_PF_VALUE       "value"         /* get: number; series: array of numbers */
 #define GF_PF_T           "t"             /* series: array of times (ascending) */
+#define GF_PF_KIND        "kind"          /* string: "samples" (T, gamma_cal) or "blocks" */
+#define GF_PF_BLOCK_WIDTH "block_width"   /* integer: elementary blocks (N/2 collisions) per block value */
+				       /* series of blocks: also "collisions", array of integers at each block's end */
 /* observables */
 #define GF_PF_OBSERVABLES "observables"   /* object: name -> {mean, stderr, stderr_reason, blocks,
 					   * n_eff, tau_time, tau_collisions, still_needed} */

@@ -22,7 +22,7 @@
 #include "state_impl.h"
 #include "../observe/observe.h"
 
-#define BLOCK_CAP 512
+#define BLOCK_CAP GF_RUN_BLOCKS_MAX
 /* collisions per disk between structure samples (g(r), psi6, crystal status):
  * one g(r) sample costs about 80 pair distances per disk, so sampling more
  * often would cost more than the dynamics; configurations this far apart
@@ -1040,6 +1040,46 @@ static int avg_drift(const gf_run *r, int k, double *z)
 		return r->gr_blk->n == 0 ? -1
 			: gf_blocks_drift(r->gr_blk, gcontact_fn, (void *)r, &f1, &f2, z);
 	return gf_blocks_drift_slow(r->blk, avg_fn, &c, sl, &f1, &f2, z);
+}
+
+/* Value of average k from one block's own sums (row q of the main or,
+ * for g(sigma+), the g(r) blocks). */
+static double block_value(const gf_run *r, int k, int q)
+{
+	if (k == GF_AVG_G_CONTACT)
+		return gcontact_fn(r->gr_blk->sum + (size_t)q * r->gr_blk->nvar, (void *)r);
+	return avg_value(r, k, r->blk->sum + (size_t)q * r->blk->nvar);
+}
+
+int gf_run_avg_blocks(const gf_run *r, int k, double *time, double *value, uint64_t *collisions,
+		      uint64_t *ret_width)
+{
+	if (k < 0 || k >= GF_AVG_COUNT)
+		return -EINVAL;
+	if (!avg_measured(r, k) || (k == GF_AVG_G_CONTACT && !r->gr_blk))
+		return -ENODATA;
+	const gf_blocks *b = r->blk;
+	if (ret_width)
+		*ret_width = b->width;
+	if (b->n == 0)
+		return 0;
+	/* the measurement's start: the engine's accumulators run from the last
+	 * elementary block's close; before it lie the stored and the pending
+	 * blocks' durations */
+	const gf_engine *e = r->eng;
+	double t = engine_abs_time(e, e->acc_t) - e->A.duration - b->pending[V_DUR];
+	for (int q = 0; q < b->n; q++)
+		t -= b->sum[(size_t)q * b->nvar + V_DUR];
+	for (int q = 0; q < b->n; q++) {
+		t += b->sum[(size_t)q * b->nvar + V_DUR];
+		if (time)
+			time[q] = t * r->gs;
+		if (value)
+			value[q] = block_value(r, k, q);
+		if (collisions)
+			collisions[q] = r->meas_start + (uint64_t)(q + 1) * b->width * r->block_len;
+	}
+	return b->n;
 }
 
 /* The verdict: NOT STEADY if some measured average drifts by more than

@@ -183,9 +183,11 @@ static const struct {
 } commands[] = {
 	{ GF_CMD_STATUS, "status",
 	  "scene, phase, collisions, time, collisions per second, ETA, last snapshot, digest" },
-	{ GF_CMD_GET, "get T|gamma_cal", "latest sampled value with its time and collision count" },
-	{ GF_CMD_SERIES, "series T|gamma_cal [since=TIME] [limit=N]",
-	  "sampled points with time > TIME (default all), the last N of them (default 1000, at most 100000)" },
+	{ GF_CMD_GET, "get NAME [blocks]",
+	  "T, gamma_cal: latest sample; an average (N1, p, ...): its latest block value; with its time and collision count" },
+	{ GF_CMD_SERIES, "series NAME [since=TIME] [limit=N] [blocks]",
+	  "T, gamma_cal: sampled points; an average (or with blocks): its block values (at most 512); "
+	  "those with time > TIME (default all), the last N of them (default 1000, at most 100000)" },
 	{ GF_CMD_OBSERVABLES, "observables",
 	  "every measured average so far with its standard error and blocks; stationarity verdict" },
 	{ GF_CMD_CRYSTAL, "crystal",
@@ -253,17 +255,111 @@ static json_t *cmd_status(control *c, int argc, char **argv)
 			 GF_PF_TARGETS, status_targets(c));
 }
 
+/* Issue 11 item 4: the block values of an average (gf_run_avg_blocks). */
+struct avg_blocks {
+	int n;
+	uint64_t width;
+	double t[GF_RUN_BLOCKS_MAX], v[GF_RUN_BLOCKS_MAX];
+	uint64_t c[GF_RUN_BLOCKS_MAX];
+};
+
+/* The block values of the average named by word into *b (malloc'd, free
+ * it), or NULL with *ret_err set to an error reply (or NULL: out of memory). */
+static struct avg_blocks *want_blocks(control *c, const char *cmd, const char *word, json_t **ret_err)
+{
+	int k = gf_avg_lookup(word);
+	*ret_err = NULL;
+	if (k < 0) {
+		*ret_err = reply_error("%s: unknown series or average '%.*s'; known: the series T, gamma_cal "
+				       "and every average `observables` lists (N1, p, mu, ...)", cmd,
+				       (int)utf8_prefix(word, 64), word);
+		return NULL;
+	}
+	if (!c->ops.blocks) {
+		*ret_err = reply_error("%s: block values are not available here", cmd);
+		return NULL;
+	}
+	struct avg_blocks *b = malloc(sizeof(*b));
+	if (!b)
+		return NULL;
+	b->n = c->ops.blocks(c->ops.ctx, k, b->t, b->v, b->c, &b->width);
+	if (b->n < 0 || b->n > GF_RUN_BLOCKS_MAX)
+		*ret_err = reply_error("%s: this scene does not measure %s (see `observables`)", cmd, word);
+	else if (b->n == 0)
+		*ret_err = reply_error("%s: no measured block of %s yet", cmd, word);
+	if (*ret_err) {
+		free(b);
+		return NULL;
+	}
+	return b;
+}
+
+/* "blocks" as the last word: block values even for T and gamma_cal. */
+static int want_block_values(int *argc, char **argv)
+{
+	if (*argc > 2 && !strcmp(argv[*argc - 1], "blocks")) {
+		(*argc)--;
+		return 1;
+	}
+	return 0;
+}
+
 static json_t *cmd_get(control *c, int argc, char **argv)
 {
 	json_t *err = NULL;
+	int blocks = want_block_values(&argc, argv);
 	if (argc != 2)
-		return reply_error("usage: get T|gamma_cal");
+		return reply_error("usage: get NAME [blocks] (NAME: T, gamma_cal or an average)");
+	if (blocks || series_lookup(argv[1]) < 0) {
+		struct avg_blocks *b = want_blocks(c, "get", argv[1], &err);
+		if (!b)
+			return err;
+		int i = b->n - 1;
+		json_t *r = json_pack("{s:s,s:s,s:o,s:o,s:I,s:I}", GF_PF_NAME, argv[1], GF_PF_KIND, "blocks",
+				      GF_PF_VALUE, jnum(b->v[i]), GF_PF_TIME, jnum(b->t[i]),
+				      GF_PF_COLLISIONS, (json_int_t)b->c[i], GF_PF_BLOCK_WIDTH, (json_int_t)b->width);
+		free(b);
+		return r;
+	}
 	const gf_series *s = want_series(c, "get", argv[1], &err);
 	if (!s)
 		return err;
 	int64_t i = s->n - 1;
-	return json_pack("{s:s,s:o,s:o,s:I}", GF_PF_NAME, argv[1], GF_PF_VALUE, jnum(s->value[i]),
-			 GF_PF_TIME, jnum(s->time[i]), GF_PF_COLLISIONS, (json_int_t)s->step[i]);
+	return json_pack("{s:s,s:s,s:o,s:o,s:I}", GF_PF_NAME, argv[1], GF_PF_KIND, "samples",
+			 GF_PF_VALUE, jnum(s->value[i]), GF_PF_TIME, jnum(s->time[i]),
+			 GF_PF_COLLISIONS, (json_int_t)s->step[i]);
+}
+
+/* The block values with time > since, the last limit of them (at most
+ * GF_RUN_BLOCKS_MAX: a bounded reply, formatted at once). */
+static json_t *series_blocks(control *c, const char *name, double since, long long limit)
+{
+	json_t *err = NULL;
+	struct avg_blocks *b = want_blocks(c, "series", name, &err);
+	if (!b)
+		return err;
+	int lo = 0;
+	while (lo < b->n && !(b->t[lo] > since))
+		lo++;
+	if (b->n - lo > limit)
+		lo = b->n - (int)limit;
+	json_t *t = json_array(), *v = json_array(), *n = json_array();
+	for (int i = lo; t && v && n && i < b->n; i++) {
+		json_array_append_new(t, jnum(b->t[i]));
+		json_array_append_new(v, jnum(b->v[i]));
+		json_array_append_new(n, json_integer((json_int_t)b->c[i]));
+	}
+	uint64_t width = b->width;
+	free(b);
+	if (!t || !v || !n) {
+		json_decref(t);
+		json_decref(v);
+		json_decref(n);
+		return NULL;
+	}
+	return json_pack("{s:s,s:s,s:I,s:o,s:o,s:o}", GF_PF_NAME, name, GF_PF_KIND, "blocks",
+			 GF_PF_BLOCK_WIDTH, (json_int_t)width, GF_PF_T, t, GF_PF_VALUE, v,
+			 GF_PF_COLLISIONS, n);
 }
 
 static json_t *cmd_series(control *c, int argc, char **argv)
@@ -271,8 +367,9 @@ static json_t *cmd_series(control *c, int argc, char **argv)
 	json_t *err = NULL;
 	double since = -INFINITY;
 	long long limit = GF_PROTO_SERIES_LIMIT;
+	int blocks = want_block_values(&argc, argv);
 	if (argc < 2)
-		return reply_error("usage: series T|gamma_cal [since=TIME] [limit=N]");
+		return reply_error("usage: series NAME [since=TIME] [limit=N] [blocks]");
 	for (int k = 2; k < argc; k++) {
 		char *eq = strchr(argv[k], '='), *end;
 		if (eq && !strncmp(argv[k], GF_OPT_SINCE "=", eq - argv[k] + 1)) {
@@ -289,10 +386,12 @@ static json_t *cmd_series(control *c, int argc, char **argv)
 						   GF_PROTO_SERIES_LIMIT_MAX,
 						   (int)utf8_prefix(eq + 1, 64), eq + 1);
 		} else {
-			return reply_error("series: unknown argument '%.*s'; allowed: since=TIME, limit=N",
+			return reply_error("series: unknown argument '%.*s'; allowed: since=TIME, limit=N, blocks (last)",
 					   (int)utf8_prefix(argv[k], 64), argv[k]);
 		}
 	}
+	if (blocks || series_lookup(argv[1]) < 0)
+		return series_blocks(c, argv[1], since, limit);
 	const gf_series *s = want_series(c, "series", argv[1], &err);
 	if (!s)
 		return err;

@@ -36,6 +36,9 @@ typedef struct control_ops {
 	void *ctx;
 	void (*status)(void *ctx, control_status *ret);
 	const gf_series *(*series)(void *ctx, int which); /* NULL: not measured */
+	/* the block values of average avg (gf_run_avg_blocks); may be NULL */
+	int (*blocks)(void *ctx, int avg, double *time, double *value, uint64_t *collisions,
+		      uint64_t *ret_width);
 	void (*report)(void *ctx, gf_report *ret);
 	/* the latest crystal report (gf_run_crystal): 0, or -ENODATA; may be NULL */
 	int (*crystal)(void *ctx, gf_crystal_report *ret);

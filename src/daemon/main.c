@@ -438,6 +438,13 @@ static const gf_series *ctl_series(void *ctx, int which)
 	return gf_run_series(d->run, which);
 }
 
+static int ctl_blocks(void *ctx, int avg, double *time, double *value, uint64_t *collisions,
+		      uint64_t *ret_width)
+{
+	struct daemon *d = ctx;
+	return gf_run_avg_blocks(d->run, avg, time, value, collisions, ret_width);
+}
+
 static void ctl_report(void *ctx, gf_report *ret)
 {
 	struct daemon *d = ctx;
@@ -1031,7 +1038,7 @@ int main(int argc, char **argv)
 	/* 3. the control socket: binding it first also keeps a second daemon
 	 * off a state directory whose socket is live */
 	struct daemon d = { .state_dir = state_dir, .show_progress = show_progress };
-	control_ops ops = { .ctx = &d, .status = ctl_status, .series = ctl_series,
+	control_ops ops = { .ctx = &d, .status = ctl_status, .series = ctl_series, .blocks = ctl_blocks,
 			    .report = ctl_report, .crystal = ctl_crystal, .checkpoint = ctl_checkpoint, .stop = ctl_stop };
 	if (!socket_path) {
 		const char *rt = getenv("RUNTIME_DIRECTORY");

@@ -13,7 +13,7 @@
 #include <string.h>
 #include "observe.h"
 
-#define BLOCK_CAP 512
+#define BLOCK_CAP GF_RUN_BLOCKS_MAX
 
 typedef struct angles {
 	int nb;               /* angle_bins (0: not measured) */

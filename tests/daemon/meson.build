@@ -48,3 +48,11 @@ test('soak-quick', find_program('bash'),
   depends : [granflowd],
   suite : 'daemon',
   timeout : 600)
+
+# get NAME and series NAME for every average (issue 11 item 4): block
+# values, bounded, the errors (tests/daemon/test-averages.sh).
+test('averages', find_program('bash'),
+  args : [files('test-averages.sh'), granflowd.full_path(), granflowctl.full_path()],
+  depends : [granflowd, granflowctl],
+  suite : 'daemon',
+  timeout : 120)

@@ -90,13 +90,13 @@ static void test_names(void)
 	/* local_flow needs stress (its N1_local takes the collisional stress) */
 	{
 		gf_scene s;
-		char err[512];
+		char msg[512];
 		gf_scene_defaults(&s);
 		s.observables = GF_OBS_TEMPERATURE | GF_OBS_LOCAL_FLOW;
-		CHECK(gf_scene_validate(&s, err, sizeof err) == -EINVAL);
-		CHECK(strstr(err, "'local_flow' only together with 'stress'") != NULL);
+		CHECK(gf_scene_validate(&s, msg, sizeof msg) == -EINVAL);
+		CHECK(strstr(msg, "'local_flow' only together with 'stress'") != NULL);
 		s.observables |= GF_OBS_STRESS;
-		CHECK(gf_scene_validate(&s, err, sizeof err) == 0);
+		CHECK(gf_scene_validate(&s, msg, sizeof msg) == 0);
 	}
 	/* sections of the table are contiguous (format and the children lists rely on it) */
 	for (size_t i = 1; i < GF_SCENE_NKEYS; i++) {
