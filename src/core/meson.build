@@ -9,6 +9,10 @@ core_sources = files(
   'stats.c',
   'structure.c',
   'run.c',
+  'run_series.c',
+  'run_structure.c',
+  'run_report.c',
+  'run_state.c',
   'state.c',
   # the observe layer (src/observe/observe.h): one file per observable
   '../observe/registry.c',

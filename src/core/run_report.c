@@ -1,0 +1,494 @@
+/* run_report.c - averages, errors, drift and the error-against-run-time table.
+ *
+ * Every average is a function of summed block variables, its value the
+ * observable's that gives it (obs_table, src/observe/); gf_blocks gives the
+ * error (jackknife + blocking), the slow-mode guards decide whether it is
+ * trusted (docs/errors.md).
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "run_impl.h"
+
+/* ------------------------------------------------------ derived values */
+
+typedef struct avg_ctx { const gf_run *r; int which; } avg_ctx;
+
+/* Value of average `which` from block sums s (paper units): the
+ * observable's that gives it, or the structure samples'. */
+static double avg_value(const gf_run *r, int which, const double *s)
+{
+	int k = obs_of_avg(which);
+	if (k >= 0) {
+		obs_run c = obs_view(r, NULL, NULL);
+		return obs_table[k]->value(r->obs[k], &c, which, s);
+	}
+	switch (which) {
+	case GF_AVG_PSI6: return s[V_PSI] / s[V_NS];
+	case GF_AVG_CRYSTALLINE: return s[V_CRY] / s[V_NS];
+	}
+	return NAN;
+}
+
+static double avg_fn(const double *sums, void *ctx)
+{
+	const avg_ctx *c = ctx;
+	return avg_value(c->r, c->which, sums);
+}
+
+/* g(sigma+) from summed g(r) histograms (counts..., samples). */
+static double gcontact_fn(const double *sums, void *ctx)
+{
+	gf_run *r = ctx;
+	int nb = r->scene.gr_bins;
+	double samples = sums[nb];
+	for (int b = 0; b < nb; b++)
+		r->gr_scratch[b] = sums[b] * r->gr_norm[b] / samples;
+	double gc;
+	if (gf_gr_contact(r->gr_scratch, nb, r->scene.gr_rmax, 0.1, &gc) < 0)
+		return NAN;
+	return gc;
+}
+
+typedef struct bin_ctx { const gf_run *r; int which, bin; } bin_ctx;
+
+/* One bin of a histogram, on gf_run_hist's two-variable copy of the
+ * blocks: sums[0] the bin's count, sums[1] the normaliser. */
+static double bin_fn(const double *sums, void *ctx)
+{
+	const bin_ctx *c = ctx;
+	if (c->which == GF_HIST_GR)
+		return sums[0] * c->r->gr_norm[c->bin] / sums[1];
+	int nb = c->r->scene.angle_bins;
+	return sums[0] / sums[1] / (M_PI / nb);
+}
+
+/* What the slow-mode guards (below, before targets_reached) need for one range. */
+typedef struct guard { gf_estimate t; double mode_tau; int have_t, covered, mode_ok; } guard;
+/* The slow variables of the main blocks (the box's shear mode), on the stack. */
+typedef struct slow_spec { avg_ctx c[3]; void *p[3]; gf_slow s; } slow_spec;
+static const gf_slow *slow_init(const gf_run *r, slow_spec *sp);
+static void guard_range(const gf_run *r, uint64_t upto, guard *g);
+static void slow_guard(gf_estimate *e, int k, const guard *g);
+static double prefix_sum(const gf_blocks *b, int m, int v);
+static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e);
+
+int gf_run_hist_bins(const gf_run *r, int which)
+{
+	switch (which) {
+	case GF_HIST_GR: return r->gr_blk ? r->scene.gr_bins : 0;
+	case GF_HIST_CTHETA: case GF_HIST_CTHETA_THEORY:
+		return obs_angles_blocks(r->obs[OBS_ANGLES]) ? r->scene.angle_bins : 0;
+	}
+	return 0;
+}
+
+int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *err)
+{
+	int nb = gf_run_hist_bins(r, which);
+	if (nb == 0)
+		return -ENODATA;
+	double range = which == GF_HIST_GR ? r->scene.gr_rmax : M_PI;
+	for (int b = 0; b < nb; b++) {
+		x[b] = (b + 0.5) * range / nb;
+		value[b] = err[b] = NAN;
+	}
+	if (which == GF_HIST_CTHETA_THEORY) {
+		gf_ctheta_theory(r->scene.area_fraction, r->scene.restitution, nb, value);
+		for (int b = 0; b < nb; b++)
+			err[b] = 0.0;
+		return 0;
+	}
+	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : obs_angles_blocks(r->obs[OBS_ANGLES]);
+	if (k->n == 0)
+		return -ENODATA;
+	/* Each bin's estimate needs only its own count and the normaliser
+	 * (variable nb): run it on a two-variable copy of the blocks, so the
+	 * whole histogram costs O(bins x blocks), not O(bins^2 x blocks).  The
+	 * per-variable sums are the same additions, so the values are too.
+	 * Bins are read 64 at a time (a tile), row by row, to stay in cache. */
+	enum { TILE = 64 };
+	guard tg;
+	guard_range(r, UINT64_MAX, &tg);
+	int m = k->n;
+	double *two = malloc(sizeof(double) * ((size_t)2 * m + 2 + (size_t)(TILE + 1) * m));
+	if (!two)
+		return -ENOMEM;
+	double *norm = two + 2 * (size_t)m + 2, *tile = norm + m;
+	for (int q = 0; q < m; q++)
+		norm[q] = k->sum[(size_t)q * k->nvar + nb];
+	gf_blocks kb = { .nvar = 2, .cap = k->cap, .n = m, .width = k->width,
+			 .pending_n = k->pending_n, .total = k->total, .sum = two,
+			 .pending = two + 2 * (size_t)m };
+	kb.pending[0] = kb.pending[1] = 0;
+	for (int b0 = 0; b0 < nb; b0 += TILE) {
+		int nt = nb - b0 < TILE ? nb - b0 : TILE;
+		for (int q = 0; q < m; q++)
+			for (int t = 0; t < nt; t++)
+				tile[(size_t)t * m + q] = k->sum[(size_t)q * k->nvar + b0 + t];
+		for (int t = 0; t < nt; t++) {
+			bin_ctx c = { r, which, b0 + t };
+			gf_estimate e;
+			for (int q = 0; q < m; q++) {
+				two[2 * q] = tile[(size_t)t * m + q];
+				two[2 * q + 1] = norm[q];
+			}
+			if (gf_blocks_estimate(&kb, kb.total, bin_fn, &c, &e) == 0) {
+				slow_guard(&e, -1, &tg);
+				value[b0 + t] = e.mean;
+				err[b0 + t] = e.err;
+			}
+		}
+	}
+	free(two);
+	return 0;
+}
+
+/* Which averages the scene's observables give. */
+static int avg_measured(const gf_run *r, int which)
+{
+	unsigned o = r->scene.observables;
+	int shear = r->scene.shear_rate > 0;
+	switch (which) {
+	case GF_AVG_T: return (o & (GF_OBS_TEMPERATURE | GF_OBS_STRESS)) != 0;
+	case GF_AVG_GAMMA_CAL: return (o & GF_OBS_SHEAR_RATE) && shear;
+	case GF_AVG_THETA_AV: return (o & GF_OBS_COLLISION_ANGLES) != 0;
+	case GF_AVG_COLL_FREQ: return 1;
+	case GF_AVG_G_CONTACT: return (o & GF_OBS_PAIR_DISTRIBUTION) != 0;
+	case GF_AVG_PSI6: case GF_AVG_CRYSTALLINE: return (o & GF_OBS_CRYSTAL) != 0;
+	case GF_AVG_T_LOCAL: case GF_AVG_N1_LOCAL: case GF_AVG_N1_K_LOCAL:
+		return (o & GF_OBS_LOCAL_FLOW) != 0;
+	case GF_AVG_MU: case GF_AVG_F_MU: case GF_AVG_SHEAR_WORK:
+		return (o & GF_OBS_STRESS) && shear;
+	default: return (o & GF_OBS_STRESS) != 0;
+	}
+}
+
+/* The slow-mode guards (docs/errors.md).  An error computed on a range of
+ * the measurement is trusted only if, besides its own criteria,
+ *  - the temperature's error on the same range is trusted: T is the slow
+ *    hydrodynamic variable every other average scales with, so while its
+ *    autocorrelation is not resolved, no other average's is; and
+ *  - under shear with the stress measured, the range covers 2 GF_MIN_NEFF
+ *    decay times of the box's longest shear mode (k = 2 pi / L),
+ *    tau_box = rho L^2 / (4 pi^2 eta) = N / (16 pi mu) in 1/gamma, with the
+ *    viscosity mu from the same range: a mode that slow is invisible in a
+ *    shorter series, however short-correlated it looks.
+ */
+static double mode_fn(const double *sums, void *ctx)
+{
+	const avg_ctx *c = ctx;
+	return sums[V_MC + c->which] / sums[V_NM];
+}
+
+/* The measured decay time of the box's longest shear mode over the first
+ * upto elementary blocks, in elementary blocks: the mean integrated
+ * autocorrelation time of its cos and sin amplitudes (for an exponential
+ * decay, the exponential time).  *trusted: both amplitudes' errors are
+ * trusted, i.e. the range covers 2 GF_MIN_NEFF such times.  NAN (and 0)
+ * where it is not measured (no shear, no shear_rate observable). */
+static double mode_tau(const gf_run *r, uint64_t upto, int *trusted)
+{
+	double tau = 0;
+	*trusted = 0;
+	if (!avg_measured(r, GF_AVG_GAMMA_CAL))
+		return NAN;
+	*trusted = 1;
+	for (int k = 0; k < 2; k++) {
+		avg_ctx c = { r, k };
+		gf_estimate e;
+		if (gf_blocks_estimate(r->blk, upto, mode_fn, &c, &e) < 0 || !isfinite(e.tau)) {
+			*trusted = 0;
+			return NAN;
+		}
+		*trusted &= e.status == GF_ERR_OK;
+		tau += 0.5 * e.tau;
+	}
+	return tau;
+}
+
+static void guard_range(const gf_run *r, uint64_t upto, guard *g)
+{
+	avg_ctx c = { r, GF_AVG_T };
+	slow_spec sp;
+	g->mode_tau = mode_tau(r, upto, &g->mode_ok);
+	g->have_t = avg_measured(r, GF_AVG_T) &&
+		gf_blocks_estimate_slow(r->blk, upto, avg_fn, &c, slow_init(r, &sp), &g->t) == 0;
+	g->covered = 1;
+	if (avg_measured(r, GF_AVG_MU)) {
+		uint64_t m = upto / r->blk->width;
+		int mb = m < (uint64_t)r->blk->n ? (int)m : r->blk->n;
+		double *sums = r->row;   /* scratch: no block closes meanwhile */
+		for (int v = 0; v < r->nvar; v++)
+			sums[v] = prefix_sum(r->blk, mb, v);
+		double mu = avg_value(r, GF_AVG_MU, sums), dur = sums[V_DUR] * r->gs;
+		double tau_box = r->n / (16.0 * M_PI * mu);
+		g->covered = mb > 0 && mu > 0 && dur >= 2.0 * GF_MIN_NEFF * tau_box;
+	}
+}
+
+/* k: the average (-1 for a histogram bin).  gamma_cal is the shear mode's
+ * sin amplitude (their block means correlate by 0.9), so its error is
+ * trusted only if both mode amplitudes' errors are: a replica whose gamma_cal
+ * alone looks short-correlated is the one whose tau is underestimated. */
+static void slow_guard(gf_estimate *e, int k, const guard *g)
+{
+	if (e->status == GF_ERR_OK && (!g->covered || (g->have_t && g->t.status != GF_ERR_OK) ||
+				       (k == GF_AVG_GAMMA_CAL && !g->mode_ok))) {
+		e->status = GF_ERR_TOO_SHORT;
+		e->err = NAN;
+	}
+}
+
+/* Every run.target_error entry reached by a trusted error (an error that
+ * is "too short to tell" never stops a run). */
+int run_targets_reached(const gf_run *r)
+{
+	int any = 0;
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		if (!(r->scene.target_error[k] > 0))
+			continue;
+		any = 1;
+		gf_estimate est;
+		guard g;
+		guard_range(r, r->blk->total, &g);
+		if ((k == GF_AVG_G_CONTACT && !r->gr_blk) || avg_estimate(r, k, r->blk->total, &est) < 0)
+			return 0;
+		slow_guard(&est, k, &g);
+		if (est.status != GF_ERR_OK || !(est.err <= r->scene.target_error[k]))
+			return 0;
+	}
+	return any;
+}
+
+/* Sum of variable v over the first m stored blocks. */
+static double prefix_sum(const gf_blocks *b, int m, int v)
+{
+	double s = 0;
+	for (int k = 0; k < m && k < b->n; k++)
+		s += b->sum[(size_t)k * b->nvar + v];
+	return s;
+}
+
+/* Estimate of average k over the first upto elementary blocks (g(sigma+)
+ * from the g(r) blocks, the rest from the main ones); -1 if none. */
+/* The shear mode's cos and sin amplitudes and energy (V_MC, V_MS, V_ME) as
+ * slow variables of the main blocks, where they are sampled (the shear_rate
+ * observable under shear); none otherwise.  The g(r) and C(theta) stores
+ * hold other sums, so their estimates go without. */
+static const gf_slow *slow_init(const gf_run *r, slow_spec *sp)
+{
+	for (int i = 0; i < 3; i++) {
+		sp->c[i].r = r;
+		sp->c[i].which = i;
+		sp->p[i] = &sp->c[i];
+	}
+	sp->s.n = avg_measured(r, GF_AVG_GAMMA_CAL) ? 3 : 0;
+	sp->s.f = mode_fn;
+	sp->s.ctx = sp->p;
+	return &sp->s;
+}
+
+/* Estimate of average k over the first upto elementary blocks (g(sigma+)
+ * from the g(r) blocks, the rest from the main ones); -1 if none. */
+static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e)
+{
+	avg_ctx c = { r, k };
+	slow_spec sp;
+	const gf_slow *sl = slow_init(r, &sp);
+	if (k == GF_AVG_G_CONTACT)
+		return r->gr_blk->n == 0 ? -1
+			: gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, e) < 0 ? -1 : 0;
+	return gf_blocks_estimate_slow(r->blk, upto, avg_fn, &c, sl, e) < 0 ? -1 : 0;
+}
+
+static int avg_drift(const gf_run *r, int k, double *z)
+{
+	avg_ctx c = { r, k };
+	slow_spec sp;
+	const gf_slow *sl = slow_init(r, &sp);
+	double f1, f2;
+	if (k == GF_AVG_G_CONTACT)
+		return r->gr_blk->n == 0 ? -1
+			: gf_blocks_drift(r->gr_blk, gcontact_fn, (void *)r, &f1, &f2, z);
+	return gf_blocks_drift_slow(r->blk, avg_fn, &c, sl, &f1, &f2, z);
+}
+
+/* Value of average k from one block's own sums (row q of the main or,
+ * for g(sigma+), the g(r) blocks). */
+static double block_value(const gf_run *r, int k, int q)
+{
+	if (k == GF_AVG_G_CONTACT)
+		return gcontact_fn(r->gr_blk->sum + (size_t)q * r->gr_blk->nvar, (void *)r);
+	return avg_value(r, k, r->blk->sum + (size_t)q * r->blk->nvar);
+}
+
+int gf_run_avg_blocks(const gf_run *r, int k, double *time, double *value, uint64_t *collisions,
+		      uint64_t *ret_width)
+{
+	if (k < 0 || k >= GF_AVG_COUNT)
+		return -EINVAL;
+	if (!avg_measured(r, k) || (k == GF_AVG_G_CONTACT && !r->gr_blk))
+		return -ENODATA;
+	const gf_blocks *b = r->blk;
+	if (ret_width)
+		*ret_width = b->width;
+	if (b->n == 0)
+		return 0;
+	/* the measurement's start: the engine's accumulators run from the last
+	 * elementary block's close; before it lie the stored and the pending
+	 * blocks' durations */
+	const gf_engine *e = r->eng;
+	double t = engine_abs_time(e, e->acc_t) - e->A.duration - b->pending[V_DUR];
+	for (int q = 0; q < b->n; q++)
+		t -= b->sum[(size_t)q * b->nvar + V_DUR];
+	for (int q = 0; q < b->n; q++) {
+		t += b->sum[(size_t)q * b->nvar + V_DUR];
+		if (time)
+			time[q] = t * r->gs;
+		if (value)
+			value[q] = block_value(r, k, q);
+		if (collisions)
+			collisions[q] = r->meas_start + (uint64_t)(q + 1) * b->width * r->block_len;
+	}
+	return b->n;
+}
+
+/* The verdict: NOT STEADY if some measured average drifts by more than
+ * GF_DRIFT_Z (trusted) errors between the halves; steady only if every
+ * measured average could be judged; otherwise it cannot be told yet. */
+static void report_verdict(const gf_run *r, gf_report *ret, int m)
+{
+	double worst = 0;
+	int worst_k = -1, unjudged = 0, first_unjudged = -1;
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		if (!ret->have[k])
+			continue;
+		if (!isfinite(ret->drift_z[k])) {
+			if (unjudged++ == 0)
+				first_unjudged = k;
+		} else if (fabs(ret->drift_z[k]) > worst) {
+			worst = fabs(ret->drift_z[k]);
+			worst_k = k;
+		}
+	}
+	ret->stationary = 0;
+	ret->judged = 1;
+	if (worst > GF_DRIFT_Z) {
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "NOT STEADY: %s differs between the first and second half of the measurement "
+			 "by %.1f standard errors; the averages are not steady-state values%s",
+			 gf_avg_name(worst_k), worst,
+			 r->scene.restitution == 1.0 && r->scene.shear_rate > 0
+				 ? " (elastic disks under shear heat up without bound)" : "");
+	} else if (m == 0) {
+		ret->judged = 0;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "no measured block yet: stationarity cannot be judged");
+	} else if (unjudged > 0) {
+		ret->judged = 0;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "too short to tell: %d average%s (%s first) %s no trusted error in each half of "
+			 "the measurement yet (%d blocks)", unjudged, unjudged > 1 ? "s" : "",
+			 gf_avg_name(first_unjudged), unjudged > 1 ? "have" : "has", m);
+	} else {
+		ret->stationary = 1;
+		snprintf(ret->verdict, sizeof(ret->verdict),
+			 "steady: no average drifts beyond %.0f standard errors between the halves of "
+			 "the measurement", GF_DRIFT_Z);
+	}
+}
+
+/* The error against run time: 1/16, 1/8, ..., 1 of the measured blocks
+ * (ret->have filled). */
+static void report_rows(const gf_run *r, gf_report *ret)
+{
+	uint64_t total = r->blk->total;
+	ret->nrows = 0;
+	for (int q = GF_ERVT_ROWS - 1; q >= 0 && total > 0; q--) {
+		gf_ervt_row *row = &ret->rows[ret->nrows];
+		uint64_t upto = total >> q;
+		int mb = (int)(upto / r->blk->width);
+		if (mb < 1)
+			continue;
+		row->fraction = 1.0 / (double)(1u << q);
+		row->collisions_per_disk = prefix_sum(r->blk, mb, V_NCOLL) / r->n;
+		row->sim_time = prefix_sum(r->blk, mb, V_DUR) * r->gs;
+		row->wall_seconds = prefix_sum(r->wall, mb, 0);
+		guard trow;
+		guard_range(r, upto, &trow);
+		for (int k = 0; k < GF_AVG_COUNT; k++) {
+			gf_estimate e;
+			row->err[k] = row->mean[k] = NAN;
+			row->status[k] = GF_ERR_FEW_BLOCKS;
+			if (!ret->have[k] || avg_estimate(r, k, upto, &e) < 0)
+				continue;
+			slow_guard(&e, k, &trow);
+			row->err[k] = e.err;
+			row->mean[k] = e.mean;
+			row->status[k] = e.status;
+		}
+		ret->nrows++;
+	}
+}
+
+void gf_run_report(const gf_run *r, gf_report *ret)
+{
+	memset(ret, 0, sizeof(*ret));
+	ret->phase = r->phase;
+	ret->collisions = gf_engine_collisions(r->eng);
+	ret->time = gf_engine_time(r->eng) * r->gs;
+	ret->tc_elastic = gf_engine_tc_count(r->eng);
+	int m = r->blk->n;
+	double meas_coll = prefix_sum(r->blk, m, V_NCOLL), meas_time = prefix_sum(r->blk, m, V_DUR);
+	double meas_wall = prefix_sum(r->wall, m, 0);
+	ret->measured_collisions = (uint64_t)meas_coll;
+	ret->measured_time = meas_time * r->gs;
+	ret->wall_per_collision = meas_coll > 0 ? meas_wall / meas_coll : NAN;
+	/* elementary blocks of the stored ones -> collisions per disk, time */
+	uint64_t used = (uint64_t)m * r->blk->width;
+	double coll_per_el = used ? meas_coll / r->n / (double)used : NAN;
+	double time_per_el = used ? meas_time * r->gs / (double)used : NAN;
+	guard tg;
+	guard_range(r, UINT64_MAX, &tg);
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		gf_estimate *e = &ret->avg[k];
+		e->mean = e->err = e->err_raw = e->tau = e->n_eff = NAN;
+		e->status = GF_ERR_FEW_BLOCKS;
+		ret->drift_z[k] = ret->tau_time[k] = ret->tau_collisions[k] = NAN;
+		ret->target[k] = r->scene.target_error[k];
+		ret->need_collisions[k] = ret->need_time[k] = ret->need_wall[k] = NAN;
+		if (!avg_measured(r, k) || m == 0)
+			continue;
+		ret->have[k] = 1;
+		if (avg_estimate(r, k, UINT64_MAX, e) < 0) {
+			e->mean = e->err = NAN;
+			e->status = GF_ERR_FEW_BLOCKS;
+			continue;
+		}
+		slow_guard(e, k, &tg);
+		/* g(r) blocks are as long as the main ones (closed together) */
+		ret->tau_time[k] = e->tau * time_per_el;
+		ret->tau_collisions[k] = e->tau * coll_per_el;
+		double z;
+		if (avg_drift(r, k, &z) == 0 && isfinite(z))
+			ret->drift_z[k] = z;
+		if (ret->target[k] > 0 && e->status == GF_ERR_OK) {
+			double more = e->err <= ret->target[k] ? 0.0
+				: (e->err / ret->target[k]) * (e->err / ret->target[k]) - 1.0;
+			ret->need_collisions[k] = more * meas_coll;
+			ret->need_time[k] = more * meas_time * r->gs;
+			ret->need_wall[k] = more * meas_wall;
+		}
+	}
+	ret->slow_tau_time = tg.mode_tau * time_per_el;
+	ret->slow_tau_collisions = tg.mode_tau * coll_per_el;
+	ret->slow_trusted = tg.mode_ok;
+	ret->targets_met = r->targets_met;
+	report_verdict(r, ret, m);
+	report_rows(r, ret);
+	run_stop_reason(r, ret);
+}

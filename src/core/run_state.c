@@ -1,0 +1,221 @@
+/* run_state.c - the run's exact state: its rows of the state table, loading, the digest.
+ *
+ * run_state_table lists every module's fields (engine, observables,
+ * blocks, series, phases, crystal report) for gf_state_save and
+ * gf_state_load (state.c); the digest is the bitwise identity of a run.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "run_impl.h"
+
+static const char *const blocks_module[4] = { "blocks/main", "blocks/wall", "blocks/gr", "blocks/angles" };
+
+void obs_state_blocks(gf_state *st, const char *mod, gf_blocks *k, const char *what)
+{
+	field_range(STATE_SCALAR(st, mod, "nvar", GF_FT_I32, &k->nvar, "", "variables per block"), k->nvar, k->nvar);
+	field_range(STATE_SCALAR(st, mod, "cap", GF_FT_I32, &k->cap, "", "blocks stored before a merge"), k->cap, k->cap);
+	field_range(STATE_SCALAR(st, mod, "n", GF_FT_I32, &k->n, "", "blocks stored"), 0, k->cap);
+	STATE_SCALAR(st, mod, "width", GF_FT_U64, &k->width, "", "elementary blocks per stored block");
+	STATE_SCALAR(st, mod, "pending_n", GF_FT_U64, &k->pending_n, "", "elementary blocks in the pending block");
+	STATE_SCALAR(st, mod, "total", GF_FT_U64, &k->total, "", "elementary blocks added");
+	state_add(st, mod, "sum", GF_FT_F64, 2, (uint64_t)k->cap, (uint64_t)k->nvar, k->sum, 0, "", what);
+	STATE_ARRAY(st, mod, "pending", GF_FT_F64, k->pending, k->nvar, "", "sums of the pending block");
+}
+
+static int blocks_consistent(const gf_blocks *k)
+{
+	return k->width > 0 && !(k->width & (k->width - 1)) && k->pending_n < k->width &&
+	       k->total == (uint64_t)k->n * k->width + k->pending_n;
+}
+
+/* A field added to one of these structs must be added to the table below
+ * (or declared derived) before this compiles again. */
+_Static_assert(sizeof(gf_crystal_report) == 8 + 11 * 8, "gf_crystal_report changed: update run_state_table");
+_Static_assert(sizeof(gf_blocks) == 4 * 3 + 4 + 3 * 8 + 2 * 8, "gf_blocks changed: update blocks_table");
+
+void run_state_table(gf_run *r, gf_state *st)
+{
+	const char *R = "run";
+	engine_state_table(r->eng, st);
+	field_range(STATE_SCALAR(st, R, "phase", GF_FT_I32, &r->phase, "", "0 equilibrating, 1 measuring, 2 done"),
+		    GF_PHASE_EQUILIBRATING, GF_PHASE_DONE);
+	STATE_SCALAR(st, R, "meas_start", GF_FT_U64, &r->meas_start, "", "collision count where measuring began");
+	STATE_SCALAR(st, R, "next_block", GF_FT_U64, &r->next_block, "", "collision count closing the current block");
+	STATE_SCALAR(st, R, "next_sample", GF_FT_U64, &r->next_sample, "", "collision count of the next series sample");
+	STATE_SCALAR(st, R, "next_struct", GF_FT_U64, &r->next_struct, "", "collision count of the next structure sample");
+	STATE_ARRAY(st, R, "block_s", GF_FT_F64, r->block_s, 3, "", "structure samples in the block: count, psi6, crystalline");
+	field_range(STATE_SCALAR(st, R, "targets_met", GF_FT_I32, &r->targets_met, "", "1 when the target errors were reached"), 0, 1);
+	STATE_SCALAR(st, R, "prof_n", GF_FT_F64, &r->prof_n, "", "profile samples summed");
+	if (r->prof_sum)
+		state_add(st, R, "prof_sum", GF_FT_F64, 2, 5, (uint64_t)r->scene.profile_bins, r->prof_sum, 0, "",
+			  "sums over samples of density, u, du/dy, T, crystalline fraction per y bin");
+	if (r->gr_pending)
+		STATE_ARRAY(st, R, "gr_pending", GF_FT_F64, r->gr_pending, r->scene.gr_bins + 1, "",
+			    "g(r) counts of the current block, then its samples");
+	/* the scene the state belongs to: FNV-1a over every key's value */
+	STATE_SCALAR(st, R, "scene_hash", GF_FT_U64, st->loading ? &st->scene_hash : &r->scene_hash, "",
+		     "FNV-1a 64 over the scene's keys (gf_scene_keys order)");
+	const char *C = "crystal";
+	gf_crystal_report *c = &r->crys;
+	field_range(STATE_SCALAR(st, C, "have", GF_FT_I32, &r->have_crys, "", "1 once a status was sampled"), 0, 1);
+	field_range(STATE_SCALAR(st, C, "state", GF_FT_I32, &c->state, "", "0 fluid, 1 ordering, 2 crystal"), 0, 2);
+	STATE_SCALAR(st, C, "fraction", GF_FT_F64, &c->fraction, "", "crystalline disks / N");
+	STATE_SCALAR(st, C, "psi6", GF_FT_F64, &c->psi6, "", "global |<psi6>|");
+	STATE_SCALAR(st, C, "centre", GF_FT_F64, &c->centre, "L", "band centre (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "width", GF_FT_F64, &c->width, "L", "band width")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "since", GF_FT_F64, &c->since, "1/gamma", "time the current status began");
+	STATE_SCALAR(st, C, "time", GF_FT_F64, &c->time, "1/gamma", "time of the sample");
+	STATE_SCALAR(st, C, "orientation", GF_FT_F64, &c->orientation, "deg",
+		     "band lattice bond against the flow (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "band_area_fraction", GF_FT_F64, &c->band_area_fraction, "",
+		     "area fraction inside the band (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "plug_velocity", GF_FT_F64, &c->plug_velocity, "gamma L",
+		     "mean vx of the band's disks (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "onset", GF_FT_F64, &c->onset, "1/gamma",
+		     "first crystal sample of the current episode (NaN if none open)")->flags &= ~GF_FF_FINITE;
+	STATE_SCALAR(st, C, "last_crystal", GF_FT_F64, &c->last_crystal, "1/gamma",
+		     "time of the latest crystal sample (NaN if none)")->flags &= ~GF_FF_FINITE;
+	gf_blocks *blk[3] = { r->blk, r->wall, r->gr_blk };
+	static const char *const what[3] = {
+		("per stored block: duration, kinetic xx xy yy, collisional xx xy yy, dissipation, "
+		 "collisions, theta sum, n_up, gamma_cal samples and sum, structure samples, psi6, crystalline, "
+		 "shear-mode samples, cos and sin amplitude sums, energy sum; then the variables of "
+		 "the observables added since format 3 that the scene lists (src/observe/)"),
+		"per stored block: wall-clock seconds",
+		"per stored block: g(r) counts per bin, then samples",
+	};
+	for (int k = 0; k < 3; k++)
+		if (blk[k])
+			obs_state_blocks(st, blocks_module[k], blk[k], what[k]);
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (obs_table[k]->state)
+			obs_table[k]->state(r->obs[k], st, obs_active(r, k));
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		run_series_table(st, run_series_module[k], &r->series[k]);
+}
+
+/* FNV-1a over each scene key's value (strings up to their end; a GF_KEY_LATE key
+ * only when off its default). */
+uint64_t run_scene_hash(const gf_scene *s)
+{
+	uint64_t h = FNV_INIT;
+	for (int k = 0; k < GF_SCENE_NKEYS; k++) {
+		const gf_scene_key *key = &gf_scene_keys[k];
+		const char *p = (const char *)s + key->offset;
+		if ((key->flags & GF_KEY_LATE) && *(const double *)p == key->def)
+			continue;
+		h = fnv1a(h, key->name, strlen(key->name) + 1);
+		if (key->type == GF_KEY_TARGET_MAP) {
+			/* format 3's averages as then; a later one only when set */
+			const double *t = (const double *)p;
+			h = fnv1a(h, t, sizeof(double) * GF_AVG_FORMAT3);
+			for (int a = GF_AVG_FORMAT3; a < GF_AVG_COUNT; a++)
+				if (t[a] != 0) {
+					h = fnv1a(h, gf_avg_name(a), strlen(gf_avg_name(a)) + 1);
+					h = fnv1a(h, &t[a], sizeof(t[a]));
+				}
+			continue;
+		}
+		h = fnv1a(h, p, key->type == GF_KEY_STRING ? strnlen(p, key->size) : key->size);
+	}
+	return h;
+}
+
+int run_state_shell(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
+{
+	/* the same set-up as gf_run_new, without building an initial state */
+	gf_run *r;
+	int rc = run_create(s, &r, err, errlen);
+	if (rc < 0)
+		return rc;
+	rc = run_alloc(r, err, errlen);
+	if (rc < 0) {
+		gf_run_free(r);
+		return rc;
+	}
+	*ret = r;
+	return 0;
+}
+
+int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
+{
+	if (st->scene_hash != r->scene_hash) {
+		snprintf(err, errlen, "state field /granflow/state/run/scene_hash says the state was made "
+			 "by another scene than the one given");
+		return -EINVAL;
+	}
+	int rc = engine_state_finish(r->eng, st, err, errlen);
+	if (rc < 0)
+		return rc;
+	r->sigma = gf_engine_sigma(r->eng);
+	gf_blocks *blk[4] = { r->blk, r->wall, r->gr_blk, obs_angles_blocks(r->obs[OBS_ANGLES]) };
+	for (int k = 0; k < 4; k++)
+		if (blk[k] && !blocks_consistent(blk[k])) {
+			snprintf(err, errlen, "state group /granflow/state/%s is inconsistent (n %d, width %llu, "
+				 "pending_n %llu, total %llu)", blocks_module[k], blk[k]->n,
+				 (unsigned long long)blk[k]->width, (unsigned long long)blk[k]->pending_n,
+				 (unsigned long long)blk[k]->total);
+			return -EINVAL;
+		}
+	for (int k = 0; k < GF_SERIES_COUNT; k++) {
+		gf_series *s = &r->series[k];
+		const gf_field *f[3] = { gf_state_find(st, run_series_module[k], "step"),
+					 gf_state_find(st, run_series_module[k], "time"),
+					 gf_state_find(st, run_series_module[k], "value") };
+		int64_t held = (int64_t)f[0]->dims[0];
+		if ((int64_t)f[1]->dims[0] != held || (int64_t)f[2]->dims[0] != held || held > s->count) {
+			snprintf(err, errlen, "state group /granflow/state/%s holds %lld, %lld and %lld points "
+				 "in step, time and value for a count of %lld", run_series_module[k],
+				 (long long)f[0]->dims[0], (long long)f[1]->dims[0], (long long)f[2]->dims[0],
+				 (long long)s->count);
+			return -EINVAL;
+		}
+		if (series_reserve(s, held) < 0) {
+			snprintf(err, errlen, "out of memory for %lld points of %s", (long long)held, run_series_module[k]);
+			return -ENOMEM;
+		}
+		memcpy(s->step, f[0]->data, sizeof(*s->step) * (size_t)held);
+		memcpy(s->time, f[1]->data, sizeof(*s->time) * (size_t)held);
+		memcpy(s->value, f[2]->data, sizeof(*s->value) * (size_t)held);
+		s->n = held;
+		s->stored = s->count - held;
+	}
+	r->wall_started = 0;
+	return 0;
+}
+
+uint64_t gf_run_digest(const gf_run *r)
+{
+	uint64_t h = gf_engine_digest(r->eng);
+	int64_t v[4] = { r->phase, (int64_t)r->meas_start, (int64_t)r->next_block, (int64_t)r->next_sample };
+	h = fnv1a(h, v, sizeof(v));
+	h = obs_table[OBS_SHEAR_RATE]->digest(r->obs[OBS_SHEAR_RATE], h);   /* format 3's place */
+	h = fnv1a(h, r->blk->sum, sizeof(double) * (size_t)r->blk->n * (size_t)r->blk->nvar);
+	h = fnv1a(h, r->blk->pending, sizeof(double) * (size_t)r->blk->nvar);
+	uint64_t bt[3] = { (uint64_t)r->blk->n, r->blk->width, r->blk->total };
+	h = fnv1a(h, bt, sizeof(bt));
+	/* series: their running hashes stand for every point ever pushed */
+	for (int k = 0; k < GF_SERIES_COUNT; k++) {
+		const gf_series *s = &r->series[k];
+		h = fnv1a(h, &s->count, sizeof(s->count));   /* = points held, before stores existed */
+		h = fnv1a(h, &s->hash, sizeof(s->hash));
+	}
+	const gf_blocks *hb[2] = { r->gr_blk, obs_angles_blocks(r->obs[OBS_ANGLES]) };
+	for (int k = 0; k < 2; k++)
+		if (hb[k]) {
+			h = fnv1a(h, hb[k]->sum, sizeof(double) * (size_t)hb[k]->n * (size_t)hb[k]->nvar);
+			h = fnv1a(h, &hb[k]->total, sizeof(hb[k]->total));
+		}
+	if (r->prof_sum)
+		h = fnv1a(h, r->prof_sum, sizeof(double) * 5 * (size_t)r->scene.profile_bins);
+	h = fnv1a(h, &r->next_struct, sizeof(r->next_struct));
+	/* the observables added since format 3 (absent from its digests) */
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (k != OBS_SHEAR_RATE && obs_active(r, k) && obs_table[k]->digest)
+			h = obs_table[k]->digest(r->obs[k], h);
+	return h;
+}
