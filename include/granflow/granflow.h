@@ -182,6 +182,9 @@ typedef struct gf_engine_config {
 #define GF_EOVERLAP  1001
 #define GF_ECOLLAPSE 1002
 #define GF_ENONFINITE 1003
+/* What an error code (errno or GF_E*, either sign) means: "disks overlap"
+ * for GF_EOVERLAP, strerror's text for an errno. */
+const char *gf_strerror(int err);
 
 /* Create an engine and its initial state; on failure return -errno and
  * write one sentence into err. */

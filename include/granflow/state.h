@@ -82,6 +82,10 @@ uint64_t gf_state_checksum(const gf_state *st, uint64_t h);
  * field, and nothing is returned.  Call once. */
 int gf_state_load(gf_state *st, gf_run **ret, char *err, size_t errlen);
 gf_state *gf_state_free(gf_state *st);
+/* FNV-1a 64 over n bytes at p, chained from h (0xcbf29ce484222325 to
+ * start): the hash of the checksum and the digests, for the callers that
+ * chain more onto them (the snapshot's scene text). */
+uint64_t gf_fnv1a(uint64_t h, const void *p, size_t n);
 
 #ifdef __cplusplus
 }

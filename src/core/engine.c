@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_errno.h>
 #include "engine_impl.h"
 #include "collide.h"
 #include "lees_edwards.h"
@@ -1001,6 +1002,9 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);
 	if (e->d)
 		memset(e->d, 0, sizeof(*e->d) * (size_t)e->n);
+	/* GSL's default handler aborts on an error (here: gsl_rng_alloc out of
+	 * memory); the library reports its errors itself */
+	gsl_set_error_handler_off();
 	e->rng = gsl_rng_alloc(gsl_rng_mt19937);
 	e->perm = malloc(sizeof(*e->perm) * (size_t)e->n);
 	if (e->d)
@@ -1265,9 +1269,14 @@ double gf_engine_bruteforce_next(const gf_engine *e, int64_t *ret_i, int64_t *re
 	return best < INFINITY ? engine_abs_time(e, best) : INFINITY;
 }
 
-/* The digest covers every field that determines the future of the run
- * (the order of disks within a cell never changes an outcome: ties are
- * broken by disk index, and a restored engine refills the cells). */
+/* The digest covers the disks, the calendar keys, the clock, the counters
+ * and the RNG (the order of disks within a cell never changes an outcome:
+ * ties are broken by disk index, and a restored engine refills the cells).
+ * It leaves out since_rebase, which without shear decides where the next
+ * re-base of local time falls and so the round-off after it: two engines
+ * equal but for it have equal digests and may part later.  Adding it would
+ * change every digest recorded (tests, fixtures, docs); the saved state
+ * carries it (engine/since_rebase), so a resumed run is exact. */
 uint64_t gf_engine_digest(const gf_engine *e)
 {
 	uint64_t h = FNV_INIT;
@@ -1344,29 +1353,26 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_MEMBER(st, "disks", "ev_partner", GF_FT_I32, d, n, ev_partner, "", "collision partner or target cell");
 	field_range(STATE_MEMBER(st, "disks", "ev_wrap", GF_FT_I32, d, n, ev_wrap, "", "image shift of a crossing"), -1, 1);
 	STATE_MEMBER(st, "disks", "ev_pcount", GF_FT_U64, d, n, ev_pcount, "", "partner's ncoll at prediction");
-	field_flags(STATE_MEMBER(st, "disks", "t_last", GF_FT_F64, d, n, t_last, "t", "local time of the last collision"),
-		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
-	field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, d, n, cross_t, "t", "cached next cell crossing"),
-		    GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
+	field_nan(field_flags(STATE_MEMBER(st, "disks", "t_last", GF_FT_F64, d, n, t_last, "t", "local time of the last collision"),
+		    GF_FF_NOINF));
+	field_nan(field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, d, n, cross_t, "t", "cached next cell crossing"),
+		    GF_FF_NOINF));
 	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, d, n, cross_cell, "", "cached crossing's target cell");
 	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, d, n, cross_wrap, "", "cached crossing's image shift"), -1, 1);
 	/* the H5MD particle datasets, rows by identity (after disks/id, which maps them) */
 	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].x, sizeof(*d), "L",
 		      "lab position at the disk's own time");
-	field_range(f, -2.0, 2.0)->row_of = &d[0].id;
-	f->row_stride = sizeof(*d);
+	field_rows_by(field_range(f, -2.0, 2.0), &d[0].id, sizeof(*d));
 	f = state_add(st, "particles", "velocity", GF_FT_F64, 2, (uint64_t)n, 2, &d[0].vx, sizeof(*d), "L/t",
 		      "lab velocity");
-	f->row_of = &d[0].id;
-	f->row_stride = sizeof(*d);
+	field_rows_by(f, &d[0].id, sizeof(*d));
 	f = STATE_MEMBER(st, "particles", "local_time", GF_FT_F64, d, n, t, "t",
 			 "the disk's own time within the epoch: absolute time = @origin + local_time");
-	f->row_of = &d[0].id;
-	f->row_stride = sizeof(*d);
+	field_rows_by(f, &d[0].id, sizeof(*d));
 	/* the calendar: one key per disk and the epoch end (order rebuilt from the keys) */
 	f = state_add(st, "calendar", "key", GF_FT_F64, 1, (uint64_t)n + 1, 0, &e->cal.e[0].key,
 		      sizeof(e->cal.e[0]), "t", "event time of id (disks 0..N-1 in storage order, N the epoch end)");
-	field_flags(f, GF_FF_NOINF)->flags &= ~GF_FF_FINITE;
+	field_nan(field_flags(f, GF_FF_NOINF));
 	/* clock and counters */
 	field_range(STATE_SCALAR(st, "engine", "restitution", GF_FT_F64, &e->e, "", "restitution in force"), 0, 1);
 	field_range(STATE_SCALAR(st, "engine", "shear_rate", GF_FT_F64, &e->gamma, "1/t", "shear rate in force"), 0, 1e300);

@@ -1,6 +1,7 @@
 /* engine_impl.h - the engine's state, shared by engine.c and init.c.
  *
- * Invariants (checked by tests; a debug build may assert them):
+ * Invariants (checked by tests/core/test-engine.c and bench/stress-check,
+ * not asserted at run time):
  * - Time is kept per epoch: every time stored here is local, t_abs =
  *   epoch_base + t.  Under shear an epoch spans local t in
  *   [-1/(2 gamma), 1/(2 gamma)) and the tilt tau = gamma t gives the

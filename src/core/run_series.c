@@ -122,7 +122,7 @@ void run_series_table(gf_state *st, const char *mod, gf_series *s)
 	STATE_SCALAR(st, mod, "hash", GF_FT_U64, &s->hash, "", "FNV-1a 64 over every point pushed (digest)");
 	STATE_SCALAR(st, mod, "last_step", GF_FT_U64, &s->last_step, "", "the last point pushed: its collision count");
 	STATE_SCALAR(st, mod, "last_time", GF_FT_F64, &s->last_time, "1/gamma", "its time");
-	STATE_SCALAR(st, mod, "last_value", GF_FT_F64, &s->last_value, "", "its value (may be NaN)")->flags &= ~GF_FF_FINITE;
+	field_nan(STATE_SCALAR(st, mod, "last_value", GF_FT_F64, &s->last_value, "", "its value (may be NaN)"));
 	uint64_t at = (uint64_t)(s->n - held);
 	/* each field's flags are set before the next state_add: that may move
 	 * the table (realloc), so a pointer it returned lives only until then */

@@ -65,20 +65,20 @@ void run_state_table(gf_run *r, gf_state *st)
 	field_range(STATE_SCALAR(st, C, "state", GF_FT_I32, &c->state, "", "0 fluid, 1 ordering, 2 crystal"), 0, 2);
 	STATE_SCALAR(st, C, "fraction", GF_FT_F64, &c->fraction, "", "crystalline disks / N");
 	STATE_SCALAR(st, C, "psi6", GF_FT_F64, &c->psi6, "", "global |<psi6>|");
-	STATE_SCALAR(st, C, "centre", GF_FT_F64, &c->centre, "L", "band centre (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
-	STATE_SCALAR(st, C, "width", GF_FT_F64, &c->width, "L", "band width")->flags &= ~GF_FF_FINITE;
+	field_nan(STATE_SCALAR(st, C, "centre", GF_FT_F64, &c->centre, "L", "band centre (NaN unless crystal)"));
+	field_nan(STATE_SCALAR(st, C, "width", GF_FT_F64, &c->width, "L", "band width"));
 	STATE_SCALAR(st, C, "since", GF_FT_F64, &c->since, "1/gamma", "time the current status began");
 	STATE_SCALAR(st, C, "time", GF_FT_F64, &c->time, "1/gamma", "time of the sample");
-	STATE_SCALAR(st, C, "orientation", GF_FT_F64, &c->orientation, "deg",
-		     "band lattice bond against the flow (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
-	STATE_SCALAR(st, C, "band_area_fraction", GF_FT_F64, &c->band_area_fraction, "",
-		     "area fraction inside the band (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
-	STATE_SCALAR(st, C, "plug_velocity", GF_FT_F64, &c->plug_velocity, "gamma L",
-		     "mean vx of the band's disks (NaN unless crystal)")->flags &= ~GF_FF_FINITE;
-	STATE_SCALAR(st, C, "onset", GF_FT_F64, &c->onset, "1/gamma",
-		     "first crystal sample of the current episode (NaN if none open)")->flags &= ~GF_FF_FINITE;
-	STATE_SCALAR(st, C, "last_crystal", GF_FT_F64, &c->last_crystal, "1/gamma",
-		     "time of the latest crystal sample (NaN if none)")->flags &= ~GF_FF_FINITE;
+	field_nan(STATE_SCALAR(st, C, "orientation", GF_FT_F64, &c->orientation, "deg",
+		     "band lattice bond against the flow (NaN unless crystal)"));
+	field_nan(STATE_SCALAR(st, C, "band_area_fraction", GF_FT_F64, &c->band_area_fraction, "",
+		     "area fraction inside the band (NaN unless crystal)"));
+	field_nan(STATE_SCALAR(st, C, "plug_velocity", GF_FT_F64, &c->plug_velocity, "gamma L",
+		     "mean vx of the band's disks (NaN unless crystal)"));
+	field_nan(STATE_SCALAR(st, C, "onset", GF_FT_F64, &c->onset, "1/gamma",
+		     "first crystal sample of the current episode (NaN if none open)"));
+	field_nan(STATE_SCALAR(st, C, "last_crystal", GF_FT_F64, &c->last_crystal, "1/gamma",
+		     "time of the latest crystal sample (NaN if none)"));
 	gf_blocks *blk[3] = { r->blk, r->wall, r->gr_blk };
 	static const char *const what[3] = {
 		("per stored block: duration, kinetic xx xy yy, collisional xx xy yy, dissipation, "

@@ -67,6 +67,17 @@ int gf_avg_lookup(const char *name)
 
 /* gf_obs_name and gf_obs_lookup: src/observe/registry.c, the observables' table. */
 
+const char *gf_strerror(int err)
+{
+	int e = err < 0 ? -err : err;
+	switch (e) {
+	case GF_EOVERLAP: return "disks overlap";
+	case GF_ECOLLAPSE: return "inelastic collapse (or no progress)";
+	case GF_ENONFINITE: return "a non-finite number in the dynamics";
+	}
+	return strerror(e);
+}
+
 /* ------------------------------------------------------------- the table */
 
 static const char *const init_names[] = { "random", "lattice", NULL };

@@ -294,3 +294,5 @@ uint64_t gf_state_checksum(const gf_state *st, uint64_t h)
 	}
 	return h;
 }
+
+uint64_t gf_fnv1a(uint64_t h, const void *p, size_t n) { return fnv1a(h, p, n); }

@@ -45,6 +45,19 @@ static inline gf_field *field_flags(gf_field *f, unsigned flags)
 	if (f) f->flags |= flags;
 	return f;
 }
+/* The field may hold NaN (and infinities unless GF_FF_NOINF). */
+static inline gf_field *field_nan(gf_field *f)
+{
+	if (f) f->flags &= ~GF_FF_FINITE;
+	return f;
+}
+/* Storage record i is row row_of[i * stride / 4] of the field. */
+static inline gf_field *field_rows_by(gf_field *f, const int32_t *row_of, size_t stride)
+{
+	if (f) { f->row_of = row_of; f->row_stride = stride; }
+	return f;
+}
+/* Every helper above takes the NULL an out-of-memory state_add returned. */
 /* Rank-1 field whose rows are a struct member of n records (stride bytes apart). */
 #define STATE_MEMBER(st, mod, name, type, recs, n, member, unit, meaning) \
 	state_add((st), (mod), (name), (type), 1, (uint64_t)(n), 0, \

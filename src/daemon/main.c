@@ -1175,7 +1175,7 @@ int main(int argc, char **argv)
 		control_set_work_budget(ctl, REPLY_SHARE * (cpu_clock() - cpu0));
 		uint64_t c1 = gf_engine_collisions(eng);
 		if (rc < 0) {
-			logmsg("numerical failure: %s", gf_engine_error(eng));
+			logmsg("numerical failure (%s): %s", gf_strerror(rc), gf_engine_error(eng));
 			if (d.last_snap[0])
 				logmsg("the last good snapshot is %s", d.last_snap);
 			status = EXIT_NUMERIC;

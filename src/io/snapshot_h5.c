@@ -62,21 +62,9 @@ typedef struct snap_ctx {
 	uint64_t checksum, digest;
 } snap_ctx;
 
-/* FNV-1a 64 continued from h over n bytes. */
-static uint64_t fnv1a(uint64_t h, const void *p, size_t n)
-{
-	const unsigned char *b = p;
-
-	for (size_t i = 0; i < n; i++) {
-		h ^= b[i];
-		h *= 0x100000001b3ull;
-	}
-	return h;
-}
-
 static uint64_t snapshot_checksum(const gf_state *state, const char *scene, size_t scene_len)
 {
-	return fnv1a(gf_state_checksum(state, 0xcbf29ce484222325ull), scene, scene_len);
+	return gf_fnv1a(gf_state_checksum(state, 0xcbf29ce484222325ull), scene, scene_len);
 }
 
 /* ------------------------------------------------------------ fields */

@@ -87,6 +87,11 @@ static void test_names(void)
 	CHECK(strcmp(gf_obs_name(GF_OBS_PAIR_DISTRIBUTION), "pair_distribution") == 0);
 	CHECK(gf_obs_name(3) == NULL && gf_obs_name(0) == NULL);
 	CHECK(gf_obs_lookup("local_flow") == GF_OBS_LOCAL_FLOW);
+	/* granflow's own error codes have a text, errno values strerror's */
+	CHECK(strcmp(gf_strerror(-GF_EOVERLAP), "disks overlap") == 0);
+	CHECK(strstr(gf_strerror(GF_ECOLLAPSE), "collapse") != NULL);
+	CHECK(strstr(gf_strerror(-GF_ENONFINITE), "non-finite") != NULL);
+	CHECK(strcmp(gf_strerror(-ENOMEM), strerror(ENOMEM)) == 0);
 	/* local_flow needs stress (its N1_local takes the collisional stress) */
 	{
 		gf_scene s;

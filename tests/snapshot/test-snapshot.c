@@ -296,21 +296,10 @@ static void delete_link(const char *path, const char *link)
 	CHECK(H5Fclose(f) >= 0);
 }
 
-static uint64_t fnv1a(uint64_t h, const void *p, size_t n)
-{
-	const unsigned char *b = p;
-
-	for (size_t i = 0; i < n; i++) {
-		h ^= b[i];
-		h *= 0x100000001b3ull;
-	}
-	return h;
-}
-
 /* The checksum a snapshot of st with scene text has. */
 static uint64_t checksum_of(const gf_state *st, const char *scene)
 {
-	return fnv1a(gf_state_checksum(st, 0xcbf29ce484222325ull), scene, strlen(scene));
+	return gf_fnv1a(gf_state_checksum(st, 0xcbf29ce484222325ull), scene, strlen(scene));
 }
 
 /* Rewrite /granflow/scene with a consistent checksum for the state fields
