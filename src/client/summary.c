@@ -36,6 +36,7 @@ static const struct {
 	{ "P_c_yy", "rho_p sigma^2 gamma^2" }, { "dissipation", "rho_p sigma^2 gamma^3" },
 	{ "shear_work", "rho_p sigma^2 gamma^3" }, { "f_D", "1" },
 	{ "collision_frequency", "gamma" },  { "g_contact", "1" },
+	{ "T_local", "sigma^2 gamma^2" },    { "N1_local", "1" },  { "N1_k_local", "1" },
 };
 
 static const char *default_unit(const char *name)
