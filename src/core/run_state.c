@@ -188,6 +188,13 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
 	return 0;
 }
 
+/* Not computed from the state table, although the table holds everything
+ * it covers: the recorded digests (tests, fixtures, docs) hash other bytes
+ * in another order -- whole gf_disk records with their padding, the
+ * calendar keys in storage order, the phase and three counters as int64,
+ * a series by its count and running hash rather than its points -- so a
+ * table-driven digest would change every one of them.  The table-driven
+ * identity is the snapshot checksum (gf_state_checksum). */
 uint64_t gf_run_digest(const gf_run *r)
 {
 	uint64_t h = gf_engine_digest(r->eng);

@@ -12,6 +12,7 @@
 #include <string.h>
 #include "../check.h"
 #include "granflow/granflow.h"
+#include "granflow/state.h"
 #include "../../src/observe/observe.h"
 
 /* Two bands: y < 0 moves at -U, y >= 0 at +U; each slab holds an even
@@ -162,8 +163,74 @@ static void angle_bins(void)
 	       (unsigned long long)fast, (unsigned long long)all);
 }
 
+/* A copy of r through its field table, as a snapshot writes and reads it. */
+static gf_run *copy_run(const gf_scene *s, const gf_run *r)
+{
+	gf_state *src, *dst;
+	gf_run *ret;
+	char err[512];
+	CHECK(gf_state_save(r, &src) == 0);
+	CHECKF(gf_state_open(s, &dst, err, sizeof err) == 0, "%s", err);
+	CHECK(gf_state_count(src) == gf_state_count(dst));
+	for (size_t k = 0; k < gf_state_count(src); k++) {
+		gf_field *a = gf_state_at(src, k), *b = gf_state_at(dst, k);
+		CHECK(!strcmp(a->module, b->module) && !strcmp(a->name, b->name));
+		if (b->flags & GF_FF_VARLEN)
+			CHECK(gf_state_resize(dst, k, a->dims[0]) == 0);
+		memcpy(b->data, a->data, gf_field_count(a) * gf_field_type_size(a->type));
+	}
+	CHECK(gf_state_checksum(src, 1) == gf_state_checksum(dst, 1));
+	CHECKF(gf_state_load(dst, &ret, err, sizeof err) == 0, "%s", err);
+	gf_state_free(src);
+	gf_state_free(dst);
+	return ret;
+}
+
+/* With local_flow, a run saved and loaded mid-measurement (its slab sums
+ * pending) goes on bit for bit, and its local-flow state is in the table. */
+static void continuation(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 200;
+	s.equilibrate = 20;
+	s.measure = 300;
+	s.series_every = 37;
+	s.observables |= GF_OBS_LOCAL_FLOW;
+	char err[512];
+	gf_run *a, *ref;
+	CHECKF(gf_run_new(&s, &a, err, sizeof err) == 0, "%s", err);
+	CHECK(gf_run_new(&s, &ref, err, sizeof err) == 0);
+	CHECK(gf_run_step(a, 20050, 0.0) == 0 && gf_run_step(ref, 20050, 0.0) == 0);
+	CHECK(gf_run_phase(a) == GF_PHASE_MEASURING);
+	gf_state *st;
+	CHECK(gf_state_save(a, &st) == 0);
+	const gf_field *f = gf_state_find(st, "obs/local_flow", "pending");
+	CHECK(f && f->dims[0] == (uint64_t)(4 + 3 * s.profile_bins));
+	CHECK(((const double *)f->data)[0] > 0);   /* ticks in the open block */
+	gf_state_free(st);
+	gf_run *b = copy_run(&s, a);
+	CHECK(gf_run_digest(a) == gf_run_digest(b));
+	gf_run_free(a);
+	while (gf_run_phase(b) <= GF_PHASE_MEASURING)
+		CHECK(gf_run_step(b, 7777, 1.0) == 0);
+	while (gf_run_phase(ref) <= GF_PHASE_MEASURING)
+		CHECK(gf_run_step(ref, 5000, 1.0) == 0);
+	CHECK(gf_run_digest(b) == gf_run_digest(ref));
+	gf_report rb, rr;
+	gf_run_report(b, &rb);
+	gf_run_report(ref, &rr);
+	for (int k = GF_AVG_T_LOCAL; k <= GF_AVG_N1_K_LOCAL; k++)
+		CHECK(rb.have[k] && memcmp(&rb.avg[k], &rr.avg[k], sizeof(rb.avg[k])) == 0);
+	printf("continuation with local_flow: digest %016llx, T_local %.6g\n",
+	       (unsigned long long)gf_run_digest(b), rb.avg[GF_AVG_T_LOCAL].mean);
+	gf_run_free(b);
+	gf_run_free(ref);
+}
+
 int main(void)
 {
+	continuation();
 	angle_bins();
 	plug();
 	uniform_shear();

@@ -20,20 +20,6 @@ trap cleanup EXIT
 # shellcheck source=tests/testlib.sh
 . "$(dirname "$0")/../testlib.sh"
 
-# jcheck DESC JSON PYEXPR: the reply parses as a JSON object and PYEXPR (over r) holds
-jcheck() {
-	local o
-	if o=$("$py" -c '
-import json, math, sys
-r = json.loads(sys.argv[1])
-assert isinstance(r, dict), "not an object"
-sys.exit(0 if eval(sys.argv[2]) else 1)' "$2" "$3" 2>&1); then
-		pass "$1"
-	else
-		fail "$1: reply $(printf %.300s "$2") fails $3 $o"
-	fi
-}
-
 # start NAME ARGS...: granflowd in $tmp/NAME with its socket, until it answers
 start() {
 	local name=$1
