@@ -153,7 +153,8 @@ enum {
 typedef struct gf_collision {
 	double t;             /* absolute simulated time */
 	double kx, ky;        /* unit vector from disk 2 to disk 1 at contact */
-	double J;             /* impulse on disk 1 along k, (1 + e) k.c21 / 2 (m = 1) */
+	double kc;            /* k . c21 before the collision (> 0: approaching) */
+	double J;             /* impulse on disk 1 along k, (1 + e) kc / 2 (m = 1) */
 	double dist;          /* |r1 - r2| at contact */
 	double dE;            /* kinetic energy lost */
 	int32_t i, j;         /* the disks' identities */
@@ -181,6 +182,9 @@ typedef struct gf_engine_config {
 #define GF_EOVERLAP  1001
 #define GF_ECOLLAPSE 1002
 #define GF_ENONFINITE 1003
+/* What an error code (errno or GF_E*, either sign) means: "disks overlap"
+ * for GF_EOVERLAP, strerror's text for an errno. */
+const char *gf_strerror(int err);
 
 /* Create an engine and its initial state; on failure return -errno and
  * write one sentence into err. */
@@ -353,6 +357,17 @@ const gf_series *gf_run_series(const gf_run *r, int which);
 const char *gf_series_name(int which);
 /* Averages, errors, drift and the error-against-run-time table so far. */
 void gf_run_report(const gf_run *r, gf_report *ret);
+/* The block values of average k so far, oldest first: the average of each
+ * stored block from that block's own sums (blocks of *ret_width elementary
+ * blocks of N/2 collisions; the store merges neighbours as the run grows,
+ * so there are at most GF_RUN_BLOCKS_MAX), with the simulated time
+ * (1/gamma) and the collision count at its end; any output pointer may be
+ * NULL, the others hold GF_RUN_BLOCKS_MAX values.  Returns the number of
+ * blocks (0 before the first closes), -EINVAL (no such average) or
+ * -ENODATA (the scene does not measure it). */
+#define GF_RUN_BLOCKS_MAX 512
+int gf_run_avg_blocks(const gf_run *r, int k, double *time, double *value, uint64_t *collisions,
+		      uint64_t *ret_width);
 /* Collisions still to go in the current plan (for ETA); 0 if open-ended. */
 uint64_t gf_run_remaining(const gf_run *r);
 const char *gf_phase_name(int phase);

@@ -12,6 +12,7 @@
 #include <string.h>
 #include "../check.h"
 #include "granflow/granflow.h"
+#include "granflow/state.h"
 #include "../../src/observe/observe.h"
 
 /* Two bands: y < 0 moves at -U, y >= 0 at +U; each slab holds an even
@@ -112,8 +113,125 @@ static void uniform_shear(void)
 	gf_run_free(r);
 }
 
+/* The bin the collision-angle observable took with atan2 before the fast path. */
+static int bin_atan2(double kx, double ky, int nb)
+{
+	double th = atan2(ky, kx);
+	if (th < 0.0) th += M_PI;
+	if (th >= M_PI) th -= M_PI;
+	int b = (int)(th / M_PI * nb);
+	return b >= nb ? nb - 1 : b;
+}
+
+/* angles_bin_fast gives atan2's bin wherever it gives one: random
+ * directions, and directions a few ulp either side of every boundary. */
+static void angle_bins(void)
+{
+	static const int nbs[] = { 1, 2, 3, 7, 72, 180, 1000, 4096 };
+	uint64_t x = 88172645463325252ull, fast = 0, all = 0;
+	for (size_t q = 0; q < sizeof nbs / sizeof nbs[0]; q++) {
+		int nb = nbs[q];
+		gf_scene s;
+		gf_scene_defaults(&s);
+		s.angle_bins = nb;
+		obs_run c = { .scene = &s, .n = 2 };
+		char err[256];
+		void *self = calloc(1, obs_angles.size);
+		CHECK(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0);
+		for (int k = 0; k < 400000; k++) {
+			x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+			double a = (double)(x >> 11) / 9007199254740992.0 * 2.0 * M_PI - M_PI;
+			if (k % 2) {   /* at a boundary, nudged by up to 8 ulp, in either half-plane */
+				int b = (int)(x % (uint64_t)(nb + 1));
+				a = b * M_PI / nb - (x >> 63 ? M_PI : 0.0);
+				for (int u = (int)(x >> 40) % 17 - 8; u != 0; u += u > 0 ? -1 : 1)
+					a = nextafter(a, u > 0 ? 10.0 : -10.0);
+			}
+			double kx = cos(a), ky = sin(a);
+			int f = angles_bin_fast(self, kx, ky);
+			all++;
+			if (f < 0)
+				continue;
+			fast++;
+			CHECKF(f == bin_atan2(kx, ky, nb), "nb %d angle %.17g: fast bin %d, atan2 bin %d",
+			       nb, a, f, bin_atan2(kx, ky, nb));
+		}
+		obs_angles.done(self);
+		free(self);
+	}
+	printf("angle bins: %llu of %llu directions binned without atan2, each as atan2 bins it\n",
+	       (unsigned long long)fast, (unsigned long long)all);
+}
+
+/* A copy of r through its field table, as a snapshot writes and reads it. */
+static gf_run *copy_run(const gf_scene *s, const gf_run *r)
+{
+	gf_state *src, *dst;
+	gf_run *ret;
+	char err[512];
+	CHECK(gf_state_save(r, &src) == 0);
+	CHECKF(gf_state_open(s, &dst, err, sizeof err) == 0, "%s", err);
+	CHECK(gf_state_count(src) == gf_state_count(dst));
+	for (size_t k = 0; k < gf_state_count(src); k++) {
+		gf_field *a = gf_state_at(src, k), *b = gf_state_at(dst, k);
+		CHECK(!strcmp(a->module, b->module) && !strcmp(a->name, b->name));
+		if (b->flags & GF_FF_VARLEN)
+			CHECK(gf_state_resize(dst, k, a->dims[0]) == 0);
+		memcpy(b->data, a->data, gf_field_count(a) * gf_field_type_size(a->type));
+	}
+	CHECK(gf_state_checksum(src, 1) == gf_state_checksum(dst, 1));
+	CHECKF(gf_state_load(dst, &ret, err, sizeof err) == 0, "%s", err);
+	gf_state_free(src);
+	gf_state_free(dst);
+	return ret;
+}
+
+/* With local_flow, a run saved and loaded mid-measurement (its slab sums
+ * pending) goes on bit for bit, and its local-flow state is in the table. */
+static void continuation(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 200;
+	s.equilibrate = 20;
+	s.measure = 300;
+	s.series_every = 37;
+	s.observables |= GF_OBS_LOCAL_FLOW;
+	char err[512];
+	gf_run *a, *ref;
+	CHECKF(gf_run_new(&s, &a, err, sizeof err) == 0, "%s", err);
+	CHECK(gf_run_new(&s, &ref, err, sizeof err) == 0);
+	CHECK(gf_run_step(a, 20050, 0.0) == 0 && gf_run_step(ref, 20050, 0.0) == 0);
+	CHECK(gf_run_phase(a) == GF_PHASE_MEASURING);
+	gf_state *st;
+	CHECK(gf_state_save(a, &st) == 0);
+	const gf_field *f = gf_state_find(st, "obs/local_flow", "pending");
+	CHECK(f && f->dims[0] == (uint64_t)(4 + 3 * s.profile_bins));
+	CHECK(((const double *)f->data)[0] > 0);   /* ticks in the open block */
+	gf_state_free(st);
+	gf_run *b = copy_run(&s, a);
+	CHECK(gf_run_digest(a) == gf_run_digest(b));
+	gf_run_free(a);
+	while (gf_run_phase(b) <= GF_PHASE_MEASURING)
+		CHECK(gf_run_step(b, 7777, 1.0) == 0);
+	while (gf_run_phase(ref) <= GF_PHASE_MEASURING)
+		CHECK(gf_run_step(ref, 5000, 1.0) == 0);
+	CHECK(gf_run_digest(b) == gf_run_digest(ref));
+	gf_report rb, rr;
+	gf_run_report(b, &rb);
+	gf_run_report(ref, &rr);
+	for (int k = GF_AVG_T_LOCAL; k <= GF_AVG_N1_K_LOCAL; k++)
+		CHECK(rb.have[k] && memcmp(&rb.avg[k], &rr.avg[k], sizeof(rb.avg[k])) == 0);
+	printf("continuation with local_flow: digest %016llx, T_local %.6g\n",
+	       (unsigned long long)gf_run_digest(b), rb.avg[GF_AVG_T_LOCAL].mean);
+	gf_run_free(b);
+	gf_run_free(ref);
+}
+
 int main(void)
 {
+	continuation();
+	angle_bins();
 	plug();
 	uniform_shear();
 	printf("test-observe: all passed\n");

@@ -49,6 +49,14 @@ test('soak-quick', find_program('bash'),
   suite : 'daemon',
   timeout : 600)
 
+# get NAME and series NAME for every average (issue 11 item 4): block
+# values, bounded, the errors (tests/daemon/test-averages.sh).
+test('averages', find_program('bash'),
+  args : [files('test-averages.sh'), granflowd.full_path(), granflowctl.full_path()],
+  depends : [granflowd, granflowctl],
+  suite : 'daemon',
+  timeout : 120)
+
 # kill -9 inside series store writes (an LD_PRELOAD shim SIGKILLs granflowd
 # at a random write, fsync, truncate or rename of the store, whole, torn or
 # skipped), resumed again and again: digest, results.h5 and series.h5 bitwise

@@ -82,15 +82,21 @@ static void test_names(void)
 	CHECK(strcmp(gf_obs_name(GF_OBS_PAIR_DISTRIBUTION), "pair_distribution") == 0);
 	CHECK(gf_obs_name(3) == NULL && gf_obs_name(0) == NULL);
 	CHECK(gf_obs_lookup("local_flow") == GF_OBS_LOCAL_FLOW);
+	/* granflow's own error codes have a text, errno values strerror's */
+	CHECK(strcmp(gf_strerror(-GF_EOVERLAP), "disks overlap") == 0);
+	CHECK(strstr(gf_strerror(GF_ECOLLAPSE), "collapse") != NULL);
+	CHECK(strstr(gf_strerror(-GF_ENONFINITE), "non-finite") != NULL);
+	CHECK(strcmp(gf_strerror(-ENOMEM), strerror(ENOMEM)) == 0);
 	/* local_flow needs stress (its N1_local takes the collisional stress) */
 	{
 		gf_scene s;
+		char msg[512];
 		gf_scene_defaults(&s);
 		s.observables = GF_OBS_TEMPERATURE | GF_OBS_LOCAL_FLOW;
-		CHECK(gf_scene_validate(&s, err, sizeof err) == -EINVAL);
-		CHECK(strstr(err, "'local_flow' only together with 'stress'") != NULL);
+		CHECK(gf_scene_validate(&s, msg, sizeof msg) == -EINVAL);
+		CHECK(strstr(msg, "'local_flow' only together with 'stress'") != NULL);
 		s.observables |= GF_OBS_STRESS;
-		CHECK(gf_scene_validate(&s, err, sizeof err) == 0);
+		CHECK(gf_scene_validate(&s, msg, sizeof msg) == 0);
 	}
 	/* sections of the table are contiguous (format and the children lists rely on it) */
 	for (size_t i = 1; i < GF_SCENE_NKEYS; i++) {
