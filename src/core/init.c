@@ -64,13 +64,13 @@ static int place_rsa(gf_engine *e, double sigma)
 			for (int dx = -reach; dx <= reach && ok; dx++) {
 				int32_t c = ((cx + dx + m) % m) + m * ((cy + dy + m) % m);
 				for (int32_t j = head[c]; j >= 0 && ok; j = next[j]) {
-					double ux = le_wrap1(e->d[j].x - x), uy = le_wrap1(e->d[j].y - y);
+					double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
 					if (ux * ux + uy * uy < lim)
 						ok = 0;
 				}
 				if (m < 3) { /* tiny boxes: check everyone */
 					for (int32_t j = 0; j < placed && ok; j++) {
-						double ux = le_wrap1(e->d[j].x - x), uy = le_wrap1(e->d[j].y - y);
+						double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
 						if (ux * ux + uy * uy < lim)
 							ok = 0;
 					}
@@ -79,8 +79,8 @@ static int place_rsa(gf_engine *e, double sigma)
 		if (!ok)
 			continue;
 		int32_t c = cx + m * cy;
-		e->d[placed].x = x;
-		e->d[placed].y = y;
+		e->p[placed].x = x;
+		e->p[placed].y = y;
 		next[placed] = head[c];
 		head[c] = placed;
 		placed++;
@@ -139,8 +139,8 @@ static int place_lattice(gf_engine *e, double *spacing, char *err, size_t errlen
 	for (int32_t k = 0; k < n; k++) {
 		int32_t s = idx[k], col = s % best_c, row = s / best_c;
 		double ax = 1.0 / best_c, ay = 1.0 / best_r;
-		e->d[k].x = le_wrap1(-0.5 + (col + 0.25 + 0.5 * (row % 2)) * ax);
-		e->d[k].y = -0.5 + (row + 0.5) * ay;
+		e->p[k].x = le_wrap1(-0.5 + (col + 0.25 + 0.5 * (row % 2)) * ax);
+		e->p[k].y = -0.5 + (row + 0.5) * ay;
 	}
 	free(idx);
 	return 0;
@@ -222,8 +222,8 @@ static int mc_melt(gf_engine *e, double sigma, double sweeps, double *delta_io)
 		return -ENOMEM;
 	}
 	for (int32_t i = 0; i < n; i++) {
-		tx[i] = e->d[i].x;
-		ty[i] = e->d[i].y;
+		tx[i] = e->p[i].x;
+		ty[i] = e->p[i].y;
 	}
 	double lim = sigma * sigma * (1.0 + 1e-9);
 	double delta = *delta_io;
@@ -260,8 +260,8 @@ static int mc_melt(gf_engine *e, double sigma, double sweeps, double *delta_io)
 		t = ty; ty = y; y = t;
 	}
 	for (int32_t i = 0; i < n; i++) {
-		e->d[i].x = tx[i];
-		e->d[i].y = ty[i];
+		e->p[i].x = tx[i];
+		e->p[i].y = ty[i];
 	}
 	*delta_io = delta;
 	free(x); free(y); free(tx); free(ty); free(start); free(cnt);
@@ -296,8 +296,8 @@ static int push_apart(gf_engine *e, double sigma, double maxpush)
 	int32_t *next = malloc(sizeof(*next) * (size_t)n), *prev = malloc(sizeof(*prev) * (size_t)n);
 	int32_t *cell = malloc(sizeof(*cell) * (size_t)n), *queue = malloc(sizeof(*queue) * (size_t)n);
 	unsigned char *queued = malloc((size_t)n);
-	/* positions in flat arrays: the disk records are large, and the pushes
-	 * jump about (half the cost at N = 10^6) */
+	/* positions in flat arrays: a position record is 40 bytes, and the
+	 * pushes jump about (half the cost at N = 10^6) */
 	double *px = malloc(sizeof(*px) * (size_t)n), *py = malloc(sizeof(*py) * (size_t)n);
 	if (!head || !next || !prev || !cell || !queue || !queued || !px || !py) {
 		free(head); free(next); free(prev); free(cell); free(queue); free(queued);
@@ -305,8 +305,8 @@ static int push_apart(gf_engine *e, double sigma, double maxpush)
 		return -ENOMEM;
 	}
 	for (int32_t i = 0; i < n; i++) {
-		px[i] = e->d[i].x;
-		py[i] = e->d[i].y;
+		px[i] = e->p[i].x;
+		py[i] = e->p[i].y;
 	}
 	for (int32_t c = 0; c < cells; c++)
 		head[c] = -1;
@@ -373,8 +373,8 @@ static int push_apart(gf_engine *e, double sigma, double maxpush)
 			}
 	}
 	for (int32_t i = 0; i < n; i++) {
-		e->d[i].x = px[i];
-		e->d[i].y = py[i];
+		e->p[i].x = px[i];
+		e->p[i].y = py[i];
 	}
 	free(head); free(next); free(prev); free(cell); free(queue); free(queued);
 	free(px); free(py);
@@ -423,8 +423,8 @@ static int compress_start(gf_engine *e, double *delta)
 		return -ENOMEM;
 	}
 	for (int32_t i = 0; i < n; i++) {
-		tx[i] = e->d[i].x;
-		ty[i] = e->d[i].y;
+		tx[i] = e->p[i].x;
+		ty[i] = e->p[i].y;
 		tg[i] = s0;
 	}
 	double dl = 0.1 * s0, st2 = st * st;
@@ -467,8 +467,8 @@ static int compress_start(gf_engine *e, double *delta)
 		t = tg; tg = g; g = t;
 	}
 	for (int32_t i = 0; i < n; i++) {
-		e->d[i].x = tx[i];
-		e->d[i].y = ty[i];
+		e->p[i].x = tx[i];
+		e->p[i].y = ty[i];
 	}
 	free(x); free(y); free(g); free(tx); free(ty); free(tg); free(start); free(cnt);
 	*delta = dl;
@@ -530,23 +530,23 @@ void init_velocities(gf_engine *e, double T, double gamma)
 	double s = e->sigma * sqrt(T);
 	if (gamma >= 0.0)
 		for (int32_t i = 0; i < n; i++) {
-			e->d[i].vx = gsl_ran_gaussian_ziggurat(e->rng, s);
-			e->d[i].vy = gsl_ran_gaussian_ziggurat(e->rng, s);
+			e->p[i].vx = gsl_ran_gaussian_ziggurat(e->rng, s);
+			e->p[i].vy = gsl_ran_gaussian_ziggurat(e->rng, s);
 		}
 	double mx = 0, my = 0;
-	for (int32_t i = 0; i < n; i++) { mx += e->d[i].vx; my += e->d[i].vy; }
+	for (int32_t i = 0; i < n; i++) { mx += e->p[i].vx; my += e->p[i].vy; }
 	mx /= n; my /= n;
 	double k = 0;
 	for (int32_t i = 0; i < n; i++) {
-		e->d[i].vx -= mx;
-		e->d[i].vy -= my;
-		k += e->d[i].vx * e->d[i].vx + e->d[i].vy * e->d[i].vy;
+		e->p[i].vx -= mx;
+		e->p[i].vy -= my;
+		k += e->p[i].vx * e->p[i].vx + e->p[i].vy * e->p[i].vy;
 	}
 	double f = k > 0 ? sqrt(2.0 * n * e->sigma2 * T / k) : 0.0;
 	for (int32_t i = 0; i < n; i++) {
-		e->d[i].vx *= f;
-		e->d[i].vy *= f;
+		e->p[i].vx *= f;
+		e->p[i].vy *= f;
 		if (gamma > 0.0)
-			e->d[i].vx += gamma * e->d[i].y;
+			e->p[i].vx += gamma * e->p[i].y;
 	}
 }

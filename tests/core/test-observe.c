@@ -1,0 +1,239 @@
+/* test-observe.c - the observe layer: the local-flow temperature and stress.
+ *
+ * 1. A synthetic plug flow (two bands sliding at +-U, not gamma y): the
+ *    local-flow sums give, computed by hand, the thermal part only, while
+ *    the temperature about gamma y also counts the bands' motion.
+ * 2. The default scene (uniform shear) with local_flow at N = 256: the
+ *    run's T_local equals a brute-force computation from gf_engine_state at
+ *    the same series ticks, and T_local agrees with T within their errors.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "../check.h"
+#include "granflow/granflow.h"
+#include "granflow/state.h"
+#include "../../src/observe/observe.h"
+
+/* Two bands: y < 0 moves at -U, y >= 0 at +U; each slab holds an even
+ * number of disks with thermal velocities +-w (x) and +-w2 (y) in
+ * alternation, so every slab's mean is exactly its band's velocity. */
+static void plug(void)
+{
+	enum { NB = 8, PER = 6, N = NB * PER };
+	const double U = 0.37, w = 0.021, w2 = 0.013, gamma = 1.0;
+	double xy[2 * N], v[2 * N];
+	for (int b = 0; b < NB; b++)
+		for (int q = 0; q < PER; q++) {
+			int i = b * PER + q;
+			double y = -0.5 + (b + (q + 0.5) / PER) / NB, sgn = q % 2 ? 1.0 : -1.0;
+			xy[2 * i] = 0.1 * q;
+			xy[2 * i + 1] = y;
+			v[2 * i] = (y < 0 ? -U : U) + sgn * w;
+			v[2 * i + 1] = -sgn * w2;
+		}
+	double p[4 + 3 * NB] = { 0 };
+	local_flow_add(p, NB, xy, v, N, gamma);
+	local_flow_add(p, NB, xy, v, N, gamma);   /* two ticks of the same configuration */
+	double k[3];
+	local_flow_kinetic(p, NB, k);
+	/* by hand: c = (v_x - gamma y, v_y); the reference is gamma y plus the
+	 * slab's mean of c, so what is left is the thermal part and the slope
+	 * gamma (y - ybar_b) of the reference inside each slab */
+	double hxx = 0, hxy = 0, hyy = 0, gxx = 0, gyy = 0;
+	for (int b = 0; b < NB; b++) {
+		double ybar = 0;
+		for (int q = 0; q < PER; q++)
+			ybar += xy[2 * (b * PER + q) + 1] / PER;
+		for (int q = 0; q < PER; q++) {
+			int i = b * PER + q;
+			double sgn = q % 2 ? 1.0 : -1.0, y = xy[2 * i + 1];
+			double cx = sgn * w - gamma * (y - ybar), cy = -sgn * w2;
+			hxx += cx * cx; hxy += cx * cy; hyy += cy * cy;
+			double gx = v[2 * i] - gamma * y;
+			gxx += gx * gx; gyy += v[2 * i + 1] * v[2 * i + 1];
+		}
+	}
+	CHECKF(fabs(k[0] - hxx) < 1e-12 * hxx && fabs(k[1] - hxy) < 1e-12 * hxx &&
+	       fabs(k[2] - hyy) < 1e-12 * hyy, "K_local %.15g %.15g %.15g, by hand %.15g %.15g %.15g",
+	       k[0], k[1], k[2], hxx, hxy, hyy);
+	/* about gamma y the bands' motion is heat: many times the thermal part */
+	CHECKF(gxx + gyy > 20 * (hxx + hyy), "T about gamma y %.6g against local %.6g", gxx + gyy, hxx + hyy);
+	printf("plug: K_local = (%.6g, %.3g, %.6g) as by hand; about gamma y %.4g times more\n",
+	       k[0], k[1], k[2], (gxx + gyy) / (hxx + hyy));
+}
+
+static void uniform_shear(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 256;
+	s.equilibrate = 200;
+	s.measure = 3000;
+	s.observables |= GF_OBS_LOCAL_FLOW;
+	char err[512];
+	gf_run *r;
+	CHECKF(gf_run_new(&s, &r, err, sizeof err) == 0, "%s", err);
+	gf_engine *e = gf_run_engine(r);
+	int nb = s.profile_bins, n = (int)s.count;
+	double *p = calloc((size_t)(4 + 3 * nb), sizeof(double));
+	double *xy = malloc(sizeof(double) * 2 * (size_t)n), *v = malloc(sizeof(double) * 2 * (size_t)n);
+	uint64_t eq_end = (uint64_t)(s.equilibrate * n);
+	CHECK(p && xy && v);
+	/* the run samples at every series_every collisions from the start, at
+	 * the end of a step of that many; the samples of the measurement are
+	 * those after eq_end up to its end (where the last block closes) */
+	uint64_t end = eq_end + (uint64_t)(s.measure * n);
+	while (gf_run_phase(r) <= GF_PHASE_MEASURING) {
+		CHECK(gf_run_step(r, (uint64_t)s.series_every, 0.0) == 0);
+		uint64_t c = gf_engine_collisions(e);
+		CHECK(c % (uint64_t)s.series_every == 0);
+		if (c > eq_end && c <= end) {
+			gf_engine_state(e, xy, v);
+			local_flow_add(p, nb, xy, v, n, s.shear_rate);
+		}
+	}
+	gf_report rep;
+	gf_run_report(r, &rep);
+	CHECK(rep.have[GF_AVG_T_LOCAL] && rep.have[GF_AVG_N1_LOCAL] && rep.have[GF_AVG_N1_K_LOCAL]);
+	double k[3];
+	local_flow_kinetic(p, nb, k);
+	double sigma = gf_engine_sigma(e);
+	double T_bf = (k[0] + k[2]) / (2.0 * n * sigma * sigma);
+	const gf_estimate *tl = &rep.avg[GF_AVG_T_LOCAL], *t = &rep.avg[GF_AVG_T];
+	CHECKF(fabs(tl->mean - T_bf) < 1e-9 * T_bf, "T_local %.15g, brute force %.15g", tl->mean, T_bf);
+	double err2 = isfinite(t->err) ? t->err : 0.01 * t->mean;
+	CHECKF(fabs(tl->mean - t->mean) < 3 * err2, "T_local %.6g against T %.6g +- %.3g", tl->mean,
+	       t->mean, t->err);
+	printf("uniform shear N=%d: T = %.5g +- %.2g, T_local = %.5g +- %.2g (brute force %.5g), "
+	       "N1 = %.4g, N1_local = %.4g, N1_k = %.4g, N1_k_local = %.4g\n", n, t->mean, t->err,
+	       tl->mean, tl->err, T_bf, rep.avg[GF_AVG_N1].mean, rep.avg[GF_AVG_N1_LOCAL].mean,
+	       rep.avg[GF_AVG_N1_K].mean, rep.avg[GF_AVG_N1_K_LOCAL].mean);
+	free(p); free(xy); free(v);
+	gf_run_free(r);
+}
+
+/* The bin the collision-angle observable took with atan2 before the fast path. */
+static int bin_atan2(double kx, double ky, int nb)
+{
+	double th = atan2(ky, kx);
+	if (th < 0.0) th += M_PI;
+	if (th >= M_PI) th -= M_PI;
+	int b = (int)(th / M_PI * nb);
+	return b >= nb ? nb - 1 : b;
+}
+
+/* angles_bin_fast gives atan2's bin wherever it gives one: random
+ * directions, and directions a few ulp either side of every boundary. */
+static void angle_bins(void)
+{
+	static const int nbs[] = { 1, 2, 3, 7, 72, 180, 1000, 4096 };
+	uint64_t x = 88172645463325252ull, fast = 0, all = 0;
+	for (size_t q = 0; q < sizeof nbs / sizeof nbs[0]; q++) {
+		int nb = nbs[q];
+		gf_scene s;
+		gf_scene_defaults(&s);
+		s.angle_bins = nb;
+		obs_run c = { .scene = &s, .n = 2 };
+		char err[256];
+		void *self = calloc(1, obs_angles.size);
+		CHECK(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0);
+		for (int k = 0; k < 400000; k++) {
+			x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+			double a = (double)(x >> 11) / 9007199254740992.0 * 2.0 * M_PI - M_PI;
+			if (k % 2) {   /* at a boundary, nudged by up to 8 ulp, in either half-plane */
+				int b = (int)(x % (uint64_t)(nb + 1));
+				a = b * M_PI / nb - (x >> 63 ? M_PI : 0.0);
+				for (int u = (int)(x >> 40) % 17 - 8; u != 0; u += u > 0 ? -1 : 1)
+					a = nextafter(a, u > 0 ? 10.0 : -10.0);
+			}
+			double kx = cos(a), ky = sin(a);
+			int f = angles_bin_fast(self, kx, ky);
+			all++;
+			if (f < 0)
+				continue;
+			fast++;
+			CHECKF(f == bin_atan2(kx, ky, nb), "nb %d angle %.17g: fast bin %d, atan2 bin %d",
+			       nb, a, f, bin_atan2(kx, ky, nb));
+		}
+		obs_angles.done(self);
+		free(self);
+	}
+	printf("angle bins: %llu of %llu directions binned without atan2, each as atan2 bins it\n",
+	       (unsigned long long)fast, (unsigned long long)all);
+}
+
+/* A copy of r through its field table, as a snapshot writes and reads it. */
+static gf_run *copy_run(const gf_scene *s, const gf_run *r)
+{
+	gf_state *src, *dst;
+	gf_run *ret;
+	char err[512];
+	CHECK(gf_state_save(r, &src) == 0);
+	CHECKF(gf_state_open(s, &dst, err, sizeof err) == 0, "%s", err);
+	CHECK(gf_state_count(src) == gf_state_count(dst));
+	for (size_t k = 0; k < gf_state_count(src); k++) {
+		gf_field *a = gf_state_at(src, k), *b = gf_state_at(dst, k);
+		CHECK(!strcmp(a->module, b->module) && !strcmp(a->name, b->name));
+		if (b->flags & GF_FF_VARLEN)
+			CHECK(gf_state_resize(dst, k, a->dims[0]) == 0);
+		memcpy(b->data, a->data, gf_field_count(a) * gf_field_type_size(a->type));
+	}
+	CHECK(gf_state_checksum(src, 1) == gf_state_checksum(dst, 1));
+	CHECKF(gf_state_load(dst, &ret, err, sizeof err) == 0, "%s", err);
+	gf_state_free(src);
+	gf_state_free(dst);
+	return ret;
+}
+
+/* With local_flow, a run saved and loaded mid-measurement (its slab sums
+ * pending) goes on bit for bit, and its local-flow state is in the table. */
+static void continuation(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 200;
+	s.equilibrate = 20;
+	s.measure = 300;
+	s.series_every = 37;
+	s.observables |= GF_OBS_LOCAL_FLOW;
+	char err[512];
+	gf_run *a, *ref;
+	CHECKF(gf_run_new(&s, &a, err, sizeof err) == 0, "%s", err);
+	CHECK(gf_run_new(&s, &ref, err, sizeof err) == 0);
+	CHECK(gf_run_step(a, 20050, 0.0) == 0 && gf_run_step(ref, 20050, 0.0) == 0);
+	CHECK(gf_run_phase(a) == GF_PHASE_MEASURING);
+	gf_state *st;
+	CHECK(gf_state_save(a, &st) == 0);
+	const gf_field *f = gf_state_find(st, "obs/local_flow", "pending");
+	CHECK(f && f->dims[0] == (uint64_t)(4 + 3 * s.profile_bins));
+	CHECK(((const double *)f->data)[0] > 0);   /* ticks in the open block */
+	gf_state_free(st);
+	gf_run *b = copy_run(&s, a);
+	CHECK(gf_run_digest(a) == gf_run_digest(b));
+	gf_run_free(a);
+	while (gf_run_phase(b) <= GF_PHASE_MEASURING)
+		CHECK(gf_run_step(b, 7777, 1.0) == 0);
+	while (gf_run_phase(ref) <= GF_PHASE_MEASURING)
+		CHECK(gf_run_step(ref, 5000, 1.0) == 0);
+	CHECK(gf_run_digest(b) == gf_run_digest(ref));
+	gf_report rb, rr;
+	gf_run_report(b, &rb);
+	gf_run_report(ref, &rr);
+	for (int k = GF_AVG_T_LOCAL; k <= GF_AVG_N1_K_LOCAL; k++)
+		CHECK(rb.have[k] && memcmp(&rb.avg[k], &rr.avg[k], sizeof(rb.avg[k])) == 0);
+	printf("continuation with local_flow: digest %016llx, T_local %.6g\n",
+	       (unsigned long long)gf_run_digest(b), rb.avg[GF_AVG_T_LOCAL].mean);
+	gf_run_free(b);
+	gf_run_free(ref);
+}
+
+int main(void)
+{
+	continuation();
+	angle_bins();
+	plug();
+	uniform_shear();
+	printf("test-observe: all passed\n");
+	return 0;
+}
