@@ -72,7 +72,8 @@ uint64_t gf_field_count(const gf_field *f);
  * "/particles/all/<name>" for module "particles"; like snprintf. */
 int gf_field_path(const gf_field *f, char *buf, size_t len);
 /* FNV-1a 64 chained from h over every field's module, name, type, shape
- * and little-endian values, in table order. */
+ * and little-endian values, in the format's order (format 3's fields in
+ * their order, src/core/state_order.h, then the others in table order). */
 uint64_t gf_state_checksum(const gf_state *st, uint64_t h);
 /* Check every field against its bounds, put the values into the run made
  * by gf_state_open and cross-check what one field cannot (sizes against the
@@ -81,6 +82,10 @@ uint64_t gf_state_checksum(const gf_state *st, uint64_t h);
  * field, and nothing is returned.  Call once. */
 int gf_state_load(gf_state *st, gf_run **ret, char *err, size_t errlen);
 gf_state *gf_state_free(gf_state *st);
+/* FNV-1a 64 over n bytes at p, chained from h (0xcbf29ce484222325 to
+ * start): the hash of the checksum and the digests, for the callers that
+ * chain more onto them (the snapshot's scene text). */
+uint64_t gf_fnv1a(uint64_t h, const void *p, size_t n);
 
 #ifdef __cplusplus
 }

@@ -9,7 +9,18 @@ core_sources = files(
   'stats.c',
   'structure.c',
   'run.c',
+  'run_series.c',
+  'run_structure.c',
+  'run_report.c',
+  'run_state.c',
   'state.c',
+  # the observe layer (src/observe/observe.h): one file per observable
+  '../observe/registry.c',
+  '../observe/temperature.c',
+  '../observe/stress.c',
+  '../observe/shear_rate.c',
+  '../observe/angles.c',
+  '../observe/local_flow.c',
 )
 # -ffp-contract=off: no fused multiply-add, so the results do not depend on
 # the instruction set chosen below (meson.options, -Dcpu=...).

@@ -16,11 +16,6 @@
 
 /* ------------------------------------------------------------- names */
 
-static const char *const obs_names[GF_OBS_COUNT] = {
-	"temperature", "shear_rate", "stress", "pair_distribution",
-	"collision_angles", "crystal",
-};
-
 /* Each average with the observables that measure it (any one suffices) and
  * whether it is meaningless without shear. */
 static const struct {
@@ -52,6 +47,9 @@ static const struct {
 	[GF_AVG_G_CONTACT]   = { "g_contact", GF_OBS_PAIR_DISTRIBUTION, 0 },
 	[GF_AVG_PSI6]        = { "psi6", GF_OBS_CRYSTAL, 0 },
 	[GF_AVG_CRYSTALLINE] = { "crystalline_fraction", GF_OBS_CRYSTAL, 0 },
+	[GF_AVG_T_LOCAL]     = { "T_local", GF_OBS_LOCAL_FLOW, 0 },
+	[GF_AVG_N1_LOCAL]    = { "N1_local", GF_OBS_LOCAL_FLOW, 0 },
+	[GF_AVG_N1_K_LOCAL]  = { "N1_k_local", GF_OBS_LOCAL_FLOW, 0 },
 };
 
 const char *gf_avg_name(int avg)
@@ -67,20 +65,17 @@ int gf_avg_lookup(const char *name)
 	return -1;
 }
 
-const char *gf_obs_name(unsigned bit)
-{
-	for (int i = 0; i < GF_OBS_COUNT; i++)
-		if (bit == 1u << i)
-			return obs_names[i];
-	return NULL;
-}
+/* gf_obs_name and gf_obs_lookup: src/observe/registry.c, the observables' table. */
 
-unsigned gf_obs_lookup(const char *name)
+const char *gf_strerror(int err)
 {
-	for (int i = 0; i < GF_OBS_COUNT; i++)
-		if (strcmp(name, obs_names[i]) == 0)
-			return 1u << i;
-	return 0;
+	int e = err < 0 ? -err : err;
+	switch (e) {
+	case GF_EOVERLAP: return "disks overlap";
+	case GF_ECOLLAPSE: return "inelastic collapse (or no progress)";
+	case GF_ENONFINITE: return "a non-finite number in the dynamics";
+	}
+	return strerror(e);
 }
 
 /* ------------------------------------------------------------- the table */
@@ -103,14 +98,16 @@ const gf_scene_key gf_scene_keys[] = {
 	    GF_KEY_MIN_OPEN | GF_KEY_MAX_OPEN, 0.5,
 	    "area fraction nu, below close packing pi/(2 sqrt 3)"),
 	{ "particles.init", GF_KEY_ENUM, FIELD(init), 0, 0, 0, GF_INIT_RANDOM, NULL, init_names,
-	  "initial positions: random (RSA up to nu = 0.45, above it a lattice melted by "
-	  "hard-disk Monte Carlo) or lattice (melted by collisions)" },
+	  "initial positions: random (RSA up to nu = 0.45, to 0.72 a lattice melted by "
+	  "hard-disk Monte Carlo, to 0.82 a fluid compressed from nu = 0.3, above a lattice "
+	  "again) or lattice (melted by collisions)" },
 	NUM("particles.temperature", GF_KEY_DOUBLE, temperature, 0, 0,
 	    GF_KEY_MIN_OPEN | GF_KEY_NO_MAX, 1.0,
 	    "initial granular temperature T of the Gaussian velocity part"),
 	NUM("particles.melt", GF_KEY_DOUBLE, melt, 0, 0, GF_KEY_NO_MAX, 20,
 	    "per disk: with init: lattice, elastic unsheared collisions after the lattice start; "
-	    "with init: random above nu = 0.45, hard-disk Monte Carlo sweeps"),
+	    "with init: random above nu = 0.45, hard-disk Monte Carlo sweeps (after the "
+	    "compression from 0.72 to 0.82)"),
 	NUM("collisions.restitution", GF_KEY_DOUBLE, restitution, 0, 1, 0, 0.7,
 	    "normal coefficient of restitution e"),
 	NUM("collisions.tc_time", GF_KEY_DOUBLE, tc_time, 0, 0, GF_KEY_NO_MAX, 1e-6,
@@ -284,7 +281,7 @@ void gf_scene_key_describe(const gf_scene_key *k, char *buf, size_t len)
 		for (int i = 0; i < GF_OBS_COUNT; i++)
 			used += (size_t)snprintf(buf + (used < len ? used : len),
 						 used < len ? len - used : 0,
-						 "%s %s", i ? "," : "", obs_names[i]);
+						 "%s %s", i ? "," : "", gf_obs_name(1u << i));
 		return;
 	}
 	case GF_KEY_TARGET_MAP:
@@ -421,7 +418,7 @@ int gf_scene_check(const gf_scene *s, int *ret_key, int *ret_other, char *err, s
 			for (int b = 0; b < GF_OBS_COUNT; b++)
 				if (avg_info[a].needs & (1u << b))
 					snprintf(obs + strlen(obs), sizeof obs - strlen(obs), "%s'%s'",
-						 obs[0] ? " or " : "", obs_names[b]);
+						 obs[0] ? " or " : "", gf_obs_name(1u << b));
 			snprintf(err, errlen, "key 'run.target_error' may set a target on '%s' only "
 				 "if 'observables' lists %s (got a target on '%s' without it).",
 				 avg_info[a].name, obs, avg_info[a].name);
@@ -444,6 +441,13 @@ int gf_scene_check(const gf_scene *s, int *ret_key, int *ret_other, char *err, s
 			 "lists 'crystal' (got %s without it).", num);
 		key = key_index("run.stop_after_crystal");
 		other = key_index("observables");
+		r = -EINVAL;
+	}
+	/* N1_local takes the collisional stress from the stress observable */
+	if (!r && (s->observables & GF_OBS_LOCAL_FLOW) && !(s->observables & GF_OBS_STRESS)) {
+		snprintf(err, errlen, "key 'observables' may list 'local_flow' only together with "
+			 "'stress' (its N1_local uses the collisional stress).");
+		key = key_index("observables");
 		r = -EINVAL;
 	}
 	if (r) {
