@@ -197,11 +197,11 @@ print("replicas ok: 2 groups x 4 seeds, mean/scatter/in-run median/ratio recompu
 EOP
 grep -q "replicas ok" chk && pass "$(cat chk)" || fail "replicas: $(cat chk)"
 
-# 4. a point that fails: --wait exits 1; the same command again keeps it (exit 1, nothing
-# submitted, counted as failed, not done)
+# 4. a point that fails (64 disks cannot start at nu = 0.85): --wait exits 1; the same
+# command again keeps it (exit 1, nothing submitted, counted as failed, not done)
 cat > "$tmp/bad.yaml" <<EOS
 base: $(dirname "$SWEEP")/../../etc/granflow/scenes/usf-nu0.50-e0.70.yaml
-axes: {particles.area_fraction: [0.4, 0.8]}
+axes: {particles.area_fraction: [0.4, 0.85]}
 set: {particles.count: 64, run.equilibrate: 10, run.measure: 50, run.target_error: {}}
 EOS
 "$SW" run "$tmp/bad.yaml" --out "$tmp/bad" --slurm --wait --poll 1 --time 00:05:00 --granflowd "$G" > bad1.out 2>&1
