@@ -62,18 +62,27 @@ static void emit(FILE *out, const char *row)
 }
 
 #define WINDOWS_MAX 3        /* timed windows per case */
-/* the default table: 3 windows of at least 7 collisions per disk and 2 s
- * after a warm-up of 2 per disk; --scaling: 1 window of 2 per disk after 1 */
+/* the default table: 3 windows of at least 7 collisions per disk and 2 CPU
+ * seconds after a warm-up of 2 per disk; --scaling: 1 window of 2 per disk
+ * after 1 (--window-per-disk, --warmup-per-disk, --window-s change them) */
 static int n_windows = 3;
 static double window_per_disk = 7, warmup_per_disk = 2;
-#define WINDOW_S 2.0         /* seconds in a window, at least */
+static double window_s = 2.0;   /* CPU seconds in a window, at least */
 #define DIGEST_PER_DISK 10   /* --case: digest after this many collisions per disk */
 
-#define TABLE_HEAD "| N | nu | case | create s | collisions/s | best window | events/collision | " \
-	"bytes/disk | timed collisions | timed s |\n" \
-	"| ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
+#define TABLE_HEAD "| N | nu | case | create s | create CPU s | collisions/CPU s | collisions/s (wall) | " \
+	"best window /CPU s | events/collision | bytes/disk | peak RSS/N | timed collisions | timed CPU s | timed s |\n" \
+	"| ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |\n"
+#define EMPTY_TAIL " | | | | | | | | |\n"
 
 static int show_digest;   /* --case: print the digest after the row */
+
+static void sort3(double *r, int k)
+{
+	for (int a = 0; a < k; a++)
+		for (int b = a + 1; b < k; b++)
+			if (r[b] < r[a]) { double t = r[a]; r[a] = r[b]; r[b] = t; }
+}
 
 /* One case: returns 0, or 1 if it failed (its row says why). */
 static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, double e_rest, double rate)
@@ -90,12 +99,12 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 	char err[1024];
 	gf_engine *e = NULL;
 	long long r0 = vmrss();
-	double t0 = now();
+	double t0 = now(), p0 = cpu_now();
 	int rc = gf_engine_new(&cfg, &e, err, sizeof(err));
-	double tcreate = now() - t0;
+	double tcreate = now() - t0, pcreate = cpu_now() - p0;
 	long long r1 = vmrss();
 	if (rc < 0) {
-		snprintf(row, sizeof(row), "| %lld | %.2f | %s | failed: %s | | | | | | |\n",
+		snprintf(row, sizeof(row), "| %lld | %.2f | %s | failed: %s | |" EMPTY_TAIL,
 			 (long long)n_disks, nu, name, err);
 		emit(out, row);
 		return 1;
@@ -103,15 +112,18 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 	uint64_t n = (uint64_t)n_disks;
 	rc = gf_engine_advance(e, (uint64_t)(warmup_per_disk * (double)n), INFINITY);
 	/* n_windows timed windows, each of at least window_per_disk collisions
-	 * per disk and WINDOW_S seconds: the median is the rate, the best
-	 * shows what the machine gives when nothing else disturbs it */
+	 * per disk and window_s CPU seconds.  The rate is per CPU second of
+	 * this process (the machine is shared: wall seconds include the other
+	 * jobs' slices); the wall rate stands beside it.  The median window is
+	 * the rate, the best shows the least disturbed one (cache contention
+	 * from neighbours slows CPU seconds too). */
 	uint64_t c0 = gf_engine_collisions(e), ev0 = gf_engine_events(e);
 	uint64_t mark = show_digest ? c0 + DIGEST_PER_DISK * n : 0, digest = 0;
-	double rates[WINDOWS_MAX], wall = 0.0;
+	double rates[WINDOWS_MAX], wrates[WINDOWS_MAX], wall = 0.0, cpu = 0.0;
 	uint64_t chunk = n > 100000 ? n : 100000;
 	for (int k = 0; k < n_windows && rc == 0; k++) {
 		uint64_t cw = gf_engine_collisions(e);
-		double w0 = now(), w = 0.0;
+		double w0 = now(), q0 = cpu_now(), w = 0.0, q = 0.0;
 		while (rc == 0) {
 			uint64_t cur = gf_engine_collisions(e), step = chunk;
 			if (cur < mark && cur + step > mark)
@@ -120,33 +132,38 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 			if (gf_engine_collisions(e) == mark)
 				digest = gf_engine_digest(e);
 			w = now() - w0;
+			q = cpu_now() - q0;
 			if ((double)(gf_engine_collisions(e) - cw) >= window_per_disk * (double)n &&
-			    w >= WINDOW_S && (!show_digest || gf_engine_collisions(e) >= mark))
+			    q >= window_s && (!show_digest || gf_engine_collisions(e) >= mark))
 				break;
 		}
-		rates[k] = (double)(gf_engine_collisions(e) - cw) / w;
+		rates[k] = (double)(gf_engine_collisions(e) - cw) / q;
+		wrates[k] = (double)(gf_engine_collisions(e) - cw) / w;
 		wall += w;
+		cpu += q;
 	}
 	uint64_t dc = gf_engine_collisions(e) - c0, dev = gf_engine_events(e) - ev0;
+	long long hwm = proc_status_bytes("VmHWM:");
 	if (rc < 0)
-		snprintf(row, sizeof(row), "| %lld | %.2f | %s | %.3f | failed: %s | | | | | |\n",
-			 (long long)n_disks, nu, name, tcreate, gf_engine_error(e));
+		snprintf(row, sizeof(row), "| %lld | %.2f | %s | %.3f | %.3f | failed: %s" EMPTY_TAIL,
+			 (long long)n_disks, nu, name, tcreate, pcreate, gf_engine_error(e));
 	else {
 		/* median and best of the windows (at most 3: sort them) */
-		for (int a = 0; a < n_windows; a++)
-			for (int b = a + 1; b < n_windows; b++)
-				if (rates[b] < rates[a]) { double t = rates[a]; rates[a] = rates[b]; rates[b] = t; }
+		sort3(rates, n_windows);
+		sort3(wrates, n_windows);
 		snprintf(row, sizeof(row),
-			 "| %lld | %.2f | %s | %.3f | %.3g | %.3g | %.3f | %.0f | %llu | %.2f |\n",
-			 (long long)n_disks, nu, name, tcreate, rates[n_windows / 2], rates[n_windows - 1],
+			 "| %lld | %.2f | %s | %.3f | %.3f | %.3g | %.3g | %.3g | %.3f | %.0f | %.0f | %llu | %.2f | %.2f |\n",
+			 (long long)n_disks, nu, name, tcreate, pcreate, rates[n_windows / 2],
+			 wrates[n_windows / 2], rates[n_windows - 1],
 			 dc ? (double)dev / (double)dc : NAN,
 			 r0 >= 0 && r1 >= 0 ? (double)(r1 - r0) / (double)n : NAN,
-			 (unsigned long long)dc, wall);
+			 hwm >= 0 ? (double)hwm / (double)n : NAN,
+			 (unsigned long long)dc, cpu, wall);
 	}
 	emit(out, row);
 	if (show_digest && rc == 0)
-		printf("digest %016llx after %llu collisions (creation, warm-up of 2 per disk, then %d per disk)\n",
-		       (unsigned long long)digest, (unsigned long long)mark, DIGEST_PER_DISK);
+		printf("digest %016llx after %llu collisions (creation, warm-up of %g per disk, then %d per disk)\n",
+		       (unsigned long long)digest, (unsigned long long)mark, warmup_per_disk, DIGEST_PER_DISK);
 	gf_engine_free(e);
 	return rc < 0;
 }
@@ -169,7 +186,7 @@ static int fork_case(FILE *out, int64_t n, double nu, const char *name, double e
 	int ws = 0;
 	if (waitpid(pid, &ws, 0) < 0 || !WIFEXITED(ws) || WEXITSTATUS(ws) != 0) {
 		if (!WIFEXITED(ws)) {
-			snprintf(row, sizeof(row), "| %lld | %.2f | %s | crashed (signal %d) | | | | | | |\n",
+			snprintf(row, sizeof(row), "| %lld | %.2f | %s | crashed (signal %d) | |" EMPTY_TAIL,
 				 (long long)n, nu, name, WIFSIGNALED(ws) ? WTERMSIG(ws) : 0);
 			emit(out, row);
 		}
@@ -281,15 +298,15 @@ static int obs_bench(int64_t n, double nu, int elastic, int count_way, uint64_t 
 	for (int k = 0; k < 3; k++)
 		for (int w = 0; w < OBS_WAYS; w++) {
 			uint64_t c0 = gf_engine_collisions(c[w].e);
-			double t0 = now(), t = 0;
+			double t0 = cpu_now(), t = 0;
 			do {
 				if (bench_measured(&c[w], chunk) < 0)
 					return 1;
-				t = now() - t0;
-			} while (gf_engine_collisions(c[w].e) - c0 < 7 * (uint64_t)n || t < WINDOW_S);
+				t = cpu_now() - t0;
+			} while (gf_engine_collisions(c[w].e) - c0 < 7 * (uint64_t)n || t < window_s);
 			rates[w][k] = (double)(gf_engine_collisions(c[w].e) - c0) / t;
 		}
-	printf("| way | collisions/s (median of 3) | windows | cost against bare |\n"
+	printf("| way | collisions/CPU s (median of 3) | windows | cost against bare |\n"
 	       "| --- | ---: | --- | ---: |\n");
 	double bare = 0;
 	for (int w = 0; w < OBS_WAYS; w++) {
@@ -307,9 +324,9 @@ static int obs_bench(int64_t n, double nu, int elastic, int count_way, uint64_t 
 
 static void usage(FILE *f)
 {
-	fprintf(f, "Usage: bench [--quick] [--out FILE]\n"
-		"       bench --case N NU elastic|sheared\n"
-		"       bench --scaling [--out FILE]\n"
+	fprintf(f, "Usage: bench [WINDOW OPTIONS] [--quick] [--out FILE]\n"
+		"       bench [WINDOW OPTIONS] --case N NU elastic|sheared\n"
+		"       bench [WINDOW OPTIONS] [--sizes \"N ...\"] --scaling [--out FILE]\n"
 		"       bench --obs [N [NU [elastic]]]\n"
 		"       bench --obs-count WAY K [N [NU [elastic]]]   (WAY 0 bare, 1 accumulators, 2 gf_run)\n"
 		"Engine throughput for N x nu x {elastic unsheared, sheared e=0.7};\n"
@@ -317,14 +334,84 @@ static void usage(FILE *f)
 		"case and prints the engine digest after it (same digest, same events).\n"
 		"--scaling: elastic unsheared nu = 0.5 and 0.8 for N = 10^3 ... 10^7, one\n"
 		"window of 2 collisions per disk after a warm-up of 1.  --obs: the default\n"
-		"observables' cost against the bare engine (paper's scene, default N = 1024).\n");
+		"observables' cost against the bare engine (paper's scene, default N = 1024).\n"
+		"Rates are per CPU second of the process (CLOCK_PROCESS_CPUTIME_ID), the wall\n"
+		"rate beside it.  WINDOW OPTIONS (before the mode): --windows K (1-3),\n"
+		"--window-per-disk X, --warmup-per-disk X (collisions per disk), --window-s S\n"
+		"(CPU seconds per window, at least).  --sizes: --scaling's N instead of 10^3 ... 10^7.\n");
+}
+
+/* "1000 1e4,1e5" -> up to max sizes; returns the count, or -1. */
+static int parse_sizes(const char *text, int64_t *sizes, int max)
+{
+	int k = 0;
+	const char *p = text;
+	while (*p) {
+		char *end;
+		if (*p == ' ' || *p == ',') {
+			p++;
+			continue;
+		}
+		double v = strtod(p, &end);
+		if (end == p || k == max || !(v >= 2 && v <= 1e9) || v != (double)(int64_t)v)
+			return -1;
+		sizes[k++] = (int64_t)v;
+		p = end;
+	}
+	return k;
+}
+
+/* --name VALUE for the window options: 1 if taken (k moved past it), 0 if
+ * not this option, -1 for a bad value. */
+static int window_option(int argc, char **argv, int *k)
+{
+	static const char *const names[] = { "--windows", "--window-per-disk", "--warmup-per-disk",
+					     "--window-s" };
+	for (int a = 0; a < 4; a++) {
+		if (strcmp(argv[*k], names[a]))
+			continue;
+		char *end;
+		double v = *k + 1 < argc ? strtod(argv[*k + 1], &end) : NAN;
+		if (*k + 1 >= argc || *end || !(v >= 0 && v <= 1e6) ||
+		    (a == 0 && (v < 1 || v > WINDOWS_MAX || v != (int)v))) {
+			fprintf(stderr, "bench: %s needs a number (%s)\n", names[a],
+				a == 0 ? "1 to 3" : "0 to 10^6");
+			return -1;
+		}
+		if (a == 0)
+			n_windows = (int)v;
+		else if (a == 1)
+			window_per_disk = v;
+		else if (a == 2)
+			warmup_per_disk = v;
+		else
+			window_s = v;
+		++*k;
+		return 1;
+	}
+	return 0;
 }
 
 int main(int argc, char **argv)
 {
-	int quick = 0, scaling = 0;
+	int quick = 0, scaling = 0, n_sizes = 0, win_set = 0;
+	int64_t sizes[32];
 	const char *outpath = NULL;
 	for (int k = 1; k < argc; k++) {
+		int w = window_option(argc, argv, &k);
+		if (w < 0)
+			return 2;
+		if (w > 0) {
+			win_set = 1;
+			continue;
+		}
+		if (!strcmp(argv[k], "--sizes") && k + 1 < argc) {
+			if ((n_sizes = parse_sizes(argv[++k], sizes, 32)) <= 0) {
+				fprintf(stderr, "bench: --sizes needs 1 to 32 sizes N >= 2 (got '%s')\n", argv[k]);
+				return 2;
+			}
+			continue;
+		}
 		if (!strcmp(argv[k], "--quick"))
 			quick = 1;
 		else if (!strcmp(argv[k], "--scaling"))
@@ -390,12 +477,16 @@ int main(int argc, char **argv)
 	if (scaling) {
 		static const int64_t sn[] = { 1000, 3000, 10000, 30000, 100000, 300000, 1000000,
 					      3000000, 10000000 };
-		n_windows = 1;
-		window_per_disk = 2;
-		warmup_per_disk = 1;
-		for (size_t a = 0; a < sizeof(sn) / sizeof(sn[0]); a++)
+		if (!win_set) {
+			n_windows = 1;
+			window_per_disk = 2;
+			warmup_per_disk = 1;
+		}
+		const int64_t *list = n_sizes ? sizes : sn;
+		int count = n_sizes ? n_sizes : (int)(sizeof(sn) / sizeof(sn[0]));
+		for (int a = 0; a < count; a++)
 			for (int b = 0; b < 2; b++)
-				status |= fork_case(out, sn[a], b ? 0.8 : 0.5, "elastic, unsheared", 1.0, 0.0);
+				status |= fork_case(out, list[a], b ? 0.8 : 0.5, "elastic, unsheared", 1.0, 0.0);
 		if (out)
 			fclose(out);
 		return status;
