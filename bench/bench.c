@@ -1,8 +1,8 @@
 /* bench.c - engine throughput benchmark.
  *
- *   bench [--quick] [--out FILE]
- *   bench --case N NU elastic|sheared
- *   bench --scaling [--out FILE]
+ *   bench [WINDOW OPTIONS] [--quick] [--out FILE]
+ *   bench [WINDOW OPTIONS] --case N NU elastic|sheared
+ *   bench [WINDOW OPTIONS] [--sizes "N ..."] --scaling [--out FILE]
  *   bench --obs [N [NU [elastic]]]
  *   bench --obs-count WAY K [N [NU [elastic]]]
  *
@@ -11,12 +11,17 @@
  * rate 1}: create the engine (timed on its own: it includes the initial
  * placement, above nu = 0.45 the dense random start's Monte Carlo sweeps),
  * run a warm-up of 2 collisions per disk, then time three windows of at
- * least 7 collisions per disk and 2 s each with CLOCK_MONOTONIC.  Reports
- * collisions/s (the median window) and the best window (the machine is
- * shared: a window that another job disturbed shows up as the low one),
- * events per collision (gf_engine_events / collisions over the timed part)
- * and bytes per disk ((VmRSS after creation - VmRSS before) / N, from
- * /proc/self/status).
+ * least 7 collisions per disk and 2 CPU seconds each.  Rates are per CPU
+ * second of this process (CLOCK_PROCESS_CPUTIME_ID: the machine is shared,
+ * and wall seconds count the other jobs' slices), the wall-clock rate
+ * (CLOCK_MONOTONIC) beside it; creation is timed by both clocks too.
+ * Reports collisions per CPU second (the median window), per wall second,
+ * the best window (a window that another job's cache traffic disturbed
+ * shows up as the low one), events per collision (gf_engine_events /
+ * collisions over the timed part), bytes per disk ((VmRSS after creation -
+ * VmRSS before) / N, from /proc/self/status) and the peak RSS (VmHWM at the
+ * end) / N.  WINDOW OPTIONS, before the mode: --windows K (1-3),
+ * --window-per-disk X, --warmup-per-disk X, --window-s S (CPU seconds).
  *
  * Each case runs in a child process (fork), so every case starts from the
  * same resident-memory baseline.  Prints a markdown table on stdout (and
@@ -29,8 +34,9 @@
  * (scripts/bench runs every case this way, and the peer beside it).
  *
  * --scaling: elastic unsheared at nu = 0.5 and 0.8 for N = 10^3, 3 10^3,
- * ..., 10^7, one window of at least 2 collisions per disk and 2 s after a
- * warm-up of 1 per disk (the same row layout).
+ * ..., 10^7 (or the --sizes list), one window of at least 2 collisions per disk and 2 CPU s after a
+ * warm-up of 1 per disk unless the window options say otherwise (the same
+ * row layout).
  *
  * --obs: the paper's scene (scene defaults, N = 1024) run three ways -- the
  * bare engine without accumulators, the engine with the accumulators of the
@@ -274,7 +280,7 @@ __attribute__((noinline)) int bench_measured(obs_case *c, uint64_t k)
 }
 
 /* --obs: rates of the three ways, in interleaved windows of at least 7
- * collisions per disk and 2 s after a warm-up of 2 per disk each; the median
+ * collisions per disk and 2 CPU s after a warm-up of 2 per disk each; the median
  * of 3 windows per way.  --obs-count WAY K: warm-up, then only K collisions
  * of way WAY in bench_measured, for callgrind. */
 static int obs_bench(int64_t n, double nu, int elastic, int count_way, uint64_t count)
