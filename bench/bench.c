@@ -34,9 +34,9 @@
  * (scripts/bench runs every case this way, and the peer beside it).
  *
  * --scaling: elastic unsheared at nu = 0.5 and 0.8 for N = 10^3, 3 10^3,
- * ..., 10^7 (or the --sizes list), one window of at least 2 collisions per disk and 2 CPU s after a
- * warm-up of 1 per disk unless the window options say otherwise (the same
- * row layout).
+ * ..., 10^7 (or the --sizes list), one window of at least 2 collisions
+ * per disk and 2 CPU s after a warm-up of 1 per disk unless the window
+ * options say otherwise (the same row layout).
  *
  * --obs: the paper's scene (scene defaults, N = 1024) run three ways -- the
  * bare engine without accumulators, the engine with the accumulators of the
