@@ -369,7 +369,7 @@ static int parse_sizes(const char *text, int64_t *sizes, int max)
 
 /* --name VALUE for the window options: 1 if taken (k moved past it), 0 if
  * not this option, -1 for a bad value. */
-static int window_option(int argc, char **argv, int *k)
+static int window_option(int argc, char **argv, int *k, int *set)
 {
 	static const char *const names[] = { "--windows", "--window-per-disk", "--warmup-per-disk",
 					     "--window-s" };
@@ -392,6 +392,7 @@ static int window_option(int argc, char **argv, int *k)
 			warmup_per_disk = v;
 		else
 			window_s = v;
+		set[a] = 1;
 		++*k;
 		return 1;
 	}
@@ -400,17 +401,15 @@ static int window_option(int argc, char **argv, int *k)
 
 int main(int argc, char **argv)
 {
-	int quick = 0, scaling = 0, n_sizes = 0, win_set = 0;
+	int quick = 0, scaling = 0, n_sizes = 0, win_set[4] = { 0 };
 	int64_t sizes[32];
 	const char *outpath = NULL;
 	for (int k = 1; k < argc; k++) {
-		int w = window_option(argc, argv, &k);
+		int w = window_option(argc, argv, &k, win_set);
 		if (w < 0)
 			return 2;
-		if (w > 0) {
-			win_set = 1;
+		if (w > 0)
 			continue;
-		}
 		if (!strcmp(argv[k], "--sizes") && k + 1 < argc) {
 			if ((n_sizes = parse_sizes(argv[++k], sizes, 32)) <= 0) {
 				fprintf(stderr, "bench: --sizes needs 1 to 32 sizes N >= 2 (got '%s')\n", argv[k]);
@@ -483,11 +482,13 @@ int main(int argc, char **argv)
 	if (scaling) {
 		static const int64_t sn[] = { 1000, 3000, 10000, 30000, 100000, 300000, 1000000,
 					      3000000, 10000000 };
-		if (!win_set) {
+		/* the scaling defaults, where no window option was given */
+		if (!win_set[0])
 			n_windows = 1;
+		if (!win_set[1])
 			window_per_disk = 2;
+		if (!win_set[2])
 			warmup_per_disk = 1;
-		}
 		const int64_t *list = n_sizes ? sizes : sn;
 		int count = n_sizes ? n_sizes : (int)(sizeof(sn) / sizeof(sn[0]));
 		for (int a = 0; a < count; a++)
