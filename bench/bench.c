@@ -21,7 +21,8 @@
  * collisions over the timed part), bytes per disk ((VmRSS after creation -
  * VmRSS before) / N, from /proc/self/status) and the peak RSS (VmHWM at the
  * end) / N.  WINDOW OPTIONS, before the mode: --windows K (1-3),
- * --window-per-disk X, --warmup-per-disk X, --window-s S (CPU seconds).
+ * --window-per-disk X, --warmup-per-disk X, --window-s S (CPU seconds),
+ * --no-digest (--case without the digest, for short windows at large N).
  *
  * Each case runs in a child process (fork), so every case starts from the
  * same resident-memory baseline.  Prints a markdown table on stdout (and
@@ -344,7 +345,9 @@ static void usage(FILE *f)
 		"Rates are per CPU second of the process (CLOCK_PROCESS_CPUTIME_ID), the wall\n"
 		"rate beside it.  WINDOW OPTIONS (before the mode): --windows K (1-3),\n"
 		"--window-per-disk X, --warmup-per-disk X (collisions per disk), --window-s S\n"
-		"(CPU seconds per window, at least).  --sizes: --scaling's N instead of 10^3 ... 10^7.\n");
+		"(CPU seconds per window, at least), --no-digest (--case: no digest, so the\n"
+		"windows need not reach 10 collisions per disk past the warm-up).\n"
+		"--sizes: --scaling's N instead of 10^3 ... 10^7.\n");
 }
 
 /* "1000 1e4,1e5" -> up to max sizes; returns the count, or -1. */
@@ -401,7 +404,7 @@ static int window_option(int argc, char **argv, int *k, int *set)
 
 int main(int argc, char **argv)
 {
-	int quick = 0, scaling = 0, n_sizes = 0, win_set[4] = { 0 };
+	int quick = 0, scaling = 0, n_sizes = 0, win_set[4] = { 0 }, no_digest = 0;
 	int64_t sizes[32];
 	const char *outpath = NULL;
 	for (int k = 1; k < argc; k++) {
@@ -410,6 +413,10 @@ int main(int argc, char **argv)
 			return 2;
 		if (w > 0)
 			continue;
+		if (!strcmp(argv[k], "--no-digest")) {
+			no_digest = 1;   /* --case: no run to the digest mark (short windows at large N) */
+			continue;
+		}
 		if (!strcmp(argv[k], "--sizes") && k + 1 < argc) {
 			if ((n_sizes = parse_sizes(argv[++k], sizes, 32)) <= 0) {
 				fprintf(stderr, "bench: --sizes needs 1 to 32 sizes N >= 2 (got '%s')\n", argv[k]);
@@ -459,7 +466,7 @@ int main(int argc, char **argv)
 					"sheared (got '%s' '%s' '%s')\n", argv[k + 1], argv[k + 2], argv[k + 3]);
 				return 2;
 			}
-			show_digest = 1;
+			show_digest = !no_digest;
 			emit(NULL, TABLE_HEAD);
 			return run_case(NULL, n, nu, sheared ? "sheared, e = 0.7" : "elastic, unsheared",
 					sheared ? 0.7 : 1.0, sheared ? 1.0 : 0.0);
