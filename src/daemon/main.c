@@ -440,6 +440,13 @@ static const gf_series *ctl_series(void *ctx, int which)
 	return gf_run_series(d->run, which);
 }
 
+static int ctl_blocks(void *ctx, int avg, double *time, double *value, uint64_t *collisions,
+		      uint64_t *ret_width)
+{
+	struct daemon *d = ctx;
+	return gf_run_avg_blocks(d->run, avg, time, value, collisions, ret_width);
+}
+
 static void ctl_report(void *ctx, gf_report *ret)
 {
 	struct daemon *d = ctx;
@@ -1033,7 +1040,7 @@ int main(int argc, char **argv)
 	/* 3. the control socket: binding it first also keeps a second daemon
 	 * off a state directory whose socket is live */
 	struct daemon d = { .state_dir = state_dir, .show_progress = show_progress };
-	control_ops ops = { .ctx = &d, .status = ctl_status, .series = ctl_series,
+	control_ops ops = { .ctx = &d, .status = ctl_status, .series = ctl_series, .blocks = ctl_blocks,
 			    .report = ctl_report, .crystal = ctl_crystal, .checkpoint = ctl_checkpoint, .stop = ctl_stop };
 	if (!socket_path) {
 		const char *rt = getenv("RUNTIME_DIRECTORY");
@@ -1170,7 +1177,7 @@ int main(int argc, char **argv)
 		control_set_work_budget(ctl, REPLY_SHARE * (cpu_clock() - cpu0));
 		uint64_t c1 = gf_engine_collisions(eng);
 		if (rc < 0) {
-			logmsg("numerical failure: %s", gf_engine_error(eng));
+			logmsg("numerical failure (%s): %s", gf_strerror(rc), gf_engine_error(eng));
 			if (d.last_snap[0])
 				logmsg("the last good snapshot is %s", d.last_snap);
 			status = EXIT_NUMERIC;
