@@ -475,10 +475,11 @@ int gf_store_append(gf_store *st, gf_run *run, int force, char *err, size_t errl
 	}
 	if (todo == 0 || (!force && todo < STORE_BATCH))
 		return 0;
+	/* all of them: the loop below stops at the first failure */
+	memcpy(was, st->len, sizeof(was));
 	/* the raw points first, after the stored ones (never over them) */
 	for (int k = 0; k < GF_SERIES_COUNT && r == 0; k++) {
 		const gf_series *s = series_of(run, k);
-		was[k] = st->len[k];
 		if (!s || s->count == st->len[k])
 			continue;
 		int64_t first = s->count - s->n, from = st->len[k] - first, n = s->count - st->len[k];
@@ -569,8 +570,10 @@ int gf_store_series(gf_store *st, const gf_run *run, int which, gf_series **ret,
 		return -EINVAL;
 	}
 	out = calloc(1, sizeof(*out));
-	if (!out)
+	if (!out) {
+		snprintf(err, errlen, "Out of memory for the series %s.", gf_series_name(which));
 		return -ENOMEM;
+	}
 	*out = *s;
 	out->n = out->cap = n;
 	out->step = malloc(sizeof(*out->step) * (size_t)(n ? n : 1));
