@@ -1093,15 +1093,19 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 static void cell_geometry(gf_engine *e)
 {
 	double f = e->gamma > 0 ? SHEAR_CELL_FACTOR : 1.0;
-	e->ncol = (int32_t)floor(1.0 / (f * e->sigma) * (1.0 - 1e-12));
-	e->nrow = (int32_t)floor(1.0 / e->sigma * (1.0 - 1e-12));
-	double cells = (double)e->ncol * e->nrow, most = (double)CELLS_PER_DISK * e->n;
+	/* in doubles until capped: at nu = 1e-20 a side has more cells than an
+	 * int32 holds, and cell indices are int32 (so at most INT32_MAX cells,
+	 * which binds above N = 1.7e7 in a dilute scene) */
+	double nc = floor(1.0 / (f * e->sigma) * (1.0 - 1e-12)), nr = floor(1.0 / e->sigma * (1.0 - 1e-12));
+	double cells = nc * nr, most = fmin((double)CELLS_PER_DISK * e->n, (double)INT32_MAX);
 	e->capped = cells > most;
 	if (e->capped) {
 		double s = sqrt(most / cells);
-		e->ncol = (int32_t)floor(e->ncol * s);
-		e->nrow = (int32_t)floor(e->nrow * s);
+		nc = floor(nc * s);
+		nr = floor(nr * s);
 	}
+	e->ncol = (int32_t)nc;
+	e->nrow = (int32_t)nr;
 	if (e->ncol < 1) e->ncol = 1;
 	if (e->nrow < 1) e->nrow = 1;
 	e->wcol = 1.0 / e->ncol;

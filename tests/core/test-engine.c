@@ -64,6 +64,27 @@ static void capped_grid(double rate, double e, int steps)
 	bruteforce_steps(g, n, nu, e, rate, steps, 0);
 }
 
+/* So dilute (nu = 1e-20) that a sigma-sized grid has more cells on a side
+ * than an int32 holds: the capped grid all the same (the side was cast to
+ * int32 before capping, which on x86 gave INT32_MIN and all-pairs mode). */
+static void extreme_dilute(void)
+{
+	gf_engine_config c = {
+		.n = 32, .area_fraction = 1e-20, .restitution = 1.0, .shear_rate = 0.0, .temperature = 1.0,
+		.melt = 0, .init = GF_INIT_RANDOM, .seed = 5, .acc_flags = GF_ACC_KINETIC, .angle_bins = 18,
+	};
+	char err[512];
+	gf_engine *g = NULL;
+	int rc = gf_engine_new(&c, &g, err, sizeof(err));
+	CHECKF(rc == 0, "gf_engine_new at nu = 1e-20: %s", err);
+	if (rc < 0)
+		return;
+	CHECKF(g->capped && !g->small && g->ncol >= 4 && g->nrow >= 4 && (int64_t)g->ncol * g->nrow <= 128 * 32,
+	       "nu = 1e-20: grid %d x %d, capped %d, small %d", g->ncol, g->nrow, g->capped, g->small);
+	CHECK(gf_engine_min_distance(g) >= 1.0);
+	gf_engine_free(g);
+}
+
 static void bruteforce_steps(gf_engine *g, int64_t n, double nu, double e, double rate, int steps, int small)
 {
 	int mism = 0;
@@ -178,6 +199,7 @@ int main(void)
 	against_bruteforce(2, 0.3, 0.8, 1.0, 5000, 0);
 	capped_grid(1.0, 0.8, 500);   /* (brute force under shear is the costly one) */
 	capped_grid(0.0, 1.0, 1000);  /* elastic: a gas at rest would cool for ever */
+	extreme_dilute();
 	determinism();
 	scans_agree(2000, 0.5, 0.7, 1.0);
 	scans_agree(2000, 0.8, 1.0, 0.0);
