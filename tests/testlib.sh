@@ -9,6 +9,8 @@
 #   digest_of OUT         the last "  digest 0x..." of granflowd's stdout OUT
 #   same_as_ref NAME DIR OUT  pass if OUT's digest is $ref and DIR/results.h5,
 #                         DIR/series.h5 dump as $tmp/ref.results, $tmp/ref.store
+#   jcheck DESC JSON EXPR the reply JSON parses as an object and the python
+#                         expression EXPR over it (r; math imported) holds ($py or python3)
 
 fails=0
 passes=0
@@ -42,4 +44,17 @@ same_as_ref() {
 	cmp -s "$tmp/ref.store" "$tmp/cmp.store" ||
 		{ fail "$1: series.h5 differs: $(diff "$tmp/ref.store" "$tmp/cmp.store" | head -n 6)"; return; }
 	pass "$1: digest $d, results.h5 and series.h5 equal the uninterrupted run's"
+}
+
+jcheck() {
+	local o
+	if o=$("${py:-python3}" -c '
+import json, math, sys
+r = json.loads(sys.argv[1])
+assert isinstance(r, dict), "not an object"
+sys.exit(0 if eval(sys.argv[2]) else 1)' "$2" "$3" 2>&1); then
+		pass "$1"
+	else
+		fail "$1: reply $(printf %.300s "$2") fails $3 $o"
+	fi
 }
