@@ -368,6 +368,56 @@ const char *gf_crystal_state_name(int state);
 int gf_run_profiles(const gf_run *r, double *y, double *density, double *u, double *shear,
 		    double *T, double *cryst);
 
+/* Extend (the service issue): give a run, typically one just loaded from a
+ * snapshot, the scene s that differs from its own only in the run-length
+ * keys (gf_scene_extend_check).  A done run whose end the new keys move
+ * (a larger run.measure, a later run.until_time, ...) goes on measuring;
+ * extending never changes what the run computed so far.  0 or -EINVAL. */
+int gf_run_extend(gf_run *r, const gf_scene *s, char *err, size_t errlen);
+/* 0 if s differs from old only in run.measure, run.target_error,
+ * run.until_time, run.stop_after_crystal and snapshots.*; else -EINVAL,
+ * *ret_key (may be NULL) the index in gf_scene_keys of the first other key
+ * that differs, and a sentence naming it. */
+int gf_scene_extend_check(const gf_scene *old, const gf_scene *s, int *ret_key, char *err,
+			  size_t errlen);
+/* 1 if key k of gf_scene_keys has different values in a and b. */
+int gf_scene_key_differs(const gf_scene *a, const gf_scene *b, int k);
+/* Branch: a new run for scene s (collisions from 0, equilibrating) that
+ * starts from the parent's disks, positions and velocities bit for bit,
+ * with s's dynamics (restitution, TC time, shear rate, seed, observables,
+ * run lengths, sampling).  N and the area fraction must be the parent's
+ * (-EINVAL naming the key), and the shear may not be switched on or off.
+ * The parent gives its engine away: afterwards it may only be freed.
+ * Under shear the branch's clock starts where its Lees-Edwards offset is
+ * the parent's (src/core/branch.c), at a time in [0, 1/gamma). */
+int gf_run_branch(gf_run *parent, const gf_scene *s, gf_run **ret, char *err, size_t errlen);
+
+/* Units (src/core/table.c, the one table; docs/files.md): of average avg
+ * ("sigma^2 gamma^2", "1", ...; "" if out of range), of an average by name,
+ * and of series `which`. */
+const char *gf_avg_unit(int avg);
+const char *gf_avg_unit_by_name(const char *name);
+const char *gf_series_unit(int which);
+/* "mean ± error" with the error to two significant digits and the mean to
+ * the same decimal place, a common power of ten when the larger is below
+ * 1e-3 or at least 1e6; "mean ± STATUS" (mean to 4 digits) when status is
+ * not "ok" (NULL or "" count as "ok"), "mean ± too short" when err is not
+ * finite. Returns buf. */
+char *gf_format_mean_error(char *buf, size_t len, double mean, double err, const char *status);
+/* One row of the table of averages. */
+typedef struct gf_table_row {
+	char name[64], unit[48], status[32];   /* status: "ok" or why the error is not given */
+	double mean, err, blocks, n_eff, drift; /* NAN where unknown */
+} gf_table_row;
+/* The table (columns average, mean ± error, unit, blocks, n_eff when any row
+ * has one, drift z), one line per row, as a malloc'd text; NULL when out of
+ * memory.  granflowctl summary and granflowd's end-of-run summary print it. */
+char *gf_table_format(const gf_table_row *rows, int n);
+/* The rows of every average rep measures (rows has room for GF_AVG_COUNT). */
+int gf_table_rows_from_report(const gf_report *rep, gf_table_row *rows);
+/* One line on the box's slow shear mode (its decay time, "too short"). */
+void gf_slow_mode_text(const gf_report *rep, char *buf, size_t len);
+
 /* Exact state for snapshots: everything needed to continue bit for bit
  * (disks with their own times and counters, the calendar keys, cells, the
  * GSL RNG state, epoch and offset, accumulators, block averages, series,

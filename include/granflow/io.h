@@ -19,6 +19,10 @@ extern "C" {
  * or an unreadable file: -EINVAL (or -errno for the file) and a sentence
  * "FILE:LINE: key 'particles.area_fraction' must be ... (got ...)". */
 int gf_scene_load_file(const char *path, gf_scene *s, char *err, size_t errlen);
+/* The same, also giving for each key of gf_scene_keys the line of the file
+ * that set it (ret_lines[GF_SCENE_NKEYS]; 0 for a key the file leaves out). */
+int gf_scene_load_file_lines(const char *path, gf_scene *s, size_t *ret_lines, char *err,
+			     size_t errlen);
 /* Same from a buffer; origin names it in messages (e.g. "<default>"). */
 int gf_scene_load_string(const char *text, size_t len, const char *origin,
 			 gf_scene *s, char *err, size_t errlen);
@@ -41,6 +45,14 @@ typedef struct gf_results_meta {
 	const char *scene_text;   /* resolved scene (gf_scene_format) */
 	const char *program;      /* "granflow" */
 	const char *version;      /* GF_VERSION_STRING */
+	/* The series store (STATE_DIR/series.h5) holding the whole series, or
+	 * NULL: the series come from the series[] given to gf_results_write.
+	 * With series_link the results file gets HDF5 external links to the
+	 * store's /observables/<name> (a live results.h5: its size and writing
+	 * time do not grow with the run); without, the store's points are
+	 * copied chunk by chunk (a final results.h5, memory O(chunk)). */
+	const char *series_store;
+	int series_link;
 } gf_results_meta;
 
 /* Write results.h5 (H5MD 1.1 layout of DESIGN.md and the README) to a
@@ -115,6 +127,20 @@ const char *gf_io_run_id(void);
  * snapshot has none (written before run ids), -EINVAL if path is not a
  * regular HDF5 file (never opens a FIFO or a device), -errno. */
 int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, size_t errlen);
+
+/* The parent of a branched run (granflowd --from): the snapshot it started
+ * from, that run's id and its collisions there.  Once set, every snapshot
+ * stores it as /granflow@parent_file, parent_run_id, parent_collisions and
+ * results.h5 as the same attributes of /parameters; NULL clears it. */
+typedef struct gf_io_parent {
+	char file[4096];
+	char run_id[64];
+	uint64_t collisions;
+} gf_io_parent;
+void gf_io_set_parent(const gf_io_parent *p);
+const gf_io_parent *gf_io_get_parent(void);   /* NULL when the run is no branch */
+/* The parent recorded in a snapshot: 0, -ENODATA if it is no branch, -EINVAL. */
+int gf_snapshot_read_parent(const char *path, gf_io_parent *ret, char *err, size_t errlen);
 
 #ifdef __cplusplus
 }

@@ -10,6 +10,8 @@ core_sources = files(
   'structure.c',
   'run.c',
   'state.c',
+  'branch.c',
+  'table.c',
 )
 # -ffp-contract=off: no fused multiply-add, so the results do not depend on
 # the instruction set chosen below (meson.options, -Dcpu=...).

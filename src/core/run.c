@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "granflow/granflow.h"
+#include "branch.h"
 #include "granflow/stats.h"
 #include "engine_impl.h"
 #include "granflow/scene_keys.h"
@@ -1025,6 +1026,78 @@ int gf_run_step_until(gf_run *r, uint64_t max_collisions, double max_time, doubl
 			break;
 		}
 	}
+	return 0;
+}
+
+/* ------------------------------------------------------------ extend, branch */
+
+/* Why a done run stopped, with the scene it holds (GF_STOP_*). */
+static int stop_why(const gf_run *r)
+{
+	gf_report tmp;
+	tmp.time = gf_engine_time(r->eng);
+	stop_reason(r, &tmp);
+	return tmp.stop_reason;
+}
+
+int gf_run_extend(gf_run *r, const gf_scene *s, char *err, size_t errlen)
+{
+	int rc = gf_scene_validate(s, err, errlen);
+	if (rc < 0 || (rc = gf_scene_extend_check(&r->scene, s, NULL, err, errlen)) < 0)
+		return rc;
+	if (r->phase == GF_PHASE_FAILED) {
+		snprintf(err, errlen, "a failed run cannot be extended");
+		return -EINVAL;
+	}
+	int why = r->phase == GF_PHASE_DONE ? stop_why(r) : GF_STOP_NONE;
+	r->scene = *s;
+	r->scene_hash = scene_hash(s);
+	r->meas_target = (uint64_t)llround(s->measure * s->count);
+	if (why == GF_STOP_NONE || why == GF_STOP_NO_COLLISIONS)
+		return 0;   /* going on anyway, or nothing can collide: as it was */
+	uint64_t c = gf_engine_collisions(r->eng);
+	r->targets_met = r->targets_met && targets_reached(r);
+	int done = crystal_held(r) || r->targets_met || time_up(r) ||
+		   (s->measure > 0 && c >= r->eq_end && c - r->meas_start >= r->meas_target);
+	if (!done)
+		r->phase = c >= r->eq_end ? GF_PHASE_MEASURING : GF_PHASE_EQUILIBRATING;
+	return 0;
+}
+
+int gf_run_branch(gf_run *parent, const gf_scene *s, gf_run **ret, char *err, size_t errlen)
+{
+	if (s->count != parent->scene.count || s->area_fraction != parent->scene.area_fraction) {
+		int n = s->count != parent->scene.count;
+		snprintf(err, errlen, "%s = %.17g differs from the snapshot's %.17g: a branch takes "
+			 "N and the area fraction from its parent (leave the key out or set it to "
+			 "the parent's)", n ? "particles.count" : "particles.area_fraction",
+			 n ? (double)s->count : s->area_fraction,
+			 n ? (double)parent->scene.count : parent->scene.area_fraction);
+		return -EINVAL;
+	}
+	if (!parent->eng) {
+		snprintf(err, errlen, "the parent run has no engine (branched already)");
+		return -EINVAL;
+	}
+	gf_run *r;
+	int rc = run_create(s, &r, err, errlen);
+	if (rc < 0)
+		return rc;
+	gf_engine_config c = engine_config(s);
+	rc = engine_branch(parent->eng, &c, err, errlen);
+	if (rc < 0) {
+		gf_run_free(r);
+		return rc;
+	}
+	r->eng = parent->eng;  /* the parent gives its disks away: it can only be freed now */
+	parent->eng = NULL;
+	rc = run_alloc(r, err, errlen);
+	if (rc < 0) {
+		gf_run_free(r);
+		return rc;
+	}
+	r->phase = GF_PHASE_EQUILIBRATING;
+	*ret = r;
 	return 0;
 }
 

@@ -30,6 +30,7 @@
 
 #include "granflow/protocol.h"
 #include "control.h"
+#include "mkdirs.h"
 
 #define POLL_BUDGET_SECONDS 0.01
 /* Large `series` replies are written incrementally: the request copies the
@@ -841,28 +842,6 @@ static void accept_clients(control *c)
 
 /* ------------------------------------------------------------ socket */
 
-static int mkdir_parents(const char *path)
-{
-	char buf[sizeof(((struct sockaddr_un *)0)->sun_path)];
-	snprintf(buf, sizeof(buf), "%s", path);
-	char *slash = strrchr(buf, '/');
-	if (!slash || slash == buf)
-		return 0;
-	*slash = 0;
-	for (char *p = buf + 1;; p++) {
-		if (*p == '/' || *p == 0) {
-			char save = *p;
-			*p = 0;
-			if (mkdir(buf, 0700) < 0 && errno != EEXIST)
-				return -errno;
-			*p = save;
-			if (!save)
-				break;
-		}
-	}
-	return 0;
-}
-
 int control_init(const char *path, const control_ops *ops, control **ret, char *err, size_t errlen)
 {
 	struct sockaddr_un sa = { .sun_family = AF_UNIX };
@@ -885,7 +864,7 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 	c->gen_budget = GEN_BUDGET_SECONDS;
 	snprintf(c->path, sizeof(c->path), "%s", path);
 
-	rc = mkdir_parents(path);
+	rc = mkdir_p(path, 1);
 	if (rc < 0) {
 		snprintf(err, errlen, "cannot create the directory of control socket %s: %s", path,
 			 strerror(-rc));

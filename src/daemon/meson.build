@@ -1,4 +1,6 @@
-# granflowd: main loop (main.c) and control socket server (control.c).
+# granflowd: start-up chain and loop (main.c), the command line (options.c),
+# the state directory (statedir.c), snapshots, results and logs (output.c),
+# and the control socket server (control.c).
 # libsystemd is optional: without it sd_notify (READY, STATUS, WATCHDOG,
 # STOPPING) is compiled out.
 daemon_deps = [io_dep, jansson_dep]
@@ -7,7 +9,8 @@ if systemd_dep.found()
   daemon_deps += systemd_dep
   daemon_args += '-DGF_HAVE_SYSTEMD=1'
 endif
-granflowd = executable('granflowd', 'main.c', 'control.c',
+granflowd = executable('granflowd', 'main.c', 'options.c', 'statedir.c', 'output.c',
+  'control.c',
   dependencies : daemon_deps,
   c_args : daemon_args,
   install : true)

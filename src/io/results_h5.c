@@ -25,6 +25,7 @@
 #include "h5util.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,6 +51,33 @@ const char *gf_io_run_id(void)
 	return run_id;
 }
 
+static gf_io_parent parent;
+
+void gf_io_set_parent(const gf_io_parent *p)
+{
+	if (p)
+		parent = *p;
+	else
+		memset(&parent, 0, sizeof parent);
+}
+
+const gf_io_parent *gf_io_get_parent(void)
+{
+	return parent.file[0] ? &parent : NULL;
+}
+
+int h5u_write_parent(hid_t g, char *err, size_t errlen)
+{
+	const gf_io_parent *p = gf_io_get_parent();
+	int r = 0;
+	if (!p)
+		return 0;
+	if ((r = h5u_attr_string(g, "parent_file", p->file, err, errlen)) == 0 &&
+	    (r = h5u_attr_string(g, "parent_run_id", p->run_id, err, errlen)) == 0)
+		r = h5u_attr_uint64(g, "parent_collisions", p->collisions, err, errlen);
+	return r;
+}
+
 /* /parameters: the shared attributes, plus the resolved scene as a dataset
  * (the scene text may outgrow the 64 KiB an attribute can hold in the 1.8
  * file format). */
@@ -61,12 +89,27 @@ static int write_parameters(hid_t file, const gf_results_meta *m, char *err, siz
 	int r = h5u_dataset_string(g, "scene", m->scene_text, err, errlen);
 	if (r == 0 && *gf_io_run_id())
 		r = h5u_attr_string(g, "run_id", gf_io_run_id(), err, errlen);
+	if (r == 0)
+		r = h5u_write_parent(g, err, errlen);
 	H5Gclose(g);
 	return r;
 }
 
+/* H5MD's unit attribute (a string) on dataset name of loc. */
+static int set_unit(hid_t loc, const char *name, const char *unit, char *err, size_t errlen)
+{
+	hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+	int r;
+	if (d < 0)
+		return h5u_fail(err, errlen, "H5Dopen2", "dataset", loc, name);
+	r = h5u_attr_string(d, "unit", unit, err, errlen);
+	H5Dclose(d);
+	return r;
+}
+
 /* One H5MD time-dependent element: group name with step, time, value. */
-static int write_series(hid_t obs, const char *name, const gf_series *s, char *err, size_t errlen)
+static int write_series(hid_t obs, const char *name, const gf_series *s, const char *unit,
+			char *err, size_t errlen)
 {
 	size_t n;
 	hid_t g;
@@ -83,7 +126,9 @@ static int write_series(hid_t obs, const char *name, const gf_series *s, char *e
 		return (int)g;
 	if ((r = h5u_dataset_uint64_as_int64(g, "step", s->step, n, err, errlen)) < 0 ||
 	    (r = h5u_dataset_double(g, "time", s->time, n, err, errlen)) < 0 ||
-	    (r = h5u_dataset_double(g, "value", s->value, n, err, errlen)) < 0)
+	    (r = h5u_dataset_double(g, "value", s->value, n, err, errlen)) < 0 ||
+	    (r = set_unit(g, "time", "1/gamma", err, errlen)) < 0 ||
+	    (r = set_unit(g, "value", unit, err, errlen)) < 0)
 		goto close_group;
 	/* granflow extra: collisions between stored points at the end. */
 	r = h5u_attr_int64(g, "every", s->every, err, errlen);
@@ -94,7 +139,8 @@ close_group:
 
 /* Group name in obs holding n-point columns: names[k] from cols[k]. */
 static int write_columns(hid_t obs, const char *name, size_t n, int ncols,
-			 const char *const *names, double *const *cols, char *err, size_t errlen)
+			 const char *const *names, const char *const *units, double *const *cols,
+			 char *err, size_t errlen)
 {
 	hid_t g;
 	int r = 0;
@@ -103,8 +149,29 @@ static int write_columns(hid_t obs, const char *name, size_t n, int ncols,
 	if (g < 0)
 		return (int)g;
 	for (int k = 0; k < ncols && r == 0; k++)
-		r = h5u_dataset_double(g, names[k], cols[k], n, err, errlen);
+		if ((r = h5u_dataset_double(g, names[k], cols[k], n, err, errlen)) == 0)
+			r = set_unit(g, names[k], units[k], err, errlen);
 	H5Gclose(g);
+	return r;
+}
+
+/* Issue 9: like the averages' stderr_status, the per-bin errors of a
+ * histogram say "too short" when no bin has a trusted (finite) error yet,
+ * with the number of bins that have one. */
+static int hist_flag(hid_t obs, const char *name, const double *err_col, int nb, char *err,
+		     size_t errlen)
+{
+	int finite = 0, r;
+	char path[64];
+	for (int b = 0; b < nb; b++)
+		finite += isfinite(err_col[b]) != 0;
+	snprintf(path, sizeof path, "%s/stderr", name);
+	hid_t d = H5Dopen2(obs, path, H5P_DEFAULT);
+	if (d < 0)
+		return h5u_fail(err, errlen, "H5Dopen2", "dataset", obs, path);
+	if ((r = h5u_attr_string(d, "stderr_status", finite ? "ok" : "too short", err, errlen)) == 0)
+		r = h5u_attr_int(d, "trusted_bins", finite, err, errlen);
+	H5Dclose(d);
 	return r;
 }
 
@@ -114,7 +181,9 @@ static int write_columns(hid_t obs, const char *name, size_t n, int ncols,
 static int write_hists(hid_t obs, const gf_run *run, char *err, size_t errlen)
 {
 	static const char *const gr_names[3] = {"r", "value", "stderr"};
+	static const char *const gr_units[3] = {"sigma", "1", "1"};
 	static const char *const ct_names[4] = {"theta", "value", "stderr", "theory"};
+	static const char *const ct_units[4] = {"rad", "1/rad", "1/rad", "1/rad"};
 	int nb, r = 0;
 	double *buf;
 
@@ -125,7 +194,9 @@ static int write_hists(hid_t obs, const gf_run *run, char *err, size_t errlen)
 			return -ENOMEM;
 		double *cols[3] = {buf, buf + nb, buf + 2 * nb};
 		if (gf_run_hist(run, GF_HIST_GR, cols[0], cols[1], cols[2]) == 0)
-			r = write_columns(obs, "g_r", (size_t)nb, 3, gr_names, cols, err, errlen);
+			if ((r = write_columns(obs, "g_r", (size_t)nb, 3, gr_names, gr_units, cols, err,
+					       errlen)) == 0)
+				r = hist_flag(obs, "g_r", cols[2], nb, err, errlen);
 		free(buf);
 		if (r < 0)
 			return r;
@@ -139,7 +210,9 @@ static int write_hists(hid_t obs, const gf_run *run, char *err, size_t errlen)
 		double *tx = buf + 4 * nb, *terr = buf + 5 * nb;
 		if (gf_run_hist(run, GF_HIST_CTHETA, cols[0], cols[1], cols[2]) == 0 &&
 		    gf_run_hist(run, GF_HIST_CTHETA_THEORY, tx, cols[3], terr) == 0)
-			r = write_columns(obs, "C_theta", (size_t)nb, 4, ct_names, cols, err, errlen);
+			if ((r = write_columns(obs, "C_theta", (size_t)nb, 4, ct_names, ct_units, cols,
+					       err, errlen)) == 0)
+				r = hist_flag(obs, "C_theta", cols[2], nb, err, errlen);
 		free(buf);
 	}
 	return r;
@@ -150,6 +223,7 @@ static int write_profiles(hid_t obs, const gf_run *run, char *err, size_t errlen
 {
 	static const char *const names[6] = {"y", "density", "u", "shear", "T",
 					     "crystalline_fraction"};
+	static const char *const units[6] = {"L", "1", "gamma L", "gamma", "sigma^2 gamma^2", "1"};
 	const gf_scene *s = gf_run_scene(run);
 	size_t nb = s->profile_bins > 0 ? (size_t)s->profile_bins : 0;
 	double *buf;
@@ -162,7 +236,7 @@ static int write_profiles(hid_t obs, const gf_run *run, char *err, size_t errlen
 		return -ENOMEM;
 	double *cols[6] = {buf, buf + nb, buf + 2 * nb, buf + 3 * nb, buf + 4 * nb, buf + 5 * nb};
 	if (gf_run_profiles(run, cols[0], cols[1], cols[2], cols[3], cols[4], cols[5]) == 0)
-		r = write_columns(obs, "profiles", nb, 6, names, cols, err, errlen);
+		r = write_columns(obs, "profiles", nb, 6, names, units, cols, err, errlen);
 	free(buf);
 	return r;
 }
@@ -194,18 +268,126 @@ static int write_crystal(hid_t obs, const gf_run *run, char *err, size_t errlen)
 	return r;
 }
 
-static int write_observables(hid_t file, const gf_series *const series[GF_SERIES_COUNT],
+#define COPY_CHUNK ((hsize_t)1 << 18)  /* points per read and write of a copied column */
+
+/* Copy the 1-D column name of group src into group dst, COPY_CHUNK points
+ * at a time, so memory stays O(chunk) whatever the series' length. */
+static int copy_column(hid_t src, hid_t dst, const char *name, const char *unit, char *err,
+		       size_t errlen)
+{
+	hid_t ds = H5Dopen2(src, name, H5P_DEFAULT), ft = -1, fs = -1, dd = -1, dsp = -1, ms = -1;
+	hsize_t n = 0;
+	double *buf = NULL;
+	int r = 0, is_int;
+
+	if (ds < 0)
+		return h5u_fail(err, errlen, "H5Dopen2", "series store dataset", src, name);
+	ft = H5Dget_type(ds);
+	fs = H5Dget_space(ds);
+	if (ft < 0 || fs < 0 || H5Sget_simple_extent_ndims(fs) != 1 ||
+	    H5Sget_simple_extent_dims(fs, &n, NULL) != 1) {
+		r = h5u_fail(err, errlen, "H5Dget_space", "series store dataset", src, name);
+		goto out;
+	}
+	is_int = H5Tget_class(ft) == H5T_INTEGER;
+	dsp = H5Screate_simple(1, &n, NULL);
+	dd = dsp < 0 ? -1 : H5Dcreate2(dst, name, is_int ? H5T_STD_I64LE : H5T_IEEE_F64LE, dsp,
+				       H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+	buf = malloc(sizeof(double) * (size_t)(n < COPY_CHUNK ? (n ? n : 1) : COPY_CHUNK));
+	if (dd < 0 || !buf) {
+		r = buf ? h5u_fail(err, errlen, "H5Dcreate2", "dataset", dst, name) : -ENOMEM;
+		goto out;
+	}
+	for (hsize_t at = 0; at < n && r == 0; at += COPY_CHUNK) {
+		hsize_t cnt = n - at < COPY_CHUNK ? n - at : COPY_CHUNK;
+		hid_t mt = is_int ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE;
+		ms = H5Screate_simple(1, &cnt, NULL);
+		if (ms < 0 || H5Sselect_hyperslab(fs, H5S_SELECT_SET, &at, NULL, &cnt, NULL) < 0 ||
+		    H5Sselect_hyperslab(dsp, H5S_SELECT_SET, &at, NULL, &cnt, NULL) < 0 ||
+		    H5Dread(ds, mt, ms, fs, H5P_DEFAULT, buf) < 0 ||
+		    H5Dwrite(dd, mt, ms, dsp, H5P_DEFAULT, buf) < 0)
+			r = h5u_fail(err, errlen, "H5Dread/H5Dwrite", "series column", dst, name);
+		if (ms >= 0)
+			H5Sclose(ms);
+		ms = -1;
+	}
+	if (r == 0 && unit)
+		r = h5u_attr_string(dd, "unit", unit, err, errlen);
+out:
+	free(buf);
+	if (dd >= 0)
+		H5Dclose(dd);
+	if (dsp >= 0)
+		H5Sclose(dsp);
+	if (fs >= 0)
+		H5Sclose(fs);
+	if (ft >= 0)
+		H5Tclose(ft);
+	H5Dclose(ds);
+	return r;
+}
+
+/* Series k from the store: an external link (live) or a streamed copy (final). */
+static int store_series(hid_t obs, hid_t store, const gf_results_meta *m, int k, char *err,
+			size_t errlen)
+{
+	const char *name = gf_series_name(k);
+	char target[160];
+	snprintf(target, sizeof target, "/observables/%s", name);
+	if (m->series_link) {
+		/* relative: HDF5 looks for it beside results.h5 (the state directory) */
+		const char *base = strrchr(m->series_store, '/');
+		if (H5Lcreate_external(base ? base + 1 : m->series_store, target, obs, name,
+				       H5P_DEFAULT, H5P_DEFAULT) < 0)
+			return h5u_fail(err, errlen, "H5Lcreate_external", "link", obs, name);
+		return 0;
+	}
+	hid_t src = H5Gopen2(store, target, H5P_DEFAULT), g;
+	int64_t every = 0;
+	int r;
+	if (src < 0)
+		return h5u_fail(err, errlen, "H5Gopen2", "series store group", store, target);
+	g = h5u_group(obs, name, err, errlen);
+	if (g < 0) {
+		H5Gclose(src);
+		return (int)g;
+	}
+	if ((r = copy_column(src, g, "step", NULL, err, errlen)) == 0 &&
+	    (r = copy_column(src, g, "time", "1/gamma", err, errlen)) == 0 &&
+	    (r = copy_column(src, g, "value", gf_series_unit(k), err, errlen)) == 0 &&
+	    (H5Aexists(src, "every") <= 0 || (r = h5u_read_attr_int64(src, "every", &every, err,
+								    errlen)) == 0))
+		r = h5u_attr_int64(g, "every", every, err, errlen);
+	H5Gclose(g);
+	H5Gclose(src);
+	return r;
+}
+
+static int write_observables(hid_t file, const gf_results_meta *m,
+			     const gf_series *const series[GF_SERIES_COUNT],
 			     const gf_run *run, char *err, size_t errlen)
 {
-	hid_t obs;
+	hid_t obs, store = -1;
 	int k, r = 0;
 
 	obs = h5u_group(file, "observables", err, errlen);
 	if (obs < 0)
 		return (int)obs;
+	if (m->series_store && !m->series_link) {
+		store = H5Fopen(m->series_store, H5F_ACC_RDONLY, H5P_DEFAULT);
+		if (store < 0) {
+			snprintf(err, errlen, "cannot open the series store %s", m->series_store);
+			H5Gclose(obs);
+			return -EIO;
+		}
+	}
 	for (k = 0; series && k < GF_SERIES_COUNT && r == 0; k++)
 		if (series[k])
-			r = write_series(obs, gf_series_name(k), series[k], err, errlen);
+			r = m->series_store ? store_series(obs, store, m, k, err, errlen)
+					    : write_series(obs, gf_series_name(k), series[k], gf_series_unit(k),
+						   err, errlen);
+	if (store >= 0)
+		H5Fclose(store);
 	if (r == 0 && run && (r = write_hists(obs, run, err, errlen)) == 0 &&
 	    (r = write_profiles(obs, run, err, errlen)) == 0)
 		r = write_crystal(obs, run, err, errlen);
@@ -266,7 +448,12 @@ static int write_averages(hid_t file, const gf_report *rep, char *err, size_t er
 	    (r = h5u_attr_uint64(g, "measured_collisions", rep->measured_collisions, err,
 				 errlen)) < 0 ||
 	    (r = h5u_attr_double(g, "measured_time", rep->measured_time, err, errlen)) < 0 ||
-	    (r = h5u_attr_uint64(g, "tc_elastic", rep->tc_elastic, err, errlen)) < 0)
+	    (r = h5u_attr_uint64(g, "tc_elastic", rep->tc_elastic, err, errlen)) < 0 ||
+	    (r = h5u_attr_string(g, "measured_time_unit", "1/gamma", err, errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "slow_tau_time", rep->slow_tau_time, err, errlen)) < 0 ||
+	    (r = h5u_attr_double(g, "slow_tau_collisions", rep->slow_tau_collisions, err,
+				 errlen)) < 0 ||
+	    (r = h5u_attr_int(g, "slow_trusted", rep->slow_trusted, err, errlen)) < 0)
 		goto close_group;
 	for (i = 0; i < GF_AVG_COUNT; i++) {
 		if (!rep->have[i])
@@ -281,7 +468,8 @@ static int write_averages(hid_t file, const gf_report *rep, char *err, size_t er
 			r = (int)a;
 			goto close_group;
 		}
-		if ((r = h5u_attr_double(a, "mean", rep->avg[i].mean, err, errlen)) == 0 &&
+		if ((r = h5u_attr_string(a, "unit", gf_avg_unit(i), err, errlen)) == 0 &&
+		    (r = h5u_attr_double(a, "mean", rep->avg[i].mean, err, errlen)) == 0 &&
 		    (r = h5u_attr_double(a, "stderr", rep->avg[i].err, err, errlen)) == 0 &&
 		    (r = h5u_attr_int(a, "blocks", rep->avg[i].blocks, err, errlen)) == 0 &&
 		    (r = write_error_attrs(a, rep, i, err, errlen)) == 0)
@@ -330,6 +518,8 @@ static int write_ervt_flags(hid_t g, const gf_report *rep, int i, const char *na
 		return -EIO;
 	}
 	r = h5u_dataset_double(mg, name, mean, n, err, errlen);
+	if (r == 0)
+		r = set_unit(mg, name, gf_avg_unit(gf_avg_lookup(name)), err, errlen);
 	H5Gclose(mg);
 	return r;
 }
@@ -352,19 +542,21 @@ static int write_ervt(hid_t file, const gf_report *rep, char *err, size_t errlen
 	if (g < 0)
 		return (int)g;
 
-#define COLUMN(expr, dsname)                                                    \
+#define COLUMN(expr, dsname, unit)                                                    \
 	do {                                                                    \
 		for (j = 0; j < n; j++)                                         \
 			col[j] = (expr);                                        \
 		r = h5u_dataset_double(g, (dsname), col, n, err, errlen);       \
+		if (r == 0)                                                     \
+			r = set_unit(g, (dsname), (unit), err, errlen);         \
 		if (r < 0)                                                      \
 			goto close_group;                                       \
 	} while (0)
 
-	COLUMN(rep->rows[j].fraction, "fraction");
-	COLUMN(rep->rows[j].collisions_per_disk, "collisions_per_disk");
-	COLUMN(rep->rows[j].sim_time, "sim_time");
-	COLUMN(rep->rows[j].wall_seconds, "wall_seconds");
+	COLUMN(rep->rows[j].fraction, "fraction", "1");
+	COLUMN(rep->rows[j].collisions_per_disk, "collisions_per_disk", "1");
+	COLUMN(rep->rows[j].sim_time, "sim_time", "1/gamma");
+	COLUMN(rep->rows[j].wall_seconds, "wall_seconds", "s");
 	for (i = 0; i < GF_AVG_COUNT; i++) {
 		if (!rep->have[i])
 			continue;
@@ -373,7 +565,7 @@ static int write_ervt(hid_t file, const gf_report *rep, char *err, size_t errlen
 			r = -EINVAL;
 			goto close_group;
 		}
-		COLUMN(rep->rows[j].err[i], name);
+		COLUMN(rep->rows[j].err[i], name, gf_avg_unit(i));
 		if ((r = write_ervt_flags(g, rep, i, name, err, errlen)) < 0)
 			goto close_group;
 	}
@@ -390,7 +582,7 @@ static int fill_results(hid_t file, void *ctx, char *err, size_t errlen)
 
 	if ((r = h5u_write_h5md(file, c->meta->program, c->meta->version, err, errlen)) < 0 ||
 	    (r = write_parameters(file, c->meta, err, errlen)) < 0 ||
-	    (r = write_observables(file, c->series, c->run, err, errlen)) < 0 ||
+	    (r = write_observables(file, c->meta, c->series, c->run, err, errlen)) < 0 ||
 	    (r = write_averages(file, c->report, err, errlen)) < 0 ||
 	    (r = write_ervt(file, c->report, err, errlen)) < 0)
 		return r;

@@ -487,7 +487,7 @@ static int ld_document(loader *L, const char *path)
 }
 
 static int load(const char *text, size_t len, const char *origin, const char *set_key,
-		gf_scene *s, char *err, size_t errlen)
+		gf_scene *s, size_t *ret_lines, char *err, size_t errlen)
 {
 	loader L;
 	int r;
@@ -509,6 +509,8 @@ static int load(const char *text, size_t len, const char *origin, const char *se
 	yaml_parser_delete(&L.parser);
 	if (r == 0)
 		memcpy(s, &L.s, sizeof *s);
+	if (r == 0 && ret_lines)
+		memcpy(ret_lines, L.line, sizeof L.line);
 	return r;
 }
 
@@ -521,10 +523,16 @@ int gf_scene_load_string(const char *text, size_t len, const char *origin,
 		snprintf(err, errlen, "%s: a scene must be at most 1 MiB (got %zu bytes).", origin, len);
 		return -EINVAL;
 	}
-	return load(text, len, origin, NULL, s, err, errlen);
+	return load(text, len, origin, NULL, s, NULL, err, errlen);
 }
 
 int gf_scene_load_file(const char *path, gf_scene *s, char *err, size_t errlen)
+{
+	return gf_scene_load_file_lines(path, s, NULL, err, errlen);
+}
+
+int gf_scene_load_file_lines(const char *path, gf_scene *s, size_t *ret_lines, char *err,
+			     size_t errlen)
 {
 	FILE *f = fopen(path, "rb");
 	char *buf = NULL;
@@ -551,7 +559,7 @@ int gf_scene_load_file(const char *path, gf_scene *s, char *err, size_t errlen)
 		r = -EINVAL;
 		snprintf(err, errlen, "%s: a scene must be at most 1 MiB.", path);
 	} else {
-		r = load(buf, n, path, NULL, s, err, errlen);
+		r = load(buf, n, path, NULL, s, ret_lines, err, errlen);
 	}
 	free(buf);
 out_close:
@@ -587,7 +595,7 @@ int gf_scene_set(gf_scene *s, const char *assignment, char *err, size_t errlen)
 		snprintf(err, errlen, "--set %s: a value must be at most 1 MiB (got %zu bytes).", key, vl);
 		return -EINVAL;
 	}
-	return load(value, vl, "--set", key, s, err, errlen);
+	return load(value, vl, "--set", key, s, NULL, err, errlen);
 }
 
 /* ------------------------------------------------------------- format */
