@@ -32,8 +32,9 @@ source tree.
 	at most 100000).
 
 *observables*
-	Every average the scene measures, so far, with its standard error and
-	blocks; phase, stationarity and the verdict.
+	Every average the scene measures, so far, with its unit, standard error,
+	blocks, effective samples, drift z; the box's slow shear mode; phase,
+	stationarity and the verdict. With *--human*: the table of *summary*.
 
 *crystal*
 	The latest crystal status (fluid, ordering, crystal).
@@ -54,9 +55,13 @@ source tree.
 	the drift z between the halves of the measurement, then phase,
 	stationarity and verdict. An error that is NaN prints as *too short*;
 	one the file flags as not to be trusted (stderr\_status) prints the
-	reason instead (*too short*, *too few blocks*, ...). Without a file: results.h5 of the run
-	named by *--state-dir* or *--instance*, else
-	./granflow-state/results.h5.
+	reason instead (*too short*, *too few blocks*, ...). Then the box's
+	slow shear mode (its decay time, *too short* when not trusted).
+	Without a file: the same table from the running daemon (its
+	*observables* reply) named by *--socket*, *--state-dir* or
+	*--instance*; when no daemon listens there, results.h5 of that run
+	(else ./granflow-state/results.h5). granflowd prints the same table at
+	the end of a run.
 
 # OPTIONS
 
@@ -73,8 +78,9 @@ source tree.
 	*--state-dir* and *--instance* may be given.
 
 *--human*
-	Readable output: status as key: value lines, observables as a table of
-	mean ± stderr, series as two columns; errors on standard error.
+	Readable output: status as key: value lines, observables as the table of
+	*summary* (mean ± error with matching digits, unit, drift z), series as
+	two columns; errors on standard error.
 
 *--timeout* _SEC_
 	Wait at most _SEC_ seconds for the reply (default 30).

@@ -11,6 +11,10 @@ checkpointable daemon
 
 *granflowd* --check [_SCENE.yaml_] [--set _KEY=VALUE_]...
 
+*granflowd* --resume _FILE_|*latest* [_SCENE.yaml_] [--set _KEY=VALUE_]...
+
+*granflowd* --from _SNAPSHOT_ [_SCENE.yaml_] [--set _KEY=VALUE_]...
+
 # DESCRIPTION
 
 *granflowd* simulates smooth inelastic hard disks in uniform shear flow under
@@ -53,8 +57,31 @@ same run.
 	_STATE\_DIR_/snapshots/snap-\*.h5 that loads (damaged newer ones are
 	skipped and logged), starts a fresh run when there is none, and exits 2
 	when every one is damaged. The scene comes from the snapshot; a scene
-	file or *--set* given as well must resolve to the same scene text, else
-	exit 2 naming the first differing line.
+	file and *--set* given as well apply on top of it (extending the run)
+	and may change only the run-length keys *run.measure*,
+	*run.target\_error*, *run.until\_time*, *run.stop\_after\_crystal* and
+	*snapshots.\**; a done run whose end they move goes on measuring. Any
+	other key that differs: exit 2, naming the key (and the scene file's
+	line).
+
+*--from* _SNAPSHOT_
+	Branch: start a new run (a new run id, collisions from 0) in a state
+	directory that holds no run yet, from the snapshot's disks (positions and
+	velocities bit for bit) and its scene, with the scene file and *--set*
+	on top: restitution, TC time, shear rate (not switched on or off), seed,
+	observables, sampling and run lengths may differ; *particles.count* and
+	*particles.area\_fraction* may not (exit 2 naming the key). The first
+	snapshot, snap-000000000000000.h5, is the start; results.h5 and every
+	snapshot record the parent (parent\_file, parent\_run\_id,
+	parent\_collisions).
+
+*--log-every* _SECONDS_
+	Without the progress line (standard error not a terminal, or
+	*--no-progress*), log a status line every _SECONDS_ (default 60; 0 =
+	none): collisions, rate, phase, simulated time, T, N1 ± error, ETA.
+	granflowd also logs a start line (pid, version, scene, N, area fraction,
+	restitution, socket, state directory, run id, resumed or branched from),
+	one line per snapshot and an end line.
 
 *--check*
 	Validate the scene, print it fully resolved with one comment per key,

@@ -80,6 +80,12 @@
 					   * collisions, time, wall_seconds} */
 #define GF_PF_TARGET      "target"        /* number: run.target_error entry */
 #define GF_PF_WALL_SECONDS "wall_seconds" /* number|null */
+#define GF_PF_UNIT        "unit"          /* string: the unit of mean and stderr (observables) */
+#define GF_PF_DRIFT_Z     "drift_z"       /* number|null: (second half - first half) / error */
+#define GF_PF_SLOW_MODE   "slow_mode"     /* observables: {tau_time, tau_collisions, trusted} of the
+					   * box's slow shear mode, or null where not measured */
+#define GF_PF_TRUSTED     "trusted"       /* bool */
+#define GF_PF_UNITS       "units"         /* help: object: field or average name -> unit */
 #define GF_PF_VERDICT     "verdict"       /* string: sentence on stationarity/targets */
 #define GF_PF_MEASURED_COLLISIONS "measured_collisions" /* integer */
 #define GF_PF_MEASURED_TIME "measured_time" /* number */

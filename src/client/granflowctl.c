@@ -152,37 +152,81 @@ static void print_keyvals(const json_t *o)
 	}
 }
 
-static void print_observables(const json_t *r)
+/* The rows of the table of averages from an `observables` reply. */
+static int reply_rows(const json_t *r, gf_table_row *rows, int max)
 {
 	const json_t *obs = json_object_get(r, GF_PF_OBSERVABLES);
 	const char *key;
 	json_t *v;
-	printf("%-20s %16s   %-12s %7s\n", "observable", "mean", "± stderr", "blocks");
+	int n = 0;
 	json_object_foreach((json_t *)obs, key, v) {
+		if (n == max)
+			break;
+		gf_table_row *row = &rows[n++];
 		const json_t *m = json_object_get(v, GF_PF_MEAN), *e = json_object_get(v, GF_PF_STDERR);
-		const json_t *b = json_object_get(v, GF_PF_BLOCKS);
-		printf("%-20s ", key);
-		if (json_is_number(m))
-			printf("%16.8g", json_number_value(m));
-		else
-			printf("%16s", "-");
-		if (json_is_number(e))
-			printf(" ± %-12.3g", json_number_value(e));
-		else
-			printf(" ± %-12s", "-");
-		printf(" %7lld\n", json_is_integer(b) ? (long long)json_integer_value(b) : 0LL);
+		const json_t *b = json_object_get(v, GF_PF_BLOCKS), *ne = json_object_get(v, GF_PF_N_EFF);
+		const json_t *dz = json_object_get(v, GF_PF_DRIFT_Z);
+		const char *st = json_string_value(json_object_get(v, GF_PF_STDERR_REASON));
+		const char *u = json_string_value(json_object_get(v, GF_PF_UNIT));
+		snprintf(row->name, sizeof(row->name), "%s", key);
+		snprintf(row->unit, sizeof(row->unit), "%s", u ? u : gf_avg_unit_by_name(key));
+		snprintf(row->status, sizeof(row->status), "%s", st ? st : "ok");
+		row->mean = json_is_number(m) ? json_number_value(m) : NAN;
+		row->err = json_is_number(e) ? json_number_value(e) : NAN;
+		row->blocks = json_is_number(b) ? json_number_value(b) : NAN;
+		row->n_eff = json_is_number(ne) ? json_number_value(ne) : NAN;
+		row->drift = json_is_number(dz) ? json_number_value(dz) : NAN;
 	}
-	const char *fields[] = { GF_PF_PHASE, GF_PF_MEASURED_COLLISIONS, GF_PF_MEASURED_TIME,
-				 GF_PF_STATIONARY, GF_PF_VERDICT };
-	printf("\n");
-	for (size_t k = 0; k < sizeof(fields) / sizeof(fields[0]); k++) {
-		const json_t *f = json_object_get(r, fields[k]);
-		if (!f)
-			continue;
-		printf("%-20s ", fields[k]);
-		print_value(stdout, f);
-		printf("\n");
+	return n;
+}
+
+/* The table, the slow mode and the verdict from an `observables` reply:
+ * what `summary` and `observables --human` print (the table is the one of
+ * granflowctl summary FILE and of granflowd's end-of-run summary). */
+static void print_observables(const json_t *r)
+{
+	gf_table_row rows[GF_AVG_COUNT + 16];
+	char *table = gf_table_format(rows, reply_rows(r, rows, GF_AVG_COUNT + 16));
+	const json_t *slow = json_object_get(r, GF_PF_SLOW_MODE), *st = json_object_get(r, GF_PF_STATIONARY);
+	const char *verdict = json_string_value(json_object_get(r, GF_PF_VERDICT));
+	fputs(table ? table : "  (out of memory for the table)\n", stdout);
+	free(table);
+	if (json_is_object(slow) && json_is_number(json_object_get(slow, GF_PF_TAU_TIME)))
+		printf("  slow shear mode (k = 2 pi/L): decay time %.3g 1/gamma (%.3g collisions per "
+		       "disk)%s\n", json_number_value(json_object_get(slow, GF_PF_TAU_TIME)),
+		       json_number_value(json_object_get(slow, GF_PF_TAU_COLL)),
+		       json_is_true(json_object_get(slow, GF_PF_TRUSTED)) ? "" : ", too short");
+	printf("\nstationary: %s\n", json_is_true(st) ? "yes" : json_is_false(st) ? "no" : "-");
+	if (verdict && *verdict)
+		printf("verdict: %s\n", verdict);
+}
+
+/* `granflowctl summary` against a running daemon: 0, or 1 for an error reply. */
+static int summary_reply(const char *path, const char *text)
+{
+	json_error_t jerr;
+	json_t *r = json_loads(text, 0, &jerr);
+	const json_t *error = json_object_get(r, GF_PF_ERROR);
+	if (!json_is_object(r) || error || !json_is_object(json_object_get(r, GF_PF_OBSERVABLES))) {
+		fprintf(stderr, "granflowctl: granflowd on %s: %s\n", path,
+			json_is_string(error) ? json_string_value(error) : "unreadable observables reply");
+		json_decref(r);
+		return EXIT_REPLY_ERROR;
 	}
+	const json_t *mc = json_object_get(r, GF_PF_MEASURED_COLLISIONS);
+	const json_t *mt = json_object_get(r, GF_PF_MEASURED_TIME);
+	const char *phase = json_string_value(json_object_get(r, GF_PF_PHASE));
+	printf("granflowd on %s (running)\n", path);
+	printf("phase %s; measured %.0f collisions over t = %g\n\n", phase ? phase : "-",
+	       json_is_number(mc) ? json_number_value(mc) : NAN,
+	       json_is_number(mt) ? json_number_value(mt) : NAN);
+	print_observables(r);
+	json_decref(r);
+	if (fflush(stdout) != 0 || ferror(stdout)) {
+		fprintf(stderr, "granflowctl: Failed to write the summary: %s\n", strerror(errno));
+		return EXIT_REPLY_ERROR;
+	}
+	return 0;
 }
 
 static void print_series(const json_t *r)
@@ -225,126 +269,14 @@ static void print_human(const char *cmd, const json_t *r)
 		print_keyvals(r);
 }
 
-/* ------------------------------------------------------------ main */
-
-int main(int argc, char **argv)
+/* Send the request line req (len bytes, '\n' included) to the socket at
+ * path and read one reply line into *ret (malloc'd, NUL-terminated, without
+ * the '\n').  0, or the exit status with one line on stderr; with quiet, a
+ * socket nobody listens on (ENOENT, ECONNREFUSED) returns EXIT_NO_DAEMON
+ * without a word (summary then reads the results file). */
+static int request(const char *path, const char *req, size_t len, double timeout, int quiet,
+		   char **ret)
 {
-	enum { OPT_SOCKET = 256, OPT_STATE, OPT_INSTANCE, OPT_HUMAN, OPT_TIMEOUT, OPT_VERSION };
-	static const struct option opts[] = {
-		{ "socket", required_argument, NULL, OPT_SOCKET },
-		{ "state-dir", required_argument, NULL, OPT_STATE },
-		{ "instance", required_argument, NULL, OPT_INSTANCE },
-		{ "human", no_argument, NULL, OPT_HUMAN },
-		{ "timeout", required_argument, NULL, OPT_TIMEOUT },
-		{ "help", no_argument, NULL, 'h' },
-		{ "version", no_argument, NULL, OPT_VERSION },
-		{ NULL, 0, NULL, 0 },
-	};
-	const char *socket_path = NULL, *state_dir = NULL, *instance = NULL;
-	int human = 0, c;
-	double timeout = 30;
-	char path[sizeof(((struct sockaddr_un *)0)->sun_path) + 64];
-	/* Options anywhere (GNU permutation): `granflowctl status --human` never
-	 * sends --human to the daemon; `--` ends the options.  ":" first: report
-	 * a missing argument ourselves, in one line. */
-	opterr = 0;
-	while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
-		switch (c) {
-		case OPT_SOCKET: socket_path = optarg; break;
-		case OPT_STATE: state_dir = optarg; break;
-		case OPT_INSTANCE:
-			if (!valid_instance(optarg))
-				return usage_error("--instance wants a scene name of A-Z a-z 0-9 . _ - + "
-						   "(got '%s')", optarg);
-			instance = optarg;
-			break;
-		case OPT_HUMAN: human = 1; break;
-		case OPT_TIMEOUT: {
-			char *end;
-			timeout = strtod(optarg, &end);
-			if (end == optarg || *end || !(timeout > 0) || timeout > 1e6)
-				return usage_error("--timeout must be a number of seconds in (0, 1e6] (got '%s')",
-						   optarg);
-			break;
-		}
-		case 'h': usage(stdout); return 0;
-		case OPT_VERSION:
-			printf("granflowctl %s (control protocol %d)\n", GF_VERSION_STRING, GF_PROTOCOL_VERSION);
-			return 0;
-		case ':':
-			return usage_error("option '%s' needs an argument", argv[optind - 1]);
-		default: {
-			char shortopt[3] = { '-', (char)optopt, 0 };
-			return usage_error("unknown option '%s'", optopt ? shortopt : argv[optind - 1]);
-		}
-		}
-	}
-	if ((socket_path != NULL) + (state_dir != NULL) + (instance != NULL) > 1)
-		return usage_error("%s", "--socket, --state-dir and --instance name the same thing: give one");
-	if (optind >= argc)
-		return usage_error("%s", "no command given");
-	const char *cmd = argv[optind];
-
-	if (!strcmp(cmd, "summary")) {
-		if (argc - optind > 2)
-			return usage_error("%s", "summary takes at most one file");
-		char file[4096];
-		if (argc - optind == 2)
-			snprintf(file, sizeof(file), "%s", argv[optind + 1]);
-		else if (state_dir)
-			snprintf(file, sizeof(file), "%s/results.h5", state_dir);
-		else if (instance)
-			snprintf(file, sizeof(file), "%s/%s/results.h5", GFCTL_STATE_DIR, instance);
-		else
-			snprintf(file, sizeof(file), "./granflow-state/results.h5");
-#ifndef GFCTL_NO_SUMMARY
-		int rc = gfctl_summary(file, stdout);
-		if (fflush(stdout) != 0 || ferror(stdout)) {
-			fprintf(stderr, "granflowctl: Failed to write the summary: %s\n", strerror(errno));
-			return EXIT_REPLY_ERROR;
-		}
-		return rc;
-#else
-		return EXIT_USAGE;
-#endif
-	}
-
-	/* the request line */
-	char req[GF_PROTO_MAX_REQUEST + 1];
-	size_t len = 0;
-	for (int k = optind; k < argc; k++) {
-		size_t n = strlen(argv[k]);
-		if (n == 0 || strpbrk(argv[k], " \t\r\n")) {
-			fprintf(stderr, "granflowctl: argument '%s' is empty or contains blanks or newlines\n",
-				argv[k]);
-			return EXIT_USAGE;
-		}
-		if (len + n + 2 > GF_PROTO_MAX_REQUEST) {
-			fprintf(stderr, "granflowctl: the request is longer than %d bytes\n",
-				GF_PROTO_MAX_REQUEST);
-			return EXIT_USAGE;
-		}
-		if (len)
-			req[len++] = ' ';
-		memcpy(req + len, argv[k], n);
-		len += n;
-	}
-	req[len++] = '\n';
-
-	/* the socket */
-	if (socket_path) {
-		snprintf(path, sizeof(path), "%s", socket_path);
-	} else if (instance) {
-		snprintf(path, sizeof(path), "%s/%s/%s", GFCTL_RUN_DIR, instance, GF_PROTO_SOCKET_NAME);
-	} else if (state_dir) {
-		snprintf(path, sizeof(path), "%s/%s", state_dir, GF_PROTO_SOCKET_NAME);
-	} else {
-		const char *rt = getenv("RUNTIME_DIRECTORY");
-		if (rt && *rt)
-			snprintf(path, sizeof(path), "%s/%s", rt, GF_PROTO_SOCKET_NAME);
-		else
-			snprintf(path, sizeof(path), "./granflow-state/%s", GF_PROTO_SOCKET_NAME);
-	}
 	struct sockaddr_un sa = { .sun_family = AF_UNIX };
 	if (strlen(path) >= sizeof(sa.sun_path)) {
 		fprintf(stderr, "granflowctl: socket path %s is longer than %zu bytes\n", path,
@@ -359,7 +291,9 @@ int main(int argc, char **argv)
 	}
 	if (connect(fd, (struct sockaddr *)&sa, sizeof(sa)) < 0) {
 		int e = errno;
-		if (e == ECONNREFUSED || e == ENOENT || e == ENOTDIR)
+		if (quiet && (e == ECONNREFUSED || e == ENOENT || e == ENOTDIR))
+			;
+		else if (e == ECONNREFUSED || e == ENOENT || e == ENOTDIR)
 			fprintf(stderr, "granflowctl: no granflowd listening on %s (%s)\n", path,
 				e == ECONNREFUSED ? "connection refused" : "no such file");
 		else if (e == EACCES || e == EPERM)
@@ -434,6 +368,146 @@ int main(int argc, char **argv)
 	}
 	close(fd);
 	*nl = 0;
+	*ret = buf;
+	return 0;
+}
+
+/* ------------------------------------------------------------ main */
+
+int main(int argc, char **argv)
+{
+	enum { OPT_SOCKET = 256, OPT_STATE, OPT_INSTANCE, OPT_HUMAN, OPT_TIMEOUT, OPT_VERSION };
+	static const struct option opts[] = {
+		{ "socket", required_argument, NULL, OPT_SOCKET },
+		{ "state-dir", required_argument, NULL, OPT_STATE },
+		{ "instance", required_argument, NULL, OPT_INSTANCE },
+		{ "human", no_argument, NULL, OPT_HUMAN },
+		{ "timeout", required_argument, NULL, OPT_TIMEOUT },
+		{ "help", no_argument, NULL, 'h' },
+		{ "version", no_argument, NULL, OPT_VERSION },
+		{ NULL, 0, NULL, 0 },
+	};
+	const char *socket_path = NULL, *state_dir = NULL, *instance = NULL;
+	int human = 0, c;
+	double timeout = 30;
+	char path[sizeof(((struct sockaddr_un *)0)->sun_path) + 64];
+	/* Options anywhere (GNU permutation): `granflowctl status --human` never
+	 * sends --human to the daemon; `--` ends the options.  ":" first: report
+	 * a missing argument ourselves, in one line. */
+	opterr = 0;
+	while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
+		switch (c) {
+		case OPT_SOCKET: socket_path = optarg; break;
+		case OPT_STATE: state_dir = optarg; break;
+		case OPT_INSTANCE:
+			if (!valid_instance(optarg))
+				return usage_error("--instance wants a scene name of A-Z a-z 0-9 . _ - + "
+						   "(got '%s')", optarg);
+			instance = optarg;
+			break;
+		case OPT_HUMAN: human = 1; break;
+		case OPT_TIMEOUT: {
+			char *end;
+			timeout = strtod(optarg, &end);
+			if (end == optarg || *end || !(timeout > 0) || timeout > 1e6)
+				return usage_error("--timeout must be a number of seconds in (0, 1e6] (got '%s')",
+						   optarg);
+			break;
+		}
+		case 'h': usage(stdout); return 0;
+		case OPT_VERSION:
+			printf("granflowctl %s (control protocol %d)\n", GF_VERSION_STRING, GF_PROTOCOL_VERSION);
+			return 0;
+		case ':':
+			return usage_error("option '%s' needs an argument", argv[optind - 1]);
+		default: {
+			char shortopt[3] = { '-', (char)optopt, 0 };
+			return usage_error("unknown option '%s'", optopt ? shortopt : argv[optind - 1]);
+		}
+		}
+	}
+	if ((socket_path != NULL) + (state_dir != NULL) + (instance != NULL) > 1)
+		return usage_error("%s", "--socket, --state-dir and --instance name the same thing: give one");
+	if (optind >= argc)
+		return usage_error("%s", "no command given");
+	const char *cmd = argv[optind];
+	/* the socket */
+	if (socket_path) {
+		snprintf(path, sizeof(path), "%s", socket_path);
+	} else if (instance) {
+		snprintf(path, sizeof(path), "%s/%s/%s", GFCTL_RUN_DIR, instance, GF_PROTO_SOCKET_NAME);
+	} else if (state_dir) {
+		snprintf(path, sizeof(path), "%s/%s", state_dir, GF_PROTO_SOCKET_NAME);
+	} else {
+		const char *rt = getenv("RUNTIME_DIRECTORY");
+		if (rt && *rt)
+			snprintf(path, sizeof(path), "%s/%s", rt, GF_PROTO_SOCKET_NAME);
+		else
+			snprintf(path, sizeof(path), "./granflow-state/%s", GF_PROTO_SOCKET_NAME);
+	}
+
+	if (!strcmp(cmd, "summary")) {
+		if (argc - optind > 2)
+			return usage_error("%s", "summary takes at most one file");
+		char file[4096];
+		if (argc - optind == 2)
+			snprintf(file, sizeof(file), "%s", argv[optind + 1]);
+		else if (state_dir)
+			snprintf(file, sizeof(file), "%s/results.h5", state_dir);
+		else if (instance)
+			snprintf(file, sizeof(file), "%s/%s/results.h5", GFCTL_STATE_DIR, instance);
+		else
+			snprintf(file, sizeof(file), "./granflow-state/results.h5");
+		/* no file named: the running daemon's table, else the state's results.h5 */
+		if (argc - optind == 1) {
+			char *reply = NULL;
+			int rc = request(path, "observables\n", 12, timeout, 1, &reply);
+			if (rc == 0) {
+				rc = summary_reply(path, reply);
+				free(reply);
+				return rc;
+			}
+			if (rc != EXIT_NO_DAEMON)
+				return rc;
+		}
+#ifndef GFCTL_NO_SUMMARY
+		int rc = gfctl_summary(file, stdout);
+		if (fflush(stdout) != 0 || ferror(stdout)) {
+			fprintf(stderr, "granflowctl: Failed to write the summary: %s\n", strerror(errno));
+			return EXIT_REPLY_ERROR;
+		}
+		return rc;
+#else
+		return EXIT_USAGE;
+#endif
+	}
+
+	/* the request line */
+	char req[GF_PROTO_MAX_REQUEST + 1];
+	size_t len = 0;
+	for (int k = optind; k < argc; k++) {
+		size_t n = strlen(argv[k]);
+		if (n == 0 || strpbrk(argv[k], " \t\r\n")) {
+			fprintf(stderr, "granflowctl: argument '%s' is empty or contains blanks or newlines\n",
+				argv[k]);
+			return EXIT_USAGE;
+		}
+		if (len + n + 2 > GF_PROTO_MAX_REQUEST) {
+			fprintf(stderr, "granflowctl: the request is longer than %d bytes\n",
+				GF_PROTO_MAX_REQUEST);
+			return EXIT_USAGE;
+		}
+		if (len)
+			req[len++] = ' ';
+		memcpy(req + len, argv[k], n);
+		len += n;
+	}
+	req[len++] = '\n';
+
+	char *buf = NULL;
+	int rc = request(path, req, len, timeout, 0, &buf);
+	if (rc)
+		return rc;
 
 	json_error_t jerr;
 	json_t *reply = json_loads(buf, 0, &jerr);

@@ -4,7 +4,8 @@
  * Reads /averages/<name> attributes mean, stderr, blocks and drift_z, and
  * where present unit (H5MD), n_eff (effective independent samples) and
  * stderr_status ("ok", or why the error is not given: "too short", ...;
- * docs/errors.md); /averages attributes
+ * docs/errors.md); /averages attributes slow_tau_time, slow_tau_collisions,
+ * slow_trusted (the box's slow shear mode),
  * phase, measured_collisions, measured_time, stationary, verdict; and
  * /parameters attributes for the header line.  Layout: docs/files.md.
  */
@@ -19,60 +20,6 @@
 
 #include "granflow/granflow.h"
 #include "summary.h"
-
-/* The units of docs/files.md, for files written before averages carried
- * their own `unit` attribute. */
-static const struct {
-	const char *name, *unit;
-} units[] = {
-	{ "T", "sigma^2 gamma^2" },          { "gamma_cal", "gamma" },
-	{ "p", "rho_p sigma^2 gamma^2" },    { "mu", "rho_p sigma^2 gamma" },
-	{ "N1", "1" },                       { "N1_k", "1" },
-	{ "N1_c", "1" },                     { "f_p", "1" },
-	{ "f_mu", "1" },                     { "Z", "1" },
-	{ "theta_av", "degree" },            { "P_k_xx", "rho_p sigma^2 gamma^2" },
-	{ "P_k_xy", "rho_p sigma^2 gamma^2" }, { "P_k_yy", "rho_p sigma^2 gamma^2" },
-	{ "P_c_xx", "rho_p sigma^2 gamma^2" }, { "P_c_xy", "rho_p sigma^2 gamma^2" },
-	{ "P_c_yy", "rho_p sigma^2 gamma^2" }, { "dissipation", "rho_p sigma^2 gamma^3" },
-	{ "shear_work", "rho_p sigma^2 gamma^3" }, { "f_D", "1" },
-	{ "collision_frequency", "gamma" },  { "g_contact", "1" },
-};
-
-static const char *default_unit(const char *name)
-{
-	for (size_t k = 0; k < sizeof(units) / sizeof(units[0]); k++)
-		if (!strcmp(units[k].name, name))
-			return units[k].unit;
-	return "";
-}
-
-char *gfctl_format_mean_error(char *buf, size_t len, double mean, double err, const char *status)
-{
-	if (!isfinite(mean)) {
-		snprintf(buf, len, "-");
-		return buf;
-	}
-	int trusted = !status || !*status || !strcmp(status, "ok");
-	if (!trusted || !isfinite(err) || !(err > 0)) {
-		snprintf(buf, len, "%.4g ± %s", mean, trusted ? "too short" : status);
-		return buf;
-	}
-	/* the error to two significant digits; the mean to the same place */
-	double big = fmax(fabs(mean), err);
-	int e10 = (int)floor(log10(big));
-	int scale = (e10 < -3 || e10 > 5) ? e10 : 0;
-	double m = mean / pow(10, scale), s = err / pow(10, scale);
-	int place = (int)floor(log10(s)) - 1; /* decimal place of the second digit */
-	/* rounding can carry the error to the next decade (0.0996 -> 0.10) */
-	if (s / pow(10, place) >= 99.5)
-		place++;
-	int dec = place < 0 ? -place : 0;
-	if (scale)
-		snprintf(buf, len, "(%.*f ± %.*f)e%+03d", dec, m, dec, s, scale);
-	else
-		snprintf(buf, len, "%.*f ± %.*f", dec, m, dec, s);
-	return buf;
-}
 
 /* ------------------------------------------------------------ attributes */
 
@@ -137,13 +84,8 @@ static void attr_str(hid_t obj, const char *name, char *buf, size_t len)
 
 /* ------------------------------------------------------------ the table */
 
-struct row {
-	char name[64], value[96], unit[48];
-	double blocks, n_eff, drift;
-};
-
 struct rows {
-	struct row *r;
+	gf_table_row *r;
 	size_t n, cap;
 };
 
@@ -159,7 +101,7 @@ static int add_row(struct rows *rs, hid_t avg, const char *name)
 		return 0;
 	if (rs->n == rs->cap) {
 		size_t cap = rs->cap ? 2 * rs->cap : 32;
-		struct row *nr = realloc(rs->r, cap * sizeof(*nr));
+		gf_table_row *nr = realloc(rs->r, cap * sizeof(*nr));
 		if (!nr) {
 			H5Gclose(g);
 			return -ENOMEM;
@@ -167,15 +109,15 @@ static int add_row(struct rows *rs, hid_t avg, const char *name)
 		rs->r = nr;
 		rs->cap = cap;
 	}
-	struct row *r = &rs->r[rs->n++];
+	gf_table_row *r = &rs->r[rs->n++];
 	snprintf(r->name, sizeof(r->name), "%s", name);
-	char status[48];
-	attr_str(g, "stderr_status", status, sizeof(status));
-	gfctl_format_mean_error(r->value, sizeof(r->value), attr_num(g, "mean"), attr_num(g, "stderr"),
-				status);
+	attr_str(g, "stderr_status", r->status, sizeof(r->status));
+	r->mean = attr_num(g, "mean");
+	r->err = attr_num(g, "stderr");
+	/* files written before averages carried their unit: the program's table */
 	attr_str(g, "unit", r->unit, sizeof(r->unit));
 	if (!r->unit[0])
-		snprintf(r->unit, sizeof(r->unit), "%s", default_unit(name));
+		snprintf(r->unit, sizeof(r->unit), "%s", gf_avg_unit_by_name(name));
 	r->blocks = attr_num(g, "blocks");
 	r->n_eff = attr_num(g, "n_eff");
 	r->drift = attr_num(g, "drift_z");
@@ -185,25 +127,8 @@ static int add_row(struct rows *rs, hid_t avg, const char *name)
 
 static herr_t collect_other(hid_t avg, const char *name, const H5L_info_t *info, void *data)
 {
+	(void)info;
 	return add_row(data, avg, name) < 0 ? -1 : 0;
-}
-
-/* The display width of a UTF-8 string (code points). */
-static int width(const char *s)
-{
-	int w = 0;
-	for (; *s; s++)
-		w += ((unsigned char)*s & 0xc0) != 0x80;
-	return w;
-}
-
-static void pad(FILE *out, const char *s, int w, int right)
-{
-	int n = w - width(s);
-	if (right)
-		fprintf(out, "%*s%s", n > 0 ? n : 0, "", s);
-	else
-		fprintf(out, "%s%*s", s, n > 0 ? n : 0, "");
 }
 
 int gfctl_summary(const char *path, FILE *out)
@@ -250,7 +175,7 @@ int gfctl_summary(const char *path, FILE *out)
 	}
 
 	/* header: the run */
-	char phase[64], verdict[1024], buf[64];
+	char phase[64], verdict[1024];
 	attr_str(avg, "phase", phase, sizeof(phase));
 	attr_str(avg, "verdict", verdict, sizeof(verdict));
 	double mc = attr_num(avg, "measured_collisions"), mt = attr_num(avg, "measured_time");
@@ -268,49 +193,14 @@ int gfctl_summary(const char *path, FILE *out)
 	}
 	fprintf(out, "phase %s; measured %.0f collisions over t = %g\n\n", phase[0] ? phase : "-", mc, mt);
 
-	int have_neff = 0, wn = 7, wv = 12, wu = 4;
-	for (size_t k = 0; k < rs.n; k++) {
-		have_neff |= isfinite(rs.r[k].n_eff);
-		if (width(rs.r[k].name) > wn)
-			wn = width(rs.r[k].name);
-		if (width(rs.r[k].value) > wv)
-			wv = width(rs.r[k].value);
-		if (width(rs.r[k].unit) > wu)
-			wu = width(rs.r[k].unit);
-	}
-	fprintf(out, "  ");
-	pad(out, "average", wn, 0);
-	fprintf(out, "  ");
-	pad(out, "mean ± error", wv, 0);
-	fprintf(out, "  ");
-	pad(out, "unit", wu, 0);
-	fprintf(out, "  %6s%s  %7s\n", "blocks", have_neff ? "    n_eff" : "", "drift z");
-	for (size_t k = 0; k < rs.n; k++) {
-		const struct row *r = &rs.r[k];
-		fprintf(out, "  ");
-		pad(out, r->name, wn, 0);
-		fprintf(out, "  ");
-		pad(out, r->value, wv, 0);
-		fprintf(out, "  ");
-		pad(out, r->unit, wu, 0);
-		if (isfinite(r->blocks))
-			fprintf(out, "  %6.0f", r->blocks);
-		else
-			fprintf(out, "  %6s", "-");
-		if (have_neff) {
-			if (isfinite(r->n_eff))
-				fprintf(out, "  %7.0f", r->n_eff);
-			else
-				fprintf(out, "  %7s", "-");
-		}
-		if (isfinite(r->drift))
-			snprintf(buf, sizeof(buf), "%+.2f", fabs(r->drift) < 0.005 ? 0.0 : r->drift);
-		else
-			snprintf(buf, sizeof(buf), "-");
-		fprintf(out, "  %7s\n", buf);
-	}
-	if (rs.n == 0)
-		fprintf(out, "  (no averages yet)\n");
+	char *table = gf_table_format(rs.r, (int)rs.n);
+	fputs(table ? table : "  (out of memory for the table)\n", out);
+	free(table);
+	double slow = attr_num(avg, "slow_tau_time");
+	if (isfinite(slow))
+		fprintf(out, "  slow shear mode (k = 2 pi/L): decay time %.3g 1/gamma (%.3g collisions per "
+			"disk)%s\n", slow, attr_num(avg, "slow_tau_collisions"),
+			attr_num(avg, "slow_trusted") == 1 ? "" : ", too short");
 	fprintf(out, "\nstationary: %s\n", stationary == 1 ? "yes" : stationary == 0 ? "no" : "-");
 	if (verdict[0])
 		fprintf(out, "verdict: %s\n", verdict);

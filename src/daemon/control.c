@@ -395,17 +395,22 @@ static json_t *cmd_observables(control *c, int argc, char **argv)
 	for (int k = 0; obs && k < GF_AVG_COUNT; k++) {
 		if (!rep->have[k])
 			continue;
-		json_t *v = json_pack("{s:o,s:o,s:i}", GF_PF_MEAN, jnum(rep->avg[k].mean),
+		json_t *v = json_pack("{s:o,s:o,s:i,s:s,s:o}", GF_PF_MEAN, jnum(rep->avg[k].mean),
 				      GF_PF_STDERR, jnum(rep->avg[k].err),
-				      GF_PF_BLOCKS, rep->avg[k].blocks);
+				      GF_PF_BLOCKS, rep->avg[k].blocks, GF_PF_UNIT, gf_avg_unit(k),
+				      GF_PF_DRIFT_Z, jnum(rep->drift_z[k]));
 		json_object_set_new(obs, gf_avg_name(k), error_fields(v, rep, k, 1));
 	}
-	json_t *r = json_pack("{s:o*,s:o,s:o,s:s,s:I,s:o}", GF_PF_OBSERVABLES, obs,
+	json_t *slow = isfinite(rep->slow_tau_time)
+		? json_pack("{s:o,s:o,s:b}", GF_PF_TAU_TIME, jnum(rep->slow_tau_time),
+			    GF_PF_TAU_COLL, jnum(rep->slow_tau_collisions), GF_PF_TRUSTED, rep->slow_trusted)
+		: json_null();
+	json_t *r = json_pack("{s:o*,s:o,s:o,s:s,s:I,s:o,s:o*}", GF_PF_OBSERVABLES, obs,
 			      GF_PF_STATIONARY, rep->judged ? json_boolean(rep->stationary) : json_null(),
 			      GF_PF_VERDICT, jstr(rep->verdict),
 			      GF_PF_PHASE, gf_phase_name(rep->phase),
 			      GF_PF_MEASURED_COLLISIONS, (json_int_t)rep->measured_collisions,
-			      GF_PF_MEASURED_TIME, jnum(rep->measured_time));
+			      GF_PF_MEASURED_TIME, jnum(rep->measured_time), GF_PF_SLOW_MODE, slow);
 	free(rep);
 	return r;
 }
@@ -485,7 +490,18 @@ static json_t *cmd_help(control *c, int argc, char **argv)
 		json_array_append_new(list, json_pack("{s:s,s:s,s:s}", GF_PF_NAME, commands[k].name,
 						      GF_PF_USAGE, commands[k].usage,
 						      GF_PF_DOC, commands[k].doc));
-	return json_pack("{s:i,s:o*}", GF_PF_PROTOCOL, GF_PROTOCOL_VERSION, GF_PF_COMMANDS, list);
+	/* the unit of every field that has one, and of every average and series */
+	json_t *units = json_pack("{s:s,s:s,s:s,s:s,s:s,s:s,s:s}", GF_PF_TIME, "1/gamma",
+				  GF_PF_MEASURED_TIME, "1/gamma", GF_PF_SINCE, "1/gamma",
+				  GF_PF_RATE, "1/s", GF_PF_ETA, "s", GF_PF_TAU_TIME, "1/gamma",
+				  GF_PF_TAU_COLL, "collisions per disk");
+	for (int k = 0; units && k < GF_AVG_COUNT; k++)
+		json_object_set_new(units, gf_avg_name(k), json_string(gf_avg_unit(k)));
+	for (int k = 0; units && k < GF_SERIES_COUNT; k++)
+		if (!json_object_get(units, gf_series_name(k)))
+			json_object_set_new(units, gf_series_name(k), json_string(gf_series_unit(k)));
+	return json_pack("{s:i,s:o*,s:o*}", GF_PF_PROTOCOL, GF_PROTOCOL_VERSION, GF_PF_COMMANDS, list,
+			 GF_PF_UNITS, units);
 }
 
 static const struct {

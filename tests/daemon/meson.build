@@ -48,3 +48,12 @@ test('soak-quick', find_program('bash'),
   depends : [granflowd],
   suite : 'daemon',
   timeout : 600)
+
+# The service issue (#11): extend on --resume (digest of run 100 + extend to
+# 200 = run 200), branch with --from, the live results.h5, log lines, the
+# summary from a running daemon, units (tests/daemon/test-extend.sh).
+test('extend', find_program('bash'),
+  args : [files('test-extend.sh'), granflowd.full_path(), granflowctl.full_path()],
+  depends : [granflowd, granflowctl],
+  suite : 'daemon',
+  timeout : 120)

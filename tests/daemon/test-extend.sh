@@ -1,0 +1,162 @@
+#!/bin/bash
+# test-extend.sh - the service issue (#11): extend a run on --resume, branch
+# a run with --from, the live results.h5, the journal's log lines, the
+# summary from a running daemon and the unit attributes.
+#   usage: test-extend.sh GRANFLOWD GRANFLOWCTL
+# N = 256, runs of 100-200 collisions per disk: a few CPU seconds in all.
+gfd=$1
+ctl=$2
+tmp=$(mktemp -d)
+trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$tmp"' EXIT
+# shellcheck source=../testlib.sh
+source "$(dirname "$0")/../testlib.sh"
+py=/usr/bin/python3
+[ -x $py ] || py=python3
+small=(--no-progress --set particles.count=256 --set run.equilibrate=50)
+digest() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1"; }
+
+# ---- 1. extend: run 100 then extend to 200 == run 200 (same blocks, same digest)
+run "$gfd" "${small[@]}" --state-dir "$tmp/long" --set run.measure=200
+cp "$tmp/out" "$tmp/long.out"
+run "$gfd" "${small[@]}" --state-dir "$tmp/ext" --set run.measure=100
+[ "$rc" = 0 ] || fail "the 100-collision run exited $rc: $err"
+run "$gfd" "${small[@]}" --state-dir "$tmp/ext" --resume latest --set run.measure=200
+cp "$tmp/out" "$tmp/ext.out"
+if [ "$rc" != 0 ]; then
+	fail "--resume latest --set run.measure=200 exited $rc: $err"
+elif ! grep -q "phase done after 64000 collisions" "$tmp/ext.out"; then
+	fail "the extended run did not measure to 200 collisions per disk: $(grep phase "$tmp/ext.out")"
+elif [ -z "$(digest "$tmp/long.out")" ] || [ "$(digest "$tmp/ext.out")" != "$(digest "$tmp/long.out")" ]; then
+	fail "run 100 + extend to 200 gives digest $(digest "$tmp/ext.out"), run 200 gives $(digest "$tmp/long.out")"
+else
+	pass "extend: a done run with a larger run.measure goes on; digest equals the uninterrupted run's"
+fi
+grep -q "extending the run: run.measure changed" <<<"$err" && pass "the extension is logged" ||
+	fail "no 'extending the run' log line: $err"
+# on top of the snapshot's scene: without --set particles.count=256 the
+# snapshot's 256 stays (the built-in default would be 1024)
+run "$gfd" --no-progress --state-dir "$tmp/ext" --resume latest --set run.measure=250
+if [ "$rc" = 0 ] && grep -q "N = 256" "$tmp/out" && grep -q "phase done after 76800 collisions" "$tmp/out"; then
+	pass "--set applies on top of the snapshot's scene, not the built-in default"
+else
+	fail "--resume latest --set run.measure=250 alone: rc $rc, $(grep -E 'N =|phase' "$tmp/out") $err"
+fi
+# any other key: refused naming it, with the file's line
+run "$gfd" "${small[@]}" --state-dir "$tmp/ext" --resume latest --set collisions.restitution=0.8
+[ "$rc" = 2 ] && grep -q "key 'collisions.restitution' differs" <<<"$err" &&
+	pass "a changed restitution on --resume: exit 2 naming the key" ||
+	fail "changed restitution on --resume: rc $rc, $err"
+printf 'run:\n  measure: 300\ncollisions:\n  restitution: 0.8\n' >"$tmp/ext.yaml"
+run "$gfd" --no-progress --state-dir "$tmp/ext" --resume latest "$tmp/ext.yaml"
+[ "$rc" = 2 ] && grep -q "ext.yaml:4: .*collisions.restitution" <<<"$err" &&
+	pass "the refusal names the scene file's line" || fail "scene file refusal: rc $rc, $err"
+
+# ---- 2. branch: e = 0.7 snapshot to e = 0.9, same disks at the start
+parent=$(ls "$tmp"/long/snapshots/snap-*.h5 | tail -1)
+run "$gfd" --no-progress --state-dir "$tmp/br" --from "$parent" --set collisions.restitution=0.9 \
+	--set run.equilibrate=10 --set run.measure=20
+cp "$tmp/err" "$tmp/br.err"
+if [ "$rc" != 0 ]; then
+	fail "--from exited $rc: $err"
+else
+	pass "--from runs"
+	$py - "$parent" "$tmp/br" >"$tmp/py" 2>&1 <<'EOF'
+import sys, h5py, numpy as np
+parent, br = sys.argv[1], sys.argv[2]
+with h5py.File(parent, "r") as p, h5py.File(br + "/snapshots/snap-000000000000000.h5", "r") as s:
+    for name in ("position_sync",):
+        a, b = p["particles/all/" + name][:], s["particles/all/" + name][:]
+        assert a.shape == b.shape and np.array_equal(a, b), "positions differ: %g" % abs(a - b).max()
+    pid = p["granflow"].attrs["run_id"]
+with h5py.File(br + "/results.h5", "r") as r:
+    a = r["parameters"].attrs
+    assert a["parent_file"].decode().endswith(parent.split("/")[-1]), a["parent_file"]
+    assert a["parent_run_id"] == pid, (a["parent_run_id"], pid)
+    assert a["parent_collisions"] == 64000, a["parent_collisions"]
+    assert a["run_id"] != pid
+    assert abs(a["restitution"] - 0.9) < 1e-15
+print("ok")
+EOF
+	grep -q '^ok$' "$tmp/py" && pass "the branch starts from the parent's positions (bitwise); results.h5 names the parent" ||
+		fail "branch check: $(cat "$tmp/py")"
+fi
+run "$gfd" --no-progress --state-dir "$tmp/br2" --from "$parent" --set particles.count=512
+[ "$rc" = 2 ] && grep -q "particles.count = 512 differs from the snapshot's 256" <<<"$err" &&
+	pass "a branch with another N: exit 2 naming particles.count" || fail "--from with N = 512: rc $rc, $err"
+run "$gfd" --no-progress --state-dir "$tmp/br" --from "$parent"
+[ "$rc" = 2 ] && grep -q "already holds a run" <<<"$err" &&
+	pass "a branch into a directory that holds a run: exit 2" || fail "--from into a used directory: rc $rc, $err"
+
+# ---- 3, 5, 6. a live run: results.h5 while it runs, the summary from the daemon, log lines
+"$gfd" "${small[@]}" --state-dir "$tmp/live" --set run.measure=0 --log-every 0.2 \
+	>"$tmp/live.out" 2>"$tmp/live.err" &
+pid=$!
+for _ in $(seq 100); do [ -S "$tmp/live/control.sock" ] && break; sleep 0.1; done
+sleep 1
+"$ctl" --state-dir "$tmp/live" checkpoint >/dev/null
+kill -USR1 $pid; sleep 0.5
+(cd / && $py - "$tmp/live/results.h5" >"$tmp/py" 2>&1 <<'EOF'
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    assert f["averages"].attrs["phase"] == b"measuring", f["averages"].attrs["phase"]
+    link = f.get("observables/T", getlink=True)
+    assert isinstance(link, h5py.ExternalLink), link
+    assert len(f["observables/T/time"]) > 10
+    assert f["averages/N1"].attrs["unit"] == b"1"
+    assert f["averages/T"].attrs["unit"] == b"sigma^2 gamma^2"
+print("ok")
+EOF
+)
+grep -q '^ok$' "$tmp/py" && pass "a live results.h5: readable with h5py from another directory, series linked to series.h5" ||
+	fail "live results.h5: $(cat "$tmp/py")"
+run "$ctl" --state-dir "$tmp/live" summary
+if [ "$rc" = 0 ] && grep -q "(running)" "$tmp/out" && grep -qE '^  N1 +[0-9.]+ ± ' "$tmp/out" &&
+	grep -q "sigma^2 gamma^2" "$tmp/out" && grep -q "drift z" "$tmp/out"; then
+	pass "granflowctl summary without a file asks the running daemon"
+else
+	fail "summary from the daemon: rc $rc, $out $err"
+fi
+run "$ctl" --state-dir "$tmp/live" help
+grep -q '"units":{' "$tmp/out" && grep -q '"N1":"1"' "$tmp/out" && pass "help gives the units" ||
+	fail "help has no units: $out"
+run "$ctl" --state-dir "$tmp/live" observables
+grep -q '"unit":"sigma^2 gamma^2"' "$tmp/out" && grep -q '"drift_z":' "$tmp/out" && grep -q '"slow_mode":' "$tmp/out" &&
+	pass "observables gives unit, drift_z and the slow mode" || fail "observables: $out"
+"$ctl" --state-dir "$tmp/live" stop >/dev/null
+wait $pid
+st=$?
+[ $st = 0 ] || fail "the live run exited $st"
+grep -q "granflowd: start: pid $pid, granflow .*N = 256, nu = 0.5, e = 0.7, socket .*state directory .*fresh run" "$tmp/live.err" &&
+	pass "the start line" || fail "no start line: $(head -3 "$tmp/live.err")"
+grep -qE "granflowd: status: [0-9]+ collisions, .* collisions/s, measuring, t = .*, T = .*, N1 = .*ETA" "$tmp/live.err" &&
+	pass "periodic status lines (--log-every)" || fail "no periodic line: $(cat "$tmp/live.err")"
+grep -q "granflowd: SIGUSR1 snapshot" "$tmp/live.err" && grep -q "granflowd: checkpoint: snapshot" "$tmp/live.err" &&
+	pass "one line per snapshot" || fail "snapshot lines missing"
+grep -q "granflowd: end: exit status 0, measuring" "$tmp/live.err" && pass "the end line" ||
+	fail "no end line: $(tail -3 "$tmp/live.err")"
+grep -q "branched from .*snap-000000000064000.h5 (run [0-9a-f]*, 64000 collisions)" "$tmp/br.err" &&
+	pass "the start line of a branch names its parent" || fail "branch start line: $(cat "$tmp/br.err")"
+# the final results.h5: the series copied in, with units
+$py - "$tmp/live/results.h5" >"$tmp/py" 2>&1 <<'EOF'
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    assert isinstance(f.get("observables/T", getlink=True), h5py.HardLink)
+    t = f["observables/T/time"]
+    assert len(t) > 10 and t.attrs["unit"] == b"1/gamma"
+    assert f["error_vs_runtime/sim_time"].attrs["unit"] == b"1/gamma"
+    assert "slow_tau_time" in f["averages"].attrs
+print("ok")
+EOF
+grep -q '^ok$' "$tmp/py" && pass "the final results.h5 holds the series (copied) with unit attributes" ||
+	fail "final results.h5: $(cat "$tmp/py")"
+$py - "$parent" >"$tmp/py" 2>&1 <<'EOF'
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    assert f["particles/all/position"].attrs["unit"] == b"L", f["particles/all/position"].attrs.get("unit")
+    assert f["particles/all/position_sync"].attrs["unit"] == b"L"
+print("ok")
+EOF
+grep -q '^ok$' "$tmp/py" && pass "snapshot datasets carry unit attributes" || fail "snapshot units: $(cat "$tmp/py")"
+
+echo "$passes passed, $fails failed"
+[ "$fails" = 0 ]
