@@ -179,22 +179,37 @@ static int utf8_valid(const unsigned char *s, size_t len)
 
 /* ------------------------------------------------------------ commands */
 
+/* The commands, one row each (the handlers are below): name, usage, doc
+ * (what `help` returns), handler. */
+static json_t *cmd_status(control *c, int argc, char **argv);
+static json_t *cmd_get(control *c, int argc, char **argv);
+static json_t *cmd_series(control *c, int argc, char **argv);
+static json_t *cmd_observables(control *c, int argc, char **argv);
+static json_t *cmd_crystal(control *c, int argc, char **argv);
+static json_t *cmd_checkpoint(control *c, int argc, char **argv);
+static json_t *cmd_stop(control *c, int argc, char **argv);
+static json_t *cmd_help(control *c, int argc, char **argv);
+
 static const struct {
 	const char *name, *usage, *doc;
+	json_t *(*fn)(control *c, int argc, char **argv);
 } commands[] = {
 	{ GF_CMD_STATUS, "status",
-	  "scene, phase, collisions, time, collisions per second, ETA, last snapshot, digest" },
-	{ GF_CMD_GET, "get T|gamma_cal", "latest sampled value with its time and collision count" },
+	  "scene, phase, collisions, time, collisions per second, ETA, last snapshot, digest", cmd_status },
+	{ GF_CMD_GET, "get T|gamma_cal", "latest sampled value with its time and collision count", cmd_get },
 	{ GF_CMD_SERIES, "series T|gamma_cal [since=TIME] [limit=N]",
-	  "sampled points with time > TIME (default all), the last N of them (default 1000, at most 100000)" },
+	  "sampled points with time > TIME (default all), the last N of them (default 1000, at most 100000)",
+	  cmd_series },
 	{ GF_CMD_OBSERVABLES, "observables",
-	  "every measured average so far with its standard error and blocks; stationarity verdict" },
+	  "every measured average so far with its unit, standard error, blocks, n_eff, drift z; "
+	  "the slow shear mode; stationarity verdict", cmd_observables },
 	{ GF_CMD_CRYSTAL, "crystal",
 	  "latest crystal status (fluid|ordering|crystal), crystalline fraction, psi6, band {centre, width} or null, since, time, "
-	  "orientation, band_area_fraction, plug_velocity, onset" },
-	{ GF_CMD_CHECKPOINT, "checkpoint", "write a snapshot now and return its path" },
-	{ GF_CMD_STOP, "stop", "write a final snapshot and results.h5, then exit 0" },
-	{ GF_CMD_HELP, "help", "this list" },
+	  "orientation, band_area_fraction, plug_velocity, onset", cmd_crystal },
+	{ GF_CMD_CHECKPOINT, "checkpoint", "write a snapshot (and the live results.h5) now and return its path",
+	  cmd_checkpoint },
+	{ GF_CMD_STOP, "stop", "write a final snapshot and results.h5, then exit 0", cmd_stop },
+	{ GF_CMD_HELP, "help", "this list, and the unit of every field", cmd_help },
 };
 
 static int series_lookup(const char *name)
@@ -504,19 +519,6 @@ static json_t *cmd_help(control *c, int argc, char **argv)
 			 GF_PF_UNITS, units);
 }
 
-static const struct {
-	const char *name;
-	json_t *(*fn)(control *c, int argc, char **argv);
-} dispatch[] = {
-	{ GF_CMD_STATUS, cmd_status },
-	{ GF_CMD_GET, cmd_get },
-	{ GF_CMD_SERIES, cmd_series },
-	{ GF_CMD_OBSERVABLES, cmd_observables },
-	{ GF_CMD_CRYSTAL, cmd_crystal },
-	{ GF_CMD_CHECKPOINT, cmd_checkpoint },
-	{ GF_CMD_STOP, cmd_stop },
-	{ GF_CMD_HELP, cmd_help },
-};
 
 /* Answer one request line (without its '\n'). */
 static json_t *handle_line(control *c, const char *line, size_t len)
@@ -540,9 +542,9 @@ static json_t *handle_line(control *c, const char *line, size_t len)
 	argv[argc] = NULL;
 	if (argc == 0)
 		return reply_error("empty request; send 'help' for the list of commands");
-	for (size_t k = 0; k < sizeof(dispatch) / sizeof(dispatch[0]); k++)
-		if (!strcmp(argv[0], dispatch[k].name))
-			return dispatch[k].fn(c, argc, argv);
+	for (size_t k = 0; k < sizeof(commands) / sizeof(commands[0]); k++)
+		if (!strcmp(argv[0], commands[k].name))
+			return commands[k].fn(c, argc, argv);
 	return reply_error("unknown command '%.*s'; send 'help' for the list of commands",
 			   (int)utf8_prefix(argv[0], 64), argv[0]);
 }

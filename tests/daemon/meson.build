@@ -53,7 +53,8 @@ test('soak-quick', find_program('bash'),
 # 200 = run 200), branch with --from, the live results.h5, log lines, the
 # summary from a running daemon, units (tests/daemon/test-extend.sh).
 test('extend', find_program('bash'),
-  args : [files('test-extend.sh'), granflowd.full_path(), granflowctl.full_path()],
+  args : [files('test-extend.sh'), granflowd.full_path(), granflowctl.full_path(),
+          files('../../scripts/granflow-plot')],
   depends : [granflowd, granflowctl],
   suite : 'daemon',
   timeout : 120)

@@ -2,10 +2,11 @@
 # test-extend.sh - the service issue (#11): extend a run on --resume, branch
 # a run with --from, the live results.h5, the journal's log lines, the
 # summary from a running daemon and the unit attributes.
-#   usage: test-extend.sh GRANFLOWD GRANFLOWCTL
+#   usage: test-extend.sh GRANFLOWD GRANFLOWCTL GRANFLOW-PLOT
 # N = 256, runs of 100-200 collisions per disk: a few CPU seconds in all.
 gfd=$1
 ctl=$2
+plot=$3
 tmp=$(mktemp -d)
 trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$tmp"' EXIT
 # shellcheck source=../testlib.sh
@@ -109,6 +110,12 @@ EOF
 )
 grep -q '^ok$' "$tmp/py" && pass "a live results.h5: readable with h5py from another directory, series linked to series.h5" ||
 	fail "live results.h5: $(cat "$tmp/py")"
+run "$py" "$plot" series "$tmp/live/results.h5" -o "$tmp/live-series.png"
+[ "$rc" = 0 ] && [ -s "$tmp/live-series.png" ] && pass "granflow-plot series works on a live results.h5" ||
+	fail "granflow-plot on a live results.h5: rc $rc, $err"
+run "$py" "$plot" series "$(ls "$tmp"/live/snapshots/snap-*.h5 | tail -1)" -o "$tmp/x.png"
+[ "$rc" != 0 ] && grep -q "is a snapshot, not a results file" <<<"$err" &&
+	pass "granflow-plot handed a snapshot says so" || fail "granflow-plot on a snapshot: rc $rc, $err"
 run "$ctl" --state-dir "$tmp/live" summary
 if [ "$rc" = 0 ] && grep -q "(running)" "$tmp/out" && grep -qE '^  N1 +[0-9.]+ ± ' "$tmp/out" &&
 	grep -q "sigma^2 gamma^2" "$tmp/out" && grep -q "drift z" "$tmp/out"; then
@@ -126,7 +133,7 @@ grep -q '"unit":"sigma^2 gamma^2"' "$tmp/out" && grep -q '"drift_z":' "$tmp/out"
 wait $pid
 st=$?
 [ $st = 0 ] || fail "the live run exited $st"
-grep -q "granflowd: start: pid $pid, granflow .*N = 256, nu = 0.5, e = 0.7, socket .*state directory .*fresh run" "$tmp/live.err" &&
+grep -q "granflowd: start: pid $pid, granflow .*N = 256, nu = 0.5, e = 0.7, shear rate = 1, socket .*state directory .*fresh run" "$tmp/live.err" &&
 	pass "the start line" || fail "no start line: $(head -3 "$tmp/live.err")"
 grep -qE "granflowd: status: [0-9]+ collisions, .* collisions/s, measuring, t = .*, T = .*, N1 = .*ETA" "$tmp/live.err" &&
 	pass "periodic status lines (--log-every)" || fail "no periodic line: $(cat "$tmp/live.err")"

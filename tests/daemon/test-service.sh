@@ -296,7 +296,8 @@ else
 	fail "granflowctl --human status (exit $rc): $out"
 fi
 out=$("$C" --socket "$sock" --human observables)
-grep -q '^N1 .* ± ' <<<"$out" && pass "granflowctl --human observables: table of mean ± stderr" ||
+grep -qE '^  N1 +[-0-9.e()]+ ± [0-9a-z.()e+ -]+ +1 +[0-9]+ ' <<<"$out" && grep -q 'drift z' <<<"$out" &&
+	pass "granflowctl --human observables: the summary's table (mean ± error, unit, drift z)" ||
 	fail "granflowctl --human observables: $out"
 out=$("$C" --socket "$sock" --human series T limit=3)
 [ "$(grep -c '^  [0-9]' <<<"$out")" = 3 ] && pass "granflowctl --human series: two columns" ||

@@ -370,6 +370,87 @@ static int same(double a, double b)
 /* A short real run with every observable: the binned observables, profiles,
  * crystal series and status in the file equal what the run reports; a run
  * without them writes none of those groups. */
+/* The unit attribute of dataset or group path equals want. */
+static void check_unit(hid_t f, const char *path, const char *want)
+{
+	char *u = read_string(f, path, "unit");
+	CHECKF(!strcmp(u, want), "%s@unit is '%s', want '%s'", path, u, want);
+	free(u);
+}
+
+/* The series store: a final results.h5 copies the store's points (more than
+ * one copy chunk of 2^18) bit for bit; a live one links to them. */
+static void check_store(const char *dir)
+{
+	char path[700], live[700], store[700], err[1024];
+	const gf_series *series[GF_SERIES_COUNT];
+	gf_series *full = NULL;
+	gf_results_meta meta;
+	gf_store *st = NULL;
+	gf_report rep;
+	gf_scene sc;
+	gf_run *run;
+	hid_t f;
+
+	snprintf(path, sizeof path, "%s/final.h5", dir);
+	snprintf(live, sizeof live, "%s/live.h5", dir);
+	snprintf(store, sizeof store, "%s/series.h5", dir);
+	gf_scene_defaults(&sc);
+	sc.count = 64;
+	sc.area_fraction = 0.3;
+	sc.equilibrate = 10;
+	sc.measure = 0;
+	sc.series_every = 1;
+	sc.observables = GF_OBS_TEMPERATURE | GF_OBS_STRESS;
+	CHECK(gf_run_new(&sc, &run, err, sizeof err) == 0);
+	CHECKF(gf_store_open(dir, run, &st, err, sizeof err) == 0, "%s", err);
+	while (gf_engine_collisions(gf_run_engine(run)) < 300000) {
+		CHECK(gf_run_step(run, 50000, 0.0) == 0);
+		CHECKF(gf_store_append(st, run, 0, err, sizeof err) == 0, "%s", err);
+	}
+	CHECKF(gf_store_append(st, run, 1, err, sizeof err) == 0, "%s", err);
+	CHECK(gf_store_series(st, run, GF_SERIES_T, &full, err, sizeof err) == 0 && full);
+	CHECKF(full->n > 262144, "only %lld points", (long long)full->n);
+	gf_run_report(run, &rep);
+	fill_meta(&meta);
+	meta.series_store = store;
+	for (int k = 0; k < GF_SERIES_COUNT; k++)
+		series[k] = gf_run_series(run, k);
+	CHECKF(gf_results_write(path, &meta, &rep, series, run, err, sizeof err) == 0, "%s", err);
+	meta.series_link = 1;
+	CHECKF(gf_results_write(live, &meta, &rep, series, run, err, sizeof err) == 0, "%s", err);
+
+	f = open_file(path);
+	H5L_info_t li;
+	CHECK(H5Lget_info(f, "/observables/T", &li, H5P_DEFAULT) >= 0 && li.type == H5L_TYPE_HARD);
+	CHECK(ds_len(f, "/observables/T/value") == full->n);
+	double *v = ds_doubles(f, "/observables/T/value", full->n);
+	double *t = ds_doubles(f, "/observables/T/time", full->n);
+	long long *stp = malloc(sizeof(*stp) * (size_t)full->n);
+	CHECK(stp);
+	read_ds(f, "/observables/T/step", H5T_NATIVE_LLONG, stp);
+	for (int64_t i = 0; i < full->n; i++)
+		CHECK(same(v[i], full->value[i]) && same(t[i], full->time[i]) &&
+		      (uint64_t)stp[i] == full->step[i]);
+	check_unit(f, "/observables/T/value", "sigma^2 gamma^2");
+	check_unit(f, "/observables/T/time", "1/gamma");
+	CHECK(attr_ll(f, "/observables/T", "every") == 1);
+	CHECK(!exists(f, "/observables/gamma_cal"));
+	CHECK(H5Fclose(f) >= 0);
+	free(v);
+	free(t);
+	free(stp);
+
+	f = open_file(live);
+	CHECK(H5Lget_info(f, "/observables/T", &li, H5P_DEFAULT) >= 0 && li.type == H5L_TYPE_EXTERNAL);
+	CHECK(ds_len(f, "/observables/T/value") == full->n);   /* followed into series.h5 */
+	CHECK(H5Fclose(f) >= 0);
+	gf_store_series_free(full);
+	gf_store_close(st);
+	gf_run_free(run);
+	CHECK(unlink(path) == 0 && unlink(live) == 0 && unlink(store) == 0);
+}
+
 static void check_run(const char *dir)
 {
 	static const char *const snames[5] = {"crystal_state", "crystalline_fraction",
@@ -419,6 +500,18 @@ static void check_run(const char *dir)
 			CHECK(same(fx[b], x[b]) && same(fv[b], v[b]) && same(fe[b], e[b]));
 		CHECK(fabs(fx[0] - 0.5 * sc.gr_rmax / nb) < 1e-15); /* bin centres in sigma */
 		CHECK(fv[0] == 0.0 && fv[nb - 1] > 0.5);                /* no overlaps; g -> ~1 */
+		check_unit(f, "/observables/g_r/r", "sigma");
+		int finite = 0;
+		for (int b = 0; b < nb; b++)
+			finite += isfinite(e[b]) != 0;
+		char *status = read_string(f, "/observables/g_r/stderr", "stderr_status");
+		CHECK(!strcmp(status, finite ? "ok" : "too short"));
+		CHECK(attr_ll(f, "/observables/g_r/stderr", "trusted_bins") == finite);
+		free(status);
+		check_unit(f, "/averages/T", "sigma^2 gamma^2");
+		check_unit(f, "/averages/theta_av", "degree");
+		check_unit(f, "/error_vs_runtime/wall_seconds", "s");
+		CHECK(has_attr(f, "/averages", "slow_tau_time") && has_attr(f, "/averages", "slow_trusted"));
 		free(fx);
 		free(fv);
 		free(fe);
@@ -652,6 +745,7 @@ int main(void)
 	CHECK(gf_results_write(NULL, &meta, &rep, series, NULL, err, sizeof err) == -EINVAL);
 
 	check_run(dir);
+	check_store(dir);
 
 	CHECK(unlink(path) == 0);
 	CHECK(rmdir(dir) == 0);
