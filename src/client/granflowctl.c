@@ -274,8 +274,9 @@ static void print_human(const char *cmd, const json_t *r)
  * the '\n').  0, or the exit status with one line on stderr; with quiet, a
  * socket nobody listens on (ENOENT, ECONNREFUSED) returns EXIT_NO_DAEMON
  * without a word (summary then reads the results file). */
-static int request(const char *path, const char *req, size_t len, double timeout, int quiet,
-		   char **ret)
+/* Connect to the socket at path: 0 with *ret_fd, or the exit status (see
+ * request for quiet). */
+static int connect_to(const char *path, int quiet, int *ret_fd)
 {
 	struct sockaddr_un sa = { .sun_family = AF_UNIX };
 	if (strlen(path) >= sizeof(sa.sun_path)) {
@@ -305,7 +306,16 @@ static int request(const char *path, const char *req, size_t len, double timeout
 		close(fd);
 		return EXIT_NO_DAEMON;
 	}
+	*ret_fd = fd;
+	return 0;
+}
 
+static int request(const char *path, const char *req, size_t len, double timeout, int quiet,
+		   char **ret)
+{
+	int fd = -1, rc = connect_to(path, quiet, &fd);
+	if (rc)
+		return rc;
 	/* send, then read one line */
 	double deadline = mono_now() + timeout;
 	for (size_t off = 0; off < len;) {
@@ -374,7 +384,18 @@ static int request(const char *path, const char *req, size_t len, double timeout
 
 /* ------------------------------------------------------------ main */
 
-int main(int argc, char **argv)
+/* The command line. */
+struct cli {
+	const char *socket_path, *state_dir, *instance;
+	int human;
+	double timeout;
+	char path[sizeof(((struct sockaddr_un *)0)->sun_path) + 64]; /* the socket */
+};
+
+/* Options anywhere (GNU permutation): `granflowctl status --human` never
+ * sends --human to the daemon; `--` ends the options.  ":" first: report a
+ * missing argument ourselves, in one line.  -1 to go on, else the exit status. */
+static int parse_options(int argc, char **argv, struct cli *o)
 {
 	enum { OPT_SOCKET = 256, OPT_STATE, OPT_INSTANCE, OPT_HUMAN, OPT_TIMEOUT, OPT_VERSION };
 	static const struct option opts[] = {
@@ -387,33 +408,26 @@ int main(int argc, char **argv)
 		{ "version", no_argument, NULL, OPT_VERSION },
 		{ NULL, 0, NULL, 0 },
 	};
-	const char *socket_path = NULL, *state_dir = NULL, *instance = NULL;
-	int human = 0, c;
-	double timeout = 30;
-	char path[sizeof(((struct sockaddr_un *)0)->sun_path) + 64];
-	/* Options anywhere (GNU permutation): `granflowctl status --human` never
-	 * sends --human to the daemon; `--` ends the options.  ":" first: report
-	 * a missing argument ourselves, in one line. */
+	int c;
+	char *end;
 	opterr = 0;
 	while ((c = getopt_long(argc, argv, ":h", opts, NULL)) != -1) {
 		switch (c) {
-		case OPT_SOCKET: socket_path = optarg; break;
-		case OPT_STATE: state_dir = optarg; break;
+		case OPT_SOCKET: o->socket_path = optarg; break;
+		case OPT_STATE: o->state_dir = optarg; break;
 		case OPT_INSTANCE:
 			if (!valid_instance(optarg))
 				return usage_error("--instance wants a scene name of A-Z a-z 0-9 . _ - + "
 						   "(got '%s')", optarg);
-			instance = optarg;
+			o->instance = optarg;
 			break;
-		case OPT_HUMAN: human = 1; break;
-		case OPT_TIMEOUT: {
-			char *end;
-			timeout = strtod(optarg, &end);
-			if (end == optarg || *end || !(timeout > 0) || timeout > 1e6)
+		case OPT_HUMAN: o->human = 1; break;
+		case OPT_TIMEOUT:
+			o->timeout = strtod(optarg, &end);
+			if (end == optarg || *end || !(o->timeout > 0) || o->timeout > 1e6)
 				return usage_error("--timeout must be a number of seconds in (0, 1e6] (got '%s')",
 						   optarg);
 			break;
-		}
 		case 'h': usage(stdout); return 0;
 		case OPT_VERSION:
 			printf("granflowctl %s (control protocol %d)\n", GF_VERSION_STRING, GF_PROTOCOL_VERSION);
@@ -426,112 +440,138 @@ int main(int argc, char **argv)
 		}
 		}
 	}
-	if ((socket_path != NULL) + (state_dir != NULL) + (instance != NULL) > 1)
+	if ((o->socket_path != NULL) + (o->state_dir != NULL) + (o->instance != NULL) > 1)
 		return usage_error("%s", "--socket, --state-dir and --instance name the same thing: give one");
 	if (optind >= argc)
 		return usage_error("%s", "no command given");
-	const char *cmd = argv[optind];
-	/* the socket */
-	if (socket_path) {
-		snprintf(path, sizeof(path), "%s", socket_path);
-	} else if (instance) {
-		snprintf(path, sizeof(path), "%s/%s/%s", GFCTL_RUN_DIR, instance, GF_PROTO_SOCKET_NAME);
-	} else if (state_dir) {
-		snprintf(path, sizeof(path), "%s/%s", state_dir, GF_PROTO_SOCKET_NAME);
-	} else {
-		const char *rt = getenv("RUNTIME_DIRECTORY");
-		if (rt && *rt)
-			snprintf(path, sizeof(path), "%s/%s", rt, GF_PROTO_SOCKET_NAME);
-		else
-			snprintf(path, sizeof(path), "./granflow-state/%s", GF_PROTO_SOCKET_NAME);
-	}
+	return -1;
+}
 
-	if (!strcmp(cmd, "summary")) {
-		if (argc - optind > 2)
-			return usage_error("%s", "summary takes at most one file");
-		char file[4096];
-		if (argc - optind == 2)
-			snprintf(file, sizeof(file), "%s", argv[optind + 1]);
-		else if (state_dir)
-			snprintf(file, sizeof(file), "%s/results.h5", state_dir);
-		else if (instance)
-			snprintf(file, sizeof(file), "%s/%s/results.h5", GFCTL_STATE_DIR, instance);
-		else
-			snprintf(file, sizeof(file), "./granflow-state/results.h5");
-		/* no file named: the running daemon's table, else the state's results.h5 */
-		if (argc - optind == 1) {
-			char *reply = NULL;
-			int rc = request(path, "observables\n", 12, timeout, 1, &reply);
-			if (rc == 0) {
-				rc = summary_reply(path, reply);
-				free(reply);
-				return rc;
-			}
-			if (rc != EXIT_NO_DAEMON)
-				return rc;
+/* The socket the options name. */
+static void socket_of(struct cli *o)
+{
+	size_t len = sizeof(o->path);
+	const char *rt = getenv("RUNTIME_DIRECTORY");
+	if (o->socket_path)
+		snprintf(o->path, len, "%s", o->socket_path);
+	else if (o->instance)
+		snprintf(o->path, len, "%s/%s/%s", GFCTL_RUN_DIR, o->instance, GF_PROTO_SOCKET_NAME);
+	else if (o->state_dir)
+		snprintf(o->path, len, "%s/%s", o->state_dir, GF_PROTO_SOCKET_NAME);
+	else if (rt && *rt)
+		snprintf(o->path, len, "%s/%s", rt, GF_PROTO_SOCKET_NAME);
+	else
+		snprintf(o->path, len, "./granflow-state/%s", GF_PROTO_SOCKET_NAME);
+}
+
+/* `summary [FILE]`: without a file the running daemon's table, else (or when
+ * no daemon listens) the results file's. */
+static int cmd_summary(const struct cli *o, int nargs, char **args)
+{
+	char file[4096];
+	if (nargs > 1)
+		return usage_error("%s", "summary takes at most one file");
+	if (nargs == 1)
+		snprintf(file, sizeof(file), "%s", args[0]);
+	else if (o->state_dir)
+		snprintf(file, sizeof(file), "%s/results.h5", o->state_dir);
+	else if (o->instance)
+		snprintf(file, sizeof(file), "%s/%s/results.h5", GFCTL_STATE_DIR, o->instance);
+	else
+		snprintf(file, sizeof(file), "./granflow-state/results.h5");
+	if (nargs == 0) {
+		char *reply = NULL;
+		int rc = request(o->path, "observables\n", 12, o->timeout, 1, &reply);
+		if (rc == 0) {
+			rc = summary_reply(o->path, reply);
+			free(reply);
+			return rc;
 		}
+		if (rc != EXIT_NO_DAEMON)
+			return rc;
+	}
 #ifndef GFCTL_NO_SUMMARY
-		int rc = gfctl_summary(file, stdout);
-		if (fflush(stdout) != 0 || ferror(stdout)) {
-			fprintf(stderr, "granflowctl: Failed to write the summary: %s\n", strerror(errno));
-			return EXIT_REPLY_ERROR;
-		}
-		return rc;
-#else
-		return EXIT_USAGE;
-#endif
+	int rc = gfctl_summary(file, stdout);
+	if (fflush(stdout) != 0 || ferror(stdout)) {
+		fprintf(stderr, "granflowctl: Failed to write the summary: %s\n", strerror(errno));
+		return EXIT_REPLY_ERROR;
 	}
+	return rc;
+#else
+	return EXIT_USAGE;
+#endif
+}
 
-	/* the request line */
-	char req[GF_PROTO_MAX_REQUEST + 1];
+/* The request line of the words args[0 .. n-1], '\n' included: its length, or -1. */
+static int request_line(int n, char **args, char *req)
+{
 	size_t len = 0;
-	for (int k = optind; k < argc; k++) {
-		size_t n = strlen(argv[k]);
-		if (n == 0 || strpbrk(argv[k], " \t\r\n")) {
+	for (int k = 0; k < n; k++) {
+		size_t w = strlen(args[k]);
+		if (w == 0 || strpbrk(args[k], " \t\r\n")) {
 			fprintf(stderr, "granflowctl: argument '%s' is empty or contains blanks or newlines\n",
-				argv[k]);
-			return EXIT_USAGE;
+				args[k]);
+			return -1;
 		}
-		if (len + n + 2 > GF_PROTO_MAX_REQUEST) {
+		if (len + w + 2 > GF_PROTO_MAX_REQUEST) {
 			fprintf(stderr, "granflowctl: the request is longer than %d bytes\n",
 				GF_PROTO_MAX_REQUEST);
-			return EXIT_USAGE;
+			return -1;
 		}
 		if (len)
 			req[len++] = ' ';
-		memcpy(req + len, argv[k], n);
-		len += n;
+		memcpy(req + len, args[k], w);
+		len += w;
 	}
 	req[len++] = '\n';
+	return (int)len;
+}
 
-	char *buf = NULL;
-	int rc = request(path, req, len, timeout, 0, &buf);
-	if (rc)
-		return rc;
-
+/* Print the reply line buf as it came or, with human, readable. */
+static int print_reply(const struct cli *o, const char *cmd, const char *buf)
+{
 	json_error_t jerr;
 	json_t *reply = json_loads(buf, 0, &jerr);
 	if (!json_is_object(reply)) {
 		fprintf(stderr, "granflowctl: unreadable reply from granflowd (%s): %.200s\n",
 			reply ? "not a JSON object" : jerr.text, buf);
 		json_decref(reply);
-		free(buf);
 		return EXIT_REPLY_ERROR;
 	}
 	const json_t *error = json_object_get(reply, GF_PF_ERROR);
 	int status = error ? EXIT_REPLY_ERROR : 0;
-	if (!human) {
+	if (!o->human)
 		puts(buf);
-	} else if (error) {
+	else if (error)
 		fprintf(stderr, "granflowctl: %s\n", json_is_string(error) ? json_string_value(error) : buf);
-	} else {
+	else
 		print_human(cmd, reply);
-	}
 	json_decref(reply);
-	free(buf);
 	if (fflush(stdout) != 0 || ferror(stdout)) {
 		fprintf(stderr, "granflowctl: Failed to write the reply: %s\n", strerror(errno));
 		return EXIT_REPLY_ERROR;
 	}
 	return status;
+}
+
+int main(int argc, char **argv)
+{
+	struct cli o = { .timeout = 30 };
+	char req[GF_PROTO_MAX_REQUEST + 1], *buf = NULL;
+	int rc = parse_options(argc, argv, &o);
+	if (rc >= 0)
+		return rc;
+	const char *cmd = argv[optind];
+	socket_of(&o);
+	if (!strcmp(cmd, "summary"))
+		return cmd_summary(&o, argc - optind - 1, argv + optind + 1);
+	int len = request_line(argc - optind, argv + optind, req);
+	if (len < 0)
+		return EXIT_USAGE;
+	rc = request(o.path, req, (size_t)len, o.timeout, 0, &buf);
+	if (rc)
+		return rc;
+	rc = print_reply(&o, cmd, buf);
+	free(buf);
+	return rc;
 }

@@ -860,6 +860,41 @@ static void accept_clients(control *c)
 
 /* ------------------------------------------------------------ socket */
 
+/* Something exists at the socket's path: a socket nobody answers on is
+ * removed; a live one (another daemon) is -EADDRINUSE; anything else -EEXIST. */
+static int clear_stale(const char *path, const struct sockaddr_un *sa, const struct stat *st,
+		       char *err, size_t errlen)
+{
+	int rc;
+	if (!S_ISSOCK(st->st_mode)) {
+		snprintf(err, errlen, "control socket path %s exists and is not a socket", path);
+		return -EEXIST;
+	}
+	int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+	if (probe < 0) {
+		rc = -errno;
+		snprintf(err, errlen, "cannot create a socket: %s", strerror(-rc));
+		return rc;
+	}
+	if (connect(probe, (const struct sockaddr *)sa, sizeof(*sa)) == 0) {
+		close(probe);
+		snprintf(err, errlen, "another granflowd is listening on %s", path);
+		return -EADDRINUSE;
+	}
+	rc = -errno;
+	close(probe);
+	if (rc != -ECONNREFUSED && rc != -ENOENT) {
+		snprintf(err, errlen, "cannot probe the existing socket %s: %s", path, strerror(-rc));
+		return rc;
+	}
+	if (unlink(path) < 0 && errno != ENOENT) {
+		rc = -errno;
+		snprintf(err, errlen, "cannot remove the stale socket %s: %s", path, strerror(-rc));
+		return rc;
+	}
+	return 0;
+}
+
 int control_init(const char *path, const control_ops *ops, control **ret, char *err, size_t errlen)
 {
 	struct sockaddr_un sa = { .sun_family = AF_UNIX };
@@ -888,36 +923,8 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 			 strerror(-rc));
 		goto fail;
 	}
-	if (lstat(path, &st) == 0) {
-		if (!S_ISSOCK(st.st_mode)) {
-			snprintf(err, errlen, "control socket path %s exists and is not a socket", path);
-			rc = -EEXIST;
-			goto fail;
-		}
-		int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-		if (probe < 0) {
-			rc = -errno;
-			snprintf(err, errlen, "cannot create a socket: %s", strerror(-rc));
-			goto fail;
-		}
-		if (connect(probe, (struct sockaddr *)&sa, sizeof(sa)) == 0) {
-			close(probe);
-			snprintf(err, errlen, "another granflowd is listening on %s", path);
-			rc = -EADDRINUSE;
-			goto fail;
-		}
-		rc = -errno;
-		close(probe);
-		if (rc != -ECONNREFUSED && rc != -ENOENT) {
-			snprintf(err, errlen, "cannot probe the existing socket %s: %s", path, strerror(-rc));
-			goto fail;
-		}
-		if (unlink(path) < 0 && errno != ENOENT) {
-			rc = -errno;
-			snprintf(err, errlen, "cannot remove the stale socket %s: %s", path, strerror(-rc));
-			goto fail;
-		}
-	}
+	if (lstat(path, &st) == 0 && (rc = clear_stale(path, &sa, &st, err, errlen)) < 0)
+		goto fail;
 	c->fd = socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
 	if (c->fd < 0) {
 		rc = -errno;

@@ -51,6 +51,7 @@ struct daemon {
 	double last_snap_seconds;    /* and how long writing it took */
 	int stop_requested;          /* by `stop` */
 	int stop_snapshot_failed;    /* the snapshot of `stop` failed */
+	int finishing;               /* the final snapshot and results are being written */
 	uint64_t digest_at;          /* collisions at which digest was computed */
 	double digest_wall;          /* and when: status recomputes it at most every 5 s */
 	uint64_t digest;

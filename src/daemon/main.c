@@ -456,9 +456,13 @@ static int setup_branch(struct daemon *d)
 	p.collisions = gf_engine_collisions(gf_run_engine(parent));
 	if ((rc = build_scene(o, &parent_scene, &scene, lines)) < 0 &&
 	    gf_run_branch(parent, &scene, &d->run, err, sizeof(err)) < 0) {
-		int key = !strncmp(err, "particles.count", 15) ? 1 : 2; /* index in gf_scene_keys */
-		key = gf_scene_key_find(key == 1 ? "particles.count" : "particles.area_fraction",
-					key == 1 ? 15 : 23) - gf_scene_keys;
+		/* the key the refusal names, for its line in the scene file */
+		static const char *const named[] = { "particles.count", "particles.area_fraction",
+						     "shear.rate" };
+		int key = -1;
+		for (size_t k = 0; k < sizeof(named) / sizeof(named[0]) && key < 0; k++)
+			if (strstr(err, named[k]) == err)
+				key = (int)(gf_scene_key_find(named[k], strlen(named[k])) - gf_scene_keys);
 		key_origin(o, lines, key, where, sizeof(where));
 		logmsg("%scannot branch from %s: %s", where, o->from, err);
 		rc = EXIT_BADINPUT;
@@ -679,6 +683,7 @@ static int finish(struct daemon *d, int status)
 {
 	gf_engine *eng = gf_run_engine(d->run);
 	double wall = wall_clock() - d->w0;
+	d->finishing = 1;   /* the final results.h5 follows: no live one before it */
 	notify("STOPPING=1");
 	/* the reply to `stop` goes out before the (slower) results */
 	control_flush(d->ctl, 1000);

@@ -96,7 +96,7 @@ int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, char *err,
 		snprintf(ret_path, pathlen, "%s", path);
 	/* the live results.h5 beside it: averages, errors, histograms, links to
 	 * the series; a failure is logged and leaves the snapshot good */
-	gf_report *rep = malloc(sizeof(*rep));
+	gf_report *rep = d->finishing || d->stop_requested ? NULL : malloc(sizeof(*rep));
 	if (rep) {
 		gf_run_report(d->run, rep);
 		write_results(d, rep, 0);

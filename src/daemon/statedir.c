@@ -120,29 +120,17 @@ static int name_cmp(const void *a, const void *b)
 	return strcmp(*(char *const *)a, *(char *const *)b);
 }
 
-/* --resume latest: the newest snapshot under STATE_DIR/snapshots that is a
- * regular file, belongs to this directory's run (the id in STATE_DIR/run-id;
- * without that file, the newest consistent snapshot's), loads, and whose
- * name's collision count is the loaded state's.  Everything else is skipped
- * and logged; nothing is opened before lstat says it is a regular file.
- * 0 with the run, its path and run id ("" for a snapshot older than run
- * ids); -ENOENT if there is no usable snapshot and none was damaged;
- * -EINVAL if some were damaged and none usable; -ENOMEM. */
-int resume_latest(const char *state_dir, const char *want_id, gf_scene *ret_scene,
-			 gf_run **ret_run, char *ret_path, size_t pathlen, char *ret_id, size_t idlen,
-			 char *err, size_t errlen)
+/* The names snap-*.h5 in dir, sorted (so by collision count): 0, -ENOENT
+ * (no directory), -ENOMEM.  Free with free_names. */
+static int list_snapshots(const char *dir, char ***ret, size_t *ret_n)
 {
-	char dir[PATH_MAX + 16], msg[2048];
-	snprintf(dir, sizeof(dir), "%s/snapshots", state_dir);
 	DIR *dp = opendir(dir);
-	if (!dp) {
-		snprintf(err, errlen, "no snapshot directory %s", dir);
-		return -ENOENT;
-	}
 	char **names = NULL;
 	size_t n = 0, cap = 0;
 	struct dirent *de;
-	int rc = -ENOENT, damaged = 0;
+	int rc = 0;
+	if (!dp)
+		return -ENOENT;
 	while ((de = readdir(dp))) {
 		size_t l = strlen(de->d_name);
 		if (strncmp(de->d_name, "snap-", 5) || l < 9 || strcmp(de->d_name + l - 3, ".h5"))
@@ -163,57 +151,109 @@ int resume_latest(const char *state_dir, const char *want_id, gf_scene *ret_scen
 		n++;
 	}
 	closedir(dp);
+	if (n > 1)
+		qsort(names, n, sizeof(*names), name_cmp);
+	*ret = names;
+	*ret_n = n;
+	return rc;
+}
+
+static void free_names(char **names, size_t n)
+{
+	for (size_t i = 0; i < n; i++)
+		free(names[i]);
+	free(names);
+}
+
+/* One candidate of --resume latest: 0 with the run loaded, 1 skipped (and
+ * logged), 2 damaged (logged), -ENOMEM. */
+static int try_snapshot(const char *dir, const char *name, const char *want_id,
+			gf_scene *ret_scene, gf_run **ret_run, char *path, size_t pathlen,
+			char *got, size_t gotlen, char *err, size_t errlen)
+{
+	char msg[2048], *end;
+	struct stat st;
+	if (snprintf(path, pathlen, "%s/%s", dir, name) >= (int)pathlen)
+		return 1;
+	if (lstat(path, &st) < 0 || !S_ISREG(st.st_mode)) {
+		logmsg("skipping %s: not a regular file", path);
+		return 1;
+	}
+	errno = 0;
+	unsigned long long named = strtoull(name + 5, &end, 10);
+	if (errno || end == name + 5 || strcmp(end, ".h5")) {
+		logmsg("skipping %s: the name is not snap-<collisions>.h5", path);
+		return 1;
+	}
+	int r = gf_snapshot_read_run_id(path, got, gotlen, msg, sizeof(msg));
+	if (r < 0)
+		got[0] = 0; /* none recorded; or the load below says what is wrong */
+	if (r == 0 && want_id[0] && strcmp(got, want_id)) {
+		logmsg("skipping %s: it belongs to run %s, this directory's run is %s", path, got, want_id);
+		return 1;
+	}
+	gf_run *run = NULL;
+	r = gf_snapshot_load(path, ret_scene, &run, msg, sizeof(msg));
+	if (r == -ENOMEM) {
+		snprintf(err, errlen, "%s", msg);
+		return r;
+	}
+	if (r < 0) {
+		logmsg("skipping damaged %s", msg);
+		return 2;
+	}
+	uint64_t c = gf_engine_collisions(gf_run_engine(run));
+	if (c != named) {
+		logmsg("skipping %s: it holds the state at %llu collisions, not the %llu of its "
+		       "name (a renamed or foreign snapshot)", path, (unsigned long long)c, named);
+		gf_run_free(run);
+		return 1;
+	}
+	*ret_run = run;
+	return 0;
+}
+
+/* --resume latest: the newest snapshot under STATE_DIR/snapshots that is a
+ * regular file, belongs to this directory's run (the id in STATE_DIR/run-id;
+ * without that file, the newest consistent snapshot's), loads, and whose
+ * name's collision count is the loaded state's.  Everything else is skipped
+ * and logged; nothing is opened before lstat says it is a regular file.
+ * 0 with the run, its path and run id ("" for a snapshot older than run
+ * ids); -ENOENT if there is no usable snapshot and none was damaged;
+ * -EINVAL if some were damaged and none usable; -ENOMEM. */
+int resume_latest(const char *state_dir, const char *want_id, gf_scene *ret_scene,
+		  gf_run **ret_run, char *ret_path, size_t pathlen, char *ret_id, size_t idlen,
+		  char *err, size_t errlen)
+{
+	char dir[PATH_MAX + 16], path[4096], got[64];
+	char **names = NULL;
+	size_t n = 0;
+	int rc, damaged = 0;
+	snprintf(dir, sizeof(dir), "%s/snapshots", state_dir);
+	rc = list_snapshots(dir, &names, &n);
+	if (rc == -ENOENT) {
+		snprintf(err, errlen, "no snapshot directory %s", dir);
+		return rc;
+	}
 	if (rc == -ENOMEM) {
 		snprintf(err, errlen, "out of memory listing %s", dir);
-	} else if (n > 1) {
-		qsort(names, n, sizeof(*names), name_cmp);
+		free_names(names, n);
+		return rc;
 	}
+	rc = -ENOENT;
 	for (size_t i = n; rc == -ENOENT && i-- > 0;) {
-		char path[4096], got[64] = "", *end;
-		struct stat st;
-		if (snprintf(path, sizeof(path), "%s/%s", dir, names[i]) >= (int)sizeof(path))
-			continue;
-		if (lstat(path, &st) < 0 || !S_ISREG(st.st_mode)) {
-			logmsg("skipping %s: not a regular file", path);
-			continue;
-		}
-		errno = 0;
-		unsigned long long named = strtoull(names[i] + 5, &end, 10);
-		if (errno || end == names[i] + 5 || strcmp(end, ".h5")) {
-			logmsg("skipping %s: the name is not snap-<collisions>.h5", path);
-			continue;
-		}
-		int r = gf_snapshot_read_run_id(path, got, sizeof(got), msg, sizeof(msg));
-		if (r < 0)
-			got[0] = 0; /* none recorded; or the load below says what is wrong */
-		if (r == 0 && want_id[0] && strcmp(got, want_id)) {
-			logmsg("skipping %s: it belongs to run %s, this directory's run is %s", path,
-			       got, want_id);
-			continue;
-		}
-		gf_run *run = NULL;
-		r = gf_snapshot_load(path, ret_scene, &run, msg, sizeof(msg));
-		if (r == -ENOMEM) {
-			snprintf(err, errlen, "%s", msg);
-			rc = r;
-			break;
-		}
+		got[0] = 0;
+		int r = try_snapshot(dir, names[i], want_id, ret_scene, ret_run, path, sizeof(path),
+				     got, sizeof(got), err, errlen);
 		if (r < 0) {
-			logmsg("skipping damaged %s", msg);
-			damaged++;
-			continue;
+			rc = r;
+		} else if (r == 0) {
+			snprintf(ret_path, pathlen, "%s", path);
+			snprintf(ret_id, idlen, "%s", got);
+			rc = 0;
+		} else {
+			damaged += r == 2;
 		}
-		uint64_t c = gf_engine_collisions(gf_run_engine(run));
-		if (c != named) {
-			logmsg("skipping %s: it holds the state at %llu collisions, not the %llu of its "
-			       "name (a renamed or foreign snapshot)", path, (unsigned long long)c, named);
-			gf_run_free(run);
-			continue;
-		}
-		snprintf(ret_path, pathlen, "%s", path);
-		snprintf(ret_id, idlen, "%s", got);
-		*ret_run = run;
-		rc = 0;
 	}
 	if (rc == -ENOENT && damaged > 0) {
 		snprintf(err, errlen, "Cannot resume from the latest snapshot: every snapshot of this "
@@ -222,9 +262,7 @@ int resume_latest(const char *state_dir, const char *want_id, gf_scene *ret_scen
 	} else if (rc == -ENOENT) {
 		snprintf(err, errlen, "no usable snapshot in %s", dir);
 	}
-	for (size_t i = 0; i < n; i++)
-		free(names[i]);
-	free(names);
+	free_names(names, n);
 	return rc;
 }
 

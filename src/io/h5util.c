@@ -775,3 +775,15 @@ free_names:
 	free(dir);
 	return r;
 }
+
+int h5u_dataset_unit(hid_t loc, const char *name, const char *unit, char *err, size_t errlen)
+{
+	hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+	int r;
+
+	if (d < 0)
+		return h5u_fail(err, errlen, "H5Dopen2", "dataset", loc, name);
+	r = h5u_attr_string(d, "unit", unit, err, errlen);
+	H5Dclose(d);
+	return r;
+}

@@ -105,6 +105,9 @@ typedef int (*h5u_fill_fn)(hid_t file, void *ctx, char *err, size_t errlen);
  * and the failed call. */
 int h5u_write_file(const char *path, h5u_fill_fn fill, void *ctx, char *err, size_t errlen);
 
+/* H5MD's unit attribute, a string ("1": dimensionless), on dataset name of loc. */
+int h5u_dataset_unit(hid_t loc, const char *name, const char *unit, char *err, size_t errlen);
+
 /* The parent of a branched run (gf_io_set_parent) as attributes parent_file,
  * parent_run_id, parent_collisions of g; nothing for a run that is no branch. */
 int h5u_write_parent(hid_t g, char *err, size_t errlen);

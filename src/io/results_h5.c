@@ -95,18 +95,6 @@ static int write_parameters(hid_t file, const gf_results_meta *m, char *err, siz
 	return r;
 }
 
-/* H5MD's unit attribute (a string) on dataset name of loc. */
-static int set_unit(hid_t loc, const char *name, const char *unit, char *err, size_t errlen)
-{
-	hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
-	int r;
-	if (d < 0)
-		return h5u_fail(err, errlen, "H5Dopen2", "dataset", loc, name);
-	r = h5u_attr_string(d, "unit", unit, err, errlen);
-	H5Dclose(d);
-	return r;
-}
-
 /* One H5MD time-dependent element: group name with step, time, value. */
 static int write_series(hid_t obs, const char *name, const gf_series *s, const char *unit,
 			char *err, size_t errlen)
@@ -127,8 +115,8 @@ static int write_series(hid_t obs, const char *name, const gf_series *s, const c
 	if ((r = h5u_dataset_uint64_as_int64(g, "step", s->step, n, err, errlen)) < 0 ||
 	    (r = h5u_dataset_double(g, "time", s->time, n, err, errlen)) < 0 ||
 	    (r = h5u_dataset_double(g, "value", s->value, n, err, errlen)) < 0 ||
-	    (r = set_unit(g, "time", "1/gamma", err, errlen)) < 0 ||
-	    (r = set_unit(g, "value", unit, err, errlen)) < 0)
+	    (r = h5u_dataset_unit(g, "time", "1/gamma", err, errlen)) < 0 ||
+	    (r = h5u_dataset_unit(g, "value", unit, err, errlen)) < 0)
 		goto close_group;
 	/* granflow extra: collisions between stored points at the end. */
 	r = h5u_attr_int64(g, "every", s->every, err, errlen);
@@ -150,7 +138,7 @@ static int write_columns(hid_t obs, const char *name, size_t n, int ncols,
 		return (int)g;
 	for (int k = 0; k < ncols && r == 0; k++)
 		if ((r = h5u_dataset_double(g, names[k], cols[k], n, err, errlen)) == 0)
-			r = set_unit(g, names[k], units[k], err, errlen);
+			r = h5u_dataset_unit(g, names[k], units[k], err, errlen);
 	H5Gclose(g);
 	return r;
 }
@@ -519,7 +507,7 @@ static int write_ervt_flags(hid_t g, const gf_report *rep, int i, const char *na
 	}
 	r = h5u_dataset_double(mg, name, mean, n, err, errlen);
 	if (r == 0)
-		r = set_unit(mg, name, gf_avg_unit(gf_avg_lookup(name)), err, errlen);
+		r = h5u_dataset_unit(mg, name, gf_avg_unit(gf_avg_lookup(name)), err, errlen);
 	H5Gclose(mg);
 	return r;
 }
@@ -548,7 +536,7 @@ static int write_ervt(hid_t file, const gf_report *rep, char *err, size_t errlen
 			col[j] = (expr);                                        \
 		r = h5u_dataset_double(g, (dsname), col, n, err, errlen);       \
 		if (r == 0)                                                     \
-			r = set_unit(g, (dsname), (unit), err, errlen);         \
+			r = h5u_dataset_unit(g, (dsname), (unit), err, errlen);         \
 		if (r < 0)                                                      \
 			goto close_group;                                       \
 	} while (0)

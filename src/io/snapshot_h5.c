@@ -137,18 +137,6 @@ static hid_t open_field_group(hid_t file, const gf_field *f, int create)
 	return g;
 }
 
-/* H5MD's unit attribute (string) on dataset name of g ("1": dimensionless). */
-static int dataset_unit(hid_t g, const char *name, const char *unit, char *err, size_t errlen)
-{
-	hid_t d = H5Dopen2(g, name, H5P_DEFAULT);
-	int r;
-	if (d < 0)
-		return h5u_fail(err, errlen, "H5Dopen2", "dataset", g, name);
-	r = h5u_attr_string(d, "unit", unit, err, errlen);
-	H5Dclose(d);
-	return r;
-}
-
 /* One field: a scalar as an attribute of its module's group, an array as a
  * dataset in it, stored with the field's little-endian fixed-width type. */
 static int write_field(hid_t file, const gf_field *f, char *err, size_t errlen)
@@ -168,7 +156,7 @@ static int write_field(hid_t file, const gf_field *f, char *err, size_t errlen)
 		r = h5u_dataset(g, f->name, file_type(f->type), mem_type(f->type), f->rank, dims,
 				f->data, err, errlen);
 		if (r == 0)
-			r = dataset_unit(g, f->name, f->unit && *f->unit ? f->unit : "1", err, errlen);
+			r = h5u_dataset_unit(g, f->name, f->unit && *f->unit ? f->unit : "1", err, errlen);
 	} else {
 		s = H5Screate(H5S_SCALAR);
 		a = s < 0 ? -1 : H5Acreate2(g, f->name, file_type(f->type), s, H5P_DEFAULT, H5P_DEFAULT);
@@ -476,9 +464,9 @@ static int write_particles(hid_t file, const snap_ctx *c, char *err, size_t errl
 			     c->pos_sync, err, errlen)) < 0 ||
 	    (r = h5u_dataset_double(all, "psi6", c->psi6, c->n, err, errlen)) < 0 ||
 	    (r = h5u_dataset_double(all, "energy", c->energy, c->n, err, errlen)) < 0 ||
-	    (r = dataset_unit(all, "position_sync", "L", err, errlen)) < 0 ||
-	    (r = dataset_unit(all, "psi6", "1", err, errlen)) < 0 ||
-	    (r = dataset_unit(all, "energy", "sigma^2 gamma^2", err, errlen)) < 0)
+	    (r = h5u_dataset_unit(all, "position_sync", "L", err, errlen)) < 0 ||
+	    (r = h5u_dataset_unit(all, "psi6", "1", err, errlen)) < 0 ||
+	    (r = h5u_dataset_unit(all, "energy", "sigma^2 gamma^2", err, errlen)) < 0)
 		goto close_all;
 	box = h5u_group(all, "box", err, errlen);
 	if (box < 0) {
@@ -492,7 +480,7 @@ static int write_particles(hid_t file, const snap_ctx *c, char *err, size_t errl
 	    (r = h5u_attr_string_array(box, "boundary", boundary, 2, err, errlen)) == 0)
 		r = h5u_dataset_double(box, "edges", edges, 2, err, errlen);
 	if (r == 0)
-		r = dataset_unit(box, "edges", "L", err, errlen);
+		r = h5u_dataset_unit(box, "edges", "L", err, errlen);
 	H5Gclose(box);
 close_all:
 	H5Gclose(all);
@@ -535,45 +523,9 @@ static int write_run_id(hid_t file, char *err, size_t errlen)
 	return r;
 }
 
-int gf_snapshot_read_parent(const char *path, gf_io_parent *ret, char *err, size_t errlen)
-{
-	struct stat st;
-	hid_t file, g;
-	int r;
-
-	memset(ret, 0, sizeof *ret);
-	if (lstat(path, &st) < 0 || !S_ISREG(st.st_mode)) {
-		snprintf(err, errlen, "%s is not a regular file", path);
-		return -EINVAL;
-	}
-	h5u_quiet();
-	file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-	if (file < 0) {
-		snprintf(err, errlen, "HDF5 cannot open %s", path);
-		return -EINVAL;
-	}
-	g = h5u_open_group(file, "granflow", err, errlen);
-	if (g < 0) {
-		H5Fclose(file);
-		return -EINVAL;
-	}
-	if (H5Aexists(g, "parent_file") <= 0) {
-		r = -ENODATA;
-		snprintf(err, errlen, "%s is not a branch (no /granflow@parent_file)", path);
-	} else if ((r = h5u_read_attr_string(g, "parent_file", ret->file, sizeof ret->file, err,
-					      errlen)) == 0 &&
-		   (r = h5u_read_attr_string(g, "parent_run_id", ret->run_id, sizeof ret->run_id, err,
-					      errlen)) == 0) {
-		r = h5u_read_attr_uint64(g, "parent_collisions", &ret->collisions, err, errlen);
-	}
-	H5Gclose(g);
-	H5Fclose(file);
-	if (r < 0 && r != -ENODATA)
-		memset(ret, 0, sizeof *ret);
-	return r;
-}
-
-int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, size_t errlen)
+/* Open the /granflow group of the regular HDF5 file at path (never a FIFO or
+ * a device): 0 with *ret_file and *ret_g (close both), -errno or -EINVAL. */
+static int open_granflow(const char *path, hid_t *ret_file, hid_t *ret_g, char *err, size_t errlen)
 {
 	struct stat st;
 	hid_t file, g;
@@ -599,6 +551,42 @@ int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, 
 		H5Fclose(file);
 		return -EINVAL;
 	}
+	*ret_file = file;
+	*ret_g = g;
+	return 0;
+}
+
+int gf_snapshot_read_parent(const char *path, gf_io_parent *ret, char *err, size_t errlen)
+{
+	hid_t file, g;
+	int r;
+
+	memset(ret, 0, sizeof *ret);
+	if ((r = open_granflow(path, &file, &g, err, errlen)) < 0)
+		return r;
+	if (H5Aexists(g, "parent_file") <= 0) {
+		r = -ENODATA;
+		snprintf(err, errlen, "%s is not a branch (no /granflow@parent_file)", path);
+	} else if ((r = h5u_read_attr_string(g, "parent_file", ret->file, sizeof ret->file, err,
+					      errlen)) == 0 &&
+		   (r = h5u_read_attr_string(g, "parent_run_id", ret->run_id, sizeof ret->run_id, err,
+					      errlen)) == 0) {
+		r = h5u_read_attr_uint64(g, "parent_collisions", &ret->collisions, err, errlen);
+	}
+	H5Gclose(g);
+	H5Fclose(file);
+	if (r < 0 && r != -ENODATA)
+		memset(ret, 0, sizeof *ret);
+	return r;
+}
+
+int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, size_t errlen)
+{
+	hid_t file, g;
+	int r;
+
+	if ((r = open_granflow(path, &file, &g, err, errlen)) < 0)
+		return r;
 	if (H5Aexists(g, "run_id") <= 0) {
 		r = -ENODATA;
 		snprintf(err, errlen, "%s has no /granflow@run_id", path);
