@@ -10,7 +10,8 @@
  *
  * Version history (GF_PROTOCOL_VERSION, reported by `status` and `help`):
  *   1  first version: status, get, series, observables, crystal,
- *      checkpoint, stop, help.
+ *      checkpoint, stop, help.  Added since, within the rule below:
+ *      observables' unit, drift_z and slow_mode, help's units.
  *
  * Compatibility rule: a new version may add commands and reply fields; a
  * field's name, type and meaning never change without a new version.
@@ -64,8 +65,9 @@
 #define GF_PF_VALUE       "value"         /* get: number; series: array of numbers */
 #define GF_PF_T           "t"             /* series: array of times (ascending) */
 /* observables */
-#define GF_PF_OBSERVABLES "observables"   /* object: name -> {mean, stderr, stderr_reason, blocks,
-					   * n_eff, tau_time, tau_collisions, still_needed} */
+#define GF_PF_OBSERVABLES "observables"   /* object: name -> {mean, stderr, unit, blocks, drift_z,
+					   * stderr_reason, still_needed, n_eff, tau_time,
+					   * tau_collisions}; then slow_mode */
 #define GF_PF_MEAN        "mean"          /* number|null */
 #define GF_PF_STDERR      "stderr"        /* number|null */
 #define GF_PF_BLOCKS      "blocks"        /* integer: blocks behind the error */

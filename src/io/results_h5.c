@@ -263,11 +263,18 @@ static int write_crystal(hid_t obs, const gf_run *run, char *err, size_t errlen)
 static int copy_column(hid_t src, hid_t dst, const char *name, const char *unit, char *err,
 		       size_t errlen)
 {
-	hid_t ds = H5Dopen2(src, name, H5P_DEFAULT), ft = -1, fs = -1, dd = -1, dsp = -1, ms = -1;
+	hid_t dapl = H5Pcreate(H5P_DATASET_ACCESS), ds, ft = -1, fs = -1, dd = -1, dsp = -1, ms = -1;
 	hsize_t n = 0;
 	double *buf = NULL;
 	int r = 0, is_int;
 
+	/* a store whose columns are HDF5 external raw files names them relative
+	 * to series.h5: look for them there, not in the working directory */
+	if (dapl >= 0)
+		H5Pset_efile_prefix(dapl, "${ORIGIN}");
+	ds = H5Dopen2(src, name, dapl >= 0 ? dapl : H5P_DEFAULT);
+	if (dapl >= 0)
+		H5Pclose(dapl);
 	if (ds < 0)
 		return h5u_fail(err, errlen, "H5Dopen2", "series store dataset", src, name);
 	ft = H5Dget_type(ds);

@@ -12,6 +12,8 @@ trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$tmp"' EXIT
 # shellcheck source=../testlib.sh
 source "$(dirname "$0")/../testlib.sh"
 py=/usr/bin/python3
+# a store whose columns are raw files next to series.h5 (HDF5 external storage)
+export HDF5_EXTFILE_PREFIX='${ORIGIN}'
 [ -x $py ] || py=python3
 small=(--no-progress --set particles.count=256 --set run.equilibrate=50)
 digest() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1"; }
