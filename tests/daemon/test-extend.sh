@@ -83,6 +83,26 @@ EOF
 	grep -q '^ok$' "$tmp/py" && pass "the branch starts from the parent's positions (bitwise); results.h5 names the parent" ||
 		fail "branch check: $(cat "$tmp/py")"
 fi
+# another shear rate: the disks stay, the Lees-Edwards offset is the parent's
+run "$gfd" --no-progress --state-dir "$tmp/g2" --from "$parent" --set shear.rate=2 \
+	--set run.equilibrate=10 --set run.measure=20
+if [ "$rc" != 0 ]; then
+	fail "--from with shear.rate=2 exited $rc: $err"
+else
+	$py - "$parent" "$tmp/g2/snapshots/snap-000000000000000.h5" >"$tmp/py" 2>&1 <<'EOF2'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r") as p, h5py.File(sys.argv[2], "r") as s:
+    a, b = p["particles/all/position_sync"][:], s["particles/all/position_sync"][:]
+    assert np.abs(a - b).max() < 1e-12, np.abs(a - b).max()
+    o1, o2 = p["parameters"].attrs["le_offset"], s["parameters"].attrs["le_offset"]
+    assert abs(o1 - o2) < 1e-12, (o1, o2)
+    t = s["parameters"].attrs["time"]
+    assert 0 <= t < 0.5 + 1e-12, t        # in [0, 1/gamma) with gamma = 2
+print("ok")
+EOF2
+	grep -q '^ok$' "$tmp/py" && pass "a branch with another shear rate keeps the disks and the Lees-Edwards offset" ||
+		fail "branch to shear.rate=2: $(cat "$tmp/py")"
+fi
 run "$gfd" --no-progress --state-dir "$tmp/br2" --from "$parent" --set particles.count=512
 [ "$rc" = 2 ] && grep -q "particles.count = 512 differs from the snapshot's 256" <<<"$err" &&
 	pass "a branch with another N: exit 2 naming particles.count" || fail "--from with N = 512: rc $rc, $err"
