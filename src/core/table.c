@@ -79,6 +79,12 @@ char *gf_format_mean_error(char *buf, size_t len, double mean, double err, const
 	int e10 = (int)floor(log10(big));
 	int scale = (e10 < -3 || e10 > 5) ? e10 : 0;
 	double m = mean / pow(10, scale), s = err / pow(10, scale);
+	/* an error more than ~1e15 times below the mean has no digits to show
+	 * beside it (and may underflow): the plain numbers */
+	if (!(s > 0) || !isfinite(m) || !isfinite(s) || log10(s) < -15) {
+		snprintf(buf, len, "%.6g ± %.2g", mean, err);
+		return buf;
+	}
 	int place = (int)floor(log10(s)) - 1; /* decimal place of the second digit */
 	/* rounding can carry the error to the next decade (0.0996 -> 0.10) */
 	if (s / pow(10, place) >= 99.5)
