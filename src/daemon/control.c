@@ -939,8 +939,9 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 		goto fail;
 	}
 	if (stat(path, &st) < 0 || listen(c->fd, SOMAXCONN) < 0) {
-		rc = -errno;
-		snprintf(err, errlen, "cannot listen on control socket %s: %s", path, strerror(-rc));
+		rc = errno ? -errno : -EIO;
+		const char *why = strerror(-rc);   /* (gcc -O2 -fsanitize: not null, say so) */
+		snprintf(err, errlen, "cannot listen on control socket %s: %s", path, why ? why : "?");
 		unlink(path);
 		goto fail;
 	}
