@@ -250,9 +250,12 @@ void log_end(const struct daemon *d, const gf_report *rep, int status)
 {
 	char n1[128];
 	n1_text(rep, n1, sizeof(n1));
-	logmsg("end: exit status %d, %s, %llu collisions, t = %.6g%s%s%s, last snapshot %s", status,
-	       gf_phase_name(rep->phase), (unsigned long long)rep->collisions, rep->time, n1,
-	       rep->stopped[0] ? "; " : "", rep->stopped, d->last_snap[0] ? d->last_snap : "none");
+	/* why it ended by name only: the sentence is the summary's (stdout) */
+	logmsg("end: exit status %d, %s%s%s%s, %llu collisions, t = %.6g%s, last snapshot %s", status,
+	       gf_phase_name(rep->phase), rep->stop_reason != GF_STOP_NONE ? " (" : "",
+	       rep->stop_reason != GF_STOP_NONE ? gf_stop_name(rep->stop_reason) : "",
+	       rep->stop_reason != GF_STOP_NONE ? ")" : "", (unsigned long long)rep->collisions,
+	       rep->time, n1, d->last_snap[0] ? d->last_snap : "none");
 }
 
 /* --------------------------------------------------------- progress, summary */
