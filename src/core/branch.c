@@ -67,7 +67,7 @@ int gf_scene_extend_check(const gf_scene *old, const gf_scene *s, int *ret_key, 
 static void sync_all(gf_engine *e)
 {
 	for (int32_t i = 0; i < e->n; i++) {
-		gf_disk *d = &e->d[i];
+		gf_pos *d = &e->p[i];
 		double u = e->now - d->t;
 		d->x += d->vx * u;
 		d->y += d->vy * u;
@@ -90,8 +90,8 @@ static void set_clock(gf_engine *e, double gamma)
 	for (int32_t i = 0; i < e->n; i++) {
 		gf_disk *d = &e->d[i];
 		d->t_last = isfinite(d->t_last) ? d->t_last - e->now + t1 : d->t_last;
-		d->t = t1;
 		d->ncoll = 0;
+		e->p[i].t = t1;
 	}
 	e->now = t1;
 	e->epoch = epoch;
@@ -113,24 +113,14 @@ int engine_branch(gf_engine *e, const gf_engine_config *cfg, char *err, size_t e
 		snprintf(err, errlen, "the parent run failed: %s", e->err);
 		return -EINVAL;
 	}
-	uint64_t *hist = e->angle_hist;
-	if (cfg->angle_bins != e->angle_bins) {
-		hist = cfg->angle_bins > 0 ? calloc((size_t)cfg->angle_bins, sizeof(*hist)) : NULL;
-		if (cfg->angle_bins > 0 && !hist) {
-			snprintf(err, errlen, "out of memory for %d angle bins", cfg->angle_bins);
-			return -ENOMEM;
-		}
-		free(e->angle_hist);
-	}
-	e->angle_hist = hist;
-	e->angle_bins = cfg->angle_bins;
-	if (hist)
-		memset(hist, 0, sizeof(*hist) * (size_t)cfg->angle_bins);
+	/* the parent run's collision observers point into the parent: the
+	 * branch's run attaches its own */
+	e->nobs = 0;
 	sync_all(e);
 	/* a shear rate of its own: the peculiar velocities stay, the profile is the new one */
 	if (cfg->shear_rate != e->gamma)
 		for (int32_t i = 0; i < e->n; i++)
-			e->d[i].vx += (cfg->shear_rate - e->gamma) * e->d[i].y;
+			e->p[i].vx += (cfg->shear_rate - e->gamma) * e->p[i].y;
 	set_clock(e, cfg->shear_rate);
 	e->cfg = *cfg;
 	e->e = cfg->restitution;

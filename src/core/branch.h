@@ -6,7 +6,8 @@
 #include "granflow/granflow.h"
 
 /* Give a loaded engine the dynamics of cfg (restitution, TC time, shear
- * rate, seed, accumulators, angle bins; N and area fraction stay) and a
+ * rate, seed, accumulators; N and area fraction stay; collision observers
+ * detached) and a
  * fresh count: collisions 0, the clock at the parent's Lees-Edwards offset
  * (branch.c says why).  Positions and velocities are kept.  0, -EINVAL
  * (shear switched on or off, a failed engine), -ENOMEM; err says which. */

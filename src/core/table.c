@@ -40,6 +40,9 @@ static const char *const avg_units[GF_AVG_COUNT] = {
 	[GF_AVG_G_CONTACT] = "1",
 	[GF_AVG_PSI6] = "1",
 	[GF_AVG_CRYSTALLINE] = "1",
+	[GF_AVG_T_LOCAL] = "sigma^2 gamma^2",
+	[GF_AVG_N1_LOCAL] = "1",
+	[GF_AVG_N1_K_LOCAL] = "1",
 };
 
 const char *gf_avg_unit(int avg)

@@ -207,6 +207,13 @@ static const gf_series *ctl_series(void *ctx, int which)
 	return gf_run_series(d->run, which);
 }
 
+static int ctl_blocks(void *ctx, int avg, double *time, double *value, uint64_t *collisions,
+		      uint64_t *ret_width)
+{
+	struct daemon *d = ctx;
+	return gf_run_avg_blocks(d->run, avg, time, value, collisions, ret_width);
+}
+
 static void ctl_report(void *ctx, gf_report *ret)
 {
 	struct daemon *d = ctx;
@@ -352,7 +359,7 @@ static int setup_socket(struct daemon *d, char *socket_buf, size_t len)
 	static control_ops ops;
 	char err[2048];
 	ops = (control_ops){ .ctx = d, .status = ctl_status, .series = ctl_series,
-			     .report = ctl_report, .crystal = ctl_crystal,
+			     .blocks = ctl_blocks, .report = ctl_report, .crystal = ctl_crystal,
 			     .checkpoint = ctl_checkpoint, .stop = ctl_stop };
 	if (!d->opt.socket_path) {
 		const char *rt = getenv("RUNTIME_DIRECTORY");
@@ -662,7 +669,7 @@ static int run_loop(struct daemon *d)
 		control_set_work_budget(d->ctl, REPLY_SHARE * (cpu_clock() - cpu0));
 		uint64_t c1 = gf_engine_collisions(eng);
 		if (rc < 0) {
-			logmsg("numerical failure: %s", gf_engine_error(eng));
+			logmsg("numerical failure (%s): %s", gf_strerror(rc), gf_engine_error(eng));
 			if (d->last_snap[0])
 				logmsg("the last good snapshot is %s", d->last_snap);
 			return EXIT_NUMERIC;

@@ -403,7 +403,7 @@ static void check_store(const char *dir)
 	sc.series_every = 1;
 	sc.observables = GF_OBS_TEMPERATURE | GF_OBS_STRESS;
 	CHECK(gf_run_new(&sc, &run, err, sizeof err) == 0);
-	CHECKF(gf_store_open(dir, run, &st, err, sizeof err) == 0, "%s", err);
+	CHECKF(gf_store_open(dir, run, &st, NULL, 0, err, sizeof err) == 0, "%s", err);
 	while (gf_engine_collisions(gf_run_engine(run)) < 300000) {
 		CHECK(gf_run_step(run, 50000, 0.0) == 0);
 		CHECKF(gf_store_append(st, run, 0, err, sizeof err) == 0, "%s", err);
@@ -449,6 +449,21 @@ static void check_store(const char *dir)
 	gf_store_close(st);
 	gf_run_free(run);
 	CHECK(unlink(path) == 0 && unlink(live) == 0 && unlink(store) == 0);
+	/* a store that keeps its columns as raw files beside series.h5 */
+	char raw[800];
+	snprintf(raw, sizeof raw, "%s/series.d", dir);
+	DIR *dp = opendir(raw);
+	if (dp) {
+		struct dirent *de;
+		char fp[1200];
+		while ((de = readdir(dp)))
+			if (de->d_name[0] != '.') {
+				snprintf(fp, sizeof fp, "%s/%s", raw, de->d_name);
+				CHECK(unlink(fp) == 0);
+			}
+		closedir(dp);
+		CHECK(rmdir(raw) == 0);
+	}
 }
 
 static void check_run(const char *dir)
