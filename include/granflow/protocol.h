@@ -10,7 +10,8 @@
  *
  * Version history (GF_PROTOCOL_VERSION, reported by `status` and `help`):
  *   1  first version: status, get, series, observables, crystal,
- *      checkpoint, stop, help.
+ *      checkpoint, stop, help.  Added since, within the rule below:
+ *      observables' unit, drift_z and slow_mode, help's units.
  *
  * Compatibility rule: a new version may add commands and reply fields; a
  * field's name, type and meaning never change without a new version.
@@ -68,8 +69,9 @@
 #define GF_PF_BLOCK_WIDTH "block_width"   /* integer: elementary blocks (N/2 collisions) per block value */
 				       /* series of blocks: also "collisions", array of integers at each block's end */
 /* observables */
-#define GF_PF_OBSERVABLES "observables"   /* object: name -> {mean, stderr, stderr_reason, blocks,
-					   * n_eff, tau_time, tau_collisions, still_needed} */
+#define GF_PF_OBSERVABLES "observables"   /* object: name -> {mean, stderr, unit, blocks, drift_z,
+					   * stderr_reason, still_needed, n_eff, tau_time,
+					   * tau_collisions}; then slow_mode */
 #define GF_PF_MEAN        "mean"          /* number|null */
 #define GF_PF_STDERR      "stderr"        /* number|null */
 #define GF_PF_BLOCKS      "blocks"        /* integer: blocks behind the error */
@@ -84,6 +86,12 @@
 					   * collisions, time, wall_seconds} */
 #define GF_PF_TARGET      "target"        /* number: run.target_error entry */
 #define GF_PF_WALL_SECONDS "wall_seconds" /* number|null */
+#define GF_PF_UNIT        "unit"          /* string: the unit of mean and stderr (observables) */
+#define GF_PF_DRIFT_Z     "drift_z"       /* number|null: (second half - first half) / error */
+#define GF_PF_SLOW_MODE   "slow_mode"     /* observables: {tau_time, tau_collisions, trusted} of the
+					   * box's slow shear mode, or null where not measured */
+#define GF_PF_TRUSTED     "trusted"       /* bool */
+#define GF_PF_UNITS       "units"         /* help: object: field or average name -> unit */
 #define GF_PF_VERDICT     "verdict"       /* string: sentence on stationarity/targets */
 #define GF_PF_MEASURED_COLLISIONS "measured_collisions" /* integer */
 #define GF_PF_MEASURED_TIME "measured_time" /* number */

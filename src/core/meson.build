@@ -14,6 +14,8 @@ core_sources = files(
   'run_report.c',
   'run_state.c',
   'state.c',
+  'branch.c',
+  'table.c',
   # the observe layer (src/observe/observe.h): one file per observable
   '../observe/registry.c',
   '../observe/temperature.c',

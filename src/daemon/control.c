@@ -30,6 +30,7 @@
 
 #include "granflow/protocol.h"
 #include "control.h"
+#include "mkdirs.h"
 
 #define POLL_BUDGET_SECONDS 0.01
 /* Large `series` replies are written incrementally: the request copies the
@@ -178,24 +179,40 @@ static int utf8_valid(const unsigned char *s, size_t len)
 
 /* ------------------------------------------------------------ commands */
 
+/* The commands, one row each (the handlers are below): name, usage, doc
+ * (what `help` returns), handler. */
+static json_t *cmd_status(control *c, int argc, char **argv);
+static json_t *cmd_get(control *c, int argc, char **argv);
+static json_t *cmd_series(control *c, int argc, char **argv);
+static json_t *cmd_observables(control *c, int argc, char **argv);
+static json_t *cmd_crystal(control *c, int argc, char **argv);
+static json_t *cmd_checkpoint(control *c, int argc, char **argv);
+static json_t *cmd_stop(control *c, int argc, char **argv);
+static json_t *cmd_help(control *c, int argc, char **argv);
+
 static const struct {
 	const char *name, *usage, *doc;
+	json_t *(*fn)(control *c, int argc, char **argv);
 } commands[] = {
 	{ GF_CMD_STATUS, "status",
-	  "scene, phase, collisions, time, collisions per second, ETA, last snapshot, digest" },
+	  "scene, phase, collisions, time, collisions per second, ETA, last snapshot, digest", cmd_status },
 	{ GF_CMD_GET, "get NAME [blocks]",
-	  "T, gamma_cal: latest sample; an average (N1, p, ...): its latest block value; with its time and collision count" },
+	  "T, gamma_cal: latest sample; an average (N1, p, ...): its latest block value; with its time and collision count",
+	  cmd_get },
 	{ GF_CMD_SERIES, "series NAME [since=TIME] [limit=N] [blocks]",
 	  "T, gamma_cal: sampled points; an average (or with blocks): its block values (at most 512); "
-	  "those with time > TIME (default all), the last N of them (default 1000, at most 100000)" },
+	  "those with time > TIME (default all), the last N of them (default 1000, at most 100000)",
+	  cmd_series },
 	{ GF_CMD_OBSERVABLES, "observables",
-	  "every measured average so far with its standard error and blocks; stationarity verdict" },
+	  "every measured average so far with its unit, standard error, blocks, n_eff, drift z; "
+	  "the slow shear mode; stationarity verdict", cmd_observables },
 	{ GF_CMD_CRYSTAL, "crystal",
 	  "latest crystal status (fluid|ordering|crystal), crystalline fraction, psi6, band {centre, width} or null, since, time, "
-	  "orientation, band_area_fraction, plug_velocity, onset" },
-	{ GF_CMD_CHECKPOINT, "checkpoint", "write a snapshot now and return its path" },
-	{ GF_CMD_STOP, "stop", "write a final snapshot and results.h5, then exit 0" },
-	{ GF_CMD_HELP, "help", "this list" },
+	  "orientation, band_area_fraction, plug_velocity, onset", cmd_crystal },
+	{ GF_CMD_CHECKPOINT, "checkpoint", "write a snapshot (and the live results.h5) now and return its path",
+	  cmd_checkpoint },
+	{ GF_CMD_STOP, "stop", "write a final snapshot and results.h5, then exit 0", cmd_stop },
+	{ GF_CMD_HELP, "help", "this list, and the unit of every field", cmd_help },
 };
 
 static int series_lookup(const char *name)
@@ -493,17 +510,22 @@ static json_t *cmd_observables(control *c, int argc, char **argv)
 	for (int k = 0; obs && k < GF_AVG_COUNT; k++) {
 		if (!rep->have[k])
 			continue;
-		json_t *v = json_pack("{s:o,s:o,s:i}", GF_PF_MEAN, jnum(rep->avg[k].mean),
+		json_t *v = json_pack("{s:o,s:o,s:i,s:s,s:o}", GF_PF_MEAN, jnum(rep->avg[k].mean),
 				      GF_PF_STDERR, jnum(rep->avg[k].err),
-				      GF_PF_BLOCKS, rep->avg[k].blocks);
+				      GF_PF_BLOCKS, rep->avg[k].blocks, GF_PF_UNIT, gf_avg_unit(k),
+				      GF_PF_DRIFT_Z, jnum(rep->drift_z[k]));
 		json_object_set_new(obs, gf_avg_name(k), error_fields(v, rep, k, 1));
 	}
-	json_t *r = json_pack("{s:o*,s:o,s:o,s:s,s:I,s:o}", GF_PF_OBSERVABLES, obs,
+	json_t *slow = isfinite(rep->slow_tau_time)
+		? json_pack("{s:o,s:o,s:b}", GF_PF_TAU_TIME, jnum(rep->slow_tau_time),
+			    GF_PF_TAU_COLL, jnum(rep->slow_tau_collisions), GF_PF_TRUSTED, rep->slow_trusted)
+		: json_null();
+	json_t *r = json_pack("{s:o*,s:o,s:o,s:s,s:I,s:o,s:o*}", GF_PF_OBSERVABLES, obs,
 			      GF_PF_STATIONARY, rep->judged ? json_boolean(rep->stationary) : json_null(),
 			      GF_PF_VERDICT, jstr(rep->verdict),
 			      GF_PF_PHASE, gf_phase_name(rep->phase),
 			      GF_PF_MEASURED_COLLISIONS, (json_int_t)rep->measured_collisions,
-			      GF_PF_MEASURED_TIME, jnum(rep->measured_time));
+			      GF_PF_MEASURED_TIME, jnum(rep->measured_time), GF_PF_SLOW_MODE, slow);
 	free(rep);
 	return r;
 }
@@ -583,22 +605,20 @@ static json_t *cmd_help(control *c, int argc, char **argv)
 		json_array_append_new(list, json_pack("{s:s,s:s,s:s}", GF_PF_NAME, commands[k].name,
 						      GF_PF_USAGE, commands[k].usage,
 						      GF_PF_DOC, commands[k].doc));
-	return json_pack("{s:i,s:o*}", GF_PF_PROTOCOL, GF_PROTOCOL_VERSION, GF_PF_COMMANDS, list);
+	/* the unit of every field that has one, and of every average and series */
+	json_t *units = json_pack("{s:s,s:s,s:s,s:s,s:s,s:s,s:s}", GF_PF_TIME, "1/gamma",
+				  GF_PF_MEASURED_TIME, "1/gamma", GF_PF_SINCE, "1/gamma",
+				  GF_PF_RATE, "1/s", GF_PF_ETA, "s", GF_PF_TAU_TIME, "1/gamma",
+				  GF_PF_TAU_COLL, "collisions per disk");
+	for (int k = 0; units && k < GF_AVG_COUNT; k++)
+		json_object_set_new(units, gf_avg_name(k), json_string(gf_avg_unit(k)));
+	for (int k = 0; units && k < GF_SERIES_COUNT; k++)
+		if (!json_object_get(units, gf_series_name(k)))
+			json_object_set_new(units, gf_series_name(k), json_string(gf_series_unit(k)));
+	return json_pack("{s:i,s:o*,s:o*}", GF_PF_PROTOCOL, GF_PROTOCOL_VERSION, GF_PF_COMMANDS, list,
+			 GF_PF_UNITS, units);
 }
 
-static const struct {
-	const char *name;
-	json_t *(*fn)(control *c, int argc, char **argv);
-} dispatch[] = {
-	{ GF_CMD_STATUS, cmd_status },
-	{ GF_CMD_GET, cmd_get },
-	{ GF_CMD_SERIES, cmd_series },
-	{ GF_CMD_OBSERVABLES, cmd_observables },
-	{ GF_CMD_CRYSTAL, cmd_crystal },
-	{ GF_CMD_CHECKPOINT, cmd_checkpoint },
-	{ GF_CMD_STOP, cmd_stop },
-	{ GF_CMD_HELP, cmd_help },
-};
 
 /* Answer one request line (without its '\n'). */
 static json_t *handle_line(control *c, const char *line, size_t len)
@@ -622,9 +642,9 @@ static json_t *handle_line(control *c, const char *line, size_t len)
 	argv[argc] = NULL;
 	if (argc == 0)
 		return reply_error("empty request; send 'help' for the list of commands");
-	for (size_t k = 0; k < sizeof(dispatch) / sizeof(dispatch[0]); k++)
-		if (!strcmp(argv[0], dispatch[k].name))
-			return dispatch[k].fn(c, argc, argv);
+	for (size_t k = 0; k < sizeof(commands) / sizeof(commands[0]); k++)
+		if (!strcmp(argv[0], commands[k].name))
+			return commands[k].fn(c, argc, argv);
 	return reply_error("unknown command '%.*s'; send 'help' for the list of commands",
 			   (int)utf8_prefix(argv[0], 64), argv[0]);
 }
@@ -940,24 +960,37 @@ static void accept_clients(control *c)
 
 /* ------------------------------------------------------------ socket */
 
-static int mkdir_parents(const char *path)
+/* Something exists at the socket's path: a socket nobody answers on is
+ * removed; a live one (another daemon) is -EADDRINUSE; anything else -EEXIST. */
+static int clear_stale(const char *path, const struct sockaddr_un *sa, const struct stat *st,
+		       char *err, size_t errlen)
 {
-	char buf[sizeof(((struct sockaddr_un *)0)->sun_path)];
-	snprintf(buf, sizeof(buf), "%s", path);
-	char *slash = strrchr(buf, '/');
-	if (!slash || slash == buf)
-		return 0;
-	*slash = 0;
-	for (char *p = buf + 1;; p++) {
-		if (*p == '/' || *p == 0) {
-			char save = *p;
-			*p = 0;
-			if (mkdir(buf, 0700) < 0 && errno != EEXIST)
-				return -errno;
-			*p = save;
-			if (!save)
-				break;
-		}
+	int rc;
+	if (!S_ISSOCK(st->st_mode)) {
+		snprintf(err, errlen, "control socket path %s exists and is not a socket", path);
+		return -EEXIST;
+	}
+	int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+	if (probe < 0) {
+		rc = -errno;
+		snprintf(err, errlen, "cannot create a socket: %s", strerror(-rc));
+		return rc;
+	}
+	if (connect(probe, (const struct sockaddr *)sa, sizeof(*sa)) == 0) {
+		close(probe);
+		snprintf(err, errlen, "another granflowd is listening on %s", path);
+		return -EADDRINUSE;
+	}
+	rc = -errno;
+	close(probe);
+	if (rc != -ECONNREFUSED && rc != -ENOENT) {
+		snprintf(err, errlen, "cannot probe the existing socket %s: %s", path, strerror(-rc));
+		return rc;
+	}
+	if (unlink(path) < 0 && errno != ENOENT) {
+		rc = -errno;
+		snprintf(err, errlen, "cannot remove the stale socket %s: %s", path, strerror(-rc));
+		return rc;
 	}
 	return 0;
 }
@@ -984,42 +1017,14 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 	c->gen_budget = GEN_BUDGET_SECONDS;
 	snprintf(c->path, sizeof(c->path), "%s", path);
 
-	rc = mkdir_parents(path);
+	rc = mkdir_p(path, 1);
 	if (rc < 0) {
 		snprintf(err, errlen, "cannot create the directory of control socket %s: %s", path,
 			 strerror(-rc));
 		goto fail;
 	}
-	if (lstat(path, &st) == 0) {
-		if (!S_ISSOCK(st.st_mode)) {
-			snprintf(err, errlen, "control socket path %s exists and is not a socket", path);
-			rc = -EEXIST;
-			goto fail;
-		}
-		int probe = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-		if (probe < 0) {
-			rc = -errno;
-			snprintf(err, errlen, "cannot create a socket: %s", strerror(-rc));
-			goto fail;
-		}
-		if (connect(probe, (struct sockaddr *)&sa, sizeof(sa)) == 0) {
-			close(probe);
-			snprintf(err, errlen, "another granflowd is listening on %s", path);
-			rc = -EADDRINUSE;
-			goto fail;
-		}
-		rc = -errno;
-		close(probe);
-		if (rc != -ECONNREFUSED && rc != -ENOENT) {
-			snprintf(err, errlen, "cannot probe the existing socket %s: %s", path, strerror(-rc));
-			goto fail;
-		}
-		if (unlink(path) < 0 && errno != ENOENT) {
-			rc = -errno;
-			snprintf(err, errlen, "cannot remove the stale socket %s: %s", path, strerror(-rc));
-			goto fail;
-		}
-	}
+	if (lstat(path, &st) == 0 && (rc = clear_stale(path, &sa, &st, err, errlen)) < 0)
+		goto fail;
 	c->fd = socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
 	if (c->fd < 0) {
 		rc = -errno;
@@ -1034,8 +1039,9 @@ int control_init(const char *path, const control_ops *ops, control **ret, char *
 		goto fail;
 	}
 	if (stat(path, &st) < 0 || listen(c->fd, SOMAXCONN) < 0) {
-		rc = -errno;
-		snprintf(err, errlen, "cannot listen on control socket %s: %s", path, strerror(-rc));
+		rc = errno ? -errno : -EIO;
+		const char *why = strerror(-rc);   /* (gcc -O2 -fsanitize: not null, say so) */
+		snprintf(err, errlen, "cannot listen on control socket %s: %s", path, why ? why : "?");
 		unlink(path);
 		goto fail;
 	}

@@ -49,6 +49,15 @@ test('soak-quick', find_program('bash'),
   suite : 'daemon',
   timeout : 600)
 
+# The service issue (#11): extend on --resume (digest of run 100 + extend to
+# 200 = run 200), branch with --from, the live results.h5, log lines, the
+# summary from a running daemon, units (tests/daemon/test-extend.sh).
+test('extend', find_program('bash'),
+  args : [files('test-extend.sh'), granflowd.full_path(), granflowctl.full_path(),
+          files('../../scripts/granflow-plot')],
+  depends : [granflowd, granflowctl],
+  suite : 'daemon',
+  timeout : 120)
 # get NAME and series NAME for every average (issue 11 item 4): block
 # values, bounded, the errors (tests/daemon/test-averages.sh).
 test('averages', find_program('bash'),
