@@ -322,21 +322,59 @@ out:
 	return r;
 }
 
-/* Series k from the store: an external link (live) or a streamed copy (final). */
+/* The live file's column `name` of group src: a dataset over the store's
+ * own raw file (HDF5 external storage, O(1) whatever the series' length),
+ * named by its absolute path, so that any reader in any working directory
+ * reads it without HDF5_EXTFILE_PREFIX (series.h5 names it relative to
+ * itself, which HDF5 resolves against the working directory).  1 if the
+ * column is not a raw file (a store of the old layout): the caller links. */
+static int live_column(hid_t src, hid_t dst, const char *name, const char *dir, const char *unit,
+		       char *err, size_t errlen)
+{
+	hid_t ds = H5Dopen2(src, name, H5P_DEFAULT), dcpl = -1, ft = -1, fs = -1, ncpl = -1, dd = -1;
+	char raw[4096], path[8192];
+	off_t off;
+	hsize_t size;
+	int r = 1;
+
+	if (ds < 0)
+		return h5u_fail(err, errlen, "H5Dopen2", "series store dataset", src, name);
+	dcpl = H5Dget_create_plist(ds);
+	ft = H5Dget_type(ds);
+	fs = H5Dget_space(ds);
+	if (dcpl >= 0 && ft >= 0 && fs >= 0 && H5Pget_external_count(dcpl) == 1 &&
+	    H5Pget_external(dcpl, 0, sizeof raw, raw, &off, &size) >= 0 && raw[0] != '/') {
+		snprintf(path, sizeof path, "%s/%s", dir, raw);
+		ncpl = H5Pcreate(H5P_DATASET_CREATE);
+		r = ncpl < 0 || H5Pset_external(ncpl, path, off, size) < 0 ||
+		    (dd = H5Dcreate2(dst, name, ft, fs, H5P_DEFAULT, ncpl, H5P_DEFAULT)) < 0
+			    ? h5u_fail(err, errlen, "H5Dcreate2", "external dataset", dst, name)
+			    : 0;
+		if (r == 0 && unit)
+			r = h5u_attr_string(dd, "unit", unit, err, errlen);
+	}
+	if (dd >= 0)
+		H5Dclose(dd);
+	if (ncpl >= 0)
+		H5Pclose(ncpl);
+	if (fs >= 0)
+		H5Sclose(fs);
+	if (ft >= 0)
+		H5Tclose(ft);
+	if (dcpl >= 0)
+		H5Pclose(dcpl);
+	H5Dclose(ds);
+	return r;
+}
+
+/* Series k from the store: live, datasets over the store's raw files (or an
+ * external link to a store of the old layout); final, a streamed copy. */
 static int store_series(hid_t obs, hid_t store, const gf_results_meta *m, int k, char *err,
 			size_t errlen)
 {
 	const char *name = gf_series_name(k);
 	char target[160];
 	snprintf(target, sizeof target, "/observables/%s", name);
-	if (m->series_link) {
-		/* relative: HDF5 looks for it beside results.h5 (the state directory) */
-		const char *base = strrchr(m->series_store, '/');
-		if (H5Lcreate_external(base ? base + 1 : m->series_store, target, obs, name,
-				       H5P_DEFAULT, H5P_DEFAULT) < 0)
-			return h5u_fail(err, errlen, "H5Lcreate_external", "link", obs, name);
-		return 0;
-	}
 	hid_t src = H5Gopen2(store, target, H5P_DEFAULT), g;
 	int64_t every = 0;
 	int r;
@@ -347,9 +385,34 @@ static int store_series(hid_t obs, hid_t store, const gf_results_meta *m, int k,
 		H5Gclose(src);
 		return (int)g;
 	}
-	if ((r = copy_column(src, g, "step", NULL, err, errlen)) == 0 &&
-	    (r = copy_column(src, g, "time", "1/gamma", err, errlen)) == 0 &&
-	    (r = copy_column(src, g, "value", gf_series_unit(k), err, errlen)) == 0 &&
+	if (m->series_link) {
+		char dir[4096];
+		const char *slash = strrchr(m->series_store, '/');
+		if (!realpath(m->series_store, dir)) {
+			snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - m->series_store) : 1,
+				 slash ? m->series_store : ".");
+		} else if ((slash = strrchr(dir, '/')) != NULL) {
+			dir[slash - dir] = '\0';
+		}
+		r = live_column(src, g, "step", dir, NULL, err, errlen);
+		if (r == 0)
+			r = live_column(src, g, "time", dir, "1/gamma", err, errlen);
+		if (r == 0)
+			r = live_column(src, g, "value", dir, gf_series_unit(k), err, errlen);
+		if (r == 1) {   /* not raw files: link the store's group, found beside results.h5 */
+			const char *base = strrchr(m->series_store, '/');
+			H5Gclose(g);
+			H5Ldelete(obs, name, H5P_DEFAULT);
+			H5Gclose(src);
+			if (H5Lcreate_external(base ? base + 1 : m->series_store, target, obs, name,
+					       H5P_DEFAULT, H5P_DEFAULT) < 0)
+				return h5u_fail(err, errlen, "H5Lcreate_external", "link", obs, name);
+			return 0;
+		}
+	} else if ((r = copy_column(src, g, "step", NULL, err, errlen)) == 0 &&
+		   (r = copy_column(src, g, "time", "1/gamma", err, errlen)) == 0)
+		r = copy_column(src, g, "value", gf_series_unit(k), err, errlen);
+	if (r == 0 &&
 	    (H5Aexists(src, "every") <= 0 || (r = h5u_read_attr_int64(src, "every", &every, err,
 								    errlen)) == 0))
 		r = h5u_attr_int64(g, "every", every, err, errlen);
@@ -368,7 +431,7 @@ static int write_observables(hid_t file, const gf_results_meta *m,
 	obs = h5u_group(file, "observables", err, errlen);
 	if (obs < 0)
 		return (int)obs;
-	if (m->series_store && !m->series_link) {
+	if (m->series_store) {
 		store = H5Fopen(m->series_store, H5F_ACC_RDONLY, H5P_DEFAULT);
 		if (store < 0) {
 			snprintf(err, errlen, "cannot open the series store %s", m->series_store);

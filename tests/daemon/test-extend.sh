@@ -122,15 +122,16 @@ kill -USR1 $pid; sleep 0.5
 import sys, h5py
 with h5py.File(sys.argv[1], "r") as f:
     assert f["averages"].attrs["phase"] == b"measuring", f["averages"].attrs["phase"]
-    link = f.get("observables/T", getlink=True)
-    assert isinstance(link, h5py.ExternalLink), link
-    assert len(f["observables/T/time"]) > 10
+    import math
+    v = f["observables/T/value"][:]   # the store's raw file, found from any directory
+    assert len(v) > 10 and len(f["observables/T/time"][:]) == len(v), len(v)
+    assert all(math.isfinite(x) and x > 0 for x in v), v[:5]
     assert f["averages/N1"].attrs["unit"] == b"1"
     assert f["averages/T"].attrs["unit"] == b"sigma^2 gamma^2"
 print("ok")
 EOF
 )
-grep -q '^ok$' "$tmp/py" && pass "a live results.h5: readable with h5py from another directory, series linked to series.h5" ||
+grep -q '^ok$' "$tmp/py" && pass "a live results.h5: readable with h5py from another directory, its series over the store's raw files" ||
 	fail "live results.h5: $(cat "$tmp/py")"
 run "$py" "$plot" series "$tmp/live/results.h5" -o "$tmp/live-series.png"
 [ "$rc" = 0 ] && [ -s "$tmp/live-series.png" ] && pass "granflow-plot series works on a live results.h5" ||

@@ -379,7 +379,7 @@ static void check_unit(hid_t f, const char *path, const char *want)
 }
 
 /* The series store: a final results.h5 copies the store's points (more than
- * one copy chunk of 2^18) bit for bit; a live one links to them. */
+ * one copy chunk of 2^18) bit for bit; a live one reads the store's raw files. */
 static void check_store(const char *dir)
 {
 	char path[700], live[700], store[700], err[1024];
@@ -441,10 +441,21 @@ static void check_store(const char *dir)
 	free(t);
 	free(stp);
 
+	/* the live file's series are datasets over the store's raw files, named
+	 * absolutely: read from another working directory, bit for bit */
+	char cwd[4096];
+	CHECK(getcwd(cwd, sizeof cwd) != NULL && chdir("/") == 0);
 	f = open_file(live);
-	CHECK(H5Lget_info(f, "/observables/T", &li, H5P_DEFAULT) >= 0 && li.type == H5L_TYPE_EXTERNAL);
-	CHECK(ds_len(f, "/observables/T/value") == full->n);   /* followed into series.h5 */
+	CHECK(H5Lget_info(f, "/observables/T", &li, H5P_DEFAULT) >= 0 && li.type == H5L_TYPE_HARD);
+	CHECK(ds_len(f, "/observables/T/value") == full->n);
+	v = ds_doubles(f, "/observables/T/value", full->n);
+	for (int64_t i = 0; i < full->n; i++)
+		CHECK(same(v[i], full->value[i]));
+	check_unit(f, "/observables/T/value", "sigma^2 gamma^2");
+	CHECK(attr_ll(f, "/observables/T", "every") == 1);
+	free(v);
 	CHECK(H5Fclose(f) >= 0);
+	CHECK(chdir(cwd) == 0);
 	gf_store_series_free(full);
 	gf_store_close(st);
 	gf_run_free(run);
