@@ -324,10 +324,9 @@ out:
 
 /* The live file's column `name` of group src: a dataset over the store's
  * own raw file (HDF5 external storage, O(1) whatever the series' length),
- * named by its absolute path, so that any reader in any working directory
- * reads it without HDF5_EXTFILE_PREFIX (series.h5 names it relative to
- * itself, which HDF5 resolves against the working directory).  1 if the
- * column is not a raw file (a store of the old layout): the caller links. */
+ * named by its absolute path dir/<raw name>, so that any reader in any
+ * working directory reads it without HDF5_EXTFILE_PREFIX (series.h5 names
+ * it relative to itself, which HDF5 resolves against the working directory). */
 static int live_column(hid_t src, hid_t dst, const char *name, const char *dir, const char *unit,
 		       char *err, size_t errlen)
 {
@@ -335,15 +334,17 @@ static int live_column(hid_t src, hid_t dst, const char *name, const char *dir, 
 	char raw[4096], path[8192];
 	off_t off;
 	hsize_t size;
-	int r = 1;
+	int r;
 
 	if (ds < 0)
 		return h5u_fail(err, errlen, "H5Dopen2", "series store dataset", src, name);
 	dcpl = H5Dget_create_plist(ds);
 	ft = H5Dget_type(ds);
 	fs = H5Dget_space(ds);
-	if (dcpl >= 0 && ft >= 0 && fs >= 0 && H5Pget_external_count(dcpl) == 1 &&
-	    H5Pget_external(dcpl, 0, sizeof raw, raw, &off, &size) >= 0 && raw[0] != '/') {
+	if (dcpl < 0 || ft < 0 || fs < 0 || H5Pget_external_count(dcpl) != 1 ||
+	    H5Pget_external(dcpl, 0, sizeof raw, raw, &off, &size) < 0 || raw[0] == '/') {
+		r = h5u_fail(err, errlen, "H5Pget_external", "series store column (not a raw file)", src, name);
+	} else {
 		snprintf(path, sizeof path, "%s/%s", dir, raw);
 		ncpl = H5Pcreate(H5P_DATASET_CREATE);
 		r = ncpl < 0 || H5Pset_external(ncpl, path, off, size) < 0 ||
@@ -367,10 +368,10 @@ static int live_column(hid_t src, hid_t dst, const char *name, const char *dir, 
 	return r;
 }
 
-/* Series k from the store: live, datasets over the store's raw files (or an
- * external link to a store of the old layout); final, a streamed copy. */
-static int store_series(hid_t obs, hid_t store, const gf_results_meta *m, int k, char *err,
-			size_t errlen)
+/* Series k from the store: live, datasets over the store's raw files in
+ * dir (the store's directory, absolute); final, a streamed copy. */
+static int store_series(hid_t obs, hid_t store, const gf_results_meta *m, const char *dir, int k,
+			char *err, size_t errlen)
 {
 	const char *name = gf_series_name(k);
 	char target[160];
@@ -386,32 +387,13 @@ static int store_series(hid_t obs, hid_t store, const gf_results_meta *m, int k,
 		return (int)g;
 	}
 	if (m->series_link) {
-		char dir[4096];
-		const char *slash = strrchr(m->series_store, '/');
-		if (!realpath(m->series_store, dir)) {
-			snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - m->series_store) : 1,
-				 slash ? m->series_store : ".");
-		} else if ((slash = strrchr(dir, '/')) != NULL) {
-			dir[slash - dir] = '\0';
-		}
-		r = live_column(src, g, "step", dir, NULL, err, errlen);
-		if (r == 0)
-			r = live_column(src, g, "time", dir, "1/gamma", err, errlen);
-		if (r == 0)
+		if ((r = live_column(src, g, "step", dir, NULL, err, errlen)) == 0 &&
+		    (r = live_column(src, g, "time", dir, "1/gamma", err, errlen)) == 0)
 			r = live_column(src, g, "value", dir, gf_series_unit(k), err, errlen);
-		if (r == 1) {   /* not raw files: link the store's group, found beside results.h5 */
-			const char *base = strrchr(m->series_store, '/');
-			H5Gclose(g);
-			H5Ldelete(obs, name, H5P_DEFAULT);
-			H5Gclose(src);
-			if (H5Lcreate_external(base ? base + 1 : m->series_store, target, obs, name,
-					       H5P_DEFAULT, H5P_DEFAULT) < 0)
-				return h5u_fail(err, errlen, "H5Lcreate_external", "link", obs, name);
-			return 0;
-		}
 	} else if ((r = copy_column(src, g, "step", NULL, err, errlen)) == 0 &&
-		   (r = copy_column(src, g, "time", "1/gamma", err, errlen)) == 0)
+		   (r = copy_column(src, g, "time", "1/gamma", err, errlen)) == 0) {
 		r = copy_column(src, g, "value", gf_series_unit(k), err, errlen);
+	}
 	if (r == 0 &&
 	    (H5Aexists(src, "every") <= 0 || (r = h5u_read_attr_int64(src, "every", &every, err,
 								    errlen)) == 0))
@@ -431,7 +413,17 @@ static int write_observables(hid_t file, const gf_results_meta *m,
 	obs = h5u_group(file, "observables", err, errlen);
 	if (obs < 0)
 		return (int)obs;
+	char dir[4096] = ".";
 	if (m->series_store) {
+		/* the store's directory, absolute, for the live file's raw-file names */
+		const char *slash = strrchr(m->series_store, '/');
+		char *end;
+		if (realpath(m->series_store, dir) && (end = strrchr(dir, '/')) != NULL)
+			*end = '\0';
+		else if (slash)
+			snprintf(dir, sizeof dir, "%.*s", (int)(slash - m->series_store), m->series_store);
+		else
+			snprintf(dir, sizeof dir, ".");
 		store = H5Fopen(m->series_store, H5F_ACC_RDONLY, H5P_DEFAULT);
 		if (store < 0) {
 			snprintf(err, errlen, "cannot open the series store %s", m->series_store);
@@ -441,7 +433,7 @@ static int write_observables(hid_t file, const gf_results_meta *m,
 	}
 	for (k = 0; series && k < GF_SERIES_COUNT && r == 0; k++)
 		if (series[k])
-			r = m->series_store ? store_series(obs, store, m, k, err, errlen)
+			r = m->series_store ? store_series(obs, store, m, dir, k, err, errlen)
 					    : write_series(obs, gf_series_name(k), series[k], gf_series_unit(k),
 						   err, errlen);
 	if (store >= 0)
