@@ -98,7 +98,7 @@ static void set_clock(gf_engine *e, double gamma)
 	e->base = e->base_c = 0.0;
 	e->gamma = gamma;
 	e->epoch_half = gamma > 0 ? 0.5 / gamma : INFINITY;
-	e->abs0 = gamma > 0 ? (double)epoch / gamma : 0.0;   /* as origin_refresh */
+	origin_refresh(e);
 }
 
 int engine_branch(gf_engine *e, const gf_engine_config *cfg, char *err, size_t errlen)

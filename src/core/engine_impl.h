@@ -1,4 +1,10 @@
-/* engine_impl.h - the engine's state, shared by engine.c and init.c.
+/* engine_impl.h - the engine's state, shared by the engine's files and init.c.
+ *
+ * The engine is engine.c (the event loop, events, epochs; it includes the
+ * prediction, engine_predict-inl.h), engine_cells.c and engine_cells-inl.h
+ * (cells, crossing roots, kept crossings), engine_pair-inl.h (a pair's
+ * contact time), engine_new.c (creation), engine_query.c (queries) and
+ * engine_state.c (the exact state, the digest).
  *
  * Invariants (checked by tests/core/test-engine.c and bench/stress-check,
  * not asserted at run time):
@@ -28,6 +34,20 @@
 #include <gsl/gsl_rng.h>
 #include "granflow/granflow.h"
 #include "calendar.h"
+
+/* The prediction's candidate scan in AVX2, chosen at run time (scan_avx2,
+ * engine_set_simd); the crossing roots in SSE2 (first_upcross2), part of
+ * every x86-64. */
+#if defined(__x86_64__) && defined(__GNUC__)
+#define GF_HAVE_AVX2 1
+#else
+#define GF_HAVE_AVX2 0
+#endif
+#if defined(__SSE2__)
+#define GF_HAVE_SSE2 1
+#else
+#define GF_HAVE_SSE2 0
+#endif
 
 enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3 };
 
@@ -131,19 +151,46 @@ struct gf_engine {
 	char err[512];
 };
 
-/* engine.c internals used by init.c */
+static inline double tau_at(const gf_engine *e, double t) { return e->gamma * t; }
+
+/* The absolute time of local time 0: epoch / gamma under shear, else the
+ * re-based origin.  Kept in abs0 (origin_refresh after every change of
+ * epoch, base or gamma): the division is not paid per event. */
+static inline void origin_refresh(gf_engine *e)
+{
+	e->abs0 = e->gamma > 0 ? (double)e->epoch / e->gamma : e->base;
+}
+
+/* engine.c: the events, used by init.c, branch.c and the other engine files */
 void engine_rebuild(gf_engine *e);          /* cells from positions, sums, predict all */
 void engine_resync(gf_engine *e);           /* synchronise every disk, then rebuild */
+void engine_sync(gf_engine *e, double t, double shift);   /* every disk to t, times shifted by -shift */
 int engine_run(gf_engine *e, uint64_t max_collisions, double max_time_local);
 double engine_abs_time(const gf_engine *e, double t_local);
-/* Use the AVX2 candidate scan when on and the CPU has it (the default);
- * returns whether it is used.  Both scans give bitwise the same events. */
+/* The first error stays: code (GF_E* or an errno) and message in e->err. */
+void engine_fail(gf_engine *e, int code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
+/* engine_cells.c (the hot half: engine_cells-inl.h) */
+void cell_geometry(gf_engine *e);          /* ncol, nrow, capped, small from N and sigma */
+int cells_alloc(gf_engine *e);             /* empty cells of CELL_CAP for the geometry */
+void cell_insert(gf_engine *e, int32_t i, int32_t c);   /* disk i into cell c */
+void cells_clear(gf_engine *e);
+int sparse_cells(const gf_engine *e);      /* far more cells than disks */
+void resort_by_cell(gf_engine *e);         /* storage by cell, at a synchronisation */
+void xo_put(gf_engine *e, int32_t i, double t, int32_t cell, int32_t wrap);
+void xo_del(gf_engine *e, int32_t i);
+void xo_clear(gf_engine *e);
+void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was);
+
+/* engine_new.c; use the AVX2 candidate scan when on and the CPU has it (the
+ * default); returns whether it is used.  Both scans give bitwise the same
+ * events. */
 int engine_set_simd(gf_engine *e, int on);
 
-/* exact state (engine.c; its fields: engine_state_table in state_impl.h) */
+/* exact state (engine_state.c; its fields: engine_state_table in state_impl.h) */
 #include "blob.h"
-gf_engine *engine_alloc(const gf_engine_config *cfg);
-double engine_min_distance(const gf_engine *e);
+gf_engine *engine_alloc(const gf_engine_config *cfg);   /* engine_new.c */
+double engine_min_distance(const gf_engine *e);          /* engine_query.c */
 
 /* init.c */
 int init_positions(gf_engine *e, char *err, size_t errlen);

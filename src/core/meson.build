@@ -3,7 +3,11 @@
 core_sources = files(
   'calendar.c',
   'collide.c',
-  'engine.c',
+  'engine.c',         # the event loop; includes engine_predict-inl.h
+  'engine_cells.c',
+  'engine_new.c',
+  'engine_query.c',
+  'engine_state.c',
   'init.c',
   'scene.c',
   'stats.c',

@@ -1,6 +1,6 @@
 /* state.c - the run's state as a table of named fields: gather, bounds, scatter, checksum.
  *
- * The modules declare their rows (run.c, engine.c: run_state_table and
+ * The modules declare their rows (run.c, engine_state.c: run_state_table and
  * engine_state_table); this file owns what is common to all of them.
  * Pure memory, no I/O.
  */

@@ -75,7 +75,7 @@ void run_state_table(gf_run *r, gf_state *st);
 int run_state_shell(const gf_scene *s, gf_run **ret, char *err, size_t errlen);
 int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen);
 
-/* The engine's fields (engine.c), and after the generic scatter its own
+/* The engine's fields (engine_state.c), and after the generic scatter its own
  * cross-checks and rebuild (cells, calendar order, overlap). */
 void engine_state_table(gf_engine *e, gf_state *st);
 void engine_state_gather(const gf_engine *e, gf_state *st);

@@ -1,0 +1,232 @@
+/* engine_cells-inl.h - the cells and crossing roots on the engine's hot path.
+ *
+ * Included by the engine's files (engine.c, engine_cells.c, engine_query.c,
+ * engine_state.c): the cell arithmetic, removing a disk from its cell, the
+ * crossing roots and the kept-crossing look-up, which predict() and the
+ * events inline (engine_predict-inl.h; a call from predict() costs the
+ * registers it saves).  The rest (allocation, inserting a disk and the
+ * capped grid's growth, the cell geometry, the re-sort, the side table's
+ * changes) is engine_cells.c.  See engine_impl.h for the invariants.
+ */
+#ifndef GF_ENGINE_CELLS_INL_H
+#define GF_ENGINE_CELLS_INL_H
+
+#include <math.h>
+#include <string.h>
+#include "engine_impl.h"
+#include "lees_edwards.h"
+
+#if GF_HAVE_SSE2
+#include <emmintrin.h>
+#endif
+
+static inline int32_t cell_index(const gf_engine *e, int32_t col, int32_t row)
+{
+	return col + e->ncol * row;
+}
+
+static inline void cell_remove(gf_engine *e, int32_t i)
+{
+	int32_t c = e->d[i].cell, k = e->cnt[c];
+	int32_t *v = &e->cellv[(size_t)c * e->ccap];
+	for (int32_t q = 0; q < k; q++)
+		if (v[q] == i) {
+			v[q] = v[k - 1];   /* order within a cell never matters: ties go by index */
+			e->cnt[c] = (uint8_t)(k - 1);
+			return;
+		}
+}
+
+static inline int32_t cell_of_position(const gf_engine *e, double x, double y, double tau)
+{
+	double s = le_wrap1(x - tau * y);
+	int32_t col = (int32_t)floor((s + 0.5) / e->wcol);
+	int32_t row = (int32_t)floor((y + 0.5) / e->hrow);
+	if (col < 0) col = 0;
+	if (col >= e->ncol) col = e->ncol - 1;
+	if (row < 0) row = 0;
+	if (row >= e->nrow) row = e->nrow - 1;
+	return cell_index(e, col, row);
+}
+
+/* Column and row of a cell (a multiply instead of two integer divisions:
+ * exact, cell + 1/2 keeps the quotient away from an integer). */
+static inline void cell_col_row(const gf_engine *e, int32_t cell, int32_t *col, int32_t *row)
+{
+	int32_t r = (int32_t)(((double)cell + 0.5) * e->inv_ncol);
+	*row = r;
+	*col = cell - r * e->ncol;
+}
+
+/* The 3 x 3 cells around cell, row by row (periodic in both directions). */
+static inline void neighbour_cells(const gf_engine *e, int32_t cell, int32_t nb[9])
+{
+	int32_t col, row, nx = e->ncol;
+	cell_col_row(e, cell, &col, &row);
+	if (col > 0 && col < nx - 1 && row > 0 && row < e->nrow - 1) {
+		for (int k = 0; k < 3; k++) {
+			int32_t m = cell + (k - 1) * nx;
+			nb[3 * k] = m - 1; nb[3 * k + 1] = m; nb[3 * k + 2] = m + 1;
+		}
+		return;
+	}
+	int32_t cs[3], rs[3];
+	for (int k = 0; k < 3; k++) {
+		int32_t c = col + k - 1, r = row + k - 1;
+		cs[k] = c < 0 ? c + nx : c >= nx ? c - nx : c;
+		rs[k] = (r < 0 ? r + e->nrow : r >= e->nrow ? r - e->nrow : r) * nx;
+	}
+	for (int kr = 0; kr < 3; kr++)
+		for (int kc = 0; kc < 3; kc++)
+			nb[3 * kr + kc] = rs[kr] + cs[kc];
+}
+
+/* Smallest t >= 0 at which f(t) = a t^2 + b t + c crosses zero upwards,
+ * i.e. the disk leaves through that face (f = distance beyond the face).
+ * f(0) > 0 can only be round-off at the face: moving out, it leaves now;
+ * moving in, it is treated as exactly on the face (c = 0), which is what
+ * makes a crossing followed by the reverse check in the new cell terminate. */
+static double first_upcross(double a, double b, double c)
+{
+	if (c > 0.0) {
+		if (b > 0.0)
+			return 0.0;
+		return a > 0.0 ? -b / a : INFINITY;
+	}
+	if (a == 0.0)
+		return b > 0.0 ? -c / b : INFINITY;
+	double D = b * b - 4.0 * a * c;
+	if (D < 0.0)
+		return INFINITY;                 /* only a < 0: f stays below zero */
+	double q = -0.5 * (b + copysign(sqrt(D), b));
+	double r1 = q / a, r2 = (q != 0.0) ? c / q : 0.0;
+	if (r1 > r2) { double t = r1; r1 = r2; r2 = t; }
+	if (a > 0.0)
+		return r2 > 0.0 ? r2 : 0.0;      /* roots straddle 0: up at the larger */
+	return r1 >= 0.0 ? r1 : INFINITY;    /* a < 0: up at the smaller, if ahead */
+}
+
+#if GF_HAVE_SSE2
+/* first_upcross for the two s faces of crossing_time at once, f = a u^2 +
+ * b u + c with (a, b, c) = (A, B, c0) and (-A, -B, c1), A != 0: the square
+ * roots and divisions of both run side by side in one SSE2 register (they
+ * are the latency of a crossing), the case analysis after them is
+ * first_upcross's, so each result is bitwise what first_upcross returns. */
+static inline void first_upcross2(double A, double B, double c0, double c1, double *r_up, double *r_dn)
+{
+	const __m128d a = _mm_set_pd(-A, A), b = _mm_set_pd(-B, B), c = _mm_set_pd(c1, c0);
+	const __m128d sign = _mm_set1_pd(-0.0);
+	__m128d D = _mm_sub_pd(_mm_mul_pd(b, b), _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(4.0), a), c));
+	__m128d sq = _mm_sqrt_pd(_mm_max_pd(D, _mm_setzero_pd()));
+	__m128d cs = _mm_or_pd(_mm_andnot_pd(sign, sq), _mm_and_pd(sign, b));   /* copysign(sq, b) */
+	__m128d q = _mm_mul_pd(_mm_set1_pd(-0.5), _mm_add_pd(b, cs));
+	__m128d r1 = _mm_div_pd(q, a), r2 = _mm_div_pd(c, q);
+	double vD[2], vr1[2], vr2[2], vq[2], vc[2] = { c0, c1 }, va[2] = { A, -A };
+	_mm_storeu_pd(vD, D); _mm_storeu_pd(vr1, r1); _mm_storeu_pd(vr2, r2); _mm_storeu_pd(vq, q);
+	double out[2];
+	for (int k = 0; k < 2; k++) {
+		if (vc[k] > 0.0 || vD[k] < 0.0) {   /* the rare cases: as first_upcross */
+			out[k] = first_upcross(va[k], k ? -B : B, vc[k]);
+			continue;
+		}
+		double x1 = vr1[k], x2 = vq[k] != 0.0 ? vr2[k] : 0.0;
+		if (x1 > x2) { double t = x1; x1 = x2; x2 = t; }
+		if (va[k] > 0.0)
+			out[k] = x2 > 0.0 ? x2 : 0.0;
+		else
+			out[k] = x1 >= 0.0 ? x1 : INFINITY;
+	}
+	*r_up = out[0];
+	*r_dn = out[1];
+}
+#endif
+
+/* Next crossing of disk i out of its cell: time (local), target cell and the
+ * y image shift (+1: through y = +1/2, -1: through y = -1/2). */
+__attribute__((always_inline))   /* in predict(), a call costs ~30 instructions of saved registers */
+static inline double crossing_time(const gf_engine *e, const gf_pos *d, int32_t cell, int32_t *ret_cell,
+				   int32_t *ret_wrap)
+{
+	int32_t col, row;
+	cell_col_row(e, cell, &col, &row);
+	double g = e->gamma;
+	/* s(t_p + u) = s0 + B u + A u^2 */
+	double s0 = d->x - g * d->t * d->y;
+	double B = d->vx - g * (d->y + d->t * d->vy);
+	double A = -g * d->vy;
+	double lo = -0.5 + col * e->wcol;
+	double off = s0 - (lo + 0.5 * e->wcol);
+	off -= floor(off + 0.5);
+	double us = off + 0.5 * e->wcol;           /* s - lo, in [0, w] */
+	double up, dn;
+#if GF_HAVE_SSE2
+	if (A != 0.0)
+		first_upcross2(A, B, us - e->wcol, -us, &up, &dn);
+	else
+#endif
+	{
+		up = first_upcross(A, B, us - e->wcol);
+		dn = first_upcross(-A, -B, -us);
+	}
+	double ylo = -0.5 + row * e->hrow;
+	double uy = d->y - ylo;
+	double yu = INFINITY, yd = INFINITY;
+	if (d->vy > 0.0) {
+		yu = (e->hrow - uy) / d->vy;
+		if (yu < 0.0) yu = 0.0;
+	} else if (d->vy < 0.0) {
+		yd = uy / -d->vy;
+		if (yd < 0.0) yd = 0.0;
+	}
+	double best = up;
+	int kind = 0;
+	if (dn < best) { best = dn; kind = 1; }
+	if (yu < best) { best = yu; kind = 2; }
+	if (yd < best) { best = yd; kind = 3; }
+	int32_t nc = col, nr = row, wrap = 0;
+	switch (kind) {
+	case 0: nc = col + 1 == e->ncol ? 0 : col + 1; break;
+	case 1: nc = col == 0 ? e->ncol - 1 : col - 1; break;
+	case 2: if (row + 1 == e->nrow) { nr = 0; wrap = 1; } else nr = row + 1; break;
+	case 3: if (row == 0) { nr = e->nrow - 1; wrap = -1; } else nr = row - 1; break;
+	}
+	*ret_cell = cell_index(e, nc, nr);
+	*ret_wrap = wrap;
+	return d->t + best;
+}
+
+/* ---------------------------------------------- kept crossings (e->xo) */
+
+static inline uint32_t xo_hash(int32_t i, int32_t cap)
+{
+	return ((uint32_t)i * 2654435761u) & (uint32_t)(cap - 1);
+}
+
+static xover *xo_find(const gf_engine *e, int32_t i)
+{
+	for (uint32_t h = xo_hash(i, e->xo_cap);; h = (h + 1) & (uint32_t)(e->xo_cap - 1))
+		if (!e->xo[h].used || e->xo[h].i == i)
+			return &e->xo[h];
+}
+
+/* Disk i's next crossing: kept, or from its position and cell. */
+static inline double crossing_of(const gf_engine *e, int32_t i, int32_t *cell, int32_t *wrap)
+{
+	if (__builtin_expect(e->d[i].flags & DF_XO, 0)) {
+		const xover *x = xo_find(e, i);
+		*cell = x->cell;
+		*wrap = x->wrap;
+		return x->t;
+	}
+	return crossing_time(e, &e->p[i], e->d[i].cell, cell, wrap);
+}
+
+/* Disk i's position and cell changed together with its crossing (a
+ * collision, a crossing): a kept crossing no longer applies. */
+static inline void crossing_refresh(gf_engine *e, int32_t i)
+{
+	if (__builtin_expect(e->d[i].flags & DF_XO, 0))
+		xo_del(e, i);
+}
+
+#endif

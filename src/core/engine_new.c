@@ -1,0 +1,191 @@
+/* engine_new.c - creating and freeing an engine.
+ *
+ * The configuration checked, the disks placed (init.c) and, from a lattice,
+ * melted by the engine itself, the clock reset and the cells built for the
+ * dynamics in force; the RNG set from the seed.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifdef __GLIBC__
+#include <malloc.h>   /* malloc_trim */
+#endif
+
+#include <gsl/gsl_errno.h>
+#include "engine_impl.h"
+#include "lees_edwards.h"
+#include "bigmem.h"
+
+#define PREFETCH_N 100000         /* prefetch candidates' records above this many disks */
+
+/* Set the dynamics in force (restitution, shear) and rebuild from a
+ * synchronous state at local time 0. */
+static int engine_configure(gf_engine *e, double restitution, double gamma)
+{
+	e->e = restitution;
+	e->gamma = gamma;
+	origin_refresh(e);
+	e->epoch_half = gamma > 0 ? 0.5 / gamma : INFINITY;
+	cell_geometry(e);
+	if (!e->small && cells_alloc(e) < 0)
+		return -ENOMEM;
+	engine_rebuild(e);
+	return 0;
+}
+
+static void reset_clock(gf_engine *e)
+{
+	for (int32_t i = 0; i < e->n; i++) {
+		e->p[i].t = 0.0;
+		e->d[i].t_last = -INFINITY;
+		e->d[i].ncoll = 0;
+	}
+	e->now = 0.0;
+	e->epoch = 0;
+	e->base = e->base_c = 0.0;
+	origin_refresh(e);
+	e->ncollisions = e->nevents = e->ntc = 0;
+	e->last_i = e->last_j = -1;
+	e->last_t = NAN;
+	e->win_count = 0;
+	e->win_start = 0.0;
+	e->win_avg = 0.0;
+	e->acc_t = 0.0;
+	memset(&e->A, 0, sizeof(e->A));
+}
+
+int engine_set_simd(gf_engine *e, int on)
+{
+#if GF_HAVE_AVX2
+	__builtin_cpu_init();
+	e->simd = on && __builtin_cpu_supports("avx2");
+#else
+	e->simd = 0;
+#endif
+	return e->simd;
+}
+
+/* Allocate an engine for cfg with no state yet. */
+gf_engine *engine_alloc(const gf_engine_config *cfg)
+{
+	gf_engine *e = calloc(1, sizeof(*e));
+	if (!e)
+		return NULL;
+	e->cfg = *cfg;
+	e->n = (int32_t)cfg->n;
+	e->sigma = sqrt(4.0 * cfg->area_fraction / (M_PI * (double)cfg->n));
+	e->sigma2 = e->sigma * e->sigma;
+	e->tc = cfg->tc_time;
+	e->acc = cfg->acc_flags;
+	e->win_len = (uint64_t)(e->n > 1000 ? e->n : 1000);
+	e->rebase_every = 10 * (uint64_t)e->n;
+	engine_set_simd(e, 1);
+	e->prefetch = e->n > PREFETCH_N;
+	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);
+	e->p = big_alloc(sizeof(*e->p) * (size_t)e->n);
+	if (e->d)
+		memset(e->d, 0, sizeof(*e->d) * (size_t)e->n);
+	if (e->p)
+		memset(e->p, 0, sizeof(*e->p) * (size_t)e->n);
+	/* GSL's default handler aborts on an error (here: gsl_rng_alloc out of
+	 * memory); the library reports its errors itself */
+	gsl_set_error_handler_off();
+	e->rng = gsl_rng_alloc(gsl_rng_mt19937);
+	if (e->d)
+		for (int32_t i = 0; i < e->n; i++)
+			e->d[i].id = i;
+	if (!e->d || !e->p || !e->rng || calendar_init(&e->cal, e->n + 1) < 0)
+		return gf_engine_free(e);
+	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
+	return e;
+}
+
+int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_t errlen)
+{
+	int r;
+	if (cfg->n < 2 || cfg->n > INT32_MAX - 1 || !(cfg->area_fraction > 0) ||
+	    !(cfg->area_fraction < GF_CLOSE_PACKING) || !(cfg->restitution >= 0) ||
+	    !(cfg->restitution <= 1) || !(cfg->shear_rate >= 0) || !(cfg->tc_time >= 0) ||
+	    !(cfg->temperature > 0) || !isfinite(cfg->shear_rate)) {
+		snprintf(err, errlen, "engine configuration out of range (N=%lld, nu=%g, e=%g, rate=%g, "
+			 "tc=%g, T=%g)", (long long)cfg->n, cfg->area_fraction, cfg->restitution,
+			 cfg->shear_rate, cfg->tc_time, cfg->temperature);
+		return -EINVAL;
+	}
+	gf_engine *e = engine_alloc(cfg);
+	if (!e) {
+		snprintf(err, errlen, "out of memory for %lld disks", (long long)cfg->n);
+		return -ENOMEM;
+	}
+	reset_clock(e);
+
+	int lattice;
+	r = init_positions(e, err, errlen);
+	if (r < 0)
+		goto fail;
+	lattice = r;   /* 1 if the disks start on a lattice */
+	if (lattice && cfg->melt > 0) {
+		/* melt: elastic, unsheared, T0, then keep the fluctuations */
+		init_velocities(e, cfg->temperature, 0.0);
+		r = engine_configure(e, 1.0, 0.0);
+		if (r < 0)
+			goto oom;
+		uint64_t m = (uint64_t)(cfg->melt * (double)e->n);
+		r = engine_run(e, m, INFINITY);
+		if (r < 0) {
+			snprintf(err, errlen, "melting the initial lattice failed: %s", e->err);
+			goto fail;
+		}
+		engine_sync(e, e->now, e->now);
+		for (int32_t i = 0; i < e->n; i++)
+			le_wrap(&e->p[i].x, &e->p[i].y, &e->p[i].vx, 0.0, 0.0);
+		/* the melted state has the fluctuations; add the shear profile */
+		init_velocities(e, cfg->temperature, -1.0);
+		for (int32_t i = 0; i < e->n; i++)
+			e->p[i].vx += cfg->shear_rate * e->p[i].y;
+	} else {
+		init_velocities(e, cfg->temperature, cfg->shear_rate);
+	}
+	reset_clock(e);
+	r = engine_configure(e, cfg->restitution, cfg->shear_rate);
+	if (r < 0)
+		goto oom;
+	if (e->failed) {
+		snprintf(err, errlen, "initial state rejected: %s", e->err);
+		r = -EDOM;
+		goto fail;
+	}
+#ifdef __GLIBC__
+	/* the start's temporaries (lattice sites, Monte Carlo cells: some 4 MB at
+	 * N = 10^6) fall below malloc's raised mmap threshold and would stay in
+	 * the process after their free: ~4 bytes per disk for nothing */
+	malloc_trim(0);
+#endif
+	*ret = e;
+	return 0;
+oom:
+	snprintf(err, errlen, "out of memory for the cells of %lld disks", (long long)cfg->n);
+fail:
+	gf_engine_free(e);
+	return r;
+}
+
+gf_engine *gf_engine_free(gf_engine *e)
+{
+	if (!e)
+		return NULL;
+	calendar_done(&e->cal);
+	if (e->rng)
+		gsl_rng_free(e->rng);
+	free(e->cellv);
+	free(e->cnt);
+	free(e->xo);
+	free(e->p);
+	free(e->cand);
+	free(e->d);
+	free(e);
+	return NULL;
+}

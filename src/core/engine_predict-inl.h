@@ -1,0 +1,241 @@
+/* engine_predict-inl.h - the prediction: a disk's next event.
+ *
+ * Included by engine.c only, so that predict(), its candidate scans and the
+ * crossing root (engine_cells-inl.h) are one translation unit with the
+ * event loop that calls them: the hot loop is inlined as one piece.
+ * Static functions, for engine.c alone.
+ */
+#ifndef GF_ENGINE_PREDICT_INL_H
+#define GF_ENGINE_PREDICT_INL_H
+
+#include <stddef.h>
+#include <string.h>
+#include "engine_impl.h"
+#include "engine_cells-inl.h"
+#include "engine_pair-inl.h"
+
+#if GF_HAVE_AVX2
+#include <immintrin.h>
+#endif
+
+static double horizon(const gf_engine *e)
+{
+	double vmax = 0.0;
+	for (int32_t k = 0; k < e->n; k++) {
+		double v = e->p[k].vx * e->p[k].vx + e->p[k].vy * e->p[k].vy;
+		if (v > vmax) vmax = v;
+	}
+	return 0.125 / (2.0 * sqrt(vmax) + e->gamma + 1e-300);
+}
+
+/* The best event found so far in predict(). */
+typedef struct pick { double best; int32_t type, partner; } pick;
+
+/* Offer candidate j's event time t: earliest wins, ties go to the smaller
+ * index (a function of the state, so the order of candidates never matters). */
+static inline void pick_offer(pick *p, double t, int32_t j)
+{
+	if (t < p->best || (t == p->best && p->type == EV_COLL && j < p->partner)) {
+		p->best = t;
+		p->type = EV_COLL;
+		p->partner = j;
+	}
+}
+
+/* A candidate whose separation (dx, dy), relative velocity (wx, wy) and
+ * b = d.w, c2 = d^2 - sigma^2, D = b^2 - w^2 c2 passed the test below: its
+ * contact time (an overlapping approaching pair collides now). */
+static inline double pair_root(gf_engine *e, double dx, double dy, double wx, double wy,
+			       double bb, double c2, double D, double t_now, int32_t i, int32_t j)
+{
+	return c2 < 0.0 ? contact_time(e, dx, dy, wx, wy, t_now, i, j) : t_now + c2 / (-bb + sqrt(D));
+}
+
+/* Contact times of disk i (position and velocity ref = x, y, vx, vy at
+ * t_now) with the candidates cand[0..nc): one branch decides whether a root
+ * is needed at all, the rest is arithmetic on comparisons (half of the pairs
+ * recede, at random: a branch on that alone is mispredicted half the time).
+ * A root is needed when the pair approaches (b < 0) and its time, which is
+ * at least c2 / (-2 b) after t_now since sqrt(D) <= -b, could beat the best
+ * so far (with the best infinite and b = 0 the product is NaN: not taken).
+ * Disk i is among the candidates with exactly zero separation and b = 0. */
+static void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int32_t nc,
+			const double ref[4], double t_now, double tau, pick *p)
+{
+	double g = e->gamma, s2 = e->sigma2;
+	for (int32_t q = 0; q < nc; q++) {
+		int32_t j = cand[q];
+		const gf_pos *dj = &e->p[j];
+		double uj = t_now - dj->t;
+		double dx = dj->x + dj->vx * uj - ref[0], dy = dj->y + dj->vy * uj - ref[1];
+		double wx = dj->vx - ref[2], wy = dj->vy - ref[3];
+		/* le_min_image without branches: the same shifts, exactly */
+		double ky = (double)((dy > 0.5) - (dy < -0.5));
+		dy -= ky; dx -= ky * tau; wx -= ky * g;
+		double ds = dx - tau * dy;
+		dx -= (double)((ds > 0.5) - (ds < -0.5));
+		double bb = dx * wx + dy * wy;
+		double c2 = dx * dx + dy * dy - s2;
+		double a = wx * wx + wy * wy, D = bb * bb - a * c2;
+		if ((bb < 0.0) & (c2 * (1.0 - 1e-9) <= -2.0 * bb * (p->best - t_now)) &
+		    ((D > 0.0) | (c2 < 0.0)))
+			pick_offer(p, pair_root(e, dx, dy, wx, wy, bb, c2, D, t_now, i, j), j);
+	}
+}
+
+#if GF_HAVE_AVX2
+/* scan_scalar, four candidates at a time: the same operations in the same
+ * order on each lane (IEEE arithmetic, no fused multiply-add), so every
+ * value is bitwise what scan_scalar computes.  The four lanes are tested
+ * against the best before them; a lane scan_scalar would have skipped after
+ * a better time earlier in the group is offered and loses, so the pick is
+ * the same.  cand must have room for 4 entries past nc (padded with i). */
+__attribute__((target("avx2")))
+static void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
+		      const double ref[4], double t_now, double tau, pick *p)
+{
+	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
+	const double *bx = (const double *)((const char *)e->p + offsetof(gf_pos, x));
+	const double *by = (const double *)((const char *)e->p + offsetof(gf_pos, y));
+	const double *bvx = (const double *)((const char *)e->p + offsetof(gf_pos, vx));
+	const double *bvy = (const double *)((const char *)e->p + offsetof(gf_pos, vy));
+	const double *bt = (const double *)((const char *)e->p + offsetof(gf_pos, t));
+	const __m256d xi = _mm256_set1_pd(ref[0]), yi = _mm256_set1_pd(ref[1]);
+	const __m256d vxi = _mm256_set1_pd(ref[2]), vyi = _mm256_set1_pd(ref[3]);
+	const __m256d tn = _mm256_set1_pd(t_now), vtau = _mm256_set1_pd(tau);
+	const __m256d vg = _mm256_set1_pd(e->gamma), vs2 = _mm256_set1_pd(e->sigma2);
+	const __m256d half = _mm256_set1_pd(0.5), mhalf = _mm256_set1_pd(-0.5);
+	const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
+	const __m256d m2 = _mm256_set1_pd(-2.0), shrink = _mm256_set1_pd(1.0 - 1e-9);
+	enum { STRIDE = sizeof(gf_pos) / sizeof(double) };
+	_Static_assert(sizeof(gf_pos) % sizeof(double) == 0, "disk records in whole doubles");
+	for (int32_t q = 0; q < nc; q += 4) {
+		__m256i idx = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)&cand[q]));
+		idx = _mm256_mul_epi32(idx, _mm256_set1_epi64x(STRIDE));
+		__m256d x = _mm256_i64gather_pd(bx, idx, 8), y = _mm256_i64gather_pd(by, idx, 8);
+		__m256d vx = _mm256_i64gather_pd(bvx, idx, 8), vy = _mm256_i64gather_pd(bvy, idx, 8);
+		__m256d uj = _mm256_sub_pd(tn, _mm256_i64gather_pd(bt, idx, 8));
+		__m256d dx = _mm256_sub_pd(_mm256_add_pd(x, _mm256_mul_pd(vx, uj)), xi);
+		__m256d dy = _mm256_sub_pd(_mm256_add_pd(y, _mm256_mul_pd(vy, uj)), yi);
+		__m256d wx = _mm256_sub_pd(vx, vxi), wy = _mm256_sub_pd(vy, vyi);
+		__m256d ky = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(dy, half, _CMP_GT_OQ), one),
+					   _mm256_and_pd(_mm256_cmp_pd(dy, mhalf, _CMP_LT_OQ), one));
+		dy = _mm256_sub_pd(dy, ky);
+		dx = _mm256_sub_pd(dx, _mm256_mul_pd(ky, vtau));
+		wx = _mm256_sub_pd(wx, _mm256_mul_pd(ky, vg));
+		__m256d ds = _mm256_sub_pd(dx, _mm256_mul_pd(vtau, dy));
+		__m256d kx = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(ds, half, _CMP_GT_OQ), one),
+					   _mm256_and_pd(_mm256_cmp_pd(ds, mhalf, _CMP_LT_OQ), one));
+		dx = _mm256_sub_pd(dx, kx);
+		__m256d bb = _mm256_add_pd(_mm256_mul_pd(dx, wx), _mm256_mul_pd(dy, wy));
+		__m256d c2 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), vs2);
+		__m256d a = _mm256_add_pd(_mm256_mul_pd(wx, wx), _mm256_mul_pd(wy, wy));
+		__m256d D = _mm256_sub_pd(_mm256_mul_pd(bb, bb), _mm256_mul_pd(a, c2));
+		__m256d lim = _mm256_mul_pd(_mm256_mul_pd(m2, bb), _mm256_set1_pd(p->best - t_now));
+		__m256d take = _mm256_and_pd(
+			_mm256_and_pd(_mm256_cmp_pd(bb, zero, _CMP_LT_OQ),
+				      _mm256_cmp_pd(_mm256_mul_pd(c2, shrink), lim, _CMP_LE_OQ)),
+			_mm256_or_pd(_mm256_cmp_pd(D, zero, _CMP_GT_OQ), _mm256_cmp_pd(c2, zero, _CMP_LT_OQ)));
+		int bits = _mm256_movemask_pd(take);
+		if (__builtin_expect(bits == 0, 1))
+			continue;
+		double ax[4], ay[4], awx[4], awy[4], ab[4], ac[4], aD[4];
+		_mm256_storeu_pd(ax, dx); _mm256_storeu_pd(ay, dy);
+		_mm256_storeu_pd(awx, wx); _mm256_storeu_pd(awy, wy);
+		_mm256_storeu_pd(ab, bb); _mm256_storeu_pd(ac, c2); _mm256_storeu_pd(aD, D);
+		for (; bits; bits &= bits - 1) {
+			int l = __builtin_ctz((unsigned)bits);
+			int32_t j = cand[q + l];
+			pick_offer(p, pair_root(e, ax[l], ay[l], awx[l], awy[l], ab[l], ac[l], aD[l], t_now, i, j), j);
+		}
+	}
+}
+#endif
+
+/* Compute disk i's next event from time e->now; returns its time. */
+static double predict(gf_engine *e, int32_t i)
+{
+	gf_pos *di = &e->p[i];
+	gf_disk *dd = &e->d[i];
+	double t_now = e->now, tau = tau_at(e, t_now);
+	double best;
+	int32_t type, partner = -1, wrap = 0;
+	if (e->small) {
+		best = t_now + horizon(e);
+		type = EV_HORIZON;
+		for (int32_t j = 0; j < e->n; j++) {
+			if (j == i)
+				continue;
+			double dx, dy, wx, wy;
+			pair_at(di, &e->p[j], t_now, &dx, &dy, &wx, &wy);
+			double k = floor(dy + 0.5);
+			dy -= k; dx -= k * tau; wx -= k * e->gamma;
+			dx -= floor(dx + 0.5);
+			for (int my = -1; my <= 1; my++)
+				for (int mx = -1; mx <= 1; mx++) {
+					double t = contact_time(e, dx + mx + my * tau, dy + my,
+								wx + my * e->gamma, wy, t_now, i, j);
+					if (t < best || (t == best && type == EV_COLL && j < partner)) {
+						best = t; type = EV_COLL; partner = j;
+					}
+				}
+		}
+	} else {
+		best = crossing_of(e, i, &partner, &wrap);
+		if (best < t_now)
+			best = t_now;
+		type = EV_CROSS;
+		/* disk i at t_now, once */
+		double ui = t_now - di->t;
+		double xi = di->x + di->vx * ui, yi = di->y + di->vy * ui, vxi = di->vx, vyi = di->vy;
+		/* gather the candidates of the 3 x 3 cells without branching on the
+		 * counts: each cell's whole array is copied, the count says how much
+		 * of it is kept */
+		int32_t own[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
+		int32_t *cand = own;
+		neighbour_cells(e, dd->cell, nb);
+		const int32_t *cellv = e->cellv;
+		const uint8_t *cnt = e->cnt;
+		if (e->ccap == CELL_CAP) {
+#pragma GCC unroll 9
+			for (int k = 0; k < 9; k++) {
+				memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
+				nc += cnt[nb[k]];
+			}
+		} else {   /* a capped grid whose cells grew */
+			cand = e->cand;
+			for (int k = 0; k < 9; k++) {
+				memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
+				nc += cnt[nb[k]];
+			}
+		}
+		pick pk = { best, type, partner };
+		const double ref[4] = { xi, yi, vxi, vyi };
+#if GF_HAVE_AVX2
+		if (e->simd)
+			scan_avx2(e, i, cand, nc, ref, t_now, tau, &pk);
+		else
+#endif
+			scan_scalar(e, i, cand, nc, ref, t_now, tau, &pk);
+		best = pk.best;
+		type = pk.type;
+		partner = pk.partner;
+		if (type == EV_COLL)
+			wrap = 0;
+	}
+	if (isnan(best))
+		engine_fail(e, GF_ENONFINITE, "disk %d got a non-finite event time at t = %.12g", i,
+		            engine_abs_time(e, t_now));
+	dd->ev_type = (int8_t)type;
+	dd->ev_partner = partner;
+	dd->ev_wrap = (int8_t)wrap;
+	dd->ev_pcount = type == EV_COLL ? e->d[partner].ncoll : 0;
+	return best;
+}
+
+static inline void repredict(gf_engine *e, int32_t i)
+{
+	calendar_update(&e->cal, i, predict(e, i));
+}
+
+#endif

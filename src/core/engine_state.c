@@ -1,0 +1,314 @@
+/* engine_state.c - the engine's exact state: the digest and the field table.
+ *
+ * The digest of the disks, calendar, clock, counters and RNG, and the
+ * engine's rows of the state table (state_impl.h): the same table saves,
+ * loads and validates them; engine_state_finish rebuilds what is derived
+ * (cells, kept crossings, the calendar's order) and checks the rest.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "engine_impl.h"
+#include "engine_cells-inl.h"
+#include "state_impl.h"
+
+/* The digest covers the disks, the calendar keys, the clock, the counters
+ * and the RNG (the order of disks within a cell never changes an outcome:
+ * ties are broken by disk index, and a restored engine refills the cells).
+ * It leaves out since_rebase, which without shear decides where the next
+ * re-base of local time falls and so the round-off after it: two engines
+ * equal but for it have equal digests and may part later.  Adding it would
+ * change every digest recorded (tests, fixtures, docs); the saved state
+ * carries it (engine/since_rebase), so a resumed run is exact. */
+/* The disk as the digest sees it: the single 192-byte record the engine
+ * kept before its split into gf_pos and gf_disk (padding zero), with the
+ * crossing it cached, so that digests recorded before the split (docs,
+ * tests/snapshot's fixture) still name the same states. */
+typedef struct digest_disk {
+	double x, y, vx, vy, t;
+	int32_t cell, id;
+	uint64_t ncoll;
+	int32_t ev_type, ev_partner, ev_wrap;
+	uint64_t ev_pcount;
+	double t_last, cross_t;
+	int32_t cross_cell, cross_wrap;
+	uint64_t pad[3];
+	int32_t pad2;
+} __attribute__((aligned(64))) digest_disk;
+_Static_assert(sizeof(digest_disk) == 192, "the digest's disk record is the old layout");
+
+/* Disk i's next crossing as the state shows it (cell mode; zero in the
+ * all-pairs mode, where it was never set). */
+static double crossing_state(const gf_engine *e, int32_t i, int32_t *cell, int32_t *wrap)
+{
+	if (e->small) {
+		*cell = *wrap = 0;
+		return 0.0;
+	}
+	return crossing_of(e, i, cell, wrap);
+}
+
+uint64_t gf_engine_digest(const gf_engine *e)
+{
+	uint64_t h = FNV_INIT;
+	for (int32_t i = 0; i < e->n; i++) {
+		digest_disk d;
+		memset(&d, 0, sizeof(d));
+		const gf_pos *p = &e->p[i];
+		const gf_disk *c = &e->d[i];
+		d.x = p->x; d.y = p->y; d.vx = p->vx; d.vy = p->vy; d.t = p->t;
+		d.cell = c->cell; d.id = c->id; d.ncoll = c->ncoll;
+		d.ev_type = c->ev_type; d.ev_partner = c->ev_partner; d.ev_wrap = c->ev_wrap;
+		d.ev_pcount = c->ev_pcount; d.t_last = c->t_last;
+		d.cross_t = crossing_state(e, i, &d.cross_cell, &d.cross_wrap);
+		h = fnv1a(h, &d, sizeof(d));
+	}
+	for (int32_t i = 0; i <= e->n; i++) {
+		double t = calendar_key(&e->cal, i);
+		h = fnv1a(h, &t, sizeof(t));
+	}
+	double extra[3] = { e->now, (double)e->epoch, e->base };
+	h = fnv1a(h, extra, sizeof(extra));
+	uint64_t cnt[3] = { e->ncollisions, e->nevents, e->ntc };
+	h = fnv1a(h, cnt, sizeof(cnt));
+	h = fnv1a(h, gsl_rng_state(e->rng), gsl_rng_size(e->rng));
+	return h;
+}
+
+/* ------------------------------------------------------- exact state */
+
+/* GSL's MT19937 state (gsl/rng/mt.c): saved as 624 fixed-width words and
+ * the position, not as the ABI's unsigned longs. */
+typedef struct mt_state { unsigned long mt[GF_MT_N]; int mti; } mt_state;
+
+_Static_assert(sizeof(int) == 4 && sizeof(unsigned) == 4, "state fields assume 32-bit int");
+/* A field added to one of these structs must be added to engine_state_table
+ * (or declared derived) before this compiles again. */
+_Static_assert(sizeof(gf_disk) == 40, "gf_disk changed: update engine_state_table");
+_Static_assert(sizeof(gf_pos) == 40, "gf_pos changed: update engine_state_table");
+
+/* The disk fields a snapshot holds that are not stored as they are saved:
+ * ev_type and ev_wrap (bytes in gf_disk, I32 in the file) and the crossing
+ * (not stored at all, see engine_impl.h), filled by engine_state_gather
+ * and read back by engine_state_finish. */
+typedef struct disk_scratch { double cross_t; int32_t ev_type, ev_wrap, cross_cell, cross_wrap; } disk_scratch;
+_Static_assert(sizeof(gf_accum) == 7 * 8, "gf_accum changed: update engine_state_table");
+_Static_assert(sizeof(gf_engine_config) == 11 * 8, "gf_engine_config changed: update engine_state_table");
+
+void engine_state_table(gf_engine *e, gf_state *st)
+{
+	gf_engine_config *cfg = st->loading ? &st->cfg : &e->cfg;
+	int64_t n = e->n;
+	gf_disk *d = e->d;
+	gf_pos *p = e->p;
+	gf_field *f;
+	free(st->disks);
+	st->disks = calloc(n > 0 ? (size_t)n : 1, sizeof(disk_scratch));
+	if (!st->disks) {
+		st->oom = 1;
+		return;
+	}
+	disk_scratch *x = st->disks;
+	/* the configuration the state was made for: compared on loading */
+	STATE_SCALAR(st, "engine/config", "n", GF_FT_I64, &cfg->n, "", "number of disks N");
+	STATE_SCALAR(st, "engine/config", "area_fraction", GF_FT_F64, &cfg->area_fraction, "", "nu");
+	STATE_SCALAR(st, "engine/config", "restitution", GF_FT_F64, &cfg->restitution, "", "e");
+	STATE_SCALAR(st, "engine/config", "tc_time", GF_FT_F64, &cfg->tc_time, "t", "TC model duration");
+	STATE_SCALAR(st, "engine/config", "shear_rate", GF_FT_F64, &cfg->shear_rate, "1/t", "gamma");
+	STATE_SCALAR(st, "engine/config", "temperature", GF_FT_F64, &cfg->temperature, "", "initial T");
+	STATE_SCALAR(st, "engine/config", "melt", GF_FT_F64, &cfg->melt, "", "melting collisions per disk");
+	STATE_SCALAR(st, "engine/config", "init", GF_FT_I32, &cfg->init, "", "GF_INIT_*");
+	STATE_SCALAR(st, "engine/config", "seed", GF_FT_U64, &cfg->seed, "", "RNG seed");
+	STATE_SCALAR(st, "engine/config", "acc_flags", GF_FT_U32, &cfg->acc_flags, "", "GF_ACC_* bits");
+	STATE_SCALAR(st, "engine/config", "angle_bins", GF_FT_I32, &cfg->angle_bins, "", "C(theta) bins");
+	STATE_SCALAR(st, "engine/config", "force_small", GF_FT_I32, &cfg->force_small, "", "all-pairs mode forced");
+	/* the disks in storage order (which decides ties); position, velocity
+	 * and own time are the H5MD datasets below, by identity */
+	/* (the range check runs before any scatter: the particles' rows are addressed by id) */
+	field_range(STATE_MEMBER(st, "disks", "id", GF_FT_I32, d, n, id, "",
+				 "identity of storage record i (its row in /particles/all)"), 0, (double)n - 1);
+	STATE_MEMBER(st, "disks", "cell", GF_FT_I32, d, n, cell, "", "cell index (cell mode)");
+	STATE_MEMBER(st, "disks", "ncoll", GF_FT_U64, d, n, ncoll, "", "collisions of the disk");
+	field_range(STATE_MEMBER(st, "disks", "ev_type", GF_FT_I32, x, n, ev_type, "",
+				 "pending event: 0 none, 1 collision, 2 crossing, 3 horizon"), EV_NONE, EV_HORIZON);
+	STATE_MEMBER(st, "disks", "ev_partner", GF_FT_I32, d, n, ev_partner, "", "collision partner or target cell");
+	field_range(STATE_MEMBER(st, "disks", "ev_wrap", GF_FT_I32, x, n, ev_wrap, "", "image shift of a crossing"), -1, 1);
+	STATE_MEMBER(st, "disks", "ev_pcount", GF_FT_U64, d, n, ev_pcount, "", "partner's ncoll at prediction");
+	field_nan(field_flags(STATE_MEMBER(st, "disks", "t_last", GF_FT_F64, d, n, t_last, "t", "local time of the last collision"),
+		    GF_FF_NOINF));
+	field_nan(field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, x, n, cross_t, "t", "cached next cell crossing"),
+		    GF_FF_NOINF));
+	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, x, n, cross_cell, "", "cached crossing's target cell");
+	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, x, n, cross_wrap, "", "cached crossing's image shift"), -1, 1);
+	/* the H5MD particle datasets, rows by identity (after disks/id, which maps them) */
+	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &p[0].x, sizeof(*p), "L",
+		      "lab position at the disk's own time");
+	field_rows_by(field_range(f, -2.0, 2.0), &d[0].id, sizeof(*d));
+	f = state_add(st, "particles", "velocity", GF_FT_F64, 2, (uint64_t)n, 2, &p[0].vx, sizeof(*p), "L/t",
+		      "lab velocity");
+	field_rows_by(f, &d[0].id, sizeof(*d));
+	f = STATE_MEMBER(st, "particles", "local_time", GF_FT_F64, p, n, t, "t",
+			 "the disk's own time within the epoch: absolute time = @origin + local_time");
+	field_rows_by(f, &d[0].id, sizeof(*d));
+	/* the calendar: one key per disk and the epoch end (order rebuilt from the keys) */
+	f = state_add(st, "calendar", "key", GF_FT_F64, 1, (uint64_t)n + 1, 0, &e->cal.e[0].key,
+		      sizeof(e->cal.e[0]), "t", "event time of id (disks 0..N-1 in storage order, N the epoch end)");
+	field_nan(field_flags(f, GF_FF_NOINF));
+	/* clock and counters */
+	field_range(STATE_SCALAR(st, "engine", "restitution", GF_FT_F64, &e->e, "", "restitution in force"), 0, 1);
+	field_range(STATE_SCALAR(st, "engine", "shear_rate", GF_FT_F64, &e->gamma, "1/t", "shear rate in force"), 0, 1e300);
+	STATE_SCALAR(st, "engine", "now", GF_FT_F64, &e->now, "t", "local time of the last event");
+	STATE_SCALAR(st, "engine", "epoch", GF_FT_I64, &e->epoch, "", "epochs under shear: t_abs = epoch / gamma + t");
+	STATE_SCALAR(st, "engine", "base", GF_FT_F64, &e->base, "t", "time origin without shear");
+	STATE_SCALAR(st, "engine", "base_c", GF_FT_F64, &e->base_c, "t", "compensation term of base");
+	STATE_SCALAR(st, "engine", "since_rebase", GF_FT_U64, &e->since_rebase, "", "collisions since the last re-base");
+	STATE_SCALAR(st, "engine", "collisions", GF_FT_U64, &e->ncollisions, "", "collisions so far");
+	STATE_SCALAR(st, "engine", "events", GF_FT_U64, &e->nevents, "", "events so far");
+	STATE_SCALAR(st, "engine", "tc_count", GF_FT_U64, &e->ntc, "", "collisions made elastic by TC");
+	field_range(STATE_SCALAR(st, "engine", "last_i", GF_FT_I64, &e->last_i, "", "last collision's disk"), -1, (double)n - 1);
+	field_range(STATE_SCALAR(st, "engine", "last_j", GF_FT_I64, &e->last_j, "", "last collision's partner"), -1, (double)n - 1);
+	field_nan(STATE_SCALAR(st, "engine", "last_t", GF_FT_F64, &e->last_t, "t", "last collision's time (NaN before the first)"));
+	STATE_SCALAR(st, "engine", "win_count", GF_FT_U64, &e->win_count, "", "collapse guard: collisions in the window");
+	STATE_SCALAR(st, "engine", "win_start", GF_FT_F64, &e->win_start, "t", "collapse guard: window start");
+	STATE_SCALAR(st, "engine", "win_avg", GF_FT_F64, &e->win_avg, "t", "collapse guard: mean window duration");
+	STATE_SCALAR(st, "engine", "sA1", GF_FT_F64, &e->sA1, "L/t", "kinetic sum of a = vx - gamma y(0)");
+	STATE_SCALAR(st, "engine", "sB1", GF_FT_F64, &e->sB1, "L/t", "kinetic sum of b = vy");
+	STATE_SCALAR(st, "engine", "sA2", GF_FT_F64, &e->sA2, "L^2/t^2", "kinetic sum of a^2");
+	STATE_SCALAR(st, "engine", "sAB", GF_FT_F64, &e->sAB, "L^2/t^2", "kinetic sum of a b");
+	STATE_SCALAR(st, "engine", "sB2", GF_FT_F64, &e->sB2, "L^2/t^2", "kinetic sum of b^2");
+	field_range(STATE_SCALAR(st, "engine", "acc", GF_FT_U32, &e->acc, "", "GF_ACC_* in force"), 0, 7);
+	STATE_SCALAR(st, "engine", "acc_t", GF_FT_F64, &e->acc_t, "t", "local time the kinetic integral has reached");
+	/* the accumulators since the last gf_engine_take_accum (the rest of
+	 * engine/accum is the observers': src/observe/) */
+	gf_accum *A = &e->A;
+	STATE_SCALAR(st, "engine/accum", "duration", GF_FT_F64, &A->duration, "t", "time covered");
+	STATE_ARRAY(st, "engine/accum", "kin", GF_FT_F64, A->kin, 3, "L^2/t", "integral of sum C (x) C: xx, xy, yy");
+	STATE_SCALAR(st, "engine/accum", "diss", GF_FT_F64, &A->diss, "L^2/t^2", "kinetic energy lost");
+	STATE_SCALAR(st, "engine/accum", "collisions", GF_FT_U64, &A->collisions, "", "collisions");
+	STATE_SCALAR(st, "engine/accum", "tc_elastic", GF_FT_U64, &A->tc_elastic, "", "of which elastic by TC");
+	/* the RNG: GSL mt19937 */
+	STATE_ARRAY(st, "rng", "mt", GF_FT_U32, st->mt, GF_MT_N, "", "MT19937 state words");
+	field_range(STATE_SCALAR(st, "rng", "mti", GF_FT_I32, &st->mti, "", "MT19937 position"), 0, GF_MT_N);
+}
+
+void engine_state_gather(const gf_engine *e, gf_state *st)
+{
+	const mt_state *m = gsl_rng_state(e->rng);
+	for (int k = 0; k < GF_MT_N; k++)
+		st->mt[k] = (uint32_t)m->mt[k];
+	st->mti = m->mti;
+	disk_scratch *x = st->disks;
+	if (!x)
+		return;
+	for (int32_t i = 0; i < e->n; i++) {
+		x[i].ev_type = e->d[i].ev_type;
+		x[i].ev_wrap = e->d[i].ev_wrap;
+		x[i].cross_t = crossing_state(e, i, &x[i].cross_cell, &x[i].cross_wrap);
+	}
+}
+
+int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
+{
+	const gf_engine_config *q = &e->cfg, *c = &st->cfg;
+	if (c->n != q->n || c->area_fraction != q->area_fraction || c->restitution != q->restitution ||
+	    c->tc_time != q->tc_time || c->shear_rate != q->shear_rate ||
+	    c->temperature != q->temperature || c->melt != q->melt || c->init != q->init ||
+	    c->seed != q->seed || c->acc_flags != q->acc_flags || c->angle_bins != q->angle_bins ||
+	    c->force_small != q->force_small) {
+		snprintf(err, errlen, "state group /granflow/state/engine/config belongs to another "
+			 "configuration (N=%lld nu=%g e=%g rate=%g seed=%llu) than the scene",
+			 (long long)c->n, c->area_fraction, c->restitution, c->shear_rate,
+			 (unsigned long long)c->seed);
+		return -EINVAL;
+	}
+	if (strcmp(gsl_rng_name(e->rng), "mt19937") != 0 || gsl_rng_size(e->rng) != sizeof(mt_state)) {
+		snprintf(err, errlen, "this build's GSL mt19937 state is not %zu bytes", sizeof(mt_state));
+		return -EINVAL;
+	}
+	mt_state *m = gsl_rng_state(e->rng);
+	for (int k = 0; k < GF_MT_N; k++)
+		m->mt[k] = st->mt[k];
+	m->mti = st->mti;
+	/* sanity of what was read: values, indices, times */
+	if (!(e->e == c->restitution || e->e == 1.0) || !(e->gamma == c->shear_rate || e->gamma == 0.0)) {
+		snprintf(err, errlen, "state fields engine/restitution %g and engine/shear_rate %g do "
+			 "not fit the scene", e->e, e->gamma);
+		return -EINVAL;
+	}
+	e->epoch_half = e->gamma > 0 ? 0.5 / e->gamma : INFINITY;
+	origin_refresh(e);
+	cell_geometry(e);
+	int32_t ncell = e->small ? 0 : e->ncol * e->nrow;
+	const disk_scratch *x = st->disks;
+	for (int32_t i = 0; i < e->n; i++) {
+		gf_disk *d = &e->d[i];
+		d->ev_type = (int8_t)x[i].ev_type;   /* both range-checked on loading */
+		d->ev_wrap = (int8_t)x[i].ev_wrap;
+		d->flags = 0;
+		if (e->p[i].t > e->now || (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||
+		    (!e->small && (d->cell < 0 || d->cell >= ncell ||
+				   (d->ev_type == EV_CROSS && (d->ev_partner < 0 || d->ev_partner >= ncell))))) {
+			snprintf(err, errlen, "disk record %d has an impossible state (own time %g after "
+				 "engine/now %g, or disks/cell %d, disks/ev_type %d, disks/ev_partner %d out "
+				 "of range)", i, e->p[i].t, e->now, d->cell, d->ev_type, d->ev_partner);
+			return -EINVAL;
+		}
+	}
+	/* every identity once */
+	uint8_t *seen = calloc(e->n > 0 ? (size_t)e->n : 1, 1);
+	if (!seen) {
+		snprintf(err, errlen, "out of memory for checking disks/id");
+		return -ENOMEM;
+	}
+	for (int32_t i = 0; i < e->n; i++) {
+		int32_t id = e->d[i].id;
+		if (id < 0 || id >= e->n || seen[id]++) {
+			snprintf(err, errlen, "state field /granflow/state/disks/id[%d] is %d, outside 0..%d "
+				 "or twice", i, id, e->n - 1);
+			free(seen);
+			return -EINVAL;
+		}
+	}
+	free(seen);
+	if (!e->small) {
+		if (cells_alloc(e) < 0) {
+			snprintf(err, errlen, "out of memory for the cells");
+			return -ENOMEM;
+		}
+		for (int32_t i = 0; i < e->n; i++)
+			cell_insert(e, i, e->d[i].cell);
+		if (e->failed) {
+			snprintf(err, errlen, "the saved cells (disks/cell) are impossible: %s", e->err);
+			return -EINVAL;
+		}
+		/* a saved crossing that is not the one of the position (a disk moved
+		 * on by a refused collision) is kept as it was */
+		xo_clear(e);
+		for (int32_t i = 0; i < e->n; i++) {
+			int32_t cell, wrap;
+			double t = crossing_time(e, &e->p[i], e->d[i].cell, &cell, &wrap);
+			if (!memcmp(&t, &x[i].cross_t, sizeof t) && cell == x[i].cross_cell && wrap == x[i].cross_wrap)
+				continue;
+			if (x[i].cross_cell < 0 || x[i].cross_cell >= ncell) {
+				snprintf(err, errlen, "state field /granflow/state/disks/cross_cell[%d] is %d, "
+					 "outside 0..%d", i, x[i].cross_cell, ncell - 1);
+				return -EINVAL;
+			}
+			xo_put(e, i, x[i].cross_t, x[i].cross_cell, x[i].cross_wrap);
+		}
+		if (e->failed) {
+			snprintf(err, errlen, "%s", e->err);
+			return -ENOMEM;
+		}
+	}
+	calendar_heapify(&e->cal);
+	double md = engine_min_distance(e);
+	if (md < 1.0 - 1e-9) {
+		snprintf(err, errlen, "two disks overlap in the saved state (closest pair at %.12g sigma)", md);
+		return -EINVAL;
+	}
+	return 0;
+}
