@@ -8,7 +8,9 @@
  * crystalline_fraction, band_centre, band_width, psi6), and
  *   series.h5               H5MD 1.1: /h5md, /observables/<name>/{step,
  *                           time, value} (HDF5 external storage: the raw
- *                           files above, relative names) and
+ *                           files above, relative names; time and value
+ *                           with the unit attribute of the live results.h5,
+ *                           from gf_series_unit) and
  *                           /observables/<name>@every
  * (series the run does not measure are empty datasets in series.h5).
  *
@@ -51,6 +53,13 @@
 #define POINT 8              /* bytes per point in each raw column */
 
 static const char *const column[3] = {"step", "time", "value"};
+
+/* The unit attribute of column c of series k (none for the step), as in
+ * results.h5 (src/io/results_h5.c: the one table, gf_series_unit). */
+static const char *column_unit(int k, int c)
+{
+	return c == 0 ? NULL : c == 1 ? "1/gamma" : gf_series_unit(k);
+}
 
 struct gf_store {
 	char *dir;                      /* the state directory */
@@ -178,8 +187,11 @@ static int write_index(gf_store *st, const gf_run *run, int sync, char *err, siz
 					     column[c]);
 			else if ((d = H5Dcreate2(g, column[c], col_type(c), sp, H5P_DEFAULT, dcpl, H5P_DEFAULT)) < 0)
 				r = h5u_fail(why, sizeof why, "H5Dcreate2", "dataset", g, column[c]);
-			else
+			else {
+				if (column_unit(k, c))
+					r = h5u_attr_string(d, "unit", column_unit(k, c), why, sizeof why);
 				H5Dclose(d);
+			}
 			if (dcpl >= 0)
 				H5Pclose(dcpl);
 			if (sp >= 0)

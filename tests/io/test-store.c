@@ -3,13 +3,15 @@
  * every point, at the right place, equal to a run that kept everything in
  * memory (same scene and seed: bitwise the same series).  The run forgets
  * stored points but for GF_SERIES_TAIL, so a store that lost track of
- * what it holds cannot be repaired from the run. */
+ * what it holds cannot be repaired from the run.  The index series.h5
+ * gives time and value the unit attribute results.h5 gives them. */
 #include <signal.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <hdf5.h>
 #include "../check.h"
 #include "granflow/granflow.h"
 #include "granflow/io.h"
@@ -36,6 +38,48 @@ static int64_t file_points(const char *dir, int k, const char *col)
 	snprintf(path, sizeof path, "%s/series.d/%s.%s", dir, gf_series_name(k), col);
 	CHECKF(stat(path, &sb) == 0, "stat %s", path);
 	return (int64_t)sb.st_size / 8;
+}
+
+/* The unit attribute of dataset obj in f ("" if it has none). */
+static void unit_of(hid_t f, const char *obj, char *buf, size_t len)
+{
+	buf[0] = 0;
+	if (H5Aexists_by_name(f, obj, "unit", H5P_DEFAULT) <= 0)
+		return;
+	hid_t a = H5Aopen_by_name(f, obj, "unit", H5P_DEFAULT, H5P_DEFAULT);
+	CHECK(a >= 0);
+	hid_t t = H5Aget_type(a);
+	CHECK(t >= 0 && H5Tget_class(t) == H5T_STRING && H5Tis_variable_str(t) == 0);
+	size_t n = H5Tget_size(t);
+	char *s = calloc(1, n + 1);
+	CHECK(s && H5Aread(a, t, s) >= 0);
+	snprintf(buf, len, "%s", s);
+	free(s);
+	H5Tclose(t);
+	H5Aclose(a);
+}
+
+/* Every series of the index has the unit of results.h5 on time and value
+ * (gf_series_unit), none on step. */
+static void check_units(const char *dir)
+{
+	char path[4200], obj[256], u[128];
+	snprintf(path, sizeof path, "%s/series.h5", dir);
+	hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+	CHECKF(f >= 0, "open %s", path);
+	for (int k = 0; k < GF_SERIES_COUNT; k++) {
+		snprintf(obj, sizeof obj, "/observables/%s/step", gf_series_name(k));
+		unit_of(f, obj, u, sizeof u);
+		CHECKF(!strcmp(u, ""), "%s@unit is '%s', want none", obj, u);
+		snprintf(obj, sizeof obj, "/observables/%s/time", gf_series_name(k));
+		unit_of(f, obj, u, sizeof u);
+		CHECKF(!strcmp(u, "1/gamma"), "%s@unit is '%s', want '1/gamma'", obj, u);
+		snprintf(obj, sizeof obj, "/observables/%s/value", gf_series_name(k));
+		unit_of(f, obj, u, sizeof u);
+		CHECKF(gf_series_unit(k)[0] && !strcmp(u, gf_series_unit(k)), "%s@unit is '%s', want '%s'",
+		       obj, u, gf_series_unit(k));
+	}
+	H5Fclose(f);
 }
 
 int main(void)
@@ -92,6 +136,7 @@ int main(void)
 		gf_store_series_free(got);
 	}
 	CHECKF(measured >= 2, "only %d series measured", measured);
+	check_units(dir);
 	gf_store_close(st);
 	gf_run_free(r);
 	gf_run_free(ref);
