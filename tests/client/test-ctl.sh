@@ -20,13 +20,9 @@ G=$(realpath "$G")
 C=$(realpath "$C")
 # shellcheck source=tests/testlib.sh
 . "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-ctl.XXXXXX") || exit 1
+make_tmp ctl
 daemon=
-cleanup() {
-	[ -n "$daemon" ] && kill "$daemon" 2>/dev/null && wait "$daemon" 2>/dev/null
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
+at_exit() { [ -n "$daemon" ] && kill "$daemon" 2>/dev/null && wait "$daemon" 2>/dev/null; }
 cd "$tmp" || exit 1
 
 
@@ -258,5 +254,4 @@ else
 	echo "skip: /usr/bin/python3 without h5py: flagged-error cases not run"
 fi
 
-echo "$passes passed, $fails failed"
-[ "$fails" -eq 0 ]
+finish

@@ -8,12 +8,9 @@
 set -u
 B=${1:?usage: test-install.sh BUILD_DIR VERSION}
 V=${2:?usage: test-install.sh BUILD_DIR VERSION}
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-install.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
-fails=0
-passes=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; passes=$((passes + 1)); }
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp install
 
 if ! meson install -C "$B" --destdir "$tmp/root" --no-rebuild --quiet >"$tmp/log" 2>&1; then
 	fail "meson install failed: $(tail -n 5 "$tmp/log")"
@@ -59,5 +56,4 @@ if [[ $out == *"not a sweep directory"* ]]; then
 else
 	fail "installed granflow-sweep: $out"
 fi
-echo "$passes passed, $fails failed"
-[ "$fails" -eq 0 ]
+finish

@@ -10,15 +10,9 @@ set -u
 G=$(realpath "${1:?usage: test-averages.sh GRANFLOWD GRANFLOWCTL}")
 C=$(realpath "${2:?usage: test-averages.sh GRANFLOWD GRANFLOWCTL}")
 py=$(PATH=/usr/bin:/bin command -v python3 || command -v python3)
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-avg.XXXXXX") || exit 1
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
 # shellcheck source=tests/testlib.sh
-. "$(dirname "$0")/../testlib.sh"
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp avg
 
 # start NAME ARGS...: granflowd in $tmp/NAME with its socket, until it answers
 start() {
@@ -103,5 +97,4 @@ r=$("$C" --socket "$s" get T blocks extra)
 jcheck "get T blocks extra" "$r" '"usage" in r["error"]'
 "$C" --socket "$s" stop >/dev/null
 
-echo "$passes passed, $fails failed"
-[ "$fails" -eq 0 ]
+finish

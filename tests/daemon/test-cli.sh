@@ -15,8 +15,7 @@ if ! command -v h5dump >/dev/null || ! command -v h5ls >/dev/null; then
 fi
 # shellcheck source=tests/testlib.sh
 . "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-cli.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
+make_tmp cli
 cd "$tmp" || exit 1
 
 
@@ -179,5 +178,4 @@ else
 	pass "inelastic collapse exits 4 with a diagnosis"
 fi
 
-echo "$passes passed, $fails failed"
-[ "$fails" -eq 0 ]
+finish

@@ -7,16 +7,15 @@
 gfd=$1
 ctl=$2
 plot=$3
-tmp=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$tmp"' EXIT
-# shellcheck source=../testlib.sh
-source "$(dirname "$0")/../testlib.sh"
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp extend
+at_exit() { kill $(jobs -p) 2>/dev/null; }
 py=/usr/bin/python3
 # a store whose columns are raw files next to series.h5 (HDF5 external storage)
 export HDF5_EXTFILE_PREFIX='${ORIGIN}'
 [ -x $py ] || py=python3
 small=(--no-progress --set particles.count=256 --set run.equilibrate=50)
-digest() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1"; }
 
 # ---- 1. extend: run 100 then extend to 200 == run 200 (same blocks, same digest)
 run "$gfd" "${small[@]}" --state-dir "$tmp/long" --set run.measure=200
@@ -29,8 +28,8 @@ if [ "$rc" != 0 ]; then
 	fail "--resume latest --set run.measure=200 exited $rc: $err"
 elif ! grep -q "phase done after 64000 collisions" "$tmp/ext.out"; then
 	fail "the extended run did not measure to 200 collisions per disk: $(grep phase "$tmp/ext.out")"
-elif [ -z "$(digest "$tmp/long.out")" ] || [ "$(digest "$tmp/ext.out")" != "$(digest "$tmp/long.out")" ]; then
-	fail "run 100 + extend to 200 gives digest $(digest "$tmp/ext.out"), run 200 gives $(digest "$tmp/long.out")"
+elif [ -z "$(digest_of "$tmp/long.out")" ] || [ "$(digest_of "$tmp/ext.out")" != "$(digest_of "$tmp/long.out")" ]; then
+	fail "run 100 + extend to 200 gives digest $(digest_of "$tmp/ext.out"), run 200 gives $(digest_of "$tmp/long.out")"
 else
 	pass "extend: a done run with a larger run.measure goes on; digest equals the uninterrupted run's"
 fi
@@ -188,5 +187,4 @@ print("ok")
 EOF
 grep -q '^ok$' "$tmp/py" && pass "snapshot datasets carry unit attributes" || fail "snapshot units: $(cat "$tmp/py")"
 
-echo "$passes passed, $fails failed"
-[ "$fails" = 0 ]
+finish

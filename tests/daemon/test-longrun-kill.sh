@@ -24,8 +24,9 @@ set -u
 G=$(realpath "${1:?usage: test-longrun-kill.sh GRANFLOWD KILLSHIM.so}")
 SHIM=$(realpath "${2:?usage: test-longrun-kill.sh GRANFLOWD KILLSHIM.so}")
 command -v h5dump >/dev/null || { echo "FAIL: h5dump is needed"; exit 1; }
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-kill.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp kill
 seed=${KILL_SEED:-$(( $(date +%s) % 100000 ))}
 RANDOM=$seed
 echo "KILL_SEED=$seed"
@@ -35,7 +36,6 @@ scene=(--no-progress --set particles.count=$N --set observables=[temperature] --
        --set run.equilibrate=100 --set run.measure=$(( 2000000 / N - 100 ))
        --set snapshots.every_collisions=40000 --set snapshots.every_seconds=0 --set snapshots.keep=4
        --set run.seed=11)
-. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
 
 "$G" "${scene[@]}" --state-dir "$tmp/ref" >"$tmp/ref.out" 2>"$tmp/ref.err" ||
 	{ echo "FAIL: uninterrupted run: $(tail -n 3 "$tmp/ref.err")"; exit 1; }

@@ -14,18 +14,10 @@
 set -u
 G=${1:?usage: test-reliability.sh GRANFLOWD GRANFLOWCTL}
 C=${2:?usage: test-reliability.sh GRANFLOWD GRANFLOWCTL}
-tmp=$(mktemp -d /tmp/granflow-reliability.XXXXXX)
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-npass=0 nfail=0
-pass() { echo "ok: $*"; npass=$((npass + 1)); }
-fail() { echo "FAIL: $*"; nfail=$((nfail + 1)); }
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp reliability
 
-field() { python3 -c 'import json,sys; print(json.loads(sys.argv[1])[sys.argv[2]])' "$1" "$2"; }
 # wait_for FILE PATTERN: until the daemon's log has the line (20 s at most)
 wait_for() {
 	for _ in $(seq 400); do
@@ -179,5 +171,4 @@ rc=$?
 	pass "a directory at the final snapshot's name is moved aside; the snapshot is written, exit 0" ||
 	fail "directory at the final name: exit $rc, $(cat "$tmp/f2.err")"
 
-echo "$npass passed, $nfail failed"
-[ "$nfail" = 0 ]
+finish

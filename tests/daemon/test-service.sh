@@ -22,35 +22,11 @@ for p in python3 h5dump; do
 done
 # the system's python3 if there is one: it starts faster than a pyenv shim
 py=$(PATH=/usr/bin:/bin command -v python3 || command -v python3)
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-svc.XXXXXX") || exit 1
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp svc
 cd "$tmp" || exit 1
 SECONDS=0
-
-fails=0
-passes=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; passes=$((passes + 1)); }
-
-# jcheck DESC JSON PYEXPR: the reply parses as JSON and PYEXPR (over r) holds
-jcheck() {
-	local out
-	if out=$("$py" -c '
-import json, sys
-r = json.loads(sys.argv[1])
-assert isinstance(r, dict), "not an object"
-ok = eval(sys.argv[2])
-sys.exit(0 if ok else 1)' "$2" "$3" 2>&1); then
-		pass "$1"
-	else
-		fail "$1: reply $(printf %.300s "$2") fails $3 $out"
-	fi
-}
 
 # wait_socket SOCK PID: until granflowctl status answers (10 s)
 wait_socket() {
@@ -63,7 +39,6 @@ wait_socket() {
 }
 
 # field JSON KEY
-field() { "$py" -c 'import json,sys; print(json.loads(sys.argv[1])[sys.argv[2]])' "$1" "$2"; }
 
 # raw SOCK PYTHON...: run a small python client with s = connected socket
 raw() {
@@ -425,25 +400,13 @@ echo "protocol part: ${SECONDS}s"
 scene=(--no-progress --set particles.count=512 --set run.equilibrate=300 --set run.measure=4700
 	--set snapshots.every_collisions=20000 --set snapshots.keep=3 --set run.seed=2385)
 
-# dump_results FILE: every dataset and attribute at full precision, the filename,
-# the wall-clock objects (error_vs_runtime/wall_seconds) and the run id (each
-# run has its own) left out
-dump_results() {
-	h5dump -m %.17g "$1" | sed 1d | awk '
-		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id)"/ { skip = 1; depth = 0 }
-		skip == 1 { depth += gsub(/{/, "{"); depth -= gsub(/}/, "}"); if (depth <= 0) skip = 0; next }
-		{ print }'
-}
-
-digest_of() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1" | tail -n 1; }
-
 "$G" "${scene[@]}" --state-dir "$tmp/ref" >"$tmp/ref.out" 2>"$tmp/ref.err"
 rc=$?
 ref=$(digest_of "$tmp/ref.out")
 if [ "$rc" != 0 ] || [ -z "$ref" ]; then
 	fail "uninterrupted run: exit $rc, digest '$ref': $(tail -n 3 "$tmp/ref.err")"
 fi
-dump_results "$tmp/ref/results.h5" >"$tmp/ref.dump"
+dump_h5 "$tmp/ref/results.h5" >"$tmp/ref.dump"
 echo "uninterrupted run: digest $ref, ${SECONDS}s"
 
 # compare NAME DIR OUT: digest and results equal to the uninterrupted run
@@ -454,7 +417,7 @@ compare() {
 		fail "$1: digest $d differs from the uninterrupted run's $ref"
 		return
 	fi
-	dump_results "$2/results.h5" >"$tmp/cmp.dump"
+	dump_h5 "$2/results.h5" >"$tmp/cmp.dump"
 	if [ ! -s "$tmp/cmp.dump" ] || ! cmp -s "$tmp/ref.dump" "$tmp/cmp.dump"; then
 		fail "$1: results.h5 differs: $(diff "$tmp/ref.dump" "$tmp/cmp.dump" | head -n 8)"
 		return
@@ -575,5 +538,4 @@ else
 fi
 
 echo "total ${SECONDS}s"
-echo "$passes passed, $fails failed"
-[ "$fails" -eq 0 ]
+finish

@@ -15,11 +15,9 @@ if ! "$py" -c 'import numpy, h5py, matplotlib' 2>/dev/null; then
 	echo "SKIP: /usr/bin/python3 lacks numpy, h5py or matplotlib (python3-numpy python3-h5py python3-matplotlib)"
 	exit 77
 fi
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-plot.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
-fails=0; passes=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; passes=$((passes + 1)); }
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp plot
 
 # width x height of a PNG from its IHDR chunk, or "bad"
 png_size() {
@@ -106,5 +104,4 @@ done
 "$P" gr "$tmp/no-such.h5" >/dev/null 2>"$tmp/p.err"
 [ $? = 2 ] && pass "missing file: exit 2 ($(cat "$tmp/p.err"))" || fail "missing file: $(cat "$tmp/p.err")"
 
-echo "$passes passed, $fails failed"
-[ "$fails" = 0 ]
+finish

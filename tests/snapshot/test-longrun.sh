@@ -10,16 +10,14 @@
 set -u
 G=$(realpath "${1:?usage: test-longrun.sh GRANFLOWD}")
 command -v h5dump >/dev/null || { echo "FAIL: h5dump is needed"; exit 1; }
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-long.XXXXXX") || exit 1
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done; rm -rf "$tmp"; }
-trap cleanup EXIT
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp long
 
 N=256
 scene=(--set particles.count=$N --set observables=[temperature] --set sampling.series_every=10
        --set run.equilibrate=100 --set run.measure=$(( 10000000 / N - 100 + 1 ))
        --set snapshots.every_collisions=1000000 --set snapshots.keep=1000 --set run.seed=7)
-. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
 
 SECONDS=0
 "$G" "${scene[@]}" --state-dir "$tmp/ref" >"$tmp/ref.out" 2>"$tmp/ref.err" ||

@@ -21,7 +21,7 @@ t0=$(date +%s.%N)
 "$SW" run "$SWEEP" --out "$OUT" --slurm --wait --granflowd "$G" --partition debug \
 	--time 00:10:00 --poll 2 --progress-every 20 "$@" > "$OUT.log" 2>&1 &
 waiter=$!
-trap 'kill "$waiter" 2>/dev/null; cleanup' EXIT
+at_exit() { kill "$waiter" 2>/dev/null; slurm_stop; }
 cancelled=0 requeued=0
 while kill -0 "$waiter" 2>/dev/null; do
 	sleep 15

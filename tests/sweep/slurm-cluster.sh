@@ -2,17 +2,21 @@
 # private munged and a single-node slurmctld + slurmd on this host (configuration,
 # state, spool, logs and ports of its own in $tmp; no cgroups) and stops them on
 # exit.  Set before sourcing: py (python3), MAX_ARRAY_SIZE (optional), KEEP=1 to
-# keep $tmp.  Defines tmp, SLURM_CONF, pass, fail, die, passes, fails.  Exits 77
-# (skipped) if not root or Slurm/munge is not installed.
+# keep $tmp.  Sources tests/testlib.sh; defines tmp, SLURM_CONF, die and
+# slurm_stop (the at_exit it sets; a script that needs more at exit calls it
+# from its own at_exit).  Exits 77 (skipped) if not root or Slurm/munge is
+# not installed.
 if [ "$(id -u)" -ne 0 ]; then echo "skip: needs root to start slurmctld/slurmd"; exit 77; fi
 for p in munged mungekey slurmctld slurmd sbatch squeue scancel sinfo; do
 	PATH=$PATH:/usr/sbin:/sbin command -v $p >/dev/null || { echo "skip: $p not installed"; exit 77; }
 done
 export PATH=$PATH:/usr/sbin:/sbin
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-slurm.XXXXXX") || exit 1
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp slurm
 chmod 755 "$tmp"
 ctld= slurmd_pid= munge_pid=
-cleanup() {
+slurm_stop() {
 	if [ -n "$ctld" ]; then
 		scancel --full --quiet --user=root 2>/dev/null
 		for _ in $(seq 1 40); do
@@ -26,12 +30,8 @@ cleanup() {
 		kill -9 "$p" 2>/dev/null
 	done
 	[ -n "$munge_pid" ] && kill "$munge_pid" 2>/dev/null
-	if [ "${KEEP:-0}" = 1 ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi
 }
-trap cleanup EXIT
-fails=0; passes=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; passes=$((passes + 1)); }
+at_exit() { slurm_stop; }
 die() { echo "FAIL: $*"; for f in "$tmp"/slurmctld.log "$tmp"/slurmd.log "$tmp"/munge/munged.log; do
 	[ -f "$f" ] && { echo "--- $f"; tail -n 15 "$f"; }; done; exit 1; }
 

@@ -23,8 +23,9 @@ SW=${2:?usage}
 MAP=${3:?usage}
 G=$(realpath "$G"); SW=$(realpath "$SW"); MAP=$(realpath "$MAP")
 py=$(PATH=/usr/bin:/bin command -v python3)
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-cmap.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp cmap
 cd "$tmp" || exit 1
 
 "$SW" run "$MAP" --out "$tmp/m" --jobs 1 --granflowd "$G" > run.out 2>&1

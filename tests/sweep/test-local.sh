@@ -13,14 +13,12 @@ TINY=${3:?usage}
 G=$(realpath "$G"); SW=$(realpath "$SW"); TINY=$(realpath "$TINY")
 ROOT=$(cd "$(dirname "$SW")/.." && pwd)
 py=$(PATH=/usr/bin:/bin command -v python3)
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-sweep.XXXXXX") || exit 1
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp sweep
 bg=
-cleanup() { [ -n "$bg" ] && kill "$bg" 2>/dev/null; rm -rf "$tmp"; }
-trap cleanup EXIT
+at_exit() { [ -n "$bg" ] && kill "$bg" 2>/dev/null; }
 cd "$tmp" || exit 1
-fails=0; passes=0
-fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
-pass() { echo "ok: $*"; passes=$((passes + 1)); }
 
 # granflowd wrapper that logs every start
 cat > "$tmp/gfd" <<EOS
@@ -173,5 +171,4 @@ else
 	echo "skip: $G has no --resume (snapshots not built in): resume not tested"
 fi
 
-echo "$passes passed, $fails failed"
-[ $fails -eq 0 ]
+finish

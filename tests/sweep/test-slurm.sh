@@ -213,5 +213,4 @@ if [ $rc1 -eq 1 ] && grep -q "done 1/2  running 0  failed 1" bad1.out && [ $rc2 
 	pass "failed point: --wait exits 1, the rerun keeps it: $(head -n 1 bad2.out)"
 else fail "failed point: exits $rc1, $rc2: $(cat bad1.out bad2.out)"; fi
 
-echo "$passes passed, $fails failed"
-[ $fails -eq 0 ]
+finish
