@@ -88,6 +88,7 @@ int daemon_snapshot_logged(struct daemon *d, const char *why);
 void daemon_store_open(struct daemon *d);
 void daemon_store_append(struct daemon *d);
 int write_results(struct daemon *d, const gf_report *rep, int final);
+void write_results_live(struct daemon *d);
 void print_summary(struct daemon *d, const gf_report *rep, double wall);
 void progress(struct daemon *d, int final);
 void notify_status(struct daemon *d);

@@ -520,6 +520,10 @@ static int setup_run(struct daemon *d)
 	/* a branch's first snapshot: its start, beside the parent's (and results.h5) */
 	if (d->opt.from && daemon_snapshot_logged(d, "branch start") < 0)
 		return EXIT_IO;
+	/* results.h5 from the start, not only from the first snapshot (a run
+	 * that is done already writes its final one at once) */
+	if (!d->opt.from && gf_run_phase(d->run) <= GF_PHASE_MEASURING)
+		write_results_live(d);
 	return -1;
 }
 

@@ -1,7 +1,8 @@
 /* output.c - what granflowd writes: snapshots, results.h5, log lines, the summary.
  *
- * results.h5 is written after every snapshot (periodic, `checkpoint`,
- * SIGUSR1) as a live file: averages, errors, histograms and profiles, all
+ * results.h5 is written at the start of a run that goes on and after every
+ * snapshot (periodic, `checkpoint`, SIGUSR1) as a live file (so a reader
+ * finds one from the start): averages, errors, histograms and profiles, all
  * O(bins), and the series as HDF5 external links into STATE_DIR/series.h5,
  * so what a snapshot costs does not grow with the run (issue 10).  At the
  * end the series are copied into it chunk by chunk (memory O(chunk)).
@@ -94,14 +95,8 @@ int daemon_snapshot(struct daemon *d, char *ret_path, size_t pathlen, char *err,
 	d->last_snap_collisions = gf_engine_collisions(gf_run_engine(d->run));
 	if (ret_path)
 		snprintf(ret_path, pathlen, "%s", path);
-	/* the live results.h5 beside it: averages, errors, histograms, links to
-	 * the series; a failure is logged and leaves the snapshot good */
-	gf_report *rep = d->finishing || d->stop_requested ? NULL : malloc(sizeof(*rep));
-	if (rep) {
-		gf_run_report(d->run, rep);
-		write_results(d, rep, 0);
-		free(rep);
-	}
+	/* the live results.h5 beside it; a failure leaves the snapshot good */
+	write_results_live(d);
 	return 0;
 }
 
@@ -204,6 +199,19 @@ int write_results(struct daemon *d, const gf_report *rep, int final)
 		printf("\n  results: %s\n", path);
 	}
 	return 0;
+}
+
+/* The live results.h5: averages, errors, histograms, the series over the
+ * store's files; a failure is logged (the run goes on).  Not while the
+ * final one is due (finish, stop). */
+void write_results_live(struct daemon *d)
+{
+	gf_report *rep = d->finishing || d->stop_requested ? NULL : malloc(sizeof(*rep));
+	if (rep) {
+		gf_run_report(d->run, rep);
+		write_results(d, rep, 0);
+		free(rep);
+	}
 }
 
 /* ------------------------------------------------------------ log lines */

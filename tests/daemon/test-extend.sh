@@ -110,10 +110,24 @@ run "$gfd" --no-progress --state-dir "$tmp/br" --from "$parent"
 	pass "a branch into a directory that holds a run: exit 2" || fail "--from into a used directory: rc $rc, $err"
 
 # ---- 3, 5, 6. a live run: results.h5 while it runs, the summary from the daemon, log lines
+# (no periodic snapshots: the results.h5 before the checkpoint is the start's)
 "$gfd" "${small[@]}" --state-dir "$tmp/live" --set run.measure=0 --log-every 0.2 \
+	--set snapshots.every_collisions=0 --set snapshots.every_seconds=0 \
 	>"$tmp/live.out" 2>"$tmp/live.err" &
 pid=$!
-for _ in $(seq 100); do [ -S "$tmp/live/control.sock" ] && break; sleep 0.1; done
+for _ in $(seq 100); do [ -S "$tmp/live/control.sock" ] && [ -f "$tmp/live/results.h5" ] && break; sleep 0.1; done
+$py - "$tmp/live/results.h5" >"$tmp/py" 2>&1 <<'EOF'
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    assert f["averages"].attrs["phase"] in (b"equilibrating", b"measuring"), f["averages"].attrs["phase"]
+    assert "T" in f["observables"] and "value" in f["observables/T"], list(f["observables"])
+print("ok")
+EOF
+if grep -q '^ok$' "$tmp/py" && [ -z "$(ls "$tmp/live/snapshots" 2>/dev/null)" ]; then
+	pass "results.h5 is there from the start, before any snapshot"
+else
+	fail "no live results.h5 at the start: $(cat "$tmp/py"; ls "$tmp/live" "$tmp/live/snapshots" 2>&1)"
+fi
 sleep 1
 "$ctl" --state-dir "$tmp/live" checkpoint >/dev/null
 kill -USR1 $pid; sleep 0.5

@@ -324,14 +324,15 @@ n1=$(ls "$tmp/p/snapshots" | grep -c '^snap-.*\.h5$')
 [ "$n1" -gt "$n0" ] && kill -0 "$dpid" 2>/dev/null && pass "SIGUSR1 writes a snapshot and the run goes on" ||
 	fail "SIGUSR1: $n0 -> $n1 snapshots"
 
-# stop: reply, exit 0, socket removed
+# stop: reply, exit 0, socket removed, the final results.h5 (a live one is there from the start)
+touch "$tmp/before-stop"
 r=$("$C" --socket "$sock" stop)
 jcheck "stop reply" "$r" 'r.get("stopping") is True and "snapshot" in r'
 wait "$dpid"
 rc=$?
 [ "$rc" = 0 ] && pass "stop: granflowd exits 0" || fail "stop: granflowd exit $rc: $(tail -n 3 "$tmp/p.err")"
 [ ! -e "$sock" ] && pass "the socket is removed at exit" || fail "the socket $sock is left behind"
-[ -f "$tmp/p/results.h5" ] && pass "stop wrote results.h5" || fail "stop did not write results.h5"
+[ "$tmp/p/results.h5" -nt "$tmp/before-stop" ] && pass "stop wrote results.h5" || fail "stop did not write results.h5"
 
 # a scene without shear_rate: get gamma_cal is an error; --resume with a different scene: exit 2
 "$G" --no-progress --state-dir "$tmp/q" --set particles.count=256 --set run.measure=0 \
