@@ -53,6 +53,26 @@ run "$gfd" --no-progress --state-dir "$tmp/ext" --resume latest "$tmp/ext.yaml"
 [ "$rc" = 2 ] && grep -q "ext.yaml:4: .*collisions.restitution" <<<"$err" &&
 	pass "the refusal names the scene file's line" || fail "scene file refusal: rc $rc, $err"
 
+# ---- 1b. extend run.until_time: run to t = 20, extend to t = 40 == run to t = 40
+ut=(--set run.measure=100000)
+run "$gfd" "${small[@]}" "${ut[@]}" --state-dir "$tmp/utB" --set run.until_time=40
+cp "$tmp/out" "$tmp/utB.out"
+run "$gfd" "${small[@]}" "${ut[@]}" --state-dir "$tmp/utA" --set run.until_time=20
+cp "$tmp/out" "$tmp/utA.out"
+run "$gfd" "${small[@]}" "${ut[@]}" --state-dir "$tmp/utA" --resume latest --set run.until_time=40
+cp "$tmp/out" "$tmp/utAB.out"
+dA=$(digest_of "$tmp/utA.out") dB=$(digest_of "$tmp/utB.out") dAB=$(digest_of "$tmp/utAB.out")
+if [ "$rc" != 0 ]; then
+	fail "--resume latest --set run.until_time=40 exited $rc: $err"
+elif ! grep -q "ended at t = 40[.0-9]*: run.until_time = 40 reached" "$tmp/utAB.out" ||
+	! grep -q "ended at t = 20[.0-9]*: run.until_time = 20 reached" "$tmp/utA.out"; then
+	fail "the runs did not end at their run.until_time: $(grep -h 'ended at' "$tmp"/ut*.out)"
+elif [ -z "$dB" ] || [ "$dA" = "$dB" ] || [ "$dAB" != "$dB" ]; then
+	fail "run to t = 20 ($dA) + extend to t = 40 gives digest $dAB, run to t = 40 gives $dB"
+else
+	pass "extend run.until_time 20 -> 40: digest $dAB equals the run straight to t = 40"
+fi
+
 # ---- 2. branch: e = 0.7 snapshot to e = 0.9, same disks at the start
 parent=$(ls "$tmp"/long/snapshots/snap-*.h5 | tail -1)
 run "$gfd" --no-progress --state-dir "$tmp/br" --from "$parent" --set collisions.restitution=0.9 \
