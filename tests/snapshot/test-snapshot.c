@@ -1309,6 +1309,43 @@ static void write_fixture(const char *file)
 	rm_tree(dir);
 }
 
+/* The scene of the fixtures with histograms, v3-hist-n64.h5 (written by the
+ * state-format-3 code, 512 blocks of g(r) and C(theta) sums) and
+ * v4-hist-n64.h5 (format 4, 32 super-blocks): `test-snapshot
+ * --write-fixture-hist FILE`.  Written after 37 blocks and part of the 38th,
+ * so converting format 3's 512 blocks to 32 merges them and leaves a pending
+ * block. */
+static void fixture_hist_scene(gf_scene *s)
+{
+	fixture_scene(s);
+	s->observables = GF_OBS_TEMPERATURE | GF_OBS_SHEAR_RATE | GF_OBS_STRESS | GF_OBS_PAIR_DISTRIBUTION |
+			 GF_OBS_COLLISION_ANGLES;
+	s->gr_bins = 40;
+	s->gr_rmax = 4.0;
+	s->angle_bins = 24;
+	CHECKM(gf_scene_set(s, "name=fixture-hist", err, sizeof err) == 0, err);
+}
+#define FIXTURE_HIST_AT 1514
+
+static void write_fixture_hist(const char *file)
+{
+	char *dir = make_tmpdir(), path[4096];
+	gf_scene s;
+	gf_run *r;
+
+	fixture_hist_scene(&s);
+	CHECKM(gf_run_new(&s, &r, err, sizeof err) == 0, err);
+	CHECK(gf_run_step(r, FIXTURE_HIST_AT, 1.0) == 0);
+	CHECKM(gf_snapshot_write(dir, r, 2, path, sizeof path, err, sizeof err) == 0, err);
+	copy_file(path, file);
+	run_to_end(r);
+	printf("fixture %s written at %llu collisions; final digest 0x%016llx after %llu\n", file,
+	       (unsigned long long)FIXTURE_HIST_AT, (unsigned long long)gf_run_digest(r),
+	       (unsigned long long)collisions(r));
+	gf_run_free(r);
+	rm_tree(dir);
+}
+
 /* The committed snapshots: version 3 loads and continues to the recorded
  * digest (and to an uninterrupted run's); version 1 is refused, saying so,
  * and version 2 (no shear-mode block sums) by its version. */
@@ -1347,6 +1384,10 @@ int main(int argc, char **argv)
 	H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
 	if (argc == 3 && !strcmp(argv[1], "--write-fixture")) {
 		write_fixture(argv[2]);
+		return 0;
+	}
+	if (argc == 3 && !strcmp(argv[1], "--write-fixture-hist")) {
+		write_fixture_hist(argv[2]);
 		return 0;
 	}
 	if (argc == 2) {
