@@ -465,8 +465,13 @@ void gf_slow_mode_text(const gf_report *rep, char *buf, size_t len);
  * (disks with their own times and counters, the calendar keys, cells, the
  * GSL RNG state, epoch and offset, accumulators, block averages, series,
  * phase) is a table of named fields: include/granflow/state.h.  The
- * wall-clock column is saved too but never affects the run. */
-#define GF_STATE_VERSION 3
+ * wall-clock column is saved too but never affects the run.  Version 4:
+ * the g(r) and C(theta) block sums in 32 super-blocks (not 512) and
+ * g(sigma+)'s two variables in the main blocks; a version-3 snapshot is
+ * converted on loading (docs/state-format.md). */
+#define GF_STATE_VERSION 4
+/* The oldest state format gf_snapshot_load reads (converting it). */
+#define GF_STATE_VERSION_MIN 3
 /* The caller has stored points 0 .. upto-1 of series `which` (upto <= its
  * count): the run may forget them but for the last GF_SERIES_TAIL, and a
  * snapshot no longer carries them (it records the count a store must be

@@ -59,6 +59,11 @@ int gf_state_save(const gf_run *r, gf_state **ret);
  * empty), bound to a freshly allocated run without a state; 0, -EINVAL or
  * -ENOMEM with a sentence in err. */
 int gf_state_open(const gf_scene *s, gf_state **ret, char *err, size_t errlen);
+/* The same for a state written in format `format` (GF_STATE_VERSION_MIN to
+ * GF_STATE_VERSION): the table then has that format's fields and shapes,
+ * and gf_state_load converts them into the run (format 3: its 512-block
+ * histogram sums into super-blocks).  -EINVAL with a sentence for another. */
+int gf_state_open_format(const gf_scene *s, int format, gf_state **ret, char *err, size_t errlen);
 size_t gf_state_count(const gf_state *st);
 gf_field *gf_state_at(gf_state *st, size_t k);
 const gf_field *gf_state_find(const gf_state *st, const char *module, const char *name);
@@ -81,6 +86,11 @@ uint64_t gf_state_checksum(const gf_state *st, uint64_t h);
  * keeps nothing of it); on failure -EINVAL with one sentence naming the
  * field, and nothing is returned.  Call once. */
 int gf_state_load(gf_state *st, gf_run **ret, char *err, size_t errlen);
+/* After a successful gf_state_load: the run's digest as the file's format
+ * computes it (gf_run_digest of the run for the current format; for a
+ * converted one, the digest its writer recorded must equal), so that a
+ * loaded file is checked against its /granflow@digest. */
+uint64_t gf_state_digest(const gf_state *st);
 gf_state *gf_state_free(gf_state *st);
 /* FNV-1a 64 over n bytes at p, chained from h (0xcbf29ce484222325 to
  * start): the hash of the checksum and the digests, for the callers that

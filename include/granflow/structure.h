@@ -128,6 +128,11 @@ int gf_gr_normalize(const uint64_t *hist, int bins, double rmax_sigma, int n, do
  * equal weights), evaluated at r = 1.  width = 0.1 is the usual choice.
  * -EINVAL if fewer than 3 bins qualify or the fit is singular. */
 int gf_gr_contact(const double *g, int bins, double rmax_sigma, double width, double *ret_g);
+/* The same fit as a linear function of the bins: gf_gr_contact(g) =
+ * sum_b w[b] g[b] (w[b] = 0 outside [1, 1 + width] sigma), so that the
+ * contact value of summed histograms is a ratio of two block sums.
+ * Returns the number of bins used, or -EINVAL where gf_gr_contact would. */
+int gf_gr_contact_weights(int bins, double rmax_sigma, double width, double *w);
 
 /* Local bond order of every disk: psi6(j) = (1/n_j) sum_k exp(6 i theta_jk),
  * theta_jk the angle of r_k - r_j from +x, over the n_j neighbours closer

@@ -12,6 +12,7 @@ core_sources = files(
   'run_series.c',
   'run_structure.c',
   'run_report.c',
+  'hist.c',
   'run_state.c',
   'state.c',
   'branch.c',

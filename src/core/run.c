@@ -66,11 +66,16 @@ static void block_close(gf_run *r, double wall_now)
 	x[V_PSI] = r->block_s[1];
 	x[V_CRY] = r->block_s[2];
 	r->block_s[0] = r->block_s[1] = r->block_s[2] = 0;
-	gf_blocks_add(r->blk, x);
 	if (r->gr_blk) {
+		double g = 0;
+		for (int b = r->gc_b0; b < r->gc_b1; b++)
+			g += r->gc_w[b] * r->gr_pending[b];
+		x[r->gc_var] = g;
+		x[r->gc_var + 1] = r->gr_pending[r->scene.gr_bins];
 		gf_blocks_add(r->gr_blk, r->gr_pending);
 		memset(r->gr_pending, 0, sizeof(double) * (size_t)(r->scene.gr_bins + 1));
 	}
+	gf_blocks_add(r->blk, x);
 	double w = r->wall_started ? wall_now - r->wall_mark : 0.0;
 	r->wall_mark = wall_now;
 	r->wall_started = 1;
@@ -170,6 +175,10 @@ int run_alloc(gf_run *r, char *err, size_t errlen)
 	int rc = obs_alloc(r, err, errlen);
 	if (rc < 0)
 		return rc;
+	if (s->observables & GF_OBS_PAIR_DISTRIBUTION) {
+		r->gc_var = r->nvar;   /* after every observable's: older layouts keep theirs */
+		r->nvar += 2;
+	}
 	r->blk = gf_blocks_new(r->nvar, BLOCK_CAP);
 	r->wall = gf_blocks_new(1, BLOCK_CAP);
 	r->row = calloc((size_t)r->nvar, sizeof(double));
@@ -197,9 +206,9 @@ int run_alloc(gf_run *r, char *err, size_t errlen)
 		r->gr_tmp = calloc((size_t)nb, sizeof(*r->gr_tmp));
 		r->gr_pending = calloc((size_t)nb + 1, sizeof(double));
 		r->gr_norm = calloc((size_t)nb, sizeof(double));
-		r->gr_scratch = calloc((size_t)nb, sizeof(double));
-		r->gr_blk = gf_blocks_new(nb + 1, BLOCK_CAP);
-		if (!r->gr_tmp || !r->gr_pending || !r->gr_norm || !r->gr_scratch || !r->gr_blk)
+		r->gc_w = calloc((size_t)nb, sizeof(double));
+		r->gr_blk = gf_blocks_new(nb + 1, HIST_BLOCKS);
+		if (!r->gr_tmp || !r->gr_pending || !r->gr_norm || !r->gc_w || !r->gr_blk)
 			goto oom;
 		/* normalisation per bin: g of a histogram of ones, one sample */
 		for (int b = 0; b < nb; b++)
@@ -213,6 +222,19 @@ int run_alloc(gf_run *r, char *err, size_t errlen)
 			snprintf(err, errlen, "sampling.gr_rmax = %g sigma is %g box lengths, more than "
 				 "the %g g(r) allows; lower it", s->gr_rmax, s->gr_rmax * r->sigma, GF_GR_RMAX_BOX);
 			return -EINVAL;
+		}
+		/* g(sigma+) = sum_b w_b g_b = sum_b (w_b gr_norm_b) counts_b / samples */
+		r->gc_ok = gf_gr_contact_weights(nb, s->gr_rmax, 0.1, r->gc_w) >= 3;
+		if (!r->gc_ok)   /* too few bins in the fit: g(sigma+) is NAN */
+			memset(r->gc_w, 0, sizeof(double) * (size_t)nb);
+		r->gc_b0 = nb;
+		r->gc_b1 = 0;
+		for (int b = 0; b < nb; b++) {
+			r->gc_w[b] *= r->gr_norm[b];
+			if (r->gc_w[b] != 0.0) {
+				r->gc_b0 = b < r->gc_b0 ? b : r->gc_b0;
+				r->gc_b1 = b + 1;
+			}
 		}
 	}
 	return 0;
@@ -282,7 +304,7 @@ gf_run *gf_run_free(gf_run *r)
 	free(r->gr_tmp);
 	free(r->gr_pending);
 	free(r->gr_norm);
-	free(r->gr_scratch);
+	free(r->gc_w);
 	gf_blocks_free(r->gr_blk);
 	free(r->prof_sum);
 	free(r);

@@ -16,6 +16,7 @@
 #include "granflow/structure.h"
 #include "state_impl.h"
 #include "../observe/observe.h"
+#include "hist.h"
 
 #define BLOCK_CAP GF_RUN_BLOCKS_MAX
 /* collisions per disk between structure samples (g(r), psi6, crystal status):
@@ -55,8 +56,12 @@ struct gf_run {
 	uint64_t *gr_tmp;          /* one sample's histogram */
 	double *gr_pending;        /* gr_bins counts + samples, current block */
 	double *gr_norm;           /* g_k = counts_k * gr_norm[k] / samples */
-	double *gr_scratch;        /* gr_bins, for the contact value */
-	gf_blocks *gr_blk;         /* gr_bins + 1 */
+	gf_blocks *gr_blk;         /* gr_bins + 1, HIST_BLOCKS super-blocks */
+	/* g(sigma+) is the ratio of two main-block variables (gc_var: the fit's
+	 * weighted counts, gf_gr_contact_weights x gr_norm, over bins
+	 * [gc_b0, gc_b1); gc_var + 1: samples); gc_var 0 without pair_distribution */
+	int gc_var, gc_b0, gc_b1, gc_ok;
+	double *gc_w;
 	double *prof_sum;          /* 5 x profile_bins sums over measured samples */
 	double prof_n;
 	double block_s[3];         /* structure samples in the block: count, psi6, crystalline */

@@ -29,6 +29,7 @@ static double avg_value(const gf_run *r, int which, const double *s)
 	switch (which) {
 	case GF_AVG_PSI6: return s[V_PSI] / s[V_NS];
 	case GF_AVG_CRYSTALLINE: return s[V_CRY] / s[V_NS];
+	case GF_AVG_G_CONTACT: return r->gc_ok ? s[r->gc_var] / s[r->gc_var + 1] : NAN;
 	}
 	return NAN;
 }
@@ -37,33 +38,6 @@ static double avg_fn(const double *sums, void *ctx)
 {
 	const avg_ctx *c = ctx;
 	return avg_value(c->r, c->which, sums);
-}
-
-/* g(sigma+) from summed g(r) histograms (counts..., samples). */
-static double gcontact_fn(const double *sums, void *ctx)
-{
-	gf_run *r = ctx;
-	int nb = r->scene.gr_bins;
-	double samples = sums[nb];
-	for (int b = 0; b < nb; b++)
-		r->gr_scratch[b] = sums[b] * r->gr_norm[b] / samples;
-	double gc;
-	if (gf_gr_contact(r->gr_scratch, nb, r->scene.gr_rmax, 0.1, &gc) < 0)
-		return NAN;
-	return gc;
-}
-
-typedef struct bin_ctx { const gf_run *r; int which, bin; } bin_ctx;
-
-/* One bin of a histogram, on gf_run_hist's two-variable copy of the
- * blocks: sums[0] the bin's count, sums[1] the normaliser. */
-static double bin_fn(const double *sums, void *ctx)
-{
-	const bin_ctx *c = ctx;
-	if (c->which == GF_HIST_GR)
-		return sums[0] * c->r->gr_norm[c->bin] / sums[1];
-	int nb = c->r->scene.angle_bins;
-	return sums[0] / sums[1] / (M_PI / nb);
 }
 
 /* What the slow-mode guards (below, before targets_reached) need for one range. */
@@ -75,6 +49,35 @@ static void guard_range(const gf_run *r, uint64_t upto, guard *g);
 static void slow_guard(gf_estimate *e, int k, const guard *g);
 static double prefix_sum(const gf_blocks *b, int m, int v);
 static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e);
+
+/* The correlation time (elementary blocks) a histogram's super-blocks must
+ * exceed HIST_WIDTH_TAU-fold for its bins' batch-means errors (hist.h):
+ * the longest of the temperature's (the slow variable) and that of the
+ * average summarising the same histogram (theta_av for C(theta),
+ * g(sigma+) for g(r)), each from the main blocks' Gamma method; NAN (no
+ * trusted bin error) while either of them, or the slow-mode guards, does
+ * not trust its own error.  A summary average that is undefined (g(sigma+)
+ * with fewer than 3 bins in its fit) is left out. */
+static double hist_tau(const gf_run *r, int which)
+{
+	guard g;
+	guard_range(r, UINT64_MAX, &g);
+	gf_estimate e = { .status = GF_ERR_OK, .err = 0 };
+	slow_guard(&e, -1, &g);
+	if (e.status != GF_ERR_OK)
+		return NAN;
+	double tau = g.have_t ? g.t.tau : 0;
+	int k = which == GF_HIST_GR ? GF_AVG_G_CONTACT : GF_AVG_THETA_AV;
+	if (avg_estimate(r, k, UINT64_MAX, &e) == 0 && e.status != GF_ERR_UNDEFINED) {
+		slow_guard(&e, k, &g);
+		if (e.status != GF_ERR_OK)
+			return NAN;
+		tau = e.tau > tau ? e.tau : tau;
+	} else if (!g.have_t) {
+		return NAN;
+	}
+	return tau;
+}
 
 int gf_run_hist_bins(const gf_run *r, int which)
 {
@@ -105,46 +108,9 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : obs_angles_blocks(r->obs[OBS_ANGLES]);
 	if (k->n == 0)
 		return -ENODATA;
-	/* Each bin's estimate needs only its own count and the normaliser
-	 * (variable nb): run it on a two-variable copy of the blocks, so the
-	 * whole histogram costs O(bins x blocks), not O(bins^2 x blocks).  The
-	 * per-variable sums are the same additions, so the values are too.
-	 * Bins are read 64 at a time (a tile), row by row, to stay in cache. */
-	enum { TILE = 64 };
-	guard tg;
-	guard_range(r, UINT64_MAX, &tg);
-	int m = k->n;
-	double *two = malloc(sizeof(double) * ((size_t)2 * m + 2 + (size_t)(TILE + 1) * m));
-	if (!two)
-		return -ENOMEM;
-	double *norm = two + 2 * (size_t)m + 2, *tile = norm + m;
-	for (int q = 0; q < m; q++)
-		norm[q] = k->sum[(size_t)q * k->nvar + nb];
-	gf_blocks kb = { .nvar = 2, .cap = k->cap, .n = m, .width = k->width,
-			 .pending_n = k->pending_n, .total = k->total, .sum = two,
-			 .pending = two + 2 * (size_t)m };
-	kb.pending[0] = kb.pending[1] = 0;
-	for (int b0 = 0; b0 < nb; b0 += TILE) {
-		int nt = nb - b0 < TILE ? nb - b0 : TILE;
-		for (int q = 0; q < m; q++)
-			for (int t = 0; t < nt; t++)
-				tile[(size_t)t * m + q] = k->sum[(size_t)q * k->nvar + b0 + t];
-		for (int t = 0; t < nt; t++) {
-			bin_ctx c = { r, which, b0 + t };
-			gf_estimate e;
-			for (int q = 0; q < m; q++) {
-				two[2 * q] = tile[(size_t)t * m + q];
-				two[2 * q + 1] = norm[q];
-			}
-			if (gf_blocks_estimate(&kb, kb.total, bin_fn, &c, &e) == 0) {
-				slow_guard(&e, -1, &tg);
-				value[b0 + t] = e.mean;
-				err[b0 + t] = e.err;
-			}
-		}
-	}
-	free(two);
-	return 0;
+	double tau = hist_tau(r, which);
+	int rc = hist_batch_means(k, nb, which == GF_HIST_GR ? r->gr_norm : NULL, nb / M_PI, tau, value, err);
+	return rc == -ENOMEM ? rc : 0;
 }
 
 /* Which averages the scene's observables give. */
@@ -255,7 +221,7 @@ int run_targets_reached(const gf_run *r)
 		gf_estimate est;
 		guard g;
 		guard_range(r, r->blk->total, &g);
-		if ((k == GF_AVG_G_CONTACT && !r->gr_blk) || avg_estimate(r, k, r->blk->total, &est) < 0)
+		if (avg_estimate(r, k, r->blk->total, &est) < 0)
 			return 0;
 		slow_guard(&est, k, &g);
 		if (est.status != GF_ERR_OK || !(est.err <= r->scene.target_error[k]))
@@ -273,12 +239,10 @@ static double prefix_sum(const gf_blocks *b, int m, int v)
 	return s;
 }
 
-/* Estimate of average k over the first upto elementary blocks (g(sigma+)
- * from the g(r) blocks, the rest from the main ones); -1 if none. */
 /* The shear mode's cos and sin amplitudes and energy (V_MC, V_MS, V_ME) as
  * slow variables of the main blocks, where they are sampled (the shear_rate
- * observable under shear); none otherwise.  The g(r) and C(theta) stores
- * hold other sums, so their estimates go without. */
+ * observable under shear); none otherwise.  The histograms' super-blocks
+ * (hist.h) are batch means and go without. */
 static const gf_slow *slow_init(const gf_run *r, slow_spec *sp)
 {
 	for (int i = 0; i < 3; i++) {
@@ -292,16 +256,13 @@ static const gf_slow *slow_init(const gf_run *r, slow_spec *sp)
 	return &sp->s;
 }
 
-/* Estimate of average k over the first upto elementary blocks (g(sigma+)
- * from the g(r) blocks, the rest from the main ones); -1 if none. */
+/* Estimate of average k over the first upto elementary blocks (from the
+ * main blocks; g(sigma+) too: two of their variables); -1 if none. */
 static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e)
 {
 	avg_ctx c = { r, k };
 	slow_spec sp;
 	const gf_slow *sl = slow_init(r, &sp);
-	if (k == GF_AVG_G_CONTACT)
-		return r->gr_blk->n == 0 ? -1
-			: gf_blocks_estimate(r->gr_blk, upto, gcontact_fn, (void *)r, e) < 0 ? -1 : 0;
 	return gf_blocks_estimate_slow(r->blk, upto, avg_fn, &c, sl, e) < 0 ? -1 : 0;
 }
 
@@ -311,18 +272,12 @@ static int avg_drift(const gf_run *r, int k, double *z)
 	slow_spec sp;
 	const gf_slow *sl = slow_init(r, &sp);
 	double f1, f2;
-	if (k == GF_AVG_G_CONTACT)
-		return r->gr_blk->n == 0 ? -1
-			: gf_blocks_drift(r->gr_blk, gcontact_fn, (void *)r, &f1, &f2, z);
 	return gf_blocks_drift_slow(r->blk, avg_fn, &c, sl, &f1, &f2, z);
 }
 
-/* Value of average k from one block's own sums (row q of the main or,
- * for g(sigma+), the g(r) blocks). */
+/* Value of average k from one block's own sums (row q of the main blocks). */
 static double block_value(const gf_run *r, int k, int q)
 {
-	if (k == GF_AVG_G_CONTACT)
-		return gcontact_fn(r->gr_blk->sum + (size_t)q * r->gr_blk->nvar, (void *)r);
 	return avg_value(r, k, r->blk->sum + (size_t)q * r->blk->nvar);
 }
 
@@ -331,7 +286,7 @@ int gf_run_avg_blocks(const gf_run *r, int k, double *time, double *value, uint6
 {
 	if (k < 0 || k >= GF_AVG_COUNT)
 		return -EINVAL;
-	if (!avg_measured(r, k) || (k == GF_AVG_G_CONTACT && !r->gr_blk))
+	if (!avg_measured(r, k))
 		return -ENODATA;
 	const gf_blocks *b = r->blk;
 	if (ret_width)
@@ -470,7 +425,6 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 			continue;
 		}
 		slow_guard(e, k, &tg);
-		/* g(r) blocks are as long as the main ones (closed together) */
 		ret->tau_time[k] = e->tau * time_per_el;
 		ret->tau_collisions[k] = e->tau * coll_per_el;
 		double z;

@@ -14,8 +14,24 @@
 
 static const char *const blocks_module[4] = { "blocks/main", "blocks/wall", "blocks/gr", "blocks/angles" };
 
+/* Loading format 3: a histogram's super-blocks (cap HIST_BLOCKS) were 512
+ * blocks then; read them into a store of that shape, converted after the
+ * scatter (run_state_finish).  NULL (st->oom) without memory. */
+static gf_blocks *stage_v3(gf_state *st, const char *mod, gf_blocks *k, int nvar)
+{
+	gf_blocks *from = st->nconv < 4 ? gf_blocks_new(nvar, GF_RUN_BLOCKS_MAX) : NULL;
+	if (!from) {
+		st->oom = 1;
+		return NULL;
+	}
+	st->conv[st->nconv++] = (struct state_conv){ from, k, mod };
+	return from;
+}
+
 void obs_state_blocks(gf_state *st, const char *mod, gf_blocks *k, const char *what)
 {
+	if (st->loading && st->format == 3 && k->cap == HIST_BLOCKS && !(k = stage_v3(st, mod, k, k->nvar)))
+		return;
 	field_range(STATE_SCALAR(st, mod, "nvar", GF_FT_I32, &k->nvar, "", "variables per block"), k->nvar, k->nvar);
 	field_range(STATE_SCALAR(st, mod, "cap", GF_FT_I32, &k->cap, "", "blocks stored before a merge"), k->cap, k->cap);
 	field_range(STATE_SCALAR(st, mod, "n", GF_FT_I32, &k->n, "", "blocks stored"), 0, k->cap);
@@ -31,6 +47,8 @@ static int blocks_consistent(const gf_blocks *k)
 	return k->width > 0 && !(k->width & (k->width - 1)) && k->pending_n < k->width &&
 	       k->total == (uint64_t)k->n * k->width + k->pending_n;
 }
+
+static uint64_t run_digest(const gf_run *r, const gf_blocks *main, const gf_blocks *gr, const gf_blocks *ang);
 
 /* A field added to one of these structs must be added to the table below
  * (or declared derived) before this compiles again. */
@@ -88,9 +106,16 @@ void run_state_table(gf_run *r, gf_state *st)
 		"per stored block: wall-clock seconds",
 		"per stored block: g(r) counts per bin, then samples",
 	};
-	for (int k = 0; k < 3; k++)
-		if (blk[k])
-			obs_state_blocks(st, blocks_module[k], blk[k], what[k]);
+	for (int k = 0; k < 3; k++) {
+		gf_blocks *b = blk[k];
+		/* format 3 had no g(sigma+) variables in the main blocks: read
+		 * them without, computed from its g(r) blocks on conversion */
+		if (k == 0 && r->gr_blk && st->loading && st->format == 3 &&
+		    !(b = stage_v3(st, blocks_module[0], b, r->nvar - 2)))
+			continue;
+		if (b)
+			obs_state_blocks(st, blocks_module[k], b, what[k]);
+	}
 	for (int k = 0; k < OBS_NDEFS; k++)
 		if (obs_table[k]->state)
 			obs_table[k]->state(r->obs[k], st, obs_active(r, k));
@@ -141,6 +166,70 @@ int run_state_shell(const gf_scene *s, gf_run **ret, char *err, size_t errlen)
 	return 0;
 }
 
+/* The staged format-3 store converted into b (NULL: none staged). */
+static const gf_blocks *staged(const gf_state *st, const gf_blocks *b)
+{
+	for (int k = 0; k < st->nconv; k++)
+		if (st->conv[k].to == b)
+			return st->conv[k].from;
+	return NULL;
+}
+
+/* Format 3's main blocks and its g(r) blocks (closed together, so the same
+ * count and widths) into the main blocks with g(sigma+)'s two variables. */
+static int main_from_v3(gf_run *r, const gf_blocks *m3, const gf_blocks *g3)
+{
+	gf_blocks *k = r->blk;
+	int nb = r->scene.gr_bins;
+	if (g3->n != m3->n || g3->width != m3->width || g3->pending_n != m3->pending_n || g3->total != m3->total)
+		return -EINVAL;
+	for (int q = 0; q <= m3->n; q++) {   /* the stored rows, then the pending one */
+		const double *a = q < m3->n ? m3->sum + (size_t)q * m3->nvar : m3->pending;
+		const double *g = q < m3->n ? g3->sum + (size_t)q * g3->nvar : g3->pending;
+		double *x = q < m3->n ? k->sum + (size_t)q * k->nvar : k->pending, c = 0;
+		memcpy(x, a, sizeof(double) * (size_t)m3->nvar);
+		for (int b = r->gc_b0; b < r->gc_b1; b++)
+			c += r->gc_w[b] * g[b];
+		x[r->gc_var] = c;
+		x[r->gc_var + 1] = g[nb];
+	}
+	k->n = m3->n;
+	k->width = m3->width;
+	k->pending_n = m3->pending_n;
+	k->total = m3->total;
+	return 0;
+}
+
+/* A format-3 state's staged blocks into the run's: its digest first (the
+ * one its writer recorded), then the 512 histogram blocks into super-blocks
+ * (hist_blocks_convert) and g(sigma+)'s variables into the main blocks. */
+static int convert_v3(gf_run *r, gf_state *st, char *err, size_t errlen)
+{
+	for (int k = 0; k < st->nconv; k++)
+		if (!blocks_consistent(st->conv[k].from)) {
+			const gf_blocks *b = st->conv[k].from;
+			snprintf(err, errlen, "state group /granflow/state/%s is inconsistent (n %d, width %llu, "
+				 "pending_n %llu, total %llu)", st->conv[k].mod, b->n, (unsigned long long)b->width,
+				 (unsigned long long)b->pending_n, (unsigned long long)b->total);
+			return -EINVAL;
+		}
+	const gf_blocks *m3 = staged(st, r->blk), *g3 = staged(st, r->gr_blk);
+	const gf_blocks *ang = obs_angles_blocks(r->obs[OBS_ANGLES]), *a3 = ang ? staged(st, ang) : NULL;
+	st->digest = run_digest(r, m3 ? m3 : r->blk, g3 ? g3 : r->gr_blk, a3 ? a3 : ang);
+	if (m3 && (!g3 || main_from_v3(r, m3, g3) < 0)) {
+		snprintf(err, errlen, "state groups /granflow/state/blocks/main and blocks/gr of state format 3 "
+			 "do not hold the same blocks");
+		return -EINVAL;
+	}
+	for (int k = 0; k < st->nconv; k++)
+		if (st->conv[k].to != r->blk && hist_blocks_convert(st->conv[k].from, st->conv[k].to) < 0) {
+			snprintf(err, errlen, "state group /granflow/state/%s cannot be converted from state "
+				 "format 3", st->conv[k].mod);
+			return -EINVAL;
+		}
+	return 0;
+}
+
 int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
 {
 	if (st->scene_hash != r->scene_hash) {
@@ -185,7 +274,7 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
 		s->stored = s->count - held;
 	}
 	r->wall_started = 0;
-	return 0;
+	return st->nconv ? convert_v3(r, st, err, errlen) : (st->digest = gf_run_digest(r), 0);
 }
 
 /* Not computed from the state table, although the table holds everything
@@ -197,13 +286,20 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
  * identity is the snapshot checksum (gf_state_checksum). */
 uint64_t gf_run_digest(const gf_run *r)
 {
+	return run_digest(r, r->blk, r->gr_blk, obs_angles_blocks(r->obs[OBS_ANGLES]));
+}
+
+/* gf_run_digest with the main, g(r) and C(theta) blocks given: those of a
+ * format-3 state before its conversion, for the digest its writer recorded. */
+static uint64_t run_digest(const gf_run *r, const gf_blocks *main, const gf_blocks *gr, const gf_blocks *ang)
+{
 	uint64_t h = gf_engine_digest(r->eng);
 	int64_t v[4] = { r->phase, (int64_t)r->meas_start, (int64_t)r->next_block, (int64_t)r->next_sample };
 	h = fnv1a(h, v, sizeof(v));
 	h = obs_table[OBS_SHEAR_RATE]->digest(r->obs[OBS_SHEAR_RATE], h);   /* format 3's place */
-	h = fnv1a(h, r->blk->sum, sizeof(double) * (size_t)r->blk->n * (size_t)r->blk->nvar);
-	h = fnv1a(h, r->blk->pending, sizeof(double) * (size_t)r->blk->nvar);
-	uint64_t bt[3] = { (uint64_t)r->blk->n, r->blk->width, r->blk->total };
+	h = fnv1a(h, main->sum, sizeof(double) * (size_t)main->n * (size_t)main->nvar);
+	h = fnv1a(h, main->pending, sizeof(double) * (size_t)main->nvar);
+	uint64_t bt[3] = { (uint64_t)main->n, main->width, main->total };
 	h = fnv1a(h, bt, sizeof(bt));
 	/* series: their running hashes stand for every point ever pushed */
 	for (int k = 0; k < GF_SERIES_COUNT; k++) {
@@ -211,7 +307,7 @@ uint64_t gf_run_digest(const gf_run *r)
 		h = fnv1a(h, &s->count, sizeof(s->count));   /* = points held, before stores existed */
 		h = fnv1a(h, &s->hash, sizeof(s->hash));
 	}
-	const gf_blocks *hb[2] = { r->gr_blk, obs_angles_blocks(r->obs[OBS_ANGLES]) };
+	const gf_blocks *hb[2] = { gr, ang };
 	for (int k = 0; k < 2; k++)
 		if (hb[k]) {
 			h = fnv1a(h, hb[k]->sum, sizeof(double) * (size_t)hb[k]->n * (size_t)hb[k]->nvar);

@@ -98,6 +98,8 @@ gf_state *gf_state_free(gf_state *st)
 		free(st->f[k].data);
 	free(st->f);
 	free(st->disks);
+	for (int k = 0; k < st->nconv; k++)
+		gf_blocks_free(st->conv[k].from);
 	gf_run_free(st->run);
 	free(st);
 	return NULL;
@@ -127,9 +129,20 @@ int gf_state_save(const gf_run *r, gf_state **ret)
 
 int gf_state_open(const gf_scene *s, gf_state **ret, char *err, size_t errlen)
 {
+	return gf_state_open_format(s, GF_STATE_VERSION, ret, err, errlen);
+}
+
+int gf_state_open_format(const gf_scene *s, int format, gf_state **ret, char *err, size_t errlen)
+{
+	if (format < GF_STATE_VERSION_MIN || format > GF_STATE_VERSION) {
+		snprintf(err, errlen, "state format %d is not one this granflow reads (%d to %d)", format,
+			 GF_STATE_VERSION_MIN, GF_STATE_VERSION);
+		return -EINVAL;
+	}
 	gf_state *st = calloc(1, sizeof(*st));
 	if (!st)
 		return -ENOMEM;
+	st->format = format;
 	int rc = run_state_shell(s, &st->run, err, errlen);
 	if (rc < 0) {
 		free(st);
@@ -154,6 +167,7 @@ int gf_state_open(const gf_scene *s, gf_state **ret, char *err, size_t errlen)
 }
 
 size_t gf_state_count(const gf_state *st) { return st->n; }
+uint64_t gf_state_digest(const gf_state *st) { return st->digest; }
 gf_field *gf_state_at(gf_state *st, size_t k) { return k < st->n ? &st->f[k] : NULL; }
 
 const gf_field *gf_state_find(const gf_state *st, const char *module, const char *name)

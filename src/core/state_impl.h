@@ -14,6 +14,7 @@
 
 #include "granflow/state.h"
 #include "granflow/granflow.h"
+#include "granflow/stats.h"
 
 #define GF_MT_N 624
 
@@ -29,6 +30,12 @@ struct gf_state {
 	gf_engine_config cfg;
 	uint64_t scene_hash;
 	void *disks;             /* the engine's per-disk scratch (engine_state_table) */
+	int format;              /* loading: the file's GF_STATE_VERSION */
+	uint64_t digest;         /* after loading: gf_state_digest */
+	/* loading an older format: blocks read in its layout (from, owned here)
+	 * and converted into the run's (to) by run_state_finish */
+	struct state_conv { gf_blocks *from, *to; const char *mod; } conv[4];
+	int nconv;
 };
 
 /* Add a field of rank 0, 1 (d0 rows) or 2 (d0 x d1); returns it (NULL

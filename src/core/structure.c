@@ -313,6 +313,46 @@ int gf_gr_contact(const double *g, int bins, double rmax_sigma, double width, do
 	return 0;
 }
 
+int gf_gr_contact_weights(int bins, double rmax_sigma, double width, double *w)
+{
+	/* c0 = e0 . A^-1 t with t_k = sum_b x_b^k g_b: w_b = sum_k (A^-1)_0k x_b^k,
+	 * the cofactors of gf_gr_contact's Cramer solution */
+	double s[5] = {0}, dr, eps;
+	int used = 0;
+
+	if (!w || bins < 1 || !(rmax_sigma > 0 && isfinite(rmax_sigma)) || !(width > 0 && isfinite(width)))
+		return -EINVAL;
+	dr = rmax_sigma / bins;
+	eps = 1e-9 * dr;
+	for (int b = 0; b < bins; b++) {
+		double r1 = b * dr, r2 = (b + 1) * dr;
+		w[b] = NAN;
+		if (r1 < 1.0 - eps || r2 > 1.0 + width + eps)
+			continue;
+		double x = (0.5 * (r1 + r2) - 1.0) / width, p = 1.0;
+		for (int k = 0; k < 5; k++) {
+			s[k] += p;
+			p *= x;
+		}
+		w[b] = x;
+		used++;
+	}
+	if (used < 3)
+		return -EINVAL;
+	double a00 = s[0], a01 = s[1], a02 = s[2], a11 = s[2], a12 = s[3], a22 = s[4];
+	double det = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) +
+		     a02 * (a01 * a12 - a11 * a02);
+	if (!(fabs(det) > 1e-12 * fabs(a00 * a11 * a22)))
+		return -EINVAL;
+	double c0 = (a11 * a22 - a12 * a12) / det, c1 = (a02 * a12 - a01 * a22) / det,
+	       c2 = (a01 * a12 - a02 * a11) / det;
+	for (int b = 0; b < bins; b++) {
+		double x = w[b];
+		w[b] = isnan(x) ? 0.0 : c0 + x * (c1 + x * c2);
+	}
+	return used;
+}
+
 /* ---------------------------------------------------------------- psi6 */
 
 struct psi_ctx {

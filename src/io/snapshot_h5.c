@@ -21,13 +21,15 @@
  *                             fixed-width types
  *
  * Invariants a loaded file must satisfy, all checked before anything is
- * built: format_version == GF_STATE_VERSION (a version-1 file, the raw
- * byte dump of earlier releases, is refused with a sentence saying so);
+ * built: format_version GF_STATE_VERSION_MIN to GF_STATE_VERSION (an
+ * older one converted by gf_state_load; a version-1 file, the raw byte
+ * dump of earlier releases, is refused with a sentence saying so);
  * every field of the scene's table exists with exactly its type and shape;
  * the scene text is at most SCENE_MAX bytes; checksum == FNV-1a 64 over
  * the fields (gf_state_checksum) followed by the scene text; every value
  * within its bounds and the cross-checks of gf_state_load; and the rebuilt
- * run's gf_run_digest equals the digest attribute.
+ * run's digest (gf_state_digest: in the file's format) equals the digest
+ * attribute.
  */
 #include "granflow/io.h"
 #include "granflow/state.h"
@@ -794,7 +796,7 @@ static int read_granflow(hid_t file, uint64_t *ret_checksum, uint64_t *ret_diges
 }
 
 /* /parameters: format and program versions. */
-static int read_versions(hid_t file, char *err, size_t errlen)
+static int read_versions(hid_t file, int *ret_format, char *err, size_t errlen)
 {
 	char version[64];
 	int64_t format;
@@ -808,14 +810,17 @@ static int read_versions(hid_t file, char *err, size_t errlen)
 	if (r == 0 && format == 1) {
 		r = -EINVAL;
 		snprintf(err, errlen, "format_version is 1, the raw byte dump of granflow before state "
-			 "format 2; this granflow reads only version %d (named fields under "
+			 "format 2; this granflow reads only versions %d to %d (named fields under "
 			 "/granflow/state), so a version-1 snapshot cannot be resumed: start the run "
-			 "afresh, or resume it with the granflow that wrote it", GF_STATE_VERSION);
-	} else if (r == 0 && format != GF_STATE_VERSION) {
+			 "afresh, or resume it with the granflow that wrote it", GF_STATE_VERSION_MIN,
+			 GF_STATE_VERSION);
+	} else if (r == 0 && (format < GF_STATE_VERSION_MIN || format > GF_STATE_VERSION)) {
 		r = -EINVAL;
 		snprintf(err, errlen, "format_version is %" PRId64 " but this granflow reads "
-			 "version %d only", format, GF_STATE_VERSION);
+			 "versions %d to %d only", format, GF_STATE_VERSION_MIN, GF_STATE_VERSION);
 	}
+	if (r == 0)
+		*ret_format = (int)format;
 	if (r == 0)
 		r = h5u_read_attr_string(g, "program_version", version, sizeof version, err,
 					 errlen);
@@ -870,9 +875,9 @@ static int load_run(hid_t file, const char *path, gf_scene *scene, gf_run **ret_
 	size_t text_len = 0;
 	gf_state *st = NULL;
 	gf_run *run = NULL;
-	int r;
+	int r, format = 0;
 
-	if ((r = read_versions(file, err, errlen)) < 0 ||
+	if ((r = read_versions(file, &format, err, errlen)) < 0 ||
 	    (r = read_granflow(file, &checksum, &digest, &text, &text_len, err, errlen)) < 0)
 		goto done;
 	if (asprintf(&origin, "%s:/granflow/scene", path) < 0) {
@@ -885,7 +890,7 @@ static int load_run(hid_t file, const char *path, gf_scene *scene, gf_run **ret_
 	r = gf_scene_load_string(text, text_len, origin, scene, err, errlen);
 	if (r < 0)
 		goto done;
-	r = gf_state_open(scene, &st, err, errlen);
+	r = gf_state_open_format(scene, format, &st, err, errlen);
 	if (r < 0)
 		goto done;
 	for (size_t k = 0; k < gf_state_count(st); k++)
@@ -900,7 +905,7 @@ static int load_run(hid_t file, const char *path, gf_scene *scene, gf_run **ret_
 	r = gf_state_load(st, &run, err, errlen);
 	if (r < 0)
 		goto done;
-	if (gf_run_digest(run) != digest) {
+	if (gf_state_digest(st) != digest) {   /* as the file's format computes it */
 		r = -EINVAL;
 		snprintf(err, errlen, "the loaded state does not reproduce the digest "
 			 "recorded in /granflow");

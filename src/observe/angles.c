@@ -1,8 +1,8 @@
 /* angles.c - the collision angles: C(theta) and theta_av.
  *
  * theta is the direction of the contact vector k (from disk 2 to disk 1)
- * folded into [0, pi); C(theta) is its histogram (angle_bins bins, per
- * block, with jackknife errors per bin) and theta_av the mean of theta - pi
+ * folded into [0, pi); C(theta) is its histogram (angle_bins bins, in
+ * HIST_BLOCKS super-blocks, with batch-means errors per bin: hist.h) and theta_av the mean of theta - pi
  * over the collisions with theta in [pi/2, pi), in degrees (the paper's
  * Fig. 7: the preferred direction of collisions under shear).
  */
@@ -12,8 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "observe.h"
-
-#define BLOCK_CAP GF_RUN_BLOCKS_MAX
+#include "../core/hist.h"
 
 typedef struct angles {
 	int nb;               /* angle_bins (0: not measured) */
@@ -44,7 +43,7 @@ static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t
 	o->hist = calloc((size_t)nb, sizeof(*o->hist));
 	o->prev = calloc((size_t)nb, sizeof(*o->prev));
 	o->buf = calloc((size_t)nb + 1, sizeof(*o->buf));
-	o->blk = gf_blocks_new(nb + 1, BLOCK_CAP);
+	o->blk = gf_blocks_new(nb + 1, HIST_BLOCKS);   /* super-blocks: O(bins) */
 	if (!o->hist || !o->prev || !o->buf || !o->blk) {
 		snprintf(err, errlen, "out of memory for %d collision-angle bins", nb);
 		return -ENOMEM;
