@@ -1346,6 +1346,131 @@ static void write_fixture_hist(const char *file)
 	rm_tree(dir);
 }
 
+/* gf_run_digest at the end of the hist fixtures' run (by this code, state
+ * format 4): v4-hist-n64.h5 continues to the uninterrupted run's, and so does
+ * the format-3 v3-hist-n64.h5, converted: its 37 blocks of width 1 become 18
+ * of width 2 and a pending one, the pairs summed as the 32-block store of an
+ * uninterrupted run summed them (with wider format-3 blocks the sums may
+ * differ in their last bits, the run then only by them). */
+#define FIXTURE_HIST_DIGEST 0x4e168bcfcb5376c3ull
+
+/* Per bin of blocks/<mod> in a snapshot: the sums of its stored and pending
+ * blocks (every elementary block added), into tot (nvar values). */
+static int file_block_totals(const char *path, const char *mod, double *tot, int maxvar)
+{
+	char name[256];
+	hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT), d, sp;
+	hsize_t dims[2];
+	CHECK(f >= 0);
+	snprintf(name, sizeof name, "/granflow/state/blocks/%s/sum", mod);
+	CHECK((d = H5Dopen2(f, name, H5P_DEFAULT)) >= 0);
+	sp = H5Dget_space(d);
+	CHECK(H5Sget_simple_extent_dims(sp, dims, NULL) == 2 && dims[1] <= (hsize_t)maxvar);
+	H5Sclose(sp);
+	double *all = malloc(sizeof(double) * dims[0] * dims[1]), pend[maxvar];
+	CHECK(all && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, all) >= 0);
+	H5Dclose(d);
+	snprintf(name, sizeof name, "/granflow/state/blocks/%s/pending", mod);
+	CHECK((d = H5Dopen2(f, name, H5P_DEFAULT)) >= 0);
+	CHECK(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, pend) >= 0);
+	H5Dclose(d);
+	snprintf(name, sizeof name, "/granflow/state/blocks/%s", mod);
+	uint64_t n = attr_u64(f, name, "n");
+	for (hsize_t v = 0; v < dims[1]; v++) {
+		tot[v] = pend[v];
+		for (uint64_t q = 0; q < n; q++)
+			tot[v] += all[q * dims[1] + v];
+	}
+	free(all);
+	H5Fclose(f);
+	return (int)dims[1];
+}
+
+/* The hist fixtures: format 4 continues exactly; format 3 is converted
+ * (nothing of its histograms lost: C(theta) and g(r) are those of its
+ * 512-block sums) and continues to its recorded digest. */
+static void test_fixtures_hist(const char *dir)
+{
+	char *v4 = join(dir, "v4-hist-n64.h5"), *v3 = join(dir, "v3-hist-n64.h5");
+	gf_scene s, want;
+	gf_run *r, *ref;
+
+	fixture_hist_scene(&want);
+	CHECKM(gf_run_new(&want, &ref, err, sizeof err) == 0, err);
+	CHECK(gf_run_step(ref, FIXTURE_HIST_AT, 1.0) == 0);
+	run_to_end(ref);
+	CHECKM(gf_snapshot_load(v4, &s, &r, err, sizeof err) == 0, err);
+	CHECK(memcmp(&s, &want, sizeof s) == 0);
+	run_to_end(r);
+	CHECK(gf_run_digest(r) == gf_run_digest(ref));
+	CHECKF(gf_run_digest(r) == FIXTURE_HIST_DIGEST, "fixture v4-hist continued to digest 0x%016llx, "
+	       "recorded 0x%016llx", (unsigned long long)gf_run_digest(r), (unsigned long long)FIXTURE_HIST_DIGEST);
+	gf_run_free(r);
+	gf_run_free(ref);
+	printf("fixture v4-hist: continued to digest 0x%016llx as recorded\n", (unsigned long long)FIXTURE_HIST_DIGEST);
+
+	CHECKM(gf_snapshot_load(v3, &s, &r, err, sizeof err) == 0, err);
+	CHECK(memcmp(&s, &want, sizeof s) == 0 && collisions(r) == FIXTURE_HIST_AT);
+	int na = want.angle_bins, ng = want.gr_bins;
+	double ta[na + 1], tg[ng + 1], x[ng], v[ng], e[ng], g[ng];
+	CHECK(file_block_totals(v3, "angles", ta, na + 1) == na + 1);
+	CHECK(file_block_totals(v3, "gr", tg, ng + 1) == ng + 1);
+	CHECK(gf_run_hist(r, GF_HIST_CTHETA, x, v, e) == 0);
+	for (int b = 0; b < na; b++)
+		CHECKF(fabs(v[b] - ta[b] / ta[na] * na / M_PI) <= 1e-12 * v[b], "C(theta) bin %d: %.17g", b, v[b]);
+	uint64_t cnt[ng];
+	for (int b = 0; b < ng; b++)
+		cnt[b] = (uint64_t)tg[b];
+	CHECK(gf_gr_normalize(cnt, ng, want.gr_rmax, (int)want.count, want.area_fraction, (uint64_t)tg[ng], g) == 0);
+	CHECK(gf_run_hist(r, GF_HIST_GR, x, v, e) == 0);
+	for (int b = 0; b < ng; b++)
+		CHECKF(fabs(v[b] - g[b]) <= 1e-12 * fabs(g[b]), "g(r) bin %d: %.17g, %.17g from the file", b, v[b], g[b]);
+	run_to_end(r);
+	CHECKF(gf_run_digest(r) == FIXTURE_HIST_DIGEST, "fixture v3-hist continued to digest 0x%016llx, "
+	       "recorded 0x%016llx", (unsigned long long)gf_run_digest(r), (unsigned long long)FIXTURE_HIST_DIGEST);
+	printf("fixture v3-hist: converted, C(theta) and g(r) as its 512-block sums; continued to 0x%016llx\n",
+	       (unsigned long long)gf_run_digest(r));
+	gf_run_free(r);
+	free(v3);
+	free(v4);
+}
+
+/* Issue 10: a snapshot is O(N + bins).  Snapshots with B, 2B and 4B bins of
+ * both g(r) and C(theta): the histogram part doubles with the bins and is
+ * about (32 super-blocks + 4 arrays) x 8 bytes per bin and histogram
+ * (state format 4), far below the 512 blocks x 8 bytes of format 3. */
+static void test_hist_size(void)
+{
+	enum { B = 2000 };
+	char *dir = make_tmpdir(), path[4096];
+	double size[3];
+	for (int k = 0; k < 3; k++) {
+		gf_scene s;
+		gf_run *r;
+		struct stat sb;
+		gf_scene_defaults(&s);
+		s.count = 64;
+		s.equilibrate = 1;
+		s.measure = 100;
+		s.observables = GF_OBS_TEMPERATURE | GF_OBS_PAIR_DISTRIBUTION | GF_OBS_COLLISION_ANGLES;
+		s.gr_bins = s.angle_bins = B << k;
+		CHECKM(gf_run_new(&s, &r, err, sizeof err) == 0, err);
+		CHECK(gf_run_step(r, 64 + 40 * 32, 1.0) == 0);   /* 40 blocks: the super-blocks merged */
+		CHECKM(gf_snapshot_write(dir, r, 2, path, sizeof path, err, sizeof err) == 0, err);
+		CHECK(stat(path, &sb) == 0);
+		size[k] = (double)sb.st_size;
+		gf_run_free(r);
+	}
+	double h1 = size[1] - size[0], h2 = size[2] - size[1], per_bin = h1 / B;
+	printf("snapshot size with %d, %d, %d bins of g(r) and C(theta): %.0f, %.0f, %.0f bytes; "
+	       "%.1f bytes per bin\n", B, 2 * B, 4 * B, size[0], size[1], size[2], per_bin);
+	CHECKF(h2 <= 2.2 * h1 && h2 >= 1.8 * h1, "the histogram part grows from %.0f to %.0f bytes "
+	       "when the bins double", h1, h2);
+	CHECKF(per_bin <= 1.25 * 2 * (32 + 4) * 8, "%.1f bytes per bin", per_bin);
+	CHECKF(per_bin < 0.1 * 2 * 512 * 8, "%.1f bytes per bin", per_bin);
+	rm_tree(dir);
+}
+
 /* The committed snapshots: version 3 loads and continues to the recorded
  * digest (and to an uninterrupted run's); version 1 is refused, saying so,
  * and version 2 (no shear-mode block sums) by its version. */
@@ -1392,8 +1517,10 @@ int main(int argc, char **argv)
 	}
 	if (argc == 2) {
 		test_fixtures(argv[1]);
+		test_fixtures_hist(argv[1]);
 		check_no_open_ids();
 	}
+	test_hist_size();
 	test_roundtrip();
 	printf("roundtrip ok\n");
 	test_keep();
