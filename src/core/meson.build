@@ -10,7 +10,6 @@ core_sources = files(
   'structure.c',
   'run.c',
   'run_series.c',
-  'run_structure.c',
   'run_report.c',
   'hist.c',
   'run_state.c',
@@ -24,6 +23,8 @@ core_sources = files(
   '../observe/shear_rate.c',
   '../observe/angles.c',
   '../observe/local_flow.c',
+  '../observe/pair_distribution.c',
+  '../observe/crystal.c',
 )
 # -ffp-contract=off: no fused multiply-add, so the results do not depend on
 # the instruction set chosen below (meson.options, -Dcpu=...).

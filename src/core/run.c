@@ -6,8 +6,8 @@
  * sums of every observable the scene lists (src/observe/), and every
  * reported average is a function of block sums, with its error from
  * gf_blocks (jackknife + blocking): run_report.c.  The series are
- * run_series.c's, the structure samples run_structure.c's, the exact state
- * run_state.c's.  Pure computation: the caller passes the wall clock in and
+ * run_series.c's, the exact state run_state.c's; the structure samples
+ * (g(r), crystal) are observables with a structure tick (src/observe/).  Pure computation: the caller passes the wall clock in and
  * does all I/O.
  */
 #include <errno.h>
@@ -46,6 +46,27 @@ static void sample(gf_run *r)
 			obs_table[k]->tick(r->obs[k], &c);
 }
 
+/* Every observable with a structure tick, in table order, on the
+ * synchronous state. */
+static void structure_tick(gf_run *r)
+{
+	gf_engine_state(r->eng, r->xy, r->v);
+	obs_run c = obs_view(r, r->xy, r->v);
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (obs_active(r, k) && obs_table[k]->structure)
+			obs_table[k]->structure(r->obs[k], &c);
+}
+
+/* Does an observable of the scene have a tick of this kind (0 series, 1
+ * structure)? */
+static int wants_tick(const gf_run *r, int structure)
+{
+	for (int k = 0; k < OBS_NDEFS; k++)
+		if (obs_active(r, k) && (structure ? obs_table[k]->structure != NULL : obs_table[k]->tick != NULL))
+			return 1;
+	return 0;
+}
+
 /* ------------------------------------------------------------- blocks */
 
 static void block_close(gf_run *r, double wall_now)
@@ -62,19 +83,6 @@ static void block_close(gf_run *r, double wall_now)
 	for (int k = 0; k < OBS_NDEFS; k++)
 		if (obs_active(r, k) && obs_table[k]->block)
 			obs_table[k]->block(r->obs[k], &c, x);
-	x[V_NS] = r->block_s[0];
-	x[V_PSI] = r->block_s[1];
-	x[V_CRY] = r->block_s[2];
-	r->block_s[0] = r->block_s[1] = r->block_s[2] = 0;
-	if (r->gr_blk) {
-		double g = 0;
-		for (int b = r->gc_b0; b < r->gc_b1; b++)
-			g += r->gc_w[b] * r->gr_pending[b];
-		x[r->gc_var] = g;
-		x[r->gc_var + 1] = r->gr_pending[r->scene.gr_bins];
-		gf_blocks_add(r->gr_blk, r->gr_pending);
-		memset(r->gr_pending, 0, sizeof(double) * (size_t)(r->scene.gr_bins + 1));
-	}
 	gf_blocks_add(r->blk, x);
 	double w = r->wall_started ? wall_now - r->wall_mark : 0.0;
 	r->wall_mark = wall_now;
@@ -175,10 +183,6 @@ int run_alloc(gf_run *r, char *err, size_t errlen)
 	int rc = obs_alloc(r, err, errlen);
 	if (rc < 0)
 		return rc;
-	if (s->observables & GF_OBS_PAIR_DISTRIBUTION) {
-		r->gc_var = r->nvar;   /* after every observable's: older layouts keep theirs */
-		r->nvar += 2;
-	}
 	r->blk = gf_blocks_new(r->nvar, BLOCK_CAP);
 	r->wall = gf_blocks_new(1, BLOCK_CAP);
 	r->row = calloc((size_t)r->nvar, sizeof(double));
@@ -190,53 +194,6 @@ int run_alloc(gf_run *r, char *err, size_t errlen)
 		if (series_init(&r->series[k], k <= GF_SERIES_GAMMA_CAL ? s->series_every
 					   : STRUCT_PER_DISK * (int64_t)r->n) < 0)
 			goto oom;
-	if (s->observables & (GF_OBS_PAIR_DISTRIBUTION | GF_OBS_CRYSTAL)) {
-		r->ws = gf_structure_workspace_new(r->n);
-		if (!r->ws)
-			goto oom;
-	}
-	if (s->observables & GF_OBS_CRYSTAL) {
-		r->prof = gf_profiles_new(s->profile_bins, r->n);
-		r->prof_sum = calloc(5 * (size_t)s->profile_bins, sizeof(double));
-		if (!r->prof || !r->prof_sum)
-			goto oom;
-	}
-	if (s->observables & GF_OBS_PAIR_DISTRIBUTION) {
-		int nb = s->gr_bins;
-		r->gr_tmp = calloc((size_t)nb, sizeof(*r->gr_tmp));
-		r->gr_pending = calloc((size_t)nb + 1, sizeof(double));
-		r->gr_norm = calloc((size_t)nb, sizeof(double));
-		r->gc_w = calloc((size_t)nb, sizeof(double));
-		r->gr_blk = gf_blocks_new(nb + 1, HIST_BLOCKS);
-		if (!r->gr_tmp || !r->gr_pending || !r->gr_norm || !r->gc_w || !r->gr_blk)
-			goto oom;
-		/* normalisation per bin: g of a histogram of ones, one sample */
-		for (int b = 0; b < nb; b++)
-			r->gr_tmp[b] = 1;
-		if (gf_gr_normalize(r->gr_tmp, nb, s->gr_rmax, r->n, s->area_fraction, 1, r->gr_norm) < 0) {
-			snprintf(err, errlen, "sampling.gr_rmax = %g sigma is too long for this box "
-				 "(at most %g box lengths)", s->gr_rmax, GF_GR_RMAX_BOX);
-			return -EINVAL;
-		}
-		if (s->gr_rmax * r->sigma > GF_GR_RMAX_BOX) {
-			snprintf(err, errlen, "sampling.gr_rmax = %g sigma is %g box lengths, more than "
-				 "the %g g(r) allows; lower it", s->gr_rmax, s->gr_rmax * r->sigma, GF_GR_RMAX_BOX);
-			return -EINVAL;
-		}
-		/* g(sigma+) = sum_b w_b g_b = sum_b (w_b gr_norm_b) counts_b / samples */
-		r->gc_ok = gf_gr_contact_weights(nb, s->gr_rmax, 0.1, r->gc_w) >= 3;
-		if (!r->gc_ok)   /* too few bins in the fit: g(sigma+) is NAN */
-			memset(r->gc_w, 0, sizeof(double) * (size_t)nb);
-		r->gc_b0 = nb;
-		r->gc_b1 = 0;
-		for (int b = 0; b < nb; b++) {
-			r->gc_w[b] *= r->gr_norm[b];
-			if (r->gc_w[b] != 0.0) {
-				r->gc_b0 = b < r->gc_b0 ? b : r->gc_b0;
-				r->gc_b1 = b + 1;
-			}
-		}
-	}
 	return 0;
 oom:
 	snprintf(err, errlen, "out of memory setting up the run of %lld disks", (long long)s->count);
@@ -299,14 +256,6 @@ gf_run *gf_run_free(gf_run *r)
 	free(r->row);
 	free(r->xy);
 	free(r->v);
-	gf_structure_workspace_free(r->ws);
-	gf_profiles_free(r->prof);
-	free(r->gr_tmp);
-	free(r->gr_pending);
-	free(r->gr_norm);
-	free(r->gc_w);
-	gf_blocks_free(r->gr_blk);
-	free(r->prof_sum);
 	free(r);
 	return NULL;
 }
@@ -318,8 +267,8 @@ static inline uint64_t umin(uint64_t a, uint64_t b) { return a < b ? a : b; }
  * uninterrupted one does and a done run can say why it ended. */
 static int crystal_held(const gf_run *r)
 {
-	const gf_crystal_report *c = &r->crys;
-	return r->scene.stop_after_crystal > 0 && r->have_crys && c->state == GF_CRYSTAL_CRYSTAL &&
+	const gf_crystal_report *c = obs_crystal_report(r->obs[OBS_CRYSTAL]);
+	return r->scene.stop_after_crystal > 0 && c && c->state == GF_CRYSTAL_CRYSTAL &&
 	       c->time - c->onset >= r->scene.stop_after_crystal; /* false while onset is NAN */
 }
 
@@ -365,7 +314,8 @@ void run_stop_reason(const gf_run *r, gf_report *ret)
 	case GF_STOP_CRYSTAL:
 		snprintf(ret->stopped, sizeof(ret->stopped), "ended at t = %.6g: the crystal has held "
 			 "since its onset at t = %.6g, at least run.stop_after_crystal = %g",
-			 r->crys.time, r->crys.onset, s->stop_after_crystal);
+			 obs_crystal_report(r->obs[OBS_CRYSTAL])->time,
+			 obs_crystal_report(r->obs[OBS_CRYSTAL])->onset, s->stop_after_crystal);
 		break;
 	case GF_STOP_TARGETS:
 		snprintf(ret->stopped, sizeof(ret->stopped), "ended at t = %.6g: every run.target_error "
@@ -393,94 +343,103 @@ int gf_run_step(gf_run *r, uint64_t max_collisions, double wall_now)
 	return gf_run_step_until(r, max_collisions, INFINITY, wall_now);
 }
 
+/* The ticks, the phase change and the block close due at collision count
+ * c, in the order the run has always taken them; 1 when the run is done
+ * (a crystal held, run.measure measured, every target reached, or
+ * run.until_time reached). */
+static int run_due(gf_run *r, uint64_t c, int want_series, int want_struct, double wall_now)
+{
+	if (want_series && c >= r->next_sample) {
+		sample(r);
+		r->next_sample = c + (uint64_t)r->scene.series_every;
+	}
+	if (r->phase == GF_PHASE_EQUILIBRATING && c >= r->eq_end)
+		start_measuring(r, wall_now);
+	if (want_struct && c >= r->next_struct) {
+		structure_tick(r);
+		r->next_struct = c + (uint64_t)STRUCT_PER_DISK * (uint64_t)r->n;
+		if (crystal_held(r))
+			return 1;
+	}
+	if (r->phase == GF_PHASE_MEASURING && c >= r->next_block) {
+		block_close(r, wall_now);
+		r->next_block += r->block_len;
+		if (r->scene.measure > 0 && c - r->meas_start >= r->meas_target)
+			return 1;
+		if (r->blk->n % 16 == 0 && r->blk->pending_n == 0 && run_targets_reached(r)) {
+			r->targets_met = 1;
+			return 1;
+		}
+	}
+	return time_up(r);
+}
+
+/* The collision count of the next thing due after c (at most stop). */
+static uint64_t next_due(const gf_run *r, uint64_t c, uint64_t stop, int want_series, int want_struct)
+{
+	uint64_t next = stop;
+	if (want_series)
+		next = umin(next, r->next_sample);
+	if (want_struct)
+		next = umin(next, r->next_struct);
+	next = umin(next, r->phase == GF_PHASE_EQUILIBRATING ? r->eq_end : r->next_block);
+	return next <= c ? c + 1 : next;
+}
+
+enum { ADV_ON, ADV_LIMIT, ADV_DONE };
+
+/* The engine from collision c toward collision next, within max_time:
+ * ADV_ON, ADV_LIMIT (the next event lies beyond max_time), ADV_DONE
+ * (run.until_time reached, or nothing can collide any more), or -errno. */
+static int advance(gf_run *r, uint64_t c, uint64_t next, double max_time)
+{
+	/* run.until_time caps the engine's time too, so where the run ends
+	 * never depends on how the caller slices it: every event up to
+	 * until_time, then the first collision after it */
+	double until = until_engine_time(r), tmax = max_time < until ? max_time : until;
+	int rc = gf_engine_advance(r->eng, next - c, tmax);
+	if (rc < 0)
+		return rc;
+	if (gf_engine_collisions(r->eng) < next && gf_engine_next_time(r->eng) < INFINITY) {
+		if (tmax < until || !(gf_engine_next_time(r->eng) > until))
+			return ADV_LIMIT;
+		rc = gf_engine_advance(r->eng, 1, INFINITY);
+		if (rc < 0)
+			return rc;
+		return time_up(r) ? ADV_DONE : ADV_ON;
+	}
+	/* short of next: nothing can collide any more (e.g. two disks flying apart) */
+	return gf_engine_collisions(r->eng) < next ? ADV_DONE : ADV_ON;
+}
+
 int gf_run_step_until(gf_run *r, uint64_t max_collisions, double max_time, double wall_now)
 {
 	if (r->phase == GF_PHASE_DONE || r->phase == GF_PHASE_FAILED)
 		return 0;
-	uint64_t c = gf_engine_collisions(r->eng);
-	uint64_t stop = c + max_collisions;
+	uint64_t stop = gf_engine_collisions(r->eng) + max_collisions;
 	if (!r->wall_started && r->phase == GF_PHASE_MEASURING) {
 		/* resumed: wall time restarts from this process's clock */
 		r->wall_mark = wall_now;
 		r->wall_started = 1;
 	}
-	int want_series = 0;
-	for (int k = 0; k < OBS_NDEFS; k++)
-		want_series |= obs_active(r, k) && obs_table[k]->tick;
+	int want_series = wants_tick(r, 0), want_struct = wants_tick(r, 1);
 	while (r->phase <= GF_PHASE_MEASURING) {
-		c = gf_engine_collisions(r->eng);
-		if (want_series && c >= r->next_sample) {
-			sample(r);
-			r->next_sample = c + (uint64_t)r->scene.series_every;
-		}
-		if (r->phase == GF_PHASE_EQUILIBRATING && c >= r->eq_end)
-			start_measuring(r, wall_now);
-		if (r->ws && c >= r->next_struct) {
-			run_structure_sample(r);
-			r->next_struct = c + (uint64_t)STRUCT_PER_DISK * (uint64_t)r->n;
-			if (crystal_held(r)) {
-				r->phase = GF_PHASE_DONE;
-				break;
-			}
-		}
-		if (r->phase == GF_PHASE_MEASURING && c >= r->next_block) {
-			block_close(r, wall_now);
-			r->next_block += r->block_len;
-			if (r->scene.measure > 0 && c - r->meas_start >= r->meas_target) {
-				r->phase = GF_PHASE_DONE;
-				break;
-			}
-			if (r->blk->n % 16 == 0 && r->blk->pending_n == 0 && run_targets_reached(r)) {
-				r->targets_met = 1;
-				r->phase = GF_PHASE_DONE;
-				break;
-			}
-		}
-		if (time_up(r)) {
+		uint64_t c = gf_engine_collisions(r->eng);
+		if (run_due(r, c, want_series, want_struct, wall_now)) {
 			r->phase = GF_PHASE_DONE;
 			break;
 		}
 		if (c >= stop)
 			break;
-		uint64_t next = stop;
-		if (want_series)
-			next = umin(next, r->next_sample);
-		if (r->ws)
-			next = umin(next, r->next_struct);
-		if (r->phase == GF_PHASE_EQUILIBRATING)
-			next = umin(next, r->eq_end);
-		else
-			next = umin(next, r->next_block);
-		if (next <= c)
-			next = c + 1;
-		/* run.until_time caps the engine's time too, so where the run ends
-		 * never depends on how the caller slices it: every event up to
-		 * until_time, then the first collision after it */
-		double until = until_engine_time(r), tmax = max_time < until ? max_time : until;
-		int rc = gf_engine_advance(r->eng, next - c, tmax);
+		int rc = advance(r, c, next_due(r, c, stop, want_series, want_struct), max_time);
 		if (rc < 0) {
 			r->phase = GF_PHASE_FAILED;
 			return rc;
 		}
-		if (gf_engine_collisions(r->eng) < next && gf_engine_next_time(r->eng) < INFINITY) {
-			if (tmax < until || !(gf_engine_next_time(r->eng) > until))
-				break;  /* the time limit: the next event lies beyond max_time */
-			rc = gf_engine_advance(r->eng, 1, INFINITY);
-			if (rc < 0) {
-				r->phase = GF_PHASE_FAILED;
-				return rc;
-			}
-			if (time_up(r)) {
-				r->phase = GF_PHASE_DONE;
-				break;
-			}
-			continue;
-		}
-		if (gf_engine_collisions(r->eng) < next) {
-			/* nothing can collide any more (e.g. two disks flying apart) */
+		if (rc == ADV_DONE)
 			r->phase = GF_PHASE_DONE;
+		if (rc != ADV_ON)
 			break;
-		}
 	}
 	return 0;
 }

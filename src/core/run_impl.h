@@ -1,7 +1,7 @@
 /* run_impl.h - the run's state, shared by run.c and the files split from it (core internal).
  *
- * run.c (set-up, phases, the step loop), run_series.c, run_structure.c,
- * run_report.c and run_state.c each own a part of struct gf_run's work;
+ * run.c (set-up, phases, the step loop), run_series.c, run_report.c and
+ * run_state.c each own a part of struct gf_run's work;
  * the observables' own state is theirs (src/observe/), reached through
  * obs_table and r->obs.
  */
@@ -19,7 +19,7 @@
 #include "hist.h"
 
 #define BLOCK_CAP GF_RUN_BLOCKS_MAX
-/* collisions per disk between structure samples (g(r), psi6, crystal status):
+/* collisions per disk between structure ticks (g(r), psi6, crystal status):
  * one g(r) sample costs about 80 pair distances per disk, so sampling more
  * often would cost more than the dynamics; configurations this far apart
  * are still strongly correlated, so little is lost */
@@ -49,24 +49,7 @@ struct gf_run {
 	int targets_met;
 	gf_series series[GF_SERIES_COUNT];
 	double *xy, *v;            /* the synchronous state at a sample */
-	/* structure (pair_distribution, crystal): sampled every STRUCT_PER_DISK N collisions */
-	gf_structure_workspace *ws;
-	gf_profiles *prof;
-	uint64_t next_struct;
-	uint64_t *gr_tmp;          /* one sample's histogram */
-	double *gr_pending;        /* gr_bins counts + samples, current block */
-	double *gr_norm;           /* g_k = counts_k * gr_norm[k] / samples */
-	gf_blocks *gr_blk;         /* gr_bins + 1, HIST_BLOCKS super-blocks */
-	/* g(sigma+) is the ratio of two main-block variables (gc_var: the fit's
-	 * weighted counts, gf_gr_contact_weights x gr_norm, over bins
-	 * [gc_b0, gc_b1); gc_var + 1: samples); gc_var 0 without pair_distribution */
-	int gc_var, gc_b0, gc_b1, gc_ok;
-	double *gc_w;
-	double *prof_sum;          /* 5 x profile_bins sums over measured samples */
-	double prof_n;
-	double block_s[3];         /* structure samples in the block: count, psi6, crystalline */
-	gf_crystal_report crys;
-	int have_crys;
+	uint64_t next_struct;      /* collision count of the next structure tick */
 	uint64_t scene_hash;       /* scene_hash(&scene): a loaded state must carry the same */
 };
 
@@ -93,8 +76,6 @@ void series_done(gf_series *s);
 int series_reserve(gf_series *s, int64_t cap);
 void run_series_table(gf_state *st, const char *mod, gf_series *s);
 extern const char *const run_series_module[GF_SERIES_COUNT];
-/* run_structure.c */
-void run_structure_sample(gf_run *r);
 /* run_report.c */
 int run_targets_reached(const gf_run *r);
 /* run_state.c */

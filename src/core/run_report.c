@@ -18,18 +18,13 @@
 typedef struct avg_ctx { const gf_run *r; int which; } avg_ctx;
 
 /* Value of average `which` from block sums s (paper units): the
- * observable's that gives it, or the structure samples'. */
+ * observable's that gives it. */
 static double avg_value(const gf_run *r, int which, const double *s)
 {
 	int k = obs_of_avg(which);
 	if (k >= 0) {
 		obs_run c = obs_view(r, NULL, NULL);
 		return obs_table[k]->value(r->obs[k], &c, which, s);
-	}
-	switch (which) {
-	case GF_AVG_PSI6: return s[V_PSI] / s[V_NS];
-	case GF_AVG_CRYSTALLINE: return s[V_CRY] / s[V_NS];
-	case GF_AVG_G_CONTACT: return r->gc_ok ? s[r->gc_var] / s[r->gc_var + 1] : NAN;
 	}
 	return NAN;
 }
@@ -82,7 +77,7 @@ static double hist_tau(const gf_run *r, int which)
 int gf_run_hist_bins(const gf_run *r, int which)
 {
 	switch (which) {
-	case GF_HIST_GR: return r->gr_blk ? r->scene.gr_bins : 0;
+	case GF_HIST_GR: return obs_gr_blocks(r->obs[OBS_PAIR_DISTRIBUTION]) ? r->scene.gr_bins : 0;
 	case GF_HIST_CTHETA: case GF_HIST_CTHETA_THEORY:
 		return obs_angles_blocks(r->obs[OBS_ANGLES]) ? r->scene.angle_bins : 0;
 	}
@@ -105,12 +100,41 @@ int gf_run_hist(const gf_run *r, int which, double *x, double *value, double *er
 			err[b] = 0.0;
 		return 0;
 	}
-	const gf_blocks *k = which == GF_HIST_GR ? r->gr_blk : obs_angles_blocks(r->obs[OBS_ANGLES]);
+	void *gr = r->obs[OBS_PAIR_DISTRIBUTION];
+	const gf_blocks *k = which == GF_HIST_GR ? obs_gr_blocks(gr) : obs_angles_blocks(r->obs[OBS_ANGLES]);
 	if (k->n == 0)
 		return -ENODATA;
 	double tau = hist_tau(r, which);
-	int rc = hist_batch_means(k, nb, which == GF_HIST_GR ? r->gr_norm : NULL, nb / M_PI, tau, value, err);
+	int rc = hist_batch_means(k, nb, which == GF_HIST_GR ? obs_gr_norm(gr) : NULL, nb / M_PI, tau, value, err);
 	return rc == -ENOMEM ? rc : 0;
+}
+
+int gf_run_crystal(const gf_run *r, gf_crystal_report *ret)
+{
+	const gf_crystal_report *c = obs_crystal_report(r->obs[OBS_CRYSTAL]);
+	if (!c)
+		return -ENODATA;
+	*ret = *c;
+	return 0;
+}
+
+int gf_run_profiles(const gf_run *r, double *y, double *density, double *u, double *shear,
+		    double *T, double *cryst)
+{
+	int nb;
+	double n;
+	const double *sum = obs_crystal_profiles(r->obs[OBS_CRYSTAL], &nb, &n);
+	if (!sum || n == 0)
+		return -ENODATA;
+	double *out[5] = { density, u, shear, T, cryst };
+	for (int b = 0; b < nb; b++) {
+		if (y)
+			y[b] = -0.5 + (b + 0.5) / nb;
+		for (int q = 0; q < 5; q++)
+			if (out[q])
+				out[q][b] = sum[q * nb + b] / n;
+	}
+	return 0;
 }
 
 /* Which averages the scene's observables give. */

@@ -52,7 +52,6 @@ static uint64_t run_digest(const gf_run *r, const gf_blocks *main, const gf_bloc
 
 /* A field added to one of these structs must be added to the table below
  * (or declared derived) before this compiles again. */
-_Static_assert(sizeof(gf_crystal_report) == 8 + 11 * 8, "gf_crystal_report changed: update run_state_table");
 _Static_assert(sizeof(gf_blocks) == 4 * 3 + 4 + 3 * 8 + 2 * 8, "gf_blocks changed: update blocks_table");
 
 void run_state_table(gf_run *r, gf_state *st)
@@ -65,52 +64,23 @@ void run_state_table(gf_run *r, gf_state *st)
 	STATE_SCALAR(st, R, "next_block", GF_FT_U64, &r->next_block, "", "collision count closing the current block");
 	STATE_SCALAR(st, R, "next_sample", GF_FT_U64, &r->next_sample, "", "collision count of the next series sample");
 	STATE_SCALAR(st, R, "next_struct", GF_FT_U64, &r->next_struct, "", "collision count of the next structure sample");
-	STATE_ARRAY(st, R, "block_s", GF_FT_F64, r->block_s, 3, "", "structure samples in the block: count, psi6, crystalline");
 	field_range(STATE_SCALAR(st, R, "targets_met", GF_FT_I32, &r->targets_met, "", "1 when the target errors were reached"), 0, 1);
-	STATE_SCALAR(st, R, "prof_n", GF_FT_F64, &r->prof_n, "", "profile samples summed");
-	if (r->prof_sum)
-		state_add(st, R, "prof_sum", GF_FT_F64, 2, 5, (uint64_t)r->scene.profile_bins, r->prof_sum, 0, "",
-			  "sums over samples of density, u, du/dy, T, crystalline fraction per y bin");
-	if (r->gr_pending)
-		STATE_ARRAY(st, R, "gr_pending", GF_FT_F64, r->gr_pending, r->scene.gr_bins + 1, "",
-			    "g(r) counts of the current block, then its samples");
 	/* the scene the state belongs to: FNV-1a over every key's value */
 	STATE_SCALAR(st, R, "scene_hash", GF_FT_U64, st->loading ? &st->scene_hash : &r->scene_hash, "",
 		     "FNV-1a 64 over the scene's keys (gf_scene_keys order)");
-	const char *C = "crystal";
-	gf_crystal_report *c = &r->crys;
-	field_range(STATE_SCALAR(st, C, "have", GF_FT_I32, &r->have_crys, "", "1 once a status was sampled"), 0, 1);
-	field_range(STATE_SCALAR(st, C, "state", GF_FT_I32, &c->state, "", "0 fluid, 1 ordering, 2 crystal"), 0, 2);
-	STATE_SCALAR(st, C, "fraction", GF_FT_F64, &c->fraction, "", "crystalline disks / N");
-	STATE_SCALAR(st, C, "psi6", GF_FT_F64, &c->psi6, "", "global |<psi6>|");
-	field_nan(STATE_SCALAR(st, C, "centre", GF_FT_F64, &c->centre, "L", "band centre (NaN unless crystal)"));
-	field_nan(STATE_SCALAR(st, C, "width", GF_FT_F64, &c->width, "L", "band width"));
-	STATE_SCALAR(st, C, "since", GF_FT_F64, &c->since, "1/gamma", "time the current status began");
-	STATE_SCALAR(st, C, "time", GF_FT_F64, &c->time, "1/gamma", "time of the sample");
-	field_nan(STATE_SCALAR(st, C, "orientation", GF_FT_F64, &c->orientation, "deg",
-		     "band lattice bond against the flow (NaN unless crystal)"));
-	field_nan(STATE_SCALAR(st, C, "band_area_fraction", GF_FT_F64, &c->band_area_fraction, "",
-		     "area fraction inside the band (NaN unless crystal)"));
-	field_nan(STATE_SCALAR(st, C, "plug_velocity", GF_FT_F64, &c->plug_velocity, "gamma L",
-		     "mean vx of the band's disks (NaN unless crystal)"));
-	field_nan(STATE_SCALAR(st, C, "onset", GF_FT_F64, &c->onset, "1/gamma",
-		     "first crystal sample of the current episode (NaN if none open)"));
-	field_nan(STATE_SCALAR(st, C, "last_crystal", GF_FT_F64, &c->last_crystal, "1/gamma",
-		     "time of the latest crystal sample (NaN if none)"));
-	gf_blocks *blk[3] = { r->blk, r->wall, r->gr_blk };
-	static const char *const what[3] = {
+	gf_blocks *blk[2] = { r->blk, r->wall };
+	static const char *const what[2] = {
 		("per stored block: duration, kinetic xx xy yy, collisional xx xy yy, dissipation, "
 		 "collisions, theta sum, n_up, gamma_cal samples and sum, structure samples, psi6, crystalline, "
 		 "shear-mode samples, cos and sin amplitude sums, energy sum; then the variables of "
 		 "the observables added since format 3 that the scene lists (src/observe/)"),
 		"per stored block: wall-clock seconds",
-		"per stored block: g(r) counts per bin, then samples",
 	};
-	for (int k = 0; k < 3; k++) {
+	for (int k = 0; k < 2; k++) {
 		gf_blocks *b = blk[k];
 		/* format 3 had no g(sigma+) variables in the main blocks: read
 		 * them without, computed from its g(r) blocks on conversion */
-		if (k == 0 && r->gr_blk && st->loading && st->format == 3 &&
+		if (k == 0 && obs_active(r, OBS_PAIR_DISTRIBUTION) && st->loading && st->format == 3 &&
 		    !(b = stage_v3(st, blocks_module[0], b, r->nvar - 2)))
 			continue;
 		if (b)
@@ -180,18 +150,17 @@ static const gf_blocks *staged(const gf_state *st, const gf_blocks *b)
 static int main_from_v3(gf_run *r, const gf_blocks *m3, const gf_blocks *g3)
 {
 	gf_blocks *k = r->blk;
-	int nb = r->scene.gr_bins;
+	const void *gr = r->obs[OBS_PAIR_DISTRIBUTION];
+	int nb = r->scene.gr_bins, v0 = obs_gr_var0(gr);
 	if (g3->n != m3->n || g3->width != m3->width || g3->pending_n != m3->pending_n || g3->total != m3->total)
 		return -EINVAL;
 	for (int q = 0; q <= m3->n; q++) {   /* the stored rows, then the pending one */
 		const double *a = q < m3->n ? m3->sum + (size_t)q * m3->nvar : m3->pending;
 		const double *g = q < m3->n ? g3->sum + (size_t)q * g3->nvar : g3->pending;
-		double *x = q < m3->n ? k->sum + (size_t)q * k->nvar : k->pending, c = 0;
+		double *x = q < m3->n ? k->sum + (size_t)q * k->nvar : k->pending;
 		memcpy(x, a, sizeof(double) * (size_t)m3->nvar);
-		for (int b = r->gc_b0; b < r->gc_b1; b++)
-			c += r->gc_w[b] * g[b];
-		x[r->gc_var] = c;
-		x[r->gc_var + 1] = g[nb];
+		x[v0] = obs_gr_contact_sum(gr, g);
+		x[v0 + 1] = g[nb];
 	}
 	k->n = m3->n;
 	k->width = m3->width;
@@ -213,9 +182,9 @@ static int convert_v3(gf_run *r, gf_state *st, char *err, size_t errlen)
 				 (unsigned long long)b->pending_n, (unsigned long long)b->total);
 			return -EINVAL;
 		}
-	const gf_blocks *m3 = staged(st, r->blk), *g3 = staged(st, r->gr_blk);
-	const gf_blocks *ang = obs_angles_blocks(r->obs[OBS_ANGLES]), *a3 = ang ? staged(st, ang) : NULL;
-	st->digest = run_digest(r, m3 ? m3 : r->blk, g3 ? g3 : r->gr_blk, a3 ? a3 : ang);
+	const gf_blocks *gr = obs_gr_blocks(r->obs[OBS_PAIR_DISTRIBUTION]), *ang = obs_angles_blocks(r->obs[OBS_ANGLES]);
+	const gf_blocks *m3 = staged(st, r->blk), *g3 = gr ? staged(st, gr) : NULL, *a3 = ang ? staged(st, ang) : NULL;
+	st->digest = run_digest(r, m3 ? m3 : r->blk, g3 ? g3 : gr, a3 ? a3 : ang);
 	if (m3 && (!g3 || main_from_v3(r, m3, g3) < 0)) {
 		snprintf(err, errlen, "state groups /granflow/state/blocks/main and blocks/gr of state format 3 "
 			 "do not hold the same blocks");
@@ -241,7 +210,8 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
 	if (rc < 0)
 		return rc;
 	r->sigma = gf_engine_sigma(r->eng);
-	gf_blocks *blk[4] = { r->blk, r->wall, r->gr_blk, obs_angles_blocks(r->obs[OBS_ANGLES]) };
+	gf_blocks *blk[4] = { r->blk, r->wall, obs_gr_blocks(r->obs[OBS_PAIR_DISTRIBUTION]),
+			      obs_angles_blocks(r->obs[OBS_ANGLES]) };
 	for (int k = 0; k < 4; k++)
 		if (blk[k] && !blocks_consistent(blk[k])) {
 			snprintf(err, errlen, "state group /granflow/state/%s is inconsistent (n %d, width %llu, "
@@ -286,7 +256,7 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
  * identity is the snapshot checksum (gf_state_checksum). */
 uint64_t gf_run_digest(const gf_run *r)
 {
-	return run_digest(r, r->blk, r->gr_blk, obs_angles_blocks(r->obs[OBS_ANGLES]));
+	return run_digest(r, r->blk, obs_gr_blocks(r->obs[OBS_PAIR_DISTRIBUTION]), obs_angles_blocks(r->obs[OBS_ANGLES]));
 }
 
 /* gf_run_digest with the main, g(r) and C(theta) blocks given: those of a
@@ -313,8 +283,9 @@ static uint64_t run_digest(const gf_run *r, const gf_blocks *main, const gf_bloc
 			h = fnv1a(h, hb[k]->sum, sizeof(double) * (size_t)hb[k]->n * (size_t)hb[k]->nvar);
 			h = fnv1a(h, &hb[k]->total, sizeof(hb[k]->total));
 		}
-	if (r->prof_sum)
-		h = fnv1a(h, r->prof_sum, sizeof(double) * 5 * (size_t)r->scene.profile_bins);
+	const double *prof = obs_crystal_profiles(r->obs[OBS_CRYSTAL], NULL, NULL);
+	if (prof)
+		h = fnv1a(h, prof, sizeof(double) * 5 * (size_t)r->scene.profile_bins);
 	h = fnv1a(h, &r->next_struct, sizeof(r->next_struct));
 	/* the observables added since format 3 (absent from its digests) */
 	for (int k = 0; k < OBS_NDEFS; k++)

@@ -5,8 +5,9 @@
  * it asks for: the collisions the engine hands out (gf_collision: pair,
  * impulse, contact vector, time), the series tick (every
  * sampling.series_every collisions, with the synchronous state if it asks
- * for it), the start of the measurement and the close of each elementary
- * block.  The run (src/core/run*.c) drives them through the table
+ * for it), the structure tick (every STRUCT_PER_DISK collisions per disk,
+ * with the synchronous state), the start of the measurement and the close
+ * of each elementary block.  The run (src/core/run*.c) drives them through the table
  * obs_table (registry.c) and knows none of their physics; the engine knows
  * nothing of them but the collision hook (gf_engine_observe).
  *
@@ -59,6 +60,10 @@ typedef struct obs_def {
 	gf_collision_fn collision;    /* each collision (ctx = self); NULL: none */
 	int needs_state;              /* its tick reads c->xy, c->v */
 	void (*tick)(void *self, const obs_run *c);         /* series tick */
+	/* Structure tick (every STRUCT_PER_DISK collisions per disk, from the
+	 * start, with the synchronous state in c->xy, c->v): the samples too
+	 * costly for every series tick (pair distances, neighbour bonds). */
+	void (*structure)(void *self, const obs_run *c);
 	void (*start)(void *self, const obs_run *c);        /* measuring begins */
 	/* An elementary block closes: add its sums to the row x (the main
 	 * blocks' variables) and begin the next block. */
@@ -75,7 +80,8 @@ typedef struct obs_def {
 } obs_def;
 
 /* The registry (registry.c): every observable, in the order they run. */
-enum { OBS_TEMPERATURE, OBS_STRESS, OBS_SHEAR_RATE, OBS_ANGLES, OBS_LOCAL_FLOW, OBS_NDEFS };
+enum { OBS_TEMPERATURE, OBS_STRESS, OBS_SHEAR_RATE, OBS_ANGLES, OBS_LOCAL_FLOW, OBS_PAIR_DISTRIBUTION,
+       OBS_CRYSTAL, OBS_NDEFS };
 extern const obs_def *const obs_table[OBS_NDEFS];
 /* The observable that gives average avg (its index in obs_table), or -1. */
 int obs_of_avg(int avg);
@@ -96,6 +102,18 @@ gf_blocks *obs_angles_blocks(void *self);
  * atan2 gives; -1 where atan2 must decide (for tests). */
 int angles_bin_fast(const void *self, double kx, double ky);
 extern const obs_def obs_angles;
+
+/* The pair-distribution observable's g(r) super-blocks (NULL if not
+ * measured), its normalisation (g_b = counts_b norm[b] / samples), its
+ * first main-block variable, and g(sigma+)'s weighted sum of counts. */
+gf_blocks *obs_gr_blocks(void *self);
+const double *obs_gr_norm(const void *self);
+int obs_gr_var0(const void *self);
+double obs_gr_contact_sum(const void *self, const double *counts);
+/* The crystal observable's latest status (NULL before the first), and its
+ * profile sums (5 x *ret_bins, over *ret_n samples; NULL if not measured). */
+const gf_crystal_report *obs_crystal_report(const void *self);
+const double *obs_crystal_profiles(const void *self, int *ret_bins, double *ret_n);
 
 /* The local-flow observable's sums (local_flow.c), for tests: add one
  * configuration to p (L_BINS + 3 nb values: ticks, sum c (x) c, per slab

@@ -2,13 +2,12 @@
  *
  * The row is all the run knows of an observable (observe.h); its name is
  * the one the scene's observables list, /observables and the protocol use.
- * pair_distribution and crystal are sampled by the run's structure code
- * (src/core/run_structure.c) and have no row yet.
  */
 #include <string.h>
 #include "observe.h"
 
-extern const obs_def obs_temperature, obs_stress, obs_shear_rate, obs_angles, obs_local_flow;
+extern const obs_def obs_temperature, obs_stress, obs_shear_rate, obs_angles, obs_local_flow,
+	obs_pair_distribution, obs_crystal;
 
 const obs_def *const obs_table[OBS_NDEFS] = {
 	[OBS_TEMPERATURE] = &obs_temperature,
@@ -16,6 +15,9 @@ const obs_def *const obs_table[OBS_NDEFS] = {
 	[OBS_SHEAR_RATE]  = &obs_shear_rate,
 	[OBS_ANGLES]      = &obs_angles,
 	[OBS_LOCAL_FLOW]  = &obs_local_flow,
+	/* after the others: their main-block variables come after local_flow's */
+	[OBS_PAIR_DISTRIBUTION] = &obs_pair_distribution,
+	[OBS_CRYSTAL]     = &obs_crystal,
 };
 
 int obs_of_avg(int avg)
@@ -27,20 +29,11 @@ int obs_of_avg(int avg)
 	return -1;
 }
 
-/* The scene's names of the observables without a row, by bit. */
-static const struct { unsigned bit; const char *name; } structure_obs[] = {
-	{ GF_OBS_PAIR_DISTRIBUTION, "pair_distribution" },
-	{ GF_OBS_CRYSTAL, "crystal" },
-};
-
 const char *gf_obs_name(unsigned bit)
 {
 	for (int k = 0; k < OBS_NDEFS; k++)
 		if (obs_table[k]->bit == bit)
 			return obs_table[k]->name;
-	for (size_t k = 0; k < sizeof(structure_obs) / sizeof(structure_obs[0]); k++)
-		if (structure_obs[k].bit == bit)
-			return structure_obs[k].name;
 	return NULL;
 }
 
