@@ -479,9 +479,9 @@ void gf_slow_mode_text(const gf_report *rep, char *buf, size_t len);
 void gf_run_series_stored(gf_run *r, int which, int64_t upto);
 /* After loading a state whose series were stored: put back the last n
  * stored points (from the store) before the points held; 0, -EINVAL (n
- * more than stored, steps out of order, or, when the state held no point,
- * the last one is not the series' last point: another run's store) or
- * -ENOMEM. */
+ * more than stored, the last one not `every` collisions before the first
+ * held, or, when the state held no point, the last one not the series'
+ * last point: another run's store) or -ENOMEM. */
 int gf_run_series_refill(gf_run *r, int which, int64_t n, const uint64_t *step,
 			 const double *time, const double *value);
 /* Digest of the dynamic state of the run (engine, blocks, series, phase;

@@ -35,16 +35,18 @@ void series_done(gf_series *s)
 	memset(s, 0, sizeof(*s));
 }
 
+void *(*obs_series_realloc)(void *, size_t) = realloc;
+
 /* Room for cap points: 0 or -ENOMEM (s unchanged). */
 int series_reserve(gf_series *s, int64_t cap)
 {
 	if (cap <= s->cap)
 		return 0;
-	uint64_t *a = realloc(s->step, sizeof(*a) * (size_t)cap);
+	uint64_t *a = obs_series_realloc(s->step, sizeof(*a) * (size_t)cap);
 	if (a) s->step = a;
-	double *b = realloc(s->time, sizeof(*b) * (size_t)cap);
+	double *b = obs_series_realloc(s->time, sizeof(*b) * (size_t)cap);
 	if (b) s->time = b;
-	double *d = realloc(s->value, sizeof(*d) * (size_t)cap);
+	double *d = obs_series_realloc(s->value, sizeof(*d) * (size_t)cap);
 	if (d) s->value = d;
 	if (!a || !b || !d)
 		return -ENOMEM;
@@ -65,7 +67,13 @@ static void series_drop(gf_series *s, int64_t k)
 
 /* Append a point.  Points the caller has stored (gf_run_series_stored)
  * are forgotten but for the last GF_SERIES_TAIL; the others are kept, so
- * without a store the whole series stays in memory. */
+ * without a store the whole series stays in memory.  Out of memory for
+ * twice the room, a sixteenth more is tried; only when not even that can be
+ * had is the oldest point held forgotten: a stored one if any is held (the
+ * tail only mirrors the store), else one that is nowhere else, from the
+ * front, so the points held keep their places (count - n on) and a store's
+ * next append refuses the gap ("no longer holds points") instead of
+ * writing a shifted series. */
 void obs_series_push(gf_series *s, uint64_t step, double t, double v)
 {
 	s->hash = fnv1a(s->hash, &step, sizeof(step));
@@ -81,8 +89,8 @@ void obs_series_push(gf_series *s, uint64_t step, double t, double v)
 			drop = s->n - GF_SERIES_TAIL;
 		if (drop >= s->n / 4)
 			series_drop(s, drop);
-		else if (series_reserve(s, 2 * s->cap) < 0)
-			series_drop(s, 1);   /* out of memory: lose the oldest point held */
+		else if (series_reserve(s, 2 * s->cap) < 0 && series_reserve(s, s->cap + s->cap / 16 + 1) < 0)
+			series_drop(s, 1);   /* out of memory: the oldest held */
 	}
 	s->step[s->n] = step;
 	s->time[s->n] = t;
@@ -167,7 +175,8 @@ int gf_run_series_refill(gf_run *r, int which, int64_t n, const uint64_t *step,
 		return -EINVAL;
 	gf_series *s = &r->series[which];
 	int64_t first = s->count - s->n;
-	if (n < 0 || n > first || (n > 0 && s->n > 0 && step[n - 1] > s->step[0]))
+	/* the store's points must end just before the first held one */
+	if (n < 0 || n > first || (n > 0 && s->n > 0 && step[n - 1] + (uint64_t)s->every != s->step[0]))
 		return -EINVAL;
 	/* nothing held: the store's last point must be the series' last (bitwise) */
 	if (n > 0 && s->n == 0 &&

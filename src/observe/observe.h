@@ -89,6 +89,8 @@ int obs_of_avg(int avg);
 /* Helpers the observables share (run_state.c, run_series.c). */
 void obs_state_blocks(gf_state *st, const char *mod, gf_blocks *k, const char *what);
 void obs_series_push(gf_series *s, uint64_t step, double t, double v);
+/* The series' allocator (realloc; tests inject failures through it). */
+extern void *(*obs_series_realloc)(void *, size_t);
 
 /* Stress in the paper's units from summed variables: the kinetic and
  * collisional tensors (xx, xy, yy), rho_p sigma^2 gamma^2, and T. */

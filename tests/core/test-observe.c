@@ -228,8 +228,61 @@ static void continuation(void)
 	gf_run_free(ref);
 }
 
+/* obs_series_push out of memory: a full series grows by a sixteenth when
+ * it cannot double (nothing lost: the old code dropped a point here), and
+ * when nothing can be allocated forgets a stored point first, else the
+ * oldest, keeping every held point at its place. */
+static int fail_allocs;
+static void *failing_realloc(void *p, size_t n) { return fail_allocs-- > 0 ? NULL : realloc(p, n); }
+
+static void series_oom(void)
+{
+	enum { CAP = 64 };
+	gf_series s;
+	memset(&s, 0, sizeof(s));
+	s.cap = CAP;
+	s.every = 10;
+	s.step = malloc(sizeof(*s.step) * CAP);
+	s.time = malloc(sizeof(*s.time) * CAP);
+	s.value = malloc(sizeof(*s.value) * CAP);
+	CHECK(s.step && s.time && s.value);
+	obs_series_realloc = failing_realloc;
+	for (int i = 0; i < CAP; i++)
+		obs_series_push(&s, 10 * (uint64_t)i, i, i);
+	/* doubling fails (3 arrays: the first fails, the other two then succeed
+	 * but the room stays CAP), the sixteenth more succeeds: nothing lost */
+	fail_allocs = 1;
+	obs_series_push(&s, 10 * CAP, CAP, CAP);
+	CHECK(s.n == CAP + 1 && s.cap == CAP + CAP / 16 + 1 && s.step[0] == 0 && s.step[CAP] == 10 * CAP);
+	while (s.n < s.cap)
+		obs_series_push(&s, 10 * (uint64_t)s.count, (double)s.count, (double)s.count);
+	/* nothing can be allocated: the caller has stored the first 3, so the
+	 * oldest of those is forgotten, and every unstored point kept */
+	s.stored = 3;
+	int64_t n = s.n;
+	fail_allocs = 1000;
+	obs_series_push(&s, 10 * (uint64_t)s.count, (double)s.count, (double)s.count);
+	CHECK(s.n == n && s.step[0] == 10 && s.step[s.n - 1] == 10 * (uint64_t)(s.count - 1));
+	for (int64_t i = 1; i < s.n; i++)
+		CHECK(s.step[i] == s.step[i - 1] + 10);
+	/* and with none of them stored, the oldest goes from the front: the
+	 * points held keep their places, point count - n + i at i */
+	s.stored = 1;   /* the one forgotten above */
+	obs_series_push(&s, 10 * (uint64_t)s.count, (double)s.count, (double)s.count);
+	CHECK(s.n == n);
+	for (int64_t i = 0; i < s.n; i++)
+		CHECK(s.step[i] == 10 * (uint64_t)(s.count - s.n + i));
+	fail_allocs = 0;
+	obs_series_realloc = realloc;
+	free(s.step);
+	free(s.time);
+	free(s.value);
+	printf("series: out of memory grows by a sixteenth, then forgets a stored point first\n");
+}
+
 int main(void)
 {
+	series_oom();
 	continuation();
 	angle_bins();
 	plug();

@@ -167,6 +167,26 @@ static void calendar_rebuilt(void)
 		CHECK(d == (gf_run *)0x1);
 	}
 	printf("calendar: %zu damaged fields refused, each named\n", sizeof(bad) / sizeof(bad[0]));
+	/* a series stored but for its last 2 points: the store refills it only
+	 * with the points just before them (one series_every before the first
+	 * held), not with earlier ones that merely come before */
+	{
+		const gf_series *t = gf_run_series(a, GF_SERIES_T);
+		int64_t cnt = t->count, n = t->n;
+		CHECK(cnt > 6 && n == cnt && t->every > 0);
+		gf_run_series_stored(a, GF_SERIES_T, cnt - 2);
+		gf_run *e;
+		CHECK(copy_run(&s, a, &e, err, sizeof(err), NULL, NULL) == 0);
+		CHECK(gf_run_series(e, GF_SERIES_T)->n == 2);
+		/* points n-6 .. n-4: a gap of one point before the held ones */
+		CHECK(gf_run_series_refill(e, GF_SERIES_T, 3, t->step + n - 6, t->time + n - 6, t->value + n - 6) == -EINVAL);
+		CHECK(gf_run_series(e, GF_SERIES_T)->n == 2);
+		CHECK(gf_run_series_refill(e, GF_SERIES_T, 3, t->step + n - 5, t->time + n - 5, t->value + n - 5) == 0);
+		const gf_series *u = gf_run_series(e, GF_SERIES_T);
+		CHECK(u->n == 5 && memcmp(u->step, t->step + n - 5, 5 * sizeof(*u->step)) == 0);
+		gf_run_free(e);
+		printf("calendar: a store refills a series only with the points just before those held\n");
+	}
 	/* a stored series: the state carries no point of it; refilling from a
 	 * store checks that the store ends with the series' last point */
 	{
