@@ -85,7 +85,7 @@ kill -HUP "$apid"
 wait "$apid"
 rc=$?
 [ "$rc" = 0 ] && grep -q "stopped by SIGHUP" "$tmp/a.err" && grep -q "final (signal) snapshot" "$tmp/a.err" &&
-	[ -f "$tmp/a/results.h5" ] && [ ! -e "$tmp/a/control.sock" ] &&
+	grep -q "results $tmp/a/results.h5: [0-9]* bytes" "$tmp/a.err" && [ ! -e "$tmp/a/control.sock" ] &&
 	pass "SIGHUP: final snapshot, results, socket removed, exit 0" || fail "SIGHUP: exit $rc, $(tail -n 3 "$tmp/a.err")"
 h5dump -a /parameters/run_id "$tmp/a/results.h5" | grep -q "\"$(cat "$tmp/a/run-id")\"" &&
 	h5dump -a /granflow/run_id "$(ls "$tmp/a/snapshots"/snap-*.h5 | tail -n 1)" | grep -q "\"$(cat "$tmp/a/run-id")\"" &&
@@ -105,7 +105,8 @@ for sig in QUIT ALRM TERM2; do
 	if [ "$sig" = TERM2 ]; then kill -TERM "$p"; kill -TERM "$p"; else kill -"$sig" "$p"; fi
 	wait "$p"
 	rc=$?
-	[ "$rc" = 0 ] && grep -q "stopped by SIG${sig%2}" "$d.err" && [ -f "$d/results.h5" ] &&
+	# (the final results.h5: its log line; a live one is there from the start)
+	[ "$rc" = 0 ] && grep -q "stopped by SIG${sig%2}" "$d.err" && grep -q "results $d/results.h5: [0-9]* bytes" "$d.err" &&
 		ls "$d/snapshots"/snap-*.h5 >/dev/null 2>&1 &&
 		pass "SIG$sig: final snapshot and results, exit 0" || fail "SIG$sig: exit $rc, $(tail -n 3 "$d.err")"
 done
