@@ -1,4 +1,4 @@
-/* stats.c - block sums of correlated series; errors by the Gamma method on jackknife pseudo-values. */
+/* stats.c - block sums of correlated series; errors by the Gamma method (an AR spectrum where it anticorrelates) on jackknife pseudo-values. */
 /*
  * Invariants of a gf_blocks between calls:
  *   0 <= n < cap, width a power of two, 0 <= pending_n < width,
@@ -141,14 +141,21 @@ static double autocov(const double *y, int nb, double ybar, int t)
  * and C(W) multiplied by 1 + (2W + 1) / nb for the bias of the subtracted
  * mean.  Lags up to nb / 2 are tried; if the criterion is not met by then
  * the series is shorter than its correlation can be measured on and
- * *ret_found is 0.  Sets *ret_tau (in units of one element) and *ret_w. */
+ * *ret_found is 0.  Sets *ret_tau (in units of one element) and *ret_w;
+ * *ret_neg is 1 if the window was closed because the running sum fell to
+ * or below that of independent values (tau(W) <= 1/2: the autocorrelation
+ * turned negative, which the exponential model behind the window rule does
+ * not describe; estimate_range then asks ar_spectrum0). */
 #define GAMMA_S 3.0
 /* Relative scatter below which a series is constant up to rounding. */
 #define ROUNDOFF 1e-12
-static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w, int *ret_found)
+static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w, int *ret_found,
+			   int *ret_neg)
 {
 	double ybar = 0, g0, cw, tau = 0.5;
 	int w, wmax = nb / 2;
+
+	*ret_neg = 0;
 
 	for (int k = 0; k < nb; k++)
 		ybar += y[k];
@@ -166,8 +173,10 @@ static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w,
 	for (w = 1; w <= wmax; w++) {
 		cw += 2 * autocov(y, nb, ybar, w);
 		tau = cw / (2 * g0);
-		if (tau <= 0.5)
+		if (tau <= 0.5) {
+			*ret_neg = 1;   /* the sum so far is anticorrelated: not an exponential decay */
 			break;
+		}
 		double tw = GAMMA_S / log((2 * tau + 1) / (2 * tau - 1));
 		if (exp(-w / tw) - tw / sqrt((double)w * nb) < 0)
 			break;
@@ -199,6 +208,79 @@ static double cov_sum(const double *y, int nb, int w)
 	for (int t = 1; t <= w && t < nb; t++)
 		c += 2 * autocov(y, nb, ybar, t);
 	return c;
+}
+
+/* Variance of the mean of y times nb (the spectral density at zero frequency,
+ * in units of y^2) from an autoregressive model, for series whose
+ * autocorrelation oscillates or has a negative lobe (docs/errors.md, "Negative
+ * lobes"): AR(p) fitted by Yule-Walker (Levinson-Durbin on the biased
+ * autocovariances, so the fit is stationary), p <= min(nb/8, AR_PMAX) chosen
+ * by the Bayesian (Schwarz) criterion nb ln s2_p + p ln nb (with Akaike's,
+ * noise picks p >= 2 in ~4 % of independent series, with this in < 1 %), and
+ * S(0) = s2_p / (1 - sum phi)^2, times 1 + (2p + 1) / nb for the subtracted
+ * mean as in the Gamma method.  *ret_p: the order; *ret_g0: Gamma(0);
+ * *ret_mem: the model's memory 1/2 + sum_{t=1..nb/2} |rho(t)| (its implied
+ * autocorrelation: the sample one up to lag p, which a Yule-Walker fit
+ * reproduces, then the AR recursion), the time the trust rule counts
+ * instead of tau, which an oscillating or anticorrelated series makes
+ * small however long its memory. */
+#define AR_PMAX 32
+static double ar_spectrum0(const double *y, int nb, int *ret_p, double *ret_g0, double *ret_mem)
+{
+	double g[AR_PMAX + 1] = { 0 }, phi[AR_PMAX], tmp[AR_PMAX], best[AR_PMAX], ring[AR_PMAX];
+	double ybar = 0, s2, s2best, aicbest, sp = 1, mem = 0.5;
+	int pmax = nb / 8 < AR_PMAX ? nb / 8 : AR_PMAX, pbest = 0;
+
+	for (int k = 0; k < nb; k++)
+		ybar += y[k];
+	ybar /= nb;
+	for (int t = 0; t <= pmax; t++)
+		g[t] = autocov(y, nb, ybar, t) * (nb - t) / nb;
+	*ret_g0 = g[0];
+	s2 = s2best = g[0];
+	aicbest = nb * log(s2);
+	for (int p = 1; p <= pmax; p++) {
+		double k = g[p];
+		for (int j = 0; j < p - 1; j++)
+			k -= phi[j] * g[p - 1 - j];
+		k /= s2;
+		if (!(fabs(k) < 1))
+			break;
+		for (int j = 0; j < p - 1; j++)
+			tmp[j] = phi[j] - k * phi[p - 2 - j];
+		memcpy(phi, tmp, (size_t)(p - 1) * sizeof(double));
+		phi[p - 1] = k;
+		s2 *= 1 - k * k;
+		if (!(s2 > 0))
+			break;
+		double aic = nb * log(s2) + p * log((double)nb);
+		if (aic < aicbest) {
+			aicbest = aic;
+			s2best = s2;
+			pbest = p;
+			memcpy(best, phi, (size_t)p * sizeof(double));
+		}
+	}
+	for (int j = 0; j < pbest; j++)
+		sp -= best[j];
+	/* implied autocorrelation: rho(t) = g[t]/g[0] for t <= p, then
+	 * rho(t) = sum_j phi_j rho(t - j), the last p values in a ring */
+	for (int t = 1; t <= nb / 2; t++) {
+		double r;
+		if (t <= pbest) {
+			r = g[t] / g[0];
+		} else {
+			r = 0;
+			for (int j = 0; j < pbest; j++)
+				r += best[j] * ring[(t - 1 - j) % pbest];
+		}
+		if (pbest > 0)
+			ring[t % pbest] = r;
+		mem += fabs(r);
+	}
+	*ret_p = pbest;
+	*ret_mem = mem;
+	return s2best / (sp * sp) * (1 + (2.0 * pbest + 1) / nb);
 }
 
 /* The slow part of the error of f (docs/errors.md, "Slow variables"): y, the
@@ -268,7 +350,8 @@ static double slow_part(const double *y, const double *x, int n, int nb, int w, 
 		for (int i = 0; i < n; i++)
 			z[k] += beta[i] * (x[(size_t)i * nb + k] - xbar[i]);
 	}
-	gamma_method(z, nb, &tz, &wz, ret_found);
+	int negz;
+	gamma_method(z, nb, &tz, &wz, ret_found, &negz);
 	if (wz <= w)
 		return 0;
 	double extra = (cov_sum(z, nb, wz) - cov_sum(z, nb, w)) * (1 + (2.0 * wz + 1) / nb);
@@ -309,7 +392,23 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 	} else if (fall = pseudo_values(s, m, nvar, f, ctx, tot, tmp, y), isnan(fall)) {
 		ret->status = GF_ERR_UNDEFINED;
 	} else {
-		err = gamma_method(y, m, &tau, &w, &found);
+		int neg, p;
+		double tau_trust;
+		err = gamma_method(y, m, &tau, &w, &found, &neg);
+		tau_trust = tau;
+		if (neg && w >= 2) {
+			/* a positive lobe, then the sum fell to that of independent
+			 * values: an oscillating or anticorrelated series, which the
+			 * AR model describes where the window rule does not; an order
+			 * below 2 is no oscillation the data support (noise) */
+			double g0, mem, c = ar_spectrum0(y, m, &p, &g0, &mem);
+			if (p >= 2 && c > 0 && g0 > 0) {
+				err = sqrt(c / m);
+				tau = c / (2 * g0);
+				tau_trust = fmax(mem, tau);
+				found = 1;
+			}
+		}
 		if (ns > 0 && found) {
 			/* the slow variables' pseudo-values after y's, then z scratch */
 			double *x = y + m, *z = x + (size_t)ns * m;
@@ -321,6 +420,7 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 				double c = err * err * m, extra = slow_part(y, x, ns, m, w, z, &fz);
 				/* tau scales with the variance it is read from */
 				tau *= (c + extra) / c;
+				tau_trust *= (c + extra) / c;
 				err = sqrt((c + extra) / m);
 				found = fz;
 			}
@@ -329,7 +429,9 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 		ret->tau = tau * (double)b->width;
 		ret->n_eff = m / (2 * tau);
 		ret->window = w;
-		ret->status = found && ret->n_eff >= GF_MIN_NEFF ? GF_ERR_OK : GF_ERR_TOO_SHORT;
+		/* trusted only on GF_MIN_NEFF memory times: tau, or for an
+		 * oscillating series the AR model's 1/2 + sum |rho| */
+		ret->status = found && m / (2 * tau_trust) >= GF_MIN_NEFF ? GF_ERR_OK : GF_ERR_TOO_SHORT;
 		if (ret->status == GF_ERR_OK)
 			ret->err = err;
 	}

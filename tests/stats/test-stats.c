@@ -201,6 +201,7 @@ static void test_ratio(void)
 	enum { R = 300, N = 1 << 12 };
 	const double mu = 2.385;
 	double s1 = 0, s2 = 0, se2 = 0, sd, rms;
+	int ok = 0;
 
 	rng_state = 4242;
 	for (int r = 0; r < R; r++) {
@@ -215,14 +216,20 @@ static void test_ratio(void)
 			gf_blocks_add(b, (double[]){ w, w * (mu + ar1_next(&a)) });
 		}
 		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
-		CHECK(e.status == GF_ERR_OK);
 		s1 += e.mean;
 		s2 += e.mean * e.mean;
-		se2 += e.err * e.err;
+		if (e.status == GF_ERR_OK) {
+			se2 += e.err * e.err;
+			ok++;
+		}
 		gf_blocks_free(b);
 	}
+	/* 64 nearly independent blocks are trusted, but noise now and then
+	 * shapes them like an oscillation, whose memory the AR branch counts
+	 * (1 of 300 with this seed): at most 1 % too short */
+	CHECK(ok >= R - R / 100);
 	sd = sqrt((s2 - s1 * s1 / R) / (R - 1));
-	rms = sqrt(se2 / R);
+	rms = sqrt(se2 / ok);
 	printf("ratio: mean %.5f (exact %.3f, +- %.5f) sd over replicas %.5f rms err %.5f (ratio %.3f)\n",
 	       s1 / R, mu, sd / sqrt(R), sd, rms, rms / sd);
 	CHECK(fabs(s1 / R - mu) < 4 * sd / sqrt(R));
@@ -558,6 +565,101 @@ static void test_slow_variables(void)
 	}
 }
 
+/* AR(2) x_t = phi1 x_{t-1} + phi2 x_{t-2} + eps_t with complex roots
+ * r exp(+-i theta): an autocorrelation r^t cos(theta t - psi) / cos(psi) that
+ * oscillates with period 2 pi / theta and decays in -1/ln r.  Exact
+ * variance of the mean of n values (eps ~ N(0, 1)) from the Yule-Walker
+ * recursion rho(t) = phi1 rho(t-1) + phi2 rho(t-2). */
+static double ar2_var_mean(double phi1, double phi2, long n)
+{
+	double g0 = (1 - phi2) / ((1 + phi2) * ((1 - phi2) * (1 - phi2) - phi1 * phi1));
+	double rm2 = 1, rm1 = phi1 / (1 - phi2), s = 0;
+
+	for (long t = 1; t < n; t++) {
+		s += (1 - (double)t / n) * rm1;
+		double r = phi1 * rm1 + phi2 * rm2;
+		rm2 = rm1;
+		rm1 = r;
+	}
+	return g0 / n * (1 + 2 * s);
+}
+
+/* R realisations of the AR(2) above (period and decay time in samples),
+ * n elementary blocks of `per` samples each (per 1: the samples are the
+ * blocks) through a cap-512 store.  Returns the mean reported / exact error
+ * over the trusted ones (NAN if none); *ret_short the fraction too short. */
+static double oscillating(int R, long n, int per, double period, double decay, double *ret_short)
+{
+	double r = exp(-1 / decay), th = 2 * M_PI / period;
+	double phi1 = 2 * r * cos(th), phi2 = -r * r;
+	double exact = sqrt(ar2_var_mean(phi1, phi2, n * per));
+	double sr = 0;
+	int ok = 0, too_short = 0;
+
+	for (int q = 0; q < R; q++) {
+		gf_blocks *b = gf_blocks_new(2, 512);
+		double x1 = 0, x2 = 0, acc = 0;
+		gf_estimate e;
+
+		CHECK(b);
+		for (long t = -20 * (long)decay; t < n * per; t++) {
+			double x = phi1 * x1 + phi2 * x2 + rng_normal();
+			x2 = x1;
+			x1 = x;
+			if (t < 0)
+				continue;   /* burn-in: start near the stationary law */
+			acc += x;
+			if ((t + 1) % per == 0) {
+				gf_blocks_add(b, (double[]){ per, acc });
+				acc = 0;
+			}
+		}
+		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+		if (e.status == GF_ERR_OK) {
+			ok++;
+			sr += e.err / exact;
+		} else {
+			CHECK(e.status == GF_ERR_TOO_SHORT && isnan(e.err));
+			too_short++;
+		}
+		gf_blocks_free(b);
+	}
+	*ret_short = (double)too_short / R;
+	printf("oscillating period %g decay %g, %ld blocks of %d: %d/%d trusted, reported/exact %.3f\n",
+	       period, decay, n, per, ok, R, ok ? sr / ok : NAN);
+	return ok ? sr / ok : NAN;
+}
+
+/* (9) Oscillating, anticorrelated autocorrelation (docs/errors.md, "Negative
+ * lobes"): an AR(2) with complex roots, whose running sum C(W) rises over
+ * the first positive half-period and falls below the white-noise value in
+ * the negative one; the variance of the mean is then far below the positive
+ * lobe's (period 8 blocks, decay 8: S(0) is 1/12 of the positive lobe's).
+ * The window rule assumes an exponential decay and closes inside the
+ * negative lobe (before this branch: reported/exact 0.44-0.84 with the
+ * trusted fraction 8-98 %); the AR spectrum must be within 15 % on average,
+ * with 400 blocks (25-50 decay times) nearly always trusted, with 100 blocks
+ * (6-12 decay times: fewer than GF_MIN_NEFF memory times) mostly too short.
+ * Through merges too: period and decay 1024 samples, 49152 samples (384
+ * stored blocks of 128, 48 decay times). */
+static void test_oscillating(void)
+{
+	enum { R = 200 };
+	double sh, q;
+
+	rng_state = 909;
+	q = oscillating(R, 400, 1, 8, 8, &sh);
+	CHECK(sh < 0.05 && fabs(q - 1) < 0.15);
+	q = oscillating(R, 400, 1, 6, 10, &sh);
+	CHECK(sh < 0.05 && fabs(q - 1) < 0.15);
+	oscillating(R, 100, 1, 6, 10, &sh);
+	CHECK(sh >= 0.9);
+	oscillating(R, 100, 1, 8, 8, &sh);
+	CHECK(sh >= 0.75);
+	q = oscillating(50, 384, 128, 1024, 1024, &sh);
+	CHECK(sh < 0.1 && fabs(q - 1) < 0.15);
+}
+
 int main(void)
 {
 	test_merge();
@@ -569,6 +671,7 @@ int main(void)
 	test_errors();
 	test_synthetic();
 	test_slow_variables();
+	test_oscillating();
 	printf("test-stats: all checks passed\n");
 	return 0;
 }
