@@ -6,7 +6,9 @@
  * are functions of the summed variables.  Their standard error comes from
  * the integrated autocorrelation time of the jackknife pseudo-values of the
  * stored blocks, summed over an automatically chosen window (the "Gamma
- * method": Madras & Sokal 1988, Wolff 2004); below GF_MIN_NEFF independent
+ * method": Madras & Sokal 1988, Wolff 2004), or, where that autocorrelation
+ * oscillates or turns negative, from an AR model's spectrum at zero
+ * frequency; below GF_MIN_NEFF independent
  * samples the error is reported as unknown (NAN, status GF_ERR_TOO_SHORT).
  * Memory is bounded: when cap blocks are stored, neighbours are merged
  * pairwise and every stored block becomes twice as long.
