@@ -408,6 +408,25 @@ static double ar1_var_mean(double phi, double v, double n)
 	return v / n * ((1 + phi) / (1 - phi) - 2 * phi * (1 - pow(phi, n)) / (n * (1 - phi) * (1 - phi)));
 }
 
+/* Estimate the mean of b (the ratio of its variables 1 and 0) and count it:
+ * trusted ones into *ok and their reported / exact error into *sr, the
+ * rest (which must be "too short" with a NAN error) into *too_short.
+ * Returns the estimate's mean. */
+static double tally(const gf_blocks *b, double exact, int *ok, int *too_short, double *sr)
+{
+	gf_estimate e;
+
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+	if (e.status == GF_ERR_OK) {
+		++*ok;
+		*sr += e.err / exact;
+	} else {
+		CHECK(e.status == GF_ERR_TOO_SHORT && isnan(e.err));
+		++*too_short;
+	}
+	return e.mean;
+}
+
 /* R realisations of n samples of x = fast + amp_slow * slow, where fast and
  * slow are unit-variance AR(1)s with exponential correlation times tf and
  * ts samples (ts = 0: no slow part), through a cap-512 store like a run's.
@@ -425,7 +444,6 @@ static double synthetic(int R, long n, double tf, double ts, double amp_slow, do
 	for (int r = 0; r < R; r++) {
 		gf_blocks *b = gf_blocks_new(2, 512);
 		double xf = rng_normal(), xs = rng_normal();
-		gf_estimate e;
 
 		CHECK(b);
 		for (long t = 0; t < n; t++) {
@@ -433,16 +451,9 @@ static double synthetic(int R, long n, double tf, double ts, double amp_slow, do
 			xs = ps * xs + sqrt(1 - ps * ps) * rng_normal();
 			gf_blocks_add(b, (double[]){ 1, xf + (ts > 0 ? amp_slow * xs : 0) });
 		}
-		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
-		sm += e.mean;
-		sm2 += e.mean * e.mean;
-		if (e.status == GF_ERR_OK) {
-			ok++;
-			sr += e.err / exact;
-		} else {
-			CHECK(e.status == GF_ERR_TOO_SHORT && isnan(e.err));
-			too_short++;
-		}
+		double mean = tally(b, exact, &ok, &too_short, &sr);
+		sm += mean;
+		sm2 += mean * mean;
 		gf_blocks_free(b);
 	}
 	*ret_short = (double)too_short / R;
@@ -599,7 +610,6 @@ static double oscillating(int R, long n, int per, double period, double decay, d
 	for (int q = 0; q < R; q++) {
 		gf_blocks *b = gf_blocks_new(2, 512);
 		double x1 = 0, x2 = 0, acc = 0;
-		gf_estimate e;
 
 		CHECK(b);
 		for (long t = -20 * (long)decay; t < n * per; t++) {
@@ -614,14 +624,7 @@ static double oscillating(int R, long n, int per, double period, double decay, d
 				acc = 0;
 			}
 		}
-		CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
-		if (e.status == GF_ERR_OK) {
-			ok++;
-			sr += e.err / exact;
-		} else {
-			CHECK(e.status == GF_ERR_TOO_SHORT && isnan(e.err));
-			too_short++;
-		}
+		tally(b, exact, &ok, &too_short, &sr);
 		gf_blocks_free(b);
 	}
 	*ret_short = (double)too_short / R;
