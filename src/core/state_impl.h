@@ -14,6 +14,7 @@
 
 #include "granflow/state.h"
 #include "granflow/granflow.h"
+#include "granflow/stats.h"
 
 #define GF_MT_N 624
 
@@ -29,6 +30,12 @@ struct gf_state {
 	gf_engine_config cfg;
 	uint64_t scene_hash;
 	void *disks;             /* the engine's per-disk scratch (engine_state_table) */
+	int format;              /* loading: the file's GF_STATE_VERSION */
+	uint64_t digest;         /* after loading: gf_state_digest */
+	/* loading an older format: blocks read in its layout (from, owned here)
+	 * and converted into the run's (to) by run_state_finish */
+	struct state_conv { gf_blocks *from, *to; const char *mod; } conv[4];
+	int nconv;
 };
 
 /* Add a field of rank 0, 1 (d0 rows) or 2 (d0 x d1); returns it (NULL
@@ -75,7 +82,7 @@ void run_state_table(gf_run *r, gf_state *st);
 int run_state_shell(const gf_scene *s, gf_run **ret, char *err, size_t errlen);
 int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen);
 
-/* The engine's fields (engine.c), and after the generic scatter its own
+/* The engine's fields (engine_state.c), and after the generic scatter its own
  * cross-checks and rebuild (cells, calendar order, overlap). */
 void engine_state_table(gf_engine *e, gf_state *st);
 void engine_state_gather(const gf_engine *e, gf_state *st);
