@@ -273,60 +273,25 @@ int gf_gr_normalize(const uint64_t *hist, int bins, double rmax_sigma, int n, do
 	return 0;
 }
 
-int gf_gr_contact(const double *g, int bins, double rmax_sigma, double width, double *ret_g)
+/* The fit of gf_gr_contact as weights: y = c0 + c1 t + c2 t^2 with t = (r - 1)
+ * / width at the centres of the bins lying wholly inside [1, 1 + width]; c0
+ * = e0 . A^-1 sum_b (1, t_b, t_b^2) g_b, A the normal matrix, so the bin's
+ * weight is w0 + w1 t_b + w2 t_b^2 with (w0, w1, w2) the first row of A^-1
+ * (its cofactors over the determinant).  Bins [*b0, *b1) hold the fit's;
+ * the number used, or -EINVAL (fewer than 3, singular). */
+static int contact_fit(int bins, double rmax_sigma, double width, double w[3], int *b0, int *b1)
 {
-	/* Normal equations of y = c0 + c1 t + c2 t^2, t = r - 1, scaled by width. */
-	double s[5] = {0}, t[3] = {0}, dr, eps;
-	int used = 0;
-
-	if (!g || !ret_g || bins < 1 || !(rmax_sigma > 0 && isfinite(rmax_sigma)) ||
-	    !(width > 0 && isfinite(width)))
-		return -EINVAL;
-	dr = rmax_sigma / bins;
-	eps = 1e-9 * dr;
-	for (int b = 0; b < bins; b++) {
-		double r1 = b * dr, r2 = (b + 1) * dr;
-		if (r1 < 1.0 - eps || r2 > 1.0 + width + eps)
-			continue;
-		if (!isfinite(g[b]))
-			return -EINVAL;
-		double x = (0.5 * (r1 + r2) - 1.0) / width, p = 1.0;
-		for (int k = 0; k < 5; k++) {
-			s[k] += p;
-			if (k < 3)
-				t[k] += p * g[b];
-			p *= x;
-		}
-		used++;
-	}
-	if (used < 3)
-		return -EINVAL;
-	/* Solve the symmetric 3x3 system [s0 s1 s2; s1 s2 s3; s2 s3 s4] c = t for c0 (Cramer). */
-	double a00 = s[0], a01 = s[1], a02 = s[2], a11 = s[2], a12 = s[3], a22 = s[4];
-	double det = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02) +
-		     a02 * (a01 * a12 - a11 * a02);
-	double num = t[0] * (a11 * a22 - a12 * a12) - a01 * (t[1] * a22 - a12 * t[2]) +
-		     a02 * (t[1] * a12 - a11 * t[2]);
-	if (!(fabs(det) > 1e-12 * fabs(a00 * a11 * a22)) || !isfinite(num / det))
-		return -EINVAL;
-	*ret_g = num / det;
-	return 0;
-}
-
-int gf_gr_contact_weights(int bins, double rmax_sigma, double width, double *w)
-{
-	/* c0 = e0 . A^-1 t with t_k = sum_b x_b^k g_b: w_b = sum_k (A^-1)_0k x_b^k,
-	 * the cofactors of gf_gr_contact's Cramer solution */
 	double s[5] = {0}, dr, eps;
 	int used = 0;
 
-	if (!w || bins < 1 || !(rmax_sigma > 0 && isfinite(rmax_sigma)) || !(width > 0 && isfinite(width)))
+	if (bins < 1 || !(rmax_sigma > 0 && isfinite(rmax_sigma)) || !(width > 0 && isfinite(width)))
 		return -EINVAL;
 	dr = rmax_sigma / bins;
 	eps = 1e-9 * dr;
+	*b0 = bins;
+	*b1 = 0;
 	for (int b = 0; b < bins; b++) {
 		double r1 = b * dr, r2 = (b + 1) * dr;
-		w[b] = NAN;
 		if (r1 < 1.0 - eps || r2 > 1.0 + width + eps)
 			continue;
 		double x = (0.5 * (r1 + r2) - 1.0) / width, p = 1.0;
@@ -334,7 +299,8 @@ int gf_gr_contact_weights(int bins, double rmax_sigma, double width, double *w)
 			s[k] += p;
 			p *= x;
 		}
-		w[b] = x;
+		*b0 = b < *b0 ? b : *b0;
+		*b1 = b + 1;
 		used++;
 	}
 	if (used < 3)
@@ -344,11 +310,48 @@ int gf_gr_contact_weights(int bins, double rmax_sigma, double width, double *w)
 		     a02 * (a01 * a12 - a11 * a02);
 	if (!(fabs(det) > 1e-12 * fabs(a00 * a11 * a22)))
 		return -EINVAL;
-	double c0 = (a11 * a22 - a12 * a12) / det, c1 = (a02 * a12 - a01 * a22) / det,
-	       c2 = (a01 * a12 - a02 * a11) / det;
+	w[0] = (a11 * a22 - a12 * a12) / det;
+	w[1] = (a02 * a12 - a01 * a22) / det;
+	w[2] = (a01 * a12 - a02 * a11) / det;
+	return used;
+}
+
+/* The abscissa t of bin b in the fit. */
+static double contact_x(int b, int bins, double rmax_sigma, double width)
+{
+	double dr = rmax_sigma / bins;
+	return (0.5 * (b * dr + (b + 1) * dr) - 1.0) / width;
+}
+
+int gf_gr_contact(const double *g, int bins, double rmax_sigma, double width, double *ret_g)
+{
+	double w[3], c = 0;
+	int b0, b1;
+
+	if (!g || !ret_g || contact_fit(bins, rmax_sigma, width, w, &b0, &b1) < 0)
+		return -EINVAL;
+	for (int b = b0; b < b1; b++) {
+		if (!isfinite(g[b]))
+			return -EINVAL;
+		double x = contact_x(b, bins, rmax_sigma, width);
+		c += (w[0] + x * (w[1] + x * w[2])) * g[b];
+	}
+	if (!isfinite(c))
+		return -EINVAL;
+	*ret_g = c;
+	return 0;
+}
+
+int gf_gr_contact_weights(int bins, double rmax_sigma, double width, double *w)
+{
+	double c[3];
+	int b0, b1, used = w ? contact_fit(bins, rmax_sigma, width, c, &b0, &b1) : -EINVAL;
+
+	if (used < 0)
+		return -EINVAL;
 	for (int b = 0; b < bins; b++) {
-		double x = w[b];
-		w[b] = isnan(x) ? 0.0 : c0 + x * (c1 + x * c2);
+		double x = contact_x(b, bins, rmax_sigma, width);
+		w[b] = b >= b0 && b < b1 ? c[0] + x * (c[1] + x * c[2]) : 0.0;
 	}
 	return used;
 }

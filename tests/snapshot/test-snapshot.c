@@ -1290,20 +1290,22 @@ static void fixture_scene(gf_scene *s)
  * was written; a change that breaks old snapshots or the dynamics changes it. */
 #define FIXTURE_DIGEST 0xb5e53f4aba6049abull
 
-static void write_fixture(const char *file)
+/* Write the snapshot of scene(s) at `at` collisions to file, then print the
+ * digest the uninterrupted run ends with (to record). */
+static void write_fixture_of(const char *file, void (*scene)(gf_scene *), uint64_t at)
 {
 	char *dir = make_tmpdir(), path[4096];
 	gf_scene s;
 	gf_run *r;
 
-	fixture_scene(&s);
+	scene(&s);
 	CHECKM(gf_run_new(&s, &r, err, sizeof err) == 0, err);
-	CHECK(gf_run_step(r, FIXTURE_AT, 1.0) == 0);
+	CHECK(gf_run_step(r, at, 1.0) == 0);
 	CHECKM(gf_snapshot_write(dir, r, 2, path, sizeof path, err, sizeof err) == 0, err);
 	copy_file(path, file);
 	run_to_end(r);
 	printf("fixture %s written at %llu collisions; final digest 0x%016llx after %llu\n", file,
-	       (unsigned long long)FIXTURE_AT, (unsigned long long)gf_run_digest(r),
+	       (unsigned long long)at, (unsigned long long)gf_run_digest(r),
 	       (unsigned long long)collisions(r));
 	gf_run_free(r);
 	rm_tree(dir);
@@ -1326,25 +1328,6 @@ static void fixture_hist_scene(gf_scene *s)
 	CHECKM(gf_scene_set(s, "name=fixture-hist", err, sizeof err) == 0, err);
 }
 #define FIXTURE_HIST_AT 1514
-
-static void write_fixture_hist(const char *file)
-{
-	char *dir = make_tmpdir(), path[4096];
-	gf_scene s;
-	gf_run *r;
-
-	fixture_hist_scene(&s);
-	CHECKM(gf_run_new(&s, &r, err, sizeof err) == 0, err);
-	CHECK(gf_run_step(r, FIXTURE_HIST_AT, 1.0) == 0);
-	CHECKM(gf_snapshot_write(dir, r, 2, path, sizeof path, err, sizeof err) == 0, err);
-	copy_file(path, file);
-	run_to_end(r);
-	printf("fixture %s written at %llu collisions; final digest 0x%016llx after %llu\n", file,
-	       (unsigned long long)FIXTURE_HIST_AT, (unsigned long long)gf_run_digest(r),
-	       (unsigned long long)collisions(r));
-	gf_run_free(r);
-	rm_tree(dir);
-}
 
 /* gf_run_digest at the end of the hist fixtures' run (by this code, state
  * format 4): v4-hist-n64.h5 continues to the uninterrupted run's, and so does
@@ -1508,11 +1491,11 @@ int main(int argc, char **argv)
 {
 	H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
 	if (argc == 3 && !strcmp(argv[1], "--write-fixture")) {
-		write_fixture(argv[2]);
+		write_fixture_of(argv[2], fixture_scene, FIXTURE_AT);
 		return 0;
 	}
 	if (argc == 3 && !strcmp(argv[1], "--write-fixture-hist")) {
-		write_fixture_hist(argv[2]);
+		write_fixture_of(argv[2], fixture_hist_scene, FIXTURE_HIST_AT);
 		return 0;
 	}
 	if (argc == 2) {

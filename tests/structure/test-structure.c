@@ -752,6 +752,19 @@ static void test_gr_contact(void)
 		CHECK(gf_gr_contact(g, bins, rmax, 0.1, &c) == 0);
 		s += c;
 		s2 += c * c;
+		/* the same fit as weights: sum_b w_b g_b, zero outside [1, 1.1] sigma */
+		double w[150], cw = 0;
+		CHECK(gf_gr_contact_weights(bins, rmax, 0.1, w) == 5);
+		for (int k = 0; k < bins; k++) {
+			double r = (k + 0.5) * rmax / bins;
+			CHECK(w[k] == 0.0 || (r > 1.0 && r < 1.1));
+			cw += w[k] * g[k];
+		}
+		CHECKF(fabs(cw - c) <= 1e-12 * fabs(c), "weights give %.17g, the fit %.17g", cw, c);
+	}
+	{
+		double w[10];
+		CHECK(gf_gr_contact_weights(10, 3.0, 0.1, w) == -EINVAL);   /* no 3 bins in the fit */
 	}
 	double mean = s / blocks, err = sqrt((s2 / blocks - mean * mean) / (blocks - 1));
 	printf("hard-disk MC nu=0.3, N=%d (acceptance %.2f): g(sigma+) = %.4f +- %.4f (%d blocks), "
