@@ -195,6 +195,6 @@ static const int crystal_avgs[] = { GF_AVG_CRYSTALLINE, GF_AVG_PSI6, -1 };
 const obs_def obs_crystal = {
 	.name = "crystal", .bit = GF_OBS_CRYSTAL, .on = GF_OBS_CRYSTAL,
 	.size = sizeof(crystal),
-	.init = crystal_init, .done = crystal_done, .needs_state = 1, .structure = crystal_structure,
+	.init = crystal_init, .done = crystal_done, .structure = crystal_structure,
 	.block = crystal_block, .state = crystal_state, .avgs = crystal_avgs, .value = crystal_value,
 };

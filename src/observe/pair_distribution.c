@@ -153,6 +153,6 @@ static const int pd_avgs[] = { GF_AVG_G_CONTACT, -1 };
 const obs_def obs_pair_distribution = {
 	.name = "pair_distribution", .bit = GF_OBS_PAIR_DISTRIBUTION, .on = GF_OBS_PAIR_DISTRIBUTION,
 	.nvar = pd_nvar, .size = sizeof(pair_dist),
-	.init = pd_init, .done = pd_done, .needs_state = 1, .structure = pd_structure,
+	.init = pd_init, .done = pd_done, .structure = pd_structure,
 	.block = pd_block, .state = pd_state, .avgs = pd_avgs, .value = pd_value,
 };
