@@ -7,16 +7,15 @@
 gfd=$1
 ctl=$2
 plot=$3
-tmp=$(mktemp -d)
-trap 'kill $(jobs -p) 2>/dev/null; rm -rf "$tmp"' EXIT
-# shellcheck source=../testlib.sh
-source "$(dirname "$0")/../testlib.sh"
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp extend
+at_exit() { kill $(jobs -p) 2>/dev/null; }
 py=/usr/bin/python3
 # a store whose columns are raw files next to series.h5 (HDF5 external storage)
 export HDF5_EXTFILE_PREFIX='${ORIGIN}'
 [ -x $py ] || py=python3
 small=(--no-progress --set particles.count=256 --set run.equilibrate=50)
-digest() { sed -n 's/^  digest \(0x[0-9a-f]*\)$/\1/p' "$1"; }
 
 # ---- 1. extend: run 100 then extend to 200 == run 200 (same blocks, same digest)
 run "$gfd" "${small[@]}" --state-dir "$tmp/long" --set run.measure=200
@@ -29,8 +28,8 @@ if [ "$rc" != 0 ]; then
 	fail "--resume latest --set run.measure=200 exited $rc: $err"
 elif ! grep -q "phase done after 64000 collisions" "$tmp/ext.out"; then
 	fail "the extended run did not measure to 200 collisions per disk: $(grep phase "$tmp/ext.out")"
-elif [ -z "$(digest "$tmp/long.out")" ] || [ "$(digest "$tmp/ext.out")" != "$(digest "$tmp/long.out")" ]; then
-	fail "run 100 + extend to 200 gives digest $(digest "$tmp/ext.out"), run 200 gives $(digest "$tmp/long.out")"
+elif [ -z "$(digest_of "$tmp/long.out")" ] || [ "$(digest_of "$tmp/ext.out")" != "$(digest_of "$tmp/long.out")" ]; then
+	fail "run 100 + extend to 200 gives digest $(digest_of "$tmp/ext.out"), run 200 gives $(digest_of "$tmp/long.out")"
 else
 	pass "extend: a done run with a larger run.measure goes on; digest equals the uninterrupted run's"
 fi
@@ -53,6 +52,26 @@ printf 'run:\n  measure: 300\ncollisions:\n  restitution: 0.8\n' >"$tmp/ext.yaml
 run "$gfd" --no-progress --state-dir "$tmp/ext" --resume latest "$tmp/ext.yaml"
 [ "$rc" = 2 ] && grep -q "ext.yaml:4: .*collisions.restitution" <<<"$err" &&
 	pass "the refusal names the scene file's line" || fail "scene file refusal: rc $rc, $err"
+
+# ---- 1b. extend run.until_time: run to t = 20, extend to t = 40 == run to t = 40
+ut=(--set run.measure=100000)
+run "$gfd" "${small[@]}" "${ut[@]}" --state-dir "$tmp/utB" --set run.until_time=40
+cp "$tmp/out" "$tmp/utB.out"
+run "$gfd" "${small[@]}" "${ut[@]}" --state-dir "$tmp/utA" --set run.until_time=20
+cp "$tmp/out" "$tmp/utA.out"
+run "$gfd" "${small[@]}" "${ut[@]}" --state-dir "$tmp/utA" --resume latest --set run.until_time=40
+cp "$tmp/out" "$tmp/utAB.out"
+dA=$(digest_of "$tmp/utA.out") dB=$(digest_of "$tmp/utB.out") dAB=$(digest_of "$tmp/utAB.out")
+if [ "$rc" != 0 ]; then
+	fail "--resume latest --set run.until_time=40 exited $rc: $err"
+elif ! grep -q "ended at t = 40[.0-9]*: run.until_time = 40 reached" "$tmp/utAB.out" ||
+	! grep -q "ended at t = 20[.0-9]*: run.until_time = 20 reached" "$tmp/utA.out"; then
+	fail "the runs did not end at their run.until_time: $(grep -h 'ended at' "$tmp"/ut*.out)"
+elif [ -z "$dB" ] || [ "$dA" = "$dB" ] || [ "$dAB" != "$dB" ]; then
+	fail "run to t = 20 ($dA) + extend to t = 40 gives digest $dAB, run to t = 40 gives $dB"
+else
+	pass "extend run.until_time 20 -> 40: digest $dAB equals the run straight to t = 40"
+fi
 
 # ---- 2. branch: e = 0.7 snapshot to e = 0.9, same disks at the start
 parent=$(ls "$tmp"/long/snapshots/snap-*.h5 | tail -1)
@@ -111,10 +130,24 @@ run "$gfd" --no-progress --state-dir "$tmp/br" --from "$parent"
 	pass "a branch into a directory that holds a run: exit 2" || fail "--from into a used directory: rc $rc, $err"
 
 # ---- 3, 5, 6. a live run: results.h5 while it runs, the summary from the daemon, log lines
+# (no periodic snapshots: the results.h5 before the checkpoint is the start's)
 "$gfd" "${small[@]}" --state-dir "$tmp/live" --set run.measure=0 --log-every 0.2 \
+	--set snapshots.every_collisions=0 --set snapshots.every_seconds=0 \
 	>"$tmp/live.out" 2>"$tmp/live.err" &
 pid=$!
-for _ in $(seq 100); do [ -S "$tmp/live/control.sock" ] && break; sleep 0.1; done
+for _ in $(seq 100); do [ -S "$tmp/live/control.sock" ] && [ -f "$tmp/live/results.h5" ] && break; sleep 0.1; done
+$py - "$tmp/live/results.h5" >"$tmp/py" 2>&1 <<'EOF'
+import sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    assert f["averages"].attrs["phase"] in (b"equilibrating", b"measuring"), f["averages"].attrs["phase"]
+    assert "T" in f["observables"] and "value" in f["observables/T"], list(f["observables"])
+print("ok")
+EOF
+if grep -q '^ok$' "$tmp/py" && [ -z "$(ls "$tmp/live/snapshots" 2>/dev/null)" ]; then
+	pass "results.h5 is there from the start, before any snapshot"
+else
+	fail "no live results.h5 at the start: $(cat "$tmp/py"; ls "$tmp/live" "$tmp/live/snapshots" 2>&1)"
+fi
 sleep 1
 "$ctl" --state-dir "$tmp/live" checkpoint >/dev/null
 kill -USR1 $pid; sleep 0.5
@@ -188,5 +221,4 @@ print("ok")
 EOF
 grep -q '^ok$' "$tmp/py" && pass "snapshot datasets carry unit attributes" || fail "snapshot units: $(cat "$tmp/py")"
 
-echo "$passes passed, $fails failed"
-[ "$fails" = 0 ]
+finish
