@@ -31,6 +31,7 @@
 
 #define RSA_MAX_NU 0.45
 #define RSA_ATTEMPTS_PER_DISK 20000
+#define RSA_AHEAD 8
 
 /* Random sequential addition of disks of diameter sigma (e->sigma for the
  * start itself, smaller for the dense fluid start's seed) with a temporary
@@ -53,8 +54,34 @@ static int place_rsa(gf_engine *e, double sigma)
 		head[c] = -1;
 	uint64_t budget = (uint64_t)RSA_ATTEMPTS_PER_DISK * (uint64_t)n;
 	int32_t placed = 0;
+	/* The trial positions are drawn up to RSA_AHEAD attempts ahead, as many
+	 * as will surely be made (each attempt places at most one disk), so the
+	 * draws are the same as one by one, and the cells of each are
+	 * prefetched when it is drawn (at N = 10^6 the grid is 10 MB, visited
+	 * at random). */
+	double qx[RSA_AHEAD], qy[RSA_AHEAD];
+	int nq = 0, qh = 0;
 	while (placed < n && budget-- > 0) {
-		double x = gsl_rng_uniform(e->rng) - 0.5, y = gsl_rng_uniform(e->rng) - 0.5;
+		double x, y;
+		if (nq == 0) {
+			x = gsl_rng_uniform(e->rng) - 0.5;
+			y = gsl_rng_uniform(e->rng) - 0.5;
+		} else {
+			x = qx[qh];
+			y = qy[qh];
+			qh = (qh + 1) % RSA_AHEAD;
+			nq--;
+		}
+		while (nq < RSA_AHEAD && (uint64_t)nq < budget && nq < n - placed - 1) {
+			int t = (qh + nq++) % RSA_AHEAD;
+			qx[t] = gsl_rng_uniform(e->rng) - 0.5;
+			qy[t] = gsl_rng_uniform(e->rng) - 0.5;
+			int32_t px = (int32_t)((qx[t] + 0.5) / w), py = (int32_t)((qy[t] + 0.5) / w);
+			px = px >= m ? m - 1 : px;
+			py = py >= m ? m - 1 : py;
+			for (int d = -1; d <= 1; d++)
+				__builtin_prefetch(&head[(size_t)m * (size_t)((py + d + m) % m) + (size_t)px]);
+		}
 		int32_t cx = (int32_t)((x + 0.5) / w), cy = (int32_t)((y + 0.5) / w);
 		if (cx >= m) cx = m - 1;
 		if (cy >= m) cy = m - 1;
@@ -62,7 +89,10 @@ static int place_rsa(gf_engine *e, double sigma)
 		int reach = m < 3 ? 0 : 1;
 		for (int dy = -reach; dy <= reach && ok; dy++)
 			for (int dx = -reach; dx <= reach && ok; dx++) {
-				int32_t c = ((cx + dx + m) % m) + m * ((cy + dy + m) % m);
+				int32_t ux_ = cx + dx, uy_ = cy + dy;   /* (cx + dx) mod m, (cy + dy) mod m */
+				ux_ = ux_ < 0 ? ux_ + m : ux_ >= m ? ux_ - m : ux_;
+				uy_ = uy_ < 0 ? uy_ + m : uy_ >= m ? uy_ - m : uy_;
+				int32_t c = ux_ + m * uy_;
 				for (int32_t j = head[c]; j >= 0 && ok; j = next[j]) {
 					double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
 					if (ux * ux + uy * uy < lim)
@@ -153,6 +183,107 @@ static inline int32_t mc_cell1(double u, int32_t m)
 	return c < 0 ? 0 : c >= m ? m - 1 : c;
 }
 
+/* le_wrap1(u) where the caller knows |u| < 1/4 (wrap = 0): there it is u
+ * exactly (floor(u + 1/2) = 0), so the checks below skip the rounding in
+ * the interior of the box and stay bitwise what they were. */
+static inline double mc_wrap(double u, int wrap)
+{
+	return wrap ? le_wrap1(u) : u;
+}
+
+/* Whether a trial position in cell (cx, cy) of m may need the periodic
+ * wrap against disks listed in the 3 x 3 cells around it that moved at
+ * most one cell from where they were listed: not if those cells are two
+ * cells from the box's edge (no disk of theirs crossed it) and 3 cells are
+ * below 1/4 (every difference is below 3 cells). */
+static inline int mc_edge(int32_t cx, int32_t cy, int32_t m)
+{
+	return m < 13 || cx < 2 || cy < 2 || cx > m - 3 || cy > m - 3;
+}
+
+/* The interior checks of mc_melt and compress_start: disks lo..hi-1 of the
+ * cell-sorted arrays (a row's three cells, contiguous there) against a
+ * trial position (px, py) of disk k, with no wrap (mc_edge).  Which disk
+ * is checked first does not change the answer (whether any overlaps; the
+ * least room), so four are checked at once where the core is built for
+ * AVX2 (simd: engine_set_simd), with the scalar check's operations on each
+ * lane (no fused multiply-add, IEEE sqrt): the same answers bitwise. */
+#if defined(__AVX2__)
+#include <immintrin.h>
+#define MC_AVX2 1
+/* Lanes of the four disks from j that are below hi and not k. */
+static inline unsigned mc_lanes(int32_t j, int32_t hi, int32_t k)
+{
+	unsigned v = hi - j >= 4 ? 15u : (1u << (hi - j)) - 1u;
+	if ((uint32_t)(k - j) < 4u)
+		v &= ~(1u << (k - j));
+	return v;
+}
+#else
+#define MC_AVX2 0
+#endif
+
+/* Whether a disk of lo..hi-1 other than k is closer than sqrt(lim). */
+static inline int mc_near(const double *x, const double *y, int32_t lo, int32_t hi, int32_t k,
+			  double px, double py, double lim, int simd)
+{
+#if MC_AVX2
+	if (simd) {
+		__m256d X = _mm256_set1_pd(px), Y = _mm256_set1_pd(py), L = _mm256_set1_pd(lim);
+		for (int32_t j = lo; j < hi; j += 4) {
+			__m256d dx = _mm256_sub_pd(_mm256_loadu_pd(x + j), X);
+			__m256d dy = _mm256_sub_pd(_mm256_loadu_pd(y + j), Y);
+			__m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+			if ((unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d2, L, _CMP_LT_OQ)) & mc_lanes(j, hi, k))
+				return 1;
+		}
+		return 0;
+	}
+#endif
+	for (int32_t j = lo; j < hi; j++) {
+		double ux = x[j] - px, uy = y[j] - py;
+		if (j != k && ux * ux + uy * uy < lim)
+			return 1;
+	}
+	return 0;
+}
+
+/* min(room, 2 r_j - g_j) over the disks j of lo..hi-1 other than k at
+ * distance r_j < sqrt(lim) (compress_start). */
+static inline double mc_room(const double *x, const double *y, const double *g, int32_t lo, int32_t hi,
+			     int32_t k, double px, double py, double lim, double room, int simd)
+{
+#if MC_AVX2
+	if (simd) {
+		__m256d X = _mm256_set1_pd(px), Y = _mm256_set1_pd(py), L = _mm256_set1_pd(lim);
+		__m256d R = _mm256_set1_pd(room), two = _mm256_set1_pd(2.0);
+		for (int32_t j = lo; j < hi; j += 4) {
+			__m256d dx = _mm256_sub_pd(_mm256_loadu_pd(x + j), X);
+			__m256d dy = _mm256_sub_pd(_mm256_loadu_pd(y + j), Y);
+			__m256d d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+			unsigned near = (unsigned)_mm256_movemask_pd(_mm256_cmp_pd(d2, L, _CMP_LT_OQ)) &
+					mc_lanes(j, hi, k);
+			if (!near)
+				continue;
+			__m256d r = _mm256_sub_pd(_mm256_mul_pd(two, _mm256_sqrt_pd(d2)), _mm256_loadu_pd(g + j));
+			const __m256i bit = _mm256_set_epi64x(8, 4, 2, 1);
+			__m256i sel = _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_set1_epi64x(near), bit), bit);
+			R = _mm256_min_pd(R, _mm256_blendv_pd(R, r, _mm256_castsi256_pd(sel)));
+		}
+		__m128d h = _mm_min_pd(_mm256_castpd256_pd128(R), _mm256_extractf128_pd(R, 1));
+		return _mm_cvtsd_f64(_mm_min_sd(h, _mm_unpackhi_pd(h, h)));
+	}
+#endif
+	for (int32_t j = lo; j < hi; j++) {
+		double ux = x[j] - px, uy = y[j] - py, d2 = ux * ux + uy * uy;
+		if (j != k && d2 < lim) {
+			double rj = 2.0 * sqrt(d2) - g[j];
+			if (rj < room) room = rj;
+		}
+	}
+	return room;
+}
+
 /* Sort the positions (x, y) by cell into (ox, oy), and g into og along
  * with them unless g is NULL (the diameters of compress_start), cell
  * ranges in start[0..m*m] (counting sort; cnt: m*m scratch). */
@@ -213,14 +344,16 @@ static int mc_melt(gf_engine *e, double sigma, double sweeps, double *delta_io)
 	if (m > 16384) m = 16384;
 	if (m < 3) m = 1;   /* small boxes: one cell, every pair */
 	int32_t cells = m * m;
-	double *x = malloc(sizeof(*x) * (size_t)n), *y = malloc(sizeof(*y) * (size_t)n);
-	double *tx = malloc(sizeof(*tx) * (size_t)n), *ty = malloc(sizeof(*ty) * (size_t)n);
+	size_t na = (size_t)n + 3;   /* mc_near reads up to 3 past the last disk */
+	double *x = calloc(na, sizeof(*x)), *y = calloc(na, sizeof(*y));
+	double *tx = calloc(na, sizeof(*tx)), *ty = calloc(na, sizeof(*ty));
 	int32_t *start = malloc(sizeof(*start) * ((size_t)cells + 1));
 	int32_t *cnt = malloc(sizeof(*cnt) * (size_t)cells);
 	if (!x || !y || !tx || !ty || !start || !cnt) {
 		free(x); free(y); free(tx); free(ty); free(start); free(cnt);
 		return -ENOMEM;
 	}
+	int simd = e->simd;
 	for (int32_t i = 0; i < n; i++) {
 		tx[i] = e->p[i].x;
 		ty[i] = e->p[i].y;
@@ -236,7 +369,13 @@ static int mc_melt(gf_engine *e, double sigma, double sweeps, double *delta_io)
 			int32_t cx = mc_cell1(px, m), cy = mc_cell1(py, m), nb = m > 1 ? 3 : 1;
 			int32_t cols[3] = { cx, cx > 0 ? cx - 1 : m - 1, cx < m - 1 ? cx + 1 : 0 };
 			int32_t rows[3] = { cy, cy > 0 ? cy - 1 : m - 1, cy < m - 1 ? cy + 1 : 0 };
-			int ok = 1;
+			int ok = 1, wrap = mc_edge(cx, cy, m);
+			if (!wrap) {   /* each row's three cells are contiguous */
+				for (int32_t a = 0; a < 3 && ok; a++)
+					ok = !mc_near(x, y, start[rows[a] * m + cx - 1], start[rows[a] * m + cx + 2], k,
+						      px, py, lim, simd);
+				nb = 0;   /* done */
+			}
 			for (int32_t a = 0; a < nb && ok; a++)
 				for (int32_t b = 0; b < nb && ok; b++) {
 					int32_t c = cols[b] + m * rows[a];
@@ -286,98 +425,162 @@ static int mc_melt(gf_engine *e, double sigma, double sweeps, double *delta_io)
  * maxpush * N pushes (a jammed packing), or -ENOMEM. */
 #define PUSH_MARGIN 3e-3
 #define PUSH_OMEGA 1.7
+
+/* A disk during the push: one 32-byte record, so that a disk checked
+ * costs one cache line (flat position and list arrays cost three: at N =
+ * 10^6 the push's data do not fit the cache). */
+typedef struct {
+	double x, y;
+	int32_t next, prev;   /* its cell's list */
+	int32_t cell;
+	int32_t queued;
+} push_disk;
+
+/* The first disk from j on in its cell's list that overlaps k (not k
+ * itself), or -1; its separation from k in *ux, *uy, *d2.  wrap: a
+ * constant at each call (mc_wrap), so that the walk's loop is a tight one
+ * in the box's interior. */
+static inline int32_t push_find(const push_disk *P, int32_t j, int32_t k, double lim, int wrap,
+				double *ux, double *uy, double *d2)
+{
+	double xk = P[k].x, yk = P[k].y;
+	for (; j >= 0; j = P[j].next) {
+		double dx = mc_wrap(P[j].x - xk, wrap), dy = mc_wrap(P[j].y - yk, wrap);
+		double r2 = dx * dx + dy * dy;
+		if (r2 < lim && j != k) {
+			*ux = dx;
+			*uy = dy;
+			*d2 = r2;
+			return j;
+		}
+	}
+	return -1;
+}
+
+/* Move disk i by (dx, dy), keep its cell's list exact, queue it.  *jn, the
+ * walk's next disk, becomes its successor if it is i and leaves the cell:
+ * the walk goes on in the old cell. */
+static inline void push_move(push_disk *P, int32_t *head, int32_t i, double dx, double dy, int32_t m,
+			     int32_t *jn, int32_t *queue, int32_t qhead, int32_t *qlen, int32_t n)
+{
+	push_disk *d = &P[i];
+	d->x = le_wrap1(d->x + dx);
+	d->y = le_wrap1(d->y + dy);
+	int32_t ci = mc_cell1(d->x, m) + m * mc_cell1(d->y, m);
+	if (ci != d->cell) {
+		if (d->prev >= 0) P[d->prev].next = d->next;
+		else head[d->cell] = d->next;
+		if (d->next >= 0) P[d->next].prev = d->prev;
+		if (i == *jn) *jn = d->next;
+		d->cell = ci;
+		d->prev = -1;
+		d->next = head[ci];
+		if (head[ci] >= 0) P[head[ci]].prev = i;
+		head[ci] = i;
+	}
+	if (!d->queued) {
+		int32_t t = qhead + *qlen;
+		queue[t >= n ? t - n : t] = i;
+		(*qlen)++;
+		d->queued = 1;
+	}
+}
+
+/* Prefetch for the checks ahead in the queue (the queue's order has
+ * locality, but a pass over it visits all N, whose data do not fit the
+ * cache at N = 10^6): the record of the disk PUSH_AHEAD checks ahead, the
+ * heads of the 3 x 3 cells of the disk PUSH_AHEAD / 2 ahead, and the first
+ * disk of each of those cells for the disk PUSH_AHEAD / 4 ahead.  Only
+ * hints: a disk moved since is prefetched at its old place. */
+#define PUSH_AHEAD 16
+static inline void push_prefetch(const push_disk *P, const int32_t *head, const int32_t *queue,
+				 int32_t qhead, int32_t n, int32_t m)
+{
+	int32_t q1 = qhead + PUSH_AHEAD, q2 = qhead + PUSH_AHEAD / 2, q3 = qhead + PUSH_AHEAD / 4;
+	__builtin_prefetch(&P[queue[q1 >= n ? q1 - n : q1]]);
+	const push_disk *d2 = &P[queue[q2 >= n ? q2 - n : q2]], *d3 = &P[queue[q3 >= n ? q3 - n : q3]];
+	int32_t cx = mc_cell1(d2->x, m), cy = mc_cell1(d2->y, m);
+	int32_t c0 = cx > 0 ? cx - 1 : cx;
+	for (int32_t a = -1; a <= 1; a++) {
+		int32_t r = cy + a < 0 ? m - 1 : cy + a >= m ? 0 : cy + a;
+		__builtin_prefetch(&head[r * m + c0]);
+	}
+	cx = mc_cell1(d3->x, m);
+	cy = mc_cell1(d3->y, m);
+	for (int32_t a = -1; a <= 1; a++)
+		for (int32_t b = -1; b <= 1; b++) {
+			int32_t r = cy + a < 0 ? m - 1 : cy + a >= m ? 0 : cy + a;
+			int32_t c = cx + b < 0 ? m - 1 : cx + b >= m ? 0 : cx + b;
+			int32_t j = head[r * m + c];
+			if (j >= 0)
+				__builtin_prefetch(&P[j]);
+		}
+}
+
 static int push_apart(gf_engine *e, double sigma, double maxpush)
 {
 	int32_t n = e->n, m = (int32_t)floor(1.0 / e->sigma);
 	if (m > 16384) m = 16384;
 	if (m < 3) m = 1;   /* small boxes: one cell, every pair */
 	int32_t cells = m * m;
-	int32_t *head = malloc(sizeof(*head) * (size_t)cells);
-	int32_t *next = malloc(sizeof(*next) * (size_t)n), *prev = malloc(sizeof(*prev) * (size_t)n);
-	int32_t *cell = malloc(sizeof(*cell) * (size_t)n), *queue = malloc(sizeof(*queue) * (size_t)n);
-	unsigned char *queued = malloc((size_t)n);
-	/* positions in flat arrays: a position record is 40 bytes, and the
-	 * pushes jump about (half the cost at N = 10^6) */
-	double *px = malloc(sizeof(*px) * (size_t)n), *py = malloc(sizeof(*py) * (size_t)n);
-	if (!head || !next || !prev || !cell || !queue || !queued || !px || !py) {
-		free(head); free(next); free(prev); free(cell); free(queue); free(queued);
-		free(px); free(py);
+	int32_t *head = malloc(sizeof(*head) * (size_t)cells), *queue = malloc(sizeof(*queue) * (size_t)n);
+	push_disk *P = malloc(sizeof(*P) * (size_t)n);
+	if (!head || !queue || !P) {
+		free(head); free(queue); free(P);
 		return -ENOMEM;
-	}
-	for (int32_t i = 0; i < n; i++) {
-		px[i] = e->p[i].x;
-		py[i] = e->p[i].y;
 	}
 	for (int32_t c = 0; c < cells; c++)
 		head[c] = -1;
-	for (int32_t i = n - 1; i >= 0; i--) {
-		int32_t c = mc_cell1(px[i], m) + m * mc_cell1(py[i], m);
-		cell[i] = c;
-		prev[i] = -1;
-		next[i] = head[c];
-		if (head[c] >= 0) prev[head[c]] = i;
+	for (int32_t i = n - 1; i >= 0; i--) {   /* each list in storage order */
+		int32_t c = mc_cell1(e->p[i].x, m) + m * mc_cell1(e->p[i].y, m);
+		P[i] = (push_disk){ .x = e->p[i].x, .y = e->p[i].y, .next = head[c], .prev = -1, .cell = c,
+				    .queued = 1 };
+		if (head[c] >= 0) P[head[c]].prev = i;
 		head[c] = i;
 		queue[i] = i;
-		queued[i] = 1;
 	}
 	double lim = sigma * sigma * (1.0 + 1e-9), to = sigma * (1.0 + PUSH_MARGIN);
 	uint64_t pushes = 0, budget = (uint64_t)(maxpush * (double)n);
 	int32_t qhead = 0, qlen = n;
 	while (qlen > 0 && pushes < budget) {
+		if (qlen > PUSH_AHEAD && m > 1)
+			push_prefetch(P, head, queue, qhead, n, m);
 		int32_t k = queue[qhead];
 		qhead = qhead + 1 == n ? 0 : qhead + 1;
 		qlen--;
-		queued[k] = 0;
-		int32_t cx = mc_cell1(px[k], m), cy = mc_cell1(py[k], m), nb = m > 1 ? 3 : 1;
+		P[k].queued = 0;
+		int32_t cx = mc_cell1(P[k].x, m), cy = mc_cell1(P[k].y, m), nb = m > 1 ? 3 : 1;
 		int32_t cols[3] = { cx, cx > 0 ? cx - 1 : m - 1, cx < m - 1 ? cx + 1 : 0 };
 		int32_t rows[3] = { cy, cy > 0 ? cy - 1 : m - 1, cy < m - 1 ? cy + 1 : 0 };
+		/* no wrap while the 3 x 3 cells are inside the box and k has
+		 * moved less than 1/4 - 2 cells (mc_wrap) */
+		double x0 = P[k].x, y0 = P[k].y, room = 0.25 - 2.0 / m;
+		int wrap = m < 9 || cx < 1 || cy < 1 || cx > m - 2 || cy > m - 2;
 		for (int32_t a = 0; a < nb; a++)
 			for (int32_t b = 0; b < nb; b++) {
 				int32_t c = cols[b] + m * rows[a];
-				for (int32_t j = head[c], jn; j >= 0; j = jn) {
-					jn = next[j];
-					double ux = le_wrap1(px[j] - px[k]), uy = le_wrap1(py[j] - py[k]);
-					double d2 = ux * ux + uy * uy;
-					if (j == k || !(d2 < lim))
-						continue;
+				for (int32_t j = head[c], jn; ; j = jn) {
+					double ux, uy, d2;
+					j = wrap ? push_find(P, j, k, lim, 1, &ux, &uy, &d2)
+						 : push_find(P, j, k, lim, 0, &ux, &uy, &d2);
+					if (j < 0)
+						break;
+					jn = P[j].next;
 					double d = sqrt(d2);
 					if (d < 1e-12 * sigma) { ux = 1.0; uy = 0.0; d = 1.0; }
 					double h = 0.5 * (to - d) * PUSH_OMEGA / d;
-					int32_t pair[2] = { k, j };
-					double sgn[2] = { -h, h };
-					for (int q = 0; q < 2; q++) {
-						int32_t i = pair[q];
-						px[i] = le_wrap1(px[i] + sgn[q] * ux);
-						py[i] = le_wrap1(py[i] + sgn[q] * uy);
-						int32_t ci = mc_cell1(px[i], m) + m * mc_cell1(py[i], m);
-						if (ci != cell[i]) {   /* relink; the walk goes on in j's old cell via jn */
-							if (prev[i] >= 0) next[prev[i]] = next[i];
-							else head[cell[i]] = next[i];
-							if (next[i] >= 0) prev[next[i]] = prev[i];
-							if (i == jn) jn = next[i];
-							cell[i] = ci;
-							prev[i] = -1;
-							next[i] = head[ci];
-							if (head[ci] >= 0) prev[head[ci]] = i;
-							head[ci] = i;
-						}
-						if (!queued[i]) {
-							int32_t t = qhead + qlen;
-							queue[t >= n ? t - n : t] = i;
-							qlen++;
-							queued[i] = 1;
-						}
-					}
+					push_move(P, head, k, -h * ux, -h * uy, m, &jn, queue, qhead, &qlen, n);
+					push_move(P, head, j, h * ux, h * uy, m, &jn, queue, qhead, &qlen, n);
 					pushes++;
+					wrap |= !(fabs(P[k].x - x0) < room && fabs(P[k].y - y0) < room);
 				}
 			}
 	}
 	for (int32_t i = 0; i < n; i++) {
-		e->p[i].x = px[i];
-		e->p[i].y = py[i];
+		e->p[i].x = P[i].x;
+		e->p[i].y = P[i].y;
 	}
-	free(head); free(next); free(prev); free(cell); free(queue); free(queued);
-	free(px); free(py);
+	free(head); free(queue); free(P);
 	return qlen > 0 ? -EAGAIN : 0;
 }
 
@@ -413,9 +616,10 @@ static int compress_start(gf_engine *e, double *delta)
 	if (m > 16384) m = 16384;
 	if (m < 3) m = 1;
 	int32_t cells = m * m;
-	double *x = malloc(sizeof(*x) * (size_t)n), *y = malloc(sizeof(*y) * (size_t)n);
-	double *g = malloc(sizeof(*g) * (size_t)n), *tx = malloc(sizeof(*tx) * (size_t)n);
-	double *ty = malloc(sizeof(*ty) * (size_t)n), *tg = malloc(sizeof(*tg) * (size_t)n);
+	size_t na = (size_t)n + 3;   /* mc_room reads up to 3 past the last disk */
+	double *x = calloc(na, sizeof(*x)), *y = calloc(na, sizeof(*y));
+	double *g = calloc(na, sizeof(*g)), *tx = calloc(na, sizeof(*tx));
+	double *ty = calloc(na, sizeof(*ty)), *tg = calloc(na, sizeof(*tg));
 	int32_t *start = malloc(sizeof(*start) * ((size_t)cells + 1));
 	int32_t *cnt = malloc(sizeof(*cnt) * (size_t)cells);
 	if (!x || !y || !g || !tx || !ty || !tg || !start || !cnt) {
@@ -438,6 +642,13 @@ static int compress_start(gf_engine *e, double *delta)
 			int32_t cols[3] = { cx, cx > 0 ? cx - 1 : m - 1, cx < m - 1 ? cx + 1 : 0 };
 			int32_t rows[3] = { cy, cy > 0 ? cy - 1 : m - 1, cy < m - 1 ? cy + 1 : 0 };
 			double room = st;   /* the largest diameter k may have at (px, py) */
+			int wrap = mc_edge(cx, cy, m);
+			if (!wrap) {   /* each row's three cells are contiguous */
+				for (int32_t a = 0; a < 3 && room >= g[k] * (1.0 + 1e-9); a++)
+					room = mc_room(x, y, g, start[rows[a] * m + cx - 1], start[rows[a] * m + cx + 2],
+						       k, px, py, st2, room, e->simd);
+				nb = 0;   /* done */
+			}
 			for (int32_t a = 0; a < nb && room >= g[k]; a++)
 				for (int32_t b = 0; b < nb && room >= g[k]; b++) {
 					int32_t c = cols[b] + m * rows[a];

@@ -8,9 +8,11 @@
  * of the seed. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 #include "../check.h"
 #include "granflow/granflow.h"
 #include "granflow/structure.h"
+#include "engine_impl.h"   /* engine_alloc, engine_set_simd, init_positions */
 
 static gf_engine *make(int64_t n, double nu, int init, double melt, uint64_t seed)
 {
@@ -74,8 +76,47 @@ static double closest_pair(gf_engine *g)
 	return sqrt(best) / gf_engine_sigma(g);
 }
 
+/* The start's checks four disks at a time (init.c: mc_near, mc_room) and
+ * one by one give bitwise the same positions: the dense fluid start (the
+ * push's one-by-one check, the growth sweeps' and the melt's checks), the
+ * melted lattice, random sequential addition, with and without the
+ * periodic wrap (small boxes). */
+static void simd_agrees(void)
+{
+	static const struct { int64_t n; double nu; } cases[] = {
+		{ 5000, 0.3 }, { 4096, 0.6 }, { 4096, 0.8 }, { 1000, 0.76 }, { 40, 0.8 }, { 20, 0.76 },
+	};
+	for (size_t k = 0; k < sizeof(cases) / sizeof(cases[0]); k++) {
+		gf_engine_config c = {
+			.n = cases[k].n, .area_fraction = cases[k].nu, .restitution = 0.7, .tc_time = 1e-6,
+			.shear_rate = 1.0, .temperature = 1.0, .melt = 20, .init = GF_INIT_RANDOM, .seed = 11 + k,
+		};
+		gf_engine *v = engine_alloc(&c), *s = engine_alloc(&c);
+		CHECK(v && s);
+		if (!engine_set_simd(v, 1)) {
+			printf("start checks: this CPU has no AVX2, only the scalar checks run\n");
+			gf_engine_free(v); gf_engine_free(s);
+			return;
+		}
+		engine_set_simd(s, 0);
+		char err[512];
+		CHECKF(init_positions(v, err, sizeof(err)) == 0, "%s", err);
+		CHECKF(init_positions(s, err, sizeof(err)) == 0, "%s", err);
+		int same = 1;
+		for (int32_t i = 0; i < v->n; i++)
+			same &= memcmp(&v->p[i].x, &s->p[i].x, sizeof(double)) == 0 &&
+				memcmp(&v->p[i].y, &s->p[i].y, sizeof(double)) == 0;
+		CHECKF(same, "N=%lld nu=%g: the AVX2 and the scalar start differ", (long long)cases[k].n,
+		       cases[k].nu);
+		gf_engine_free(v); gf_engine_free(s);
+	}
+	printf("start checks: AVX2 and scalar give the same starts\n");
+}
+
 int main(void)
 {
+	simd_agrees();
+
 	/* no overlaps: from one cell (N = 6, every pair) to dense and large */
 	static const struct { int64_t n; double nu; } cases[] = {
 		{ 6, 0.5 }, { 40, 0.7 }, { 1000, 0.46 }, { 1000, 0.6 }, { 4096, 0.8 }, { 2000, 0.88 },
