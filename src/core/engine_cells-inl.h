@@ -158,15 +158,20 @@ static inline double crossing_time(const gf_engine *e, const gf_pos *d, int32_t 
 	double off = s0 - (lo + 0.5 * e->wcol);
 	off -= floor(off + 0.5);
 	double us = off + 0.5 * e->wcol;           /* s - lo, in [0, w] */
-	double up, dn;
+	double up, dn, c0 = us - e->wcol, c1 = -us;
 #if GF_HAVE_SSE2
 	if (A != 0.0)
-		first_upcross2(A, B, us - e->wcol, -us, &up, &dn);
+		first_upcross2(A, B, c0, c1, &up, &dn);
 	else
 #endif
-	{
-		up = first_upcross(A, B, us - e->wcol);
-		dn = first_upcross(-A, -B, -us);
+	if (A == 0.0 && !(c0 > 0.0) && !(c1 > 0.0)) {
+		/* no shear, inside the cell: first_upcross's linear case, inline
+		 * (a call per face was ~2 % of a collision at nu = 0.8) */
+		up = B > 0.0 ? -c0 / B : INFINITY;
+		dn = -B > 0.0 ? -c1 / -B : INFINITY;
+	} else {
+		up = first_upcross(A, B, c0);
+		dn = first_upcross(-A, -B, c1);
 	}
 	double ylo = -0.5 + row * e->hrow;
 	double uy = d->y - ylo;
