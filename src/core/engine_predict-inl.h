@@ -193,20 +193,40 @@ static double predict(gf_engine *e, int32_t i)
 		 * of it is kept */
 		int32_t own[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
 		int32_t *cand = own;
-		neighbour_cells(e, dd->cell, nb);
 		const int32_t *cellv = e->cellv;
 		const uint8_t *cnt = e->cnt;
-		if (e->ccap == CELL_CAP) {
-#pragma GCC unroll 9
-			for (int k = 0; k < 9; k++) {
-				memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
-				nc += cnt[nb[k]];
+		int32_t col, row, nx = e->ncol;
+		cell_col_row(e, dd->cell, &col, &row);
+		if (e->ccap == CELL_CAP && col > 0 && col < nx - 1 && row > 0 && row < e->nrow - 1) {
+			/* inside the grid: a row's three cells are adjacent in cellv
+			 * and cnt, the order neighbour_cells gives (rows below, at,
+			 * above; columns left to right), with constant offsets */
+#pragma GCC unroll 3
+			for (int k = 0; k < 3; k++) {
+				int32_t c = dd->cell + (k - 1) * nx - 1;
+				const int32_t *cv = &cellv[(size_t)c * CELL_CAP];
+				const uint8_t *cn = &cnt[c];
+				memcpy(&cand[nc], cv, sizeof(int32_t) * CELL_CAP);
+				nc += cn[0];
+				memcpy(&cand[nc], cv + CELL_CAP, sizeof(int32_t) * CELL_CAP);
+				nc += cn[1];
+				memcpy(&cand[nc], cv + 2 * CELL_CAP, sizeof(int32_t) * CELL_CAP);
+				nc += cn[2];
 			}
-		} else {   /* a capped grid whose cells grew */
-			cand = e->cand;
-			for (int k = 0; k < 9; k++) {
-				memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
-				nc += cnt[nb[k]];
+		} else {   /* at the grid's edge (periodic), or a capped grid */
+			neighbour_cells(e, dd->cell, nb);
+			if (e->ccap == CELL_CAP) {
+#pragma GCC unroll 9
+				for (int k = 0; k < 9; k++) {
+					memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
+					nc += cnt[nb[k]];
+				}
+			} else {   /* a capped grid whose cells grew */
+				cand = e->cand;
+				for (int k = 0; k < 9; k++) {
+					memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
+					nc += cnt[nb[k]];
+				}
 			}
 		}
 		pick pk = { best, type, partner };
