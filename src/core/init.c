@@ -192,10 +192,11 @@ static inline double mc_wrap(double u, int wrap)
 }
 
 /* Whether a trial position in cell (cx, cy) of m may need the periodic
- * wrap against disks listed in the 3 x 3 cells around it that moved at
- * most one cell from where they were listed: not if those cells are two
- * cells from the box's edge (no disk of theirs crossed it) and 3 cells are
- * below 1/4 (every difference is below 3 cells). */
+ * wrap against the disks listed in the 3 x 3 cells around it, which moved
+ * less than a cell since they were listed (a step <= MC_DMAX sigma, cells
+ * >= (1 + MC_DMAX) sigma): not if those cells are a cell from the box's
+ * edge (no disk of theirs crossed it) and 3 cells are below 1/4 (every
+ * difference is below 3 cells). */
 static inline int mc_edge(int32_t cx, int32_t cy, int32_t m)
 {
 	return m < 13 || cx < 2 || cy < 2 || cx > m - 3 || cy > m - 3;
