@@ -465,8 +465,13 @@ void gf_slow_mode_text(const gf_report *rep, char *buf, size_t len);
  * (disks with their own times and counters, the calendar keys, cells, the
  * GSL RNG state, epoch and offset, accumulators, block averages, series,
  * phase) is a table of named fields: include/granflow/state.h.  The
- * wall-clock column is saved too but never affects the run. */
-#define GF_STATE_VERSION 3
+ * wall-clock column is saved too but never affects the run.  Version 4:
+ * the g(r) and C(theta) block sums in 32 super-blocks (not 512) and
+ * g(sigma+)'s two variables in the main blocks; a version-3 snapshot is
+ * converted on loading (docs/state-format.md). */
+#define GF_STATE_VERSION 4
+/* The oldest state format gf_snapshot_load reads (converting it). */
+#define GF_STATE_VERSION_MIN 3
 /* The caller has stored points 0 .. upto-1 of series `which` (upto <= its
  * count): the run may forget them but for the last GF_SERIES_TAIL, and a
  * snapshot no longer carries them (it records the count a store must be
@@ -474,9 +479,9 @@ void gf_slow_mode_text(const gf_report *rep, char *buf, size_t len);
 void gf_run_series_stored(gf_run *r, int which, int64_t upto);
 /* After loading a state whose series were stored: put back the last n
  * stored points (from the store) before the points held; 0, -EINVAL (n
- * more than stored, steps out of order, or, when the state held no point,
- * the last one is not the series' last point: another run's store) or
- * -ENOMEM. */
+ * more than stored, the last one not `every` collisions before the first
+ * held, or, when the state held no point, the last one not the series'
+ * last point: another run's store) or -ENOMEM. */
 int gf_run_series_refill(gf_run *r, int which, int64_t n, const uint64_t *step,
 			 const double *time, const double *value);
 /* Digest of the dynamic state of the run (engine, blocks, series, phase;
