@@ -25,8 +25,9 @@ test('service', find_program('bash'),
 
 # The control socket's incremental `series` reply: byte-identical to the
 # whole reply, consistent while the series changes, other clients served
-# meanwhile (tests/daemon/test-control.c, control.c compiled in).
+# meanwhile (tests/daemon/test-control.c, control.c and control_cmds.c compiled in).
 test_control = executable('test-control', 'test-control.c', '../../src/daemon/control.c',
+  '../../src/daemon/control_cmds.c',
   include_directories : include_directories('../../src/daemon'),
   dependencies : [io_dep, jansson_dep])
 test('control', test_control, suite : 'daemon', timeout : 60)
