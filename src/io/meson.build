@@ -4,6 +4,7 @@ io_sources = files(
   'results_h5.c',
   'h5util.c',
   'snapshot_h5.c',
+  'snapshot_read.c',
   'store_h5.c',
 )
 io_lib = static_library('granflow_io', io_sources,

@@ -20,21 +20,14 @@
  *                             attributes, arrays as datasets, little-endian
  *                             fixed-width types
  *
- * Invariants a loaded file must satisfy, all checked before anything is
- * built: format_version GF_STATE_VERSION_MIN to GF_STATE_VERSION (an
- * older one converted by gf_state_load; a version-1 file, the raw byte
- * dump of earlier releases, is refused with a sentence saying so);
- * every field of the scene's table exists with exactly its type and shape;
- * the scene text is at most SCENE_MAX bytes; checksum == FNV-1a 64 over
- * the fields (gf_state_checksum) followed by the scene text; every value
- * within its bounds and the cross-checks of gf_state_load; and the rebuilt
- * run's digest (gf_state_digest: in the file's format) equals the digest
- * attribute.
+ * The reading side (the checks a loaded file must pass, gf_snapshot_load*,
+ * gf_snapshot_read_parent and _run_id) is in snapshot_read.c.
  */
 #include "granflow/io.h"
 #include "granflow/state.h"
 #include "granflow/structure.h"
 #include "h5util.h"
+#include "snapshot_impl.h"
 
 #include <dirent.h>
 #include <errno.h>
@@ -47,7 +40,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define SCENE_MAX (1u << 20)    /* bytes of scene text, as gf_scene_load_string */
 #define SNAP_PREFIX "snap-"
 #define SNAP_SUFFIX ".h5"
 #define TMP_MARK ".tmp-"
@@ -64,17 +56,12 @@ typedef struct snap_ctx {
 	uint64_t checksum, digest;
 } snap_ctx;
 
-static uint64_t snapshot_checksum(const gf_state *state, const char *scene, size_t scene_len)
+uint64_t snapshot_checksum(const gf_state *state, const char *scene, size_t scene_len)
 {
 	return gf_fnv1a(gf_state_checksum(state, 0xcbf29ce484222325ull), scene, scene_len);
 }
 
 /* ------------------------------------------------------------ fields */
-
-static const struct { const char *name; } type_names[GF_FT_COUNT] = {
-	[GF_FT_F64] = {"float64"}, [GF_FT_U64] = {"uint64"}, [GF_FT_I64] = {"int64"},
-	[GF_FT_U32] = {"uint32"}, [GF_FT_I32] = {"int32"},
-};
 
 static hid_t file_type(int t)
 {
@@ -87,7 +74,7 @@ static hid_t file_type(int t)
 	}
 }
 
-static hid_t mem_type(int t)
+hid_t snap_mem_type(int t)
 {
 	switch (t) {
 	case GF_FT_F64: return H5T_NATIVE_DOUBLE;
@@ -108,7 +95,7 @@ static void field_group(const gf_field *f, char *buf, size_t len)
 }
 
 /* Open (creating it and its parents when `create`) the group of f. */
-static hid_t open_field_group(hid_t file, const gf_field *f, int create)
+hid_t snap_open_field_group(hid_t file, const gf_field *f, int create)
 {
 	char path[256];
 	hid_t g, lcpl;
@@ -136,154 +123,27 @@ static int write_field(hid_t file, const gf_field *f, char *err, size_t errlen)
 	hid_t g, s, a;
 	int r = 0;
 
-	g = open_field_group(file, f, 1);
+	g = snap_open_field_group(file, f, 1);
 	if (g < 0) {
 		gf_field_path(f, path, sizeof path);
 		snprintf(err, errlen, "H5Gcreate2 failed for the group of %s", path);
 		return -EIO;
 	}
 	if (f->rank > 0) {
-		r = h5u_dataset(g, f->name, file_type(f->type), mem_type(f->type), f->rank, dims,
+		r = h5u_dataset(g, f->name, file_type(f->type), snap_mem_type(f->type), f->rank, dims,
 				f->data, err, errlen);
 		if (r == 0)
 			r = h5u_dataset_unit(g, f->name, f->unit && *f->unit ? f->unit : "1", err, errlen);
 	} else {
 		s = H5Screate(H5S_SCALAR);
 		a = s < 0 ? -1 : H5Acreate2(g, f->name, file_type(f->type), s, H5P_DEFAULT, H5P_DEFAULT);
-		if (a < 0 || H5Awrite(a, mem_type(f->type), f->data) < 0)
+		if (a < 0 || H5Awrite(a, snap_mem_type(f->type), f->data) < 0)
 			r = h5u_fail(err, errlen, "H5Acreate2/H5Awrite", "attribute", g, f->name);
 		if (a >= 0)
 			H5Aclose(a);
 		if (s >= 0)
 			H5Sclose(s);
 	}
-	H5Gclose(g);
-	return r;
-}
-
-/* Describe HDF5 type t ("float64", "int32", "a string") into buf. */
-static void type_name(hid_t t, char *buf, size_t len)
-{
-	H5T_class_t cls = H5Tget_class(t);
-	size_t size = H5Tget_size(t);
-
-	if (cls == H5T_FLOAT)
-		snprintf(buf, len, "float%zu", 8 * size);
-	else if (cls == H5T_INTEGER)
-		snprintf(buf, len, "%sint%zu", H5Tget_sign(t) == H5T_SGN_NONE ? "u" : "", 8 * size);
-	else
-		snprintf(buf, len, "HDF5 class %d", (int)cls);
-}
-
-/* Whether the file's type t is exactly field type ft (class, size, sign;
- * either byte order, HDF5 converts). */
-static int type_matches(hid_t t, int ft)
-{
-	H5T_class_t cls = H5Tget_class(t);
-	size_t size = H5Tget_size(t);
-
-	if (ft == GF_FT_F64)
-		return cls == H5T_FLOAT && size == 8;
-	if (cls != H5T_INTEGER || size != gf_field_type_size(ft))
-		return 0;
-	return (H5Tget_sign(t) == H5T_SGN_NONE) == (ft == GF_FT_U64 || ft == GF_FT_U32);
-}
-
-/* Read field k of st from the file, checking it exists with exactly the
- * field's type and shape (a GF_FF_VARLEN field takes the file's length). */
-static int read_field(hid_t file, gf_state *st, size_t k, char *err, size_t errlen)
-{
-	gf_field *f = gf_state_at(st, k);
-	char path[256], got[64];
-	hsize_t dims[2] = {0, 0};
-	hid_t g, o = -1, t = -1, s = -1;
-	int r = 0, rank;
-
-	gf_field_path(f, path, sizeof path);
-	g = open_field_group(file, f, 0);
-	if (g < 0) {
-		snprintf(err, errlen, "state field %s is missing (no group)", path);
-		return -EINVAL;
-	}
-	if (f->rank == 0) {
-		if (H5Aexists(g, f->name) <= 0 || (o = H5Aopen(g, f->name, H5P_DEFAULT)) < 0) {
-			snprintf(err, errlen, "state field %s is missing (an attribute of its group)", path);
-			r = -EINVAL;
-			goto close;
-		}
-		t = H5Aget_type(o);
-		s = H5Aget_space(o);
-	} else {
-		if (H5Lexists(g, f->name, H5P_DEFAULT) <= 0 || (o = H5Dopen2(g, f->name, H5P_DEFAULT)) < 0) {
-			snprintf(err, errlen, "state field %s is missing (a dataset)", path);
-			r = -EINVAL;
-			goto close;
-		}
-		t = H5Dget_type(o);
-		s = H5Dget_space(o);
-	}
-	if (t < 0 || s < 0) {
-		snprintf(err, errlen, "state field %s cannot be inspected", path);
-		r = -EINVAL;
-		goto close;
-	}
-	if (!type_matches(t, f->type)) {
-		type_name(t, got, sizeof got);
-		snprintf(err, errlen, "state field %s has type %s; the format says %s", path, got,
-			 type_names[f->type].name);
-		r = -EINVAL;
-		goto close;
-	}
-	rank = H5Sget_simple_extent_ndims(s);
-	if (rank >= 0 && rank <= 2)
-		H5Sget_simple_extent_dims(s, dims, NULL);
-	if (rank == f->rank && f->rank >= 1 && (f->flags & GF_FF_VARLEN) && dims[0] <= f->maxlen &&
-	    (hsize_t)H5Dget_storage_size(o) >= dims[0] * gf_field_type_size(f->type)) {
-		r = gf_state_resize(st, k, dims[0]);
-		if (r < 0) {
-			snprintf(err, errlen, "out of memory for state field %s (%llu rows)", path,
-				 (unsigned long long)dims[0]);
-			goto close;
-		}
-	}
-	if (rank != f->rank || (rank >= 1 && dims[0] != f->dims[0]) ||
-	    (rank == 2 && dims[1] != f->dims[1])) {
-		if (f->rank == 0)
-			snprintf(err, errlen, "state field %s has rank %d; a scalar expected", path, rank);
-		else if (f->rank == 1)
-			snprintf(err, errlen, "state field %s has rank %d, %llu rows; [%llu] expected%s",
-				 path, rank, (unsigned long long)dims[0], (unsigned long long)f->dims[0],
-				 f->flags & GF_FF_VARLEN ? " (or any length)" : "");
-		else
-			snprintf(err, errlen, "state field %s has rank %d, shape [%llu][%llu]; [%llu][%llu] "
-				 "expected", path, rank, (unsigned long long)dims[0],
-				 (unsigned long long)dims[1], (unsigned long long)f->dims[0],
-				 (unsigned long long)f->dims[1]);
-		r = -EINVAL;
-		goto close;
-	}
-	/* a dataset that does not store all its values (a crafted extent, a
-	 * file cut short) is damage, not a request for memory */
-	if (f->rank > 0 && (hsize_t)H5Dget_storage_size(o) <
-			   (hsize_t)(gf_field_count(f) * gf_field_type_size(f->type))) {
-		snprintf(err, errlen, "state field %s does not store its %llu values (the file is damaged)",
-			 path, (unsigned long long)gf_field_count(f));
-		r = -EINVAL;
-		goto close;
-	}
-	if (gf_field_count(f) > 0 &&
-	    (f->rank == 0 ? H5Aread(o, mem_type(f->type), f->data)
-			  : H5Dread(o, mem_type(f->type), H5S_ALL, H5S_ALL, H5P_DEFAULT, f->data)) < 0) {
-		snprintf(err, errlen, "state field %s cannot be read (the file is damaged)", path);
-		r = -EINVAL;
-	}
-close:
-	if (s >= 0)
-		H5Sclose(s);
-	if (t >= 0)
-		H5Tclose(t);
-	if (o >= 0)
-		(f->rank == 0 ? H5Aclose : H5Dclose)(o);
 	H5Gclose(g);
 	return r;
 }
@@ -309,7 +169,7 @@ static int name_cmp(const void *a, const void *b)
 	return strcmp(*(char *const *)a, *(char *const *)b);
 }
 
-static void names_free(char **names, size_t n)
+void snap_names_free(char **names, size_t n)
 {
 	for (size_t i = 0; i < n; i++)
 		free(names[i]);
@@ -318,7 +178,7 @@ static void names_free(char **names, size_t n)
 
 /* Names of the snap-*.h5 entries of dir, sorted by name (= by age, oldest
  * first).  -errno of opendir, or -ENOMEM. */
-static int list_snapshots(const char *dir, char ***ret_names, size_t *ret_n)
+int snap_list(const char *dir, char ***ret_names, size_t *ret_n)
 {
 	char **names = NULL, **grown;
 	size_t n = 0, cap = 0;
@@ -360,12 +220,12 @@ static int list_snapshots(const char *dir, char ***ret_names, size_t *ret_n)
 	return 0;
 fail:
 	closedir(d);
-	names_free(names, n);
+	snap_names_free(names, n);
 	return r;
 }
 
 /* "<dir>/<name>" in a fresh buffer, or NULL. */
-static char *path_join(const char *dir, const char *name)
+char *snap_path_join(const char *dir, const char *name)
 {
 	char *p = NULL;
 
@@ -386,16 +246,16 @@ static void prune(const char *dir, const char *just, int keep)
 	long pid;
 	DIR *d;
 
-	if (list_snapshots(dir, &names, &n) == 0) {
+	if (snap_list(dir, &names, &n) == 0) {
 		for (i = 0; i + nkeep < n; i++) {
 			if (strcmp(names[i], just) == 0)
 				continue;
-			p = path_join(dir, names[i]);
+			p = snap_path_join(dir, names[i]);
 			if (p)
 				unlink(p);
 			free(p);
 		}
-		names_free(names, n);
+		snap_names_free(names, n);
 	}
 
 	d = opendir(dir);
@@ -410,7 +270,7 @@ static void prune(const char *dir, const char *just, int keep)
 		if (errno == 0 && *end == '\0' && end != mark + strlen(TMP_MARK) &&
 		    pid == (long)getpid())
 			continue;
-		p = path_join(dir, de->d_name);
+		p = snap_path_join(dir, de->d_name);
 		if (p)
 			unlink(p);
 		free(p);
@@ -510,81 +370,6 @@ static int write_run_id(hid_t file, char *err, size_t errlen)
 	if (r == 0)
 		r = h5u_write_parent(g, err, errlen);
 	H5Gclose(g);
-	return r;
-}
-
-/* Open the /granflow group of the regular HDF5 file at path (never a FIFO or
- * a device): 0 with *ret_file and *ret_g (close both), -errno or -EINVAL. */
-static int open_granflow(const char *path, hid_t *ret_file, hid_t *ret_g, char *err, size_t errlen)
-{
-	struct stat st;
-	hid_t file, g;
-	int r;
-
-	if (lstat(path, &st) < 0) {
-		r = -errno;
-		snprintf(err, errlen, "%s: %s", path, strerror(-r));
-		return r;
-	}
-	if (!S_ISREG(st.st_mode)) {
-		snprintf(err, errlen, "%s is not a regular file", path);
-		return -EINVAL;
-	}
-	h5u_quiet();
-	file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-	if (file < 0) {
-		snprintf(err, errlen, "HDF5 cannot open %s", path);
-		return -EINVAL;
-	}
-	g = h5u_open_group(file, "granflow", err, errlen);
-	if (g < 0) {
-		H5Fclose(file);
-		return -EINVAL;
-	}
-	*ret_file = file;
-	*ret_g = g;
-	return 0;
-}
-
-int gf_snapshot_read_parent(const char *path, gf_io_parent *ret, char *err, size_t errlen)
-{
-	hid_t file, g;
-	int r;
-
-	memset(ret, 0, sizeof *ret);
-	if ((r = open_granflow(path, &file, &g, err, errlen)) < 0)
-		return r;
-	if (H5Aexists(g, "parent_file") <= 0) {
-		r = -ENODATA;
-		snprintf(err, errlen, "%s is not a branch (no /granflow@parent_file)", path);
-	} else if ((r = h5u_read_attr_string(g, "parent_file", ret->file, sizeof ret->file, err,
-					      errlen)) == 0 &&
-		   (r = h5u_read_attr_string(g, "parent_run_id", ret->run_id, sizeof ret->run_id, err,
-					      errlen)) == 0) {
-		r = h5u_read_attr_uint64(g, "parent_collisions", &ret->collisions, err, errlen);
-	}
-	H5Gclose(g);
-	H5Fclose(file);
-	if (r < 0 && r != -ENODATA)
-		memset(ret, 0, sizeof *ret);
-	return r;
-}
-
-int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, size_t errlen)
-{
-	hid_t file, g;
-	int r;
-
-	if ((r = open_granflow(path, &file, &g, err, errlen)) < 0)
-		return r;
-	if (H5Aexists(g, "run_id") <= 0) {
-		r = -ENODATA;
-		snprintf(err, errlen, "%s has no /granflow@run_id", path);
-	} else {
-		r = h5u_read_attr_string(g, "run_id", buf, len, err, errlen);
-	}
-	H5Gclose(g);
-	H5Fclose(file);
 	return r;
 }
 
@@ -732,8 +517,8 @@ int gf_snapshot_write(const char *state_dir, gf_run *run, int keep,
 	}
 	snprintf(name, sizeof name, SNAP_PREFIX "%015" PRIu64 SNAP_SUFFIX,
 		 gf_engine_collisions(gf_run_engine(run)));
-	dir = path_join(state_dir, "snapshots");
-	path = dir ? path_join(dir, name) : NULL;
+	dir = snap_path_join(state_dir, "snapshots");
+	path = dir ? snap_path_join(dir, name) : NULL;
 	if (!dir || !path) {
 		r = -ENOMEM;
 		snprintf(err, errlen, "Cannot write a snapshot in %s: out of memory.", state_dir);
@@ -772,276 +557,6 @@ free_ctx:
 	snap_ctx_done(&c);
 free_names:
 	free(path);
-	free(dir);
-	return r;
-}
-
-/* ------------------------------------------------------------ load */
-
-/* /granflow attributes and the scene text. */
-static int read_granflow(hid_t file, uint64_t *ret_checksum, uint64_t *ret_digest, char **ret_scene,
-			 size_t *ret_len, char *err, size_t errlen)
-{
-	hid_t g;
-	int r;
-
-	g = h5u_open_group(file, "granflow", err, errlen);
-	if (g < 0)
-		return (int)g;
-	if ((r = h5u_read_attr_uint64(g, "checksum", ret_checksum, err, errlen)) == 0 &&
-	    (r = h5u_read_attr_uint64(g, "digest", ret_digest, err, errlen)) == 0)
-		r = h5u_read_dataset_string(g, "scene", SCENE_MAX, ret_scene, ret_len, err, errlen);
-	H5Gclose(g);
-	return r;
-}
-
-/* /parameters: format and program versions. */
-static int read_versions(hid_t file, int *ret_format, char *err, size_t errlen)
-{
-	char version[64];
-	int64_t format;
-	hid_t g;
-	int r;
-
-	g = h5u_open_group(file, "parameters", err, errlen);
-	if (g < 0)
-		return (int)g;
-	r = h5u_read_attr_int64(g, "format_version", &format, err, errlen);
-	if (r == 0 && format == 1) {
-		r = -EINVAL;
-		snprintf(err, errlen, "format_version is 1, the raw byte dump of granflow before state "
-			 "format 2; this granflow reads only versions %d to %d (named fields under "
-			 "/granflow/state), so a version-1 snapshot cannot be resumed: start the run "
-			 "afresh, or resume it with the granflow that wrote it", GF_STATE_VERSION_MIN,
-			 GF_STATE_VERSION);
-	} else if (r == 0 && (format < GF_STATE_VERSION_MIN || format > GF_STATE_VERSION)) {
-		r = -EINVAL;
-		snprintf(err, errlen, "format_version is %" PRId64 " but this granflow reads "
-			 "versions %d to %d only", format, GF_STATE_VERSION_MIN, GF_STATE_VERSION);
-	}
-	if (r == 0)
-		*ret_format = (int)format;
-	if (r == 0)
-		r = h5u_read_attr_string(g, "program_version", version, sizeof version, err,
-					 errlen);
-	H5Gclose(g);
-	return r;
-}
-
-/* Open path read-only (-errno of open(2) for a missing or unreadable file,
- * -EINVAL when it is not HDF5). */
-static hid_t open_snapshot(const char *path, char *err, size_t errlen)
-{
-	hid_t fapl, file;
-	htri_t is_h5;
-	int fd, r;
-
-	fd = open(path, O_RDONLY | O_CLOEXEC);
-	if (fd < 0) {
-		r = -errno;
-		snprintf(err, errlen, "cannot open it: %s", strerror(-r));
-		return r;
-	}
-	close(fd);
-	h5u_quiet();
-	is_h5 = H5Fis_hdf5(path);
-	if (is_h5 <= 0) {
-		snprintf(err, errlen, "it is not an HDF5 file");
-		return -EINVAL;
-	}
-	fapl = H5Pcreate(H5P_FILE_ACCESS);
-	if (fapl < 0) {
-		snprintf(err, errlen, "H5Pcreate(H5P_FILE_ACCESS) failed");
-		return -EIO;
-	}
-#if H5_VERSION_GE(1, 10, 7)
-	H5Pset_file_locking(fapl, 1, 1);
-#endif
-	file = H5Fopen(path, H5F_ACC_RDONLY, fapl);
-	H5Pclose(fapl);
-	if (file < 0) {
-		snprintf(err, errlen, "HDF5 cannot open it (truncated or damaged)");
-		return -EINVAL;
-	}
-	return file;
-}
-
-/* Read, check and build: versions, scene, every field, checksum, load, digest. */
-static int load_run(hid_t file, const char *path, gf_scene *scene, gf_run **ret_run,
-		    char *err, size_t errlen)
-{
-	uint64_t checksum, digest;
-	char *text = NULL, *origin = NULL;
-	size_t text_len = 0;
-	gf_state *st = NULL;
-	gf_run *run = NULL;
-	int r, format = 0;
-
-	if ((r = read_versions(file, &format, err, errlen)) < 0 ||
-	    (r = read_granflow(file, &checksum, &digest, &text, &text_len, err, errlen)) < 0)
-		goto done;
-	if (asprintf(&origin, "%s:/granflow/scene", path) < 0) {
-		origin = NULL;
-		r = -ENOMEM;
-		snprintf(err, errlen, "out of memory");
-		goto done;
-	}
-	gf_scene_defaults(scene);
-	r = gf_scene_load_string(text, text_len, origin, scene, err, errlen);
-	if (r < 0)
-		goto done;
-	r = gf_state_open_format(scene, format, &st, err, errlen);
-	if (r < 0)
-		goto done;
-	for (size_t k = 0; k < gf_state_count(st); k++)
-		if ((r = read_field(file, st, k, err, errlen)) < 0)
-			goto done;
-	if (snapshot_checksum(st, text, text_len) != checksum) {
-		r = -EINVAL;
-		snprintf(err, errlen, "the checksum over the state fields and /granflow/scene "
-			 "does not match (the file is damaged)");
-		goto done;
-	}
-	r = gf_state_load(st, &run, err, errlen);
-	if (r < 0)
-		goto done;
-	if (gf_state_digest(st) != digest) {   /* as the file's format computes it */
-		r = -EINVAL;
-		snprintf(err, errlen, "the loaded state does not reproduce the digest "
-			 "recorded in /granflow");
-		run = gf_run_free(run);
-		goto done;
-	}
-	*ret_run = run;
-done:
-	gf_state_free(st);
-	free(text);
-	free(origin);
-	return r;
-}
-
-int gf_snapshot_load(const char *path, gf_scene *ret_scene, gf_run **ret_run,
-		     char *err, size_t errlen)
-{
-	char inner[512] = "";
-	gf_run *run = NULL;
-	gf_scene scene;
-	hid_t file;
-	int r;
-
-	if (!path || !*path || !ret_scene || !ret_run) {
-		snprintf(err, errlen, "Cannot load a snapshot: no path given.");
-		return -EINVAL;
-	}
-	file = open_snapshot(path, inner, sizeof inner);
-	if (file < 0) {
-		r = (int)file;
-		if (r == -EIO)
-			r = -EINVAL;
-		goto fail;
-	}
-	r = load_run(file, path, &scene, &run, inner, sizeof inner);
-	H5Fclose(file);
-	/* whatever HDF5 fails to read in a regular file is damage */
-	if (r < 0 && r != -ENOMEM)
-		r = -EINVAL;
-	if (r == 0) {
-		*ret_scene = scene;
-		*ret_run = run;
-	}
-fail:
-	if (r < 0) {
-		size_t n = strlen(inner);
-
-		/* one sentence: drop a full stop the inner message brought */
-		if (n && inner[n - 1] == '.')
-			inner[n - 1] = '\0';
-		snprintf(err, errlen, "snapshot %s: %s.", path, inner);
-	}
-	return r;
-}
-
-/* Append a formatted line to log (bounded, NUL-terminated). */
-static void log_append(char *log, size_t loglen, const char *line)
-{
-	size_t used;
-
-	if (!log || !loglen)
-		return;
-	used = strnlen(log, loglen);
-	if (used >= loglen - 1)
-		return;
-	snprintf(log + used, loglen - used, "%s", line);
-}
-
-int gf_snapshot_load_latest(const char *state_dir, gf_scene *ret_scene, gf_run **ret_run,
-			    char *ret_path, size_t pathlen, char *log, size_t loglen,
-			    char *err, size_t errlen)
-{
-	char **names = NULL, *dir = NULL, *path = NULL, *line = NULL, inner[1024];
-	size_t n = 0, i;
-	int r;
-
-	if (log && loglen)
-		log[0] = '\0';
-	if (!state_dir || !*state_dir || !ret_scene || !ret_run) {
-		snprintf(err, errlen, "Cannot resume from the latest snapshot: no state directory given.");
-		return -EINVAL;
-	}
-	dir = path_join(state_dir, "snapshots");
-	if (!dir) {
-		snprintf(err, errlen, "Cannot resume from the latest snapshot: out of memory.");
-		return -ENOMEM;
-	}
-	r = list_snapshots(dir, &names, &n);
-	if (r == -ENOENT || (r == 0 && n == 0)) {
-		r = -ENOENT;
-		snprintf(err, errlen, "Cannot resume from the latest snapshot: there is no "
-			 "snapshot (snap-*.h5) in %s.", dir);
-		goto free_names;
-	}
-	if (r < 0) {
-		snprintf(err, errlen, "Cannot resume from the latest snapshot: cannot list %s: %s.",
-			 dir, strerror(-r));
-		goto free_names;
-	}
-	for (i = n; i-- > 0;) {
-		path = path_join(dir, names[i]);
-		if (!path) {
-			r = -ENOMEM;
-			snprintf(err, errlen, "Cannot resume from the latest snapshot: out of memory.");
-			goto free_names;
-		}
-		if (ret_path && strlen(path) >= pathlen) {
-			r = -ENAMETOOLONG;
-			snprintf(err, errlen, "Cannot resume from %s: the path needs %zu bytes, "
-				 "%zu given.", path, strlen(path) + 1, pathlen);
-			goto free_names;
-		}
-		r = gf_snapshot_load(path, ret_scene, ret_run, inner, sizeof inner);
-		if (r == 0) {
-			if (ret_path)
-				snprintf(ret_path, pathlen, "%s", path);
-			goto free_names;
-		}
-		if (r == -ENOMEM) {
-			snprintf(err, errlen, "%s", inner);
-			goto free_names;
-		}
-		if (asprintf(&line, "skipping damaged %s\n", inner) >= 0) {
-			log_append(log, loglen, line);
-			free(line);
-			line = NULL;
-		}
-		free(path);
-		path = NULL;
-	}
-	r = -EINVAL;
-	snprintf(err, errlen, "Cannot resume from the latest snapshot: all %zu snapshots in %s "
-		 "are damaged, the newest being %s/%s.", n, dir, dir, names[n - 1]);
-free_names:
-	free(path);
-	names_free(names, n);
 	free(dir);
 	return r;
 }
