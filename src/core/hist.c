@@ -75,12 +75,16 @@ int hist_batch_means(const gf_blocks *k, int nb, const double *scale, double s1,
 
 int hist_blocks_convert(const gf_blocks *from, gf_blocks *to)
 {
-	if (from->nvar != to->nvar || to->cap > from->cap || to->n != 0 || to->total != 0)
+	if (from->nvar != to->nvar || to->cap > from->cap || to->cap < 1 || to->n != 0 || to->total != 0 ||
+	    from->n < 0 || from->n >= from->cap)
 		return -EINVAL;
 	size_t nv = (size_t)from->nvar;
 	int j = 0;
 	while ((from->n >> j) >= to->cap)
 		j++;
+	/* a file's sizes: the merged width must not wrap around 2^64 */
+	if (from->width > UINT64_MAX >> j)
+		return -EINVAL;
 	int n2 = from->n >> j, g = 1 << j;
 	memset(to->sum, 0, sizeof(double) * (size_t)to->cap * nv);
 	memset(to->pending, 0, sizeof(double) * nv);

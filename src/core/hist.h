@@ -41,7 +41,8 @@ int hist_batch_means(const gf_blocks *k, int nb, const double *scale, double s1,
  * 2^j (the least j with fewer than to->cap groups), the rest and from's
  * pending block as its pending block; nothing is dropped, total is kept.
  * For a store of state format 3 (512 blocks).  0, or -EINVAL if the shapes
- * do not fit. */
+ * do not fit, from->n is outside [0, from->cap) or the merged width would
+ * not fit 64 bits (to is then untouched). */
 int hist_blocks_convert(const gf_blocks *from, gf_blocks *to);
 
 #endif

@@ -34,7 +34,9 @@ void obs_state_blocks(gf_state *st, const char *mod, gf_blocks *k, const char *w
 		return;
 	field_range(STATE_SCALAR(st, mod, "nvar", GF_FT_I32, &k->nvar, "", "variables per block"), k->nvar, k->nvar);
 	field_range(STATE_SCALAR(st, mod, "cap", GF_FT_I32, &k->cap, "", "blocks stored before a merge"), k->cap, k->cap);
-	field_range(STATE_SCALAR(st, mod, "n", GF_FT_I32, &k->n, "", "blocks stored"), 0, k->cap);
+	/* below cap: a full store is merged at once (gf_blocks_add), and the
+	 * next block is written at row n */
+	field_range(STATE_SCALAR(st, mod, "n", GF_FT_I32, &k->n, "", "blocks stored"), 0, k->cap - 1);
 	STATE_SCALAR(st, mod, "width", GF_FT_U64, &k->width, "", "elementary blocks per stored block");
 	STATE_SCALAR(st, mod, "pending_n", GF_FT_U64, &k->pending_n, "", "elementary blocks in the pending block");
 	STATE_SCALAR(st, mod, "total", GF_FT_U64, &k->total, "", "elementary blocks added");
@@ -42,9 +44,12 @@ void obs_state_blocks(gf_state *st, const char *mod, gf_blocks *k, const char *w
 	STATE_ARRAY(st, mod, "pending", GF_FT_F64, k->pending, k->nvar, "", "sums of the pending block");
 }
 
+/* The invariants of stats.c, with n x width + pending_n computed without
+ * wrapping around 2^64 (a file's sizes: a wrapped total would pass). */
 static int blocks_consistent(const gf_blocks *k)
 {
 	return k->width > 0 && !(k->width & (k->width - 1)) && k->pending_n < k->width &&
+	       (k->n == 0 || k->width <= (UINT64_MAX - k->pending_n) / (uint64_t)k->n) &&
 	       k->total == (uint64_t)k->n * k->width + k->pending_n;
 }
 

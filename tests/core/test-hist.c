@@ -8,7 +8,9 @@
  *    shorter than HIST_WIDTH_TAU tau, give NAN errors and say why; the
  *    values stay.
  * 3. hist_blocks_convert: a 512-block store into 32 super-blocks keeps
- *    every sum (stored + pending), the invariants and the total.
+ *    every sum (stored + pending), the invariants and the total; sizes that
+ *    break the invariants (n outside [0, cap), a width that the merge
+ *    would shift past 2^64) are refused.
  */
 #include <errno.h>
 #include <math.h>
@@ -125,6 +127,24 @@ int main(void)
 	CHECK(small->n == to->n && small->width == to->width && small->pending_n == to->pending_n &&
 	      memcmp(small->sum, to->sum, sizeof(double) * (size_t)to->n * (NB + 1)) == 0);
 	CHECK(hist_blocks_convert(to, to) == -EINVAL);     /* not empty */
+	/* sizes from a file: 64 blocks of width 2^62 (a total of 2^68 wrapped to
+	 * 0) would merge 4 to 1 into width 2^64, that is 0; n = cap would not
+	 * fit the invariants.  Refused, the target left empty. */
+	gf_blocks *big = gf_blocks_new(NB + 1, 512), *dst = gf_blocks_new(NB + 1, HIST_BLOCKS);
+	CHECK(big && dst);
+	big->n = 64;
+	big->width = 1ull << 62;
+	big->total = (uint64_t)big->n * big->width;   /* 0 */
+	CHECK(hist_blocks_convert(big, dst) == -EINVAL && dst->n == 0 && dst->width == 1);
+	big->n = 512;
+	big->width = 1;
+	big->total = 512;
+	CHECK(hist_blocks_convert(big, dst) == -EINVAL && dst->n == 0 && dst->width == 1);
+	big->n = -1;
+	big->total = 0;
+	CHECK(hist_blocks_convert(big, dst) == -EINVAL && dst->n == 0);
+	gf_blocks_free(big);
+	gf_blocks_free(dst);
 	gf_blocks_free(small);
 	gf_blocks_free(from);
 	gf_blocks_free(to);

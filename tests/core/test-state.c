@@ -226,6 +226,61 @@ static void calendar_rebuilt(void)
 	gf_run_free(a); gf_run_free(b); gf_run_free(c);
 }
 
+/* Several values at once (a list ended by a NULL module), so that a damaged
+ * block store can be made consistent in every other respect. */
+struct edit { const char *module, *name; size_t at; double v; };
+static void set_values(gf_state *st, void *ctx)
+{
+	for (const struct edit *ed = ctx; ed->module; ed++)
+		set_value(st, (void *)ed);
+}
+
+/* A block store's sizes from a file are checked before use: n below cap
+ * (gf_blocks_add writes row n before it merges at cap: n == cap would be
+ * written past the store), and n x width + pending_n without wrapping
+ * around 2^64 (a wrapped total passes the consistency check). */
+static void blocks_bounds(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 100; s.equilibrate = 50;
+	s.observables = GF_OBS_TEMPERATURE | GF_OBS_STRESS | GF_OBS_PAIR_DISTRIBUTION | GF_OBS_COLLISION_ANGLES;
+	gf_run *a = start(&s, 2000);
+	char err[512];
+	static const struct { struct edit ed[5]; const char *word; } bad[] = {
+		{ { { "blocks/main", "n", 0, 512 }, { "blocks/main", "width", 0, 1 }, { "blocks/main", "pending_n", 0, 0 },
+		    { "blocks/main", "total", 0, 512 } }, "/granflow/state/blocks/main/n is out of range" },
+		{ { { "blocks/gr", "n", 0, 32 }, { "blocks/gr", "width", 0, 1 }, { "blocks/gr", "pending_n", 0, 0 },
+		    { "blocks/gr", "total", 0, 32 } }, "/granflow/state/blocks/gr/n is out of range" },
+		{ { { "blocks/angles", "n", 0, 32 }, { "blocks/angles", "width", 0, 1 },
+		    { "blocks/angles", "pending_n", 0, 0 }, { "blocks/angles", "total", 0, 32 } },
+		  "/granflow/state/blocks/angles/n is out of range" },
+		/* 2 x 2^63 wraps to 0 */
+		{ { { "blocks/main", "n", 0, 2 }, { "blocks/main", "width", 0, 0x1p63 }, { "blocks/main", "pending_n", 0, 0 },
+		    { "blocks/main", "total", 0, 0 } }, "/granflow/state/blocks/main is inconsistent" },
+		{ { { "blocks/gr", "n", 0, 4 }, { "blocks/gr", "width", 0, 0x1p62 }, { "blocks/gr", "pending_n", 0, 0 },
+		    { "blocks/gr", "total", 0, 0 } }, "/granflow/state/blocks/gr is inconsistent" },
+	};
+	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
+		gf_run *d = (gf_run *)0x1;
+		int rc = copy_run(&s, a, &d, err, sizeof(err), set_values, (void *)bad[k].ed);
+		CHECKF(rc == -EINVAL, "damaged store %zu loaded (rc %d)", k, rc);
+		CHECKF(strstr(err, bad[k].word) != NULL, "store %zu: '%s' lacks '%s'", k, err, bad[k].word);
+		CHECK(d == (gf_run *)0x1);
+	}
+	/* the largest n that is valid still loads and runs */
+	static const struct edit ok[] = {
+		{ "blocks/gr", "n", 0, 31 }, { "blocks/gr", "width", 0, 1 }, { "blocks/gr", "pending_n", 0, 0 },
+		{ "blocks/gr", "total", 0, 31 }, { NULL, NULL, 0, 0 } };
+	gf_run *d;
+	CHECKF(copy_run(&s, a, &d, err, sizeof(err), set_values, (void *)ok) == 0, "%s", err);
+	CHECK(gf_run_step(d, 20000, 1.0) == 0);
+	gf_run_free(d);
+	gf_run_free(a);
+	printf("blocks: %zu damaged block stores (n = cap, a wrapped total) refused, each named\n",
+	       sizeof(bad) / sizeof(bad[0]));
+}
+
 /* run.until_time ends a run at the same state however it is sliced: by
  * collision counts, by simulated-time budgets, or in one call. */
 static void until_time_slicing(void)
@@ -341,6 +396,7 @@ int main(void)
 	continuation(0.0, 0.9, 0.3);   /* unsheared: compensated time base */
 	continuation(1.0, 0.8, 0.75);  /* lattice start, melted */
 	calendar_rebuilt();
+	blocks_bounds();
 	until_time_slicing();
 	kept_crossings();
 	return 0;
