@@ -71,6 +71,9 @@ typedef struct gf_estimate {
 	double tau;           /* integrated autocorrelation time in elementary blocks
 			       * (1/2 for independent ones); NAN if unknown */
 	double n_eff;         /* effective independent samples: elementary blocks / (2 tau) */
+	double tau_memory;    /* the time the trust rule counts (elementary blocks): tau,
+			       * or for an oscillating series the AR model's longer
+			       * memory; NAN if unknown */
 	double err_raw;       /* the estimate before the too-short rule (diagnostics only) */
 } gf_estimate;
 

@@ -53,6 +53,13 @@ static int avg_estimate(const gf_run *r, int k, uint64_t upto, gf_estimate *e);
  * trusted bin error) while either of them, or the slow-mode guards, does
  * not trust its own error.  A summary average that is undefined (g(sigma+)
  * with fewer than 3 bins in its fit) is left out. */
+/* The time an estimate's trust rule counted: tau, or the AR model's longer
+ * memory for an oscillating series; NAN if tau is unknown. */
+static double longest_memory(const gf_estimate *e)
+{
+	return e->tau_memory > e->tau ? e->tau_memory : e->tau;
+}
+
 static double hist_tau(const gf_run *r, int which)
 {
 	guard g;
@@ -61,13 +68,16 @@ static double hist_tau(const gf_run *r, int which)
 	slow_guard(&e, -1, &g);
 	if (e.status != GF_ERR_OK)
 		return NAN;
-	double tau = g.have_t ? g.t.tau : 0;
+	double tau = g.have_t ? longest_memory(&g.t) : 0;
 	int k = which == GF_HIST_GR ? GF_AVG_G_CONTACT : GF_AVG_THETA_AV;
 	if (avg_estimate(r, k, UINT64_MAX, &e) == 0 && e.status != GF_ERR_UNDEFINED) {
 		slow_guard(&e, k, &g);
 		if (e.status != GF_ERR_OK)
 			return NAN;
-		tau = e.tau > tau ? e.tau : tau;
+		/* the memory the trust rule counted: for an oscillating series
+		 * (the AR branch) longer than tau, and a super-block must span it */
+		double m = longest_memory(&e);
+		tau = m > tau ? m : tau;   /* a NAN tau (unknown) stays NAN */
 	} else if (!g.have_t) {
 		return NAN;
 	}

@@ -383,7 +383,7 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 
 	sum_blocks(s, m, nvar, tot);
 	ret->mean = f(tot, ctx);
-	ret->err = ret->err_raw = ret->tau = ret->n_eff = NAN;
+	ret->err = ret->err_raw = ret->tau = ret->n_eff = ret->tau_memory = NAN;
 	ret->blocks = m;
 	ret->level = 0;
 	ret->window = 0;
@@ -427,6 +427,7 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 		}
 		ret->err_raw = err;
 		ret->tau = tau * (double)b->width;
+		ret->tau_memory = tau_trust * (double)b->width;
 		ret->n_eff = m / (2 * tau);
 		ret->window = w;
 		/* trusted only on GF_MIN_NEFF memory times: tau, or for an
