@@ -3,9 +3,11 @@
 # zero the dense, strongly inelastic flow makes 100-1500 collisions per disk
 # per unit strain, so the paper's 1000 + 15000 collisions per disk cover only
 # 10-64/gamma, where T and N1 still wander (nubar-e0.3-0.5.yaml, session 4).
-# Here: 10000 collisions per disk of equilibration (7-50/gamma), then
-# measured until t = 250/gamma (run.until_time; run.measure 0 = no collision
-# limit), N = 1024, 3 replicas (seeds 1..3) at each of five densities around
+# Here: 5000 collisions per disk of equilibration (10-55/gamma), then
+# measured until t = 650/gamma (run.until_time; run.measure 0 = no collision
+# limit; 650 because a trusted in-run error needs >= 40 decay times of the
+# box's shear mode, tau_box = N/(16 pi mu) = 10-14/gamma at the lowest densities,
+# i.e. >= 420-540/gamma measured: docs/errors.md), N = 1024, 3 replicas (seeds 1..3) at each of five densities around
 # the zero that nubar-locate.yaml and nubar-e0.3-0.5.yaml put near 0.755.
 # nu_bar and its error: fit_zero (figures.py; docs/physics.md, docs/sweeps.md).
 #   granflow-sweep run etc/granflow/sweeps/nubar-e0.5-strain.yaml --out sweeps/nubar-e0.5-strain --jobs 1
@@ -18,9 +20,9 @@ axes:
 replicas: 3
 set:
   particles.count: 1024
-  run.equilibrate: 10000
+  run.equilibrate: 5000
   run.measure: 0
-  run.until_time: 250
+  run.until_time: 650
   run.target_error: {}
   observables: [temperature, shear_rate, stress]
-snapshots_after_done: none
+snapshots_after_done: last
