@@ -3,15 +3,19 @@
 core_sources = files(
   'calendar.c',
   'collide.c',
-  'engine.c',
+  'engine.c',         # the event loop; includes engine_predict-inl.h
+  'engine_cells.c',
+  'engine_new.c',
+  'engine_query.c',
+  'engine_state.c',
   'init.c',
   'scene.c',
   'stats.c',
   'structure.c',
   'run.c',
   'run_series.c',
-  'run_structure.c',
   'run_report.c',
+  'hist.c',
   'run_state.c',
   'state.c',
   'branch.c',
@@ -23,6 +27,8 @@ core_sources = files(
   '../observe/shear_rate.c',
   '../observe/angles.c',
   '../observe/local_flow.c',
+  '../observe/pair_distribution.c',
+  '../observe/crystal.c',
 )
 # -ffp-contract=off: no fused multiply-add, so the results do not depend on
 # the instruction set chosen below (meson.options, -Dcpu=...).

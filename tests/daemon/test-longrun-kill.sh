@@ -20,13 +20,18 @@
 #     below what the snapshot covers (a clear log line naming the file, exit 0,
 #     no crash).
 # KILL_SEED (environment) picks the kills; printed, so a failure can be rerun.
+# CI uses a fixed seed (the kills land at the same calls every time, since
+# the run and its store writes are deterministic): a random seed sometimes
+# ends the run before 20 kills. KILL_SEED=random explores new kill points.
 set -u
 G=$(realpath "${1:?usage: test-longrun-kill.sh GRANFLOWD KILLSHIM.so}")
 SHIM=$(realpath "${2:?usage: test-longrun-kill.sh GRANFLOWD KILLSHIM.so}")
 command -v h5dump >/dev/null || { echo "FAIL: h5dump is needed"; exit 1; }
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/granflow-kill.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT
-seed=${KILL_SEED:-$(( $(date +%s) % 100000 ))}
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp kill
+seed=${KILL_SEED:-66609}
+[ "$seed" = random ] && seed=$(( $(date +%s) % 100000 ))
 RANDOM=$seed
 echo "KILL_SEED=$seed"
 
@@ -35,7 +40,6 @@ scene=(--no-progress --set particles.count=$N --set observables=[temperature] --
        --set run.equilibrate=100 --set run.measure=$(( 2000000 / N - 100 ))
        --set snapshots.every_collisions=40000 --set snapshots.every_seconds=0 --set snapshots.keep=4
        --set run.seed=11)
-. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
 
 "$G" "${scene[@]}" --state-dir "$tmp/ref" >"$tmp/ref.out" 2>"$tmp/ref.err" ||
 	{ echo "FAIL: uninterrupted run: $(tail -n 3 "$tmp/ref.err")"; exit 1; }

@@ -14,18 +14,10 @@
 set -u
 G=${1:?usage: test-reliability.sh GRANFLOWD GRANFLOWCTL}
 C=${2:?usage: test-reliability.sh GRANFLOWD GRANFLOWCTL}
-tmp=$(mktemp -d /tmp/granflow-reliability.XXXXXX)
-pids=()
-cleanup() {
-	for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null; done
-	rm -rf "$tmp"
-}
-trap cleanup EXIT
-npass=0 nfail=0
-pass() { echo "ok: $*"; npass=$((npass + 1)); }
-fail() { echo "FAIL: $*"; nfail=$((nfail + 1)); }
+# shellcheck source=tests/testlib.sh
+. "$(dirname "${BASH_SOURCE[0]}")/../testlib.sh"
+make_tmp reliability
 
-field() { python3 -c 'import json,sys; print(json.loads(sys.argv[1])[sys.argv[2]])' "$1" "$2"; }
 # wait_for FILE PATTERN: until the daemon's log has the line (20 s at most)
 wait_for() {
 	for _ in $(seq 400); do
@@ -93,7 +85,7 @@ kill -HUP "$apid"
 wait "$apid"
 rc=$?
 [ "$rc" = 0 ] && grep -q "stopped by SIGHUP" "$tmp/a.err" && grep -q "final (signal) snapshot" "$tmp/a.err" &&
-	[ -f "$tmp/a/results.h5" ] && [ ! -e "$tmp/a/control.sock" ] &&
+	grep -q "results $tmp/a/results.h5: [0-9]* bytes" "$tmp/a.err" && [ ! -e "$tmp/a/control.sock" ] &&
 	pass "SIGHUP: final snapshot, results, socket removed, exit 0" || fail "SIGHUP: exit $rc, $(tail -n 3 "$tmp/a.err")"
 h5dump -a /parameters/run_id "$tmp/a/results.h5" | grep -q "\"$(cat "$tmp/a/run-id")\"" &&
 	h5dump -a /granflow/run_id "$(ls "$tmp/a/snapshots"/snap-*.h5 | tail -n 1)" | grep -q "\"$(cat "$tmp/a/run-id")\"" &&
@@ -113,7 +105,8 @@ for sig in QUIT ALRM TERM2; do
 	if [ "$sig" = TERM2 ]; then kill -TERM "$p"; kill -TERM "$p"; else kill -"$sig" "$p"; fi
 	wait "$p"
 	rc=$?
-	[ "$rc" = 0 ] && grep -q "stopped by SIG${sig%2}" "$d.err" && [ -f "$d/results.h5" ] &&
+	# (the final results.h5: its log line; a live one is there from the start)
+	[ "$rc" = 0 ] && grep -q "stopped by SIG${sig%2}" "$d.err" && grep -q "results $d/results.h5: [0-9]* bytes" "$d.err" &&
 		ls "$d/snapshots"/snap-*.h5 >/dev/null 2>&1 &&
 		pass "SIG$sig: final snapshot and results, exit 0" || fail "SIG$sig: exit $rc, $(tail -n 3 "$d.err")"
 done
@@ -179,5 +172,4 @@ rc=$?
 	pass "a directory at the final snapshot's name is moved aside; the snapshot is written, exit 0" ||
 	fail "directory at the final name: exit $rc, $(cat "$tmp/f2.err")"
 
-echo "$npass passed, $nfail failed"
-[ "$nfail" = 0 ]
+finish
