@@ -380,7 +380,10 @@ static int resume_store(gf_store *st, gf_run *run, char *log, size_t loglen, cha
 			r = -EIO;
 			snprintf(err, errlen, "Cannot read %s from the series store %s/" STORE_RAW ".",
 				 gf_series_name(k), st->dir);
-		} else if (gf_run_series_refill(run, k, tail, step, time, value) < 0) {
+		} else if ((r = gf_run_series_refill(run, k, tail, step, time, value)) == -ENOMEM) {
+			snprintf(err, errlen, "Out of memory refilling %s from the series store %s.",
+				 gf_series_name(k), st->dir);
+		} else if (r < 0) {
 			r = -EINVAL;
 			snprintf(err, errlen, "The series store %s/" STORE_RAW " does not continue into the "
 				 "snapshot's %s (the store of another run?); its history before the snapshot is "
