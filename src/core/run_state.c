@@ -159,6 +159,10 @@ static int main_from_v3(gf_run *r, const gf_blocks *m3, const gf_blocks *g3)
 	int nb = r->scene.gr_bins, v0 = obs_gr_var0(gr);
 	if (g3->n != m3->n || g3->width != m3->width || g3->pending_n != m3->pending_n || g3->total != m3->total)
 		return -EINVAL;
+	/* format 3's variables are the first nvar - 2 of format 4's only while
+	 * g(sigma+)'s two are the last ones (no observable after it adds any) */
+	if (v0 != k->nvar - 2 || m3->nvar != k->nvar - 2)
+		return -EINVAL;
 	for (int q = 0; q <= m3->n; q++) {   /* the stored rows, then the pending one */
 		const double *a = q < m3->n ? m3->sum + (size_t)q * m3->nvar : m3->pending;
 		const double *g = q < m3->n ? g3->sum + (size_t)q * g3->nvar : g3->pending;
