@@ -120,6 +120,17 @@ static double pseudo_values(const double *s, int nb, size_t nvar, gf_stat_fn f, 
 	return fall;
 }
 
+/* Mean of the nb values y (summed in order: every estimator below removes
+ * the same mean). */
+static double mean_of(const double *y, int nb)
+{
+	double m = 0;
+
+	for (int k = 0; k < nb; k++)
+		m += y[k];
+	return m / nb;
+}
+
 /* Autocovariance of y (mean ybar) at lag t, normalised by the nb - t pairs. */
 static double autocov(const double *y, int nb, double ybar, int t)
 {
@@ -152,14 +163,11 @@ static double autocov(const double *y, int nb, double ybar, int t)
 static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w, int *ret_found,
 			   int *ret_neg)
 {
-	double ybar = 0, g0, cw, tau = 0.5;
+	double ybar = mean_of(y, nb), g0, cw, tau = 0.5;
 	int w, wmax = nb / 2;
 
 	*ret_neg = 0;
 
-	for (int k = 0; k < nb; k++)
-		ybar += y[k];
-	ybar /= nb;
 	g0 = autocov(y, nb, ybar, 0);
 	*ret_found = 1;
 	if (!(g0 > ROUNDOFF * ROUNDOFF * ybar * ybar)) {
@@ -199,11 +207,8 @@ static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w,
 /* Gamma(0) + 2 sum_{t=1..w} Gamma(t) of the series y (mean removed). */
 static double cov_sum(const double *y, int nb, int w)
 {
-	double ybar = 0, c;
+	double ybar = mean_of(y, nb), c;
 
-	for (int k = 0; k < nb; k++)
-		ybar += y[k];
-	ybar /= nb;
 	c = autocov(y, nb, ybar, 0);
 	for (int t = 1; t <= w && t < nb; t++)
 		c += 2 * autocov(y, nb, ybar, t);
@@ -228,17 +233,14 @@ static double cov_sum(const double *y, int nb, int w)
 static double ar_spectrum0(const double *y, int nb, int *ret_p, double *ret_g0, double *ret_mem)
 {
 	double g[AR_PMAX + 1] = { 0 }, phi[AR_PMAX], tmp[AR_PMAX], best[AR_PMAX], ring[AR_PMAX];
-	double ybar = 0, s2, s2best, aicbest, sp = 1, mem = 0.5;
+	double ybar = mean_of(y, nb), s2, s2best, bicbest, sp = 1, mem = 0.5;
 	int pmax = nb / 8 < AR_PMAX ? nb / 8 : AR_PMAX, pbest = 0;
 
-	for (int k = 0; k < nb; k++)
-		ybar += y[k];
-	ybar /= nb;
 	for (int t = 0; t <= pmax; t++)
 		g[t] = autocov(y, nb, ybar, t) * (nb - t) / nb;
 	*ret_g0 = g[0];
 	s2 = s2best = g[0];
-	aicbest = nb * log(s2);
+	bicbest = nb * log(s2);
 	for (int p = 1; p <= pmax; p++) {
 		double k = g[p];
 		for (int j = 0; j < p - 1; j++)
@@ -253,9 +255,9 @@ static double ar_spectrum0(const double *y, int nb, int *ret_p, double *ret_g0, 
 		s2 *= 1 - k * k;
 		if (!(s2 > 0))
 			break;
-		double aic = nb * log(s2) + p * log((double)nb);
-		if (aic < aicbest) {
-			aicbest = aic;
+		double bic = nb * log(s2) + p * log((double)nb);
+		if (bic < bicbest) {
+			bicbest = bic;
 			s2best = s2;
 			pbest = p;
 			memcpy(best, phi, (size_t)p * sizeof(double));
@@ -295,19 +297,12 @@ static double ar_spectrum0(const double *y, int nb, int *ret_p, double *ret_g0, 
 static double slow_part(const double *y, const double *x, int n, int nb, int w, double *z,
 			int *ret_found)
 {
-	double a[SLOW_MAX][SLOW_MAX + 1], xbar[SLOW_MAX], ybar = 0, tz;
+	double a[SLOW_MAX][SLOW_MAX + 1], xbar[SLOW_MAX], ybar = mean_of(y, nb), tz;
 	int wz;
 
 	*ret_found = 1;
-	for (int k = 0; k < nb; k++)
-		ybar += y[k];
-	ybar /= nb;
-	for (int i = 0; i < n; i++) {
-		xbar[i] = 0;
-		for (int k = 0; k < nb; k++)
-			xbar[i] += x[(size_t)i * nb + k];
-		xbar[i] /= nb;
-	}
+	for (int i = 0; i < n; i++)
+		xbar[i] = mean_of(x + (size_t)i * nb, nb);
 	for (int i = 0; i < n; i++) {
 		for (int j = 0; j <= n; j++) {
 			double c = 0;
