@@ -77,7 +77,7 @@
 #define GF_PF_BLOCKS      "blocks"        /* integer: blocks behind the error */
 #define GF_PF_STATIONARY  "stationary"    /* bool: no drift beyond GF_DRIFT_Z; null: too short to tell */
 /* observables (per average) and status (per target), issue 9 (docs/errors.md) */
-#define GF_PF_STDERR_REASON "stderr_reason" /* string: "ok", "too short", "too few blocks", "undefined" */
+#define GF_PF_STDERR_REASON "stderr_reason" /* string: "ok", "too short", "too few blocks", "undefined", "not finite" */
 #define GF_PF_N_EFF       "n_eff"         /* number|null: effective independent samples */
 #define GF_PF_TAU_TIME    "tau_time"      /* number|null: integrated correlation time, 1/gamma */
 #define GF_PF_TAU_COLL    "tau_collisions" /* number|null: the same in collisions per disk */

@@ -56,6 +56,8 @@ enum {
 			       * autocorrelation did not decay within the series */
 	GF_ERR_FEW_BLOCKS,    /* fewer than GF_MIN_BLOCKS stored blocks */
 	GF_ERR_UNDEFINED,     /* f is not finite on some block subset */
+	GF_ERR_NOT_FINITE,    /* f is finite, but the spread of its block values
+			       * overflows (|values| near DBL_MAX): no error */
 };
 /* One phrase per status ("ok", "too short", ...); "unknown" otherwise. */
 const char *gf_err_reason(int status);

@@ -170,7 +170,16 @@ static double gamma_method(const double *y, int nb, double *ret_tau, int *ret_w,
 
 	g0 = autocov(y, nb, ybar, 0);
 	*ret_found = 1;
-	if (!(g0 > ROUNDOFF * ROUNDOFF * ybar * ybar)) {
+	if (!isfinite(g0)) {
+		/* values so large (near DBL_MAX) that their spread overflows: no
+		 * error can be computed, and inf is no error (estimate_range
+		 * reports GF_ERR_NOT_FINITE) */
+		*ret_found = 0;
+		*ret_tau = NAN;
+		*ret_w = 0;
+		return NAN;
+	}
+	if (!(sqrt(g0) > ROUNDOFF * fabs(ybar))) {   /* (ybar^2 could overflow) */
 		/* constant up to rounding (e.g. T of elastic disks without shear):
 		 * the error is the rounding scale, so that rounding drift is no drift */
 		*ret_tau = 0.5;
@@ -420,6 +429,13 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 				found = fz;
 			}
 		}
+		if (!isfinite(err) || !isfinite(tau)) {
+			/* an overflowing spread (gamma_method), or a slow part or
+			 * AR spectrum that overflowed: unknown, with its reason */
+			ret->status = GF_ERR_NOT_FINITE;
+			free(s);
+			return 0;
+		}
 		ret->err_raw = err;
 		ret->tau = tau * (double)b->width;
 		ret->tau_memory = tau_trust * (double)b->width;
@@ -442,6 +458,7 @@ const char *gf_err_reason(int status)
 	case GF_ERR_TOO_SHORT: return "too short";
 	case GF_ERR_FEW_BLOCKS: return "too few blocks";
 	case GF_ERR_UNDEFINED: return "undefined";
+	case GF_ERR_NOT_FINITE: return "not finite";
 	}
 	return "unknown";
 }

@@ -398,6 +398,29 @@ static void test_errors(void)
 	CHECK(isnan(e.mean) && isnan(e.err) && e.status == GF_ERR_UNDEFINED);
 	CHECK(gf_blocks_drift(b, nan_fn, NULL, &f1, &f2, &z) == 0);
 	CHECK(isnan(f1) && isnan(f2) && isnan(z));
+
+	/* Values near DBL_MAX: f and its pseudo-values are finite, their spread
+	 * (Gamma(0)) overflows.  That is no error, least of all a trusted
+	 * infinite one (before: the "constant" branch reported err = inf, ok). */
+	gf_blocks_reset(b);
+	rng_state = 7;
+	for (int t = 0; t < 100; t++)
+		gf_blocks_add(b, (double[]){ 1, 1e300 * (1 + rng_normal()) });
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+	CHECK(isfinite(e.mean) && isnan(e.err) && e.status == GF_ERR_NOT_FINITE);
+	CHECK(strcmp(gf_err_reason(e.status), "not finite") == 0);
+	CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == 0);
+	CHECK(isfinite(f1) && isfinite(f2) && isnan(z));
+	/* large but representable spread (sd 0.1 % of 1e155: mean^2 overflows,
+	 * Gamma(0) does not) is no constant: a finite, trusted error */
+	gf_blocks_free(b);
+	b = gf_blocks_new(2, 512);
+	CHECK(b);
+	for (int t = 0; t < 400; t++)
+		gf_blocks_add(b, (double[]){ 1, 1e155 * (1 + 0.001 * rng_normal()) });
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+	printf("1e155 +- 0.1 %%: status %d err %g (exact %g), n_eff %.1f\n", e.status, e.err, 1e152 / 20, e.n_eff);
+	CHECK(e.status == GF_ERR_OK && fabs(e.err / (1e152 / 20) - 1) < 0.3);
 	gf_blocks_free(b);
 }
 
