@@ -686,6 +686,79 @@ static void test_oscillating(void)
 	CHECK(sh < 0.1 && fabs(q - 1) < 0.15);
 }
 
+/* R realisations of n blocks of x = AR(2) (period 8, decay 8 blocks: an
+ * oscillation, whose negative lobe sends the estimate to the AR branch) +
+ * amp * slow, the slow part a unit-variance AR(1) with correlation time ts
+ * blocks, seen as a slow variable through unit noise of its own (as in (8));
+ * no merges (cap above n).  Returns the mean reported / exact error over the
+ * trusted ones (NAN if none); *ret_short the fraction too short. */
+static double osc_slow(int R, long n, double ts, double amp, double *ret_short)
+{
+	double r = exp(-1 / 8.0), th = 2 * M_PI / 8, phi1 = 2 * r * cos(th), phi2 = -r * r;
+	double ps = exp(-1 / ts);
+	double exact = sqrt(ar2_var_mean(phi1, phi2, n) + ar1_var_mean(ps, amp * amp, n));
+	double sr = 0;
+	int ok = 0;
+	void *ctx[1] = { NULL };
+	gf_slow slow = { 1, slow_var, ctx };
+
+	for (int q = 0; q < R; q++) {
+		gf_blocks *b = gf_blocks_new(3, 4096);
+		double x1 = 0, x2 = 0, xs = rng_normal();
+		gf_estimate e;
+
+		CHECK(b && n < 4096);
+		for (long t = -160; t < n; t++) {
+			double x = phi1 * x1 + phi2 * x2 + rng_normal();
+			x2 = x1;
+			x1 = x;
+			xs = ps * xs + sqrt(1 - ps * ps) * rng_normal();
+			if (t >= 0)
+				gf_blocks_add(b, (double[]){ 1, x + amp * xs, xs + rng_normal() });
+		}
+		CHECK(gf_blocks_estimate_slow(b, b->total, ratio, NULL, &slow, &e) == 0);
+		if (e.status == GF_ERR_OK) {
+			ok++;
+			sr += e.err / exact;
+		}
+		gf_blocks_free(b);
+	}
+	*ret_short = 1 - (double)ok / R;
+	printf("oscillating + slow ts=%g amp=%g n=%ld: %d/%d trusted, reported/exact %.3f\n",
+	       ts, amp, n, ok, R, ok ? sr / ok : NAN);
+	return ok ? sr / ok : NAN;
+}
+
+/* (10) The AR branch with slow variables (docs/errors.md, "Negative lobes"):
+ * does the slow part added beyond the Gamma window double count what the AR
+ * spectrum already holds?  An oscillation (period 8, decay 8 blocks: the
+ * window closes in its negative lobe at W = 3-5 and the AR branch is taken,
+ * BIC order 2-3, in 199 of 200 realisations when instrumented) plus a slow
+ * AR(1) of correlation time ts holding `share` of the error variance.
+ * Measured (2000 blocks, 100-670 slow times): reported/exact 0.85-0.98
+ * (ts 5), 0.71-0.88 (ts 20), never above 1: the order-2 model does not
+ * hold the slow part (its S(0) is the oscillation's alone), so what is added
+ * is not counted twice.  What is lost (up to 30 % at ts 20) is the slow
+ * variable's own noise: seen through unit noise per block, its regression
+ * weight is halved (errors in variables), and with it the tail it adds; in a
+ * run the blocks average that noise down (test (8): 0.93-1.01).  Asserted:
+ * no double count (< 1.15) and no collapse (> 0.6). */
+static void test_osc_slow(void)
+{
+	enum { R = 200 };
+	double sh, q;
+
+	rng_state = 31;
+	for (int i = 0; i < 2; i++) {
+		double ts = i ? 20 : 5;
+		for (int j = 0; j < 2; j++) {
+			double share = j ? 0.85 : 0.5, s0 = 3.55;   /* the oscillation's S(0) */
+			q = osc_slow(R, 2000, ts, sqrt(share / (1 - share) * s0 / (2 * ts)), &sh);
+			CHECK(sh < 0.05 && q < 1.15 && q > 0.6);
+		}
+	}
+}
+
 int main(void)
 {
 	test_merge();
@@ -698,6 +771,7 @@ int main(void)
 	test_synthetic();
 	test_slow_variables();
 	test_oscillating();
+	test_osc_slow();
 	printf("test-stats: all checks passed\n");
 	return 0;
 }
