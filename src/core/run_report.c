@@ -184,15 +184,28 @@ static double mode_fn(const double *sums, void *ctx)
 	return sums[V_MC + c->which] / sums[V_NM];
 }
 
+/* Independent samples of the shear mode a range must hold before gamma_cal
+ * (the mode's sin amplitude) has a trusted error: twice GF_MIN_NEFF, i.e.
+ * 80 measured mode times.  The mode's autocorrelation is not one
+ * exponential (docs/errors.md, "Slow variables": a fast, sound-like part and
+ * a slow part of 100-400/gamma at the default scene), so its measured tau is
+ * low by up to 2x in a run that covers 20-50 of them, and the replicas with
+ * GF_MIN_NEFF such samples were the ones whose tau, and error, was
+ * underestimated (K = 32: 2 of 32 trusted, reported/scatter 0.48). */
+#define MODE_NEFF (2 * GF_MIN_NEFF)
+
 /* The measured decay time of the box's longest shear mode over the first
  * upto elementary blocks, in elementary blocks: the mean integrated
- * autocorrelation time of its cos and sin amplitudes (for an exponential
- * decay, the exponential time).  *trusted: both amplitudes' errors are
- * trusted, i.e. the range covers 2 GF_MIN_NEFF such times.  NAN (and 0)
- * where it is not measured (no shear, no shear_rate observable). */
-static double mode_tau(const gf_run *r, uint64_t upto, int *trusted)
+ * autocorrelation time of its cos and sin amplitudes (the same quantity by
+ * the box's translation symmetry in y, so their mean is the steadier
+ * estimate; for an exponential decay, the exponential time).  *trusted:
+ * both amplitudes' errors are trusted and the range holds MODE_NEFF
+ * independent samples of the mode by that mean time, or by floor (elementary
+ * blocks) if longer.  NAN (and 0) where it is not measured (no shear, no
+ * shear_rate observable). */
+static double mode_tau(const gf_run *r, uint64_t upto, double floor, int *trusted)
 {
-	double tau = 0;
+	double tau = 0, len = 0;
 	*trusted = 0;
 	if (!avg_measured(r, GF_AVG_GAMMA_CAL))
 		return NAN;
@@ -206,7 +219,9 @@ static double mode_tau(const gf_run *r, uint64_t upto, int *trusted)
 		}
 		*trusted &= e.status == GF_ERR_OK;
 		tau += 0.5 * e.tau;
+		len = (double)e.blocks * (double)r->blk->width;
 	}
+	*trusted &= len / (2 * (tau > floor ? tau : floor)) >= MODE_NEFF;
 	return tau;
 }
 
@@ -214,7 +229,19 @@ static void guard_range(const gf_run *r, uint64_t upto, guard *g)
 {
 	avg_ctx c = { r, GF_AVG_T };
 	slow_spec sp;
-	g->mode_tau = mode_tau(r, upto, &g->mode_ok);
+	/* a prefix (a row of the error-against-run-time table) is judged by the
+	 * longer of its own mode time and the whole measurement's: the first
+	 * half of a run that happened to look short-correlated is not (K = 32,
+	 * default scene: 2 replicas at 1/2 with 25/gamma against 105/gamma over
+	 * the whole run, reported/scatter 0.29) */
+	double floor = 0;
+	if (upto < r->blk->total) {
+		int whole_ok;
+		floor = mode_tau(r, UINT64_MAX, 0, &whole_ok);
+		if (!isfinite(floor))
+			floor = 0;
+	}
+	g->mode_tau = mode_tau(r, upto, floor, &g->mode_ok);
 	g->have_t = avg_measured(r, GF_AVG_T) &&
 		gf_blocks_estimate_slow(r->blk, upto, avg_fn, &c, slow_init(r, &sp), &g->t) == 0;
 	g->covered = 1;

@@ -10,7 +10,14 @@
  * of q, and |ln q| < 3 s is required (each average a 3-sigma test; with K = 24,
  * s ~ 0.15, i.e. q in about [0.64, 1.56], inside the issue's [0.6, 1.6], which
  * is checked too).  Every replica's error must be trusted: the run is long
- * enough (n_eff >= GF_MIN_NEFF) for each of them. */
+ * enough (n_eff >= GF_MIN_NEFF) for each of them; but gamma_cal's, the box's
+ * shear mode (docs/errors.md, "Slow variables"), needs 2 GF_MIN_NEFF mode
+ * times (80, by the mode's measured decay time), which this run (~6600/gamma,
+ * mode times 25-90/gamma at N = 256) holds in most replicas, not all: its
+ * error must be trusted in 3/4 of them, and never where the measurement holds
+ * fewer than 80 mode times (before session 6: trusted from 40, where the
+ * default scene's trusted gamma_cal errors were 2x too small); its ratio is
+ * over the trusted ones. */
 #include <stdio.h>
 #include "common.h"
 
@@ -21,6 +28,7 @@ int main(void)
 	static const int avg[] = { GF_AVG_T, GF_AVG_N1, GF_AVG_N1_K, GF_AVG_GAMMA_CAL, GF_AVG_P, GF_AVG_MU };
 	enum { NA = sizeof(avg) / sizeof(avg[0]) };
 	double mean[NA][K], err[NA][K];
+	int gcal_ok = 0;
 	gf_scene s;
 
 	gf_scene_defaults(&s);
@@ -32,32 +40,52 @@ int main(void)
 		gf_report rep;
 		s.seed = (uint64_t)i + 1;
 		run_scene(&s, &rep);
+		double mode_times = rep.measured_time / (2 * rep.slow_tau_time);
 		for (int a = 0; a < NA; a++) {
 			const gf_estimate *e = &rep.avg[avg[a]];
-			CHECKF(e->status == GF_ERR_OK, "seed %d: %s error %s (n_eff %.1f)", i + 1,
-			       gf_avg_name(avg[a]), gf_err_reason(e->status), e->n_eff);
+			if (avg[a] == GF_AVG_GAMMA_CAL) {
+				CHECKF(e->status == GF_ERR_OK || e->status == GF_ERR_TOO_SHORT,
+				       "seed %d: gamma_cal error %s", i + 1, gf_err_reason(e->status));
+				CHECKF(e->status != GF_ERR_OK || mode_times >= 2 * GF_MIN_NEFF,
+				       "seed %d: gamma_cal trusted on %.1f mode times", i + 1, mode_times);
+				gcal_ok += e->status == GF_ERR_OK;
+			} else {
+				CHECKF(e->status == GF_ERR_OK, "seed %d: %s error %s (n_eff %.1f)", i + 1,
+				       gf_avg_name(avg[a]), gf_err_reason(e->status), e->n_eff);
+			}
 			mean[a][i] = e->mean;
-			err[a][i] = e->err;
+			err[a][i] = e->err;   /* NAN where too short */
 		}
-		printf("seed %2d: T %.5f +- %.5f (n_eff %.0f)  gamma_cal %.5f +- %.5f (n_eff %.0f, tau %.3g)\n",
+		printf("seed %2d: T %.5f +- %.5f (n_eff %.0f)  gamma_cal %.5f +- %.5f (n_eff %.0f, tau %.3g; "
+		       "mode tau %.3g, %.0f mode times)\n",
 		       i + 1, rep.avg[GF_AVG_T].mean, rep.avg[GF_AVG_T].err, rep.avg[GF_AVG_T].n_eff,
 		       rep.avg[GF_AVG_GAMMA_CAL].mean, rep.avg[GF_AVG_GAMMA_CAL].err,
-		       rep.avg[GF_AVG_GAMMA_CAL].n_eff, rep.tau_time[GF_AVG_GAMMA_CAL]);
+		       rep.avg[GF_AVG_GAMMA_CAL].n_eff, rep.tau_time[GF_AVG_GAMMA_CAL],
+		       rep.slow_tau_time, mode_times);
 	}
+	printf("gamma_cal trusted in %d of %d replicas\n", gcal_ok, K);
+	CHECK(4 * gcal_ok >= 3 * K);
 	int fail = 0;
 	for (int a = 0; a < NA; a++) {
 		double m = 0, v = 0, e2 = 0, e4 = 0;
+		int ne = 0;   /* replicas with a trusted error */
 		for (int i = 0; i < K; i++) {
 			m += mean[a][i] / K;
-			e2 += err[a][i] * err[a][i] / K;
+			if (isfinite(err[a][i])) {
+				e2 += err[a][i] * err[a][i];
+				ne++;
+			}
 		}
+		e2 /= ne;
 		for (int i = 0; i < K; i++) {
 			v += (mean[a][i] - m) * (mean[a][i] - m) / (K - 1);
-			double d = err[a][i] * err[a][i] - e2;
-			e4 += d * d / (K - 1);
+			if (isfinite(err[a][i])) {
+				double d = err[a][i] * err[a][i] - e2;
+				e4 += d * d / (ne - 1);
+			}
 		}
 		double q = sqrt(e2 / v);
-		double srel = sqrt(1.0 / (2.0 * (K - 1)) + e4 / (4.0 * K * e2 * e2));
+		double srel = sqrt(1.0 / (2.0 * (K - 1)) + e4 / (4.0 * ne * e2 * e2));
 		int ok = fabs(log(q)) < 3 * srel && q >= 0.6 && q <= 1.6;
 		printf("%-10s mean %.6f  scatter %.3g  rms reported %.3g  ratio %.3f (+- %.3f)%s\n",
 		       gf_avg_name(avg[a]), m, sqrt(v), sqrt(e2), q, q * srel, ok ? "" : "  FAIL");
