@@ -186,12 +186,13 @@ static double mode_fn(const double *sums, void *ctx)
 
 /* Independent samples of the shear mode a range must hold before gamma_cal
  * (the mode's sin amplitude) has a trusted error: twice GF_MIN_NEFF, i.e.
- * 80 measured mode times.  The mode's autocorrelation is not one
- * exponential (docs/errors.md, "Slow variables": a fast, sound-like part and
- * a slow part of 100-400/gamma at the default scene), so its measured tau is
- * low by up to 2x in a run that covers 20-50 of them, and the replicas with
- * GF_MIN_NEFF such samples were the ones whose tau, and error, was
- * underestimated (K = 32: 2 of 32 trusted, reported/scatter 0.48). */
+ * 80 measured mode times.  The mode decays in ~500/gamma at the default
+ * scene (docs/errors.md, "gamma_cal's trust"), and a run covering 10-40 such
+ * times measures that to +-40-60 %, so a rule of 40 trusted just the
+ * replicas whose tau, and error, came out low (K = 32 at the default length:
+ * 2 trusted, reported/scatter 0.48).  With 80 none is; at 4 times the default
+ * length 1 of 16 still is, low (docs); at N = 256 (test-replicas) most are,
+ * and right. */
 #define MODE_NEFF (2 * GF_MIN_NEFF)
 
 /* The measured decay time of the box's longest shear mode over the first
