@@ -36,7 +36,11 @@ static double avg_fn(const double *sums, void *ctx)
 }
 
 /* What the slow-mode guards (below, before targets_reached) need for one range. */
-typedef struct guard { gf_estimate t; double mode_tau; int have_t, covered, mode_ok; } guard;
+typedef struct guard {
+	gf_estimate t;
+	double mode_tau, mode_max, mode_len;   /* elementary blocks */
+	int have_t, covered, mode_ok;
+} guard;
 /* The slow variables of the main blocks (the box's shear mode), on the stack. */
 typedef struct slow_spec { avg_ctx c[3]; void *p[3]; gf_slow s; } slow_spec;
 static const gf_slow *slow_init(const gf_run *r, slow_spec *sp);
@@ -186,43 +190,46 @@ static double mode_fn(const double *sums, void *ctx)
 
 /* Independent samples of the shear mode a range must hold before gamma_cal
  * (the mode's sin amplitude) has a trusted error: twice GF_MIN_NEFF, i.e.
- * 80 measured mode times.  The mode decays in ~500/gamma at the default
- * scene (docs/errors.md, "gamma_cal's trust"), and a run covering 10-40 such
- * times measures that to +-40-60 %, so a rule of 40 trusted just the
- * replicas whose tau, and error, came out low (K = 32 at the default length:
- * 2 trusted, reported/scatter 0.48).  With 80 none is; at 4 times the default
- * length 1 of 16 still is, low (docs); at N = 256 (test-replicas) most are,
- * and right. */
+ * 80 mode times, by the longest of the three measured times of the mode
+ * (a_c's, a_s's, gamma_cal's own).  The mode decays in ~500/gamma at the
+ * default scene (docs/errors.md, "gamma_cal's trust"), and a run covering
+ * 10-40 such times measures that to +-40-60 %, so a rule of 40 by the mean
+ * trusted just the replicas whose tau, and error, came out low (K = 32 at the
+ * default length: 2 trusted, reported/scatter 0.48; at 4 times the length
+ * 80 by the mean still trusted 2 of 16 at 0.54).  The three are estimates
+ * of one time, and all must pass. */
 #define MODE_NEFF (2 * GF_MIN_NEFF)
 
 /* The measured decay time of the box's longest shear mode over the first
  * upto elementary blocks, in elementary blocks: the mean integrated
  * autocorrelation time of its cos and sin amplitudes (the same quantity by
- * the box's translation symmetry in y, so their mean is the steadier
- * estimate; for an exponential decay, the exponential time).  *trusted:
- * both amplitudes' errors are trusted and the range holds MODE_NEFF
- * independent samples of the mode by that mean time, or by floor (elementary
- * blocks) if longer.  NAN (and 0) where it is not measured (no shear, no
- * shear_rate observable). */
-static double mode_tau(const gf_run *r, uint64_t upto, double floor, int *trusted)
+ * the box's translation symmetry in y; for an exponential decay, the
+ * exponential time), the longer of the two in g->mode_max (floor if that is
+ * longer) and the range's length in g->mode_len.  g->mode_ok: both
+ * amplitudes' errors are trusted and the range holds MODE_NEFF independent
+ * samples of the mode by mode_max.  NAN (and 0) where it is not measured (no
+ * shear, no shear_rate observable). */
+static double mode_tau(const gf_run *r, uint64_t upto, double floor, guard *g)
 {
-	double tau = 0, len = 0;
-	*trusted = 0;
+	double tau = 0, len = 0, tmax = floor;
+	g->mode_ok = 0;
+	g->mode_max = g->mode_len = NAN;
 	if (!avg_measured(r, GF_AVG_GAMMA_CAL))
 		return NAN;
-	*trusted = 1;
+	int ok = 1;
 	for (int k = 0; k < 2; k++) {
 		avg_ctx c = { r, k };
 		gf_estimate e;
-		if (gf_blocks_estimate(r->blk, upto, mode_fn, &c, &e) < 0 || !isfinite(e.tau)) {
-			*trusted = 0;
+		if (gf_blocks_estimate(r->blk, upto, mode_fn, &c, &e) < 0 || !isfinite(e.tau))
 			return NAN;
-		}
-		*trusted &= e.status == GF_ERR_OK;
+		ok &= e.status == GF_ERR_OK;
 		tau += 0.5 * e.tau;
+		tmax = e.tau > tmax ? e.tau : tmax;
 		len = (double)e.blocks * (double)r->blk->width;
 	}
-	*trusted &= len / (2 * (tau > floor ? tau : floor)) >= MODE_NEFF;
+	g->mode_max = tmax;
+	g->mode_len = len;
+	g->mode_ok = ok && len / (2 * tmax) >= MODE_NEFF;
 	return tau;
 }
 
@@ -237,12 +244,12 @@ static void guard_range(const gf_run *r, uint64_t upto, guard *g)
 	 * the whole run, reported/scatter 0.29) */
 	double floor = 0;
 	if (upto < r->blk->total) {
-		int whole_ok;
-		floor = mode_tau(r, UINT64_MAX, 0, &whole_ok);
-		if (!isfinite(floor))
-			floor = 0;
+		guard whole;
+		mode_tau(r, UINT64_MAX, 0, &whole);
+		if (isfinite(whole.mode_max))
+			floor = whole.mode_max;
 	}
-	g->mode_tau = mode_tau(r, upto, floor, &g->mode_ok);
+	g->mode_tau = mode_tau(r, upto, floor, g);
 	g->have_t = avg_measured(r, GF_AVG_T) &&
 		gf_blocks_estimate_slow(r->blk, upto, avg_fn, &c, slow_init(r, &sp), &g->t) == 0;
 	g->covered = 1;
@@ -260,12 +267,15 @@ static void guard_range(const gf_run *r, uint64_t upto, guard *g)
 
 /* k: the average (-1 for a histogram bin).  gamma_cal is the shear mode's
  * sin amplitude (their block means correlate by 0.9), so its error is
- * trusted only if both mode amplitudes' errors are: a replica whose gamma_cal
- * alone looks short-correlated is the one whose tau is underestimated. */
+ * trusted only if the mode's is and the range holds MODE_NEFF samples by
+ * gamma_cal's own tau too: a replica whose gamma_cal alone looks
+ * short-correlated is the one whose tau is underestimated. */
 static void slow_guard(gf_estimate *e, int k, const guard *g)
 {
+	int gcal_short = k == GF_AVG_GAMMA_CAL &&
+		(!g->mode_ok || !(g->mode_len / (2 * e->tau) >= MODE_NEFF));
 	if (e->status == GF_ERR_OK && (!g->covered || (g->have_t && g->t.status != GF_ERR_OK) ||
-				       (k == GF_AVG_GAMMA_CAL && !g->mode_ok))) {
+				       gcal_short)) {
 		e->status = GF_ERR_TOO_SHORT;
 		e->err = NAN;
 	}
