@@ -9,7 +9,7 @@
 #   pass MSG / fail MSG   count and print one check ("ok: ..." / "FAIL: ...")
 #   run CMD...            run CMD with no stdin; sets $rc, $out (stdout), $err (stderr)
 #   dump_h5 FILE          every dataset and attribute of FILE at full precision,
-#                         wall-clock objects and the run id left out (to compare runs);
+#                         wall-clock objects, the run id and cpu_seconds left out (to compare runs);
 #                         external files (the series store's) found beside FILE
 #   digest_of OUT         the last "  digest 0x..." of granflowd's stdout OUT
 #   same_as_ref NAME DIR OUT  pass if OUT's digest is $ref and DIR/results.h5,
@@ -47,7 +47,7 @@ run() {
 
 dump_h5() {
 	HDF5_EXTFILE_PREFIX='${ORIGIN}' h5dump -m %.17g "$1" | sed 1d | awk '
-		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id)"/ { skip = 1; depth = 0 }
+		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id|cpu_seconds)"/ { skip = 1; depth = 0 }
 		skip == 1 { depth += gsub(/{/, "{"); depth -= gsub(/}/, "}"); if (depth <= 0) skip = 0; next }
 		{ print }'
 }

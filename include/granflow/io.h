@@ -139,6 +139,19 @@ const char *gf_io_run_id(void);
  * regular HDF5 file (never opens a FIFO or a device), -errno. */
 int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, size_t errlen);
 
+/* The run's CPU time over its lives.  Once a base is set, every snapshot and
+ * results.h5 written from now on store base + this process's user + system
+ * CPU seconds (getrusage) as /granflow@cpu_seconds and /parameters@cpu_seconds;
+ * without one (the default; a negative base clears it) neither is written.
+ * The daemon sets it once per life: 0 for a fresh run or a branch, the
+ * resumed snapshot's cpu_seconds otherwise.  gf_io_cpu_seconds is NAN
+ * without a base. */
+void gf_io_set_cpu_base(double seconds);
+double gf_io_cpu_seconds(void);
+/* Read /granflow@cpu_seconds of the snapshot at path: 0, -ENODATA if it has
+ * none (written before it was recorded, or not by the daemon), -EINVAL. */
+int gf_snapshot_read_cpu_seconds(const char *path, double *ret, char *err, size_t errlen);
+
 /* The parent of a branched run (granflowd --from): the snapshot it started
  * from, that run's id and its collisions there.  Once set, every snapshot
  * stores it as /granflow@parent_file, parent_run_id, parent_collisions and

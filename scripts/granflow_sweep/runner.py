@@ -115,6 +115,9 @@ class PointStatus:
     wall_seconds: float = 0.0        # all attempts
     last_wall_seconds: float = 0.0
     cpu_seconds: float = 0.0         # granflowd's user + system CPU time, all attempts
+    #                                  (lives started by hand folded in: whole_cpu_seconds)
+    daemon_cpu_seconds: float = 0.0  # results.h5 /parameters@cpu_seconds after the last
+    #                                  attempt: the daemon's own count over the run's lives
     snapshots: str = ""              # what was kept after done: keep, last, none
     extra: dict = dataclasses.field(default_factory=dict)
 
@@ -324,6 +327,35 @@ def scene_of(pdir):
         return {}
 
 
+def daemon_cpu(pdir):
+    """results.h5 /parameters@cpu_seconds: the CPU seconds granflowd counts over the
+    run's lives (each resume adds to its snapshot's); None if absent (an older
+    granflowd, no results.h5 yet)."""
+    path = os.path.join(pdir, "results.h5")
+    if not os.path.exists(path):
+        return None
+    import h5py
+    try:
+        with h5py.File(path, "r") as f:
+            v = f["parameters"].attrs.get("cpu_seconds") if "parameters" in f else None
+            return float(v) if v is not None else None
+    except (OSError, KeyError, ValueError, TypeError):
+        return None
+
+
+def whole_cpu_seconds(pdir, st):
+    """The point's CPU seconds over every life: the runner's own (wait4 of each
+    granflowd it started, lost work included) plus what granflowd counted since the
+    runner's last attempt ended, i.e. lives started by hand (`granflowd --state-dir P
+    --resume latest --set run.until_time=...`).  A daemon count below the recorded one
+    (a hand resume from an older snapshot) adds nothing."""
+    own = float(st.cpu_seconds or 0.0)
+    d = daemon_cpu(pdir)
+    if d is None:
+        return own
+    return own + max(0.0, d - float(st.daemon_cpu_seconds or 0.0))
+
+
 def results_complete(pdir, scene=None):
     """True if results.h5 holds a finished measurement (not a stop/SIGTERM snapshot)."""
     path = os.path.join(pdir, "results.h5")
@@ -503,6 +535,11 @@ class PointRunner:
         scene_path = resolve_scene(self.plan, pt)
         scene = scene_of(pdir)
         st.index, st.name, st.values = pt["index"], pt["name"], pt["values"]
+        # lives started by hand since the last attempt count as the point's too
+        st.cpu_seconds = whole_cpu_seconds(pdir, st)
+        d = daemon_cpu(pdir)
+        if d is not None:
+            st.daemon_cpu_seconds = d
         if results_complete(pdir, scene):
             # finished earlier, but the marker was not written (runner killed)
             mark_done(pdir, st, policy)
@@ -554,6 +591,9 @@ class PointRunner:
         with self.lock:
             self.children.pop(pt["index"], None)
         st.cpu_seconds = float(st.cpu_seconds or 0.0) + cpu
+        d = daemon_cpu(pdir)        # this life is in cpu already: only the mark moves
+        if d is not None:
+            st.daemon_cpu_seconds = d
         fo.close()
         fe.close()
         wall = time.time() - t0

@@ -33,6 +33,22 @@ def _s(x):
     return x.decode("utf-8", "replace") if isinstance(x, bytes) else x
 
 
+def point_cpu_seconds(pdir, state, st):
+    """Every life's CPU seconds, those started by hand after the runner's last attempt
+    included (runner.whole_cpu_seconds); a done point's status.json is brought up to
+    date with them (no runner writes it again; a running or interrupted point's is the
+    runner's, which folds them in at its next start)."""
+    cpu = runner.whole_cpu_seconds(pdir, st)
+    d = runner.daemon_cpu(pdir)
+    if state == "done" and d is not None and cpu != float(st.cpu_seconds or 0.0):
+        st.cpu_seconds, st.daemon_cpu_seconds = cpu, d
+        try:
+            st.write(pdir)
+        except OSError:
+            pass        # a read-only sweep directory: the table has it all the same
+    return cpu
+
+
 def read_point(out, pt):
     import h5py
     pdir = runner.point_dir(out, pt)
@@ -42,7 +58,7 @@ def read_point(out, pt):
     row["phase"] = state
     row["exit_status"] = "" if st.exit_status is None else st.exit_status
     row["wall_seconds"] = st.wall_seconds if st.attempts else float("nan")
-    row["cpu_seconds"] = float(st.get("cpu_seconds", 0.0) or 0.0) if st.attempts else float("nan")
+    row["cpu_seconds"] = point_cpu_seconds(pdir, state, st) if st.attempts else float("nan")
     row["attempts"] = st.attempts
     avgs = {}
     path = os.path.join(pdir, "results.h5")
@@ -120,7 +136,7 @@ def collect(out):
     for n in avg_names:
         cols += [n, n + "_stderr"]
     cols += ["collisions", "measured_collisions", "measured_time", "wall_seconds",
-             "measure_wall_seconds", "attempts", "phase", "stationary", "targets_met",
+             "cpu_seconds", "measure_wall_seconds", "attempts", "phase", "stationary", "targets_met",
              "exit_status", "verdict"]
     if crystal_map.has_crystal(rows):
         cols += [c for c in crystal_map.POINT_COLS if c not in cols]

@@ -425,6 +425,12 @@ static int setup_resume(struct daemon *d)
 	d->last_snap_collisions = gf_engine_collisions(gf_run_engine(d->run));
 	logmsg("resuming from %s (%llu collisions, %s)", path,
 	       (unsigned long long)d->last_snap_collisions, gf_phase_name(gf_run_phase(d->run)));
+	/* the CPU seconds of the lives before this one go on (none recorded:
+	 * a snapshot older than the count, which then starts here) */
+	double cpu = 0;
+	if ((rc = gf_snapshot_read_cpu_seconds(path, &cpu, err, sizeof(err))) < 0 && rc != -ENODATA)
+		logmsg("%s; counting CPU seconds from this start", err);
+	gf_io_set_cpu_base(cpu);
 	int n = snprintf(d->origin, sizeof(d->origin), "resumed from %.1000s", path);
 	/* a branch stays one: its parent goes on into every later file */
 	if (gf_snapshot_read_parent(path, &parent, err, sizeof(err)) == 0) {
@@ -490,6 +496,7 @@ static int setup_run(struct daemon *d)
 	gf_scene scene, defaults;
 	size_t lines[GF_SCENE_NKEYS];
 	int rc;
+	gf_io_set_cpu_base(0);   /* a fresh run or a branch; setup_resume may set more */
 	if (d->opt.resume && (rc = setup_resume(d)) >= 0)
 		return rc;
 	if (d->opt.from && (rc = setup_branch(d)) >= 0)

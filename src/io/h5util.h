@@ -112,4 +112,8 @@ int h5u_dataset_unit(hid_t loc, const char *name, const char *unit, char *err, s
  * parent_run_id, parent_collisions of g; nothing for a run that is no branch. */
 int h5u_write_parent(hid_t g, char *err, size_t errlen);
 
+/* gf_io_cpu_seconds() as the attribute cpu_seconds of g; nothing when no
+ * base was set. */
+int h5u_write_cpu_seconds(hid_t g, char *err, size_t errlen);
+
 #endif

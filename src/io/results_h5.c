@@ -3,7 +3,8 @@
  * Layout (documented in README.md, "Files"):
  *   /h5md              version = [1, 1]; creator {name, version}; author {name}
  *   /parameters        time, collisions, sigma, box_length, shear_rate,
- *                      restitution, area_fraction, le_offset; dataset scene
+ *                      restitution, area_fraction, le_offset, run_id, parent_*,
+ *                      cpu_seconds (the daemon's, over the run's lives); dataset scene
  *   /observables/T, /observables/gamma_cal, and with `crystal`
  *   /observables/crystal_state, crystalline_fraction, band_centre,
  *   band_width, psi6
@@ -29,6 +30,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 typedef struct results_ctx {
@@ -49,6 +51,30 @@ void gf_io_set_run_id(const char *id)
 const char *gf_io_run_id(void)
 {
 	return run_id;
+}
+
+/* The run's CPU seconds before this process (gf_io_set_cpu_base); < 0: not
+ * recorded (programs other than the daemon, the tests). */
+static double cpu_base = -1.0;
+
+void gf_io_set_cpu_base(double seconds)
+{
+	cpu_base = seconds >= 0 && isfinite(seconds) ? seconds : -1.0;
+}
+
+double gf_io_cpu_seconds(void)
+{
+	struct rusage ru;
+	if (cpu_base < 0 || getrusage(RUSAGE_SELF, &ru) < 0)
+		return NAN;
+	return cpu_base + (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+	       (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+}
+
+int h5u_write_cpu_seconds(hid_t g, char *err, size_t errlen)
+{
+	double s = gf_io_cpu_seconds();
+	return isnan(s) ? 0 : h5u_attr_double(g, "cpu_seconds", s, err, errlen);
 }
 
 static gf_io_parent parent;
@@ -91,6 +117,8 @@ static int write_parameters(hid_t file, const gf_results_meta *m, char *err, siz
 		r = h5u_attr_string(g, "run_id", gf_io_run_id(), err, errlen);
 	if (r == 0)
 		r = h5u_write_parent(g, err, errlen);
+	if (r == 0)
+		r = h5u_write_cpu_seconds(g, err, errlen);
 	H5Gclose(g);
 	return r;
 }

@@ -13,7 +13,9 @@
  *   /particles/all/energy     N, |c - gamma y x|^2 / (2 sigma^2 gamma^2) per disk, synchronous
  *   /particles/all/box        dimension = 2, boundary = [periodic, periodic];
  *                             dataset edges = [1, 1]
- *   /granflow                 checksum, digest, fields
+ *   /granflow                 checksum, digest, fields; run_id, parent_*,
+ *                             cpu_seconds when the daemon set them (outside
+ *                             the checksum and the digest)
  *   /granflow/scene           the resolved scene text (gf_scene_format)
  *   /granflow/state/<module>  one group per module of the state table
  *                             (include/granflow/state.h): scalars as
@@ -355,13 +357,14 @@ close_group:
 	return r;
 }
 
-/* /granflow@run_id, when the daemon has set one (gf_io_set_run_id). */
+/* /granflow@run_id, the parent and cpu_seconds, when the daemon has set them
+ * (gf_io_set_run_id, gf_io_set_parent, gf_io_set_cpu_base). */
 static int write_run_id(hid_t file, char *err, size_t errlen)
 {
 	hid_t g;
 	int r;
 
-	if (!*gf_io_run_id() && !gf_io_get_parent())
+	if (!*gf_io_run_id() && !gf_io_get_parent() && isnan(gf_io_cpu_seconds()))
 		return 0;
 	g = h5u_open_group(file, "granflow", err, errlen);
 	if (g < 0)
@@ -369,6 +372,8 @@ static int write_run_id(hid_t file, char *err, size_t errlen)
 	r = *gf_io_run_id() ? h5u_attr_string(g, "run_id", gf_io_run_id(), err, errlen) : 0;
 	if (r == 0)
 		r = h5u_write_parent(g, err, errlen);
+	if (r == 0)
+		r = h5u_write_cpu_seconds(g, err, errlen);
 	H5Gclose(g);
 	return r;
 }

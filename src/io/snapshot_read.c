@@ -240,6 +240,30 @@ int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, 
 	return r;
 }
 
+int gf_snapshot_read_cpu_seconds(const char *path, double *ret, char *err, size_t errlen)
+{
+	hid_t file, g;
+	int r;
+
+	*ret = 0;
+	if ((r = open_granflow(path, &file, &g, err, errlen)) < 0)
+		return r;
+	if (H5Aexists(g, "cpu_seconds") <= 0) {
+		r = -ENODATA;
+		snprintf(err, errlen, "%s has no /granflow@cpu_seconds", path);
+	} else if ((r = h5u_read_attr_double(g, "cpu_seconds", ret, err, errlen)) == 0 &&
+		   !(*ret >= 0 && isfinite(*ret))) {
+		r = -EINVAL;
+		snprintf(err, errlen, "%s: /granflow@cpu_seconds = %g is not a number of seconds",
+			 path, *ret);
+	}
+	if (r < 0)
+		*ret = 0;
+	H5Gclose(g);
+	H5Fclose(file);
+	return r;
+}
+
 /* ------------------------------------------------------------ load */
 
 /* /granflow attributes and the scene text. */

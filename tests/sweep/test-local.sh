@@ -5,7 +5,8 @@
 # table.h5; figures writes non-empty 800x600 PNGs with their CSVs; bad sweep files
 # exit 2 naming the key; a failing point is recorded in status.json with its exit
 # status and last stderr line; an interrupted sweep (SIGTERM) resumes its point
-# from the snapshot with --resume latest.
+# from the snapshot with --resume latest; a point extended by hand afterwards
+# (granflowd --resume latest --set run.measure=...) reports both lives' CPU seconds.
 set -u
 G=${1:?usage: test-local.sh GRANFLOWD GRANFLOW_SWEEP TINY.yaml}
 SW=${2:?usage}
@@ -167,6 +168,33 @@ EOS
 	if [ $rc -eq 0 ] && [ "$res" = "done True 2" ] && grep -q "resuming from" "$P/granflowd.err"; then
 		pass "rerun resumed the point from its snapshot and finished it"
 	else fail "resume: exit $rc, state/resumed/attempts: $res"; cat out8; tail -n 3 "$P/granflowd.err"; fi
+
+	# 8. a hand extension (granflowd --resume latest --set ..., no runner) counts in
+	# the point's cpu_seconds: collect reports the runner's lives plus the hand one's
+	"$py" - "$G" "$P" > hand 2>&1 <<'EOP'
+import json, os, subprocess, sys
+g, p = sys.argv[1:3]
+before = json.load(open(p + "/status.json"))["cpu_seconds"]
+proc = subprocess.Popen([g, "--state-dir", p, "--resume", "latest", "--set", "run.measure=7000",
+                         "--no-progress"], stdout=subprocess.DEVNULL, stderr=open(p + "/hand.err", "w"))
+_, status, ru = os.wait4(proc.pid, 0)
+print(os.waitstatus_to_exitcode(status), before, ru.ru_utime + ru.ru_stime)
+EOP
+	read -r hrc before hand < hand
+	"$SW" collect "$tmp/l" > out9 2>&1 || { fail "collect after the hand extension"; cat out9; }
+	"$py" - "$tmp/l" "$before" "$hand" > chk 2>&1 <<'EOP'
+import csv, sys
+d, before, hand = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+row = list(csv.DictReader(open(d + "/table.csv")))[0]
+got = float(row["cpu_seconds"])
+assert hand > 0.2, "the hand extension took only %g CPU s" % hand
+assert int(row["measured_collisions"]) > 6900 * 1024, row["measured_collisions"]   # was 6000
+# granflowd counts its CPU up to its last write (a little under wait4's)
+assert abs(got - (before + hand)) <= 0.05 + 0.1 * hand, (got, before, hand)
+print("cpu ok: %.3f = %.3f by the runner + %.3f by hand" % (got, before, hand))
+EOP
+	if [ "$hrc" = 0 ] && grep -q "cpu ok" chk; then pass "hand extension: $(cat chk)"
+	else fail "hand extension (exit $hrc): $(cat chk)"; tail -n 2 "$P/hand.err"; fi
 else
 	echo "skip: $G has no --resume (snapshots not built in): resume not tested"
 fi

@@ -218,6 +218,27 @@ class TestRunnerState(unittest.TestCase):
         self.assertEqual(runner.prune_snapshots(self.pdir, "none"), 10)
         self.assertFalse(os.path.exists(snaps))
 
+    def test_whole_cpu_seconds_counts_hand_lives(self):
+        import h5py
+
+        def daemon_says(cpu):
+            with h5py.File(os.path.join(self.pdir, "results.h5"), "w") as f:
+                f.create_group("parameters").attrs["cpu_seconds"] = cpu
+        st = runner.PointStatus(attempts=2, cpu_seconds=10.0, daemon_cpu_seconds=8.0)
+        self.assertEqual(runner.whole_cpu_seconds(self.pdir, st), 10.0)   # no results.h5
+        daemon_says(8.0)                     # as the runner left it
+        self.assertEqual(runner.whole_cpu_seconds(self.pdir, st), 10.0)
+        daemon_says(11.5)                    # extended by hand by 3.5 CPU s
+        self.assertEqual(runner.whole_cpu_seconds(self.pdir, st), 13.5)
+        daemon_says(5.0)                     # resumed by hand from an older snapshot
+        self.assertEqual(runner.whole_cpu_seconds(self.pdir, st), 10.0)
+        # a done point's status.json is brought up to date by collect, once
+        daemon_says(11.5)
+        self.assertEqual(table.point_cpu_seconds(self.pdir, "done", st), 13.5)
+        back = runner.PointStatus.read(self.pdir)
+        self.assertEqual((back.cpu_seconds, back.daemon_cpu_seconds), (13.5, 11.5))
+        self.assertEqual(runner.whole_cpu_seconds(self.pdir, back), 13.5)
+
     def test_eta_and_progress(self):
         self.assertEqual(runner.eta_seconds(0, 10.0, 2), 0.0)
         self.assertEqual(runner.eta_seconds(5, 10.0, 2), 30.0)      # 3 waves of 2
