@@ -118,6 +118,17 @@ int gf_avg_lookup(const char *name);
 /* Name of an observable bit (e.g. "stress") and lookup; 0 if unknown. */
 const char *gf_obs_name(unsigned bit);
 unsigned gf_obs_lookup(const char *name);
+/* The series points' estimated cost against the collisions': T(t) is O(1),
+ * but a series tick of an observable that reads the synchronous state
+ * (shear_rate's binned velocity profile and shear mode, local_flow's slab
+ * sums) passes over all N disks, about the work of N / GF_SERIES_DISKS_PER_COLLISION
+ * collisions (docs/scene.md).  Returns that cost over the series_every
+ * collisions between two ticks (0: no such observable); above 1 the
+ * sampling, not the collisions, sets the run's speed, and msg (if given)
+ * gets one sentence naming sampling.series_every and a value that keeps
+ * the sampling under a tenth. */
+#define GF_SERIES_DISKS_PER_COLLISION 40
+double gf_scene_series_overhead(const gf_scene *s, char *msg, size_t len);
 
 /* ----------------------------------------------------------------- engine */
 

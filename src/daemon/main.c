@@ -490,6 +490,15 @@ static int setup_branch(struct daemon *d)
 	return -1;
 }
 
+/* A warning when the series points would cost more than the collisions
+ * (gf_scene_series_overhead: each one passes over every disk). */
+static void warn_sampling(const gf_scene *s)
+{
+	char msg[512];
+	if (gf_scene_series_overhead(s, msg, sizeof(msg)) > 1.0)
+		logmsg("warning: %s", msg);
+}
+
 static int setup_run(struct daemon *d)
 {
 	char err[8192];
@@ -524,6 +533,7 @@ static int setup_run(struct daemon *d)
 	daemon_store_open(d);
 	d->c_start = gf_engine_collisions(gf_run_engine(d->run));
 	log_start(d, d->opt.socket_path);
+	warn_sampling(gf_run_scene(d->run));
 	/* a branch's first snapshot: its start, beside the parent's (and results.h5) */
 	if (d->opt.from && daemon_snapshot_logged(d, "branch start") < 0)
 		return EXIT_IO;
@@ -548,6 +558,7 @@ static int check_scene(const struct options *o)
 		return EXIT_IO;
 	fputs(text, stdout);
 	free(text);
+	warn_sampling(&scene);
 	return 0;
 }
 

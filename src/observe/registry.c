@@ -3,6 +3,7 @@
  * The row is all the run knows of an observable (observe.h); its name is
  * the one the scene's observables list, /observables and the protocol use.
  */
+#include <stdio.h>
 #include <string.h>
 #include "observe.h"
 
@@ -45,4 +46,30 @@ unsigned gf_obs_lookup(const char *name)
 			return 1u << i;
 	}
 	return 0;
+}
+
+/* Measured (docs/scene.md): a tick that reads the state costs 13-20 ns per
+ * disk (gf_engine_state's copy, the binning, cos and sin of k y), a
+ * collision 0.5-2 us with the default observables, so one tick is the work
+ * of N/100 to N/30 collisions; N/40 errs towards warning. */
+double gf_scene_series_overhead(const gf_scene *s, char *msg, size_t len)
+{
+	const char *who = NULL;
+	for (int k = 0; k < OBS_NDEFS && !who; k++)
+		if ((s->observables & obs_table[k]->on) && obs_table[k]->tick && obs_table[k]->needs_state)
+			who = obs_table[k]->name;
+	double f = who && s->series_every > 0
+			   ? (double)s->count / GF_SERIES_DISKS_PER_COLLISION / (double)s->series_every
+			   : 0.0;
+	if (msg && len)
+		msg[0] = 0;
+	if (msg && len && f > 1.0) {
+		long long keep = (long long)(10.0 * (double)s->count / GF_SERIES_DISKS_PER_COLLISION);
+		snprintf(msg, len, "sampling.series_every = %lld at N = %lld: every series point passes "
+			 "over all disks (%s), about the work of N/%d collisions, so the sampling "
+			 "would take ~%.3g times the collisions' CPU time; sampling.series_every >= "
+			 "%lld keeps it under a tenth", (long long)s->series_every, (long long)s->count,
+			 who, GF_SERIES_DISKS_PER_COLLISION, f, keep);
+	}
+	return f;
 }

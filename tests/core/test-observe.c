@@ -6,6 +6,9 @@
  * 2. The default scene (uniform shear) with local_flow at N = 256: the
  *    run's T_local equals a brute-force computation from gf_engine_state at
  *    the same series ticks, and T_local agrees with T within their errors.
+ * 3. The series points' cost estimate (gf_scene_series_overhead): small at
+ *    the default scene, above 1 with a sentence naming the key at N = 10^6,
+ *    0 when only T (O(1) per point) is sampled.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -280,8 +283,30 @@ static void series_oom(void)
 	printf("series: out of memory grows by a sixteenth, then forgets a stored point first\n");
 }
 
+static void series_cost(void)
+{
+	gf_scene s;
+	char msg[512];
+	gf_scene_defaults(&s);
+	double f = gf_scene_series_overhead(&s, msg, sizeof(msg));
+	CHECKF(f > 0 && f < 0.1 && !msg[0], "default scene: %g '%s'", f, msg);
+	s.count = 1000000;
+	f = gf_scene_series_overhead(&s, msg, sizeof(msg));
+	CHECKF(f > 50 && strstr(msg, "sampling.series_every = 400 at N = 1000000") &&
+	       strstr(msg, "(shear_rate)") && strstr(msg, ">= 250000"), "N = 10^6: %g '%s'", f, msg);
+	s.series_every = 250000;       /* the value the sentence names: a tenth */
+	CHECKF(fabs(gf_scene_series_overhead(&s, msg, sizeof(msg)) - 0.1) < 1e-12 && !msg[0],
+	       "at the named value: '%s'", msg);
+	s.series_every = 400;
+	s.observables = GF_OBS_TEMPERATURE | GF_OBS_STRESS;
+	CHECK(gf_scene_series_overhead(&s, NULL, 0) == 0.0);
+	s.observables |= GF_OBS_LOCAL_FLOW;
+	CHECK(gf_scene_series_overhead(&s, msg, sizeof(msg)) > 50 && strstr(msg, "(local_flow)"));
+}
+
 int main(void)
 {
+	series_cost();
 	series_oom();
 	continuation();
 	angle_bins();

@@ -1,6 +1,7 @@
 #!/bin/bash
 # test-cli.sh GRANFLOWD - the granflowd command line against DESIGN.md:
-# --help, --check, bad input (exit 2, one line on stderr naming key and file),
+# --help, --check (and its warning when series points would outweigh the
+# collisions), bad input (exit 2, one line on stderr naming key and file),
 # --resume before snapshots, impossible packing, a short real run and its
 # results.h5, reproducibility of two identical runs, unwritable state dir
 # (exit 3).  Needs h5dump and h5ls (hdf5-tools).
@@ -73,6 +74,17 @@ elif ! grep -qE '^[[:space:]]*count:[[:space:]]*4096([[:space:]]|$)' "$tmp/out";
 	fail "--check --set particles.count=4096 does not show count: 4096: $(grep count "$tmp/out")"
 else
 	pass "--set particles.count=4096 shows in --check"
+fi
+
+# series points that pass over every disk: a warning where they would outweigh the
+# collisions (N = 10^6 at the default series_every), none at the default scene
+run "$G" --check --set particles.count=1000000
+if [ "$rc" -ne 0 ] || ! grep -q "warning: sampling.series_every = 400 at N = 1000000:.*>= 250000" "$tmp/err"; then
+	fail "--check at N = 10^6: exit $rc, no sampling warning: $err"
+elif run "$G" --check && [ -s "$tmp/err" ]; then
+	fail "--check of the default scene writes to stderr: $err"
+else
+	pass "--check warns when series points would outweigh the collisions (N = 10^6), not by default"
 fi
 
 # bad input: exit 2, one line naming the key and the file
