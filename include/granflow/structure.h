@@ -8,7 +8,7 @@
  * allocate nothing.  Errors are negative errno values; out-parameters are
  * untouched on failure.  Part of libgranflow_core (libm and GSL only).
  *
- * Rules used throughout (see structure.c for the reasoning):
+ * Rules used throughout (see structure.c and structure_profiles.c for the reasoning):
  *   neighbours (psi6): every disk, own images included, closer than
  *     GF_PSI6_RCUT sigma;
  *   crystalline disk: |psi6| > GF_CRYSTAL_PSI6 and at least

@@ -11,7 +11,8 @@ core_sources = files(
   'init.c',
   'scene.c',
   'stats.c',
-  'structure.c',
+  'structure.c',        # the pair search, g(r), psi6
+  'structure_profiles.c', # psi6 summaries, orientation, profiles, crystal status, C(theta) theory
   'run.c',
   'run_series.c',
   'run_report.c',

@@ -1,4 +1,4 @@
-/* test-structure.c - unit test of src/core/structure.c: g(r), psi6, profiles, crystal status, C(theta) theory. */
+/* test-structure.c - unit test of src/core/structure.c and structure_profiles.c: g(r), psi6, profiles, crystal status, C(theta) theory. */
 #include <errno.h>
 #include <math.h>
 #include <stdint.h>
