@@ -653,14 +653,121 @@ static int fsync_path(const char *p, int flags)
 	return r;
 }
 
+/* The file access list of every file written: strong close (H5Fclose
+ * really closes the file, so the fsync after it covers everything), the
+ * file format of HDF5 1.8 as H5MD recommends, and locking where the file
+ * system can.  The list, or -1 with one clause in inner. */
+static hid_t write_access(char *inner, size_t len)
+{
+	hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+	if (fapl < 0) {
+		snprintf(inner, len, "H5Pcreate(H5P_FILE_ACCESS) failed");
+		return -1;
+	}
+	if (H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0 ||
+	    H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18) < 0) {
+		snprintf(inner, len, "H5Pset_fclose_degree/H5Pset_libver_bounds failed");
+		H5Pclose(fapl);
+		return -1;
+	}
+#if H5_VERSION_GE(1, 10, 7)
+	/* Lock where the file system can, carry on where it cannot. */
+	if (H5Pset_file_locking(fapl, 1, 1) < 0) {
+		snprintf(inner, len, "H5Pset_file_locking failed");
+		H5Pclose(fapl);
+		return -1;
+	}
+#endif
+	return fapl;
+}
+
+/* Let fill write the open file, check that it left nothing open, flush and
+ * close it (closed in every case). */
+static int fill_and_close(hid_t file, const char *tmp, h5u_fill_fn fill, void *ctx, char *inner,
+			  size_t len)
+{
+	int r = fill(file, ctx, inner, len);
+	if (r == 0) {
+		ssize_t open_objs = H5Fget_obj_count(file, H5F_OBJ_ALL | H5F_OBJ_LOCAL);
+		if (open_objs != 1) {
+			r = -EIO;
+			snprintf(inner, len,
+				 "H5Fget_obj_count found %zd HDF5 objects still open before H5Fclose",
+				 open_objs - 1);
+		} else if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
+			r = -EIO;
+			snprintf(inner, len, "H5Fflush of %s failed", tmp);
+		}
+	}
+	if (r < 0) {
+		H5Fclose(file);
+		return r;
+	}
+	if (H5Fclose(file) < 0) {
+		snprintf(inner, len, "H5Fclose of %s failed", tmp);
+		return -EIO;
+	}
+	return 0;
+}
+
+/* The temporary file tmp, created by open(2) first so that a missing
+ * directory or a permission problem comes back as its errno, then written
+ * by fill through HDF5 and closed; removed again on failure. */
+static int write_tmp(const char *tmp, h5u_fill_fn fill, void *ctx, char *inner, size_t len)
+{
+	int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+	if (fd < 0) {
+		int r = -errno;
+		snprintf(inner, len, "open of temporary file %s failed: %s", tmp, strerror(-r));
+		return r;
+	}
+	close(fd);
+	hid_t fapl = write_access(inner, len);
+	if (fapl < 0) {
+		unlink(tmp);
+		return -EIO;
+	}
+	hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+	int r;
+	if (file < 0) {
+		r = -EIO;
+		snprintf(inner, len, "H5Fcreate of temporary file %s failed", tmp);
+	} else {
+		r = fill_and_close(file, tmp, fill, ctx, inner, len);
+	}
+	H5Pclose(fapl);
+	if (r < 0)
+		unlink(tmp);
+	return r;
+}
+
+/* fsync tmp, rename it onto path, fsync dir.  tmp is removed if it is not
+ * renamed; from the rename on the new file is in place, and a failed
+ * directory fsync only means its name may not yet be durable. */
+static int publish(const char *tmp, const char *path, const char *dir, char *inner, size_t len)
+{
+	int r = fsync_path(tmp, O_RDONLY);
+	if (r < 0) {
+		snprintf(inner, len, "fsync of %s failed: %s", tmp, strerror(-r));
+		unlink(tmp);
+		return r;
+	}
+	if (rename(tmp, path) < 0) {
+		r = -errno;
+		snprintf(inner, len, "rename of %s failed: %s", tmp, strerror(-r));
+		unlink(tmp);
+		return r;
+	}
+	r = fsync_path(dir, O_RDONLY | O_DIRECTORY);
+	if (r < 0)
+		snprintf(inner, len, "fsync of directory %s failed: %s", dir, strerror(-r));
+	return r;
+}
+
 int h5u_write_file(const char *path, h5u_fill_fn fill, void *ctx, char *err, size_t errlen)
 {
 	char inner[512] = "";
-	char *tmp = NULL, *dir = NULL;
-	hid_t fapl = -1, file = -1;
-	ssize_t open_objs;
-	size_t len;
-	int fd, r = 0;
+	int r;
 
 	h5u_quiet();
 	if (!path || !*path || !fill) {
@@ -668,107 +775,17 @@ int h5u_write_file(const char *path, h5u_fill_fn fill, void *ctx, char *err, siz
 			snprintf(err, errlen, "Cannot write an HDF5 file: no path given.");
 		return -EINVAL;
 	}
-	len = strlen(path) + 32;
-	tmp = malloc(len);
-	dir = dir_of(path);
+	size_t len = strlen(path) + 32;
+	char *tmp = malloc(len), *dir = dir_of(path);
 	if (!tmp || !dir) {
 		r = -ENOMEM;
 		snprintf(inner, sizeof inner, "out of memory");
-		goto free_names;
+	} else {
+		snprintf(tmp, len, "%s.tmp-%ld", path, (long)getpid());
+		r = write_tmp(tmp, fill, ctx, inner, sizeof inner);
+		if (r == 0)
+			r = publish(tmp, path, dir, inner, sizeof inner);
 	}
-	snprintf(tmp, len, "%s.tmp-%ld", path, (long)getpid());
-
-	/* Create the temporary file ourselves so a missing directory or a
-	 * permission problem comes back as its errno. */
-	fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-	if (fd < 0) {
-		r = -errno;
-		snprintf(inner, sizeof inner, "open of temporary file %s failed: %s",
-			 tmp, strerror(-r));
-		goto free_names;
-	}
-	close(fd);
-
-	fapl = H5Pcreate(H5P_FILE_ACCESS);
-	if (fapl < 0) {
-		r = -EIO;
-		snprintf(inner, sizeof inner, "H5Pcreate(H5P_FILE_ACCESS) failed");
-		goto remove_tmp;
-	}
-	/* Strong close: H5Fclose really closes the file, so the fsync below
-	 * covers everything.  File format of HDF5 1.8 as H5MD recommends. */
-	if (H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG) < 0 ||
-	    H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18) < 0) {
-		r = -EIO;
-		snprintf(inner, sizeof inner, "H5Pset_fclose_degree/H5Pset_libver_bounds failed");
-		goto close_fapl;
-	}
-#if H5_VERSION_GE(1, 10, 7)
-	/* Lock where the file system can, carry on where it cannot. */
-	if (H5Pset_file_locking(fapl, 1, 1) < 0) {
-		r = -EIO;
-		snprintf(inner, sizeof inner, "H5Pset_file_locking failed");
-		goto close_fapl;
-	}
-#endif
-	file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
-	if (file < 0) {
-		r = -EIO;
-		snprintf(inner, sizeof inner, "H5Fcreate of temporary file %s failed", tmp);
-		goto close_fapl;
-	}
-	r = fill(file, ctx, inner, sizeof inner);
-	if (r < 0)
-		goto close_file;
-	open_objs = H5Fget_obj_count(file, H5F_OBJ_ALL | H5F_OBJ_LOCAL);
-	if (open_objs != 1) {
-		r = -EIO;
-		snprintf(inner, sizeof inner,
-			 "H5Fget_obj_count found %zd HDF5 objects still open before H5Fclose",
-			 open_objs - 1);
-		goto close_file;
-	}
-	if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
-		r = -EIO;
-		snprintf(inner, sizeof inner, "H5Fflush of %s failed", tmp);
-		goto close_file;
-	}
-	if (H5Fclose(file) < 0) {
-		file = -1;
-		r = -EIO;
-		snprintf(inner, sizeof inner, "H5Fclose of %s failed", tmp);
-		goto close_fapl;
-	}
-	file = -1;
-	H5Pclose(fapl);
-	fapl = -1;
-
-	r = fsync_path(tmp, O_RDONLY);
-	if (r < 0) {
-		snprintf(inner, sizeof inner, "fsync of %s failed: %s", tmp, strerror(-r));
-		goto remove_tmp;
-	}
-	if (rename(tmp, path) < 0) {
-		r = -errno;
-		snprintf(inner, sizeof inner, "rename of %s failed: %s", tmp, strerror(-r));
-		goto remove_tmp;
-	}
-	/* From here the new file is in place; a failed directory fsync only
-	 * means its name may not yet be durable. */
-	r = fsync_path(dir, O_RDONLY | O_DIRECTORY);
-	if (r < 0)
-		snprintf(inner, sizeof inner, "fsync of directory %s failed: %s", dir,
-			 strerror(-r));
-	goto free_names;
-
-close_file:
-	H5Fclose(file);
-close_fapl:
-	if (fapl >= 0)
-		H5Pclose(fapl);
-remove_tmp:
-	unlink(tmp);
-free_names:
 	if (r < 0 && err && errlen)
 		snprintf(err, errlen, "Cannot write %s: %s.", path, inner);
 	free(tmp);
