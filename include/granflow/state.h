@@ -41,6 +41,9 @@ typedef struct gf_field {
 	int rank;                 /* 0 (scalar), 1 or 2 */
 	uint64_t dims[2];
 	uint64_t maxlen;          /* GF_FF_VARLEN: largest dims[0] accepted */
+	size_t len_of;            /* GF_FF_VARLEN: 0, or 1 + the index of an earlier integer
+				   * scalar whose loaded value bounds dims[0] too (a series'
+				   * count bounds the points it holds) */
 	unsigned flags;           /* GF_FF_* */
 	double lo, hi;            /* GF_FF_RANGE */
 	void *data;               /* dims[0] x dims[1] values, contiguous, owned by the state */
@@ -67,7 +70,11 @@ int gf_state_open_format(const gf_scene *s, int format, gf_state **ret, char *er
 size_t gf_state_count(const gf_state *st);
 gf_field *gf_state_at(gf_state *st, size_t k);
 const gf_field *gf_state_find(const gf_state *st, const char *module, const char *name);
-/* Give a GF_FF_VARLEN field len rows (len <= maxlen); 0, -EINVAL, -ENOMEM. */
+/* The most rows GF_FF_VARLEN field k may be given: maxlen, or less when its
+ * len_of field (loaded before it) says so; *ret_by (if given) is that field,
+ * or NULL when maxlen is the bound. */
+uint64_t gf_state_max_rows(const gf_state *st, size_t k, const gf_field **ret_by);
+/* Give a GF_FF_VARLEN field len rows (len <= gf_state_max_rows); 0, -EINVAL, -ENOMEM. */
 int gf_state_resize(gf_state *st, size_t k, uint64_t len);
 /* Size in bytes of one element of type t. */
 size_t gf_field_type_size(int t);

@@ -117,7 +117,8 @@ const char *gf_series_name(int which)
 _Static_assert(sizeof(gf_series) == 12 * 8, "gf_series changed: update series_table");
 
 /* Saved: the count, the hash and the points not yet in the caller's store
- * (all of them without a store); loaded: those points are held again. */
+ * (all of them without a store); loaded: those points are held again, at
+ * most count of them (checked before their memory is sized from the file). */
 void run_series_table(gf_state *st, const char *mod, gf_series *s)
 {
 	int64_t held = s->count - s->stored;
@@ -126,6 +127,7 @@ void run_series_table(gf_state *st, const char *mod, gf_series *s)
 	if (held < 0)
 		held = 0;
 	field_range(STATE_SCALAR(st, mod, "count", GF_FT_I64, &s->count, "", "points pushed since the start"), 0, 9e18);
+	size_t count_of = gf_state_count(st);   /* 1 + the index of count */
 	field_range(STATE_SCALAR(st, mod, "every", GF_FT_I64, &s->every, "", "collisions between points"), 1, 9e18);
 	STATE_SCALAR(st, mod, "hash", GF_FT_U64, &s->hash, "", "FNV-1a 64 over every point pushed (digest)");
 	STATE_SCALAR(st, mod, "last_step", GF_FT_U64, &s->last_step, "", "the last point pushed: its collision count");
@@ -145,7 +147,10 @@ void run_series_table(gf_state *st, const char *mod, gf_series *s)
 		if (!f)
 			continue;
 		f->flags |= GF_FF_VARLEN;
+		/* a loaded snapshot holds at most the count's points (count - stored,
+		 * the store's share being unknown until the store is opened) */
 		f->maxlen = (uint64_t)1 << 40;
+		field_len_of(f, count_of);
 		if (q == 2)
 			f->flags &= ~GF_FF_FINITE;   /* gamma_cal and the band may be NaN */
 	}

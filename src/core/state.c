@@ -178,9 +178,27 @@ const gf_field *gf_state_find(const gf_state *st, const char *module, const char
 	return NULL;
 }
 
+static double value_at(const gf_field *f, uint64_t i);
+
+uint64_t gf_state_max_rows(const gf_state *st, size_t k, const gf_field **ret_by)
+{
+	if (ret_by)
+		*ret_by = NULL;
+	if (k >= st->n || !(st->f[k].flags & GF_FF_VARLEN))
+		return 0;
+	const gf_field *f = &st->f[k], *by = f->len_of && f->len_of <= k ? &st->f[f->len_of - 1] : NULL;
+	if (!by || by->rank != 0 || by->type == GF_FT_F64 || !by->data)
+		return f->maxlen;
+	double v = value_at(by, 0);
+	uint64_t most = !(v > 0) ? 0 : v >= (double)f->maxlen ? f->maxlen : (uint64_t)v;
+	if (ret_by && most < f->maxlen)
+		*ret_by = by;
+	return most;
+}
+
 int gf_state_resize(gf_state *st, size_t k, uint64_t len)
 {
-	if (k >= st->n || !(st->f[k].flags & GF_FF_VARLEN) || len > st->f[k].maxlen)
+	if (k >= st->n || !(st->f[k].flags & GF_FF_VARLEN) || len > gf_state_max_rows(st, k, NULL))
 		return -EINVAL;
 	st->f[k].dims[0] = len;
 	return alloc_data(&st->f[k]);

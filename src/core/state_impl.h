@@ -65,6 +65,14 @@ static inline gf_field *field_rows_by(gf_field *f, const int32_t *row_of, size_t
 	if (f) { f->row_of = row_of; f->row_stride = stride; }
 	return f;
 }
+/* A GF_FF_VARLEN field holds at most as many rows as the value of the
+ * integer scalar added as the table's field number n - 1 (n: gf_state_count
+ * right after adding it; 0 leaves only maxlen). */
+static inline gf_field *field_len_of(gf_field *f, size_t n)
+{
+	if (f) f->len_of = n;
+	return f;
+}
 /* Every helper above takes the NULL an out-of-memory state_add returned. */
 /* Rank-1 field whose rows are a struct member of n records (stride bytes apart). */
 #define STATE_MEMBER(st, mod, name, type, recs, n, member, unit, meaning) \

@@ -64,102 +64,163 @@ static int type_matches(hid_t t, int ft)
 	return (H5Tget_sign(t) == H5T_SGN_NONE) == (ft == GF_FT_U64 || ft == GF_FT_U32);
 }
 
+/* An open field: its attribute (rank 0) or dataset, type and space. */
+typedef struct field_io {
+	gf_field *f;
+	char path[256];
+	hid_t g, o, t, s;
+} field_io;
+
+/* Open field f's group and its attribute or dataset, with type and space;
+ * field_close closes whatever was opened. */
+static int field_open(hid_t file, gf_field *f, field_io *io, char *err, size_t errlen)
+{
+	*io = (field_io){ .f = f, .g = -1, .o = -1, .t = -1, .s = -1 };
+	gf_field_path(f, io->path, sizeof io->path);
+	io->g = snap_open_field_group(file, f, 0);
+	if (io->g < 0) {
+		snprintf(err, errlen, "state field %s is missing (no group)", io->path);
+		return -EINVAL;
+	}
+	if (f->rank == 0) {
+		if (H5Aexists(io->g, f->name) <= 0 || (io->o = H5Aopen(io->g, f->name, H5P_DEFAULT)) < 0) {
+			snprintf(err, errlen, "state field %s is missing (an attribute of its group)", io->path);
+			return -EINVAL;
+		}
+		io->t = H5Aget_type(io->o);
+		io->s = H5Aget_space(io->o);
+	} else {
+		if (H5Lexists(io->g, f->name, H5P_DEFAULT) <= 0 ||
+		    (io->o = H5Dopen2(io->g, f->name, H5P_DEFAULT)) < 0) {
+			snprintf(err, errlen, "state field %s is missing (a dataset)", io->path);
+			return -EINVAL;
+		}
+		io->t = H5Dget_type(io->o);
+		io->s = H5Dget_space(io->o);
+	}
+	if (io->t < 0 || io->s < 0) {
+		snprintf(err, errlen, "state field %s cannot be inspected", io->path);
+		return -EINVAL;
+	}
+	if (!type_matches(io->t, f->type)) {
+		char got[64];
+		type_name(io->t, got, sizeof got);
+		snprintf(err, errlen, "state field %s has type %s; the format says %s", io->path, got,
+			 type_names[f->type].name);
+		return -EINVAL;
+	}
+	return 0;
+}
+
+static void field_close(field_io *io)
+{
+	if (io->s >= 0)
+		H5Sclose(io->s);
+	if (io->t >= 0)
+		H5Tclose(io->t);
+	if (io->o >= 0)
+		(io->f->rank == 0 ? H5Aclose : H5Dclose)(io->o);
+	if (io->g >= 0)
+		H5Gclose(io->g);
+}
+
+/* Does the dataset store all the bytes of rows rows?  One that does not (a
+ * crafted extent, a file cut short) is damage, not a request for memory. */
+static int stores_rows(const field_io *io, uint64_t rows)
+{
+	const gf_field *f = io->f;
+	uint64_t per_row = (f->rank == 2 ? f->dims[1] : 1) * gf_field_type_size(f->type);
+	return (hsize_t)H5Dget_storage_size(io->o) >= (hsize_t)(rows * per_row);
+}
+
+/* A GF_FF_VARLEN field takes the file's length, within what the state
+ * allows (gf_state_max_rows: maxlen, or the count of its series) and what
+ * the dataset stores, before any memory is sized from it. */
+static int field_take_length(gf_state *st, size_t k, const field_io *io, uint64_t rows, char *err,
+			     size_t errlen)
+{
+	const gf_field *by;
+	uint64_t most = gf_state_max_rows(st, k, &by);
+	if (rows > most) {
+		if (by) {
+			snprintf(err, errlen, "state field %s has %llu rows, more than the points pushed: its "
+				 "group's %s is %llu (the file is damaged)", io->path,
+				 (unsigned long long)rows, by->name, (unsigned long long)most);
+		} else {
+			snprintf(err, errlen, "state field %s has %llu rows, more than the %llu it may hold "
+				 "(the file is damaged)", io->path, (unsigned long long)rows,
+				 (unsigned long long)most);
+		}
+		return -EINVAL;
+	}
+	if (!stores_rows(io, rows)) {
+		snprintf(err, errlen, "state field %s does not store its %llu rows (the file is damaged)",
+			 io->path, (unsigned long long)rows);
+		return -EINVAL;
+	}
+	if (gf_state_resize(st, k, rows) < 0) {
+		snprintf(err, errlen, "out of memory for state field %s (%llu rows)", io->path,
+			 (unsigned long long)rows);
+		return -ENOMEM;
+	}
+	return 0;
+}
+
+/* The file's shape of the field against the format's (a GF_FF_VARLEN field
+ * first takes the file's length). */
+static int field_shape(gf_state *st, size_t k, const field_io *io, char *err, size_t errlen)
+{
+	const gf_field *f = io->f;
+	hsize_t dims[2] = {0, 0};
+	int r, rank = H5Sget_simple_extent_ndims(io->s);
+	if (rank >= 0 && rank <= 2)
+		H5Sget_simple_extent_dims(io->s, dims, NULL);
+	if (rank == f->rank && f->rank >= 1 && (f->flags & GF_FF_VARLEN) &&
+	    (rank == 1 || dims[1] == f->dims[1]) &&
+	    (r = field_take_length(st, k, io, dims[0], err, errlen)) < 0)
+		return r;
+	if (rank == f->rank && (rank < 1 || dims[0] == f->dims[0]) && (rank < 2 || dims[1] == f->dims[1]))
+		return 0;
+	if (f->rank == 0)
+		snprintf(err, errlen, "state field %s has rank %d; a scalar expected", io->path, rank);
+	else if (f->rank == 1)
+		snprintf(err, errlen, "state field %s has rank %d, %llu rows; [%llu] expected%s",
+			 io->path, rank, (unsigned long long)dims[0], (unsigned long long)f->dims[0],
+			 f->flags & GF_FF_VARLEN ? " (or any length)" : "");
+	else
+		snprintf(err, errlen, "state field %s has rank %d, shape [%llu][%llu]; [%llu][%llu] "
+			 "expected", io->path, rank, (unsigned long long)dims[0],
+			 (unsigned long long)dims[1], (unsigned long long)f->dims[0],
+			 (unsigned long long)f->dims[1]);
+	return -EINVAL;
+}
+
 /* Read field k of st from the file, checking it exists with exactly the
  * field's type and shape (a GF_FF_VARLEN field takes the file's length). */
 static int read_field(hid_t file, gf_state *st, size_t k, char *err, size_t errlen)
 {
 	gf_field *f = gf_state_at(st, k);
-	char path[256], got[64];
-	hsize_t dims[2] = {0, 0};
-	hid_t g, o = -1, t = -1, s = -1;
-	int r = 0, rank;
+	field_io io;
+	int r;
 
-	gf_field_path(f, path, sizeof path);
-	g = snap_open_field_group(file, f, 0);
-	if (g < 0) {
-		snprintf(err, errlen, "state field %s is missing (no group)", path);
-		return -EINVAL;
-	}
-	if (f->rank == 0) {
-		if (H5Aexists(g, f->name) <= 0 || (o = H5Aopen(g, f->name, H5P_DEFAULT)) < 0) {
-			snprintf(err, errlen, "state field %s is missing (an attribute of its group)", path);
-			r = -EINVAL;
-			goto close;
-		}
-		t = H5Aget_type(o);
-		s = H5Aget_space(o);
-	} else {
-		if (H5Lexists(g, f->name, H5P_DEFAULT) <= 0 || (o = H5Dopen2(g, f->name, H5P_DEFAULT)) < 0) {
-			snprintf(err, errlen, "state field %s is missing (a dataset)", path);
-			r = -EINVAL;
-			goto close;
-		}
-		t = H5Dget_type(o);
-		s = H5Dget_space(o);
-	}
-	if (t < 0 || s < 0) {
-		snprintf(err, errlen, "state field %s cannot be inspected", path);
-		r = -EINVAL;
+	if ((r = field_open(file, f, &io, err, errlen)) < 0 ||
+	    (r = field_shape(st, k, &io, err, errlen)) < 0)
 		goto close;
-	}
-	if (!type_matches(t, f->type)) {
-		type_name(t, got, sizeof got);
-		snprintf(err, errlen, "state field %s has type %s; the format says %s", path, got,
-			 type_names[f->type].name);
-		r = -EINVAL;
-		goto close;
-	}
-	rank = H5Sget_simple_extent_ndims(s);
-	if (rank >= 0 && rank <= 2)
-		H5Sget_simple_extent_dims(s, dims, NULL);
-	if (rank == f->rank && f->rank >= 1 && (f->flags & GF_FF_VARLEN) && dims[0] <= f->maxlen &&
-	    (hsize_t)H5Dget_storage_size(o) >= dims[0] * gf_field_type_size(f->type)) {
-		r = gf_state_resize(st, k, dims[0]);
-		if (r < 0) {
-			snprintf(err, errlen, "out of memory for state field %s (%llu rows)", path,
-				 (unsigned long long)dims[0]);
-			goto close;
-		}
-	}
-	if (rank != f->rank || (rank >= 1 && dims[0] != f->dims[0]) ||
-	    (rank == 2 && dims[1] != f->dims[1])) {
-		if (f->rank == 0)
-			snprintf(err, errlen, "state field %s has rank %d; a scalar expected", path, rank);
-		else if (f->rank == 1)
-			snprintf(err, errlen, "state field %s has rank %d, %llu rows; [%llu] expected%s",
-				 path, rank, (unsigned long long)dims[0], (unsigned long long)f->dims[0],
-				 f->flags & GF_FF_VARLEN ? " (or any length)" : "");
-		else
-			snprintf(err, errlen, "state field %s has rank %d, shape [%llu][%llu]; [%llu][%llu] "
-				 "expected", path, rank, (unsigned long long)dims[0],
-				 (unsigned long long)dims[1], (unsigned long long)f->dims[0],
-				 (unsigned long long)f->dims[1]);
-		r = -EINVAL;
-		goto close;
-	}
-	/* a dataset that does not store all its values (a crafted extent, a
-	 * file cut short) is damage, not a request for memory */
-	if (f->rank > 0 && (hsize_t)H5Dget_storage_size(o) <
-			   (hsize_t)(gf_field_count(f) * gf_field_type_size(f->type))) {
+	f = gf_state_at(st, k);   /* resized: the same field, new data */
+	if (f->rank > 0 && !stores_rows(&io, f->dims[0])) {
 		snprintf(err, errlen, "state field %s does not store its %llu values (the file is damaged)",
-			 path, (unsigned long long)gf_field_count(f));
+			 io.path, (unsigned long long)gf_field_count(f));
 		r = -EINVAL;
 		goto close;
 	}
 	if (gf_field_count(f) > 0 &&
-	    (f->rank == 0 ? H5Aread(o, snap_mem_type(f->type), f->data)
-			  : H5Dread(o, snap_mem_type(f->type), H5S_ALL, H5S_ALL, H5P_DEFAULT, f->data)) < 0) {
-		snprintf(err, errlen, "state field %s cannot be read (the file is damaged)", path);
+	    (f->rank == 0 ? H5Aread(io.o, snap_mem_type(f->type), f->data)
+			  : H5Dread(io.o, snap_mem_type(f->type), H5S_ALL, H5S_ALL, H5P_DEFAULT, f->data)) < 0) {
+		snprintf(err, errlen, "state field %s cannot be read (the file is damaged)", io.path);
 		r = -EINVAL;
 	}
 close:
-	if (s >= 0)
-		H5Sclose(s);
-	if (t >= 0)
-		H5Tclose(t);
-	if (o >= 0)
-		(f->rank == 0 ? H5Aclose : H5Dclose)(o);
-	H5Gclose(g);
+	field_close(&io);
 	return r;
 }
 

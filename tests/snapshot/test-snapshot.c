@@ -858,8 +858,52 @@ static void test_fields_damaged(void)
 		H5Sclose(sp);
 		CHECK(H5Fclose(fh) >= 0);
 	}
-	expect_invalid(p, "state field /granflow/state/series/T/time has rank 1, 1073741824 rows");
+	expect_invalid(p, "state field /granflow/state/series/T/time has 1073741824 rows, more than "
+		       "the points pushed: its group's count is ");
 	n++;
+	/* a series holding more points than its count says: refused by that
+	 * bound, before the points' memory is sized from the file (it used to
+	 * be sized up to 2^40 points and refused only after the read) */
+	write_all(p, buf, len);
+	{
+		int64_t count = -1;
+		hid_t fh = H5Fopen(p, H5F_ACC_RDONLY, H5P_DEFAULT);
+		hid_t g = H5Gopen2(fh, "/granflow/state/series/T", H5P_DEFAULT);
+		hid_t a = H5Aopen(g, "count", H5P_DEFAULT);
+		CHECK(a >= 0 && H5Aread(a, H5T_NATIVE_INT64, &count) >= 0 && count > 0);
+		H5Aclose(a);
+		H5Gclose(g);
+		H5Fclose(fh);
+		hsize_t more[1] = { (hsize_t)count + 10 };
+		replace_object(p, "/granflow/state/series/T", "step", 0, H5T_STD_U64LE, 1, more, 400);
+		replace_object(p, "/granflow/state/series/T", "time", 0, H5T_IEEE_F64LE, 1, more, 0.5);
+		replace_object(p, "/granflow/state/series/T", "value", 0, H5T_IEEE_F64LE, 1, more, 0.5);
+		char want[160];
+		snprintf(want, sizeof want, "state field /granflow/state/series/T/step has %lld rows, more "
+			 "than the points pushed: its group's count is %lld (the file is damaged)",
+			 (long long)count + 10, (long long)count);
+		expect_invalid(p, want);
+		n++;
+		/* with the count raised to match, a dataset that does not store its
+		 * rows is damage too, named before any memory is taken for them */
+		write_all(p, buf, len);
+		replace_object(p, "/granflow/state/series/T", "count", 1, H5T_STD_I64LE, 0, NULL, 1073741824.0);
+		fh = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
+		hsize_t big = (hsize_t)1 << 30, chunk = 1024;
+		CHECK(fh >= 0 && H5Ldelete(fh, "/granflow/state/series/T/step", H5P_DEFAULT) >= 0);
+		hid_t sp = H5Screate_simple(1, &big, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
+		CHECK(H5Pset_chunk(dcpl, 1, &chunk) >= 0);
+		hid_t ds = H5Dcreate2(fh, "/granflow/state/series/T/step", H5T_STD_U64LE, sp, H5P_DEFAULT,
+				      dcpl, H5P_DEFAULT);
+		CHECK(ds >= 0);
+		H5Dclose(ds);
+		H5Pclose(dcpl);
+		H5Sclose(sp);
+		CHECK(H5Fclose(fh) >= 0);
+		expect_invalid(p, "state field /granflow/state/series/T/step does not store its 1073741824 "
+			       "rows (the file is damaged)");
+		n++;
+	}
 	/* missing */
 	write_all(p, buf, len);
 	{
