@@ -246,8 +246,9 @@ static int obs_open(obs_case *c, int way, int64_t n, double nu, int elastic)
 		.n = n, .area_fraction = nu, .restitution = s.restitution, .tc_time = s.tc_time,
 		.shear_rate = s.shear_rate, .temperature = s.temperature, .melt = s.melt,
 		.init = s.init, .seed = s.seed,
-		.acc_flags = way == OBS_BARE ? 0 : GF_ACC_KINETIC | GF_ACC_VIRIAL | GF_ACC_ANGLES,
-		.angle_bins = way == OBS_BARE ? 0 : s.angle_bins,
+		/* the only accumulator the engine runs itself (granflow.h: the
+		 * virial and angle flags only record the run's observers) */
+		.acc_flags = way == OBS_BARE ? 0 : GF_ACC_KINETIC,
 	};
 	if (gf_engine_new(&cfg, &c->e, err, sizeof(err)) < 0) {
 		fprintf(stderr, "bench: %s\n", err);

@@ -799,6 +799,24 @@ static void patch_field_value(const char *path, const gf_run *run, const char *m
 	gf_state_free(st);
 }
 
+/* Dataset name of the file at p replaced by one of 2^30 rows of type that
+ * stores none of them (chunked, nothing written). */
+static void crafted_extent(const char *p, const char *name, hid_t type)
+{
+	hsize_t big = (hsize_t)1 << 30, chunk = 1024;
+	hid_t fh = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT), sp, dcpl, ds;
+	CHECK(fh >= 0 && H5Ldelete(fh, name, H5P_DEFAULT) >= 0);
+	sp = H5Screate_simple(1, &big, NULL);
+	dcpl = H5Pcreate(H5P_DATASET_CREATE);
+	CHECK(H5Pset_chunk(dcpl, 1, &chunk) >= 0);
+	ds = H5Dcreate2(fh, name, type, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+	CHECK(ds >= 0);
+	H5Dclose(ds);
+	H5Pclose(dcpl);
+	H5Sclose(sp);
+	CHECK(H5Fclose(fh) >= 0);
+}
+
 /* Field by field: wrong type, wrong shape, missing, out of range, NaN:
  * refused with a sentence naming the field. */
 static void test_fields_damaged(void)
@@ -843,21 +861,7 @@ static void test_fields_damaged(void)
 	n++;
 	/* a crafted extent: 2^30 points of T that the file does not store */
 	write_all(p, buf, len);
-	{
-		hsize_t big = (hsize_t)1 << 30, chunk = 1024;
-		hid_t fh = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT), sp, dcpl, ds;
-		CHECK(fh >= 0 && H5Ldelete(fh, "/granflow/state/series/T/time", H5P_DEFAULT) >= 0);
-		sp = H5Screate_simple(1, &big, NULL);
-		dcpl = H5Pcreate(H5P_DATASET_CREATE);
-		CHECK(H5Pset_chunk(dcpl, 1, &chunk) >= 0);
-		ds = H5Dcreate2(fh, "/granflow/state/series/T/time", H5T_IEEE_F64LE, sp, H5P_DEFAULT, dcpl,
-				H5P_DEFAULT);
-		CHECK(ds >= 0);
-		H5Dclose(ds);
-		H5Pclose(dcpl);
-		H5Sclose(sp);
-		CHECK(H5Fclose(fh) >= 0);
-	}
+	crafted_extent(p, "/granflow/state/series/T/time", H5T_IEEE_F64LE);
 	expect_invalid(p, "state field /granflow/state/series/T/time has 1073741824 rows, more than "
 		       "the points pushed: its group's count is ");
 	n++;
@@ -888,18 +892,7 @@ static void test_fields_damaged(void)
 		 * rows is damage too, named before any memory is taken for them */
 		write_all(p, buf, len);
 		replace_object(p, "/granflow/state/series/T", "count", 1, H5T_STD_I64LE, 0, NULL, 1073741824.0);
-		fh = H5Fopen(p, H5F_ACC_RDWR, H5P_DEFAULT);
-		hsize_t big = (hsize_t)1 << 30, chunk = 1024;
-		CHECK(fh >= 0 && H5Ldelete(fh, "/granflow/state/series/T/step", H5P_DEFAULT) >= 0);
-		hid_t sp = H5Screate_simple(1, &big, NULL), dcpl = H5Pcreate(H5P_DATASET_CREATE);
-		CHECK(H5Pset_chunk(dcpl, 1, &chunk) >= 0);
-		hid_t ds = H5Dcreate2(fh, "/granflow/state/series/T/step", H5T_STD_U64LE, sp, H5P_DEFAULT,
-				      dcpl, H5P_DEFAULT);
-		CHECK(ds >= 0);
-		H5Dclose(ds);
-		H5Pclose(dcpl);
-		H5Sclose(sp);
-		CHECK(H5Fclose(fh) >= 0);
+		crafted_extent(p, "/granflow/state/series/T/step", H5T_STD_U64LE);
 		expect_invalid(p, "state field /granflow/state/series/T/step does not store its 1073741824 "
 			       "rows (the file is damaged)");
 		n++;
