@@ -283,6 +283,10 @@ def resolve_scene(plan, pt, log=None):
         raise RunError("point %d (%s): granflowd refused the scene (exit %d): %s\n  command: %s"
                        % (pt["index"], pt["name"], r.returncode, msg,
                           " ".join(shlex.quote(c) for c in cmd)))
+    for line in r.stderr.splitlines():     # e.g. series points that outweigh the collisions
+        if "warning:" in line:
+            print("granflow-sweep: point %d (%s): %s" % (pt["index"], pt["name"], line.strip()),
+                  file=sys.stderr)
     tmp = scene + ".tmp"
     with open(tmp, "w", encoding="utf-8") as f:
         f.write(r.stdout)
