@@ -443,6 +443,11 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 		ret->window = w;
 		/* trusted only on GF_MIN_NEFF memory times: tau, or for an
 		 * oscillating series the AR model's 1/2 + sum |rho| */
+		/* tau is resolved only down to half a stored block: a smaller one
+		 * (anticorrelated noise) counts as 1/2, else 16-19 blocks that
+		 * happened to look anticorrelated were trusted, with errors 0.3-0.8
+		 * of the replica scatter (docs/errors.md, "Too short to tell") */
+		tau_trust = fmax(tau_trust, 0.5);
 		ret->status = found && m / (2 * tau_trust) >= GF_MIN_NEFF ? GF_ERR_OK : GF_ERR_TOO_SHORT;
 		if (ret->status == GF_ERR_OK)
 			ret->err = err;

@@ -411,6 +411,23 @@ static void test_errors(void)
 	CHECK(strcmp(gf_err_reason(e.status), "not finite") == 0);
 	CHECK(gf_blocks_drift(b, ratio, NULL, &f1, &f2, &z) == 0);
 	CHECK(isfinite(f1) && isfinite(f2) && isnan(z));
+	/* 18 blocks of an anticorrelated MA(1), x_k = e_k - 0.5 e_{k-1}
+	 * (rho(1) = -0.4: tau ~ 0.1 block): tau is not resolved below half a
+	 * block, so 18 blocks are 18 independent samples at most, fewer than
+	 * GF_MIN_NEFF (before: n_eff = 18 / (2 tau) ~ 90, trusted) */
+	gf_blocks_reset(b);
+	{
+		double eprev = rng_normal();
+		for (int t = 0; t < 18; t++) {
+			double e1 = rng_normal();
+			gf_blocks_add(b, (double[]){ 1, 2.385 + e1 - 0.5 * eprev });
+			eprev = e1;
+		}
+	}
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &e) == 0);
+	printf("MA(1) anticorrelated, 18 blocks: status %s, tau %.2f, n_eff %.1f\n",
+	       gf_err_reason(e.status), e.tau, e.n_eff);
+	CHECK(e.status == GF_ERR_TOO_SHORT && isnan(e.err));
 	/* large but representable spread (sd 0.1 % of 1e155: mean^2 overflows,
 	 * Gamma(0) does not) is no constant: a finite, trusted error */
 	gf_blocks_free(b);
