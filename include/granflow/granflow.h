@@ -176,7 +176,16 @@ typedef struct gf_engine_config {
 	unsigned acc_flags;   /* GF_ACC_* */
 	int angle_bins;       /* the run's C(theta) bins (recorded, not used by the engine); 0 = none */
 	int force_small;      /* tests: 1 = all-pairs mode even for large N */
+	int neighbour;        /* GF_NEIGHBOUR_*: how a prediction finds its candidates */
 } gf_engine_config;
+
+/* gf_engine_config.neighbour: GF_NEIGHBOUR_AUTO (0, the default) uses
+ * neighbour lists without shear at area fraction >= 0.7 and cells
+ * otherwise; the others force one (lists need shear rate 0; the melt of a
+ * lattice start always uses cells).  docs/benchmarks-engine.md section 10. */
+#define GF_NEIGHBOUR_AUTO  0
+#define GF_NEIGHBOUR_CELLS 1
+#define GF_NEIGHBOUR_LISTS 2
 
 /* Numerical failure codes returned (negated) by gf_engine_advance. */
 #define GF_EOVERLAP  1001
@@ -468,8 +477,10 @@ void gf_slow_mode_text(const gf_report *rep, char *buf, size_t len);
  * wall-clock column is saved too but never affects the run.  Version 4:
  * the g(r) and C(theta) block sums in 32 super-blocks (not 512) and
  * g(sigma+)'s two variables in the main blocks; a version-3 snapshot is
- * converted on loading (docs/state-format.md). */
-#define GF_STATE_VERSION 4
+ * converted on loading (docs/state-format.md).  Version 5: the engine's
+ * neighbour-list mode and each disk's list centre (a version-4 snapshot
+ * loads in cell mode, as it was written). */
+#define GF_STATE_VERSION 5
 /* The oldest state format gf_snapshot_load reads (converting it). */
 #define GF_STATE_VERSION_MIN 3
 /* The caller has stored points 0 .. upto-1 of series `which` (upto <= its

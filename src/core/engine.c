@@ -56,8 +56,11 @@ static inline void disk_advance(gf_engine *e, gf_pos *d, double t)
 	d->t = t;
 	if (e->small)
 		le_wrap(&d->x, &d->y, &d->vx, tau_at(e, t), e->gamma);
-	else
+	else {
 		d->x = le_wrap1(d->x);
+		if (e->nlist)   /* no crossings bring y back: no shear, a plain torus */
+			d->y = le_wrap1(d->y);
+	}
 }
 
 /* Peculiar-velocity coordinates of a disk relative to local time 0. */
@@ -176,7 +179,16 @@ static void cross(gf_engine *e, int32_t i, double t)
 	repredict(e, i);
 }
 
-/* Cells from positions, kinetic sums, every disk's event, the epoch event. */
+/* Disk i leaves its shell (list mode): its list anew from where it is. */
+static void exit_shell(gf_engine *e, int32_t i, double t)
+{
+	disk_advance(e, &e->p[i], t);
+	nlist_rebuild(e, i);
+	repredict(e, i);
+}
+
+/* Cells from positions, kinetic sums, every disk's event, the epoch event
+ * (list mode: the centres are the positions, every list anew). */
 void engine_rebuild(gf_engine *e)
 {
 	double tau = tau_at(e, e->now);
@@ -198,6 +210,13 @@ void engine_rebuild(gf_engine *e)
 			cells_clear(e);
 		for (int32_t i = 0; i < e->n; i++)
 			cell_insert(e, i, e->d[i].cell);
+		if (e->nlist) {
+			for (int32_t i = 0; i < e->n; i++) {
+				e->nl_c[i].x = e->p[i].x;
+				e->nl_c[i].y = e->p[i].y;
+			}
+			nlist_build_all(e);
+		}
 	}
 	sums_recompute(e);
 	for (int32_t i = 0; i < e->n; i++)
@@ -336,6 +355,9 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 		}
 		case EV_CROSS:
 			cross(e, id, t);
+			break;
+		case EV_EXIT:
+			exit_shell(e, id, t);
 			break;
 		case EV_HORIZON:
 			disk_advance(e, &e->p[id], t);

@@ -73,8 +73,9 @@ void cell_insert(gf_engine *e, int32_t i, int32_t c)
 {
 	e->d[i].cell = c;
 	int32_t k = e->cnt[c];
-	if (k >= e->ccap && (!e->capped || cells_grow(e) < 0)) {
-		if (e->capped)   /* 255 disks in a cell of a dilute scene, or out of memory */
+	/* (list mode: centres may be closer than sigma, the cells grow too) */
+	if (k >= e->ccap && (!(e->capped || e->nlist) || cells_grow(e) < 0)) {
+		if (e->capped || e->nlist)   /* 255 disks in a cell of a dilute scene, or out of memory */
 			engine_fail(e, GF_EOVERLAP, "cell %d of the dilute grid cannot hold more than "
 			            "%d disks (disk %d joining) at t = %.12g", c, e->ccap, i,
 			            engine_abs_time(e, e->now));
@@ -96,6 +97,21 @@ void cell_insert(gf_engine *e, int32_t i, int32_t c)
  * cells find the same neighbours, they only hold more disks (cells_grow). */
 void cell_geometry(gf_engine *e)
 {
+	if (e->nlist) {
+		/* lists: the cells hold centres, side >= rcut (nl_near's margin
+		 * within it); not on a grid of fewer than 4 or too many cells */
+		double rc = (1.0 + NL_SKIN) * e->sigma, m = floor(1.0 / (rc * (1.0 + 1e-8)));
+		if (m >= 4 && m * m <= (double)CELLS_PER_DISK * e->n) {
+			e->ncol = e->nrow = (int32_t)m;
+			e->wcol = e->hrow = e->inv_ncol = 1.0 / m;
+			e->capped = 0;
+			e->small = 0;
+			e->nl_rc2 = rc * rc * (1.0 + 1e-9);
+			e->nl_h2 = 0.25 * NL_SKIN * NL_SKIN * e->sigma2;
+			return;
+		}
+		e->nlist = 0;
+	}
 	double f = e->gamma > 0 ? SHEAR_CELL_FACTOR : 1.0;
 	/* in doubles until capped: at nu = 1e-20 a side has more cells than an
 	 * int32 holds, and cell indices are int32 (so at most INT32_MAX cells,
@@ -266,7 +282,7 @@ void xo_clear(gf_engine *e)
  * by round-off): keep the crossing of where it is now. */
 void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was)
 {
-	if (e->small || (e->d[i].flags & DF_XO))
+	if (e->small || e->nlist || (e->d[i].flags & DF_XO))
 		return;
 	int32_t cell, wrap;
 	double t = crossing_time(e, was, e->d[i].cell, &cell, &wrap);

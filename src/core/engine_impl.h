@@ -26,6 +26,14 @@
  *   is d->id, and everything that leaves the engine (positions, pairs,
  *   messages) is by id.  Ties between equal event times go by storage index,
  *   a deterministic function of the state.
+ * - Neighbour-list mode (e->nlist, engine_nlist.c): no crossings; each disk
+ *   has a list centre c (its position at the list's build) and stays within
+ *   NL_SKIN sigma / 2 of it until its exit event (EV_EXIT) rebuilds its
+ *   list; the list of i is exactly { j != i : |c_i - c_j| < rcut } (the
+ *   minimum image, rcut = (1 + NL_SKIN) sigma), kept symmetric, so it is a
+ *   function of the centres alone (a snapshot saves the centres; the order
+ *   of entries never matters).  The cells hold the disks by their centres.
+ *   Only without shear; positions are wrapped in x and y.
  */
 #ifndef GF_ENGINE_IMPL_H
 #define GF_ENGINE_IMPL_H
@@ -49,7 +57,7 @@
 #define GF_HAVE_SSE2 0
 #endif
 
-enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3 };
+enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3, EV_EXIT = 4 };
 
 /* A disk is two records of 40 bytes, both indexed by storage index: what
  * predict() reads for every candidate (gf_pos, in e->p) and the rest
@@ -117,6 +125,15 @@ struct gf_engine {
 	                        larger than the packing bound of CELL_CAP */
 	int32_t *cand;       /* capped grid with ccap > CELL_CAP: 9 * ccap + CELL_CAP candidates */
 
+	/* neighbour lists (nlist mode, engine_nlist.c) */
+	int nlist;           /* on: lists and exit events instead of cell crossings */
+	int32_t nl_cap;      /* entries per list, the last 4 the AVX2 scan's padding */
+	int32_t *nl;         /* n lists of nl_cap storage indices */
+	uint8_t *nln;        /* entries in each list */
+	struct nl_ctr { double x, y; } *nl_c;   /* list centres by storage index */
+	double nl_rc2;       /* list criterion: |c_i - c_j|^2 < nl_rc2 */
+	double nl_h2;        /* exit: |r - c|^2 = nl_h2 */
+
 	/* time */
 	double now;          /* local time of the last event */
 	int64_t epoch;       /* under shear: t_abs = epoch / gamma + t */
@@ -181,6 +198,15 @@ void xo_put(gf_engine *e, int32_t i, double t, int32_t cell, int32_t wrap);
 void xo_del(gf_engine *e, int32_t i);
 void xo_clear(gf_engine *e);
 void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was);
+
+/* engine_nlist.c: the neighbour lists */
+#define NL_SKIN 0.5          /* shell width in sigma: lists of partners within 1.5 sigma */
+#define NL_AUTO_NU 0.7       /* GF_NEIGHBOUR_AUTO: lists from this area fraction, without shear */
+int nlist_wanted(const gf_engine *e);      /* the mode the configuration asks for */
+int nlist_alloc(gf_engine *e);             /* lists for the geometry (nl_cap grows on demand) */
+void nlist_free(gf_engine *e);
+void nlist_build_all(gf_engine *e);        /* every list from the centres (cells by centre) */
+void nlist_rebuild(gf_engine *e, int32_t i);   /* disk i's centre = its position now, its list anew */
 
 /* engine_new.c; use the AVX2 candidate scan when on and the CPU has it (the
  * default); returns whether it is used.  Both scans give bitwise the same

@@ -23,14 +23,19 @@
 
 /* Set the dynamics in force (restitution, shear) and rebuild from a
  * synchronous state at local time 0. */
-static int engine_configure(gf_engine *e, double restitution, double gamma)
+static int engine_configure(gf_engine *e, double restitution, double gamma, int lists)
 {
 	e->e = restitution;
 	e->gamma = gamma;
 	origin_refresh(e);
 	e->epoch_half = gamma > 0 ? 0.5 / gamma : INFINITY;
-	cell_geometry(e);
+	e->nlist = lists && nlist_wanted(e);
+	cell_geometry(e);   /* (may turn the lists off: a grid too small) */
 	if (!e->small && cells_alloc(e) < 0)
+		return -ENOMEM;
+	if (!e->nlist)
+		nlist_free(e);
+	else if (nlist_alloc(e) < 0)
 		return -ENOMEM;
 	engine_rebuild(e);
 	return 0;
@@ -109,10 +114,12 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 	if (cfg->n < 2 || cfg->n > INT32_MAX - 1 || !(cfg->area_fraction > 0) ||
 	    !(cfg->area_fraction < GF_CLOSE_PACKING) || !(cfg->restitution >= 0) ||
 	    !(cfg->restitution <= 1) || !(cfg->shear_rate >= 0) || !(cfg->tc_time >= 0) ||
-	    !(cfg->temperature > 0) || !isfinite(cfg->shear_rate)) {
+	    !(cfg->temperature > 0) || !isfinite(cfg->shear_rate) || cfg->neighbour < GF_NEIGHBOUR_AUTO ||
+	    cfg->neighbour > GF_NEIGHBOUR_LISTS || (cfg->neighbour == GF_NEIGHBOUR_LISTS && cfg->shear_rate > 0)) {
 		snprintf(err, errlen, "engine configuration out of range (N=%lld, nu=%g, e=%g, rate=%g, "
-			 "tc=%g, T=%g)", (long long)cfg->n, cfg->area_fraction, cfg->restitution,
-			 cfg->shear_rate, cfg->tc_time, cfg->temperature);
+			 "tc=%g, T=%g, neighbour mode %d: 0-2, lists only at rate 0)", (long long)cfg->n,
+			 cfg->area_fraction, cfg->restitution, cfg->shear_rate, cfg->tc_time,
+			 cfg->temperature, cfg->neighbour);
 		return -EINVAL;
 	}
 	gf_engine *e = engine_alloc(cfg);
@@ -130,7 +137,7 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 	if (lattice && cfg->melt > 0) {
 		/* melt: elastic, unsheared, T0, then keep the fluctuations */
 		init_velocities(e, cfg->temperature, 0.0);
-		r = engine_configure(e, 1.0, 0.0);
+		r = engine_configure(e, 1.0, 0.0, 0);   /* cells: the lattice starts as they were */
 		if (r < 0)
 			goto oom;
 		uint64_t m = (uint64_t)(cfg->melt * (double)e->n);
@@ -150,7 +157,7 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 		init_velocities(e, cfg->temperature, cfg->shear_rate);
 	}
 	reset_clock(e);
-	r = engine_configure(e, cfg->restitution, cfg->shear_rate);
+	r = engine_configure(e, cfg->restitution, cfg->shear_rate, 1);
 	if (r < 0)
 		goto oom;
 	if (e->failed) {
@@ -185,6 +192,7 @@ gf_engine *gf_engine_free(gf_engine *e)
 	free(e->xo);
 	free(e->p);
 	free(e->cand);
+	nlist_free(e);
 	free(e->d);
 	free(e);
 	return NULL;

@@ -152,6 +152,77 @@ static void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
 }
 #endif
 
+/* List mode: when disk d leaves the disk of radius h about its list centre
+ * c (|r - c|^2 = nl_h2, the larger root; now if round-off put it outside
+ * and it moves out). */
+static inline double exit_time(const gf_engine *e, const gf_pos *d, const struct nl_ctr *c)
+{
+	double px = d->x - c->x, py = d->y - c->y;
+	px -= (double)((px > 0.5) - (px < -0.5));
+	py -= (double)((py > 0.5) - (py < -0.5));
+	double a = d->vx * d->vx + d->vy * d->vy, b = px * d->vx + py * d->vy;
+	double cc = px * px + py * py - e->nl_h2, u;
+	if (cc >= 0.0 && b >= 0.0)
+		u = 0.0;
+	else if (!(a > 0.0))
+		u = INFINITY;
+	else {
+		double D = b * b - a * cc, sq = sqrt(D > 0.0 ? D : 0.0);
+		u = b > 0.0 ? -cc / (b + sq) : (sq - b) / a;   /* no cancellation either way */
+		if (u < 0.0)
+			u = 0.0;
+	}
+	return d->t + u;
+}
+
+/* Cell mode: the candidates of the 3 x 3 cells around cell into own (or,
+ * on a capped grid whose cells grew, e->cand: *cand says which), gathered
+ * without branching on the counts: each cell's whole array is copied, the
+ * count says how much of it is kept.  Returns their number. */
+__attribute__((always_inline))
+static inline int32_t gather_cells(const gf_engine *e, int32_t cell, int32_t *own, int32_t **ret)
+{
+	int32_t *cand = own, nc = 0, nb[9];
+	const int32_t *cellv = e->cellv;
+	const uint8_t *cnt = e->cnt;
+	int32_t col, row, nx = e->ncol;
+	cell_col_row(e, cell, &col, &row);
+	if (e->ccap == CELL_CAP && col > 0 && col < nx - 1 && row > 0 && row < e->nrow - 1) {
+		/* inside the grid: a row's three cells are adjacent in cellv
+		 * and cnt, the order neighbour_cells gives (rows below, at,
+		 * above; columns left to right), with constant offsets */
+#pragma GCC unroll 3
+		for (int k = 0; k < 3; k++) {
+			int32_t c = cell + (k - 1) * nx - 1;
+			const int32_t *cv = &cellv[(size_t)c * CELL_CAP];
+			const uint8_t *cn = &cnt[c];
+			memcpy(&cand[nc], cv, sizeof(int32_t) * CELL_CAP);
+			nc += cn[0];
+			memcpy(&cand[nc], cv + CELL_CAP, sizeof(int32_t) * CELL_CAP);
+			nc += cn[1];
+			memcpy(&cand[nc], cv + 2 * CELL_CAP, sizeof(int32_t) * CELL_CAP);
+			nc += cn[2];
+		}
+	} else {   /* at the grid's edge (periodic), or a capped grid */
+		neighbour_cells(e, cell, nb);
+		if (e->ccap == CELL_CAP) {
+#pragma GCC unroll 9
+			for (int k = 0; k < 9; k++) {
+				memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
+				nc += cnt[nb[k]];
+			}
+		} else {   /* a capped grid whose cells grew */
+			cand = e->cand;
+			for (int k = 0; k < 9; k++) {
+				memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
+				nc += cnt[nb[k]];
+			}
+		}
+	}
+	*ret = cand;
+	return nc;
+}
+
 /* Compute disk i's next event from time e->now; returns its time. */
 static double predict(gf_engine *e, int32_t i)
 {
@@ -181,54 +252,25 @@ static double predict(gf_engine *e, int32_t i)
 				}
 		}
 	} else {
-		best = crossing_of(e, i, &partner, &wrap);
+		int32_t own[9 * CELL_CAP + CELL_CAP], nc;   /* room for 4 past the end */
+		int32_t *cand = own;
+		if (e->nlist) {
+			/* list mode: the exit from the shell, and the list (its room
+			 * has the scan's padding) */
+			best = exit_time(e, di, &e->nl_c[i]);
+			type = EV_EXIT;
+			cand = &e->nl[(size_t)i * e->nl_cap];
+			nc = e->nln[i];
+		} else {
+			best = crossing_of(e, i, &partner, &wrap);
+			type = EV_CROSS;
+			nc = gather_cells(e, dd->cell, own, &cand);
+		}
 		if (best < t_now)
 			best = t_now;
-		type = EV_CROSS;
 		/* disk i at t_now, once */
 		double ui = t_now - di->t;
 		double xi = di->x + di->vx * ui, yi = di->y + di->vy * ui, vxi = di->vx, vyi = di->vy;
-		/* gather the candidates of the 3 x 3 cells without branching on the
-		 * counts: each cell's whole array is copied, the count says how much
-		 * of it is kept */
-		int32_t own[9 * CELL_CAP + CELL_CAP], nc = 0, nb[9];   /* room for 4 past the end */
-		int32_t *cand = own;
-		const int32_t *cellv = e->cellv;
-		const uint8_t *cnt = e->cnt;
-		int32_t col, row, nx = e->ncol;
-		cell_col_row(e, dd->cell, &col, &row);
-		if (e->ccap == CELL_CAP && col > 0 && col < nx - 1 && row > 0 && row < e->nrow - 1) {
-			/* inside the grid: a row's three cells are adjacent in cellv
-			 * and cnt, the order neighbour_cells gives (rows below, at,
-			 * above; columns left to right), with constant offsets */
-#pragma GCC unroll 3
-			for (int k = 0; k < 3; k++) {
-				int32_t c = dd->cell + (k - 1) * nx - 1;
-				const int32_t *cv = &cellv[(size_t)c * CELL_CAP];
-				const uint8_t *cn = &cnt[c];
-				memcpy(&cand[nc], cv, sizeof(int32_t) * CELL_CAP);
-				nc += cn[0];
-				memcpy(&cand[nc], cv + CELL_CAP, sizeof(int32_t) * CELL_CAP);
-				nc += cn[1];
-				memcpy(&cand[nc], cv + 2 * CELL_CAP, sizeof(int32_t) * CELL_CAP);
-				nc += cn[2];
-			}
-		} else {   /* at the grid's edge (periodic), or a capped grid */
-			neighbour_cells(e, dd->cell, nb);
-			if (e->ccap == CELL_CAP) {
-#pragma GCC unroll 9
-				for (int k = 0; k < 9; k++) {
-					memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
-					nc += cnt[nb[k]];
-				}
-			} else {   /* a capped grid whose cells grew */
-				cand = e->cand;
-				for (int k = 0; k < 9; k++) {
-					memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
-					nc += cnt[nb[k]];
-				}
-			}
-		}
 		pick pk = { best, type, partner };
 		const double ref[4] = { xi, yi, vxi, vyi };
 #if GF_HAVE_AVX2

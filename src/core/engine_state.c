@@ -44,7 +44,7 @@ _Static_assert(sizeof(digest_disk) == 192, "the digest's disk record is the old 
  * all-pairs mode, where it was never set). */
 static double crossing_state(const gf_engine *e, int32_t i, int32_t *cell, int32_t *wrap)
 {
-	if (e->small) {
+	if (e->small || e->nlist) {
 		*cell = *wrap = 0;
 		return 0.0;
 	}
@@ -66,6 +66,10 @@ uint64_t gf_engine_digest(const gf_engine *e)
 		d.cross_t = crossing_state(e, i, &d.cross_cell, &d.cross_wrap);
 		h = fnv1a(h, &d, sizeof(d));
 	}
+	/* list mode: the centres (the lists are a function of them); cell-mode
+	 * digests stay those recorded before the lists */
+	if (e->nlist)
+		h = fnv1a(h, e->nl_c, sizeof(*e->nl_c) * (size_t)e->n);
 	for (int32_t i = 0; i <= e->n; i++) {
 		double t = calendar_key(&e->cal, i);
 		h = fnv1a(h, &t, sizeof(t));
@@ -94,7 +98,11 @@ _Static_assert(sizeof(gf_pos) == 40, "gf_pos changed: update engine_state_table"
  * ev_type and ev_wrap (bytes in gf_disk, I32 in the file) and the crossing
  * (not stored at all, see engine_impl.h), filled by engine_state_gather
  * and read back by engine_state_finish. */
-typedef struct disk_scratch { double cross_t; int32_t ev_type, ev_wrap, cross_cell, cross_wrap; } disk_scratch;
+typedef struct disk_scratch {
+	double cross_t;
+	int32_t ev_type, ev_wrap, cross_cell, cross_wrap;
+	double cx, cy;   /* list centre (list mode; 0 in cell mode), format 5 on */
+} disk_scratch;
 _Static_assert(sizeof(gf_accum) == 7 * 8, "gf_accum changed: update engine_state_table");
 _Static_assert(sizeof(gf_engine_config) == 11 * 8, "gf_engine_config changed: update engine_state_table");
 
@@ -133,7 +141,7 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_MEMBER(st, "disks", "cell", GF_FT_I32, d, n, cell, "", "cell index (cell mode)");
 	STATE_MEMBER(st, "disks", "ncoll", GF_FT_U64, d, n, ncoll, "", "collisions of the disk");
 	field_range(STATE_MEMBER(st, "disks", "ev_type", GF_FT_I32, x, n, ev_type, "",
-				 "pending event: 0 none, 1 collision, 2 crossing, 3 horizon"), EV_NONE, EV_HORIZON);
+				 "pending event: 0 none, 1 collision, 2 crossing, 3 horizon, 4 shell exit"), EV_NONE, EV_EXIT);
 	STATE_MEMBER(st, "disks", "ev_partner", GF_FT_I32, d, n, ev_partner, "", "collision partner or target cell");
 	field_range(STATE_MEMBER(st, "disks", "ev_wrap", GF_FT_I32, x, n, ev_wrap, "", "image shift of a crossing"), -1, 1);
 	STATE_MEMBER(st, "disks", "ev_pcount", GF_FT_U64, d, n, ev_pcount, "", "partner's ncoll at prediction");
@@ -143,6 +151,15 @@ void engine_state_table(gf_engine *e, gf_state *st)
 		    GF_FF_NOINF));
 	STATE_MEMBER(st, "disks", "cross_cell", GF_FT_I32, x, n, cross_cell, "", "cached crossing's target cell");
 	field_range(STATE_MEMBER(st, "disks", "cross_wrap", GF_FT_I32, x, n, cross_wrap, "", "cached crossing's image shift"), -1, 1);
+	/* format 5: the neighbour-list mode and the centres (a format-4 state
+	 * was written in cell mode: e->nlist stays 0, as engine_alloc left it) */
+	if (!st->loading || st->format >= 5) {
+		field_range(STATE_SCALAR(st, "engine", "neighbour_lists", GF_FT_I32, &e->nlist, "",
+					 "1: neighbour lists and shell exits, 0: cells and crossings"), 0, 1);
+		f = state_add(st, "disks", "list_centre", GF_FT_F64, 2, (uint64_t)n, 2, &x[0].cx, sizeof(*x), "L",
+			      "list mode: the centre of the disk's neighbour list (0 in cell mode)");
+		field_range(f, -1.0, 1.0);
+	}
 	/* the H5MD particle datasets, rows by identity (after disks/id, which maps them) */
 	f = state_add(st, "particles", "position", GF_FT_F64, 2, (uint64_t)n, 2, &p[0].x, sizeof(*p), "L",
 		      "lab position at the disk's own time");
@@ -207,7 +224,44 @@ void engine_state_gather(const gf_engine *e, gf_state *st)
 		x[i].ev_type = e->d[i].ev_type;
 		x[i].ev_wrap = e->d[i].ev_wrap;
 		x[i].cross_t = crossing_state(e, i, &x[i].cross_cell, &x[i].cross_wrap);
+		x[i].cx = e->nlist ? e->nl_c[i].x : 0.0;
+		x[i].cy = e->nlist ? e->nl_c[i].y : 0.0;
 	}
+}
+
+/* List mode: the centres as saved, each disk within its shell and in its
+ * centre's cell, then every list from the centres (the lists are a
+ * function of them: the run goes on bit for bit). */
+static int nlist_restore(gf_engine *e, const disk_scratch *x, char *err, size_t errlen)
+{
+	if (nlist_alloc(e) < 0) {
+		snprintf(err, errlen, "out of memory for the neighbour lists");
+		return -ENOMEM;
+	}
+	for (int32_t i = 0; i < e->n; i++) {
+		const gf_pos *p = &e->p[i];
+		double dx = p->x - x[i].cx, dy = p->y - x[i].cy;
+		dx -= (double)((dx > 0.5) - (dx < -0.5));
+		dy -= (double)((dy > 0.5) - (dy < -0.5));
+		int32_t c = cell_of_position(e, x[i].cx, x[i].cy, 0.0);
+		if (dx * dx + dy * dy > e->nl_h2 * (1.0 + 1e-6) || c != e->d[i].cell) {
+			snprintf(err, errlen, "disk record %d is %.6g sigma from its list centre "
+				 "(disks/list_centre; at most %g) or not in its cell (disks/cell %d, the "
+				 "centre's %d)", i, sqrt(dx * dx + dy * dy) / e->sigma, 0.5 * NL_SKIN,
+				 e->d[i].cell, c);
+			return -EINVAL;
+		}
+		e->nl_c[i].x = x[i].cx;
+		e->nl_c[i].y = x[i].cy;
+		cell_insert(e, i, c);
+	}
+	if (!e->failed)
+		nlist_build_all(e);
+	if (e->failed) {
+		snprintf(err, errlen, "the saved list centres are impossible: %s", e->err);
+		return -EINVAL;
+	}
+	return 0;
 }
 
 int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
@@ -240,7 +294,18 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 	}
 	e->epoch_half = e->gamma > 0 ? 0.5 / e->gamma : INFINITY;
 	origin_refresh(e);
+	int lists = e->nlist;
+	if (lists && (e->gamma != 0.0 || e->small)) {
+		snprintf(err, errlen, "state field engine/neighbour_lists is 1 in a scene with shear "
+			 "or in the all-pairs mode");
+		return -EINVAL;
+	}
 	cell_geometry(e);
+	if (lists != e->nlist) {
+		snprintf(err, errlen, "state field engine/neighbour_lists is 1 but the box is too small "
+			 "for neighbour lists");
+		return -EINVAL;
+	}
 	int32_t ncell = e->small ? 0 : e->ncol * e->nrow;
 	const disk_scratch *x = st->disks;
 	for (int32_t i = 0; i < e->n; i++) {
@@ -250,7 +315,8 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 		d->flags = 0;
 		if (e->p[i].t > e->now || (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||
 		    (!e->small && (d->cell < 0 || d->cell >= ncell ||
-				   (d->ev_type == EV_CROSS && (d->ev_partner < 0 || d->ev_partner >= ncell))))) {
+				   (d->ev_type == EV_CROSS && (d->ev_partner < 0 || d->ev_partner >= ncell)))) ||
+		    (d->ev_type == EV_EXIT && !e->nlist) || (d->ev_type == EV_CROSS && e->nlist)) {
 			snprintf(err, errlen, "disk record %d has an impossible state (own time %g after "
 				 "engine/now %g, or disks/cell %d, disks/ev_type %d, disks/ev_partner %d out "
 				 "of range)", i, e->p[i].t, e->now, d->cell, d->ev_type, d->ev_partner);
@@ -278,6 +344,12 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 			snprintf(err, errlen, "out of memory for the cells");
 			return -ENOMEM;
 		}
+		if (e->nlist) {
+			int rc = nlist_restore(e, x, err, errlen);
+			if (rc < 0)
+				return rc;
+			goto cells_done;
+		}
 		for (int32_t i = 0; i < e->n; i++)
 			cell_insert(e, i, e->d[i].cell);
 		if (e->failed) {
@@ -304,6 +376,7 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 			return -ENOMEM;
 		}
 	}
+cells_done:
 	calendar_heapify(&e->cal);
 	double md = engine_min_distance(e);
 	if (md < 1.0 - 1e-9) {

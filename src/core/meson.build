@@ -5,6 +5,7 @@ core_sources = files(
   'collide.c',
   'engine.c',         # the event loop; includes engine_predict-inl.h
   'engine_cells.c',
+  'engine_nlist.c',    # neighbour lists (dense unsheared scenes)
   'engine_new.c',
   'engine_query.c',
   'engine_state.c',

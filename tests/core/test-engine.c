@@ -1,24 +1,31 @@
 /* test-engine.c - the calendar finds every collision: against an O(N^2) search;
  * determinism; bookkeeping invariants. */
+#include <errno.h>
 #include <math.h>
 #include <string.h>
 #include "../check.h"
 #include "granflow/granflow.h"
 #include "engine_impl.h"   /* engine_set_simd */
 
-static gf_engine *make(int64_t n, double nu, double e, double rate, uint64_t seed, int small)
+static gf_engine *make_mode(int64_t n, double nu, double e, double rate, uint64_t seed, int small,
+			    int neighbour, double tc)
 {
 	gf_engine_config c = {
-		.n = n, .area_fraction = nu, .restitution = e, .tc_time = 0.0, .shear_rate = rate,
+		.n = n, .area_fraction = nu, .restitution = e, .tc_time = tc, .shear_rate = rate,
 		.temperature = 1.0, .melt = 5, .init = GF_INIT_RANDOM, .seed = seed,
 		.acc_flags = GF_ACC_KINETIC | GF_ACC_VIRIAL | GF_ACC_ANGLES, .angle_bins = 18,
-		.force_small = small,
+		.force_small = small, .neighbour = neighbour,
 	};
 	char err[512];
 	gf_engine *g = NULL;
 	int rc = gf_engine_new(&c, &g, err, sizeof(err));
 	CHECKF(rc == 0, "gf_engine_new: %s", err);
 	return g;
+}
+
+static gf_engine *make(int64_t n, double nu, double e, double rate, uint64_t seed, int small)
+{
+	return make_mode(n, nu, e, rate, seed, small, GF_NEIGHBOUR_AUTO, 0.0);
 }
 
 /* At each of `steps` collisions, the O(N^2) search over all pairs and
@@ -85,6 +92,15 @@ static void extreme_dilute(void)
 	gf_engine_free(g);
 }
 
+/* Neighbour-list mode (no shear) against the brute force: elastic, and
+ * inelastic with the TC model. */
+static void lists_against_bruteforce(int64_t n, double nu, double e, double tc, int neighbour, int steps)
+{
+	gf_engine *g = make_mode(n, nu, e, 0.0, 4321 + (uint64_t)n, 0, neighbour, tc);
+	CHECKF(g->nlist && !g->small, "N=%lld nu=%g: neighbour lists not in force", (long long)n, nu);
+	bruteforce_steps(g, n, nu, e, 0.0, steps, 0);   /* (frees g) */
+}
+
 static void bruteforce_steps(gf_engine *g, int64_t n, double nu, double e, double rate, int steps, int small)
 {
 	int mism = 0;
@@ -106,9 +122,10 @@ static void bruteforce_steps(gf_engine *g, int64_t n, double nu, double e, doubl
 		}
 	}
 	CHECKF(mism < steps / 1000 + 2, "%d tie mismatches", mism);
-	printf("bruteforce N=%lld nu=%.3g e=%.2f rate=%g %s: %d collisions match (t=%.4g, %d ties)\n",
-	       (long long)n, nu, e, rate, gf_engine_small_mode(g) ? "all-pairs" : g->capped ? "capped cells" : "cells",
-	       steps, gf_engine_time(g), mism);
+	printf("bruteforce N=%lld nu=%.3g e=%.2f rate=%g %s: %d collisions match (t=%.4g, %d ties, "
+	       "%llu made elastic by TC)\n", (long long)n, nu, e, rate, gf_engine_small_mode(g) ? "all-pairs"
+	       : g->nlist ? "neighbour lists" : g->capped ? "capped cells" : "cells",
+	       steps, gf_engine_time(g), mism, (unsigned long long)gf_engine_tc_count(g));
 	gf_engine_free(g);
 }
 
@@ -139,9 +156,10 @@ static void determinism(void)
 
 /* The AVX2 and the scalar candidate scans give bitwise the same run: two
  * copies of one state, advanced with one scan each, stay equal. */
-static void scans_agree(int64_t n, double nu, double e, double rate)
+static void scans_agree(int64_t n, double nu, double e, double rate, int neighbour)
 {
-	gf_engine *a = make(n, nu, e, rate, 7, 0), *b = make(n, nu, e, rate, 7, 0);
+	gf_engine *a = make_mode(n, nu, e, rate, 7, 0, neighbour, 0.0);
+	gf_engine *b = make_mode(n, nu, e, rate, 7, 0, neighbour, 0.0);
 	if (!engine_set_simd(a, 1)) {
 		printf("scans: this CPU has no AVX2, only the scalar scan runs\n");
 		gf_engine_free(a); gf_engine_free(b);
@@ -154,8 +172,8 @@ static void scans_agree(int64_t n, double nu, double e, double rate)
 		CHECKF(gf_engine_digest(a) == gf_engine_digest(b), "N=%lld nu=%g rate=%g: AVX2 and scalar "
 		       "scans differ after %d x 20000 collisions", (long long)n, nu, rate, k + 1);
 	}
-	printf("scans N=%lld nu=%.2f e=%.2f rate=%g: AVX2 and scalar agree over 2e5 collisions\n",
-	       (long long)n, nu, e, rate);
+	printf("scans N=%lld nu=%.2f e=%.2f rate=%g %s: AVX2 and scalar agree over 2e5 collisions\n",
+	       (long long)n, nu, e, rate, a->nlist ? "lists" : "cells");
 	gf_engine_free(a); gf_engine_free(b);
 }
 
@@ -187,6 +205,30 @@ static void time_limit(void)
 	gf_engine_free(g);
 }
 
+/* The auto rule: lists without shear from nu = 0.7, cells otherwise (and
+ * in a box too small for them); lists under shear are refused. */
+static void mode_choice(void)
+{
+	struct { double nu, rate; int mode; int64_t n; int lists; } c[] = {
+		{ 0.8, 0.0, GF_NEIGHBOUR_AUTO, 1024, 1 }, { 0.7, 0.0, GF_NEIGHBOUR_AUTO, 1024, 1 },
+		{ 0.69, 0.0, GF_NEIGHBOUR_AUTO, 1024, 0 }, { 0.5, 0.0, GF_NEIGHBOUR_AUTO, 1024, 0 },
+		{ 0.8, 1.0, GF_NEIGHBOUR_AUTO, 1024, 0 }, { 0.8, 0.0, GF_NEIGHBOUR_CELLS, 1024, 0 },
+		{ 0.5, 0.0, GF_NEIGHBOUR_LISTS, 1024, 1 }, { 0.8, 0.0, GF_NEIGHBOUR_AUTO, 16, 0 },
+	};
+	for (size_t k = 0; k < sizeof(c) / sizeof(c[0]); k++) {
+		gf_engine *g = make_mode(c[k].n, c[k].nu, 1.0, c[k].rate, 3, 0, c[k].mode, 0.0);
+		CHECKF(g && g->nlist == c[k].lists, "case %zu: nu=%g rate=%g mode %d: lists %d", k, c[k].nu,
+		       c[k].rate, c[k].mode, g ? g->nlist : -1);
+		gf_engine_free(g);
+	}
+	gf_engine_config bad = { .n = 1024, .area_fraction = 0.8, .restitution = 1.0, .shear_rate = 1.0,
+				 .temperature = 1.0, .init = GF_INIT_RANDOM, .seed = 1, .neighbour = GF_NEIGHBOUR_LISTS };
+	char err[512];
+	gf_engine *g = NULL;
+	CHECK(gf_engine_new(&bad, &g, err, sizeof(err)) == -EINVAL && !g);
+	printf("mode choice: ok\n");
+}
+
 int main(void)
 {
 	/* cell mode (N = 64: 8 x 10 cells) and all-pairs mode (N = 16, and 64 forced) */
@@ -201,9 +243,19 @@ int main(void)
 	capped_grid(0.0, 1.0, 1000);  /* elastic: a gas at rest would cool for ever */
 	extreme_dilute();
 	determinism();
-	scans_agree(2000, 0.5, 0.7, 1.0);
-	scans_agree(2000, 0.8, 1.0, 0.0);
-	scans_agree(500, 0.3, 0.9, 1.0);
+	scans_agree(2000, 0.5, 0.7, 1.0, GF_NEIGHBOUR_AUTO);
+	scans_agree(2000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_CELLS);
+	scans_agree(2000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO);    /* lists */
+	scans_agree(2000, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS);
+	scans_agree(500, 0.3, 0.9, 1.0, GF_NEIGHBOUR_AUTO);
+	mode_choice();
+	/* neighbour lists: elastic at the auto rule's densities and forced at
+	 * 0.5 (an exit every few predictions), inelastic with TC */
+	lists_against_bruteforce(64, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 100000);
+	lists_against_bruteforce(64, 0.72, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 100000);
+	lists_against_bruteforce(64, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS, 100000);
+	lists_against_bruteforce(64, 0.75, 0.9, 1e-3, GF_NEIGHBOUR_AUTO, 100000);
+	lists_against_bruteforce(256, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 20000);
 	invariants(1.0);
 	invariants(0.0);
 	time_limit();
