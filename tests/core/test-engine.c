@@ -254,7 +254,7 @@ int main(void)
 	lists_against_bruteforce(64, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 100000);
 	lists_against_bruteforce(64, 0.72, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 100000);
 	lists_against_bruteforce(64, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS, 100000);
-	lists_against_bruteforce(64, 0.75, 0.9, 1e-3, GF_NEIGHBOUR_AUTO, 100000);
+	lists_against_bruteforce(64, 0.75, 0.98, 0.05, GF_NEIGHBOUR_AUTO, 100000);   /* cools: to t ~ 1e8 */
 	lists_against_bruteforce(256, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 20000);
 	invariants(1.0);
 	invariants(0.0);

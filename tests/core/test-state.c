@@ -390,6 +390,74 @@ static void kept_crossings(void)
 	gf_run_free(c);
 }
 
+/* Copy the fields of src that dst has, by name (dst of another format). */
+static void copy_by_name(gf_state *src, gf_state *dst)
+{
+	for (size_t k = 0; k < gf_state_count(dst); k++) {
+		gf_field *b = gf_state_at(dst, k);
+		size_t q = 0;
+		while (q < gf_state_count(src) && (strcmp(gf_state_at(src, q)->module, b->module) ||
+						   strcmp(gf_state_at(src, q)->name, b->name)))
+			q++;
+		CHECKF(q < gf_state_count(src), "%s/%s not saved", b->module, b->name);
+		gf_field *a = gf_state_at(src, q);
+		if (b->flags & GF_FF_VARLEN)
+			CHECK(gf_state_resize(dst, k, a->dims[0]) == 0);
+		memcpy(b->data, a->data, gf_field_count(a) * gf_field_type_size(a->type));
+	}
+}
+
+/* Neighbour-list mode (nu = 0.8 without shear): a state saved mid-run has
+ * the centres, the restored run rebuilds the lists from them and goes on bit
+ * for bit; a centre too far from its disk is refused.  A format-4 state of
+ * the same scene (cell mode, as every format-4 writer ran) loads in cell
+ * mode and goes on as the run in cell mode does. */
+static void list_state(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 400; s.shear_rate = 0.0; s.restitution = 1.0; s.area_fraction = 0.8;
+	s.equilibrate = 20; s.measure = 200;
+	gf_run *a = start(&s, 12345), *ref = start(&s, 12345), *b;
+	char err[512];
+	CHECK(gf_run_engine(a)->nlist);
+	CHECKF(copy_run(&s, a, &b, err, sizeof(err), NULL, NULL) == 0, "%s", err);
+	CHECK(gf_run_engine(b)->nlist && gf_run_digest(a) == gf_run_digest(b));
+	for (int k = 0; k < 3; k++) {
+		CHECK(gf_run_step(b, 30000, 2.0) == 0);
+		CHECK(gf_run_step(ref, 30000, 2.0) == 0);
+		CHECKF(gf_run_digest(b) == gf_run_digest(ref), "list mode: the restored run parts after %d x 30000", k + 1);
+	}
+	struct edit { const char *module, *name; size_t at; double v; } ed = { "disks", "list_centre", 6, 0.4 };
+	gf_run *d = (gf_run *)0x1;
+	CHECK(copy_run(&s, a, &d, err, sizeof(err), set_value, &ed) == -EINVAL);
+	CHECKF(strstr(err, "from its list centre") != NULL, "%s", err);
+	CHECK(d == (gf_run *)0x1);
+	/* format 4: switch a copy of the run to cell mode (what a format-4 writer ran) */
+	gf_engine *ea = gf_run_engine(a);
+	ea->nlist = 0;
+	cell_geometry(ea);
+	CHECK(cells_alloc(ea) == 0);
+	engine_resync(ea);
+	gf_run *c;
+	CHECK(copy_run(&s, a, &c, err, sizeof(err), NULL, NULL) == 0);   /* the reference, cell mode */
+	gf_state *src, *dst;
+	CHECK(gf_state_save(a, &src) == 0);
+	CHECKF(gf_state_open_format(&s, 4, &dst, err, sizeof(err)) == 0, "%s", err);
+	CHECK(gf_state_count(dst) + 2 == gf_state_count(src));
+	copy_by_name(src, dst);
+	gf_run *v4;
+	CHECKF(gf_state_load(dst, &v4, err, sizeof(err)) == 0, "format 4: %s", err);
+	CHECK(!gf_run_engine(v4)->nlist && !gf_run_engine(c)->nlist);
+	CHECK(gf_run_step(v4, 30000, 2.0) == 0 && gf_run_step(c, 30000, 2.0) == 0);
+	CHECK(gf_run_digest(v4) == gf_run_digest(c));
+	printf("list state: restored bit for bit over 9e4 collisions (digest %016llx), a far centre "
+	       "refused, format 4 in cell mode\n", (unsigned long long)gf_run_digest(ref));
+	gf_state_free(src);
+	gf_state_free(dst);
+	gf_run_free(a); gf_run_free(b); gf_run_free(c); gf_run_free(v4); gf_run_free(ref);
+}
+
 int main(void)
 {
 	continuation(1.0, 0.7, 0.5);
@@ -399,5 +467,7 @@ int main(void)
 	blocks_bounds();
 	until_time_slicing();
 	kept_crossings();
+	list_state();
+	continuation(0.0, 1.0, 0.8);   /* neighbour lists */
 	return 0;
 }
