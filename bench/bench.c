@@ -22,7 +22,9 @@
  * VmRSS before) / N, from /proc/self/status) and the peak RSS (VmHWM at the
  * end) / N.  WINDOW OPTIONS, before the mode: --windows K (1-3),
  * --window-per-disk X, --warmup-per-disk X, --window-s S (CPU seconds),
- * --no-digest (--case without the digest, for short windows at large N).
+ * --no-digest (--case without the digest, for short windows at large N),
+ * --neighbour cells|lists|auto (the engine's candidate search, default
+ * auto: lists without shear from nu = 0.7).
  *
  * Each case runs in a child process (fork), so every case starts from the
  * same resident-memory baseline.  Prints a markdown table on stdout (and
@@ -83,6 +85,7 @@ static double window_s = 2.0;   /* CPU seconds in a window, at least */
 #define EMPTY_TAIL " | | | | | | | | |\n"
 
 static int show_digest;   /* --case: print the digest after the row */
+static int neighbour_mode = GF_NEIGHBOUR_AUTO;   /* --neighbour cells|lists|auto */
 
 static void sort3(double *r, int k)
 {
@@ -101,7 +104,7 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 		.n = n_disks, .area_fraction = nu, .restitution = e_rest,
 		.tc_time = s.tc_time, .shear_rate = rate,
 		.temperature = s.temperature, .melt = s.melt, .init = s.init,
-		.seed = s.seed, .acc_flags = GF_ACC_KINETIC | GF_ACC_VIRIAL,
+		.seed = s.seed, .acc_flags = GF_ACC_KINETIC | GF_ACC_VIRIAL, .neighbour = neighbour_mode,
 	};
 	char err[1024];
 	gf_engine *e = NULL;
@@ -247,7 +250,7 @@ static int obs_open(obs_case *c, int way, int64_t n, double nu, int elastic)
 		.shear_rate = s.shear_rate, .temperature = s.temperature, .melt = s.melt,
 		.init = s.init, .seed = s.seed,
 		.acc_flags = way == OBS_BARE ? 0 : GF_ACC_KINETIC | GF_ACC_VIRIAL | GF_ACC_ANGLES,
-		.angle_bins = way == OBS_BARE ? 0 : s.angle_bins,
+		.angle_bins = way == OBS_BARE ? 0 : s.angle_bins, .neighbour = neighbour_mode,
 	};
 	if (gf_engine_new(&cfg, &c->e, err, sizeof(err)) < 0) {
 		fprintf(stderr, "bench: %s\n", err);
@@ -413,6 +416,16 @@ int main(int argc, char **argv)
 			return 2;
 		if (w > 0)
 			continue;
+		if (!strcmp(argv[k], "--neighbour") && k + 1 < argc) {
+			const char *m = argv[++k];
+			neighbour_mode = !strcmp(m, "cells") ? GF_NEIGHBOUR_CELLS : !strcmp(m, "lists")
+					 ? GF_NEIGHBOUR_LISTS : !strcmp(m, "auto") ? GF_NEIGHBOUR_AUTO : -1;
+			if (neighbour_mode < 0) {
+				fprintf(stderr, "bench: --neighbour is cells, lists or auto (got '%s')\n", m);
+				return 2;
+			}
+			continue;
+		}
 		if (!strcmp(argv[k], "--no-digest")) {
 			no_digest = 1;   /* --case: no run to the digest mark (short windows at large N) */
 			continue;
