@@ -59,7 +59,8 @@ static inline double pair_root(gf_engine *e, double dx, double dy, double wx, do
  * at least c2 / (-2 b) after t_now since sqrt(D) <= -b, could beat the best
  * so far (with the best infinite and b = 0 the product is NaN: not taken).
  * Disk i is among the candidates with exactly zero separation and b = 0. */
-static void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int32_t nc,
+__attribute__((always_inline))
+static inline void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int32_t nc,
 			const double ref[4], double t_now, double tau, pick *p)
 {
 	double g = e->gamma, s2 = e->sigma2;
@@ -90,8 +91,8 @@ static void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int32_t nc
  * against the best before them; a lane scan_scalar would have skipped after
  * a better time earlier in the group is offered and loses, so the pick is
  * the same.  cand must have room for 4 entries past nc (padded with i). */
-__attribute__((target("avx2")))
-static void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
+__attribute__((target("avx2"), always_inline))   /* into both copies of predict */
+static inline void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
 		      const double ref[4], double t_now, double tau, pick *p)
 {
 	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
@@ -223,8 +224,11 @@ static inline int32_t gather_cells(const gf_engine *e, int32_t cell, int32_t *ow
 	return nc;
 }
 
-/* Compute disk i's next event from time e->now; returns its time. */
-static double predict(gf_engine *e, int32_t i)
+/* Compute disk i's next event from time e->now; returns its time.  lists
+ * is e->nlist, a constant in each of the two copies below, so that the
+ * cell mode's code is what it was before the lists. */
+__attribute__((always_inline))
+static inline double predict_in(gf_engine *e, int32_t i, const int lists)
 {
 	gf_pos *di = &e->p[i];
 	gf_disk *dd = &e->d[i];
@@ -254,7 +258,7 @@ static double predict(gf_engine *e, int32_t i)
 	} else {
 		int32_t own[9 * CELL_CAP + CELL_CAP], nc;   /* room for 4 past the end */
 		int32_t *cand = own;
-		if (e->nlist) {
+		if (lists) {
 			/* list mode: the exit from the shell, and the list (its room
 			 * has the scan's padding) */
 			best = exit_time(e, di, &e->nl_c[i]);
@@ -293,6 +297,14 @@ static double predict(gf_engine *e, int32_t i)
 	dd->ev_wrap = (int8_t)wrap;
 	dd->ev_pcount = type == EV_COLL ? e->d[partner].ncoll : 0;
 	return best;
+}
+
+static double predict_cells(gf_engine *e, int32_t i) { return predict_in(e, i, 0); }
+static double predict_lists(gf_engine *e, int32_t i) { return predict_in(e, i, 1); }
+
+static inline double predict(gf_engine *e, int32_t i)
+{
+	return e->nlist ? predict_lists(e, i) : predict_cells(e, i);
 }
 
 static inline void repredict(gf_engine *e, int32_t i)

@@ -880,7 +880,7 @@ static void test_fields_damaged(void)
 	/* out of range, NaN (with a consistent checksum) */
 	write_all(p, buf, len);
 	patch_field_value(p, run, "disks", "ev_type", 17, 9);
-	expect_invalid(p, "state field /granflow/state/disks/ev_type[17] is out of range: 9 (allowed 0 to 3)");
+	expect_invalid(p, "state field /granflow/state/disks/ev_type[17] is out of range: 9 (allowed 0 to 4)");
 	n++;
 	write_all(p, buf, len);
 	patch_field_value(p, run, "rng", "mti", 0, 700);
