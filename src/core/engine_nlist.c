@@ -110,31 +110,58 @@ static inline int nl_near(const gf_engine *e, const struct nl_ctr *a, const stru
 	return dx * dx + dy * dy < e->nl_rc2;
 }
 
+/* The pair (i, j) into both lists if their centres are near. */
+static inline void nl_pair(gf_engine *e, int32_t i, int32_t j)
+{
+	if (nl_near(e, &e->nl_c[i], &e->nl_c[j])) {
+		nl_add(e, i, j);
+		nl_add(e, j, i);
+	}
+}
+
 /* Add to i's list (and i to theirs) the disks of the 3 x 3 cells around
- * i's cell near its centre; only j > i when all lists are being built. */
-static void nl_gather(gf_engine *e, int32_t i, int only_above)
+ * i's cell near its centre. */
+static void nl_gather(gf_engine *e, int32_t i)
 {
 	int32_t nb[9];
 	neighbour_cells(e, e->d[i].cell, nb);
 	for (int k = 0; k < 9; k++) {
 		const int32_t *v = &e->cellv[(size_t)nb[k] * e->ccap];
 		for (int32_t q = 0; q < e->cnt[nb[k]]; q++) {
-			int32_t j = v[q];
-			if (j == i || (only_above && j < i) || !nl_near(e, &e->nl_c[i], &e->nl_c[j]))
-				continue;
-			nl_add(e, i, j);
-			nl_add(e, j, i);
+			if (v[q] != i)
+				nl_pair(e, i, v[q]);
 		}
 	}
 }
 
 /* The cells hold the disks (by centre) and the centres are set: every
- * list from them. */
+ * list from them.  Each pair of cells once: a cell with itself and with
+ * the four ahead of it (right; below left, below, below right), which on
+ * a periodic grid of at least 4 x 4 cells never meet from both sides. */
 void nlist_build_all(gf_engine *e)
 {
 	memset(e->nln, 0, (size_t)e->n);
-	for (int32_t i = 0; i < e->n; i++)
-		nl_gather(e, i, 1);
+	int32_t nx = e->ncol, ny = e->nrow, cap = e->ccap;
+	for (int32_t row = 0; row < ny; row++)
+		for (int32_t col = 0; col < nx; col++) {
+			int32_t c = cell_index(e, col, row), na = e->cnt[c];
+			if (!na)
+				continue;
+			int32_t cr = col + 1 == nx ? 0 : col + 1, cl = col == 0 ? nx - 1 : col - 1;
+			int32_t ru = row + 1 == ny ? 0 : row + 1;
+			const int32_t ahead[4] = { cell_index(e, cr, row), cell_index(e, cl, ru),
+						   cell_index(e, col, ru), cell_index(e, cr, ru) };
+			const int32_t *va = &e->cellv[(size_t)c * cap];
+			for (int32_t qa = 0; qa < na; qa++) {
+				for (int32_t qb = qa + 1; qb < na; qb++)
+					nl_pair(e, va[qa], va[qb]);
+				for (int k = 0; k < 4; k++) {
+					const int32_t *vb = &e->cellv[(size_t)ahead[k] * cap];
+					for (int32_t qb = 0; qb < e->cnt[ahead[k]]; qb++)
+						nl_pair(e, va[qa], vb[qb]);
+				}
+			}
+		}
 }
 
 /* Disk i (at its own time e->now) leaves its shell: its position becomes
@@ -152,5 +179,5 @@ void nlist_rebuild(gf_engine *e, int32_t i)
 		cell_remove(e, i);
 		cell_insert(e, i, c);
 	}
-	nl_gather(e, i, 0);
+	nl_gather(e, i);
 }
