@@ -91,8 +91,12 @@ static inline void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int
  * against the best before them; a lane scan_scalar would have skipped after
  * a better time earlier in the group is offered and loses, so the pick is
  * the same.  cand must have room for 4 entries past nc (padded with i). */
-__attribute__((target("avx2"), always_inline))   /* into both copies of predict */
-static inline void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
+#if defined(__AVX2__)   /* the unit is built for AVX2 (-march=x86-64-v3): into both copies of predict */
+#define SCAN_AVX2_FN __attribute__((target("avx2"), always_inline)) inline
+#else                   /* a generic build: a call (an AVX2 function cannot be inlined there) */
+#define SCAN_AVX2_FN __attribute__((target("avx2"), noinline))
+#endif
+static SCAN_AVX2_FN void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
 		      const double ref[4], double t_now, double tau, pick *p)
 {
 	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
