@@ -13,3 +13,7 @@ socket_load = executable('socket_load', 'socket-load.c',
 start_check = executable('start_check', 'start-check.c',
   dependencies : [core_dep],
   install : false)
+# nlist-check: neighbour lists against cells, Z and the collision frequency over seeds.
+nlist_check = executable('nlist_check', 'nlist-check.c',
+  dependencies : [core_dep], include_directories : include_directories('../src/core'),
+  install : false)
