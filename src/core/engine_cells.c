@@ -76,8 +76,9 @@ void cell_insert(gf_engine *e, int32_t i, int32_t c)
 	/* (list mode: centres may be closer than sigma, the cells grow too) */
 	if (k >= e->ccap && (!(e->capped || e->nlist) || cells_grow(e) < 0)) {
 		if (e->capped || e->nlist)   /* 255 disks in a cell of a dilute scene, or out of memory */
-			engine_fail(e, GF_EOVERLAP, "cell %d of the dilute grid cannot hold more than "
-			            "%d disks (disk %d joining) at t = %.12g", c, e->ccap, i,
+			engine_fail(e, GF_EOVERLAP, "cell %d of the %s cannot hold more than "
+			            "%d disks (disk %d joining) at t = %.12g", c,
+			            e->nlist ? "neighbour lists' grid" : "dilute grid", e->ccap, i,
 			            engine_abs_time(e, e->now));
 		else
 			engine_fail(e, GF_EOVERLAP, "cell %d would hold more than %d disks (disk %d "
