@@ -3,6 +3,7 @@
  * The row is all the run knows of an observable (observe.h); its name is
  * the one the scene's observables list, /observables and the protocol use.
  */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include "observe.h"
@@ -64,7 +65,8 @@ double gf_scene_series_overhead(const gf_scene *s, char *msg, size_t len)
 	if (msg && len)
 		msg[0] = 0;
 	if (msg && len && f > 1.0) {
-		long long keep = (long long)(10.0 * (double)s->count / GF_SERIES_DISKS_PER_COLLISION);
+		/* rounded up: the value named keeps it at most a tenth for any N */
+		long long keep = (long long)ceil(10.0 * (double)s->count / GF_SERIES_DISKS_PER_COLLISION);
 		snprintf(msg, len, "sampling.series_every = %lld at N = %lld: every series point passes "
 			 "over all disks (%s), about the work of N/%d collisions, so the sampling "
 			 "would take ~%.3g times the collisions' CPU time; sampling.series_every >= "

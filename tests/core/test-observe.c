@@ -10,7 +10,9 @@
  *    the default scene, above 1 with a sentence naming the key at N = 10^6,
  *    0 when only T (O(1) per point) is sampled.
  */
+#include <inttypes.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "../check.h"
@@ -297,6 +299,17 @@ static void series_cost(void)
 	s.series_every = 250000;       /* the value the sentence names: a tenth */
 	CHECKF(fabs(gf_scene_series_overhead(&s, msg, sizeof(msg)) - 0.1) < 1e-12 && !msg[0],
 	       "at the named value: '%s'", msg);
+	/* an N that 4 does not divide: the value named still keeps it at most a
+	 * tenth (rounded up, not down) */
+	s.count = 1000003;
+	s.series_every = 400;
+	CHECK(gf_scene_series_overhead(&s, msg, sizeof(msg)) > 1);
+	const char *at = strstr(msg, ">= ");
+	CHECKF(at && sscanf(at + 3, "%" SCNd64, &s.series_every) == 1, "'%s'", msg);
+	f = gf_scene_series_overhead(&s, msg, sizeof(msg));
+	CHECKF(f <= 0.1 && !msg[0], "N = 1000003 at the named series_every %lld: %.10g",
+	       (long long)s.series_every, f);
+	s.count = 1000000;
 	s.series_every = 400;
 	s.observables = GF_OBS_TEMPERATURE | GF_OBS_STRESS;
 	CHECK(gf_scene_series_overhead(&s, NULL, 0) == 0.0);
