@@ -133,6 +133,18 @@ static int stores_rows(const field_io *io, uint64_t rows)
 	return (hsize_t)H5Dget_storage_size(io->o) >= (hsize_t)(rows * per_row);
 }
 
+/* The loaded value of the integer scalar f (a bound gf_state_max_rows named:
+ * below its maxlen, or not positive) as the file has it. */
+static long long bound_value(const gf_field *f)
+{
+	switch (f->type) {
+	case GF_FT_I64: return (long long)*(const int64_t *)f->data;
+	case GF_FT_U64: return (long long)*(const uint64_t *)f->data;
+	case GF_FT_I32: return (long long)*(const int32_t *)f->data;
+	default: return (long long)*(const uint32_t *)f->data;
+	}
+}
+
 /* A GF_FF_VARLEN field takes the file's length, within what the state
  * allows (gf_state_max_rows: maxlen, or the count of its series) and what
  * the dataset stores, before any memory is sized from it. */
@@ -144,8 +156,8 @@ static int field_take_length(gf_state *st, size_t k, const field_io *io, uint64_
 	if (rows > most) {
 		if (by) {
 			snprintf(err, errlen, "state field %s has %llu rows, more than the points pushed: its "
-				 "group's %s is %llu (the file is damaged)", io->path,
-				 (unsigned long long)rows, by->name, (unsigned long long)most);
+				 "group's %s is %lld (the file is damaged)", io->path,
+				 (unsigned long long)rows, by->name, bound_value(by));
 		} else {
 			snprintf(err, errlen, "state field %s has %llu rows, more than the %llu it may hold "
 				 "(the file is damaged)", io->path, (unsigned long long)rows,

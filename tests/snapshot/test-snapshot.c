@@ -896,6 +896,14 @@ static void test_fields_damaged(void)
 		expect_invalid(p, "state field /granflow/state/series/T/step does not store its 1073741824 "
 			       "rows (the file is damaged)");
 		n++;
+		/* a negative count is named as the file has it, not as the bound 0 */
+		write_all(p, buf, len);
+		replace_object(p, "/granflow/state/series/T", "count", 1, H5T_STD_I64LE, 0, NULL, -3.0);
+		snprintf(want, sizeof want, "state field /granflow/state/series/T/step has %lld rows, more "
+			 "than the points pushed: its group's count is -3 (the file is damaged)",
+			 (long long)count);
+		expect_invalid(p, want);
+		n++;
 	}
 	/* missing */
 	write_all(p, buf, len);
