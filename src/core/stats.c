@@ -420,7 +420,9 @@ static int estimate_range(const gf_blocks *b, int k0, int k1, gf_stat_fn f, void
 			for (int i = 0; i < ns && ok; i++)
 				ok = !isnan(pseudo_values(s, m, nvar, slow->f, slow->ctx[i], tot, tmp,
 							  x + (size_t)i * m));
-			if (ok) {
+			/* an exactly constant y (error 0) has no slow part to add:
+			 * the rescaling below would be 0/0 */
+			if (ok && err > 0) {
 				double c = err * err * m, extra = slow_part(y, x, ns, m, w, z, &fz);
 				/* tau scales with the variance it is read from */
 				tau *= (c + extra) / c;

@@ -776,6 +776,29 @@ static void test_osc_slow(void)
 	}
 }
 
+/* (11) An average that is exactly constant (a crystalline fraction of 0 in a
+ * dilute run) has error 0 with or without slow variables: the slow part's
+ * rescaling by (c + extra) / c must not turn its zero spread into 0/0. */
+static void test_constant_slow(void)
+{
+	void *ctx[1] = { NULL };
+	gf_slow slow = { 1, slow_var, ctx };
+	gf_blocks *b = gf_blocks_new(3, 512);
+	gf_estimate e, ep;
+
+	CHECK(b);
+	rng_state = 5;
+	for (long t = 0; t < 40000; t++)
+		gf_blocks_add(b, (double[]){ 1, 0, rng_normal() });
+	CHECK(gf_blocks_estimate(b, b->total, ratio, NULL, &ep) == 0);
+	CHECK(gf_blocks_estimate_slow(b, b->total, ratio, NULL, &slow, &e) == 0);
+	printf("constant series: plain %s %g, with a slow variable %s %g\n",
+	       gf_err_reason(ep.status), ep.err, gf_err_reason(e.status), e.err);
+	CHECK(ep.status == GF_ERR_OK && ep.err == 0);
+	CHECK(e.status == GF_ERR_OK && e.err == 0);
+	gf_blocks_free(b);
+}
+
 int main(void)
 {
 	test_merge();
@@ -789,6 +812,7 @@ int main(void)
 	test_slow_variables();
 	test_oscillating();
 	test_osc_slow();
+	test_constant_slow();
 	printf("test-stats: all checks passed\n");
 	return 0;
 }
