@@ -281,6 +281,16 @@ static void slow_guard(gf_estimate *e, int k, const guard *g)
 	}
 }
 
+/* gamma_cal's drift compares the two halves' means with their errors, so
+ * each half must hold the MODE_NEFF mode times its error is trusted from
+ * (by the longest of the mode's and gamma_cal's own times, as slow_guard):
+ * a half that holds fewer has a too small error and inflates |z|. */
+static int halves_hold_mode(const guard *g, const gf_estimate *e)
+{
+	double t = isfinite(e->tau) && e->tau > g->mode_max ? e->tau : g->mode_max;
+	return g->mode_ok && 0.5 * g->mode_len / (2 * t) >= MODE_NEFF;
+}
+
 /* Every run.target_error entry reached by a trusted error (an error that
  * is "too short to tell" never stops a run). */
 int run_targets_reached(const gf_run *r)
@@ -500,7 +510,7 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 		ret->tau_time[k] = e->tau * time_per_el;
 		ret->tau_collisions[k] = e->tau * coll_per_el;
 		double z;
-		if (avg_drift(r, k, &z) == 0 && isfinite(z))
+		if (avg_drift(r, k, &z) == 0 && isfinite(z) && (k != GF_AVG_GAMMA_CAL || halves_hold_mode(&tg, e)))
 			ret->drift_z[k] = z;
 		if (ret->target[k] > 0 && e->status == GF_ERR_OK) {
 			double more = e->err <= ret->target[k] ? 0.0

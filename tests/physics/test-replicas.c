@@ -49,6 +49,13 @@ int main(void)
 				       "seed %d: gamma_cal error %s", i + 1, gf_err_reason(e->status));
 				CHECKF(e->status != GF_ERR_OK || mode_times >= 2 * GF_MIN_NEFF,
 				       "seed %d: gamma_cal trusted on %.1f mode times", i + 1, mode_times);
+				/* its drift z compares the halves: each must hold the
+				 * mode times a trusted error needs */
+				double half_times = 0.5 * rep.measured_time /
+					(2 * fmax(rep.slow_tau_time, rep.tau_time[GF_AVG_GAMMA_CAL]));
+				CHECKF(!isfinite(rep.drift_z[GF_AVG_GAMMA_CAL]) || half_times >= 2 * GF_MIN_NEFF,
+				       "seed %d: gamma_cal drift z %.2f from halves of %.1f mode times", i + 1,
+				       rep.drift_z[GF_AVG_GAMMA_CAL], half_times);
 				gcal_ok += e->status == GF_ERR_OK;
 			} else {
 				CHECKF(e->status == GF_ERR_OK, "seed %d: %s error %s (n_eff %.1f)", i + 1,
