@@ -104,9 +104,7 @@ static void nl_remove(gf_engine *e, int32_t i, int32_t j)
  * symmetric bit for bit, since d(j, i) = -d(i, j) exactly. */
 static inline int nl_near(const gf_engine *e, const struct nl_ctr *a, const struct nl_ctr *b)
 {
-	double dx = b->x - a->x, dy = b->y - a->y;
-	dx -= (double)((dx > 0.5) - (dx < -0.5));
-	dy -= (double)((dy > 0.5) - (dy < -0.5));
+	double dx = le_min_image1(b->x - a->x), dy = le_min_image1(b->y - a->y);
 	return dx * dx + dy * dy < e->nl_rc2;
 }
 

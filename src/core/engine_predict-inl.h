@@ -162,9 +162,7 @@ static SCAN_AVX2_FN void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32
  * and it moves out). */
 static inline double exit_time(const gf_engine *e, const gf_pos *d, const struct nl_ctr *c)
 {
-	double px = d->x - c->x, py = d->y - c->y;
-	px -= (double)((px > 0.5) - (px < -0.5));
-	py -= (double)((py > 0.5) - (py < -0.5));
+	double px = le_min_image1(d->x - c->x), py = le_min_image1(d->y - c->y);
 	double a = d->vx * d->vx + d->vy * d->vy, b = px * d->vx + py * d->vy;
 	double cc = px * px + py * py - e->nl_h2, u;
 	if (cc >= 0.0 && b >= 0.0)

@@ -19,6 +19,13 @@ static inline double le_wrap1(double u)
 	return u;
 }
 
+/* Minimum image of a separation u in (-1, 1) on the plain torus (no
+ * shear): odd in u bit for bit, so d(j, i) = -d(i, j) exactly. */
+static inline double le_min_image1(double u)
+{
+	return u - (double)((u > 0.5) - (u < -0.5));
+}
+
 /* Wrap position and velocity of one disk into the box: crossing y = +1/2
  * re-enters at y - 1 with x - off and vx - gamma (and the reverse). */
 static inline void le_wrap(double *x, double *y, double *vx, double off, double gamma)
