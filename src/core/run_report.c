@@ -270,10 +270,11 @@ static void guard_range(const gf_run *r, uint64_t upto, guard *g)
  * trusted only if the mode's is and the range holds MODE_NEFF samples by
  * gamma_cal's own tau too: a replica whose gamma_cal alone looks
  * short-correlated is the one whose tau is underestimated. */
+static int mode_holds(const guard *g, const gf_estimate *e, double share);
+
 static void slow_guard(gf_estimate *e, int k, const guard *g)
 {
-	int gcal_short = k == GF_AVG_GAMMA_CAL &&
-		(!g->mode_ok || !(g->mode_len / (2 * e->tau) >= MODE_NEFF));
+	int gcal_short = k == GF_AVG_GAMMA_CAL && !mode_holds(g, e, 1.0);
 	if (e->status == GF_ERR_OK && (!g->covered || (g->have_t && g->t.status != GF_ERR_OK) ||
 				       gcal_short)) {
 		e->status = GF_ERR_TOO_SHORT;
@@ -281,14 +282,15 @@ static void slow_guard(gf_estimate *e, int k, const guard *g)
 	}
 }
 
-/* gamma_cal's drift compares the two halves' means with their errors, so
- * each half must hold the MODE_NEFF mode times its error is trusted from
- * (by the longest of the mode's and gamma_cal's own times, as slow_guard):
- * a half that holds fewer has a too small error and inflates |z|. */
-static int halves_hold_mode(const guard *g, const gf_estimate *e)
+/* Whether share of the range holds MODE_NEFF mode times by the longest of
+ * the mode's and gamma_cal's own times (e->tau; NAN counts as none).
+ * slow_guard asks it of the whole range (share 1); gamma_cal's drift of each
+ * half (share 1/2): a half that holds fewer has a too small error and
+ * inflates |z|. */
+static int mode_holds(const guard *g, const gf_estimate *e, double share)
 {
-	double t = isfinite(e->tau) && e->tau > g->mode_max ? e->tau : g->mode_max;
-	return g->mode_ok && 0.5 * g->mode_len / (2 * t) >= MODE_NEFF;
+	double t = e->tau > g->mode_max ? e->tau : g->mode_max;
+	return g->mode_ok && share * g->mode_len / (2 * t) >= MODE_NEFF;
 }
 
 /* Every run.target_error entry reached by a trusted error (an error that
@@ -510,7 +512,7 @@ void gf_run_report(const gf_run *r, gf_report *ret)
 		ret->tau_time[k] = e->tau * time_per_el;
 		ret->tau_collisions[k] = e->tau * coll_per_el;
 		double z;
-		if (avg_drift(r, k, &z) == 0 && isfinite(z) && (k != GF_AVG_GAMMA_CAL || halves_hold_mode(&tg, e)))
+		if (avg_drift(r, k, &z) == 0 && isfinite(z) && (k != GF_AVG_GAMMA_CAL || mode_holds(&tg, e, 0.5)))
 			ret->drift_z[k] = z;
 		if (ret->target[k] > 0 && e->status == GF_ERR_OK) {
 			double more = e->err <= ret->target[k] ? 0.0
