@@ -232,6 +232,9 @@ int gf_engine_small_mode(const gf_engine *e);     /* 1 if all-pairs (no cell lis
 /* Synchronous state at the time of the last event: positions wrapped into
  * [-1/2, 1/2)^2 and lab-frame velocities (either pointer may be NULL). */
 void gf_engine_state(const gf_engine *e, double *xy, double *v);
+/* Its y and v_x columns only (n values each, by identity), bitwise the
+ * same: the velocity profile's input. */
+void gf_engine_profile(const gf_engine *e, double *y, double *vx);
 /* Each disk as stored: position at its own time (not wrapped beyond what the
  * engine did), lab velocity and its own absolute time; free flight to
  * gf_engine_time() gives the synchronous state.  Any pointer may be NULL. */

@@ -54,6 +54,24 @@ void gf_engine_state(const gf_engine *e, double *xy, double *v)
 	}
 }
 
+/* gf_engine_state's y and v_x only, each bitwise the same (le_wrap: x and
+ * its wrap are dead here, the compiler drops them): the series tick's
+ * velocity profile needs nothing else, and half the stores and no x wrap
+ * are a third of the copy's cost (docs/benchmarks-engine.md section 4). */
+void gf_engine_profile(const gf_engine *e, double *y, double *vx)
+{
+	double tau = tau_at(e, e->now);
+	for (int32_t i = 0; i < e->n; i++) {
+		const gf_pos *d = &e->p[i];
+		double u = e->now - d->t;
+		double x = d->x, yy = d->y + d->vy * u, v = d->vx;
+		le_wrap(&x, &yy, &v, tau, e->gamma);
+		int32_t k = e->d[i].id;
+		y[k] = yy;
+		vx[k] = v;
+	}
+}
+
 void gf_engine_kinetic(const gf_engine *e, double s[3])
 {
 	double g = e->gamma, t = e->now;

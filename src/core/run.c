@@ -32,14 +32,20 @@ const char *gf_phase_name(int phase)
 /* ------------------------------------------------------ series ticks */
 
 /* Every observable with a tick, in table order, with the synchronous
- * state if one of them reads it. */
+ * state if one of them reads it: the whole (gf_engine_state) or only its
+ * y and v_x columns (gf_engine_profile, a third cheaper), or both. */
 static void sample(gf_run *r)
 {
-	int state = 0;
+	int state = 0, profile = 0;
 	for (int k = 0; k < OBS_NDEFS; k++)
-		state |= obs_active(r, k) && obs_table[k]->tick && obs_table[k]->needs_state;
+		if (obs_active(r, k) && obs_table[k]->tick) {
+			state |= obs_table[k]->needs_state == OBS_STATE_FULL;
+			profile |= obs_table[k]->needs_state == OBS_STATE_PROFILE;
+		}
 	if (state)
 		gf_engine_state(r->eng, r->xy, r->v);
+	if (profile)
+		gf_engine_profile(r->eng, r->py, r->pvx);
 	obs_run c = obs_view(r, state ? r->xy : NULL, state ? r->v : NULL);
 	for (int k = 0; k < OBS_NDEFS; k++)
 		if (obs_active(r, k) && obs_table[k]->tick)
@@ -188,7 +194,9 @@ int run_alloc(gf_run *r, char *err, size_t errlen)
 	r->row = calloc((size_t)r->nvar, sizeof(double));
 	r->xy = malloc(sizeof(double) * 2 * (size_t)r->n);
 	r->v = malloc(sizeof(double) * 2 * (size_t)r->n);
-	if (!r->blk || !r->wall || !r->row || !r->xy || !r->v)
+	r->py = malloc(sizeof(double) * (size_t)r->n);
+	r->pvx = malloc(sizeof(double) * (size_t)r->n);
+	if (!r->blk || !r->wall || !r->row || !r->xy || !r->v || !r->py || !r->pvx)
 		goto oom;
 	for (int k = 0; k < GF_SERIES_COUNT; k++)
 		if (series_init(&r->series[k], k <= GF_SERIES_GAMMA_CAL ? s->series_every
@@ -256,6 +264,8 @@ gf_run *gf_run_free(gf_run *r)
 	free(r->row);
 	free(r->xy);
 	free(r->v);
+	free(r->py);
+	free(r->pvx);
 	free(r);
 	return NULL;
 }

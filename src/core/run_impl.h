@@ -49,6 +49,7 @@ struct gf_run {
 	int targets_met;
 	gf_series series[GF_SERIES_COUNT];
 	double *xy, *v;            /* the synchronous state at a sample */
+	double *py, *pvx;          /* its y and v_x columns (gf_engine_profile) at a series tick */
 	uint64_t next_struct;      /* collision count of the next structure tick */
 	uint64_t scene_hash;       /* scene_hash(&scene): a loaded state must carry the same */
 };
@@ -62,7 +63,7 @@ static inline obs_run obs_view(const gf_run *r, const double *xy, const double *
 {
 	obs_run c = { .scene = &r->scene, .eng = r->eng, .n = r->n, .sigma = r->sigma, .gs = r->gs,
 		      .measuring = r->phase == GF_PHASE_MEASURING, .series = (gf_series *)r->series,
-		      .xy = xy, .v = v };
+		      .xy = xy, .v = v, .y = r->py, .vx = r->pvx };
 	return c;
 }
 

@@ -80,49 +80,114 @@ static void angles_done(void *self)
 	gf_blocks_free(o->blk);
 }
 
-/* The bin of the folded angle without atan2, where that is sure to be the
- * bin atan2 gives: for theta in (0, pi/2) (the other half needs theta
- * itself, for theta_av), from s = sin theta, the folded contact vector's
- * y component: a table lookup guesses the bin, the sines of the boundaries
- * settle it.  The exact angle of (kx, ky) is within 3e-13 of asin s (|k| =
- * 1 to an ulp, cos theta > 1e-3), so where s is more than 1e-9 from every
- * boundary's sine the angle is more than 1e-9 from the boundary, while
- * atan2, the folding by + pi and theta / pi * nb err by a few 1e-16: the
- * same bin.  -1 otherwise (the caller uses atan2). */
-static inline int bin_fast(const angles *o, double kx, double ky)
+/* The direction of (kx, ky) folded into [0, pi), by atan2, and its bin. */
+static inline double theta_of(double kx, double ky)
 {
-	/* most collisions under shear are in the other half (kx, ky of
-	 * opposite signs): out first; folded, the direction is (|kx|, |ky|) */
-	if (!(kx * ky > 0))
-		return -1;
-	ky = fabs(ky);
-	if (!(fabs(kx) > 1e-3))
-		return -1;
-	int b = o->guess[(int)(ky * o->ngd)];
-	while (o->sb[b + 1] <= ky)
+	double th = atan2(ky, kx);
+	if (th < 0.0) th += M_PI;
+	if (th >= M_PI) th -= M_PI;
+	return th;
+}
+
+static inline int bin_of_theta(const angles *o, double th)
+{
+	int b = (int)(th / M_PI * o->nbd);
+	return b >= o->nb ? o->nb - 1 : b;
+}
+
+/* The bin of an angle in (0, pi/2) from its sine s: a table lookup
+ * guesses it, the sines of the boundaries settle it.  For a contact
+ * direction with |kx|, |ky| > 1e-3 the exact angle of (|kx|, |ky|) is
+ * within 3e-13 of asin s (|k| = 1 to an ulp), so where s is more than 1e-9
+ * from every boundary's sine the angle is more than 1e-9 from the
+ * boundary, while atan2, the folding by + pi and theta / pi * nb err by a
+ * few 1e-16: the bin atan2 gives (mirrored, b -> nb - 1 - b, in the other
+ * half).  -1 near a boundary (the caller uses atan2). */
+static inline int bin_half(const angles *o, double s)
+{
+	int b = o->guess[(int)(s * o->ngd)];
+	while (o->sb[b + 1] <= s)
 		b++;
 	/* sb[0] = -1 and sb[nh + 1] = 2 pass both tests */
-	if (ky - o->sb[b] <= 1e-9 || o->sb[b + 1] - ky <= 1e-9)
+	if (s - o->sb[b] <= 1e-9 || o->sb[b + 1] - s <= 1e-9)
 		return -1;
 	return b;
 }
 
+/* The bin of the folded angle without atan2, where that is sure to be the
+ * bin atan2 gives (both components above 1e-3 and the angle off the
+ * boundaries, bin_half); -1 otherwise. */
+static inline int bin_fast(const angles *o, double kx, double ky)
+{
+	double ax = fabs(kx), ay = fabs(ky);
+	if (!(ax > 1e-3 && ay > 1e-3))
+		return -1;
+	int b = bin_half(o, ay);
+	return b < 0 || kx * ky > 0 ? b : o->nb - 1 - b;
+}
+
 int angles_bin_fast(const void *self, double kx, double ky) { return bin_fast(self, kx, ky); }
+
+/* atan2(a, b) for a, b > 0 (the angle in (0, pi/2) of the folded contact
+ * direction's mirror), within about 1 ulp: fdlibm's atan (s_atan.c, Sun
+ * Microsystems 1993, freely usable with this notice: "Developed at SunPro,
+ * a Sun Microsystems, Inc. business.  Permission to use, copy, modify, and
+ * distribute this software is freely granted, provided that this notice
+ * is preserved.") on the ratio min / max <= 1, pi/2 - it for a > b.
+ * About 40 instructions where glibc's atan2 takes ~140 (and most
+ * collisions under shear are in this half: docs/benchmarks-engine.md
+ * section 4); theta_av's sum moves by its round-off (atan2's theta, folded
+ * by + pi and less pi, rounded twice more). */
+static double atan_pos(double a, double b)
+{
+	static const double at[11] = {
+		0x1.555555555550dp-2, -0x1.999999998ebc4p-3, 0x1.24924920083ffp-3, -0x1.c71c6fe231671p-4,
+		0x1.745cdc54c206ep-4, -0x1.3b0f2af749a6dp-4, 0x1.10d66a0d03d51p-4, -0x1.dde2d52defd9ap-5,
+		0x1.97b4b24760debp-5, -0x1.2b4442c6a6c2fp-5, 0x1.0ad3ae322da11p-6,
+	};
+	static const double hi[2] = { 0x1.dac670561bb4fp-2, 0x1.921fb54442d18p-1 };   /* atan 1/2, atan 1 */
+	static const double lo[2] = { 0x1.a2b7f222f65e2p-56, 0x1.1a62633145c07p-55 };
+	int flip = a > b;
+	double x = flip ? b / a : a / b, r;
+	int id = x < 0.4375 ? -1 : x < 0.6875 ? 0 : 1;
+	if (id == 0)
+		x = (2.0 * x - 1.0) / (2.0 + x);
+	else if (id == 1)
+		x = (x - 1.0) / (x + 1.0);
+	double z = x * x, w = z * z;
+	double s1 = z * (at[0] + w * (at[2] + w * (at[4] + w * (at[6] + w * (at[8] + w * at[10])))));
+	double s2 = w * (at[1] + w * (at[3] + w * (at[5] + w * (at[7] + w * at[9]))));
+	if (id < 0)
+		r = x - x * (s1 + s2);
+	else
+		r = hi[id] - ((x * (s1 + s2) - lo[id]) - x);
+	/* pi/2 - r, with pi/2's low part */
+	return flip ? 0x1.921fb54442d18p0 - (r - 0x1.1a62633145c07p-54) : r;
+}
+
+double angles_atan_pos(double a, double b) { return atan_pos(a, b); }
 
 static void angles_collision(void *self, const gf_collision *ev)
 {
 	angles *o = self;
-	int fb = bin_fast(o, ev->kx, ev->ky);
-	if (fb >= 0) {
-		o->hist[fb]++;
-		return;
+	double kx = ev->kx, ky = ev->ky, ax = fabs(kx), ay = fabs(ky);
+	if (ax > 1e-3 && ay > 1e-3) {
+		int b = bin_half(o, ay);
+		if (kx * ky < 0) {
+			/* theta in (pi/2, pi): theta - pi = -atan2(|ky|, |kx|) */
+			o->hist[b >= 0 ? o->nb - 1 - b : bin_of_theta(o, theta_of(kx, ky))]++;
+			o->theta_up -= atan_pos(ay, ax);
+			o->n_up++;
+			return;
+		}
+		if (b >= 0) {
+			o->hist[b]++;
+			return;
+		}
 	}
-	double th = atan2(ev->ky, ev->kx);
-	if (th < 0.0) th += M_PI;
-	if (th >= M_PI) th -= M_PI;
-	int b = (int)(th / M_PI * o->nbd);
-	if (b >= o->nb) b = o->nb - 1;
-	o->hist[b]++;
+	/* near a bin boundary, a component within 1e-3 of 0, or NaN: atan2 decides */
+	double th = theta_of(kx, ky);
+	o->hist[bin_of_theta(o, th)]++;
 	if (th >= 0.5 * M_PI) {
 		o->theta_up += th - M_PI;
 		o->n_up++;

@@ -153,7 +153,7 @@ const obs_def obs_local_flow = {
 	.name = "local_flow", .bit = GF_OBS_LOCAL_FLOW, .on = GF_OBS_LOCAL_FLOW,
 	.nvar = local_flow_vars, .size = sizeof(local_flow),
 	.init = local_flow_init, .done = local_flow_done,
-	.needs_state = 1, .tick = local_flow_tick, .start = local_flow_start,
+	.needs_state = OBS_STATE_FULL, .tick = local_flow_tick, .start = local_flow_start,
 	.block = local_flow_block, .state = local_flow_state, .digest = local_flow_digest,
 	.avgs = local_flow_avgs, .value = local_flow_value,
 };

@@ -43,9 +43,15 @@ typedef struct obs_run {
 	double sigma, gs;         /* gs: the shear rate used for scaling (1 without shear) */
 	int measuring;            /* the run is in GF_PHASE_MEASURING */
 	gf_series *series;        /* the run's series, GF_SERIES_COUNT of them */
-	const double *xy, *v;     /* at a tick of an observable with needs_state: the
-				   * synchronous state (gf_engine_state), else NULL */
+	const double *xy, *v;     /* at a tick of an observable with needs_state
+				   * OBS_STATE_FULL: the synchronous state
+				   * (gf_engine_state), else NULL */
+	const double *y, *vx;     /* at a series tick of one with OBS_STATE_PROFILE: the
+				   * state's y and v_x columns (gf_engine_profile) */
 } obs_run;
+
+/* obs_def.needs_state: what its series tick reads of the synchronous state */
+enum { OBS_STATE_NONE, OBS_STATE_FULL, OBS_STATE_PROFILE };
 
 typedef struct obs_def {
 	const char *name;         /* its name in the scene's observables list */
@@ -58,7 +64,8 @@ typedef struct obs_def {
 	int (*init)(void *self, const obs_run *c, int var0, char *err, size_t errlen);
 	void (*done)(void *self);
 	gf_collision_fn collision;    /* each collision (ctx = self); NULL: none */
-	int needs_state;              /* its tick reads c->xy, c->v */
+	int needs_state;              /* its tick reads c->xy, c->v (OBS_STATE_FULL) or
+				       * only c->y, c->vx (OBS_STATE_PROFILE) */
 	void (*tick)(void *self, const obs_run *c);         /* series tick */
 	/* Structure tick (every STRUCT_PER_DISK collisions per disk, from the
 	 * start, with the synchronous state in c->xy, c->v): the samples too
@@ -103,7 +110,13 @@ gf_blocks *obs_angles_blocks(void *self);
  * collision-angle observable's state self, where that is surely the one
  * atan2 gives; -1 where atan2 must decide (for tests). */
 int angles_bin_fast(const void *self, double kx, double ky);
+/* atan2(a, b) for a, b > 0 as theta_av's sum takes it (for tests: within
+ * about 1 ulp of atan2). */
+double angles_atan_pos(double a, double b);
 extern const obs_def obs_angles;
+/* sin and cos of 2 pi y as the shear mode computes them (shear_rate.c; for
+ * tests: within about 1 ulp of the exact values). */
+void shear_rate_sincos_2pi(double y, double *s, double *c);
 
 /* The pair-distribution observable's g(r) super-blocks (NULL if not
  * measured), its normalisation (g_b = counts_b norm[b] / samples), its

@@ -17,7 +17,6 @@ typedef struct shear_rate {
 	double block_g[2];    /* gamma_cal samples in the current block: count, sum */
 	double block_m[4];    /* shear-mode samples in the block (V_NM..V_ME) */
 	double *bin_v, *bin_n, *bin_y;
-	double *cosk, *sink;  /* n: cos and sin of k y per disk (one tick) */
 } shear_rate;
 
 static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, size_t errlen)
@@ -28,9 +27,7 @@ static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, si
 	o->bin_v = malloc(sizeof(double) * nb);
 	o->bin_n = malloc(sizeof(double) * nb);
 	o->bin_y = malloc(sizeof(double) * nb);
-	o->cosk = malloc(sizeof(double) * (size_t)c->n);
-	o->sink = malloc(sizeof(double) * (size_t)c->n);
-	if (!o->bin_v || !o->bin_n || !o->bin_y || !o->cosk || !o->sink) {
+	if (!o->bin_v || !o->bin_n || !o->bin_y) {
 		snprintf(err, errlen, "out of memory for %zu profile bins", nb);
 		return -ENOMEM;
 	}
@@ -43,62 +40,119 @@ static void shear_rate_done(void *self)
 	free(o->bin_v);
 	free(o->bin_n);
 	free(o->bin_y);
-	free(o->cosk);
-	free(o->sink);
 }
 
-static inline int bin_of(double y, int nb)
+/* Four doubles (GCC's vector extension: AVX2 where the core is built for
+ * it, pairs of SSE2 or scalar code elsewhere, the same IEEE operations on
+ * each lane either way, so the same bits). */
+typedef double v4d __attribute__((vector_size(32)));
+typedef unsigned long long v4u __attribute__((vector_size(32)));
+typedef int v4i __attribute__((vector_size(16)));
+
+/* sin and cos of 2 pi y on four lanes, for |y| < 2^50, within 1.6 ulp of
+ * the exact values (absolute 1.6 * 2^-57 where they are below 1/16;
+ * tests/core/test-observe).  glibc's sincos of the rounded 2 pi y, which
+ * this replaces, is further from them near the zeros (the rounding of
+ * 2 pi y: up to 50 * 2^-57 at y = 1/2); the two differ in the last bits of
+ * about 40 % of the values.  4 y = q + 4 r with q the nearest integer
+ * (ties to even: the low bits of 4 y + 1.5 2^52 are q's two's complement)
+ * and 4 y - q exact (4 y and q are within a factor 2 of each other unless
+ * q = 0: Sterbenz), |r| <= 1/8; then the Taylor series of sin and cos of
+ * 2 pi r to within 1e-20 (the first terms left off: (pi/4)^19 / 19! and
+ * (pi/4)^20 / 20!) and the quadrant q mod 4: 2 pi y = q pi / 2 + 2 pi r.
+ * glibc's sincos cost ~120 instructions a disk at every series tick, 2.5
+ * disks per collision at N = 1024 (docs/benchmarks-engine.md section 4). */
+static inline void sincos_2pi(v4d y, v4d *sp, v4d *cp)
 {
-	int b = (int)((y + 0.5) * nb);
-	if (b < 0) b = 0;
-	if (b >= nb) b = nb - 1;
-	return b;
+	v4d t = 4.0 * y, m = t + 0x1.8p52;
+	v4u qi = (v4u)m;
+	v4d r = (t - (m - 0x1.8p52)) * 0.25, r2 = r * r;
+	v4d s = r * (0x1.921fb54442d18p+2 + r2 * (-0x1.4abbce625be53p+5 + r2 * (0x1.466bc6775aae2p+6 +
+		r2 * (-0x1.32d2cce62bd86p+6 + r2 * (0x1.50783487ee782p+5 + r2 * (-0x1.e3074fde8871fp+3 +
+		r2 * (0x1.e8f434d018d63p+1 + r2 * (-0x1.6fadb9f155744p-1 + r2 * 0x1.aaec32af93359p-4))))))));
+	v4d c = 1.0 + r2 * (-0x1.3bd3cc9be45dep+4 + r2 * (0x1.03c1f081b5ac4p+6 + r2 * (-0x1.55d3c7e3cbffap+6 +
+		r2 * (0x1.e1f506891babbp+5 + r2 * (-0x1.a6d1f2a204a8cp+4 + r2 * (0x1.f9d38a3763cc3p+2 +
+		r2 * (-0x1.b6e24f44b128fp+0 + r2 * (0x1.20c62c2f2d7f5p-2 + r2 * -0x1.2a0c591af8314p-5))))))));
+	/* q odd: sin and cos swap; sin's sign flips for q mod 4 in {2, 3}, cos's in {1, 2} */
+	v4u odd = -(qi & 1), sign = { 1ull << 63, 1ull << 63, 1ull << 63, 1ull << 63 };
+	v4u sa = ((v4u)c & odd) | ((v4u)s & ~odd), ca = ((v4u)s & odd) | ((v4u)c & ~odd);
+	*sp = (v4d)(sa ^ (((qi >> 1) & 1) * sign));
+	*cp = (v4d)(ca ^ ((((qi + 1) >> 1) & 1) * sign));
+}
+
+void shear_rate_sincos_2pi(double y, double *s, double *c)
+{
+	v4d sv, cv;
+	sincos_2pi((v4d){ y, y, y, y }, &sv, &cv);
+	*s = sv[0];
+	*c = cv[0];
 }
 
 /* The slope of the mean streamwise velocity over profile_bins bins across
  * y (NAN if fewer than two bins hold disks); with `mode`, also the
  * amplitudes of the k = 2 pi / L mode of the peculiar streamwise velocity
- * u_x = v_x - gamma y in units of gamma L, added to the block's sums.  One
- * pass over the disks for both: each sum is added to in disk order, as by
- * two passes. */
+ * u_x = v_x - gamma y in units of gamma L, added to the block's sums.  The
+ * bins are added to in disk order; the mode's sums in four partial sums,
+ * disk i into sum i mod 4, added up at the end ((0 + 1) + (2 + 3)): a loop
+ * the compiler vectorises with the sine and cosine, and the same sums
+ * whether it does or not. */
 static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 {
-	int nb = c->scene->profile_bins;
+	int nb = c->scene->profile_bins, n = c->n;
+	const double *restrict ys = c->y, *restrict vs = c->vx;
 	memset(o->bin_v, 0, sizeof(*o->bin_v) * (size_t)nb);
 	memset(o->bin_n, 0, sizeof(*o->bin_n) * (size_t)nb);
 	memset(o->bin_y, 0, sizeof(*o->bin_y) * (size_t)nb);
+	/* the bins' sums in disk order: the bin (int)((y + 1/2) nb), clamped to
+	 * [0, nb), of four disks at a time first */
+	double *restrict bv = o->bin_v, *restrict by = o->bin_y, *restrict bn = o->bin_n;
+	v4d cs4 = { 0, 0, 0, 0 }, sn4 = { 0, 0, 0, 0 }, gs = { c->gs, c->gs, c->gs, c->gs };
+	for (int i = 0; i < n; i += 4) {
+		v4d yv = { 0, 0, 0, 0 }, vv = { 0, 0, 0, 0 };
+		int m = 4;
+		if (i + 4 <= n) {
+			memcpy(&yv, ys + i, sizeof(yv));
+			memcpy(&vv, vs + i, sizeof(vv));
+		} else {
+			/* the last few; the lanes left hold zeros: u = 0, +0 to each
+			 * mode sum (no bit changes), and no bin */
+			for (m = 0; i + m < n; m++) {
+				yv[m] = ys[i + m];
+				vv[m] = vs[i + m];
+			}
+		}
+		v4i b = __builtin_convertvector((yv + 0.5) * (double)nb, v4i);
+		b &= ~(b >> 31);                      /* < 0: 0 */
+		v4i over = b >= nb;                   /* >= nb: nb - 1 */
+		b = (b & ~over) | ((nb - 1) & over);
+		if (m == 4) {
+			for (int l = 0; l < 4; l++) {
+				bv[b[l]] += vv[l];
+				by[b[l]] += yv[l];
+				bn[b[l]] += 1.0;
+			}
+		} else {
+			for (int l = 0; l < m; l++) {
+				bv[b[l]] += vv[l];
+				by[b[l]] += yv[l];
+				bn[b[l]] += 1.0;
+			}
+		}
+		if (mode) {
+			v4d sk, ck, u = vv - gs * yv;
+			sincos_2pi(yv, &sk, &ck);
+			cs4 += u * ck;
+			sn4 += u * sk;
+		}
+	}
 	if (mode) {
-		double cs = 0, sn = 0, k = 2.0 * M_PI, gs = c->gs;
-		/* the trigonometry first: a loop without calls keeps the sums in registers */
-		for (int i = 0; i < c->n; i++) {
-			double a = k * c->xy[2 * i + 1];
-			o->cosk[i] = cos(a);
-			o->sink[i] = sin(a);
-		}
-		for (int i = 0; i < c->n; i++) {
-			double y = c->xy[2 * i + 1], vx = c->v[2 * i];
-			int b = bin_of(y, nb);
-			o->bin_v[b] += vx;
-			o->bin_y[b] += y;
-			o->bin_n[b] += 1.0;
-			double u = vx - gs * y;
-			cs += u * o->cosk[i];
-			sn += u * o->sink[i];
-		}
-		cs *= 2.0 / (c->n * c->gs);
-		sn *= 2.0 / (c->n * c->gs);
+		double cs = (cs4[0] + cs4[1]) + (cs4[2] + cs4[3]), sn = (sn4[0] + sn4[1]) + (sn4[2] + sn4[3]);
+		cs *= 2.0 / (n * c->gs);
+		sn *= 2.0 / (n * c->gs);
 		o->block_m[0] += 1;
 		o->block_m[1] += cs;
 		o->block_m[2] += sn;
 		o->block_m[3] += cs * cs + sn * sn;
-	} else {
-		for (int i = 0; i < c->n; i++) {
-			double y = c->xy[2 * i + 1];
-			int b = bin_of(y, nb);
-			o->bin_v[b] += c->v[2 * i];
-			o->bin_y[b] += y;
-			o->bin_n[b] += 1.0;
-		}
 	}
 	double sw = 0, sy = 0, su = 0, syy = 0, syu = 0;
 	for (int b = 0; b < nb; b++) {
@@ -175,7 +229,7 @@ const obs_def obs_shear_rate = {
 	.name = "shear_rate", .bit = GF_OBS_SHEAR_RATE, .on = GF_OBS_SHEAR_RATE,
 	.size = sizeof(shear_rate),
 	.init = shear_rate_init, .done = shear_rate_done,
-	.needs_state = 1, .tick = shear_rate_tick, .start = shear_rate_start,
+	.needs_state = OBS_STATE_PROFILE, .tick = shear_rate_tick, .start = shear_rate_start,
 	.block = shear_rate_block, .state = shear_rate_state, .digest = shear_rate_digest,
 	.avgs = shear_rate_avgs, .value = shear_rate_value,
 };

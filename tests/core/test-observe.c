@@ -9,6 +9,10 @@
  * 3. The series points' cost estimate (gf_scene_series_overhead): small at
  *    the default scene, above 1 with a sentence naming the key at N = 10^6,
  *    0 when only T (O(1) per point) is sampled.
+ * 4. The collision-angle bins without atan2 (both half-planes) are atan2's;
+ *    the shear mode's sin and cos of 2 pi y and theta_av's atan2 are within
+ *    1.6 ulp of the exact values; gf_engine_profile is gf_engine_state's
+ *    y and v_x bit for bit.
  */
 #include <inttypes.h>
 #include <math.h>
@@ -168,6 +172,76 @@ static void angle_bins(void)
 	       (unsigned long long)fast, (unsigned long long)all);
 }
 
+/* Distance of a from the exact value ref in units of 2^-57 below 1/16 and
+ * of ref's ulp above. */
+static double err_units(double a, long double ref)
+{
+	long double e = fabsl((long double)a - ref);
+	if (fabsl(ref) < 0.0625L)
+		return (double)(e / 0x1p-57L);
+	double r = fabs((double)ref);
+	return (double)(e / (long double)(nextafter(r, INFINITY) - r));
+}
+
+/* The shear mode's sin and cos of 2 pi y (shear_rate.c) within 1.6 ulp of
+ * sinl/cosl of the long-double 2 pi y, on random y in [-1/2, 1/2), small y
+ * and every quarter and its neighbours; and theta_av's atan2 of a positive
+ * pair (angles.c) within 1.6 ulp of atan2l. */
+static void trig(void)
+{
+	const long double tp = 6.283185307179586476925286766559L;
+	uint64_t x = 0x2545f4914f6cdd1dull;
+	double es = 0, ec = 0, ea = 0;
+	for (int k = 0; k < 2000000; k++) {
+		x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+		double y = (double)(x >> 11) / 9007199254740992.0 - 0.5;
+		if (k % 4 == 1)
+			y = ldexp(y, -(int)(x % 40));
+		else if (k % 4 == 2) {   /* a quarter, nudged by up to 8 ulp */
+			y = ((int)(x % 5) - 2) * 0.25;
+			for (int u = (int)(x >> 40) % 17 - 8; u != 0; u += u > 0 ? -1 : 1)
+				y = nextafter(y, u > 0 ? 1.0 : -1.0);
+		}
+		double sv, cv;
+		shear_rate_sincos_2pi(y, &sv, &cv);
+		long double a = tp * (long double)y;
+		es = fmax(es, err_units(sv, sinl(a)));
+		ec = fmax(ec, err_units(cv, cosl(a)));
+		double ph = (double)(x >> 11) / 9007199254740992.0 * M_PI / 2, kx = cos(ph), ky = sin(ph);
+		if (kx > 1e-3 && ky > 1e-3)
+			ea = fmax(ea, err_units(angles_atan_pos(ky, kx), atan2l(ky, kx)));
+	}
+	CHECKF(es <= 1.6 && ec <= 1.6, "sin/cos of 2 pi y: %.3f and %.3f ulp", es, ec);
+	CHECKF(ea <= 1.6, "theta_av's atan2: %.3f ulp", ea);
+	printf("trig: sin, cos of 2 pi y within %.2f, %.2f ulp; theta_av's atan2 within %.2f ulp\n", es, ec, ea);
+}
+
+/* gf_engine_profile is gf_engine_state's y and v_x, bit for bit, under
+ * shear after disks have crossed the y boundary. */
+static void profile(void)
+{
+	gf_scene s;
+	gf_run *r;
+	char err[512];
+	gf_scene_defaults(&s);
+	s.count = 300;
+	s.equilibrate = 0;
+	s.measure = 0;
+	CHECKF(gf_run_new(&s, &r, err, sizeof err) == 0, "%s", err);
+	gf_engine *e = gf_run_engine(r);
+	double xy[600], v[600], y[300], vx[300];
+	for (int k = 0; k < 5; k++) {
+		CHECK(gf_engine_advance(e, 997, INFINITY) == 0);
+		gf_engine_state(e, xy, v);
+		gf_engine_profile(e, y, vx);
+		for (int i = 0; i < 300; i++)
+			CHECKF(!memcmp(&y[i], &xy[2 * i + 1], sizeof(double)) && !memcmp(&vx[i], &v[2 * i], sizeof(double)),
+			       "disk %d: profile (%.17g, %.17g), state (%.17g, %.17g)", i, y[i], vx[i], xy[2 * i + 1], v[2 * i]);
+	}
+	gf_run_free(r);
+	printf("profile: y and v_x as gf_engine_state's, bitwise\n");
+}
+
 /* A copy of r through its field table, as a snapshot writes and reads it. */
 static gf_run *copy_run(const gf_scene *s, const gf_run *r)
 {
@@ -323,6 +397,8 @@ int main(void)
 	series_oom();
 	continuation();
 	angle_bins();
+	trig();
+	profile();
 	plug();
 	uniform_shear();
 	printf("test-observe: all passed\n");

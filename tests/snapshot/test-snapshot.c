@@ -1332,8 +1332,11 @@ static void fixture_scene(gf_scene *s)
 }
 #define FIXTURE_AT 1500   /* collisions when the fixture was written: measuring, mid-block */
 /* gf_run_digest at the end of the fixture's run, recorded when the fixture
- * was written; a change that breaks old snapshots or the dynamics changes it. */
-#define FIXTURE_DIGEST 0xb5e53f4aba6049abull
+ * was written; a change that breaks old snapshots or the dynamics changes it.
+ * Recorded again in session 7 (0xb5e53f4aba6049ab before): the shear mode's
+ * sin and cos are computed otherwise since (check_same_run), its block sums
+ * differ in their last bits, and the digest covers them. */
+#define FIXTURE_DIGEST 0xd3db38e1093148f5ull
 
 /* Write the snapshot of scene(s) at `at` collisions to file, then print the
  * digest the uninterrupted run ends with (to record). */
@@ -1380,7 +1383,32 @@ static void fixture_hist_scene(gf_scene *s)
  * of width 2 and a pending one, the pairs summed as the 32-block store of an
  * uninterrupted run summed them (with wider format-3 blocks the sums may
  * differ in their last bits, the run then only by them). */
-#define FIXTURE_HIST_DIGEST 0x4e168bcfcb5376c3ull
+/* Recorded again in session 7 (0x4e168bcfcb5376c3 before), as FIXTURE_DIGEST:
+ * the shear mode's and theta_av's sums differ in their last bits. */
+#define FIXTURE_HIST_DIGEST 0x4829ac3a253ce3aeull
+
+/* A fixture written by older code, continued, against the uninterrupted
+ * run of this code: the same events (engine digest) and every average the
+ * same but for round-off.  Not bitwise: the fixtures hold the shear mode's
+ * block sums (and theta_av's) of the collisions before they were written
+ * as that code computed them, with glibc's sincos and atan2, which since
+ * session 7 (src/observe/shear_rate.c, angles.c) are computed within 1.6
+ * ulp by cheaper code; the mode's sums enter only the errors. */
+static void check_same_run(gf_run *r, gf_run *ref, const char *what)
+{
+	gf_report a, b;
+	CHECKF(gf_engine_digest(gf_run_engine(r)) == gf_engine_digest(gf_run_engine(ref)),
+	       "%s: other events than the uninterrupted run's", what);
+	gf_run_report(r, &a);
+	gf_run_report(ref, &b);
+	for (int k = 0; k < GF_AVG_COUNT; k++) {
+		double m = a.avg[k].mean, n = b.avg[k].mean, e = a.avg[k].err, f = b.avg[k].err;
+		CHECKF((isnan(m) && isnan(n)) || fabs(m - n) <= 1e-13 * fabs(n), "%s: average %d: %.17g, "
+		       "uninterrupted %.17g", what, k, m, n);
+		CHECKF((isnan(e) && isnan(f)) || fabs(e - f) <= 1e-9 * fabs(f), "%s: error of average %d: %.17g, "
+		       "uninterrupted %.17g", what, k, e, f);
+	}
+}
 
 /* Per bin of blocks/<mod> in a snapshot: the sums of its stored and pending
  * blocks (every elementary block added), into tot (nvar values). */
@@ -1430,7 +1458,7 @@ static void test_fixtures_hist(const char *dir)
 	CHECKM(gf_snapshot_load(v4, &s, &r, err, sizeof err) == 0, err);
 	CHECK(memcmp(&s, &want, sizeof s) == 0);
 	run_to_end(r);
-	CHECK(gf_run_digest(r) == gf_run_digest(ref));
+	check_same_run(r, ref, "fixture v4-hist");
 	CHECKF(gf_run_digest(r) == FIXTURE_HIST_DIGEST, "fixture v4-hist continued to digest 0x%016llx, "
 	       "recorded 0x%016llx", (unsigned long long)gf_run_digest(r), (unsigned long long)FIXTURE_HIST_DIGEST);
 	gf_run_free(r);
@@ -1516,7 +1544,7 @@ static void test_fixtures(const char *dir)
 	CHECKM(gf_run_new(&want, &ref, err, sizeof err) == 0, err);
 	CHECK(gf_run_step(ref, FIXTURE_AT, 1.0) == 0);
 	run_to_end(ref);
-	CHECK(gf_run_digest(r) == gf_run_digest(ref));
+	check_same_run(r, ref, "fixture v3");
 	CHECKF(gf_run_digest(r) == FIXTURE_DIGEST, "fixture continued to digest 0x%016llx, recorded 0x%016llx",
 	       (unsigned long long)gf_run_digest(r), (unsigned long long)FIXTURE_DIGEST);
 	printf("fixture v3: continued from %d to %llu collisions, digest 0x%016llx as recorded\n", FIXTURE_AT,
