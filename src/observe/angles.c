@@ -129,38 +129,41 @@ static inline int bin_fast(const angles *o, double kx, double ky)
 int angles_bin_fast(const void *self, double kx, double ky) { return bin_fast(self, kx, ky); }
 
 /* atan2(a, b) for a, b > 0 (the angle in (0, pi/2) of the folded contact
- * direction's mirror), within about 1 ulp: fdlibm's atan (s_atan.c, Sun
+ * direction's mirror), within 1.6 ulp: fdlibm's atan (s_atan.c, Sun
  * Microsystems 1993, freely usable with this notice: "Developed at SunPro,
  * a Sun Microsystems, Inc. business.  Permission to use, copy, modify, and
  * distribute this software is freely granted, provided that this notice
- * is preserved.") on the ratio min / max <= 1, pi/2 - it for a > b.
- * About 40 instructions where glibc's atan2 takes ~140 (and most
- * collisions under shear are in this half: docs/benchmarks-engine.md
- * section 4); theta_av's sum moves by its round-off (atan2's theta, folded
- * by + pi and less pi, rounded twice more). */
-static double atan_pos(double a, double b)
+ * is preserved.") of x = min / max <= 1, pi/2 less it for a > b.  Its
+ * reductions of x (x, (2x - 1) / (2 + x) or (x - 1) / (x + 1) below 7/16,
+ * 11/16 and 1) are taken as one quotient of min and max, chosen from a
+ * table: one division and no branch but the table index.  About 40
+ * instructions where glibc's atan2 takes ~140 (and most collisions under
+ * shear are in this half: docs/benchmarks-engine.md section 4); theta_av's
+ * sum moves by its round-off (atan2's theta, folded by + pi and less pi,
+ * rounded twice more). */
+static inline double atan_pos(double a, double b)
 {
 	static const double at[11] = {
 		0x1.555555555550dp-2, -0x1.999999998ebc4p-3, 0x1.24924920083ffp-3, -0x1.c71c6fe231671p-4,
 		0x1.745cdc54c206ep-4, -0x1.3b0f2af749a6dp-4, 0x1.10d66a0d03d51p-4, -0x1.dde2d52defd9ap-5,
 		0x1.97b4b24760debp-5, -0x1.2b4442c6a6c2fp-5, 0x1.0ad3ae322da11p-6,
 	};
-	static const double hi[2] = { 0x1.dac670561bb4fp-2, 0x1.921fb54442d18p-1 };   /* atan 1/2, atan 1 */
-	static const double lo[2] = { 0x1.a2b7f222f65e2p-56, 0x1.1a62633145c07p-55 };
+	/* per reduction: the quotient (p lo - q hi) / (p hi + q lo), atan of
+	 * its centre (0, 1/2, 1) in two parts */
+	static const double p[3] = { 1, 2, 1 }, q[3] = { 0, 1, 1 };
+	static const double hi[3] = { 0, 0x1.dac670561bb4fp-2, 0x1.921fb54442d18p-1 };
+	static const double lo[3] = { 0, 0x1.a2b7f222f65e2p-56, 0x1.1a62633145c07p-55 };
 	int flip = a > b;
-	double x = flip ? b / a : a / b, r;
-	int id = x < 0.4375 ? -1 : x < 0.6875 ? 0 : 1;
-	if (id == 0)
-		x = (2.0 * x - 1.0) / (2.0 + x);
-	else if (id == 1)
-		x = (x - 1.0) / (x + 1.0);
-	double z = x * x, w = z * z;
-	double s1 = z * (at[0] + w * (at[2] + w * (at[4] + w * (at[6] + w * (at[8] + w * at[10])))));
-	double s2 = w * (at[1] + w * (at[3] + w * (at[5] + w * (at[7] + w * at[9]))));
-	if (id < 0)
-		r = x - x * (s1 + s2);
-	else
-		r = hi[id] - ((x * (s1 + s2) - lo[id]) - x);
+	double mn = flip ? b : a, mx = flip ? a : b;
+	int id = (mn >= 0.4375 * mx) + (mn >= 0.6875 * mx);
+	double x = (p[id] * mn - q[id] * mx) / (p[id] * mx + q[id] * mn);
+	/* fdlibm's odd and even parts, by Estrin's scheme (the same
+	 * polynomials, a shorter chain of dependent operations) */
+	double z = x * x, w = z * z, w2 = w * w, w4 = w2 * w2;
+	double s1 = z * ((at[0] + w * at[2]) + w2 * (at[4] + w * at[6]) + w4 * (at[8] + w * at[10]));
+	double s2 = w * ((at[1] + w * at[3]) + w2 * (at[5] + w * at[7]) + w4 * at[9]);
+	/* id 0: 0 - ((x s - 0) - x) = x - x s, exactly */
+	double r = hi[id] - ((x * (s1 + s2) - lo[id]) - x);
 	/* pi/2 - r, with pi/2's low part */
 	return flip ? 0x1.921fb54442d18p0 - (r - 0x1.1a62633145c07p-54) : r;
 }
