@@ -52,7 +52,9 @@ unsigned gf_obs_lookup(const char *name)
 /* Measured (docs/scene.md): a tick that reads the state costs 13-20 ns per
  * disk (gf_engine_state's copy, the binning, cos and sin of k y), a
  * collision 0.5-2 us with the default observables, so one tick is the work
- * of N/100 to N/30 collisions; N/40 errs towards warning. */
+ * of N/100 to N/30 collisions; N/40 errs towards warning.  Since session 7
+ * (docs/benchmarks-engine.md section 4) the shear_rate tick is ~65
+ * instructions a disk against ~2600 a collision at N = 1024: N/40 still. */
 double gf_scene_series_overhead(const gf_scene *s, char *msg, size_t len)
 {
 	const char *who = NULL;
