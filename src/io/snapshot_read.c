@@ -239,8 +239,11 @@ close:
 /* ------------------------------------------------------------ parent and run id */
 
 /* Open the /granflow group of the regular HDF5 file at path (never a FIFO or
- * a device): 0 with *ret_file and *ret_g (close both), -errno or -EINVAL. */
-static int open_granflow(const char *path, hid_t *ret_file, hid_t *ret_g, char *err, size_t errlen)
+ * a device) and require its attribute attr: 0 with *ret_file and *ret_g
+ * (close both), -ENODATA (nothing left open; the message is "<path> " and
+ * missing, or "has no /granflow@<attr>"), -errno or -EINVAL. */
+static int open_granflow(const char *path, const char *attr, const char *missing,
+			 hid_t *ret_file, hid_t *ret_g, char *err, size_t errlen)
 {
 	struct stat st;
 	hid_t file, g;
@@ -266,6 +269,15 @@ static int open_granflow(const char *path, hid_t *ret_file, hid_t *ret_g, char *
 		H5Fclose(file);
 		return -EINVAL;
 	}
+	if (H5Aexists(g, attr) <= 0) {
+		if (missing)
+			snprintf(err, errlen, "%s %s", path, missing);
+		else
+			snprintf(err, errlen, "%s has no /granflow@%s", path, attr);
+		H5Gclose(g);
+		H5Fclose(file);
+		return -ENODATA;
+	}
 	*ret_file = file;
 	*ret_g = g;
 	return 0;
@@ -277,20 +289,17 @@ int gf_snapshot_read_parent(const char *path, gf_io_parent *ret, char *err, size
 	int r;
 
 	memset(ret, 0, sizeof *ret);
-	if ((r = open_granflow(path, &file, &g, err, errlen)) < 0)
+	if ((r = open_granflow(path, "parent_file", "is not a branch (no /granflow@parent_file)",
+			       &file, &g, err, errlen)) < 0)
 		return r;
-	if (H5Aexists(g, "parent_file") <= 0) {
-		r = -ENODATA;
-		snprintf(err, errlen, "%s is not a branch (no /granflow@parent_file)", path);
-	} else if ((r = h5u_read_attr_string(g, "parent_file", ret->file, sizeof ret->file, err,
-					      errlen)) == 0 &&
-		   (r = h5u_read_attr_string(g, "parent_run_id", ret->run_id, sizeof ret->run_id, err,
-					      errlen)) == 0) {
+	if ((r = h5u_read_attr_string(g, "parent_file", ret->file, sizeof ret->file, err,
+				      errlen)) == 0 &&
+	    (r = h5u_read_attr_string(g, "parent_run_id", ret->run_id, sizeof ret->run_id, err,
+				      errlen)) == 0)
 		r = h5u_read_attr_uint64(g, "parent_collisions", &ret->collisions, err, errlen);
-	}
 	H5Gclose(g);
 	H5Fclose(file);
-	if (r < 0 && r != -ENODATA)
+	if (r < 0)
 		memset(ret, 0, sizeof *ret);
 	return r;
 }
@@ -300,14 +309,9 @@ int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, 
 	hid_t file, g;
 	int r;
 
-	if ((r = open_granflow(path, &file, &g, err, errlen)) < 0)
+	if ((r = open_granflow(path, "run_id", NULL, &file, &g, err, errlen)) < 0)
 		return r;
-	if (H5Aexists(g, "run_id") <= 0) {
-		r = -ENODATA;
-		snprintf(err, errlen, "%s has no /granflow@run_id", path);
-	} else {
-		r = h5u_read_attr_string(g, "run_id", buf, len, err, errlen);
-	}
+	r = h5u_read_attr_string(g, "run_id", buf, len, err, errlen);
 	H5Gclose(g);
 	H5Fclose(file);
 	return r;
@@ -319,13 +323,10 @@ int gf_snapshot_read_cpu_seconds(const char *path, double *ret, char *err, size_
 	int r;
 
 	*ret = 0;
-	if ((r = open_granflow(path, &file, &g, err, errlen)) < 0)
+	if ((r = open_granflow(path, "cpu_seconds", NULL, &file, &g, err, errlen)) < 0)
 		return r;
-	if (H5Aexists(g, "cpu_seconds") <= 0) {
-		r = -ENODATA;
-		snprintf(err, errlen, "%s has no /granflow@cpu_seconds", path);
-	} else if ((r = h5u_read_attr_double(g, "cpu_seconds", ret, err, errlen)) == 0 &&
-		   !(*ret >= 0 && isfinite(*ret))) {
+	if ((r = h5u_read_attr_double(g, "cpu_seconds", ret, err, errlen)) == 0 &&
+	    !(*ret >= 0 && isfinite(*ret))) {
 		r = -EINVAL;
 		snprintf(err, errlen, "%s: /granflow@cpu_seconds = %g is not a number of seconds",
 			 path, *ret);
