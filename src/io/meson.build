@@ -3,6 +3,7 @@ io_sources = files(
   'scene_yaml.c',
   'results_h5.c',
   'h5util.c',
+  'h5util_read.c',
   'snapshot_h5.c',
   'snapshot_read.c',
   'store_h5.c',
