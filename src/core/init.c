@@ -36,6 +36,42 @@
 /* Random sequential addition of disks of diameter sigma (e->sigma for the
  * start itself, smaller for the dense fluid start's seed) with a temporary
  * grid of cells >= sigma.  Returns 0, or -EAGAIN when the attempts run out. */
+/* The addition's cell (of m a side, width w) of the coordinate u in [-1/2, 1/2). */
+static inline int32_t rsa_cell(double u, double w, int32_t m)
+{
+	int32_t c = (int32_t)((u + 0.5) / w);
+	return c >= m ? m - 1 : c;
+}
+
+/* Whether (x, y), in cell (cx, cy), is at least sigma (lim = sigma^2 with
+ * the margin) from each of the placed disks, listed by cell in head/next:
+ * the 3 x 3 cells around it, or in boxes of fewer than 3 cells a side its
+ * own cell and then everyone. */
+static int rsa_free(const gf_engine *e, const int32_t *head, const int32_t *next, int32_t m,
+		    int32_t placed, double x, double y, double lim, int32_t cx, int32_t cy)
+{
+	int reach = m < 3 ? 0 : 1;
+	for (int dy = -reach; dy <= reach; dy++)
+		for (int dx = -reach; dx <= reach; dx++) {
+			int32_t ux_ = cx + dx, uy_ = cy + dy;   /* (cx + dx) mod m, (cy + dy) mod m */
+			ux_ = ux_ < 0 ? ux_ + m : ux_ >= m ? ux_ - m : ux_;
+			uy_ = uy_ < 0 ? uy_ + m : uy_ >= m ? uy_ - m : uy_;
+			for (int32_t j = head[ux_ + m * uy_]; j >= 0; j = next[j]) {
+				double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
+				if (ux * ux + uy * uy < lim)
+					return 0;
+			}
+			if (m < 3) { /* tiny boxes: check everyone */
+				for (int32_t j = 0; j < placed; j++) {
+					double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
+					if (ux * ux + uy * uy < lim)
+						return 0;
+				}
+			}
+		}
+	return 1;
+}
+
 static int place_rsa(gf_engine *e, double sigma)
 {
 	int32_t n = e->n, m = (int32_t)floor(1.0 / sigma);
@@ -76,37 +112,12 @@ static int place_rsa(gf_engine *e, double sigma)
 			int t = (qh + nq++) % RSA_AHEAD;
 			qx[t] = gsl_rng_uniform(e->rng) - 0.5;
 			qy[t] = gsl_rng_uniform(e->rng) - 0.5;
-			int32_t px = (int32_t)((qx[t] + 0.5) / w), py = (int32_t)((qy[t] + 0.5) / w);
-			px = px >= m ? m - 1 : px;
-			py = py >= m ? m - 1 : py;
+			int32_t px = rsa_cell(qx[t], w, m), py = rsa_cell(qy[t], w, m);
 			for (int d = -1; d <= 1; d++)
 				__builtin_prefetch(&head[(size_t)m * (size_t)((py + d + m) % m) + (size_t)px]);
 		}
-		int32_t cx = (int32_t)((x + 0.5) / w), cy = (int32_t)((y + 0.5) / w);
-		if (cx >= m) cx = m - 1;
-		if (cy >= m) cy = m - 1;
-		int ok = 1;
-		int reach = m < 3 ? 0 : 1;
-		for (int dy = -reach; dy <= reach && ok; dy++)
-			for (int dx = -reach; dx <= reach && ok; dx++) {
-				int32_t ux_ = cx + dx, uy_ = cy + dy;   /* (cx + dx) mod m, (cy + dy) mod m */
-				ux_ = ux_ < 0 ? ux_ + m : ux_ >= m ? ux_ - m : ux_;
-				uy_ = uy_ < 0 ? uy_ + m : uy_ >= m ? uy_ - m : uy_;
-				int32_t c = ux_ + m * uy_;
-				for (int32_t j = head[c]; j >= 0 && ok; j = next[j]) {
-					double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
-					if (ux * ux + uy * uy < lim)
-						ok = 0;
-				}
-				if (m < 3) { /* tiny boxes: check everyone */
-					for (int32_t j = 0; j < placed && ok; j++) {
-						double ux = le_wrap1(e->p[j].x - x), uy = le_wrap1(e->p[j].y - y);
-						if (ux * ux + uy * uy < lim)
-							ok = 0;
-					}
-				}
-			}
-		if (!ok)
+		int32_t cx = rsa_cell(x, w, m), cy = rsa_cell(y, w, m);
+		if (!rsa_free(e, head, next, m, placed, x, y, lim, cx, cy))
 			continue;
 		int32_t c = cx + m * cy;
 		e->p[placed].x = x;
