@@ -1,4 +1,4 @@
-/* calendar.c - the event calendar: a small binary heap for the near future and
+/* calendar.c - the event calendar: a short sorted run for the near future and
  * unsorted time buckets beyond it (after Paul, J. Comput. Phys. 221, 615, 2007).
  *
  * Invariants, with q(t) = (t - base) * rwidth (rwidth = 1 / width, rounded;
@@ -6,17 +6,18 @@
  * are both monotone in t, so no round-off can reorder two keys; place(),
  * the fast path of calendar_update() and calendar_check() all use this
  * same slot()):
- * - every id is in exactly one place: the near heap (q < cur), bucket
+ * - every id is in exactly one place: the near run (q < cur), bucket
  *   floor(q) (cur <= q < nb), or the overflow list (q >= nb, or infinite);
- * - so every key outside the heap is at least as late as every key in it,
- *   and the heap's top is the global minimum in (time, id) order whenever
- *   the heap is not empty; when it is, the next non-empty bucket is poured.
+ * - so every key outside the run is at least as late as every key in it,
+ *   and the run's first entry is the global minimum in (time, id) order
+ *   whenever the run is not empty; when it is, the next non-empty bucket
+ *   is poured.
  * Pop order is therefore a function of the keys alone, whatever base and
  * width are (a calendar rebuilt from saved keys pops in the same order), and
- * whatever the order of the heap's array: (time, id) is a total order on the
- * finite keys, and NaN keys only reach the heap in all_heap mode (q(NaN) is
- * never < cur), when nothing finite is left: whether +inf or NaN is on top
- * then depends on the heap's shape, as it always has.
+ * whatever the order of the buckets' lists: (time, id) is a total order on
+ * the finite keys, and NaN keys only reach the run in all_heap mode (q(NaN)
+ * is never < cur), when nothing finite is left: whether +inf or NaN is
+ * first then depends on the order of the updates, as it always has.
  */
 #include <errno.h>
 #include <math.h>
@@ -27,35 +28,19 @@
 #include <emmintrin.h>
 #endif
 
-/* Binary, not 4-ary: the heap holds about a bucket's worth of keys (some 13
- * after a pour, 8 on average), nearly every operation on it is the removal
- * of its top, and with Floyd's deletion below a binary heap compares less
- * (measured: fewer instructions and mispredictions than the 4-ary one). */
-#define ARITY 2
+/* Buckets poured with at most this many keys are sorted by insertion,
+ * larger ones (equal keys by the thousand, say) by qsort. */
+#define INSERTION_MAX 48
+
+/* Bucket width WIDTH_FACTOR / n times the mean distance of the keys ahead
+ * of the earliest, and 2 n / WIDTH_FACTOR buckets (twice that distance):
+ * some 10 keys per pour (measured at 1, 2, 4 and 8: section 12 of
+ * docs/benchmarks-engine.md). */
+#define WIDTH_FACTOR 2.0
 
 static inline int node_less(const cal_node *a, const cal_node *b)
 {
 	return a->t < b->t || (a->t == b->t && a->id < b->id);
-}
-
-/* Index of the smaller of h[i] and h[j] (j on a tie, if node_less says so),
- * exactly node_less(&h[j], &h[i]) ? j : i, but with the times compared by a
- * conditional move: which child is smaller is a coin toss, costly when
- * predicted; equal times are rare, so that branch predicts well. */
-static inline int32_t min_of(const cal_node *h, int32_t i, int32_t j)
-{
-	double ti = h[i].t, tj = h[j].t;
-	/* arithmetic, or the compiler makes it a branch */
-	int32_t m = i ^ ((i ^ j) & -(int32_t)(tj < ti));
-	if (__builtin_expect(ti == tj, 0))
-		m = h[j].id < h[i].id ? j : i;
-	return m;
-}
-
-/* The smaller of the children l and l + 1 of a node, in a heap of n. */
-static inline int32_t min_child(const cal_node *h, int32_t l, int32_t n)
-{
-	return l + 1 < n ? min_of(h, l, l + 1) : l;
 }
 
 int calendar_init(calendar *c, int32_t n)
@@ -63,11 +48,11 @@ int calendar_init(calendar *c, int32_t n)
 	*c = (calendar){ 0 };
 	c->n = n;
 	c->pf = -1;
-	c->nb = n / 4 + 2;
-	c->heap = big_alloc(sizeof(*c->heap) * (size_t)n);
+	c->nb = (int32_t)(2.0 * n / WIDTH_FACTOR) + 2;
+	c->run = big_alloc(sizeof(*c->run) * ((size_t)n + 2 * CAL_GAP));
 	c->e = big_alloc(sizeof(*c->e) * (size_t)n);
 	c->head = malloc(sizeof(*c->head) * ((size_t)c->nb + 1));
-	if (!c->heap || !c->e || !c->head) {
+	if (!c->run || !c->e || !c->head) {
 		calendar_done(c);
 		return -ENOMEM;
 	}
@@ -79,77 +64,103 @@ int calendar_init(calendar *c, int32_t n)
 
 void calendar_done(calendar *c)
 {
-	free(c->heap);
+	free(c->run);
 	free(c->e);
 	free(c->head);
 	*c = (calendar){ 0 };
 }
 
-/* ---------------------------------------------------------- near heap */
+/* ----------------------------------------------------------- near run */
 
-static void sift_up(calendar *c, int32_t k)
+/* The near future is one sorted run, not a heap: nearly every operation on
+ * it is the removal of its first entry (the event just popped, whose next
+ * event is later than the window), which a run does by moving lo; a bucket
+ * poured into it is sorted once (some 10 keys); keys that land in the
+ * window (a few per hundred updates) and removals from its middle (a
+ * partner whose event was in the window) shift the shorter side.  Measured
+ * against the binary heap with Floyd's deletion: docs/benchmarks-engine.md,
+ * section 12. */
+
+static inline void run_link(calendar *c, int32_t k)
 {
-	cal_node *h = c->heap, x = h[k];
-	while (k > 0) {
-		int32_t p = (k - 1) / ARITY;
-		if (!node_less(&x, &h[p]))
-			break;
-		h[k] = h[p];
-		c->e[h[k].id].link = k;
-		k = p;
-	}
-	h[k] = x;
-	c->e[x.id].link = k;
+	c->e[c->run[k].id].link = k;
 }
 
-static void sift_down(calendar *c, int32_t k)
+/* Remove the entry at k. */
+static void run_remove(calendar *c, int32_t k)
 {
-	cal_node *h = c->heap, x = h[k];
-	int32_t n = c->nheap;
-	for (;;) {
-		int32_t l = ARITY * k + 1;
-		if (l >= n)
-			break;
-		int32_t m = min_child(h, l, n);
-		if (!node_less(&h[m], &x))
-			break;
-		h[k] = h[m];
-		c->e[h[k].id].link = k;
-		k = m;
+	cal_node *r = c->run;
+	if (k - c->lo <= c->hi - 1 - k) {
+		for (int32_t q = k; q > c->lo; q--) {
+			r[q] = r[q - 1];
+			run_link(c, q);
+		}
+		c->lo++;
+	} else {
+		c->hi--;
+		for (int32_t q = k; q < c->hi; q++) {
+			r[q] = r[q + 1];
+			run_link(c, q);
+		}
 	}
-	h[k] = x;
-	c->e[x.id].link = k;
 }
 
-static void heap_insert(calendar *c, int32_t id)
+/* Insert id (its key set) where its key belongs. */
+static void run_insert(calendar *c, int32_t id)
 {
-	int32_t k = c->nheap++;
-	c->heap[k] = (cal_node){ c->e[id].key, id, 0 };
+	cal_node x = { c->e[id].key, id, 0 }, *r = c->run;
+	int32_t a = c->lo, b = c->hi;   /* the first entry after x is in [a, b] */
+	while (a < b) {
+		int32_t m = a + (b - a) / 2;
+		if (node_less(&r[m], &x))
+			a = m + 1;
+		else
+			b = m;
+	}
+	/* the shorter side moves, if it has room (one side always has: the run
+	 * holds fewer than n entries here and has room for n + 2 CAL_GAP) */
+	int32_t cap = c->n + 2 * CAL_GAP;
+	if (c->lo > 0 && (a - c->lo <= c->hi - a || c->hi == cap)) {
+		for (int32_t q = c->lo; q < a; q++) {
+			r[q - 1] = r[q];
+			run_link(c, q - 1);
+		}
+		c->lo--;
+		a--;
+	} else {
+		for (int32_t q = c->hi; q > a; q--) {
+			r[q] = r[q - 1];
+			run_link(c, q);
+		}
+		c->hi++;
+	}
+	r[a] = x;
 	c->e[id].prev = CAL_IN_HEAP;
-	sift_up(c, k);
+	c->e[id].link = a;
 }
 
-/* Floyd's deletion: the hole left by id goes down along the smaller
- * children to a leaf without comparing with the last entry, which is then
- * sifted up from there.  The last entry was a leaf, so it rarely rises far,
- * and that saves a comparison (and its misprediction) per level. */
-static void heap_remove(calendar *c, int32_t id)
+static int node_cmp(const void *pa, const void *pb)
 {
-	int32_t k = c->e[id].link, n = --c->nheap;
-	if (k == n)
+	const cal_node *a = pa, *b = pb;
+	return node_less(a, b) ? -1 : node_less(b, a) ? 1 : 0;
+}
+
+/* Sort r[0..m) by (time, id): a total order on the keys poured (finite,
+ * see the top of the file), so the result does not depend on the order of
+ * the bucket's list. */
+static void run_sort(cal_node *r, int32_t m)
+{
+	if (m > INSERTION_MAX) {
+		qsort(r, (size_t)m, sizeof(*r), node_cmp);
 		return;
-	cal_node *h = c->heap;
-	for (;;) {
-		int32_t l = ARITY * k + 1;
-		if (l >= n)
-			break;
-		int32_t m = min_child(h, l, n);
-		h[k] = h[m];
-		c->e[h[k].id].link = k;
-		k = m;
 	}
-	h[k] = h[n];
-	sift_up(c, k);
+	for (int32_t i = 1; i < m; i++) {
+		cal_node x = r[i];
+		int32_t j = i;
+		for (; j > 0 && node_less(&x, &r[j - 1]); j--)
+			r[j] = r[j - 1];
+		r[j] = x;
+	}
 }
 
 /* ------------------------------------------------------------ buckets */
@@ -201,41 +212,41 @@ static void place(calendar *c, int32_t id)
 {
 	double q = slot(c, c->e[id].key);
 	if (q < (double)c->cur)
-		heap_insert(c, id);
+		run_insert(c, id);
 	else
 		list_push(c, id, (int32_t)min_nb(q, (double)c->nb));
 }
 
-/* Pour bucket k into the empty heap: append its ids, then heapify the heap
- * bottom-up (the order of the heap's array does not matter, see the top). */
+/* Pour bucket k into the empty run: append its ids, sort them (the order of
+ * the bucket's list does not matter, see the top). */
 static void pour(calendar *c, int32_t k)
 {
-	cal_node *h = c->heap;
-	int32_t n = 0;
+	cal_node *r = c->run + CAL_GAP;
+	int32_t m = 0;
 	c->pf = -1;   /* calendar_prefetch_step starts on the next bucket */
-	for (int32_t id = c->head[k]; id >= 0; id = c->e[id].link, n++)
-		h[n] = (cal_node){ c->e[id].key, id, 0 };
+	for (int32_t id = c->head[k]; id >= 0; id = c->e[id].link, m++)
+		r[m] = (cal_node){ c->e[id].key, id, 0 };
 	c->head[k] = -1;
-	c->nheap = n;
-	for (int32_t i = 0; i < n; i++) {
-		c->e[h[i].id].prev = CAL_IN_HEAP;
-		c->e[h[i].id].link = i;
+	run_sort(r, m);
+	c->lo = CAL_GAP;
+	c->hi = CAL_GAP + m;
+	for (int32_t q = c->lo; q < c->hi; q++) {
+		c->e[c->run[q].id].prev = CAL_IN_HEAP;
+		run_link(c, q);
 	}
-	for (int32_t i = (n - 2) / ARITY; i >= 0; i--)
-		sift_down(c, i);
 }
 
-/* The heap has room for every id (all of them are in it while every key is
- * infinite, as after calendar_init), but holds some 13 once there are
+/* The run has room for every id (all of them are in it while every key is
+ * infinite, as after calendar_init), but holds some 10 once there are
  * finite keys: give the pages beyond the first 64 KiB back, or they stay
  * resident at 16 bytes per id (they come back zeroed if ever touched again). */
-static void heap_release(calendar *c)
+static void run_release(calendar *c)
 {
 #ifdef MADV_DONTNEED
 	size_t page = 4096, keep = 65536;
-	size_t bytes = sizeof(*c->heap) * (size_t)c->n;
-	uintptr_t lo = ((uintptr_t)c->heap + keep + page - 1) / page * page;
-	uintptr_t hi = ((uintptr_t)c->heap + bytes) / page * page;
+	size_t bytes = sizeof(*c->run) * ((size_t)c->n + 2 * CAL_GAP);
+	uintptr_t lo = ((uintptr_t)c->run + keep + page - 1) / page * page;
+	uintptr_t hi = ((uintptr_t)c->run + bytes) / page * page;
 	if (hi > lo)
 		(void)madvise((void *)lo, hi - lo, MADV_DONTNEED);
 #else
@@ -243,13 +254,8 @@ static void heap_release(calendar *c)
 #endif
 }
 
-/* Rebuild everything from the keys, heap left empty unless every key is
- * infinite.  The bucket width is 8 / n times the mean distance of the
- * finite keys ahead of the earliest, which in the engine's runs pours some
- * 13 keys at a time into the heap (narrower buckets keep the heap shallow,
- * wider ones mean fewer pours and rebuilds; 16 / n was measured slower,
- * 4 / n no faster), and the nb = n / 4 + 2 buckets cover twice that mean
- * distance. */
+/* Rebuild everything from the keys, the run left empty unless every key is
+ * infinite, with the width of WIDTH_FACTOR (above). */
 static void rebuild(calendar *c)
 {
 	double tmin = INFINITY, sum = 0.0;
@@ -263,25 +269,28 @@ static void rebuild(calendar *c)
 			nfin++;
 		}
 	double mean = nfin > 0 ? sum / nfin : 0.0;
-	double width = mean > 0 ? 8.0 * mean / (double)c->n : 1.0;
+	double width = mean > 0 ? WIDTH_FACTOR * mean / (double)c->n : 1.0;
 	/* a subnormal width would make rwidth infinite, and q(base) NaN */
 	if (!(width > 0) || !isfinite(width) || !isfinite(1.0 / width))
 		width = 1.0;
 	c->rwidth = 1.0 / width;
 	if (c->all_heap)
-		heap_release(c);
-	c->nheap = 0;
+		run_release(c);
+	c->lo = c->hi = CAL_GAP;
 	c->pf = -1;
 	for (int32_t k = 0; k <= c->nb; k++)
 		c->head[k] = -1;
 	if (!(tmin < INFINITY)) {
-		/* only infinite keys: keep them all in the heap, inserted in id
-		 * order (the order matters only for NaN keys) */
+		/* only infinite keys: keep them all in the run, in id order (the
+		 * order matters only for NaN keys) */
 		c->cur = c->nb;
 		c->base = -INFINITY;   /* q = +inf < nb is false: hence the flag */
 		c->all_heap = 1;
-		for (int32_t i = 0; i < c->n; i++)
-			heap_insert(c, i);
+		for (int32_t i = 0; i < c->n; i++) {
+			c->run[c->hi] = (cal_node){ c->e[i].key, i, 0 };
+			c->e[i].prev = CAL_IN_HEAP;
+			run_link(c, c->hi++);
+		}
 		return;
 	}
 	c->base = tmin;
@@ -293,14 +302,14 @@ static void rebuild(calendar *c)
 		place(c, i);
 }
 
-/* Pour buckets into the empty heap until it holds something (or all is
+/* Pour buckets into the empty run until it holds something (or all is
  * infinite).  When the buckets run out, every id is in the overflow: start
  * a new window from all the keys, read in array order rather than by
  * chasing the overflow list (which at large n misses the cache at each
  * step), with a width fitted to the keys as they are now. */
 static void refill(calendar *c)
 {
-	while (c->nheap == 0) {
+	while (c->lo == c->hi) {
 		while (c->cur < c->nb && c->head[c->cur] < 0)
 			c->cur++;
 		if (c->cur < c->nb) {
@@ -318,34 +327,39 @@ static void refill(calendar *c)
 void calendar_update(calendar *c, int32_t id, double t)
 {
 	cal_entry *x = &c->e[id];
-	if (x->prev == CAL_IN_HEAP) {
-		/* fast path: stays in the near heap */
-		if (c->all_heap || slot(c, t) < (double)c->cur) {
-			int32_t k = x->link;
-			double old = x->key;
-			x->key = t;
-			c->heap[k].t = t;
-			if (t < old)
-				sift_up(c, k);
-			else
-				sift_down(c, k);
+	if (__builtin_expect(c->all_heap, 0)) {
+		x->key = t;
+		if (t < INFINITY) {
+			/* the first finite key after an all-infinite calendar: rebuild */
+			calendar_heapify(c);
 			return;
 		}
-		heap_remove(c, id);
+		run_remove(c, x->link);
+		run_insert(c, id);
+		return;
+	}
+	if (x->prev == CAL_IN_HEAP) {
+		int32_t k = x->link;
+		if (slot(c, t) < (double)c->cur) {
+			/* stays in the near run: in place if its neighbours allow */
+			cal_node y = { t, id, 0 };
+			x->key = t;
+			if ((k == c->lo || node_less(&c->run[k - 1], &y)) &&
+			    (k == c->hi - 1 || node_less(&y, &c->run[k + 1]))) {
+				c->run[k].t = t;
+				return;
+			}
+			run_remove(c, k);
+			run_insert(c, id);
+			return;
+		}
+		run_remove(c, k);
 	} else {
 		list_unlink(c, id);
 	}
 	x->key = t;
-	if (c->all_heap && t < INFINITY) {
-		/* the first finite key after an all-infinite calendar: rebuild */
-		calendar_heapify(c);
-		return;
-	}
-	if (c->all_heap)
-		heap_insert(c, id);
-	else
-		place(c, id);
-	if (c->nheap == 0)
+	place(c, id);
+	if (c->lo == c->hi)
 		refill(c);
 }
 
@@ -363,16 +377,20 @@ void calendar_heapify(calendar *c)
 int calendar_check(const calendar *c)
 {
 	int32_t seen = 0;
-	for (int32_t k = 0; k < c->nheap; k++) {
-		int32_t id = c->heap[k].id;
+	if (c->lo < 0 || c->lo > c->hi || c->hi > c->n + 2 * CAL_GAP)
+		return -1;
+	for (int32_t k = c->lo; k < c->hi; k++) {
+		int32_t id = c->run[k].id;
 		if (id < 0 || id >= c->n)
 			return -1;
 		const cal_entry *x = &c->e[id];
-		if (x->link != k || x->prev != CAL_IN_HEAP || c->heap[k].t != x->key)
+		if (x->link != k || x->prev != CAL_IN_HEAP || !(c->run[k].t == x->key || isnan(x->key)))
 			return -1;
 		if (!c->all_heap && !(slot(c, x->key) < (double)c->cur))
 			return -1;
-		if (k > 0 && node_less(&c->heap[k], &c->heap[(k - 1) / ARITY]))
+		/* sorted, strictly for finite keys (NaN only in all_heap mode) */
+		if (k > c->lo && (c->all_heap ? node_less(&c->run[k], &c->run[k - 1])
+					      : !node_less(&c->run[k - 1], &c->run[k])))
 			return -1;
 		seen++;
 	}
@@ -393,10 +411,10 @@ int calendar_check(const calendar *c)
 	}
 	if (seen != c->n)
 		return -1;
-	/* the heap's top is the global minimum */
-	if (c->nheap > 0)
+	/* the run's first entry is the global minimum */
+	if (c->hi > c->lo)
 		for (int32_t i = 0; i < c->n; i++)
-			if (node_less(&(cal_node){ c->e[i].key, i, 0 }, &c->heap[0]))
+			if (node_less(&(cal_node){ c->e[i].key, i, 0 }, &c->run[c->lo]))
 				return -1;
 	return 0;
 }

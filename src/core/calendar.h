@@ -1,4 +1,4 @@
-/* calendar.h - the event calendar: a near-future heap plus time buckets, keyed (time, id).
+/* calendar.h - the event calendar: a sorted near-future run plus time buckets, keyed (time, id).
  *
  * One entry per id (each disk's single pending event, plus global events).
  * Ties in time are broken by the smaller id, so the order of events is a
@@ -12,10 +12,13 @@
 
 typedef struct cal_node { double t; int32_t id; int32_t pad; } cal_node;
 
+/* Free slots on either side of the near run after a pour or a rebuild. */
+enum { CAL_GAP = 16 };
+
 /* Everything the calendar keeps per id, in one 16-byte record so that an
  * update touches one cache line per id (separate arrays cost one line each
  * at large n).  Where the id is, from prev:
- * - prev == CAL_IN_HEAP: in the near heap, link = its index there;
+ * - prev == CAL_IN_HEAP: in the near run, link = its index there;
  * - prev <= -2: first in list -2 - prev (a bucket, or the overflow at nb),
  *   link = the next id in the list, -1 at its end;
  * - prev >= 0: in a list after id prev, link = the next id, -1 at the end. */
@@ -25,13 +28,13 @@ typedef struct cal_entry { double key; int32_t link; int32_t prev; } cal_entry;
 typedef struct calendar {
 	int32_t n;        /* ids 0..n-1, all always present */
 	cal_entry *e;     /* e[id] */
-	/* near future: binary heap of (key, id) */
-	cal_node *heap;
-	int32_t nheap;
+	/* near future: run[lo..hi) sorted by (key, id), room for n + 2 CAL_GAP */
+	cal_node *run;
+	int32_t lo, hi;
 	/* later: buckets of width 1 / rwidth from `base`, then the overflow */
 	int32_t *head;    /* list heads: buckets 0..nb-1, then the overflow at nb */
-	int32_t nb, cur;  /* buckets below cur have been poured into the heap */
-	int all_heap;     /* every key infinite: all of them in the heap */
+	int32_t nb, cur;  /* buckets below cur have been poured into the run */
+	int all_heap;     /* every key infinite: all of them in the run */
 	int32_t pf;       /* calendar_prefetch_step's walk along the next bucket, or -1 */
 	double base, rwidth;
 } calendar;
@@ -39,30 +42,27 @@ typedef struct calendar {
 /* Allocate for n ids, every key +INFINITY; 0 or -ENOMEM. */
 int calendar_init(calendar *c, int32_t n);
 void calendar_done(calendar *c);
-/* Set the key of id and restore heap order. */
+/* Set the key of id and restore the order. */
 void calendar_update(calendar *c, int32_t id, double t);
 /* Set a key without ordering (then calendar_heapify, before any other call),
  * and rebuild the whole structure from the keys. */
 void calendar_set(calendar *c, int32_t id, double t);
 void calendar_heapify(calendar *c);
-static inline int32_t calendar_top(const calendar *c) { return c->heap[0].id; }
-static inline double calendar_top_time(const calendar *c) { return c->heap[0].t; }
+static inline int32_t calendar_top(const calendar *c) { return c->run[c->lo].id; }
+static inline double calendar_top_time(const calendar *c) { return c->run[c->lo].t; }
 static inline double calendar_key(const calendar *c, int32_t id) { return c->e[id].key; }
-/* The id most likely to be popped after the top: the earlier of the top's
- * two children in the binary heap, or -1.  Only a hint for prefetching. */
+/* The id most likely to be popped after the top: the second in the near
+ * run (unless the top's new key lands before it), or -1.  Only a hint for
+ * prefetching. */
 static inline int32_t calendar_second(const calendar *c)
 {
-	if (c->nheap < 2)
-		return -1;
-	if (c->nheap == 2 || c->heap[1].t <= c->heap[2].t)
-		return c->heap[1].id;
-	return c->heap[2].id;
+	return c->hi - c->lo >= 2 ? c->run[c->lo + 1].id : -1;
 }
 /* One step of a prefetch walk along the next bucket's list, for large n:
  * pouring a bucket follows its list from id to id, a chain of cache misses
  * when nothing is cached.  Called once per event, each step reads the entry
  * the previous step prefetched and prefetches the next, so the chain is
- * warm by the time the heap runs dry.  Only a hint: the walk may follow a
+ * warm by the time the near run is empty.  Only a hint: the walk may follow a
  * list that changed meanwhile (any id it meets is in range), and pour()
  * restarts it. */
 static inline void calendar_prefetch_step(calendar *c)
@@ -78,7 +78,7 @@ static inline void calendar_prefetch_step(calendar *c)
 	}
 	__builtin_prefetch(&c->e[c->pf]);
 }
-/* Check heap order and index consistency (tests): 0 or -1. */
+/* Check the run's order and index consistency (tests): 0 or -1. */
 int calendar_check(const calendar *c);
 
 #endif

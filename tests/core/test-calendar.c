@@ -1,22 +1,66 @@
-/* test-calendar.c - heap order, ties by id, against a brute-force minimum. */
+/* test-calendar.c - pop order (time, then id) against a brute-force minimum:
+ * random updates with ties and infinite keys, an engine-like stream (pop the
+ * first, give it a later key, move a partner), buckets of equal keys (the
+ * qsort path), NaN keys, and a calendar rebuilt from the keys popping
+ * exactly as the one that was updated. */
 #include <math.h>
 #include <gsl/gsl_rng.h>
 #include "../check.h"
 #include "calendar.h"
 
+/* The first in (time, id) order among the non-NaN keys, or -1. */
 static int32_t brute_min(const double *key, int32_t n)
 {
-	int32_t b = 0;
-	for (int32_t i = 1; i < n; i++)
-		if (key[i] < key[b])
+	int32_t b = -1;
+	for (int32_t i = 0; i < n; i++)
+		if (!isnan(key[i]) && (b < 0 || key[i] < key[b]))
 			b = i;
 	return b;
 }
 
-int main(void)
+/* The calendar's first entry is the reference's (any infinite or NaN key
+ * when nothing finite is left). */
+static void check_top(const calendar *c, const double *key, int32_t n, const char *what, long step)
 {
-	gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
-	gsl_rng_set(rng, 11);
+	int32_t b = brute_min(key, n);
+	if (b >= 0 && key[b] < INFINITY)
+		CHECKF(calendar_top(c) == b && calendar_top_time(c) == key[b],
+		       "%s, step %ld: top %d (%.17g), want %d (%.17g)", what, step, calendar_top(c),
+		       calendar_top_time(c), b, key[b]);
+	else
+		CHECKF(!(calendar_top_time(c) < INFINITY), "%s, step %ld: top %d (%g) with nothing finite",
+		       what, step, calendar_top(c), calendar_top_time(c));
+}
+
+/* A calendar built from the keys pops in the same order as c, under the
+ * same further updates (each popped id gets a key `later` ahead). */
+static void rebuilt_pops_alike(calendar *c, double *key, int32_t n, gsl_rng *rng, int steps)
+{
+	calendar d;
+	CHECK(calendar_init(&d, n) == 0);
+	for (int32_t i = 0; i < n; i++)
+		calendar_set(&d, i, key[i]);
+	calendar_heapify(&d);
+	CHECK(calendar_check(&d) == 0);
+	for (int k = 0; k < steps; k++) {
+		int32_t id = calendar_top(c);
+		CHECKF(calendar_top(&d) == id && calendar_top_time(&d) == calendar_top_time(c),
+		       "rebuilt, step %d: %d against %d", k, calendar_top(&d), id);
+		double t = calendar_top_time(c);
+		double nt = t < INFINITY ? t + gsl_rng_uniform(rng) : INFINITY;
+		if (k % 5 == 0 && t < INFINITY)
+			nt = t;   /* the same time again: a tie with the others at t, by id */
+		calendar_update(c, id, nt);
+		calendar_update(&d, id, nt);
+		key[id] = nt;
+	}
+	CHECK(calendar_check(&d) == 0);
+	calendar_done(&d);
+}
+
+/* Random keys on a coarse grid (many exact ties), some infinite. */
+static void random_updates(gsl_rng *rng)
+{
 	for (int32_t n = 1; n <= 300; n += 37) {
 		calendar c;
 		CHECK(calendar_init(&c, n) == 0);
@@ -25,34 +69,122 @@ int main(void)
 			key[i] = INFINITY;
 		for (int k = 0; k < 20000; k++) {
 			int32_t id = (int32_t)gsl_rng_uniform_int(rng, (unsigned long)n);
-			/* coarse keys make many exact ties */
 			double t = floor(gsl_rng_uniform(rng) * 16.0) / 4.0;
 			if (k % 97 == 0) t = INFINITY;
 			calendar_update(&c, id, t);
 			key[id] = t;
 			CHECK(calendar_check(&c) == 0);
-			int32_t b = brute_min(key, n);
-			CHECKF((calendar_top(&c) == b && calendar_top_time(&c) == key[b]) ||
-			       (isinf(key[b]) && isinf(calendar_top_time(&c))),
-			       "top %d (%g), want %d (%g)", calendar_top(&c), calendar_top_time(&c), b, key[b]);
+			check_top(&c, key, n, "random", k);
 			CHECK(calendar_key(&c, id) == t);
 		}
-		/* rebuilding from the same keys pops in the same order */
-		calendar d;
-		CHECK(calendar_init(&d, n) == 0);
-		for (int32_t i = 0; i < n; i++)
-			calendar_set(&d, i, key[i]);
-		calendar_heapify(&d);
-		CHECK(calendar_check(&d) == 0);
-		for (int32_t k = 0; k < n; k++) {
-			CHECK(calendar_top(&d) == calendar_top(&c));
-			int32_t id = calendar_top(&c);
-			calendar_update(&c, id, INFINITY);
-			calendar_update(&d, id, INFINITY);
-		}
+		rebuilt_pops_alike(&c, key, n, rng, 3 * n);
 		calendar_done(&c);
-		calendar_done(&d);
 	}
+}
+
+/* The engine's pattern: the first id is popped and gets a later key, a
+ * partner's key moves too (later or earlier, into the window or not), and
+ * now and then a key lands right after the present (in the near run). */
+static void engine_stream(gsl_rng *rng, int32_t n, long steps)
+{
+	calendar c;
+	CHECK(calendar_init(&c, n) == 0);
+	double *key = malloc(sizeof(double) * (size_t)n);
+	for (int32_t i = 0; i < n; i++) {
+		key[i] = gsl_rng_uniform(rng) * 2.0;
+		calendar_set(&c, i, key[i]);
+	}
+	calendar_heapify(&c);
+	double now = 0.0;
+	for (long k = 0; k < steps; k++) {
+		check_top(&c, key, n, "stream", k);
+		int32_t id = calendar_top(&c);
+		now = calendar_top_time(&c);
+		/* exponential-ish waiting times, a few at exactly now (ties) */
+		double u = gsl_rng_uniform_pos(rng);
+		double t = k % 13 == 0 ? now : now - log(u) * 2.0;
+		if (k % 1009 == 0)
+			t = INFINITY;
+		calendar_update(&c, id, t);
+		key[id] = t;
+		int32_t j = (int32_t)gsl_rng_uniform_int(rng, (unsigned long)n);
+		double tj = now + (k % 3 == 0 ? 1e-3 * gsl_rng_uniform(rng) : -log(gsl_rng_uniform_pos(rng)) * 2.0);
+		calendar_update(&c, j, tj);
+		key[j] = tj;
+		if (k % 101 == 0)
+			CHECK(calendar_check(&c) == 0);
+	}
+	CHECK(calendar_check(&c) == 0);
+	rebuilt_pops_alike(&c, key, n, rng, 4 * n);
+	free(key);
+	calendar_done(&c);
+}
+
+/* Hundreds of ids at one time (one bucket, sorted by qsort) and at a few
+ * times: popped by id within each time. */
+static void equal_keys(void)
+{
+	int32_t n = 700;
+	calendar c;
+	CHECK(calendar_init(&c, n) == 0);
+	double key[700];
+	for (int32_t i = 0; i < n; i++) {
+		key[i] = i % 7 == 3 ? 2.0 : 1.0;
+		calendar_set(&c, i, key[i]);
+	}
+	calendar_heapify(&c);
+	CHECK(calendar_check(&c) == 0);
+	for (int32_t k = 0; k < n; k++) {
+		check_top(&c, key, n, "equal", k);
+		int32_t id = calendar_top(&c);
+		calendar_update(&c, id, INFINITY);
+		key[id] = INFINITY;
+		if (k % 50 == 0)
+			CHECK(calendar_check(&c) == 0);
+	}
+	CHECK(!(calendar_top_time(&c) < INFINITY));
+	calendar_done(&c);
+}
+
+/* A NaN key never comes before a finite one (it waits in the overflow); once
+ * nothing finite is left the first key is infinite or NaN. */
+static void nan_keys(gsl_rng *rng)
+{
+	int32_t n = 64;
+	calendar c;
+	CHECK(calendar_init(&c, n) == 0);
+	double key[64];
+	for (int32_t i = 0; i < n; i++) {
+		key[i] = i % 9 == 0 ? NAN : gsl_rng_uniform(rng);
+		calendar_set(&c, i, key[i]);
+	}
+	calendar_heapify(&c);
+	CHECK(calendar_check(&c) == 0);
+	for (int k = 0; k < 2000; k++) {
+		check_top(&c, key, n, "nan", k);
+		int32_t id = calendar_top(&c);
+		if (!(calendar_top_time(&c) < INFINITY))
+			break;
+		double t = k % 17 == 0 ? NAN : k < 1000 ? calendar_top_time(&c) + gsl_rng_uniform(rng) : INFINITY;
+		calendar_update(&c, id, t);
+		key[id] = t;
+		CHECK(calendar_check(&c) == 0);
+	}
+	CHECK(!(calendar_top_time(&c) < INFINITY));
+	calendar_done(&c);
+}
+
+int main(void)
+{
+	gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+	gsl_rng_set(rng, 11);
+	random_updates(rng);
+	engine_stream(rng, 1, 1000);
+	engine_stream(rng, 50, 200000);
+	engine_stream(rng, 1025, 200000);
+	engine_stream(rng, 20000, 100000);
+	equal_keys();
+	nan_keys(rng);
 	gsl_rng_free(rng);
 	printf("calendar: ok\n");
 	return 0;
