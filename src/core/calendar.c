@@ -5,7 +5,7 @@
  * a rounded subtraction and a rounded multiplication by a positive constant
  * are both monotone in t, so no round-off can reorder two keys; place(),
  * the fast path of calendar_update() and calendar_check() all use this
- * same slot()):
+ * same slot(), cal_slot in calendar.h):
  * - every id is in exactly one place: the near run (q < cur), bucket
  *   floor(q) (cur <= q < nb), or the overflow list (q >= nb, or infinite);
  * - so every key outside the run is at least as late as every key in it,
@@ -165,35 +165,11 @@ static void run_sort(cal_node *r, int32_t m)
 
 /* ------------------------------------------------------------ buckets */
 
-/* Lists are doubly linked through e[].link and e[].prev; the first entry's
- * prev names its list, so unlinking needs no list index of its own. */
-static void list_push(calendar *c, int32_t id, int32_t w)
-{
-	int32_t h = c->head[w];
-	c->e[id].prev = -2 - w;
-	c->e[id].link = h;
-	if (h >= 0)
-		c->e[h].prev = id;
-	c->head[w] = id;
-}
-
-static void list_unlink(calendar *c, int32_t id)
-{
-	int32_t nx = c->e[id].link, pv = c->e[id].prev;
-	if (pv >= 0)
-		c->e[pv].link = nx;
-	else
-		c->head[-2 - pv] = nx;
-	if (nx >= 0)
-		c->e[nx].prev = pv;
-}
-
-/* A multiplication, not a division: several times shorter a latency, and
- * just as monotone (see the top of the file). */
-static inline double slot(const calendar *c, double t)
-{
-	return (t - c->base) * c->rwidth;
-}
+/* The lists (cal_list_push, cal_list_unlink) and slot() (cal_slot) are in
+ * calendar.h, for calendar_update's inline part. */
+#define list_push cal_list_push
+#define list_unlink cal_list_unlink
+#define slot cal_slot
 
 /* q < nb ? q : nb (so nb for NaN), without a branch: whether a key lies
  * beyond the buckets is hard to predict, and compilers turn the ternary
@@ -307,7 +283,7 @@ static void rebuild(calendar *c)
  * a new window from all the keys, read in array order rather than by
  * chasing the overflow list (which at large n misses the cache at each
  * step), with a width fitted to the keys as they are now. */
-static void refill(calendar *c)
+void calendar_refill(calendar *c)
 {
 	while (c->lo == c->hi) {
 		while (c->cur < c->nb && c->head[c->cur] < 0)
@@ -324,7 +300,7 @@ static void refill(calendar *c)
 
 /* ---------------------------------------------------------------- API */
 
-void calendar_update(calendar *c, int32_t id, double t)
+void calendar_update_slow(calendar *c, int32_t id, double t)
 {
 	cal_entry *x = &c->e[id];
 	if (__builtin_expect(c->all_heap, 0)) {
@@ -360,7 +336,7 @@ void calendar_update(calendar *c, int32_t id, double t)
 	x->key = t;
 	place(c, id);
 	if (c->lo == c->hi)
-		refill(c);
+		calendar_refill(c);
 }
 
 void calendar_set(calendar *c, int32_t id, double t)
@@ -371,7 +347,7 @@ void calendar_set(calendar *c, int32_t id, double t)
 void calendar_heapify(calendar *c)
 {
 	rebuild(c);
-	refill(c);
+	calendar_refill(c);
 }
 
 int calendar_check(const calendar *c)

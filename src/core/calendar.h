@@ -42,8 +42,64 @@ typedef struct calendar {
 /* Allocate for n ids, every key +INFINITY; 0 or -ENOMEM. */
 int calendar_init(calendar *c, int32_t n);
 void calendar_done(calendar *c);
-/* Set the key of id and restore the order. */
-void calendar_update(calendar *c, int32_t id, double t);
+/* calendar.c: calendar_update's other cases; pour buckets into the empty run. */
+void calendar_update_slow(calendar *c, int32_t id, double t);
+void calendar_refill(calendar *c);
+
+/* Where key t belongs: bucket floor(q) if cur <= q < nb (calendar.c, top). */
+static inline double cal_slot(const calendar *c, double t)
+{
+	return (t - c->base) * c->rwidth;
+}
+
+/* Lists are doubly linked through e[].link and e[].prev; the first entry's
+ * prev names its list, so unlinking needs no list index of its own. */
+static inline void cal_list_push(calendar *c, int32_t id, int32_t w)
+{
+	int32_t h = c->head[w];
+	c->e[id].prev = -2 - w;
+	c->e[id].link = h;
+	if (h >= 0)
+		c->e[h].prev = id;
+	c->head[w] = id;
+}
+
+static inline void cal_list_unlink(calendar *c, int32_t id)
+{
+	int32_t nx = c->e[id].link, pv = c->e[id].prev;
+	if (pv >= 0)
+		c->e[pv].link = nx;
+	else
+		c->head[-2 - pv] = nx;
+	if (nx >= 0)
+		c->e[nx].prev = pv;
+}
+
+/* Set the key of id and restore the order.  Inline, the two usual cases of
+ * the engine: a key that goes to a bucket from the run's first place (the
+ * event just popped) or from a bucket (a partner).  In all_heap mode q is
+ * +inf or NaN, so the test fails there too. */
+static inline void calendar_update(calendar *c, int32_t id, double t)
+{
+	cal_entry *x = &c->e[id];
+	double q = cal_slot(c, t);
+	if (q >= (double)c->cur && q < (double)c->nb) {
+		if (x->prev != CAL_IN_HEAP)
+			cal_list_unlink(c, id);
+		else if (x->link == c->lo)
+			c->lo++;
+		else {
+			calendar_update_slow(c, id, t);
+			return;
+		}
+		x->key = t;
+		cal_list_push(c, id, (int32_t)q);
+		if (c->lo == c->hi)
+			calendar_refill(c);
+		return;
+	}
+	calendar_update_slow(c, id, t);
+}
 /* Set a key without ordering (then calendar_heapify, before any other call),
  * and rebuild the whole structure from the keys. */
 void calendar_set(calendar *c, int32_t id, double t);
