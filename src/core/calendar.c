@@ -22,11 +22,9 @@
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 #include "calendar.h"
 #include "bigmem.h"
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
 
 /* Buckets poured with at most this many keys are sorted by insertion,
  * larger ones (equal keys by the thousand, say) by qsort. */
@@ -81,9 +79,29 @@ void calendar_done(calendar *c)
  * against the binary heap with Floyd's deletion: docs/benchmarks-engine.md,
  * section 12. */
 
-static inline void run_link(calendar *c, int32_t k)
+/* Where id is in the run: the run is sorted and its entries hold the keys,
+ * so a binary search on (key, id) finds it (no index per entry to keep up
+ * when entries shift); in all_heap mode, where NaN keys may break the
+ * order, a linear search. */
+static int32_t run_find(const calendar *c, int32_t id)
 {
-	c->e[c->run[k].id].link = k;
+	const cal_node *r = c->run;
+	if (__builtin_expect(c->all_heap, 0)) {
+		int32_t k = c->lo;
+		while (r[k].id != id)
+			k++;
+		return k;
+	}
+	cal_node x = { c->e[id].key, id, 0 };
+	int32_t a = c->lo, b = c->hi - 1;
+	while (a < b) {
+		int32_t m = a + (b - a) / 2;
+		if (node_less(&r[m], &x))
+			a = m + 1;
+		else
+			b = m;
+	}
+	return a;
 }
 
 /* Remove the entry at k. */
@@ -91,17 +109,11 @@ static void run_remove(calendar *c, int32_t k)
 {
 	cal_node *r = c->run;
 	if (k - c->lo <= c->hi - 1 - k) {
-		for (int32_t q = k; q > c->lo; q--) {
-			r[q] = r[q - 1];
-			run_link(c, q);
-		}
+		memmove(&r[c->lo + 1], &r[c->lo], sizeof(*r) * (size_t)(k - c->lo));
 		c->lo++;
 	} else {
 		c->hi--;
-		for (int32_t q = k; q < c->hi; q++) {
-			r[q] = r[q + 1];
-			run_link(c, q);
-		}
+		memmove(&r[k], &r[k + 1], sizeof(*r) * (size_t)(c->hi - k));
 	}
 }
 
@@ -121,22 +133,15 @@ static void run_insert(calendar *c, int32_t id)
 	 * holds fewer than n entries here and has room for n + 2 CAL_GAP) */
 	int32_t cap = c->n + 2 * CAL_GAP;
 	if (c->lo > 0 && (a - c->lo <= c->hi - a || c->hi == cap)) {
-		for (int32_t q = c->lo; q < a; q++) {
-			r[q - 1] = r[q];
-			run_link(c, q - 1);
-		}
+		memmove(&r[c->lo - 1], &r[c->lo], sizeof(*r) * (size_t)(a - c->lo));
 		c->lo--;
 		a--;
 	} else {
-		for (int32_t q = c->hi; q > a; q--) {
-			r[q] = r[q - 1];
-			run_link(c, q);
-		}
+		memmove(&r[a + 1], &r[a], sizeof(*r) * (size_t)(c->hi - a));
 		c->hi++;
 	}
 	r[a] = x;
 	c->e[id].prev = CAL_IN_HEAP;
-	c->e[id].link = a;
 }
 
 static int node_cmp(const void *pa, const void *pb)
@@ -171,17 +176,7 @@ static void run_sort(cal_node *r, int32_t m)
 #define list_unlink cal_list_unlink
 #define slot cal_slot
 
-/* q < nb ? q : nb (so nb for NaN), without a branch: whether a key lies
- * beyond the buckets is hard to predict, and compilers turn the ternary
- * into one. */
-static inline double min_nb(double q, double nb)
-{
-#ifdef __SSE2__
-	return _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(q), _mm_set_sd(nb)));
-#else
-	return q < nb ? q : nb;
-#endif
-}
+#define min_nb cal_min_nb
 
 /* Put id where its key belongs. */
 static void place(calendar *c, int32_t id)
@@ -200,16 +195,16 @@ static void pour(calendar *c, int32_t k)
 	cal_node *r = c->run + CAL_GAP;
 	int32_t m = 0;
 	c->pf = -1;   /* calendar_prefetch_step starts on the next bucket */
-	for (int32_t id = c->head[k]; id >= 0; id = c->e[id].link, m++)
-		r[m] = (cal_node){ c->e[id].key, id, 0 };
+	for (int32_t id = c->head[k], nx; id >= 0; id = nx, m++) {
+		cal_entry *x = &c->e[id];
+		nx = x->link;
+		r[m] = (cal_node){ x->key, id, 0 };
+		x->prev = CAL_IN_HEAP;
+	}
 	c->head[k] = -1;
 	run_sort(r, m);
 	c->lo = CAL_GAP;
 	c->hi = CAL_GAP + m;
-	for (int32_t q = c->lo; q < c->hi; q++) {
-		c->e[c->run[q].id].prev = CAL_IN_HEAP;
-		run_link(c, q);
-	}
 }
 
 /* The run has room for every id (all of them are in it while every key is
@@ -260,12 +255,12 @@ static void rebuild(calendar *c)
 		/* only infinite keys: keep them all in the run, in id order (the
 		 * order matters only for NaN keys) */
 		c->cur = c->nb;
-		c->base = -INFINITY;   /* q = +inf < nb is false: hence the flag */
+		c->base = NAN;   /* q = NaN: never in a bucket, nor >= cur (calendar_update) */
 		c->all_heap = 1;
 		for (int32_t i = 0; i < c->n; i++) {
 			c->run[c->hi] = (cal_node){ c->e[i].key, i, 0 };
 			c->e[i].prev = CAL_IN_HEAP;
-			run_link(c, c->hi++);
+			c->hi++;
 		}
 		return;
 	}
@@ -310,12 +305,12 @@ void calendar_update_slow(calendar *c, int32_t id, double t)
 			calendar_heapify(c);
 			return;
 		}
-		run_remove(c, x->link);
+		run_remove(c, run_find(c, id));
 		run_insert(c, id);
 		return;
 	}
 	if (x->prev == CAL_IN_HEAP) {
-		int32_t k = x->link;
+		int32_t k = run_find(c, id);
 		if (slot(c, t) < (double)c->cur) {
 			/* stays in the near run: in place if its neighbours allow */
 			cal_node y = { t, id, 0 };
@@ -360,7 +355,8 @@ int calendar_check(const calendar *c)
 		if (id < 0 || id >= c->n)
 			return -1;
 		const cal_entry *x = &c->e[id];
-		if (x->link != k || x->prev != CAL_IN_HEAP || !(c->run[k].t == x->key || isnan(x->key)))
+		if (x->prev != CAL_IN_HEAP || !(c->run[k].t == x->key || isnan(x->key)) ||
+		    (!c->all_heap && run_find(c, id) != k))
 			return -1;
 		if (!c->all_heap && !(slot(c, x->key) < (double)c->cur))
 			return -1;

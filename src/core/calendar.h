@@ -9,6 +9,9 @@
 #define GF_CALENDAR_H
 
 #include <stdint.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 typedef struct cal_node { double t; int32_t id; int32_t pad; } cal_node;
 
@@ -18,7 +21,7 @@ enum { CAL_GAP = 16 };
 /* Everything the calendar keeps per id, in one 16-byte record so that an
  * update touches one cache line per id (separate arrays cost one line each
  * at large n).  Where the id is, from prev:
- * - prev == CAL_IN_HEAP: in the near run, link = its index there;
+ * - prev == CAL_IN_HEAP: in the near run (found there by its key), link unused;
  * - prev <= -2: first in list -2 - prev (a bucket, or the overflow at nb),
  *   link = the next id in the list, -1 at its end;
  * - prev >= 0: in a list after id prev, link = the next id, -1 at the end. */
@@ -52,6 +55,18 @@ static inline double cal_slot(const calendar *c, double t)
 	return (t - c->base) * c->rwidth;
 }
 
+/* q < nb ? q : nb (so nb for NaN), without a branch: whether a key lies
+ * beyond the buckets is hard to predict, and compilers turn the ternary
+ * into one. */
+static inline double cal_min_nb(double q, double nb)
+{
+#ifdef __SSE2__
+	return _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(q), _mm_set_sd(nb)));
+#else
+	return q < nb ? q : nb;
+#endif
+}
+
 /* Lists are doubly linked through e[].link and e[].prev; the first entry's
  * prev names its list, so unlinking needs no list index of its own. */
 static inline void cal_list_push(calendar *c, int32_t id, int32_t w)
@@ -76,30 +91,31 @@ static inline void cal_list_unlink(calendar *c, int32_t id)
 }
 
 /* Set the key of id and restore the order.  Inline, the two usual cases of
- * the engine: a key that goes to a bucket from the run's first place (the
- * event just popped) or from a bucket (a partner).  In all_heap mode q is
- * +inf or NaN, so the test fails there too. */
+ * the engine: a key that goes to a bucket or the overflow from the run's
+ * first place (the event just popped) or from a list (a partner).  The
+ * test q >= cur fails for a NaN key and in all_heap mode (base is NaN). */
 static inline void calendar_update(calendar *c, int32_t id, double t)
 {
 	cal_entry *x = &c->e[id];
 	double q = cal_slot(c, t);
-	if (q >= (double)c->cur && q < (double)c->nb) {
+	if (q >= (double)c->cur) {
 		if (x->prev != CAL_IN_HEAP)
 			cal_list_unlink(c, id);
-		else if (x->link == c->lo)
+		else if (c->run[c->lo].id == id)
 			c->lo++;
 		else {
 			calendar_update_slow(c, id, t);
 			return;
 		}
 		x->key = t;
-		cal_list_push(c, id, (int32_t)q);
+		cal_list_push(c, id, (int32_t)cal_min_nb(q, (double)c->nb));
 		if (c->lo == c->hi)
 			calendar_refill(c);
 		return;
 	}
 	calendar_update_slow(c, id, t);
 }
+
 /* Set a key without ordering (then calendar_heapify, before any other call),
  * and rebuild the whole structure from the keys. */
 void calendar_set(calendar *c, int32_t id, double t);
