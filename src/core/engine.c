@@ -102,7 +102,9 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 {
 	gf_disk *di = &e->d[i], *dj = &e->d[j];
 	gf_pos *pi = &e->p[i], *pj = &e->p[j];
-	const gf_pos wi = *pi, wj = *pj;   /* for crossing_keep */
+	/* for crossing_keep: the positions before the advance (the velocities
+	 * stay, except in the all-pairs mode, which keeps no crossings) */
+	const double wix = pi->x, wiy = pi->y, wit = pi->t, wjx = pj->x, wjy = pj->y, wjt = pj->t;
 	disk_advance(e, pi, t);
 	disk_advance(e, pj, t);
 	double tau = tau_at(e, t);
@@ -142,7 +144,7 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->ncollisions++;
 		e->last_i = di->id;
 		e->last_j = dj->id;
-		e->last_t = engine_abs_time(e, t);
+		e->last_t = e->abs0 + t;   /* engine_abs_time, not inlined in a shared library */
 		if (e->nobs) {
 			/* the observers' view: the event, nothing of the engine */
 			r.t = e->last_t;
@@ -155,6 +157,7 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		crossing_refresh(e, i);
 		crossing_refresh(e, j);
 	} else {
+		const gf_pos wi = { wix, wiy, pi->vx, pi->vy, wit }, wj = { wjx, wjy, pj->vx, pj->vy, wjt };
 		crossing_keep(e, i, &wi);
 		crossing_keep(e, j, &wj);
 	}
