@@ -294,6 +294,36 @@ static void collapse_check(gf_engine *e)
 	e->win_count = 0;
 }
 
+/* Large N: the next events are most likely the second and third in the
+ * calendar's near run now.  Fetch the third's record, and for the second
+ * (whose record the previous event fetched as the third) its partner's
+ * records, its calendar entry and, in list mode, its list and centre, while
+ * this event is handled.  Only hints: a record read here is in range. */
+static inline void prefetch_next(gf_engine *e)
+{
+	const calendar *c = &e->cal;
+	if (c->hi - c->lo >= 3) {
+		int32_t n3 = c->run[c->lo + 2].id;
+		if (n3 < e->n)
+			__builtin_prefetch(&e->d[n3]);
+	}
+	int32_t nx = calendar_second(c);
+	if (nx >= 0 && nx < e->n) {
+		const gf_disk *d = &e->d[nx];
+		__builtin_prefetch(&e->p[nx]);
+		__builtin_prefetch(&c->e[nx]);
+		if (d->ev_type == EV_COLL && d->ev_partner >= 0 && d->ev_partner < e->n) {
+			__builtin_prefetch(&e->d[d->ev_partner]);
+			__builtin_prefetch(&e->p[d->ev_partner]);
+		}
+		if (e->nlist) {
+			__builtin_prefetch(&e->nl[(size_t)nx * e->nl_cap]);
+			__builtin_prefetch(&e->nl_c[nx]);
+		}
+	}
+	calendar_prefetch_step(&e->cal);
+}
+
 int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 {
 	if (e->failed)
@@ -329,16 +359,8 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 			continue;
 		}
 		gf_disk *d = &e->d[id];
-		if (e->prefetch) {
-			/* the next event is most likely the second in the calendar now:
-			 * fetch its record while this one is handled */
-			int32_t nx = calendar_second(&e->cal);
-			if (nx >= 0 && nx < e->n) {
-				__builtin_prefetch(&e->d[nx]);
-				__builtin_prefetch(&e->p[nx]);
-			}
-			calendar_prefetch_step(&e->cal);
-		}
+		if (e->prefetch)
+			prefetch_next(e);
 		switch (d->ev_type) {
 		case EV_COLL: {
 			int32_t j = d->ev_partner;
