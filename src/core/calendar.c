@@ -27,7 +27,9 @@
 #include "bigmem.h"
 
 /* Buckets poured with at most this many keys are sorted by insertion,
- * larger ones (equal keys by the thousand, say) by qsort. */
+ * larger ones (equal keys by the thousand, say) by qsort.  (Counting ranks
+ * without branches was measured slower: section 12 of
+ * docs/benchmarks-engine.md.) */
 #define INSERTION_MAX 48
 
 /* Bucket width WIDTH_FACTOR / n times the mean distance of the keys ahead
@@ -48,7 +50,9 @@ int calendar_init(calendar *c, int32_t n)
 	c->pf = -1;
 	c->nb = (int32_t)(2.0 * n / WIDTH_FACTOR) + 2;
 	c->run = big_alloc(sizeof(*c->run) * ((size_t)n + 2 * CAL_GAP));
-	c->e = big_alloc(sizeof(*c->e) * (size_t)n);
+	/* e[-1] is a dummy: a list's end (-1) can be written to without a test */
+	c->e_mem = big_alloc(sizeof(*c->e) * ((size_t)n + 1));
+	c->e = c->e_mem ? c->e_mem + 1 : NULL;
 	c->head = malloc(sizeof(*c->head) * ((size_t)c->nb + 1));
 	if (!c->run || !c->e || !c->head) {
 		calendar_done(c);
@@ -63,7 +67,7 @@ int calendar_init(calendar *c, int32_t n)
 void calendar_done(calendar *c)
 {
 	free(c->run);
-	free(c->e);
+	free(c->e_mem);
 	free(c->head);
 	*c = (calendar){ 0 };
 }

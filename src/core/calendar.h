@@ -30,7 +30,8 @@ typedef struct cal_entry { double key; int32_t link; int32_t prev; } cal_entry;
 
 typedef struct calendar {
 	int32_t n;        /* ids 0..n-1, all always present */
-	cal_entry *e;     /* e[id] */
+	cal_entry *e;     /* e[id]; e[-1] a dummy */
+	cal_entry *e_mem; /* the allocation: e - 1 */
 	/* near future: run[lo..hi) sorted by (key, id), room for n + 2 CAL_GAP */
 	cal_node *run;
 	int32_t lo, hi;
@@ -74,8 +75,7 @@ static inline void cal_list_push(calendar *c, int32_t id, int32_t w)
 	int32_t h = c->head[w];
 	c->e[id].prev = -2 - w;
 	c->e[id].link = h;
-	if (h >= 0)
-		c->e[h].prev = id;
+	c->e[h].prev = id;   /* the dummy e[-1] if the list was empty */
 	c->head[w] = id;
 }
 
@@ -86,8 +86,7 @@ static inline void cal_list_unlink(calendar *c, int32_t id)
 		c->e[pv].link = nx;
 	else
 		c->head[-2 - pv] = nx;
-	if (nx >= 0)
-		c->e[nx].prev = pv;
+	c->e[nx].prev = pv;   /* the dummy e[-1] at the end */
 }
 
 /* Set the key of id and restore the order.  Inline, the two usual cases of
