@@ -102,7 +102,9 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 {
 	gf_disk *di = &e->d[i], *dj = &e->d[j];
 	gf_pos *pi = &e->p[i], *pj = &e->p[j];
-	const gf_pos wi = *pi, wj = *pj;   /* for crossing_keep */
+	/* for crossing_keep: the positions before the advance (the velocities
+	 * stay, except in the all-pairs mode, which keeps no crossings) */
+	const double wix = pi->x, wiy = pi->y, wit = pi->t, wjx = pj->x, wjy = pj->y, wjt = pj->t;
 	disk_advance(e, pi, t);
 	disk_advance(e, pj, t);
 	double tau = tau_at(e, t);
@@ -142,7 +144,7 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->ncollisions++;
 		e->last_i = di->id;
 		e->last_j = dj->id;
-		e->last_t = engine_abs_time(e, t);
+		e->last_t = e->abs0 + t;   /* engine_abs_time, not inlined in a shared library */
 		if (e->nobs) {
 			/* the observers' view: the event, nothing of the engine */
 			r.t = e->last_t;
@@ -155,6 +157,7 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		crossing_refresh(e, i);
 		crossing_refresh(e, j);
 	} else {
+		const gf_pos wi = { wix, wiy, pi->vx, pi->vy, wit }, wj = { wjx, wjy, pj->vx, pj->vy, wjt };
 		crossing_keep(e, i, &wi);
 		crossing_keep(e, j, &wj);
 	}
@@ -291,6 +294,36 @@ static void collapse_check(gf_engine *e)
 	e->win_count = 0;
 }
 
+/* Large N: the next events are most likely the second and third in the
+ * calendar's near run now.  Fetch the third's record, and for the second
+ * (whose record the previous event fetched as the third) its partner's
+ * records, its calendar entry and, in list mode, its list and centre, while
+ * this event is handled.  Only hints: a record read here is in range. */
+static inline void prefetch_next(gf_engine *e)
+{
+	const calendar *c = &e->cal;
+	if (c->hi - c->lo >= 3) {
+		int32_t n3 = c->run[c->lo + 2].id;
+		if (n3 < e->n)
+			__builtin_prefetch(&e->d[n3]);
+	}
+	int32_t nx = calendar_second(c);
+	if (nx >= 0 && nx < e->n) {
+		const gf_disk *d = &e->d[nx];
+		__builtin_prefetch(&e->p[nx]);
+		__builtin_prefetch(&c->e[nx]);
+		if (d->ev_type == EV_COLL && d->ev_partner >= 0 && d->ev_partner < e->n) {
+			__builtin_prefetch(&e->d[d->ev_partner]);
+			__builtin_prefetch(&e->p[d->ev_partner]);
+		}
+		if (e->nlist) {
+			__builtin_prefetch(&e->nl[(size_t)nx * e->nl_cap]);
+			__builtin_prefetch(&e->nl_c[nx]);
+		}
+	}
+	calendar_prefetch_step(&e->cal);
+}
+
 int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 {
 	if (e->failed)
@@ -326,16 +359,8 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 			continue;
 		}
 		gf_disk *d = &e->d[id];
-		if (e->prefetch) {
-			/* the next event is most likely the second in the calendar now:
-			 * fetch its record while this one is handled */
-			int32_t nx = calendar_second(&e->cal);
-			if (nx >= 0 && nx < e->n) {
-				__builtin_prefetch(&e->d[nx]);
-				__builtin_prefetch(&e->p[nx]);
-			}
-			calendar_prefetch_step(&e->cal);
-		}
+		if (e->prefetch)
+			prefetch_next(e);
 		switch (d->ev_type) {
 		case EV_COLL: {
 			int32_t j = d->ev_partner;
