@@ -32,11 +32,16 @@
  * docs/benchmarks-engine.md.) */
 #define INSERTION_MAX 48
 
-/* Bucket width WIDTH_FACTOR / n times the mean distance of the keys ahead
- * of the earliest, and 2 n / WIDTH_FACTOR buckets (twice that distance):
- * some 10 keys per pour (measured at 1, 2, 4 and 8: section 12 of
- * docs/benchmarks-engine.md). */
-#define WIDTH_FACTOR 2.0
+/* Bucket width WIDTH_FACTOR d_q / (q n_f), d_q the QUANTILE of the
+ * distances of the n_f finite keys ahead of the earliest: for exponentially
+ * distributed keys of mean m (d_q / q = 1.15 m at q = 1/4) nearly
+ * WIDTH_FACTOR m / n, and a tail of late keys (late crossings, the epoch
+ * end) does not widen the buckets at the front as the mean would.  The
+ * 2 n / WIDTH_FACTOR buckets cover about twice m (2 bytes per id).  Some
+ * 5 keys per pour (factors 1 to 8, and the mean instead of the quantile,
+ * measured: section 12 of docs/benchmarks-engine.md). */
+#define WIDTH_FACTOR 4.0
+#define QUANTILE 0.25
 
 static inline int node_less(const cal_node *a, const cal_node *b)
 {
@@ -77,7 +82,7 @@ void calendar_done(calendar *c)
 /* The near future is one sorted run, not a heap: nearly every operation on
  * it is the removal of its first entry (the event just popped, whose next
  * event is later than the window), which a run does by moving lo; a bucket
- * poured into it is sorted once (some 10 keys); keys that land in the
+ * poured into it is sorted once (some 5 keys); keys that land in the
  * window (a few per hundred updates) and removals from its middle (a
  * partner whose event was in the window) shift the shorter side.  Measured
  * against the binary heap with Floyd's deletion: docs/benchmarks-engine.md,
@@ -229,22 +234,55 @@ static void run_release(calendar *c)
 #endif
 }
 
+/* About the k-th smallest (0-based) distance key - tmin of the finite keys,
+ * all below hi but for fewer than n_f - k: a histogram of 64 bins over
+ * [0, hi), narrowed to the first bin while the k-th falls in it (keys
+ * bunched near the earliest), at most 4 times; the upper edge of its bin.
+ * No scratch memory: at large n the keys are read again instead. */
+static double key_quantile(const calendar *c, double tmin, double hi, int32_t k)
+{
+	enum { NBIN = 64 };
+	for (int pass = 0;; pass++) {
+		int32_t h[NBIN] = { 0 };
+		double s = NBIN / hi;
+		for (int32_t i = 0; i < c->n; i++) {
+			double d = c->e[i].key - tmin;
+			if (d < hi) {   /* false for NaN and infinite keys */
+				int32_t b = (int32_t)(d * s);
+				h[b < NBIN ? b : NBIN - 1]++;
+			}
+		}
+		int32_t b = 0, cum = h[0];
+		while (cum <= k && b < NBIN - 1)
+			cum += h[++b];
+		if (b > 0 || pass == 3)
+			return (b + 1) * (hi / NBIN);
+		hi /= NBIN;
+	}
+}
+
 /* Rebuild everything from the keys, the run left empty unless every key is
  * infinite, with the width of WIDTH_FACTOR (above). */
 static void rebuild(calendar *c)
 {
+	/* one pass: the earliest, and the mean distance to it as the mean key
+	 * less the earliest (its round-off only moves the width a little) */
 	double tmin = INFINITY, sum = 0.0;
 	int32_t nfin = 0;
-	for (int32_t i = 0; i < c->n; i++)
-		if (c->e[i].key < tmin)
-			tmin = c->e[i].key;
-	for (int32_t i = 0; i < c->n; i++)
-		if (c->e[i].key < INFINITY) {
-			sum += c->e[i].key - tmin;
+	for (int32_t i = 0; i < c->n; i++) {
+		double t = c->e[i].key;
+		if (t < INFINITY) {
+			tmin = t < tmin ? t : tmin;
+			sum += t;
 			nfin++;
 		}
-	double mean = nfin > 0 ? sum / nfin : 0.0;
-	double width = mean > 0 ? WIDTH_FACTOR * mean / (double)c->n : 1.0;
+	}
+	double width = 1.0, mean = nfin > 0 ? sum / nfin - tmin : 0.0;
+	if (mean > 0) {
+		/* at least half the distances are below twice the mean */
+		int32_t k = (int32_t)(QUANTILE * nfin);
+		width = WIDTH_FACTOR * key_quantile(c, tmin, 2.0 * mean, k) / (double)(k + 1);
+	}
 	/* a subnormal width would make rwidth infinite, and q(base) NaN */
 	if (!(width > 0) || !isfinite(width) || !isfinite(1.0 / width))
 		width = 1.0;
