@@ -120,6 +120,37 @@ static void engine_stream(gsl_rng *rng, int32_t n, long steps)
 	calendar_done(&c);
 }
 
+/* Keys bunched right after the earliest with a long tail (the bucket width
+ * comes from a histogram narrowed several times), and keys far apart in
+ * magnitude: popped in order as they are moved further on. */
+static void bunched_keys(gsl_rng *rng)
+{
+	int32_t n = 3000;
+	calendar c;
+	CHECK(calendar_init(&c, n) == 0);
+	double *key = malloc(sizeof(double) * (size_t)n);
+	for (int32_t i = 0; i < n; i++) {
+		double u = gsl_rng_uniform(rng);
+		key[i] = i % 10 == 0 ? 1e3 * u : i % 10 == 1 ? 1e-300 * u : 1e-9 * u;
+		calendar_set(&c, i, key[i]);
+	}
+	calendar_heapify(&c);
+	CHECK(calendar_check(&c) == 0);
+	for (long k = 0; k < 30000; k++) {
+		check_top(&c, key, n, "bunched", k);
+		int32_t id = calendar_top(&c);
+		double t = calendar_top_time(&c);
+		double nt = t + (k % 7 == 0 ? 1e2 : 1e-9) * gsl_rng_uniform(rng);
+		calendar_update(&c, id, nt);
+		key[id] = nt;
+		if (k % 997 == 0)
+			CHECK(calendar_check(&c) == 0);
+	}
+	rebuilt_pops_alike(&c, key, n, rng, n);
+	free(key);
+	calendar_done(&c);
+}
+
 /* Hundreds of ids at one time (one bucket, sorted by qsort) and at a few
  * times: popped by id within each time. */
 static void equal_keys(void)
@@ -184,6 +215,7 @@ int main(void)
 	engine_stream(rng, 1025, 200000);
 	engine_stream(rng, 20000, 100000);
 	equal_keys();
+	bunched_keys(rng);
 	nan_keys(rng);
 	gsl_rng_free(rng);
 	printf("calendar: ok\n");
