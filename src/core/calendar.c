@@ -92,6 +92,22 @@ void calendar_done(calendar *c)
  * so a binary search on (key, id) finds it (no index per entry to keep up
  * when entries shift); in all_heap mode, where NaN keys may break the
  * order, a linear search. */
+/* The first place in the run whose entry is not before (key of id, id). */
+static int32_t run_lower_bound(const calendar *c, int32_t id)
+{
+	const cal_node *r = c->run;
+	cal_node x = { c->e[id].key, id, 0 };
+	int32_t a = c->lo, b = c->hi;
+	while (a < b) {
+		int32_t m = a + (b - a) / 2;
+		if (node_less(&r[m], &x))
+			a = m + 1;
+		else
+			b = m;
+	}
+	return a;
+}
+
 static int32_t run_find(const calendar *c, int32_t id)
 {
 	const cal_node *r = c->run;
@@ -101,16 +117,7 @@ static int32_t run_find(const calendar *c, int32_t id)
 			k++;
 		return k;
 	}
-	cal_node x = { c->e[id].key, id, 0 };
-	int32_t a = c->lo, b = c->hi - 1;
-	while (a < b) {
-		int32_t m = a + (b - a) / 2;
-		if (node_less(&r[m], &x))
-			a = m + 1;
-		else
-			b = m;
-	}
-	return a;
+	return run_lower_bound(c, id);
 }
 
 /* Remove the entry at k. */
@@ -130,14 +137,7 @@ static void run_remove(calendar *c, int32_t k)
 static void run_insert(calendar *c, int32_t id)
 {
 	cal_node x = { c->e[id].key, id, 0 }, *r = c->run;
-	int32_t a = c->lo, b = c->hi;   /* the first entry after x is in [a, b] */
-	while (a < b) {
-		int32_t m = a + (b - a) / 2;
-		if (node_less(&r[m], &x))
-			a = m + 1;
-		else
-			b = m;
-	}
+	int32_t a = run_lower_bound(c, id);
 	/* the shorter side moves, if it has room (one side always has: the run
 	 * holds fewer than n entries here and has room for n + 2 CAL_GAP) */
 	int32_t cap = c->n + 2 * CAL_GAP;

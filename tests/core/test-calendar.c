@@ -32,16 +32,22 @@ static void check_top(const calendar *c, const double *key, int32_t n, const cha
 		       what, step, calendar_top(c), calendar_top_time(c));
 }
 
+/* A calendar of n ids with these keys, built at once. */
+static void build_from(calendar *c, const double *key, int32_t n)
+{
+	CHECK(calendar_init(c, n) == 0);
+	for (int32_t i = 0; i < n; i++)
+		calendar_set(c, i, key[i]);
+	calendar_heapify(c);
+	CHECK(calendar_check(c) == 0);
+}
+
 /* A calendar built from the keys pops in the same order as c, under the
  * same further updates (each popped id gets a key `later` ahead). */
 static void rebuilt_pops_alike(calendar *c, double *key, int32_t n, gsl_rng *rng, int steps)
 {
 	calendar d;
-	CHECK(calendar_init(&d, n) == 0);
-	for (int32_t i = 0; i < n; i++)
-		calendar_set(&d, i, key[i]);
-	calendar_heapify(&d);
-	CHECK(calendar_check(&d) == 0);
+	build_from(&d, key, n);
 	for (int k = 0; k < steps; k++) {
 		int32_t id = calendar_top(c);
 		CHECKF(calendar_top(&d) == id && calendar_top_time(&d) == calendar_top_time(c),
@@ -88,13 +94,10 @@ static void random_updates(gsl_rng *rng)
 static void engine_stream(gsl_rng *rng, int32_t n, long steps)
 {
 	calendar c;
-	CHECK(calendar_init(&c, n) == 0);
 	double *key = malloc(sizeof(double) * (size_t)n);
-	for (int32_t i = 0; i < n; i++) {
+	for (int32_t i = 0; i < n; i++)
 		key[i] = gsl_rng_uniform(rng) * 2.0;
-		calendar_set(&c, i, key[i]);
-	}
-	calendar_heapify(&c);
+	build_from(&c, key, n);
 	double now = 0.0;
 	for (long k = 0; k < steps; k++) {
 		check_top(&c, key, n, "stream", k);
@@ -127,15 +130,12 @@ static void bunched_keys(gsl_rng *rng)
 {
 	int32_t n = 3000;
 	calendar c;
-	CHECK(calendar_init(&c, n) == 0);
 	double *key = malloc(sizeof(double) * (size_t)n);
 	for (int32_t i = 0; i < n; i++) {
 		double u = gsl_rng_uniform(rng);
 		key[i] = i % 10 == 0 ? 1e3 * u : i % 10 == 1 ? 1e-300 * u : 1e-9 * u;
-		calendar_set(&c, i, key[i]);
 	}
-	calendar_heapify(&c);
-	CHECK(calendar_check(&c) == 0);
+	build_from(&c, key, n);
 	for (long k = 0; k < 30000; k++) {
 		check_top(&c, key, n, "bunched", k);
 		int32_t id = calendar_top(&c);
@@ -157,14 +157,10 @@ static void equal_keys(void)
 {
 	int32_t n = 700;
 	calendar c;
-	CHECK(calendar_init(&c, n) == 0);
 	double key[700];
-	for (int32_t i = 0; i < n; i++) {
+	for (int32_t i = 0; i < n; i++)
 		key[i] = i % 7 == 3 ? 2.0 : 1.0;
-		calendar_set(&c, i, key[i]);
-	}
-	calendar_heapify(&c);
-	CHECK(calendar_check(&c) == 0);
+	build_from(&c, key, n);
 	for (int32_t k = 0; k < n; k++) {
 		check_top(&c, key, n, "equal", k);
 		int32_t id = calendar_top(&c);
@@ -183,14 +179,10 @@ static void nan_keys(gsl_rng *rng)
 {
 	int32_t n = 64;
 	calendar c;
-	CHECK(calendar_init(&c, n) == 0);
 	double key[64];
-	for (int32_t i = 0; i < n; i++) {
+	for (int32_t i = 0; i < n; i++)
 		key[i] = i % 9 == 0 ? NAN : gsl_rng_uniform(rng);
-		calendar_set(&c, i, key[i]);
-	}
-	calendar_heapify(&c);
-	CHECK(calendar_check(&c) == 0);
+	build_from(&c, key, n);
 	for (int k = 0; k < 2000; k++) {
 		check_top(&c, key, n, "nan", k);
 		int32_t id = calendar_top(&c);
