@@ -54,11 +54,11 @@ static inline void disk_advance(gf_engine *e, gf_pos *d, double t)
 	d->x += d->vx * u;
 	d->y += d->vy * u;
 	d->t = t;
-	if (e->small)
+	if (e->small || (e->nlist && e->gamma > 0))   /* (no crossings bring y back) */
 		le_wrap(&d->x, &d->y, &d->vx, tau_at(e, t), e->gamma);
 	else {
 		d->x = le_wrap1(d->x);
-		if (e->nlist)   /* no crossings bring y back: no shear, a plain torus */
+		if (e->nlist)   /* no crossings bring y back: without shear, a plain torus */
 			d->y = le_wrap1(d->y);
 	}
 }
@@ -211,10 +211,7 @@ void engine_rebuild(gf_engine *e)
 		for (int32_t i = 0; i < e->n; i++)
 			cell_insert(e, i, e->d[i].cell);
 		if (e->nlist) {
-			for (int32_t i = 0; i < e->n; i++) {
-				e->nl_c[i].x = e->p[i].x;
-				e->nl_c[i].y = e->p[i].y;
-			}
+			nlist_centres(e);
 			nlist_build_all(e);
 		}
 	}

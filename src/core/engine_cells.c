@@ -100,11 +100,16 @@ void cell_geometry(gf_engine *e)
 {
 	if (e->nlist) {
 		/* lists: the cells hold centres, side >= rcut (nl_near's margin
-		 * within it); not on a grid of fewer than 4 or too many cells */
+		 * within it); under shear the columns (in s) rcut sqrt(1 + 1/4)
+		 * wide (engine_nlist.c); not on a grid of fewer than 4 or too
+		 * many cells */
 		double rc = (1.0 + NL_SKIN) * e->sigma, m = floor(1.0 / (rc * (1.0 + 1e-8)));
-		if (m >= 4 && m * m <= (double)CELLS_PER_DISK * e->n) {
-			e->ncol = e->nrow = (int32_t)m;
-			e->wcol = e->hrow = e->inv_ncol = 1.0 / m;
+		double mc = e->gamma > 0 ? floor(1.0 / (SHEAR_CELL_FACTOR * rc * (1.0 + 1e-8))) : m;
+		if (mc >= 4 && mc * m <= (double)CELLS_PER_DISK * e->n) {
+			e->ncol = (int32_t)mc;
+			e->nrow = (int32_t)m;
+			e->wcol = e->inv_ncol = 1.0 / mc;
+			e->hrow = 1.0 / m;
 			e->capped = 0;
 			e->small = 0;
 			e->nl_rc2 = rc * rc * (1.0 + 1e-9);

@@ -33,7 +33,10 @@
  *   minimum image, rcut = (1 + NL_SKIN) sigma), kept symmetric, so it is a
  *   function of the centres alone (a snapshot saves the centres; the order
  *   of entries never matters).  The cells hold the disks by their centres.
- *   Only without shear; positions are wrapped in x and y.
+ *   Positions are wrapped in x and y (le_wrap under shear).  Under shear a
+ *   centre moves with the flow: nl_c holds its sheared coordinates (s, y),
+ *   the shell is about its lab position (s + tau y, y), and a list holds
+ *   the partners whose centres come within rcut at some tau of the epoch.
  */
 #ifndef GF_ENGINE_IMPL_H
 #define GF_ENGINE_IMPL_H
@@ -130,7 +133,7 @@ struct gf_engine {
 	int32_t nl_cap;      /* entries per list, the last 4 the AVX2 scan's padding */
 	int32_t *nl;         /* n lists of nl_cap storage indices */
 	uint8_t *nln;        /* entries in each list */
-	struct nl_ctr { double x, y; } *nl_c;   /* list centres by storage index */
+	struct nl_ctr { double x, y; } *nl_c;   /* list centres by storage index (under shear: s, y) */
 	double nl_rc2;       /* list criterion: |c_i - c_j|^2 < nl_rc2 */
 	double nl_h2;        /* exit: |r - c|^2 = nl_h2 */
 
@@ -202,10 +205,12 @@ void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was);
 /* engine_nlist.c: the neighbour lists */
 #define NL_SKIN 0.5          /* shell width in sigma: lists of partners within 1.5 sigma */
 #define NL_AUTO_NU 0.7       /* GF_NEIGHBOUR_AUTO: lists from this area fraction, without shear */
+#define NL_AUTO_NU_SHEAR 0.7 /* and under shear */
 int nlist_wanted(const gf_engine *e);      /* the mode the configuration asks for */
 int nlist_alloc(gf_engine *e);             /* lists for the geometry (nl_cap grows on demand) */
 void nlist_free(gf_engine *e);
 void nlist_build_all(gf_engine *e);        /* every list from the centres (cells by centre) */
+void nlist_centres(gf_engine *e);          /* every centre = its disk's position (synchronised) */
 void nlist_rebuild(gf_engine *e, int32_t i);   /* disk i's centre = its position now, its list anew */
 
 /* engine_new.c; use the AVX2 candidate scan when on and the CPU has it (the

@@ -115,9 +115,9 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 	    !(cfg->area_fraction < GF_CLOSE_PACKING) || !(cfg->restitution >= 0) ||
 	    !(cfg->restitution <= 1) || !(cfg->shear_rate >= 0) || !(cfg->tc_time >= 0) ||
 	    !(cfg->temperature > 0) || !isfinite(cfg->shear_rate) || cfg->neighbour < GF_NEIGHBOUR_AUTO ||
-	    cfg->neighbour > GF_NEIGHBOUR_LISTS || (cfg->neighbour == GF_NEIGHBOUR_LISTS && cfg->shear_rate > 0)) {
+	    cfg->neighbour > GF_NEIGHBOUR_LISTS) {
 		snprintf(err, errlen, "engine configuration out of range (N=%lld, nu=%g, e=%g, rate=%g, "
-			 "tc=%g, T=%g, neighbour mode %d: 0-2, lists only at rate 0)", (long long)cfg->n,
+			 "tc=%g, T=%g, neighbour mode %d: 0-2)", (long long)cfg->n,
 			 cfg->area_fraction, cfg->restitution, cfg->shear_rate, cfg->tc_time,
 			 cfg->temperature, cfg->neighbour);
 		return -EINVAL;

@@ -1,7 +1,7 @@
 /* engine_nlist.c - neighbour lists with a shell ("bounding neighbourhoods").
  *
  * Donev, Torquato & Stillinger, J. Comput. Phys. 202, 737 (2005), in two
- * dimensions and without shear: each disk i has a list centre c_i, its
+ * dimensions: each disk i has a list centre c_i, its
  * position when its list was built, and stays within h = NL_SKIN sigma / 2
  * of it until its exit event (predict(): a single quadratic root).  Two
  * disks can only touch while |c_i - c_j| < sigma + 2 h, so i's list holds
@@ -16,6 +16,20 @@
  * restored engine rebuilds them from the saved centres (nlist_build_all)
  * and continues bit for bit.  See engine_impl.h for the invariants, and
  * docs/benchmarks-engine.md section 10 for what it buys.
+ *
+ * Under Lees-Edwards shear (section 11) a centre moves with the flow: it
+ * keeps its sheared coordinates (s, y), s = x - tau y, stored in nl_c, and
+ * its lab position at tilt tau is (s + tau y, y).  A disk's shell is about
+ * that moving point (its exit: engine_predict-inl.h, le_comoving), so a
+ * disk carried by the flow does not leave it, whatever the box height.
+ * In (s, y) the box is a plain torus and two centres keep their sheared
+ * separation (ds, dy); their lab separation (ds + tau dy, dy) changes with
+ * tau.  So i's list holds the j whose centres come nearer than rcut at
+ * some tau of the epoch, [-1/2, 1/2] (nl_near_sheared: 1 + 1/pi times the
+ * area of the unsheared criterion), and every list stays exact until the
+ * epoch's end, where all are built anew as at every synchronisation.  The
+ * cells hold the centres by (s, y): listed partners are within
+ * rcut sqrt(1 + 1/4) in s (cell_geometry).
  */
 #include <errno.h>
 #include <math.h>
@@ -31,12 +45,12 @@
 
 int nlist_wanted(const gf_engine *e)
 {
-	if (e->gamma != 0.0 || e->cfg.force_small)
+	if (e->cfg.force_small)
 		return 0;
 	switch (e->cfg.neighbour) {
 	case GF_NEIGHBOUR_LISTS: return 1;
 	case GF_NEIGHBOUR_CELLS: return 0;
-	default: return e->cfg.area_fraction >= NL_AUTO_NU;
+	default: return e->cfg.area_fraction >= (e->gamma > 0 ? NL_AUTO_NU_SHEAR : NL_AUTO_NU);
 	}
 }
 
@@ -108,10 +122,23 @@ static inline int nl_near(const gf_engine *e, const struct nl_ctr *a, const stru
 	return dx * dx + dy * dy < e->nl_rc2;
 }
 
+/* The list criterion under shear between two centres (s, y): their lab
+ * separation (ds + tau dy, dy) comes below rcut at some tau in [-1/2, 1/2]
+ * (the least square at tau = -ds / dy, clamped).  Symmetric bit for bit:
+ * (-ds) / (-dy) = ds / dy and the sum changes sign exactly. */
+static inline int nl_near_sheared(const gf_engine *e, const struct nl_ctr *a, const struct nl_ctr *b)
+{
+	double ds = le_min_image1(b->x - a->x), dy = le_min_image1(b->y - a->y);
+	double t = dy != 0.0 ? -ds / dy : 0.0;
+	t = t < -0.5 ? -0.5 : t > 0.5 ? 0.5 : t;
+	double dx = ds + t * dy;
+	return dx * dx + dy * dy < e->nl_rc2;
+}
+
 /* The pair (i, j) into both lists if their centres are near. */
 static inline void nl_pair(gf_engine *e, int32_t i, int32_t j)
 {
-	if (nl_near(e, &e->nl_c[i], &e->nl_c[j])) {
+	if (e->gamma > 0 ? nl_near_sheared(e, &e->nl_c[i], &e->nl_c[j]) : nl_near(e, &e->nl_c[i], &e->nl_c[j])) {
 		nl_add(e, i, j);
 		nl_add(e, j, i);
 	}
@@ -162,6 +189,22 @@ void nlist_build_all(gf_engine *e)
 		}
 }
 
+/* Disk i's centre is its position at its own time: (x, y), under shear
+ * its sheared coordinates (s, y), s = x - tau y wrapped (the cell of the
+ * position at tau is the centre's, cell_of_position). */
+static inline void nl_centre(gf_engine *e, int32_t i)
+{
+	const gf_pos *p = &e->p[i];
+	e->nl_c[i].x = e->gamma > 0 ? le_wrap1(p->x - tau_at(e, p->t) * p->y) : p->x;
+	e->nl_c[i].y = p->y;
+}
+
+void nlist_centres(gf_engine *e)
+{
+	for (int32_t i = 0; i < e->n; i++)
+		nl_centre(e, i);
+}
+
 /* Disk i (at its own time e->now) leaves its shell: its position becomes
  * its centre, it changes cell if the centre did, and its list is rebuilt. */
 void nlist_rebuild(gf_engine *e, int32_t i)
@@ -170,9 +213,8 @@ void nlist_rebuild(gf_engine *e, int32_t i)
 	for (int32_t q = 0; q < e->nln[i]; q++)
 		nl_remove(e, v[q], i);
 	e->nln[i] = 0;
-	e->nl_c[i].x = e->p[i].x;
-	e->nl_c[i].y = e->p[i].y;
-	int32_t c = cell_of_position(e, e->p[i].x, e->p[i].y, 0.0);
+	nl_centre(e, i);
+	int32_t c = cell_of_position(e, e->nl_c[i].x, e->nl_c[i].y, 0.0);
 	if (c != e->d[i].cell) {
 		cell_remove(e, i);
 		cell_insert(e, i, c);

@@ -157,13 +157,13 @@ static SCAN_AVX2_FN void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32
 }
 #endif
 
-/* List mode: when disk d leaves the disk of radius h about its list centre
- * c (|r - c|^2 = nl_h2, the larger root; now if round-off put it outside
- * and it moves out). */
-static inline double exit_time(const gf_engine *e, const gf_pos *d, const struct nl_ctr *c)
+/* List mode: when disk d, at (px, py) from its list centre with velocity
+ * (vx, vy) relative to it, leaves the disk of radius h about the centre
+ * (|r - c|^2 = nl_h2, the larger root; now if round-off put it outside and
+ * it moves out). */
+static inline double exit_root(const gf_engine *e, const gf_pos *d, double px, double py, double vx, double vy)
 {
-	double px = le_min_image1(d->x - c->x), py = le_min_image1(d->y - c->y);
-	double a = d->vx * d->vx + d->vy * d->vy, b = px * d->vx + py * d->vy;
+	double a = vx * vx + vy * vy, b = px * vx + py * vy;
 	double cc = px * px + py * py - e->nl_h2, u;
 	if (cc >= 0.0 && b >= 0.0)
 		u = 0.0;
@@ -176,6 +176,20 @@ static inline double exit_time(const gf_engine *e, const gf_pos *d, const struct
 			u = 0.0;
 	}
 	return d->t + u;
+}
+
+/* Without shear: the centre is still. */
+static inline double exit_time(const gf_engine *e, const gf_pos *d, const struct nl_ctr *c)
+{
+	return exit_root(e, d, le_min_image1(d->x - c->x), le_min_image1(d->y - c->y), d->vx, d->vy);
+}
+
+/* Under shear: the centre (s, y) moves with the flow (le_comoving). */
+static inline double exit_time_sheared(const gf_engine *e, const gf_pos *d, const struct nl_ctr *c)
+{
+	double px, py, wx;
+	le_comoving(d->x, d->y, d->vx, c->x, c->y, tau_at(e, d->t), e->gamma, &px, &py, &wx);
+	return exit_root(e, d, px, py, wx, d->vy);
 }
 
 /* Cell mode: the candidates of the 3 x 3 cells around cell into own (or,
@@ -227,8 +241,9 @@ static inline int32_t gather_cells(const gf_engine *e, int32_t cell, int32_t *ow
 }
 
 /* Compute disk i's next event from time e->now; returns its time.  lists
- * is e->nlist, a constant in each of the two copies below, so that the
- * cell mode's code is what it was before the lists. */
+ * is 0 (cells), 1 (lists) or 2 (lists under shear), a constant in each of
+ * the three copies below, so that the cell mode's code is what it was
+ * before the lists. */
 __attribute__((always_inline))
 static inline double predict_in(gf_engine *e, int32_t i, const int lists)
 {
@@ -263,7 +278,7 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists)
 		if (lists) {
 			/* list mode: the exit from the shell, and the list (its room
 			 * has the scan's padding) */
-			best = exit_time(e, di, &e->nl_c[i]);
+			best = lists == 2 ? exit_time_sheared(e, di, &e->nl_c[i]) : exit_time(e, di, &e->nl_c[i]);
 			type = EV_EXIT;
 			cand = &e->nl[(size_t)i * e->nl_cap];
 			nc = e->nln[i];
@@ -303,10 +318,13 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists)
 
 static double predict_cells(gf_engine *e, int32_t i) { return predict_in(e, i, 0); }
 static double predict_lists(gf_engine *e, int32_t i) { return predict_in(e, i, 1); }
+static double predict_lists_sheared(gf_engine *e, int32_t i) { return predict_in(e, i, 2); }
 
 static inline double predict(gf_engine *e, int32_t i)
 {
-	return e->nlist ? predict_lists(e, i) : predict_cells(e, i);
+	if (!e->nlist)
+		return predict_cells(e, i);
+	return e->gamma > 0 ? predict_lists_sheared(e, i) : predict_lists(e, i);
 }
 
 static inline void repredict(gf_engine *e, int32_t i)

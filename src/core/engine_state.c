@@ -240,7 +240,9 @@ static int nlist_restore(gf_engine *e, const disk_scratch *x, char *err, size_t 
 	}
 	for (int32_t i = 0; i < e->n; i++) {
 		const gf_pos *p = &e->p[i];
-		double dx = p->x - x[i].cx, dy = p->y - x[i].cy;
+		double dx = p->x - x[i].cx, dy = p->y - x[i].cy, wx;
+		if (e->gamma > 0)   /* the centre (s, y) moves with the flow */
+			le_comoving(p->x, p->y, p->vx, x[i].cx, x[i].cy, tau_at(e, p->t), e->gamma, &dx, &dy, &wx);
 		dx -= (double)((dx > 0.5) - (dx < -0.5));
 		dy -= (double)((dy > 0.5) - (dy < -0.5));
 		int32_t c = cell_of_position(e, x[i].cx, x[i].cy, 0.0);
@@ -295,9 +297,8 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 	e->epoch_half = e->gamma > 0 ? 0.5 / e->gamma : INFINITY;
 	origin_refresh(e);
 	int lists = e->nlist;
-	if (lists && (e->gamma != 0.0 || e->small)) {
-		snprintf(err, errlen, "state field engine/neighbour_lists is 1 in a scene with shear "
-			 "or in the all-pairs mode");
+	if (lists && e->small) {
+		snprintf(err, errlen, "state field engine/neighbour_lists is 1 in the all-pairs mode");
 		return -EINVAL;
 	}
 	cell_geometry(e);

@@ -59,4 +59,21 @@ static inline void le_min_image(double *dx, double *dy, double *dvx, double tau,
 		*dx += 1.0;
 }
 
+/* A disk at (x, y) with lab velocity vx, at tilt tau, against a point c
+ * that moves with the flow (co-moving: its sheared coordinate s_c = x_c -
+ * tau y_c stays, its lab x velocity is gamma y_c): the lab separation
+ * (px, py) = r - c of the nearest image of c, and the x velocity of r
+ * relative to that image, wx = vx - gamma (y - py) (the image's height is
+ * y - py).  So r(t) - c(t) = (px + wx u, py + vy u) after a time u: the
+ * neighbour lists' shells under shear (engine_nlist.c). */
+static inline void le_comoving(double x, double y, double vx, double s_c, double y_c, double tau,
+			       double gamma, double *px, double *py, double *wx)
+{
+	double dy = le_min_image1(y - y_c), ds = x - tau * y - s_c;
+	ds -= floor(ds + 0.5);
+	*px = ds + tau * dy;
+	*py = dy;
+	*wx = vx - gamma * (y - dy);
+}
+
 #endif

@@ -92,13 +92,35 @@ static void extreme_dilute(void)
 	gf_engine_free(g);
 }
 
-/* Neighbour-list mode (no shear) against the brute force: elastic, and
- * inelastic with the TC model. */
+/* Neighbour-list mode against the brute force: elastic, and inelastic
+ * with the TC model; without shear and under it (rate > 0). */
 static void lists_against_bruteforce(int64_t n, double nu, double e, double tc, int neighbour, int steps)
 {
 	gf_engine *g = make_mode(n, nu, e, 0.0, 4321 + (uint64_t)n, 0, neighbour, tc);
 	CHECKF(g->nlist && !g->small, "N=%lld nu=%g: neighbour lists not in force", (long long)n, nu);
 	bruteforce_steps(g, n, nu, e, 0.0, steps, 0);   /* (frees g) */
+}
+
+/* Under shear: the lists across the Lees-Edwards edge hold the image
+ * whose lab offset drifts with tau.  Counts the pairs of lists that meet
+ * across the edge (their centres' y more than 1/2 apart) at the start, and
+ * the shell exits of the run, so the case says what it covered. */
+static void sheared_lists_against_bruteforce(int64_t n, double nu, double e, double tc, double rate,
+					     int neighbour, int steps)
+{
+	gf_engine *g = make_mode(n, nu, e, rate, 8765 + (uint64_t)n, 0, neighbour, tc);
+	CHECKF(g->nlist && !g->small, "N=%lld nu=%g rate=%g: neighbour lists not in force", (long long)n, nu, rate);
+	int64_t pairs = 0, edge = 0;
+	for (int32_t i = 0; i < g->n; i++)
+		for (int32_t q = 0; q < g->nln[i]; q++) {
+			int32_t j = g->nl[(size_t)i * g->nl_cap + q];
+			pairs++;
+			edge += fabs(g->nl_c[j].y - g->nl_c[i].y) > 0.5;
+		}
+	printf("sheared lists N=%lld nu=%.3g rate=%g: %lld of %lld list entries across the y edge\n",
+	       (long long)n, nu, rate, (long long)edge, (long long)pairs);
+	CHECK(edge > 0);
+	bruteforce_steps(g, n, nu, e, rate, steps, 0);   /* (frees g) */
 }
 
 static void bruteforce_steps(gf_engine *g, int64_t n, double nu, double e, double rate, int steps, int small)
@@ -205,14 +227,18 @@ static void time_limit(void)
 	gf_engine_free(g);
 }
 
-/* The auto rule: lists without shear from nu = 0.7, cells otherwise (and
- * in a box too small for them); lists under shear are refused. */
+/* The auto rule: lists from nu = 0.7 (NL_AUTO_NU, NL_AUTO_NU_SHEAR under
+ * shear), cells otherwise (and in a box too small for them); a mode out of
+ * range is refused. */
 static void mode_choice(void)
 {
 	struct { double nu, rate; int mode; int64_t n; int lists; } c[] = {
 		{ 0.8, 0.0, GF_NEIGHBOUR_AUTO, 1024, 1 }, { 0.7, 0.0, GF_NEIGHBOUR_AUTO, 1024, 1 },
 		{ 0.69, 0.0, GF_NEIGHBOUR_AUTO, 1024, 0 }, { 0.5, 0.0, GF_NEIGHBOUR_AUTO, 1024, 0 },
-		{ 0.8, 1.0, GF_NEIGHBOUR_AUTO, 1024, 0 }, { 0.8, 0.0, GF_NEIGHBOUR_CELLS, 1024, 0 },
+		{ 0.8, 1.0, GF_NEIGHBOUR_AUTO, 1024, NL_AUTO_NU_SHEAR <= 0.8 },
+		{ 0.5, 1.0, GF_NEIGHBOUR_AUTO, 1024, NL_AUTO_NU_SHEAR <= 0.5 },
+		{ 0.5, 1.0, GF_NEIGHBOUR_LISTS, 1024, 1 }, { 0.8, 1.0, GF_NEIGHBOUR_CELLS, 1024, 0 },
+		{ 0.8, 1.0, GF_NEIGHBOUR_AUTO, 16, 0 }, { 0.8, 0.0, GF_NEIGHBOUR_CELLS, 1024, 0 },
 		{ 0.5, 0.0, GF_NEIGHBOUR_LISTS, 1024, 1 }, { 0.8, 0.0, GF_NEIGHBOUR_AUTO, 16, 0 },
 	};
 	for (size_t k = 0; k < sizeof(c) / sizeof(c[0]); k++) {
@@ -222,7 +248,7 @@ static void mode_choice(void)
 		gf_engine_free(g);
 	}
 	gf_engine_config bad = { .n = 1024, .area_fraction = 0.8, .restitution = 1.0, .shear_rate = 1.0,
-				 .temperature = 1.0, .init = GF_INIT_RANDOM, .seed = 1, .neighbour = GF_NEIGHBOUR_LISTS };
+				 .temperature = 1.0, .init = GF_INIT_RANDOM, .seed = 1, .neighbour = GF_NEIGHBOUR_LISTS + 1 };
 	char err[512];
 	gf_engine *g = NULL;
 	CHECK(gf_engine_new(&bad, &g, err, sizeof(err)) == -EINVAL && !g);
@@ -248,6 +274,8 @@ int main(void)
 	scans_agree(2000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO);    /* lists */
 	scans_agree(2000, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS);
 	scans_agree(500, 0.3, 0.9, 1.0, GF_NEIGHBOUR_AUTO);
+	scans_agree(2000, 0.8, 0.7, 1.0, GF_NEIGHBOUR_AUTO);    /* lists under shear */
+	scans_agree(2000, 0.5, 0.7, 1.0, GF_NEIGHBOUR_LISTS);
 	mode_choice();
 	/* neighbour lists: elastic at the auto rule's densities and forced at
 	 * 0.5 (an exit every few predictions), inelastic with TC */
@@ -256,6 +284,15 @@ int main(void)
 	lists_against_bruteforce(64, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS, 100000);
 	lists_against_bruteforce(64, 0.75, 0.98, 0.05, GF_NEIGHBOUR_AUTO, 100000);   /* cools: to t ~ 1e8 */
 	lists_against_bruteforce(256, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 20000);
+	/* under shear: inelastic with TC at nu = 0.8 and 0.72; N = 64 (5 rows
+	 * of list cells: two of them at the Lees-Edwards edge), N = 256; forced
+	 * at 0.5 (exits often); a fast shear (rate 5: the image across the edge
+	 * drifts by sigma in a few collisions) */
+	sheared_lists_against_bruteforce(64, 0.8, 0.7, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
+	sheared_lists_against_bruteforce(64, 0.72, 0.9, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
+	sheared_lists_against_bruteforce(64, 0.5, 0.8, 1e-4, 1.0, GF_NEIGHBOUR_LISTS, 100000);
+	sheared_lists_against_bruteforce(64, 0.75, 0.7, 1e-4, 5.0, GF_NEIGHBOUR_AUTO, 100000);
+	sheared_lists_against_bruteforce(256, 0.8, 0.7, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 20000);
 	invariants(1.0);
 	invariants(0.0);
 	time_limit();

@@ -407,16 +407,17 @@ static void copy_by_name(gf_state *src, gf_state *dst)
 	}
 }
 
-/* Neighbour-list mode (nu = 0.8 without shear): a state saved mid-run has
- * the centres, the restored run rebuilds the lists from them and goes on bit
- * for bit; a centre too far from its disk is refused.  A format-4 state of
- * the same scene (cell mode, as every format-4 writer ran) loads in cell
- * mode and goes on as the run in cell mode does. */
-static void list_state(void)
+/* Neighbour-list mode (nu = 0.8, without shear and under it): a state
+ * saved mid-run has the centres, the restored run rebuilds the lists from
+ * them and goes on bit for bit; a centre too far from its disk is refused.
+ * Without shear, a format-4 state of the same scene (cell mode, as every
+ * format-4 writer ran) loads in cell mode and goes on as the run in cell
+ * mode does. */
+static void list_state(double rate, double e)
 {
 	gf_scene s;
 	gf_scene_defaults(&s);
-	s.count = 400; s.shear_rate = 0.0; s.restitution = 1.0; s.area_fraction = 0.8;
+	s.count = 400; s.shear_rate = rate; s.restitution = e; s.area_fraction = 0.8;
 	s.equilibrate = 20; s.measure = 200;
 	gf_run *a = start(&s, 12345), *ref = start(&s, 12345), *b;
 	char err[512];
@@ -433,6 +434,12 @@ static void list_state(void)
 	CHECK(copy_run(&s, a, &d, err, sizeof(err), set_value, &ed) == -EINVAL);
 	CHECKF(strstr(err, "from its list centre") != NULL, "%s", err);
 	CHECK(d == (gf_run *)0x1);
+	if (rate > 0) {
+		printf("list state rate=%g e=%g: restored bit for bit over 9e4 collisions (digest %016llx), "
+		       "a far centre refused\n", rate, e, (unsigned long long)gf_run_digest(ref));
+		gf_run_free(a); gf_run_free(b); gf_run_free(ref);
+		return;
+	}
 	/* format 4: switch a copy of the run to cell mode (what a format-4 writer ran) */
 	gf_engine *ea = gf_run_engine(a);
 	ea->nlist = 0;
@@ -462,12 +469,14 @@ int main(void)
 {
 	continuation(1.0, 0.7, 0.5);
 	continuation(0.0, 0.9, 0.3);   /* unsheared: compensated time base */
-	continuation(1.0, 0.8, 0.75);  /* lattice start, melted */
+	continuation(1.0, 0.8, 0.75);  /* lattice start, melted (neighbour lists under shear) */
 	calendar_rebuilt();
 	blocks_bounds();
 	until_time_slicing();
 	kept_crossings();
-	list_state();
+	list_state(0.0, 1.0);
+	list_state(1.0, 0.7);          /* neighbour lists under shear */
 	continuation(0.0, 1.0, 0.8);   /* neighbour lists */
+	continuation(1.0, 0.7, 0.8);   /* neighbour lists under shear */
 	return 0;
 }
