@@ -4,4 +4,8 @@ foreach t : ['collide', 'lees-edwards', 'calendar', 'engine', 'state', 'start', 
   exe = executable('test-' + t, 'test-' + t + '.c',
     dependencies : [core_dep], include_directories : core_test_inc)
   test(t, exe, suite : 'unit', timeout : 300)
+  if t == 'engine'
+    # neighbour lists under shear against the brute force: its own test
+    test('engine-sheared-lists', exe, args : ['sheared-lists'], suite : 'unit', timeout : 600)
+  endif
 endforeach

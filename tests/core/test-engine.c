@@ -255,8 +255,27 @@ static void mode_choice(void)
 	printf("mode choice: ok\n");
 }
 
-int main(void)
+/* Neighbour lists under shear against the brute force (its own test in
+ * tests/core/meson.build, `test-engine sheared-lists`: the brute force
+ * under shear is the costly one): inelastic with TC at nu = 0.8 and 0.72;
+ * N = 64 (5 rows of list cells: two of them at the Lees-Edwards edge) and
+ * N = 256; forced at 0.5 (exits often); a fast shear (rate 5: the image
+ * across the edge drifts by sigma in a few collisions). */
+static void sheared_lists(void)
 {
+	sheared_lists_against_bruteforce(64, 0.8, 0.7, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
+	sheared_lists_against_bruteforce(64, 0.72, 0.9, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
+	sheared_lists_against_bruteforce(64, 0.5, 0.8, 1e-4, 1.0, GF_NEIGHBOUR_LISTS, 100000);
+	sheared_lists_against_bruteforce(64, 0.75, 0.7, 1e-4, 5.0, GF_NEIGHBOUR_AUTO, 100000);
+	sheared_lists_against_bruteforce(256, 0.8, 0.7, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
+}
+
+int main(int argc, char **argv)
+{
+	if (argc == 2 && !strcmp(argv[1], "sheared-lists")) {
+		sheared_lists();   /* (a failed check exits) */
+		return 0;
+	}
 	/* cell mode (N = 64: 8 x 10 cells) and all-pairs mode (N = 16, and 64 forced) */
 	against_bruteforce(64, 0.5, 0.8, 1.0, 100000, 0);
 	against_bruteforce(64, 0.5, 1.0, 0.0, 100000, 0);
@@ -284,15 +303,6 @@ int main(void)
 	lists_against_bruteforce(64, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS, 100000);
 	lists_against_bruteforce(64, 0.75, 0.98, 0.05, GF_NEIGHBOUR_AUTO, 100000);   /* cools: to t ~ 1e8 */
 	lists_against_bruteforce(256, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 20000);
-	/* under shear: inelastic with TC at nu = 0.8 and 0.72; N = 64 (5 rows
-	 * of list cells: two of them at the Lees-Edwards edge), N = 256; forced
-	 * at 0.5 (exits often); a fast shear (rate 5: the image across the edge
-	 * drifts by sigma in a few collisions) */
-	sheared_lists_against_bruteforce(64, 0.8, 0.7, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
-	sheared_lists_against_bruteforce(64, 0.72, 0.9, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
-	sheared_lists_against_bruteforce(64, 0.5, 0.8, 1e-4, 1.0, GF_NEIGHBOUR_LISTS, 100000);
-	sheared_lists_against_bruteforce(64, 0.75, 0.7, 1e-4, 5.0, GF_NEIGHBOUR_AUTO, 100000);
-	sheared_lists_against_bruteforce(256, 0.8, 0.7, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 20000);
 	invariants(1.0);
 	invariants(0.0);
 	time_limit();
