@@ -191,9 +191,9 @@ typedef struct gf_engine_config {
 } gf_engine_config;
 
 /* gf_engine_config.neighbour: GF_NEIGHBOUR_AUTO (0, the default) uses
- * neighbour lists without shear at area fraction >= 0.7 and cells
- * otherwise; the others force one (lists need shear rate 0; the melt of a
- * lattice start always uses cells).  docs/benchmarks-engine.md section 10. */
+ * neighbour lists at area fraction >= 0.7 (with or without shear) and cells
+ * otherwise; the others force one (the melt of a lattice start always uses
+ * cells).  docs/benchmarks-engine.md sections 10 and 11. */
 #define GF_NEIGHBOUR_AUTO  0
 #define GF_NEIGHBOUR_CELLS 1
 #define GF_NEIGHBOUR_LISTS 2

@@ -54,7 +54,7 @@ static inline void disk_advance(gf_engine *e, gf_pos *d, double t)
 	d->x += d->vx * u;
 	d->y += d->vy * u;
 	d->t = t;
-	if (e->small || (e->nlist && e->gamma > 0))   /* (no crossings bring y back) */
+	if (e->wrap_le)   /* all-pairs mode, or lists under shear: no crossings bring y back */
 		le_wrap(&d->x, &d->y, &d->vx, tau_at(e, t), e->gamma);
 	else {
 		d->x = le_wrap1(d->x);

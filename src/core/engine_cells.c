@@ -114,6 +114,8 @@ void cell_geometry(gf_engine *e)
 			e->small = 0;
 			e->nl_rc2 = rc * rc * (1.0 + 1e-9);
 			e->nl_h2 = 0.25 * NL_SKIN * NL_SKIN * e->sigma2;
+			e->nl_shear = e->gamma > 0;
+			e->wrap_le = e->nl_shear;
 			return;
 		}
 		e->nlist = 0;
@@ -138,6 +140,8 @@ void cell_geometry(gf_engine *e)
 	e->inv_ncol = 1.0 / e->ncol;
 	e->hrow = 1.0 / e->nrow;
 	e->small = e->cfg.force_small || e->ncol < 4 || e->nrow < 4;
+	e->nl_shear = 0;
+	e->wrap_le = e->small;
 }
 
 /* Re-sort disk storage by cell (row-major), so that neighbours in space are

@@ -130,6 +130,10 @@ struct gf_engine {
 
 	/* neighbour lists (nlist mode, engine_nlist.c) */
 	int nlist;           /* on: lists and exit events instead of cell crossings */
+	int nl_shear;        /* lists under shear (centres in the sheared frame): set with
+	                        wrap_le by cell_geometry, tested once per prediction */
+	int wrap_le;         /* disk_advance wraps y through le_wrap: all-pairs mode, or
+	                        lists under shear (no crossings bring y back) */
 	int32_t nl_cap;      /* entries per list, the last 4 the AVX2 scan's padding */
 	int32_t *nl;         /* n lists of nl_cap storage indices */
 	uint8_t *nln;        /* entries in each list */
@@ -191,7 +195,8 @@ double engine_abs_time(const gf_engine *e, double t_local);
 void engine_fail(gf_engine *e, int code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 
 /* engine_cells.c (the hot half: engine_cells-inl.h) */
-void cell_geometry(gf_engine *e);          /* ncol, nrow, capped, small from N and sigma */
+void cell_geometry(gf_engine *e);          /* ncol, nrow, capped, small (nl_shear, wrap_le) from N, sigma,
+                                              nlist and gamma */
 int cells_alloc(gf_engine *e);             /* empty cells of CELL_CAP for the geometry */
 void cell_insert(gf_engine *e, int32_t i, int32_t c);   /* disk i into cell c */
 void cells_clear(gf_engine *e);

@@ -324,7 +324,7 @@ static inline double predict(gf_engine *e, int32_t i)
 {
 	if (!e->nlist)
 		return predict_cells(e, i);
-	return e->gamma > 0 ? predict_lists_sheared(e, i) : predict_lists(e, i);
+	return e->nl_shear ? predict_lists_sheared(e, i) : predict_lists(e, i);
 }
 
 static inline void repredict(gf_engine *e, int32_t i)
