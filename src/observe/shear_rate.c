@@ -92,10 +92,10 @@ void shear_rate_sincos_2pi(double y, double *s, double *c)
  * y (NAN if fewer than two bins hold disks); with `mode`, also the
  * amplitudes of the k = 2 pi / L mode of the peculiar streamwise velocity
  * u_x = v_x - gamma y in units of gamma L, added to the block's sums.  The
- * bins are added to in disk order; the mode's sums in four partial sums,
- * disk i into sum i mod 4, added up at the end ((0 + 1) + (2 + 3)): a loop
- * the compiler vectorises with the sine and cosine, and the same sums
- * whether it does or not. */
+ * bins are added to in disk order (gamma_cal bitwise as one disk at a time
+ * gave it); the mode's sums in four partial sums, disk i into sum i mod 4,
+ * added up at the end ((0 + 1) + (2 + 3)), the four lanes of the vector
+ * code with the sine and cosine. */
 static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 {
 	int nb = c->scene->profile_bins, n = c->n;
@@ -125,7 +125,7 @@ static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 		b &= ~(b >> 31);                      /* < 0: 0 */
 		v4i over = b >= nb;                   /* >= nb: nb - 1 */
 		b = (b & ~over) | ((nb - 1) & over);
-		if (m == 4) {
+		if (m == 4) {   /* the same loop with a constant count: unrolled */
 			for (int l = 0; l < 4; l++) {
 				bv[b[l]] += vv[l];
 				by[b[l]] += yv[l];
