@@ -129,43 +129,64 @@ static inline int bin_fast(const angles *o, double kx, double ky)
 int angles_bin_fast(const void *self, double kx, double ky) { return bin_fast(self, kx, ky); }
 
 /* atan2(a, b) for a, b > 0 (the angle in (0, pi/2) of the folded contact
- * direction's mirror), within 1.6 ulp: fdlibm's atan (s_atan.c, Sun
- * Microsystems 1993, freely usable with this notice: "Developed at SunPro,
- * a Sun Microsystems, Inc. business.  Permission to use, copy, modify, and
- * distribute this software is freely granted, provided that this notice
- * is preserved.") of x = min / max <= 1, pi/2 less it for a > b.  Its
- * reductions of x (x, (2x - 1) / (2 + x) or (x - 1) / (x + 1) below 7/16,
- * 11/16 and 1) are taken as one quotient of min and max, chosen from a
- * table: one division and no branch but the table index.  About 40
+ * direction's mirror), within 1 ulp (0.87 measured; tests/core/test-observe).  With
+ * x = min / max <= 1 and c = k / 16 the nearest sixteenth (0 for x below
+ * 3/32, so that t's rounding stays small beside the result),
+ *   atan x = atan c + atan t,   t = (x - c) / (1 + x c) = (min - c max) / (max + c min),
+ * |t| <= 3/32, and atan t = t - t^3/3 + t^5/5 - ... to t^19 / 19 (the first
+ * term left off, t^21 / 21, is below 2^-64 t); pi/2 less it for a > b.
+ * atan(k / 16) and pi/2 - atan(k / 16) are tabled as the nearest double
+ * and the nearest double to the rest (computed to 200 bits with mpmath),
+ * so the sum is rounded once in the end.  About 50
  * instructions where glibc's atan2 takes ~140 (and most collisions under
  * shear are in this half: docs/benchmarks-engine.md section 4); theta_av's
  * sum moves by its round-off (atan2's theta, folded by + pi and less pi,
  * rounded twice more). */
 static inline double atan_pos(double a, double b)
 {
-	static const double at[11] = {
-		0x1.555555555550dp-2, -0x1.999999998ebc4p-3, 0x1.24924920083ffp-3, -0x1.c71c6fe231671p-4,
-		0x1.745cdc54c206ep-4, -0x1.3b0f2af749a6dp-4, 0x1.10d66a0d03d51p-4, -0x1.dde2d52defd9ap-5,
-		0x1.97b4b24760debp-5, -0x1.2b4442c6a6c2fp-5, 0x1.0ad3ae322da11p-6,
+	/* atan(k / 16), then pi/2 - atan(k / 16), k = 0 ... 16 */
+	static const double hi[34] = {
+		0x0.0p+0, 0x1.ff55bb72cfdeap-5, 0x1.fd5ba9aac2f6ep-4, 0x1.7b97b4bce5b02p-3,
+		0x1.f5b75f92c80ddp-3, 0x1.362773707ebccp-2, 0x1.6f61941e4def1p-2, 0x1.a64eec3cc23fdp-2,
+		0x1.dac670561bb4fp-2, 0x1.0657e94db30d0p-1, 0x1.1e00babdefeb4p-1, 0x1.345f01cce37bbp-1,
+		0x1.4978fa3269ee1p-1, 0x1.5d58987169b18p-1, 0x1.700a7c5784634p-1, 0x1.819d0b7158a4dp-1,
+		0x1.921fb54442d18p-1, 0x1.921fb54442d18p+0, 0x1.82250768ac529p+0, 0x1.7249faa996a21p+0,
+		0x1.62acbeaca61b8p+0, 0x1.5368c951e9cfdp+0, 0x1.4495d86823225p+0, 0x1.3647503caf55cp+0,
+		0x1.288bfa3512419p+0, 0x1.1b6e192ebbe44p+0, 0x1.0ef3c09d694b0p+0, 0x1.031f57e54adbep+0,
+		0x1.efe068bba2275p-1, 0x1.dac670561bb4fp-1, 0x1.c6e6d2171bf18p-1, 0x1.b434ee31013fdp-1,
+		0x1.a2a25f172cfe4p-1, 0x1.921fb54442d18p-1,
 	};
-	/* per reduction: the quotient (p lo - q hi) / (p hi + q lo), atan of
-	 * its centre (0, 1/2, 1) in two parts */
-	static const double p[3] = { 1, 2, 1 }, q[3] = { 0, 1, 1 };
-	static const double hi[3] = { 0, 0x1.dac670561bb4fp-2, 0x1.921fb54442d18p-1 };
-	static const double lo[3] = { 0, 0x1.a2b7f222f65e2p-56, 0x1.1a62633145c07p-55 };
+	static const double lo[34] = {
+		0x0.0p+0, -0x1.c934d86d23f1dp-60, -0x1.cd37686760c17p-59, 0x1.347b0b4f881cap-58,
+		0x1.8ab6e3cf7afbdp-57, -0x1.963a544b672d8p-57, -0x1.c63aae6f6e918p-56, -0x1.24dec1b50b7ffp-56,
+		0x1.a2b7f222f65e2p-56, -0x1.d5b495f6349e6p-56, -0x1.928df287a668fp-58, 0x1.1021137c71102p-55,
+		0x1.2419a87f2a458p-56, 0x1.0028e4bc5e7cap-57, -0x1.8c34d25aadef6p-56, -0x1.bf76229d3b917p-56,
+		0x1.1a62633145c07p-55, 0x1.1a62633145c07p-54, -0x1.e78c96d05afcbp-58, 0x1.a8cc1e7480c68p-54,
+		0x1.c6ac9f134fa91p-60, -0x1.96f47948a99f1p-54, 0x1.4d29adbab2a62p-54, 0x1.17e21d9a42c9ap-55,
+		0x1.8e684e7a2281bp-56, 0x1.b1b466a88828ep-54, 0x1.8fcf88aed2e80p-54, 0x1.338b4259c0270p-54,
+		0x1.24a3b2e61a70bp-55, 0x1.a2b7f222f65e2p-55, 0x1.f4ba8d3373e1bp-55, -0x1.0520d0701d877p-55,
+		-0x1.d700509dad6cep-56, 0x1.1a62633145c07p-55,
+	};
 	int flip = a > b;
 	double mn = flip ? b : a, mx = flip ? a : b;
-	int id = (mn >= 0.4375 * mx) + (mn >= 0.6875 * mx);
-	double x = (p[id] * mn - q[id] * mx) / (p[id] * mx + q[id] * mn);
-	/* fdlibm's odd and even parts, by Estrin's scheme (the same
-	 * polynomials, a shorter chain of dependent operations) */
-	double z = x * x, w = z * z, w2 = w * w, w4 = w2 * w2;
-	double s1 = z * ((at[0] + w * at[2]) + w2 * (at[4] + w * at[6]) + w4 * (at[8] + w * at[10]));
-	double s2 = w * ((at[1] + w * at[3]) + w2 * (at[5] + w * at[7]) + w4 * at[9]);
-	/* id 0: 0 - ((x s - 0) - x) = x - x s, exactly */
-	double r = hi[id] - ((x * (s1 + s2) - lo[id]) - x);
-	/* pi/2 - r, with pi/2's low part */
-	return flip ? 0x1.921fb54442d18p0 - (r - 0x1.1a62633145c07p-54) : r;
+	int k = (int)(mn / mx * 16.0 + 0.5);
+	k = k == 1 ? 0 : k;
+	double c = k * 0.0625;
+	/* t = th + tl to about 2^-53 |t| (the denominator's rounding): the
+	 * numerator min - c max is d - pe exactly (pe the product's rounding
+	 * error; d exact by Sterbenz, min / (c max) in [3/4, 5/4] for k >= 2,
+	 * and 0 - 0 for k = 0), the quotient's remainder by a fused
+	 * multiply-add */
+	double p = c * mx, pe = fma(c, mx, -p), d = mn - p, den = fma(c, mn, mx);
+	double th = d / den, tl = (fma(-th, den, d) - pe) / den, z = th * th, z2 = z * z;
+	/* -t^2/3 + t^4/5 - ... - t^18/19 in z = t^2, by pairs (shorter chains) */
+	double q = z * ((-1.0 / 3 + z * (1.0 / 5)) +
+			z2 * ((-1.0 / 7 + z * (1.0 / 9)) +
+			      z2 * ((-1.0 / 11 + z * (1.0 / 13)) +
+				    z2 * ((-1.0 / 15 + z * (1.0 / 17)) + z2 * (-1.0 / 19)))));
+	double sg = flip ? -1.0 : 1.0;
+	k += 17 * flip;
+	return hi[k] + (sg * th + (lo[k] + sg * (tl + th * q)));
 }
 
 double angles_atan_pos(double a, double b) { return atan_pos(a, b); }

@@ -186,7 +186,7 @@ static double err_units(double a, long double ref)
 /* The shear mode's sin and cos of 2 pi y (shear_rate.c) within 1.6 ulp of
  * sinl/cosl of the long-double 2 pi y, on random y in [-1/2, 1/2), small y
  * and every quarter and its neighbours; and theta_av's atan2 of a positive
- * pair (angles.c) within 1.6 ulp of atan2l. */
+ * pair (angles.c) within 1 ulp of atan2l. */
 static void trig(void)
 {
 	const long double tp = 6.283185307179586476925286766559L;
@@ -212,7 +212,7 @@ static void trig(void)
 			ea = fmax(ea, err_units(angles_atan_pos(ky, kx), atan2l(ky, kx)));
 	}
 	CHECKF(es <= 1.6 && ec <= 1.6, "sin/cos of 2 pi y: %.3f and %.3f ulp", es, ec);
-	CHECKF(ea <= 1.6, "theta_av's atan2: %.3f ulp", ea);
+	CHECKF(ea <= 1.0, "theta_av's atan2: %.3f ulp", ea);
 	printf("trig: sin, cos of 2 pi y within %.2f, %.2f ulp; theta_av's atan2 within %.2f ulp\n", es, ec, ea);
 }
 

@@ -1385,7 +1385,7 @@ static void fixture_hist_scene(gf_scene *s)
  * differ in their last bits, the run then only by them). */
 /* Recorded again in session 7 (0x4e168bcfcb5376c3 before), as FIXTURE_DIGEST:
  * the shear mode's and theta_av's sums differ in their last bits. */
-#define FIXTURE_HIST_DIGEST 0x53ac9fae7d420c90ull
+#define FIXTURE_HIST_DIGEST 0xc5275cf3a33dfd98ull
 
 /* A fixture written by older code, continued, against the uninterrupted
  * run of this code: the same events (engine digest) and every average the
