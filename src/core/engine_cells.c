@@ -103,7 +103,8 @@ void cell_geometry(gf_engine *e)
 		 * within it); under shear the columns (in s) rcut sqrt(1 + 1/4)
 		 * wide (engine_nlist.c); not on a grid of fewer than 4 or too
 		 * many cells */
-		double rc = (1.0 + NL_SKIN) * e->sigma, m = floor(1.0 / (rc * (1.0 + 1e-8)));
+		double skin = e->gamma > 0 ? NL_SKIN_SHEAR : NL_SKIN;
+		double rc = (1.0 + skin) * e->sigma, m = floor(1.0 / (rc * (1.0 + 1e-8)));
 		double mc = e->gamma > 0 ? floor(1.0 / (SHEAR_CELL_FACTOR * rc * (1.0 + 1e-8))) : m;
 		if (mc >= 4 && mc * m <= (double)CELLS_PER_DISK * e->n) {
 			e->ncol = (int32_t)mc;
@@ -113,7 +114,7 @@ void cell_geometry(gf_engine *e)
 			e->capped = 0;
 			e->small = 0;
 			e->nl_rc2 = rc * rc * (1.0 + 1e-9);
-			e->nl_h2 = 0.25 * NL_SKIN * NL_SKIN * e->sigma2;
+			e->nl_h2 = 0.25 * skin * skin * e->sigma2;
 			e->nl_shear = e->gamma > 0;
 			e->wrap_le = e->nl_shear;
 			return;

@@ -28,9 +28,10 @@
  *   a deterministic function of the state.
  * - Neighbour-list mode (e->nlist, engine_nlist.c): no crossings; each disk
  *   has a list centre c (its position at the list's build) and stays within
- *   NL_SKIN sigma / 2 of it until its exit event (EV_EXIT) rebuilds its
- *   list; the list of i is exactly { j != i : |c_i - c_j| < rcut } (the
- *   minimum image, rcut = (1 + NL_SKIN) sigma), kept symmetric, so it is a
+ *   NL_SKIN sigma / 2 (NL_SKIN_SHEAR under shear) of it until its exit
+ *   event (EV_EXIT) rebuilds its list; the list of i is exactly
+ *   { j != i : |c_i - c_j| < rcut } (the minimum image, rcut = (1 + skin)
+ *   sigma), kept symmetric, so it is a
  *   function of the centres alone (a snapshot saves the centres; the order
  *   of entries never matters).  The cells hold the disks by their centres.
  *   Positions are wrapped in x and y (le_wrap under shear).  Under shear a
@@ -209,6 +210,8 @@ void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was);
 
 /* engine_nlist.c: the neighbour lists */
 #define NL_SKIN 0.5          /* shell width in sigma: lists of partners within 1.5 sigma */
+#define NL_SKIN_SHEAR 0.4    /* under shear (the criterion's area is 1 + 1/pi times larger;
+                                0.4 measured best of 0.3-0.5: docs/benchmarks-engine.md s. 11) */
 #define NL_AUTO_NU 0.7       /* GF_NEIGHBOUR_AUTO: lists from this area fraction, without shear */
 #define NL_AUTO_NU_SHEAR 0.7 /* and under shear */
 int nlist_wanted(const gf_engine *e);      /* the mode the configuration asks for */

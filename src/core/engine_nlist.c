@@ -24,7 +24,8 @@
  * disk carried by the flow does not leave it, whatever the box height.
  * In (s, y) the box is a plain torus and two centres keep their sheared
  * separation (ds, dy); their lab separation (ds + tau dy, dy) changes with
- * tau.  So i's list holds the j whose centres come nearer than rcut at
+ * tau.  So i's list holds the j whose centres come nearer than rcut (with
+ * the shell NL_SKIN_SHEAR = 0.4: rcut = 1.4 sigma, h = 0.2 sigma) at
  * some tau of the epoch, [-1/2, 1/2] (nl_near_sheared: 1 + 1/pi times the
  * area of the unsheared criterion), and every list stays exact until the
  * epoch's end, where all are built anew as at every synchronisation.  The

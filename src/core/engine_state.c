@@ -249,7 +249,7 @@ static int nlist_restore(gf_engine *e, const disk_scratch *x, char *err, size_t 
 		if (dx * dx + dy * dy > e->nl_h2 * (1.0 + 1e-6) || c != e->d[i].cell) {
 			snprintf(err, errlen, "disk record %d is %.6g sigma from its list centre "
 				 "(disks/list_centre; at most %g) or not in its cell (disks/cell %d, the "
-				 "centre's %d)", i, sqrt(dx * dx + dy * dy) / e->sigma, 0.5 * NL_SKIN,
+				 "centre's %d)", i, sqrt(dx * dx + dy * dy) / e->sigma, sqrt(e->nl_h2) / e->sigma,
 				 e->d[i].cell, c);
 			return -EINVAL;
 		}
