@@ -258,11 +258,14 @@ static void mode_choice(void)
 /* Neighbour lists under shear against the brute force (its own test in
  * tests/core/meson.build, `test-engine sheared-lists`: the brute force
  * under shear is the costly one): inelastic with TC at nu = 0.8 and 0.72;
- * N = 64 (5 rows of list cells: two of them at the Lees-Edwards edge) and
+ * N = 64 (a 5 x 5 grid of list cells, two rows at the Lees-Edwards edge) and
  * N = 256; forced at 0.5 (exits often); a fast shear (rate 5: the image
- * across the edge drifts by sigma in a few collisions). */
+ * across the edge drifts by sigma in a few collisions).  First the AVX2
+ * and scalar scans in the mode. */
 static void sheared_lists(void)
 {
+	scans_agree(2000, 0.8, 0.7, 1.0, GF_NEIGHBOUR_AUTO);    /* lists under shear */
+	scans_agree(2000, 0.5, 0.7, 1.0, GF_NEIGHBOUR_LISTS);
 	sheared_lists_against_bruteforce(64, 0.8, 0.7, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
 	sheared_lists_against_bruteforce(64, 0.72, 0.9, 1e-4, 1.0, GF_NEIGHBOUR_AUTO, 100000);
 	sheared_lists_against_bruteforce(64, 0.5, 0.8, 1e-4, 1.0, GF_NEIGHBOUR_LISTS, 100000);
@@ -293,8 +296,6 @@ int main(int argc, char **argv)
 	scans_agree(2000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO);    /* lists */
 	scans_agree(2000, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS);
 	scans_agree(500, 0.3, 0.9, 1.0, GF_NEIGHBOUR_AUTO);
-	scans_agree(2000, 0.8, 0.7, 1.0, GF_NEIGHBOUR_AUTO);    /* lists under shear */
-	scans_agree(2000, 0.5, 0.7, 1.0, GF_NEIGHBOUR_LISTS);
 	mode_choice();
 	/* neighbour lists: elastic at the auto rule's densities and forced at
 	 * 0.5 (an exit every few predictions), inelastic with TC */
