@@ -197,6 +197,30 @@ static void nan_keys(gsl_rng *rng)
 	calendar_done(&c);
 }
 
+/* Keys a few subnormals apart near 0 (the mean distance subnormal, so
+ * the bucket width's histogram scale 64 / (2 mean) overflows to infinity)
+ * and keys near the largest double: popped in order all the same. */
+static void extreme_keys(void)
+{
+	int32_t n = 40;
+	calendar c;
+	double key[40];
+	for (int pass = 0; pass < 3; pass++) {
+		for (int32_t i = 0; i < n; i++)
+			key[i] = pass == 0 ? (i % 3) * 0x1p-1074 : pass == 1 ? (i % 5) * 0x1p-1060 + 0x1p-1070
+				: 0x1.fffffffffff00p1023 + (i % 4) * 0x1p970;
+		build_from(&c, key, n);
+		for (int32_t k = 0; k < n; k++) {
+			check_top(&c, key, n, "extreme", k);
+			int32_t id = calendar_top(&c);
+			calendar_update(&c, id, INFINITY);
+			key[id] = INFINITY;
+			CHECK(calendar_check(&c) == 0);
+		}
+		calendar_done(&c);
+	}
+}
+
 int main(void)
 {
 	gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
@@ -209,6 +233,7 @@ int main(void)
 	equal_keys();
 	bunched_keys(rng);
 	nan_keys(rng);
+	extreme_keys();
 	gsl_rng_free(rng);
 	printf("calendar: ok\n");
 	return 0;
