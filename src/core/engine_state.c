@@ -6,6 +6,7 @@
  * (cells, kept crossings, the calendar's order) and checks the rest.
  */
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -173,7 +174,9 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	/* the calendar: one key per disk and the epoch end (order rebuilt from the keys) */
 	f = state_add(st, "calendar", "key", GF_FT_F64, 1, (uint64_t)n + 1, 0, &e->cal.e[0].key,
 		      sizeof(e->cal.e[0]), "t", "event time of id (disks 0..N-1 in storage order, N the epoch end)");
-	field_nan(field_flags(f, GF_FF_NOINF));
+	/* +inf: no event; not -inf, which as the calendar's base would leave
+	 * every key's slot NaN or infinite (rebuilt for ever) */
+	field_nan(field_range(f, -DBL_MAX, INFINITY));
 	/* clock and counters */
 	field_range(STATE_SCALAR(st, "engine", "restitution", GF_FT_F64, &e->e, "", "restitution in force"), 0, 1);
 	field_range(STATE_SCALAR(st, "engine", "shear_rate", GF_FT_F64, &e->gamma, "1/t", "shear rate in force"), 0, 1e300);

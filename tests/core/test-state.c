@@ -156,6 +156,8 @@ static void calendar_rebuilt(void)
 		{ "engine/config", "seed", 0, 43, "/granflow/state/engine/config belongs to another configuration" },
 		{ "run", "scene_hash", 0, 1, "/granflow/state/run/scene_hash says the state was made by another scene" },
 		{ "calendar", "key", 2, NAN, "/granflow/state/calendar/key[2] is not a number" },
+		/* -inf would be the calendar's base: every slot NaN or infinite, rebuilt for ever */
+		{ "calendar", "key", 5, -INFINITY, "/granflow/state/calendar/key[5] is out of range" },
 	};
 	for (size_t k = 0; k < sizeof(bad) / sizeof(bad[0]); k++) {
 		gf_run *d = (gf_run *)0x1;
