@@ -151,6 +151,21 @@ static void bunched_keys(gsl_rng *rng)
 	calendar_done(&c);
 }
 
+/* Pop every finite key in order (each popped id's key made infinite),
+ * checking the structure every `every` pops; nothing finite is left. */
+static void pop_all(calendar *c, double *key, int32_t n, const char *what, int every)
+{
+	for (int32_t k = 0; k < n; k++) {
+		check_top(c, key, n, what, k);
+		int32_t id = calendar_top(c);
+		calendar_update(c, id, INFINITY);
+		key[id] = INFINITY;
+		if (k % every == 0)
+			CHECK(calendar_check(c) == 0);
+	}
+	CHECK(!(calendar_top_time(c) < INFINITY));
+}
+
 /* Hundreds of ids at one time (one bucket, sorted by qsort) and at a few
  * times: popped by id within each time. */
 static void equal_keys(void)
@@ -161,15 +176,7 @@ static void equal_keys(void)
 	for (int32_t i = 0; i < n; i++)
 		key[i] = i % 7 == 3 ? 2.0 : 1.0;
 	build_from(&c, key, n);
-	for (int32_t k = 0; k < n; k++) {
-		check_top(&c, key, n, "equal", k);
-		int32_t id = calendar_top(&c);
-		calendar_update(&c, id, INFINITY);
-		key[id] = INFINITY;
-		if (k % 50 == 0)
-			CHECK(calendar_check(&c) == 0);
-	}
-	CHECK(!(calendar_top_time(&c) < INFINITY));
+	pop_all(&c, key, n, "equal", 50);
 	calendar_done(&c);
 }
 
@@ -210,13 +217,7 @@ static void extreme_keys(void)
 			key[i] = pass == 0 ? (i % 3) * 0x1p-1074 : pass == 1 ? (i % 5) * 0x1p-1060 + 0x1p-1070
 				: 0x1.fffffffffff00p1023 + (i % 4) * 0x1p970;
 		build_from(&c, key, n);
-		for (int32_t k = 0; k < n; k++) {
-			check_top(&c, key, n, "extreme", k);
-			int32_t id = calendar_top(&c);
-			calendar_update(&c, id, INFINITY);
-			key[id] = INFINITY;
-			CHECK(calendar_check(&c) == 0);
-		}
+		pop_all(&c, key, n, "extreme", 1);
 		calendar_done(&c);
 	}
 }
