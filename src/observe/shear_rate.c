@@ -49,8 +49,9 @@ typedef double v4d __attribute__((vector_size(32)));
 typedef unsigned long long v4u __attribute__((vector_size(32)));
 typedef int v4i __attribute__((vector_size(16)));
 
-/* sin and cos of 2 pi y on four lanes, for |y| < 2^50, within 1.6 ulp of
- * the exact values (absolute 1.6 * 2^-57 where they are below 1/16;
+/* sin and cos of 2 pi y on four lanes, for |y| < 2^49 (beyond, 4 y +
+ * 1.5 2^52 loses q's last bit), within 1.61 ulp of the exact values
+ * (absolute 1.61 * 2^-57 where they are below 1/16;
  * tests/core/test-observe).  glibc's sincos of the rounded 2 pi y, which
  * this replaces, is further from them near the zeros (the rounding of
  * 2 pi y: up to 50 * 2^-57 at y = 1/2); the two differ in the last bits of
