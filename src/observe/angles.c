@@ -170,7 +170,10 @@ static inline double atan_pos(double a, double b)
 	int flip = a > b;
 	double mn = flip ? b : a, mx = flip ? a : b;
 	int k = (int)(mn / mx * 16.0 + 0.5);
-	k = k == 1 ? 0 : k;
+	/* 1: 0 (see above); out of [0, 16] only for NaN or inf / inf, never
+	 * passed (the caller's components are above 1e-3 in a unit vector):
+	 * 0 keeps the table read in bounds, the result NaN */
+	k = k == 1 || (unsigned)k > 16 ? 0 : k;
 	double c = k * 0.0625;
 	/* t = th + tl to about 2^-53 |t| (the denominator's rounding): the
 	 * numerator min - c max is d - pe exactly (pe the product's rounding
