@@ -248,8 +248,8 @@ static double key_quantile(const calendar *c, double tmin, double hi, int32_t k)
 		for (int32_t i = 0; i < c->n; i++) {
 			double d = c->e[i].key - tmin;
 			if (d < hi) {   /* false for NaN and infinite keys */
-				int32_t b = (int32_t)(d * s);
-				h[b < NBIN ? b : NBIN - 1]++;
+				double x = d * s;   /* NaN if s overflowed (hi subnormal) */
+				h[x < NBIN ? (int32_t)x : NBIN - 1]++;
 			}
 		}
 		int32_t b = 0, cum = h[0];

@@ -151,6 +151,27 @@ static void bunched_keys(gsl_rng *rng)
 	calendar_done(&c);
 }
 
+/* Subnormal keys (a subnormal mean distance: the width's histogram scale
+ * overflows), popped in order. */
+static void subnormal_keys(gsl_rng *rng)
+{
+	int32_t n = 200;
+	calendar c;
+	double key[200];
+	for (int32_t i = 0; i < n; i++)
+		key[i] = 4e-320 * gsl_rng_uniform(rng);
+	build_from(&c, key, n);
+	for (int k = 0; k < 2000; k++) {
+		check_top(&c, key, n, "subnormal", k);
+		int32_t id = calendar_top(&c);
+		double t = calendar_top_time(&c) + 1e-321 * (double)gsl_rng_uniform_int(rng, 50);
+		calendar_update(&c, id, t);
+		key[id] = t;
+		CHECK(calendar_check(&c) == 0);
+	}
+	calendar_done(&c);
+}
+
 /* Hundreds of ids at one time (one bucket, sorted by qsort) and at a few
  * times: popped by id within each time. */
 static void equal_keys(void)
@@ -208,6 +229,7 @@ int main(void)
 	engine_stream(rng, 20000, 100000);
 	equal_keys();
 	bunched_keys(rng);
+	subnormal_keys(rng);
 	nan_keys(rng);
 	gsl_rng_free(rng);
 	printf("calendar: ok\n");
