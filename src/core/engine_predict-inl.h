@@ -171,7 +171,17 @@ static inline double exit_root(const gf_engine *e, const gf_pos *d, double px, d
 		u = INFINITY;
 	else {
 		double D = b * b - a * cc, sq = sqrt(D > 0.0 ? D : 0.0);
-		u = b > 0.0 ? -cc / (b + sq) : (sq - b) / a;   /* no cancellation either way */
+		/* no cancellation either way: -cc / (b + sq) for b > 0, else
+		 * (sq - b) / a.  The sign of b is a coin toss (~1 mispredicted
+		 * branch per collision), so both operands are selected and
+		 * divided once: the same operations, bit for bit. */
+#if GF_HAVE_AVX2 && defined(__SSE4_1__)   /* x86-64-v3: one blend of (sq - b, a), (-cc, b + sq) */
+		__m128d m = _mm_cmpgt_pd(_mm_set1_pd(b), _mm_setzero_pd());
+		__m128d r = _mm_blendv_pd(_mm_setr_pd(sq - b, a), _mm_setr_pd(-cc, b + sq), m);
+		u = _mm_cvtsd_f64(_mm_div_sd(r, _mm_unpackhi_pd(r, r)));
+#else                     /* a generic build keeps the branch */
+		u = b > 0.0 ? -cc / (b + sq) : (sq - b) / a;
+#endif
 		if (u < 0.0)
 			u = 0.0;
 	}
