@@ -178,7 +178,7 @@ static inline double atan_pos(double a, double b)
 	/* t = th + tl to about 2^-53 |t| (the denominator's rounding): the
 	 * numerator min - c max is d - pe exactly (pe the product's rounding
 	 * error; d exact by Sterbenz, min / (c max) in [3/4, 5/4] for k >= 2,
-	 * and 0 - 0 for k = 0), the quotient's remainder by a fused
+	 * and min itself for k = 0), the quotient's remainder by a fused
 	 * multiply-add */
 	double p = c * mx, pe = fma(c, mx, -p), d = mn - p, den = fma(c, mn, mx);
 	double th = d / den, tl = (fma(-th, den, d) - pe) / den, z = th * th, z2 = z * z;
