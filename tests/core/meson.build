@@ -3,7 +3,8 @@ core_test_inc = include_directories('../../src/core')
 foreach t : ['collide', 'lees-edwards', 'calendar', 'engine', 'state', 'start', 'observe', 'hist']
   exe = executable('test-' + t, 'test-' + t + '.c',
     dependencies : [core_dep], include_directories : core_test_inc)
-  test(t, exe, suite : 'unit', timeout : 300)
+  # the brute-force engine test takes 90-270 s on 2 loaded cores: room to spare
+  test(t, exe, suite : 'unit', timeout : t == 'engine' ? 600 : 300)
   if t == 'engine'
     # neighbour lists under shear against the brute force: its own test
     test('engine-sheared-lists', exe, args : ['sheared-lists'], suite : 'unit', timeout : 600)
