@@ -269,6 +269,59 @@ static int nlist_restore(gf_engine *e, const disk_scratch *x, char *err, size_t 
 	return 0;
 }
 
+/* Every disks/id once, in 0 .. n - 1: 0, or -EINVAL / -ENOMEM with err. */
+static int ids_once(const gf_engine *e, char *err, size_t errlen)
+{
+	uint8_t *seen = calloc(e->n > 0 ? (size_t)e->n : 1, 1);
+	if (!seen) {
+		snprintf(err, errlen, "out of memory for checking disks/id");
+		return -ENOMEM;
+	}
+	for (int32_t i = 0; i < e->n; i++) {
+		int32_t id = e->d[i].id;
+		if (id < 0 || id >= e->n || seen[id]++) {
+			snprintf(err, errlen, "state field /granflow/state/disks/id[%d] is %d, outside 0..%d "
+				 "or twice", i, id, e->n - 1);
+			free(seen);
+			return -EINVAL;
+		}
+	}
+	free(seen);
+	return 0;
+}
+
+/* Cell mode: the saved cells filled and the saved crossings kept (ncell
+ * cells); 0, or -EINVAL / -ENOMEM with err. */
+static int cells_restore(gf_engine *e, const disk_scratch *x, int32_t ncell, char *err, size_t errlen)
+{
+	for (int32_t i = 0; i < e->n; i++)
+		cell_insert(e, i, e->d[i].cell);
+	if (e->failed) {
+		snprintf(err, errlen, "the saved cells (disks/cell) are impossible: %s", e->err);
+		return -EINVAL;
+	}
+	/* a saved crossing that is not the one of the position (a disk moved
+	 * on by a refused collision) is kept as it was */
+	xo_clear(e);
+	for (int32_t i = 0; i < e->n; i++) {
+		int32_t cell, wrap;
+		double t = crossing_time(e, &e->p[i], e->d[i].cell, &cell, &wrap);
+		if (!memcmp(&t, &x[i].cross_t, sizeof t) && cell == x[i].cross_cell && wrap == x[i].cross_wrap)
+			continue;
+		if (x[i].cross_cell < 0 || x[i].cross_cell >= ncell) {
+			snprintf(err, errlen, "state field /granflow/state/disks/cross_cell[%d] is %d, "
+				 "outside 0..%d", i, x[i].cross_cell, ncell - 1);
+			return -EINVAL;
+		}
+		xo_put(e, i, x[i].cross_t, x[i].cross_cell, x[i].cross_wrap);
+	}
+	if (e->failed) {
+		snprintf(err, errlen, "%s", e->err);
+		return -ENOMEM;
+	}
+	return 0;
+}
+
 int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 {
 	const gf_engine_config *q = &e->cfg, *c = &st->cfg;
@@ -327,60 +380,18 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 			return -EINVAL;
 		}
 	}
-	/* every identity once */
-	uint8_t *seen = calloc(e->n > 0 ? (size_t)e->n : 1, 1);
-	if (!seen) {
-		snprintf(err, errlen, "out of memory for checking disks/id");
-		return -ENOMEM;
-	}
-	for (int32_t i = 0; i < e->n; i++) {
-		int32_t id = e->d[i].id;
-		if (id < 0 || id >= e->n || seen[id]++) {
-			snprintf(err, errlen, "state field /granflow/state/disks/id[%d] is %d, outside 0..%d "
-				 "or twice", i, id, e->n - 1);
-			free(seen);
-			return -EINVAL;
-		}
-	}
-	free(seen);
+	int rc = ids_once(e, err, errlen);
+	if (rc < 0)
+		return rc;
 	if (!e->small) {
 		if (cells_alloc(e) < 0) {
 			snprintf(err, errlen, "out of memory for the cells");
 			return -ENOMEM;
 		}
-		if (e->nlist) {
-			int rc = nlist_restore(e, x, err, errlen);
-			if (rc < 0)
-				return rc;
-			goto cells_done;
-		}
-		for (int32_t i = 0; i < e->n; i++)
-			cell_insert(e, i, e->d[i].cell);
-		if (e->failed) {
-			snprintf(err, errlen, "the saved cells (disks/cell) are impossible: %s", e->err);
-			return -EINVAL;
-		}
-		/* a saved crossing that is not the one of the position (a disk moved
-		 * on by a refused collision) is kept as it was */
-		xo_clear(e);
-		for (int32_t i = 0; i < e->n; i++) {
-			int32_t cell, wrap;
-			double t = crossing_time(e, &e->p[i], e->d[i].cell, &cell, &wrap);
-			if (!memcmp(&t, &x[i].cross_t, sizeof t) && cell == x[i].cross_cell && wrap == x[i].cross_wrap)
-				continue;
-			if (x[i].cross_cell < 0 || x[i].cross_cell >= ncell) {
-				snprintf(err, errlen, "state field /granflow/state/disks/cross_cell[%d] is %d, "
-					 "outside 0..%d", i, x[i].cross_cell, ncell - 1);
-				return -EINVAL;
-			}
-			xo_put(e, i, x[i].cross_t, x[i].cross_cell, x[i].cross_wrap);
-		}
-		if (e->failed) {
-			snprintf(err, errlen, "%s", e->err);
-			return -ENOMEM;
-		}
+		rc = e->nlist ? nlist_restore(e, x, err, errlen) : cells_restore(e, x, ncell, err, errlen);
+		if (rc < 0)
+			return rc;
 	}
-cells_done:
 	calendar_heapify(&e->cal);
 	double md = engine_min_distance(e);
 	if (md < 1.0 - 1e-9) {
