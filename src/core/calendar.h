@@ -122,12 +122,12 @@ void calendar_heapify(calendar *c);
 static inline int32_t calendar_top(const calendar *c) { return c->run[c->lo].id; }
 static inline double calendar_top_time(const calendar *c) { return c->run[c->lo].t; }
 static inline double calendar_key(const calendar *c, int32_t id) { return c->e[id].key; }
-/* The id most likely to be popped after the top: the second in the near
- * run (unless the top's new key lands before it), or -1.  Only a hint for
- * prefetching. */
-static inline int32_t calendar_second(const calendar *c)
+/* The ids most likely to be popped after the top: the k-th in the near run
+ * (k = 1 the second; unless keys change before), or -1 if the run is
+ * shorter.  Only a hint for prefetching. */
+static inline int32_t calendar_next(const calendar *c, int32_t k)
 {
-	return c->hi - c->lo >= 2 ? c->run[c->lo + 1].id : -1;
+	return c->hi - c->lo > k ? c->run[c->lo + k].id : -1;
 }
 /* One step of a prefetch walk along the next bucket's list, for large n:
  * pouring a bucket follows its list from id to id, a chain of cache misses

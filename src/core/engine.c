@@ -299,12 +299,10 @@ static void collapse_check(gf_engine *e)
 static inline void prefetch_next(gf_engine *e)
 {
 	const calendar *c = &e->cal;
-	if (c->hi - c->lo >= 3) {
-		int32_t n3 = c->run[c->lo + 2].id;
-		if (n3 < e->n)
-			__builtin_prefetch(&e->d[n3]);
-	}
-	int32_t nx = calendar_second(c);
+	int32_t n3 = calendar_next(c, 2);
+	if (n3 >= 0 && n3 < e->n)
+		__builtin_prefetch(&e->d[n3]);
+	int32_t nx = calendar_next(c, 1);
 	if (nx >= 0 && nx < e->n) {
 		const gf_disk *d = &e->d[nx];
 		__builtin_prefetch(&e->p[nx]);
