@@ -85,75 +85,117 @@ static inline void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int
 }
 
 #if GF_HAVE_AVX2
-/* scan_scalar, four candidates at a time: the same operations in the same
- * order on each lane (IEEE arithmetic, no fused multiply-add), so every
- * value is bitwise what scan_scalar computes.  The four lanes are tested
- * against the best before them; a lane scan_scalar would have skipped after
- * a better time earlier in the group is offered and loses, so the pick is
- * the same.  cand must have room for 4 entries past nc (padded with i). */
-#if defined(__AVX2__)   /* the unit is built for AVX2 (-march=x86-64-v3): into both copies of predict */
+/* scan_scalar, four candidates at a time, without a branch per lane: every
+ * lane's contact time is computed (contact_time's value, the same IEEE
+ * operations in the same order, no fused multiply-add) and the earliest
+ * (time, then index) of all lanes is kept lane by lane, then offered once.
+ * pick_offer takes the smallest (time, index) in any order, and a lane that
+ * scan_scalar skips (receding, missing, or beyond the best by its bound)
+ * would lose that offer, so the pick is scan_scalar's.  The four records of
+ * a group are read by four 32-byte loads of (x, y, vx, vy) and a transpose,
+ * with the four times, instead of five gathers (slow on AMD; callgrind counts
+ * a gather as one instruction).  shear is a constant: without it (tau =
+ * gamma = 0) the products by tau and gamma are left out (they only change
+ * the sign of a zero) and the nearest image is a rounding (|dx|, |dy| < 3/2
+ * there: wrapped positions, each within a cell or shell of where it was).
+ * cand must have room for 4 entries past nc (padded with i). */
+#if defined(__AVX2__)   /* the unit is built for AVX2 (-march=x86-64-v3): into every copy of predict */
 #define SCAN_AVX2_FN __attribute__((target("avx2"), always_inline)) inline
 #else                   /* a generic build: a call (an AVX2 function cannot be inlined there) */
 #define SCAN_AVX2_FN __attribute__((target("avx2"), noinline))
 #endif
-static SCAN_AVX2_FN void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
-		      const double ref[4], double t_now, double tau, pick *p)
+__attribute__((target("avx2"), always_inline))
+static inline void scan_avx2_in(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
+				const double ref[4], double t_now, double tau, pick *p, const int shear)
 {
 	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
-	const double *bx = (const double *)((const char *)e->p + offsetof(gf_pos, x));
-	const double *by = (const double *)((const char *)e->p + offsetof(gf_pos, y));
-	const double *bvx = (const double *)((const char *)e->p + offsetof(gf_pos, vx));
-	const double *bvy = (const double *)((const char *)e->p + offsetof(gf_pos, vy));
-	const double *bt = (const double *)((const char *)e->p + offsetof(gf_pos, t));
+	const gf_pos *P = e->p;
 	const __m256d xi = _mm256_set1_pd(ref[0]), yi = _mm256_set1_pd(ref[1]);
 	const __m256d vxi = _mm256_set1_pd(ref[2]), vyi = _mm256_set1_pd(ref[3]);
-	const __m256d tn = _mm256_set1_pd(t_now), vtau = _mm256_set1_pd(tau);
-	const __m256d vg = _mm256_set1_pd(e->gamma), vs2 = _mm256_set1_pd(e->sigma2);
-	const __m256d half = _mm256_set1_pd(0.5), mhalf = _mm256_set1_pd(-0.5);
-	const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
-	const __m256d m2 = _mm256_set1_pd(-2.0), shrink = _mm256_set1_pd(1.0 - 1e-9);
-	enum { STRIDE = sizeof(gf_pos) / sizeof(double) };
-	_Static_assert(sizeof(gf_pos) % sizeof(double) == 0, "disk records in whole doubles");
+	const __m256d tn = _mm256_set1_pd(t_now), vs2 = _mm256_set1_pd(e->sigma2);
+	const __m256d zero = _mm256_setzero_pd(), inf = _mm256_set1_pd(INFINITY);
+	const __m256d ovl = _mm256_set1_pd(-OVERLAP_TOL * e->sigma2);
+	__m256d tb = inf;                                /* per lane: the earliest so far */
+	__m256i jb = _mm256_set1_epi64x(INT64_MAX);      /* and its index */
 	for (int32_t q = 0; q < nc; q += 4) {
-		__m256i idx = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)&cand[q]));
-		idx = _mm256_mul_epi32(idx, _mm256_set1_epi64x(STRIDE));
-		__m256d x = _mm256_i64gather_pd(bx, idx, 8), y = _mm256_i64gather_pd(by, idx, 8);
-		__m256d vx = _mm256_i64gather_pd(bvx, idx, 8), vy = _mm256_i64gather_pd(bvy, idx, 8);
-		__m256d uj = _mm256_sub_pd(tn, _mm256_i64gather_pd(bt, idx, 8));
+		const gf_pos *r0 = &P[cand[q]], *r1 = &P[cand[q + 1]], *r2 = &P[cand[q + 2]], *r3 = &P[cand[q + 3]];
+		__m256d a0 = _mm256_loadu_pd(&r0->x), a1 = _mm256_loadu_pd(&r1->x);
+		__m256d a2 = _mm256_loadu_pd(&r2->x), a3 = _mm256_loadu_pd(&r3->x);
+		__m256d l01 = _mm256_unpacklo_pd(a0, a1), h01 = _mm256_unpackhi_pd(a0, a1);  /* x0 x1 vx0 vx1 | y.. vy.. */
+		__m256d l23 = _mm256_unpacklo_pd(a2, a3), h23 = _mm256_unpackhi_pd(a2, a3);
+		__m256d x = _mm256_permute2f128_pd(l01, l23, 0x20), vx = _mm256_permute2f128_pd(l01, l23, 0x31);
+		__m256d y = _mm256_permute2f128_pd(h01, h23, 0x20), vy = _mm256_permute2f128_pd(h01, h23, 0x31);
+		__m128d t01 = _mm_loadh_pd(_mm_load_sd(&r0->t), &r1->t), t23 = _mm_loadh_pd(_mm_load_sd(&r2->t), &r3->t);
+		__m256d uj = _mm256_sub_pd(tn, _mm256_insertf128_pd(_mm256_castpd128_pd256(t01), t23, 1));
 		__m256d dx = _mm256_sub_pd(_mm256_add_pd(x, _mm256_mul_pd(vx, uj)), xi);
 		__m256d dy = _mm256_sub_pd(_mm256_add_pd(y, _mm256_mul_pd(vy, uj)), yi);
 		__m256d wx = _mm256_sub_pd(vx, vxi), wy = _mm256_sub_pd(vy, vyi);
-		__m256d ky = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(dy, half, _CMP_GT_OQ), one),
-					   _mm256_and_pd(_mm256_cmp_pd(dy, mhalf, _CMP_LT_OQ), one));
-		dy = _mm256_sub_pd(dy, ky);
-		dx = _mm256_sub_pd(dx, _mm256_mul_pd(ky, vtau));
-		wx = _mm256_sub_pd(wx, _mm256_mul_pd(ky, vg));
-		__m256d ds = _mm256_sub_pd(dx, _mm256_mul_pd(vtau, dy));
-		__m256d kx = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(ds, half, _CMP_GT_OQ), one),
-					   _mm256_and_pd(_mm256_cmp_pd(ds, mhalf, _CMP_LT_OQ), one));
-		dx = _mm256_sub_pd(dx, kx);
+		if (shear) {
+			const __m256d half = _mm256_set1_pd(0.5), mhalf = _mm256_set1_pd(-0.5), one = _mm256_set1_pd(1.0);
+			const __m256d vtau = _mm256_set1_pd(tau), vg = _mm256_set1_pd(e->gamma);
+			__m256d ky = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(dy, half, _CMP_GT_OQ), one),
+						   _mm256_and_pd(_mm256_cmp_pd(dy, mhalf, _CMP_LT_OQ), one));
+			dy = _mm256_sub_pd(dy, ky);
+			dx = _mm256_sub_pd(dx, _mm256_mul_pd(ky, vtau));
+			wx = _mm256_sub_pd(wx, _mm256_mul_pd(ky, vg));
+			__m256d ds = _mm256_sub_pd(dx, _mm256_mul_pd(vtau, dy));
+			__m256d kx = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(ds, half, _CMP_GT_OQ), one),
+						   _mm256_and_pd(_mm256_cmp_pd(ds, mhalf, _CMP_LT_OQ), one));
+			dx = _mm256_sub_pd(dx, kx);
+		} else {
+			/* round to nearest (half to even): (d > 1/2) - (d < -1/2) for |d| < 3/2 */
+			dy = _mm256_sub_pd(dy, _mm256_round_pd(dy, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+			dx = _mm256_sub_pd(dx, _mm256_round_pd(dx, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+		}
 		__m256d bb = _mm256_add_pd(_mm256_mul_pd(dx, wx), _mm256_mul_pd(dy, wy));
 		__m256d c2 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), vs2);
 		__m256d a = _mm256_add_pd(_mm256_mul_pd(wx, wx), _mm256_mul_pd(wy, wy));
 		__m256d D = _mm256_sub_pd(_mm256_mul_pd(bb, bb), _mm256_mul_pd(a, c2));
-		__m256d lim = _mm256_mul_pd(_mm256_mul_pd(m2, bb), _mm256_set1_pd(p->best - t_now));
-		__m256d take = _mm256_and_pd(
-			_mm256_and_pd(_mm256_cmp_pd(bb, zero, _CMP_LT_OQ),
-				      _mm256_cmp_pd(_mm256_mul_pd(c2, shrink), lim, _CMP_LE_OQ)),
-			_mm256_or_pd(_mm256_cmp_pd(D, zero, _CMP_GT_OQ), _mm256_cmp_pd(c2, zero, _CMP_LT_OQ)));
-		int bits = _mm256_movemask_pd(take);
-		if (__builtin_expect(bits == 0, 1))
-			continue;
-		double ax[4], ay[4], awx[4], awy[4], ab[4], ac[4], aD[4];
-		_mm256_storeu_pd(ax, dx); _mm256_storeu_pd(ay, dy);
-		_mm256_storeu_pd(awx, wx); _mm256_storeu_pd(awy, wy);
-		_mm256_storeu_pd(ab, bb); _mm256_storeu_pd(ac, c2); _mm256_storeu_pd(aD, D);
-		for (; bits; bits &= bits - 1) {
-			int l = __builtin_ctz((unsigned)bits);
-			int32_t j = cand[q + l];
-			pick_offer(p, pair_root(e, ax[l], ay[l], awx[l], awy[l], ab[l], ac[l], aD[l], t_now, i, j), j);
+		/* contact_time: receding (b >= 0) or missing (D <= 0) never, an
+		 * overlapping approaching pair now, else t_now + c2 / (-b + sqrt D) */
+		__m256d in = _mm256_cmp_pd(c2, zero, _CMP_LT_OQ), ap = _mm256_cmp_pd(bb, zero, _CMP_LT_OQ);
+		__m256d hit = _mm256_and_pd(ap, _mm256_or_pd(_mm256_cmp_pd(D, zero, _CMP_GT_OQ), in));
+		__m256d t = _mm256_add_pd(tn, _mm256_div_pd(c2, _mm256_sub_pd(_mm256_sqrt_pd(D), bb)));
+		t = _mm256_blendv_pd(inf, _mm256_blendv_pd(t, tn, in), hit);
+		if (__builtin_expect(_mm256_movemask_pd(_mm256_and_pd(ap, _mm256_cmp_pd(c2, ovl, _CMP_LT_OQ))), 0)) {
+			/* an overlap: contact_time reports it (then the run stops) */
+			double ax[4], ay[4], awx[4], awy[4];
+			_mm256_storeu_pd(ax, dx); _mm256_storeu_pd(ay, dy);
+			_mm256_storeu_pd(awx, wx); _mm256_storeu_pd(awy, wy);
+			for (int l = 0; l < 4; l++)
+				contact_time(e, ax[l], ay[l], awx[l], awy[l], t_now, i, cand[q + l]);
 		}
+		__m256i j = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)&cand[q]));
+		__m256d take = _mm256_or_pd(_mm256_cmp_pd(t, tb, _CMP_LT_OQ),
+					    _mm256_and_pd(_mm256_cmp_pd(t, tb, _CMP_EQ_OQ),
+							  _mm256_castsi256_pd(_mm256_cmpgt_epi64(jb, j))));
+		tb = _mm256_blendv_pd(tb, t, take);
+		jb = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(jb), _mm256_castsi256_pd(j), take));
 	}
+	/* the earliest of the four lanes (ties by index) */
+	__m256d t2 = _mm256_permute_pd(tb, 0x5);
+	__m256i j2 = _mm256_castpd_si256(_mm256_permute_pd(_mm256_castsi256_pd(jb), 0x5));
+	__m256d m = _mm256_or_pd(_mm256_cmp_pd(t2, tb, _CMP_LT_OQ),
+				 _mm256_and_pd(_mm256_cmp_pd(t2, tb, _CMP_EQ_OQ), _mm256_castsi256_pd(_mm256_cmpgt_epi64(jb, j2))));
+	tb = _mm256_blendv_pd(tb, t2, m);
+	jb = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(jb), _mm256_castsi256_pd(j2), m));
+	__m128d tl = _mm256_castpd256_pd128(tb), th = _mm256_extractf128_pd(tb, 1);
+	__m128i jl = _mm256_castsi256_si128(jb), jh = _mm256_extracti128_si256(jb, 1);
+	__m128d mh = _mm_or_pd(_mm_cmplt_pd(th, tl), _mm_and_pd(_mm_cmpeq_pd(th, tl), _mm_castsi128_pd(_mm_cmpgt_epi64(jl, jh))));
+	tl = _mm_blendv_pd(tl, th, mh);
+	jl = _mm_castpd_si128(_mm_blendv_pd(_mm_castsi128_pd(jl), _mm_castsi128_pd(jh), mh));
+	pick_offer(p, _mm_cvtsd_f64(tl), (int32_t)_mm_cvtsi128_si64(jl));
+}
+static SCAN_AVX2_FN void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
+				   const double ref[4], double t_now, double tau, pick *p)
+{
+	scan_avx2_in(e, i, cand, nc, ref, t_now, tau, p, 1);
+}
+/* Without shear (tau = gamma = 0). */
+static SCAN_AVX2_FN void scan_avx2_flat(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
+					const double ref[4], double t_now, pick *p)
+{
+	scan_avx2_in(e, i, cand, nc, ref, t_now, 0.0, p, 0);
 }
 #endif
 
@@ -251,11 +293,12 @@ static inline int32_t gather_cells(const gf_engine *e, int32_t cell, int32_t *ow
 }
 
 /* Compute disk i's next event from time e->now; returns its time.  lists
- * is 0 (cells), 1 (lists) or 2 (lists under shear), a constant in each of
- * the three copies below, so that the cell mode's code is what it was
- * before the lists. */
+ * is 0 (cells), 1 (lists) or 2 (lists under shear), shear 0 when gamma is
+ * 0: constants in each of the four copies below, so that the cell mode's
+ * code is what it was before the lists, and the scan of a scene without
+ * shear leaves out the products by tau and gamma. */
 __attribute__((always_inline))
-static inline double predict_in(gf_engine *e, int32_t i, const int lists)
+static inline double predict_in(gf_engine *e, int32_t i, const int lists, const int shear)
 {
 	gf_pos *di = &e->p[i];
 	gf_disk *dd = &e->d[i];
@@ -305,9 +348,12 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists)
 		pick pk = { best, type, partner };
 		const double ref[4] = { xi, yi, vxi, vyi };
 #if GF_HAVE_AVX2
-		if (e->simd)
-			scan_avx2(e, i, cand, nc, ref, t_now, tau, &pk);
-		else
+		if (e->simd) {
+			if (shear)
+				scan_avx2(e, i, cand, nc, ref, t_now, tau, &pk);
+			else
+				scan_avx2_flat(e, i, cand, nc, ref, t_now, &pk);
+		} else
 #endif
 			scan_scalar(e, i, cand, nc, ref, t_now, tau, &pk);
 		best = pk.best;
@@ -326,14 +372,17 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists)
 	return best;
 }
 
-static double predict_cells(gf_engine *e, int32_t i) { return predict_in(e, i, 0); }
-static double predict_lists(gf_engine *e, int32_t i) { return predict_in(e, i, 1); }
-static double predict_lists_sheared(gf_engine *e, int32_t i) { return predict_in(e, i, 2); }
+static double predict_cells(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 1); }
+static double predict_cells_flat(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 0); }
+static double predict_lists(gf_engine *e, int32_t i) { return predict_in(e, i, 1, 0); }
+static double predict_lists_sheared(gf_engine *e, int32_t i) { return predict_in(e, i, 2, 1); }
 
+/* nl_shear is gamma > 0 (cell_geometry), and a run never changes whether
+ * it is sheared (engine_branch): list mode without it has gamma = 0. */
 static inline double predict(gf_engine *e, int32_t i)
 {
 	if (!e->nlist)
-		return predict_cells(e, i);
+		return e->gamma == 0.0 ? predict_cells_flat(e, i) : predict_cells(e, i);
 	return e->nl_shear ? predict_lists_sheared(e, i) : predict_lists(e, i);
 }
 
