@@ -19,6 +19,9 @@
 #if GF_HAVE_SSE2
 #include <emmintrin.h>
 #endif
+#if defined(__SSE4_1__)
+#include <smmintrin.h>
+#endif
 
 static inline int32_t cell_index(const gf_engine *e, int32_t col, int32_t row)
 {
@@ -141,6 +144,44 @@ static inline void first_upcross2(double A, double B, double c0, double c1, doub
 }
 #endif
 
+#if defined(__SSE4_1__)
+/* The end of crossing_time without a branch on the signs (each one a coin
+ * toss: ~2 mispredictions per prediction): the row faces' times (the one
+ * the disk moves towards, clamped at 0, the other never), the earliest of
+ * the four faces (ties to the first in the order s up, s down, y up, y down:
+ * minsd keeps its second operand unless the first is smaller, as the
+ * branches did), and the cell beyond it.  The same operations on the same
+ * operands: bitwise the branches' values. */
+static inline double crossing_pick(const gf_engine *e, const gf_pos *d, int32_t col, int32_t row,
+				   double up, double dn, int32_t *ret_cell, int32_t *ret_wrap)
+{
+	double ylo = -0.5 + row * e->hrow;
+	double uy = d->y - ylo;
+	const __m128d zero = _mm_setzero_pd(), den = _mm_setr_pd(d->vy, -d->vy);
+	__m128d q = _mm_max_pd(zero, _mm_div_pd(_mm_setr_pd(e->hrow - uy, uy), den));  /* max(0, q): q < 0 -> 0 */
+	q = _mm_blendv_pd(_mm_set1_pd(INFINITY), q, _mm_cmpgt_pd(den, zero));
+	double yu = _mm_cvtsd_f64(q), yd = _mm_cvtsd_f64(_mm_unpackhi_pd(q, q));
+	int k1 = dn < up;
+	__m128d b = _mm_min_sd(_mm_set1_pd(dn), _mm_set1_pd(up));   /* (set1: valgrind 3.19 lacks vmovq's register form) */
+	int k2 = yu < _mm_cvtsd_f64(b);
+	b = _mm_min_sd(_mm_set1_pd(yu), b);
+	int k3 = yd < _mm_cvtsd_f64(b);
+	b = _mm_min_sd(_mm_set1_pd(yd), b);
+	int kind = (k1 & ~-k2) | (2 & -k2);   /* k2 ? 2 : k1, k3 ? 3 : that, in masks (GCC branched) */
+	kind = (kind & ~-k3) | (3 & -k3);
+	static const int8_t dcol[4] = { 1, -1, 0, 0 }, drow[4] = { 0, 0, 1, -1 };
+	int32_t nc = col + dcol[kind], nr = row + drow[kind];
+	int32_t wrap = (nr == e->nrow) - (nr < 0);
+	nc = nc == e->ncol ? 0 : nc;
+	nc = nc < 0 ? e->ncol - 1 : nc;
+	nr = nr == e->nrow ? 0 : nr;
+	nr = nr < 0 ? e->nrow - 1 : nr;
+	*ret_cell = cell_index(e, nc, nr);
+	*ret_wrap = wrap;
+	return d->t + _mm_cvtsd_f64(b);
+}
+#endif
+
 /* Next crossing of disk i out of its cell: time (local), target cell and the
  * y image shift (+1: through y = +1/2, -1: through y = -1/2). */
 __attribute__((always_inline))   /* in predict(), a call costs ~30 instructions of saved registers */
@@ -164,6 +205,22 @@ static inline double crossing_time(const gf_engine *e, const gf_pos *d, int32_t 
 		first_upcross2(A, B, c0, c1, &up, &dn);
 	else
 #endif
+#if defined(__SSE4_1__)   /* x86-64-v3: without a branch on the signs (coin tosses) */
+	if (A == 0.0 && !(c0 > 0.0) && !(c1 > 0.0)) {
+		/* no shear, inside the cell: first_upcross's linear case, the
+		 * two faces' quotients in one register, each kept where its
+		 * divisor is positive */
+		const __m128d den = _mm_setr_pd(B, -B);
+		__m128d r = _mm_div_pd(_mm_setr_pd(-c0, -c1), den);
+		r = _mm_blendv_pd(_mm_set1_pd(INFINITY), r, _mm_cmpgt_pd(den, _mm_setzero_pd()));
+		up = _mm_cvtsd_f64(r);
+		dn = _mm_cvtsd_f64(_mm_unpackhi_pd(r, r));
+	} else {
+		up = first_upcross(A, B, c0);
+		dn = first_upcross(-A, -B, c1);
+	}
+	return crossing_pick(e, d, col, row, up, dn, ret_cell, ret_wrap);
+#else
 	if (A == 0.0 && !(c0 > 0.0) && !(c1 > 0.0)) {
 		/* no shear, inside the cell: first_upcross's linear case, inline
 		 * (a call per face was ~2 % of a collision at nu = 0.8) */
@@ -198,6 +255,7 @@ static inline double crossing_time(const gf_engine *e, const gf_pos *d, int32_t 
 	*ret_cell = cell_index(e, nc, nr);
 	*ret_wrap = wrap;
 	return d->t + best;
+#endif
 }
 
 /* ---------------------------------------------- kept crossings (e->xo) */
@@ -215,6 +273,7 @@ static xover *xo_find(const gf_engine *e, int32_t i)
 }
 
 /* Disk i's next crossing: kept, or from its position and cell. */
+__attribute__((always_inline))
 static inline double crossing_of(const gf_engine *e, int32_t i, int32_t *cell, int32_t *wrap)
 {
 	if (__builtin_expect(e->d[i].flags & DF_XO, 0)) {
