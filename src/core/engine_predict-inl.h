@@ -106,7 +106,8 @@ static inline void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int
 #endif
 __attribute__((target("avx2"), always_inline))
 static inline void scan_avx2_in(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
-				const double ref[4], double t_now, double tau, pick *p, const int shear)
+				const double ref[4], double t_now, double tau, pick *p, const int shear,
+				const int nobranch)
 {
 	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
 	const gf_pos *P = e->p;
@@ -184,18 +185,34 @@ static inline void scan_avx2_in(gf_engine *e, int32_t i, int32_t *cand, int32_t 
 	__m128d mh = _mm_or_pd(_mm_cmplt_pd(th, tl), _mm_and_pd(_mm_cmpeq_pd(th, tl), _mm_castsi128_pd(_mm_cmpgt_epi64(jl, jh))));
 	tl = _mm_blendv_pd(tl, th, mh);
 	jl = _mm_castpd_si128(_mm_blendv_pd(_mm_castsi128_pd(jl), _mm_castsi128_pd(jh), mh));
-	pick_offer(p, _mm_cvtsd_f64(tl), (int32_t)_mm_cvtsi128_si64(jl));
+	int32_t j = (int32_t)_mm_cvtsi128_si64(jl);
+	if (!nobranch) {
+		pick_offer(p, _mm_cvtsd_f64(tl), j);
+		return;
+	}
+	/* pick_offer without a branch (in cell mode the crossing or the
+	 * collision first is a coin toss; with lists the collision mostly
+	 * wins, and the branch is cheaper): the same test, the same values */
+	__m128d bv = _mm_set1_pd(p->best);
+	int take = (_mm_movemask_pd(_mm_cmplt_pd(tl, bv)) & 1) |
+		   (_mm_movemask_pd(_mm_cmpeq_pd(tl, bv)) & (p->type == EV_COLL) & (j < p->partner));
+	int32_t mk = -take;
+	p->best = _mm_cvtsd_f64(_mm_blendv_pd(bv, tl, _mm_castsi128_pd(_mm_set1_epi64x(-(int64_t)take))));
+	p->type = (EV_COLL & mk) | (p->type & ~mk);
+	p->partner = (j & mk) | (p->partner & ~mk);
 }
+/* cells: the offer without a branch (cell mode, constant in each copy of
+ * predict). */
 static SCAN_AVX2_FN void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
-				   const double ref[4], double t_now, double tau, pick *p)
+				   const double ref[4], double t_now, double tau, pick *p, const int cells)
 {
-	scan_avx2_in(e, i, cand, nc, ref, t_now, tau, p, 1);
+	scan_avx2_in(e, i, cand, nc, ref, t_now, tau, p, 1, cells);
 }
 /* Without shear (tau = gamma = 0). */
 static SCAN_AVX2_FN void scan_avx2_flat(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
-					const double ref[4], double t_now, pick *p)
+					const double ref[4], double t_now, pick *p, const int cells)
 {
-	scan_avx2_in(e, i, cand, nc, ref, t_now, 0.0, p, 0);
+	scan_avx2_in(e, i, cand, nc, ref, t_now, 0.0, p, 0, cells);
 }
 #endif
 
@@ -350,17 +367,17 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists, const 
 #if GF_HAVE_AVX2
 		if (e->simd) {
 			if (shear)
-				scan_avx2(e, i, cand, nc, ref, t_now, tau, &pk);
+				scan_avx2(e, i, cand, nc, ref, t_now, tau, &pk, !lists);
 			else
-				scan_avx2_flat(e, i, cand, nc, ref, t_now, &pk);
+				scan_avx2_flat(e, i, cand, nc, ref, t_now, &pk, !lists);
 		} else
 #endif
 			scan_scalar(e, i, cand, nc, ref, t_now, tau, &pk);
 		best = pk.best;
 		type = pk.type;
 		partner = pk.partner;
-		if (type == EV_COLL)
-			wrap = 0;
+		if (!lists)   /* a collision has no image shift (without a branch: a coin toss) */
+			wrap &= -(type != EV_COLL);
 	}
 	if (isnan(best))
 		engine_fail(e, GF_ENONFINITE, "disk %d got a non-finite event time at t = %.12g", i,
@@ -368,7 +385,12 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists, const 
 	dd->ev_type = (int8_t)type;
 	dd->ev_partner = partner;
 	dd->ev_wrap = (int8_t)wrap;
-	dd->ev_pcount = type == EV_COLL ? e->d[partner].ncoll : 0;
+	if (lists) {
+		dd->ev_pcount = type == EV_COLL ? e->d[partner].ncoll : 0;
+	} else {   /* the partner's counter, read without a branch (disk i's own otherwise) */
+		int coll = type == EV_COLL;
+		dd->ev_pcount = e->d[i + ((partner - i) & -coll)].ncoll & -(uint64_t)coll;
+	}
 	return best;
 }
 
