@@ -16,7 +16,8 @@
 typedef struct shear_rate {
 	double block_g[2];    /* gamma_cal samples in the current block: count, sum */
 	double block_m[4];    /* shear-mode samples in the block (V_NM..V_ME) */
-	double *bin_v, *bin_n, *bin_y;
+	double *bin_v, *bin_y;  /* the profile's bins: sum of v_x, of y */
+	int32_t *bin_n;         /* disks in each */
 } shear_rate;
 
 static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, size_t errlen)
@@ -25,7 +26,7 @@ static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, si
 	shear_rate *o = self;
 	size_t nb = (size_t)c->scene->profile_bins;
 	o->bin_v = malloc(sizeof(double) * nb);
-	o->bin_n = malloc(sizeof(double) * nb);
+	o->bin_n = malloc(sizeof(*o->bin_n) * nb);
 	o->bin_y = malloc(sizeof(double) * nb);
 	if (!o->bin_v || !o->bin_n || !o->bin_y) {
 		snprintf(err, errlen, "out of memory for %zu profile bins", nb);
@@ -89,64 +90,66 @@ void shear_rate_sincos_2pi(double y, double *s, double *c)
 	*c = cv[0];
 }
 
+/* The mode's sums over the disks at a tick: cos and sin of the k = 2 pi /
+ * L mode of u_x = v_x - gs y, disk i into partial sum i mod 4 (the four
+ * lanes), in disk order.  A loop of its own, apart from the bins' scalar
+ * stores, so that the coefficients stay vector constants (memory operands,
+ * not a broadcast each) and nothing round-trips through the stack: the
+ * same IEEE operations on each lane as one loop with the bins gave. */
+static void mode_sums(const double *restrict ys, const double *restrict vs, int n, double gs,
+		      v4d *ret_c, v4d *ret_s)
+{
+	v4d cs4 = { 0, 0, 0, 0 }, sn4 = { 0, 0, 0, 0 }, g4 = { gs, gs, gs, gs };
+	int i = 0;
+	for (; i + 4 <= n; i += 4) {
+		v4d yv, vv, sk, ck;
+		memcpy(&yv, ys + i, sizeof(yv));
+		memcpy(&vv, vs + i, sizeof(vv));
+		v4d u = vv - g4 * yv;
+		sincos_2pi(yv, &sk, &ck);
+		cs4 += u * ck;
+		sn4 += u * sk;
+	}
+	if (i < n) {
+		/* the last few; the lanes left hold zeros: u = 0, +0 to each
+		 * mode sum (no bit changes) */
+		v4d yv = { 0, 0, 0, 0 }, vv = { 0, 0, 0, 0 }, sk, ck;
+		for (int m = 0; i + m < n; m++) {
+			yv[m] = ys[i + m];
+			vv[m] = vs[i + m];
+		}
+		v4d u = vv - g4 * yv;
+		sincos_2pi(yv, &sk, &ck);
+		cs4 += u * ck;
+		sn4 += u * sk;
+	}
+	*ret_c = cs4;
+	*ret_s = sn4;
+}
+
+/* The bin (int)((y + 1/2) nb), clamped to [0, nb), of four disks. */
+static inline v4i bins4(v4d yv, int nb)
+{
+	v4i b = __builtin_convertvector((yv + 0.5) * (double)nb, v4i);
+	b &= ~(b >> 31);                      /* < 0: 0 */
+	v4i over = b >= nb;                   /* >= nb: nb - 1 */
+	return (b & ~over) | ((nb - 1) & over);
+}
+
 /* The slope of the mean streamwise velocity over profile_bins bins across
  * y (NAN if fewer than two bins hold disks); with `mode`, also the
  * amplitudes of the k = 2 pi / L mode of the peculiar streamwise velocity
- * u_x = v_x - gamma y in units of gamma L, added to the block's sums.  The
- * bins are added to in disk order (gamma_cal bitwise as one disk at a time
- * gave it); the mode's sums in four partial sums, disk i into sum i mod 4,
- * added up at the end ((0 + 1) + (2 + 3)), the four lanes of the vector
- * code with the sine and cosine. */
+ * u_x = v_x - gamma y in units of gamma L, added to the block's sums
+ * (mode_sums).  The bins are added to in disk order (gamma_cal bitwise as
+ * one disk at a time gave it), their counts as integers (exact, as the
+ * double counts were). */
 static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 {
 	int nb = c->scene->profile_bins, n = c->n;
 	const double *restrict ys = c->y, *restrict vs = c->vx;
-	memset(o->bin_v, 0, sizeof(*o->bin_v) * (size_t)nb);
-	memset(o->bin_n, 0, sizeof(*o->bin_n) * (size_t)nb);
-	memset(o->bin_y, 0, sizeof(*o->bin_y) * (size_t)nb);
-	/* the bins' sums in disk order: the bin (int)((y + 1/2) nb), clamped to
-	 * [0, nb), of four disks at a time first */
-	double *restrict bv = o->bin_v, *restrict by = o->bin_y, *restrict bn = o->bin_n;
-	v4d cs4 = { 0, 0, 0, 0 }, sn4 = { 0, 0, 0, 0 }, gs = { c->gs, c->gs, c->gs, c->gs };
-	for (int i = 0; i < n; i += 4) {
-		v4d yv = { 0, 0, 0, 0 }, vv = { 0, 0, 0, 0 };
-		int m = 4;
-		if (i + 4 <= n) {
-			memcpy(&yv, ys + i, sizeof(yv));
-			memcpy(&vv, vs + i, sizeof(vv));
-		} else {
-			/* the last few; the lanes left hold zeros: u = 0, +0 to each
-			 * mode sum (no bit changes), and no bin */
-			for (m = 0; i + m < n; m++) {
-				yv[m] = ys[i + m];
-				vv[m] = vs[i + m];
-			}
-		}
-		v4i b = __builtin_convertvector((yv + 0.5) * (double)nb, v4i);
-		b &= ~(b >> 31);                      /* < 0: 0 */
-		v4i over = b >= nb;                   /* >= nb: nb - 1 */
-		b = (b & ~over) | ((nb - 1) & over);
-		if (m == 4) {   /* the same loop with a constant count: unrolled */
-			for (int l = 0; l < 4; l++) {
-				bv[b[l]] += vv[l];
-				by[b[l]] += yv[l];
-				bn[b[l]] += 1.0;
-			}
-		} else {
-			for (int l = 0; l < m; l++) {
-				bv[b[l]] += vv[l];
-				by[b[l]] += yv[l];
-				bn[b[l]] += 1.0;
-			}
-		}
-		if (mode) {
-			v4d sk, ck, u = vv - gs * yv;
-			sincos_2pi(yv, &sk, &ck);
-			cs4 += u * ck;
-			sn4 += u * sk;
-		}
-	}
 	if (mode) {
+		v4d cs4, sn4;
+		mode_sums(ys, vs, n, c->gs, &cs4, &sn4);
 		double cs = (cs4[0] + cs4[1]) + (cs4[2] + cs4[3]), sn = (sn4[0] + sn4[1]) + (sn4[2] + sn4[3]);
 		cs *= 2.0 / (n * c->gs);
 		sn *= 2.0 / (n * c->gs);
@@ -155,12 +158,39 @@ static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 		o->block_m[2] += sn;
 		o->block_m[3] += cs * cs + sn * sn;
 	}
+	memset(o->bin_v, 0, sizeof(*o->bin_v) * (size_t)nb);
+	memset(o->bin_n, 0, sizeof(*o->bin_n) * (size_t)nb);
+	memset(o->bin_y, 0, sizeof(*o->bin_y) * (size_t)nb);
+	double *restrict bv = o->bin_v, *restrict by = o->bin_y;
+	int32_t *restrict bn = o->bin_n;
+	int i = 0;
+	for (; i + 4 <= n; i += 4) {
+		v4d yv;
+		memcpy(&yv, ys + i, sizeof(yv));
+		v4i b = bins4(yv, nb);
+		for (int l = 0; l < 4; l++) {
+			bv[b[l]] += vs[i + l];
+			by[b[l]] += ys[i + l];
+			bn[b[l]]++;
+		}
+	}
+	if (i < n) {
+		v4d yv = { 0, 0, 0, 0 };
+		for (int m = 0; i + m < n; m++)
+			yv[m] = ys[i + m];
+		v4i b = bins4(yv, nb);
+		for (int l = 0; i + l < n; l++) {
+			bv[b[l]] += vs[i + l];
+			by[b[l]] += ys[i + l];
+			bn[b[l]]++;
+		}
+	}
 	double sw = 0, sy = 0, su = 0, syy = 0, syu = 0;
 	for (int b = 0; b < nb; b++) {
 		if (o->bin_n[b] == 0)
 			continue;
 		/* the bin's mean position, not its centre: no bias from uneven filling */
-		double y = o->bin_y[b] / o->bin_n[b], u = o->bin_v[b] / o->bin_n[b];
+		double nd = o->bin_n[b], y = o->bin_y[b] / nd, u = o->bin_v[b] / nd;
 		sw += 1; sy += y; su += u; syy += y * y; syu += y * u;
 	}
 	double den = sw * syy - sy * sy;
