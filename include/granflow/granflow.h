@@ -172,7 +172,10 @@ typedef struct gf_collision {
 	int tc;               /* 1 if the TC model made it elastic */
 } gf_collision;
 typedef void (*gf_collision_fn)(void *ctx, const gf_collision *c);
+/* The collisions c[0 .. n-1], in the order they happened. */
+typedef void (*gf_collisions_fn)(void *ctx, const gf_collision *c, int n);
 #define GF_ENGINE_OBSERVERS 8
+#define GF_ENGINE_BATCH 64   /* collisions the engine holds for its observers at most */
 
 typedef struct gf_engine_config {
 	int64_t n;
@@ -245,10 +248,15 @@ void gf_engine_kinetic(const gf_engine *e, double ret_s[3]);
 void gf_engine_take_accum(gf_engine *e, gf_accum *ret);
 /* Change which accumulators run (GF_ACC_*); takes effect at once. */
 void gf_engine_set_accum(gf_engine *e, unsigned acc_flags);
-/* Call fn(ctx, collision) after every collision from now on (at most
- * GF_ENGINE_OBSERVERS, called in the order added); 0 or -ENOSPC.  Observers
- * are not part of the engine's state: a loaded engine has none. */
+/* Call fn(ctx, collision) for every collision from now on (at most
+ * GF_ENGINE_OBSERVERS, called in the order added); 0 or -ENOSPC.  The
+ * engine hands the collisions out in batches (GF_ENGINE_BATCH at most, and
+ * all of them before gf_engine_advance returns), so an observer sees the
+ * collision, not the engine at that moment.  Observers are not part of the
+ * engine's state: a loaded engine has none. */
 int gf_engine_observe(gf_engine *e, gf_collision_fn fn, void *ctx);
+/* The same with one call per batch: fn(ctx, c, n), c[0 .. n-1] in order. */
+int gf_engine_observe_batch(gf_engine *e, gf_collisions_fn fn, void *ctx);
 
 /* Tests and diagnostics. */
 /* O(N^2) search over all pairs and images for the next collision from the

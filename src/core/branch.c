@@ -116,6 +116,7 @@ int engine_branch(gf_engine *e, const gf_engine_config *cfg, char *err, size_t e
 	/* the parent run's collision observers point into the parent: the
 	 * branch's run attaches its own */
 	e->nobs = 0;
+	e->cb_next = e->cb;
 	sync_all(e);
 	/* a shear rate of its own: the peculiar velocities stay, the profile is the new one */
 	if (cfg->shear_rate != e->gamma)

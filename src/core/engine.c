@@ -98,6 +98,22 @@ static void accum_integrate(gf_engine *e, double t)
 
 /* ----------------------------------------------------------- the events */
 
+/* The collisions held for the observers, to each in the order added: one
+ * call per batch (two indirect calls per collision were 30 instructions of
+ * it at N = 1024: docs/benchmarks-engine.md section 4). */
+void engine_observe_flush(gf_engine *e)
+{
+	int n = (int)(e->cb_next - e->cb);
+	e->cb_next = e->cb;
+	for (int k = 0; k < e->nobs && n > 0; k++) {
+		if (e->obs[k].batch)
+			e->obs[k].batch(e->obs[k].ctx, e->cb, n);
+		else
+			for (int q = 0; q < n; q++)
+				e->obs[k].fn(e->obs[k].ctx, &e->cb[q]);
+	}
+}
+
 static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 {
 	gf_disk *di = &e->d[i], *dj = &e->d[j];
@@ -123,9 +139,11 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 	}
 	double ai = kin_a(e, pi), bi = pi->vy, aj = kin_a(e, pj), bj = pj->vy;
 	accum_integrate(e, t);
-	collide_result r;
-	if (collide_pair(dx, dy, wx, wy, ea, &pi->vx, &pi->vy, &pj->vx, &pj->vy, &r) == 0) {
-		if (!isfinite(r.J))
+	/* the event goes straight into the observers' batch (the next slot;
+	 * without observers slot 0, never handed out) */
+	collide_result *r = e->cb_next;
+	if (collide_pair(dx, dy, wx, wy, ea, &pi->vx, &pi->vy, &pj->vx, &pj->vy, r) == 0) {
+		if (!isfinite(r->J))
 			engine_fail(e, GF_ENONFINITE, "disks %d and %d got a non-finite impulse at t = %.12g",
 			            di->id, dj->id, engine_abs_time(e, t));
 		double ai2 = kin_a(e, pi), bi2 = pi->vy, aj2 = kin_a(e, pj), bj2 = pj->vy;
@@ -135,7 +153,7 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->sAB += (ai2 * bi2 - ai * bi) + (aj2 * bj2 - aj * bj);
 		e->sB2 += (bi2 * bi2 - bi * bi) + (bj2 * bj2 - bj * bj);
 		e->A.collisions++;
-		e->A.diss += r.dE;
+		e->A.diss += r->dE;
 		e->A.tc_elastic += (uint64_t)tc;
 		e->ntc += (uint64_t)tc;
 		di->t_last = dj->t_last = t;
@@ -147,12 +165,12 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		e->last_t = e->abs0 + t;   /* engine_abs_time, not inlined in a shared library */
 		if (e->nobs) {
 			/* the observers' view: the event, nothing of the engine */
-			r.t = e->last_t;
-			r.i = di->id;
-			r.j = dj->id;
-			r.tc = tc;
-			for (int k = 0; k < e->nobs; k++)
-				e->obs[k].fn(e->obs[k].ctx, &r);
+			r->t = e->last_t;
+			r->i = di->id;
+			r->j = dj->id;
+			r->tc = tc;
+			if (++e->cb_next == e->cb + GF_ENGINE_BATCH)
+				engine_observe_flush(e);
 		}
 		crossing_refresh(e, i);
 		crossing_refresh(e, j);
@@ -397,19 +415,30 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 
 int gf_engine_advance(gf_engine *e, uint64_t max_collisions, double max_time)
 {
-	return engine_run(e, max_collisions, max_time);
+	int rc = engine_run(e, max_collisions, max_time);
+	engine_observe_flush(e);   /* every collision handed out before the caller looks */
+	return rc;
 }
 
 void gf_engine_set_accum(gf_engine *e, unsigned acc_flags) { e->acc = acc_flags; }
 
-int gf_engine_observe(gf_engine *e, gf_collision_fn fn, void *ctx)
+static int observe_add(gf_engine *e, gf_collision_fn fn, gf_collisions_fn batch, void *ctx)
 {
 	if (e->nobs >= GF_ENGINE_OBSERVERS)
 		return -ENOSPC;
+	engine_observe_flush(e);   /* none held (gf_engine_advance flushed): a newcomer sees only its own */
 	e->obs[e->nobs].fn = fn;
+	e->obs[e->nobs].batch = batch;
 	e->obs[e->nobs].ctx = ctx;
 	e->nobs++;
 	return 0;
+}
+
+int gf_engine_observe(gf_engine *e, gf_collision_fn fn, void *ctx) { return observe_add(e, fn, NULL, ctx); }
+
+int gf_engine_observe_batch(gf_engine *e, gf_collisions_fn fn, void *ctx)
+{
+	return observe_add(e, NULL, fn, ctx);
 }
 
 void gf_engine_take_accum(gf_engine *e, gf_accum *ret)

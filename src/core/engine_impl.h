@@ -165,9 +165,12 @@ struct gf_engine {
 	unsigned acc;
 	double acc_t;        /* local time the kinetic integral has reached */
 	gf_accum A;
-	/* collision observers (gf_engine_observe): not part of the state */
-	struct { gf_collision_fn fn; void *ctx; } obs[GF_ENGINE_OBSERVERS];
+	/* collision observers (gf_engine_observe, _batch): not part of the
+	 * state; the collisions not yet handed to them (engine_observe_flush) */
+	struct { gf_collision_fn fn; gf_collisions_fn batch; void *ctx; } obs[GF_ENGINE_OBSERVERS];
 	int nobs;
+	gf_collision *cb_next;   /* the next free slot of cb (cb itself without observers) */
+	gf_collision cb[GF_ENGINE_BATCH];
 
 	int simd;            /* predict() scans candidates with AVX2 (engine_set_simd) */
 	int prefetch;        /* predict() prefetches the candidates' records (large N) */
@@ -191,6 +194,7 @@ void engine_rebuild(gf_engine *e);          /* cells from positions, sums, predi
 void engine_resync(gf_engine *e);           /* synchronise every disk, then rebuild */
 void engine_sync(gf_engine *e, double t, double shift);   /* every disk to t, times shifted by -shift */
 int engine_run(gf_engine *e, uint64_t max_collisions, double max_time_local);
+void engine_observe_flush(gf_engine *e);    /* the held collisions to the observers */
 double engine_abs_time(const gf_engine *e, double t_local);
 /* The first error stays: code (GF_E* or an errno) and message in e->err. */
 void engine_fail(gf_engine *e, int code, const char *fmt, ...) __attribute__((format(printf, 3, 4)));

@@ -80,6 +80,7 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	if (!e)
 		return NULL;
 	e->cfg = *cfg;
+	e->cb_next = e->cb;   /* no observers yet: collide() writes slot 0 */
 	e->n = (int32_t)cfg->n;
 	e->sigma = sqrt(4.0 * cfg->area_fraction / (M_PI * (double)cfg->n));
 	e->sigma2 = e->sigma * e->sigma;

@@ -163,7 +163,7 @@ static int obs_alloc(gf_run *r, char *err, size_t errlen)
 		}
 		if (d->nvar)
 			r->nvar += d->nvar(&r->scene);
-		if (d->collision && gf_engine_observe(r->eng, d->collision, r->obs[k]) < 0) {
+		if (d->collisions && gf_engine_observe_batch(r->eng, d->collisions, r->obs[k]) < 0) {
 			snprintf(err, errlen, "more than %d collision observers", GF_ENGINE_OBSERVERS);
 			return -ENOSPC;
 		}

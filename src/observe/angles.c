@@ -194,9 +194,8 @@ static inline double atan_pos(double a, double b)
 
 double angles_atan_pos(double a, double b) { return atan_pos(a, b); }
 
-static void angles_collision(void *self, const gf_collision *ev)
+static inline void angles_collision(angles *o, const gf_collision *ev)
 {
-	angles *o = self;
 	double kx = ev->kx, ky = ev->ky, ax = fabs(kx), ay = fabs(ky);
 	if (ax > 1e-3 && ay > 1e-3) {
 		int b = bin_half(o, ay);
@@ -219,6 +218,13 @@ static void angles_collision(void *self, const gf_collision *ev)
 		o->theta_up += th - M_PI;
 		o->n_up++;
 	}
+}
+
+static void angles_collisions(void *self, const gf_collision *ev, int n)
+{
+	angles *o = self;
+	for (int q = 0; q < n; q++)
+		angles_collision(o, &ev[q]);
 }
 
 static void angles_start(void *self, const obs_run *c)
@@ -282,7 +288,7 @@ static const int angles_avgs[] = { GF_AVG_THETA_AV, -1 };
 const obs_def obs_angles = {
 	.name = "collision_angles", .bit = GF_OBS_COLLISION_ANGLES, .on = GF_OBS_COLLISION_ANGLES,
 	.size = sizeof(angles),
-	.init = angles_init, .done = angles_done, .collision = angles_collision,
+	.init = angles_init, .done = angles_done, .collisions = angles_collisions,
 	.start = angles_start, .block = angles_block, .state = angles_state,
 	.avgs = angles_avgs, .value = angles_value,
 };

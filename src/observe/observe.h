@@ -3,7 +3,8 @@
  * An observable (one file here) owns its block variables, its value
  * functions and its rows of the state table, and sees of the run only what
  * it asks for: the collisions the engine hands out (gf_collision: pair,
- * impulse, contact vector, time), the series tick (every
+ * impulse, contact vector, time; in batches, all of them before
+ * gf_engine_advance returns), the series tick (every
  * sampling.series_every collisions, with the synchronous state if it asks
  * for it), the structure tick (every STRUCT_PER_DISK collisions per disk,
  * with the synchronous state), the start of the measurement and the close
@@ -63,7 +64,8 @@ typedef struct obs_def {
 	 * 0, or -errno with one sentence in err. */
 	int (*init)(void *self, const obs_run *c, int var0, char *err, size_t errlen);
 	void (*done)(void *self);
-	gf_collision_fn collision;    /* each collision (ctx = self); NULL: none */
+	gf_collisions_fn collisions;  /* the collisions, a batch at a time, in order
+				       * (ctx = self; gf_engine_observe_batch); NULL: none */
 	int needs_state;              /* its tick reads c->xy, c->v (OBS_STATE_FULL) or
 				       * only c->y, c->vx (OBS_STATE_PROFILE) */
 	void (*tick)(void *self, const obs_run *c);         /* series tick */

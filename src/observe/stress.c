@@ -14,13 +14,19 @@ typedef struct stress {
 	double vir[3];        /* since the last block close: sum of r12 (x) I, xx xy yy */
 } stress;
 
-static void stress_collision(void *self, const gf_collision *ev)
+static void stress_collisions(void *self, const gf_collision *ev, int n)
 {
 	stress *o = self;
-	double s = ev->dist * ev->J;
-	o->vir[0] += s * ev->kx * ev->kx;
-	o->vir[1] += s * ev->kx * ev->ky;
-	o->vir[2] += s * ev->ky * ev->ky;
+	double v0 = o->vir[0], v1 = o->vir[1], v2 = o->vir[2];
+	for (int q = 0; q < n; q++) {
+		double s = ev[q].dist * ev[q].J, kx = ev[q].kx, ky = ev[q].ky;
+		v0 += s * kx * kx;
+		v1 += s * kx * ky;
+		v2 += s * ky * ky;
+	}
+	o->vir[0] = v0;
+	o->vir[1] = v1;
+	o->vir[2] = v2;
 }
 
 static void stress_start(void *self, const obs_run *c)
@@ -88,7 +94,7 @@ static const int stress_avgs[] = {
 const obs_def obs_stress = {
 	.name = "stress", .bit = GF_OBS_STRESS, .on = GF_OBS_STRESS,
 	.size = sizeof(stress),
-	.collision = stress_collision, .start = stress_start, .block = stress_block,
+	.collisions = stress_collisions, .start = stress_start, .block = stress_block,
 	.state = stress_state,
 	.avgs = stress_avgs, .value = stress_value,
 };
