@@ -54,19 +54,62 @@ void gf_engine_state(const gf_engine *e, double *xy, double *v)
 	}
 }
 
-/* gf_engine_state's y and v_x only, each bitwise the same (le_wrap: x and
- * its wrap are dead here, the compiler drops them): the series tick's
- * velocity profile needs nothing else, and half the stores and no x wrap
- * are a third of the copy's cost (docs/benchmarks-engine.md section 4). */
-void gf_engine_profile(const gf_engine *e, double *y, double *vx)
+/* Four doubles (GCC's vector extension: AVX2 where the core is built for
+ * it, SSE2 pairs or scalar code elsewhere; the same IEEE operations on
+ * each lane either way). */
+typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4l __attribute__((vector_size(32)));
+
+static inline v4d sel4(v4l m, v4d a, v4d b) { return (v4d)(((v4l)a & m) | ((v4l)b & ~m)); }
+
+static inline v4d floor4(v4d a)
 {
-	double tau = tau_at(e, e->now);
-	for (int32_t i = 0; i < e->n; i++) {
-		const gf_pos *d = &e->p[i];
-		double u = e->now - d->t;
-		double x = d->x, yy = d->y + d->vy * u, v = d->vx;
-		le_wrap(&x, &yy, &v, tau, e->gamma);
-		int32_t k = e->d[i].id;
+#if defined(__AVX__)
+	return __builtin_ia32_roundpd256(a, 0x9);   /* toward -inf, no exception: floor */
+#else
+	for (int l = 0; l < 4; l++)
+		a[l] = floor(a[l]);
+	return a;
+#endif
+}
+
+/* gf_engine_state's y and v_x only, each bitwise the same (le_wrap's y and
+ * v_x, on four disks at a time: where k = floor(y + 1/2) is 0 the lane
+ * keeps its values, as le_wrap's branch does): the series tick's velocity
+ * profile needs nothing else, and half the stores, no x wrap and four
+ * disks at a time are half the copy's cost (docs/benchmarks-engine.md
+ * section 4). */
+void gf_engine_profile(const gf_engine *e, double *restrict y, double *restrict vx)
+{
+	const gf_pos *p = e->p;
+	const gf_disk *d = e->d;
+	const double now = e->now, g = e->gamma;
+	const v4d half = { 0.5, 0.5, 0.5, 0.5 }, one = { 1.0, 1.0, 1.0, 1.0 }, zero = { 0, 0, 0, 0 };
+	int32_t i = 0, n = e->n;
+	for (; i + 4 <= n; i += 4) {
+		const gf_pos *q = p + i;
+		v4d t = { q[0].t, q[1].t, q[2].t, q[3].t }, py = { q[0].y, q[1].y, q[2].y, q[3].y };
+		v4d vy = { q[0].vy, q[1].vy, q[2].vy, q[3].vy }, v = { q[0].vx, q[1].vx, q[2].vx, q[3].vx };
+		v4d yy = py + vy * (now - t);
+		v4d k = floor4(yy + half);
+		v4l wrap = k != zero;
+		yy = sel4(wrap, yy - k, yy);
+		v = sel4(wrap, v - k * g, v);
+		v4l up = wrap & (yy >= half);   /* round-off at the upper edge */
+		yy = sel4(up, yy - one, yy);
+		v = sel4(up, v - g, v);
+		for (int l = 0; l < 4; l++) {
+			int32_t k2 = d[i + l].id;
+			y[k2] = yy[l];
+			vx[k2] = v[l];
+		}
+	}
+	double tau = tau_at(e, now);
+	for (; i < n; i++) {
+		const gf_pos *q = &p[i];
+		double x = q->x, yy = q->y + q->vy * (now - q->t), v = q->vx;
+		le_wrap(&x, &yy, &v, tau, g);
+		int32_t k = d[i].id;
 		y[k] = yy;
 		vx[k] = v;
 	}

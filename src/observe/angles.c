@@ -128,6 +128,30 @@ static inline int bin_fast(const angles *o, double kx, double ky)
 
 int angles_bin_fast(const void *self, double kx, double ky) { return bin_fast(self, kx, ky); }
 
+/* atan(k / 16), then pi/2 - atan(k / 16), k = 0 ... 16 */
+static const double atan_hi[34] = {
+	0x0.0p+0, 0x1.ff55bb72cfdeap-5, 0x1.fd5ba9aac2f6ep-4, 0x1.7b97b4bce5b02p-3,
+	0x1.f5b75f92c80ddp-3, 0x1.362773707ebccp-2, 0x1.6f61941e4def1p-2, 0x1.a64eec3cc23fdp-2,
+	0x1.dac670561bb4fp-2, 0x1.0657e94db30d0p-1, 0x1.1e00babdefeb4p-1, 0x1.345f01cce37bbp-1,
+	0x1.4978fa3269ee1p-1, 0x1.5d58987169b18p-1, 0x1.700a7c5784634p-1, 0x1.819d0b7158a4dp-1,
+	0x1.921fb54442d18p-1, 0x1.921fb54442d18p+0, 0x1.82250768ac529p+0, 0x1.7249faa996a21p+0,
+	0x1.62acbeaca61b8p+0, 0x1.5368c951e9cfdp+0, 0x1.4495d86823225p+0, 0x1.3647503caf55cp+0,
+	0x1.288bfa3512419p+0, 0x1.1b6e192ebbe44p+0, 0x1.0ef3c09d694b0p+0, 0x1.031f57e54adbep+0,
+	0x1.efe068bba2275p-1, 0x1.dac670561bb4fp-1, 0x1.c6e6d2171bf18p-1, 0x1.b434ee31013fdp-1,
+	0x1.a2a25f172cfe4p-1, 0x1.921fb54442d18p-1,
+};
+static const double atan_lo[34] = {
+	0x0.0p+0, -0x1.c934d86d23f1dp-60, -0x1.cd37686760c17p-59, 0x1.347b0b4f881cap-58,
+	0x1.8ab6e3cf7afbdp-57, -0x1.963a544b672d8p-57, -0x1.c63aae6f6e918p-56, -0x1.24dec1b50b7ffp-56,
+	0x1.a2b7f222f65e2p-56, -0x1.d5b495f6349e6p-56, -0x1.928df287a668fp-58, 0x1.1021137c71102p-55,
+	0x1.2419a87f2a458p-56, 0x1.0028e4bc5e7cap-57, -0x1.8c34d25aadef6p-56, -0x1.bf76229d3b917p-56,
+	0x1.1a62633145c07p-55, 0x1.1a62633145c07p-54, -0x1.e78c96d05afcbp-58, 0x1.a8cc1e7480c68p-54,
+	0x1.c6ac9f134fa91p-60, -0x1.96f47948a99f1p-54, 0x1.4d29adbab2a62p-54, 0x1.17e21d9a42c9ap-55,
+	0x1.8e684e7a2281bp-56, 0x1.b1b466a88828ep-54, 0x1.8fcf88aed2e80p-54, 0x1.338b4259c0270p-54,
+	0x1.24a3b2e61a70bp-55, 0x1.a2b7f222f65e2p-55, 0x1.f4ba8d3373e1bp-55, -0x1.0520d0701d877p-55,
+	-0x1.d700509dad6cep-56, 0x1.1a62633145c07p-55,
+};
+
 /* atan2(a, b) for a, b > 0 (the angle in (0, pi/2) of the folded contact
  * direction's mirror), within 1 ulp (0.87 measured; tests/core/test-observe).  With
  * x = min / max <= 1 and c = k / 16 the nearest sixteenth (0 for x below
@@ -144,29 +168,6 @@ int angles_bin_fast(const void *self, double kx, double ky) { return bin_fast(se
  * rounded twice more). */
 static inline double atan_pos(double a, double b)
 {
-	/* atan(k / 16), then pi/2 - atan(k / 16), k = 0 ... 16 */
-	static const double hi[34] = {
-		0x0.0p+0, 0x1.ff55bb72cfdeap-5, 0x1.fd5ba9aac2f6ep-4, 0x1.7b97b4bce5b02p-3,
-		0x1.f5b75f92c80ddp-3, 0x1.362773707ebccp-2, 0x1.6f61941e4def1p-2, 0x1.a64eec3cc23fdp-2,
-		0x1.dac670561bb4fp-2, 0x1.0657e94db30d0p-1, 0x1.1e00babdefeb4p-1, 0x1.345f01cce37bbp-1,
-		0x1.4978fa3269ee1p-1, 0x1.5d58987169b18p-1, 0x1.700a7c5784634p-1, 0x1.819d0b7158a4dp-1,
-		0x1.921fb54442d18p-1, 0x1.921fb54442d18p+0, 0x1.82250768ac529p+0, 0x1.7249faa996a21p+0,
-		0x1.62acbeaca61b8p+0, 0x1.5368c951e9cfdp+0, 0x1.4495d86823225p+0, 0x1.3647503caf55cp+0,
-		0x1.288bfa3512419p+0, 0x1.1b6e192ebbe44p+0, 0x1.0ef3c09d694b0p+0, 0x1.031f57e54adbep+0,
-		0x1.efe068bba2275p-1, 0x1.dac670561bb4fp-1, 0x1.c6e6d2171bf18p-1, 0x1.b434ee31013fdp-1,
-		0x1.a2a25f172cfe4p-1, 0x1.921fb54442d18p-1,
-	};
-	static const double lo[34] = {
-		0x0.0p+0, -0x1.c934d86d23f1dp-60, -0x1.cd37686760c17p-59, 0x1.347b0b4f881cap-58,
-		0x1.8ab6e3cf7afbdp-57, -0x1.963a544b672d8p-57, -0x1.c63aae6f6e918p-56, -0x1.24dec1b50b7ffp-56,
-		0x1.a2b7f222f65e2p-56, -0x1.d5b495f6349e6p-56, -0x1.928df287a668fp-58, 0x1.1021137c71102p-55,
-		0x1.2419a87f2a458p-56, 0x1.0028e4bc5e7cap-57, -0x1.8c34d25aadef6p-56, -0x1.bf76229d3b917p-56,
-		0x1.1a62633145c07p-55, 0x1.1a62633145c07p-54, -0x1.e78c96d05afcbp-58, 0x1.a8cc1e7480c68p-54,
-		0x1.c6ac9f134fa91p-60, -0x1.96f47948a99f1p-54, 0x1.4d29adbab2a62p-54, 0x1.17e21d9a42c9ap-55,
-		0x1.8e684e7a2281bp-56, 0x1.b1b466a88828ep-54, 0x1.8fcf88aed2e80p-54, 0x1.338b4259c0270p-54,
-		0x1.24a3b2e61a70bp-55, 0x1.a2b7f222f65e2p-55, 0x1.f4ba8d3373e1bp-55, -0x1.0520d0701d877p-55,
-		-0x1.d700509dad6cep-56, 0x1.1a62633145c07p-55,
-	};
 	int flip = a > b;
 	double mn = flip ? b : a, mx = flip ? a : b;
 	int k = (int)(mn / mx * 16.0 + 0.5);
@@ -189,42 +190,125 @@ static inline double atan_pos(double a, double b)
 				    z2 * ((-1.0 / 15 + z * (1.0 / 17)) + z2 * (-1.0 / 19)))));
 	double sg = flip ? -1.0 : 1.0;
 	k += 17 * flip;
-	return hi[k] + (sg * th + (lo[k] + sg * (tl + th * q)));
+	return atan_hi[k] + (sg * th + (atan_lo[k] + sg * (tl + th * q)));
 }
 
 double angles_atan_pos(double a, double b) { return atan_pos(a, b); }
 
-static inline void angles_collision(angles *o, const gf_collision *ev)
+/* Four doubles (GCC's vector extension: AVX2 where the core is built for
+ * it, SSE2 pairs or scalar code elsewhere; the same IEEE operations on
+ * each lane either way). */
+typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4l __attribute__((vector_size(32)));
+typedef int v4i __attribute__((vector_size(16)));
+
+/* fma on each lane: one instruction where the core has FMA, else fma()
+ * on each (correctly rounded either way: the same bits). */
+static inline v4d fma4(v4d a, v4d b, v4d c)
 {
-	double kx = ev->kx, ky = ev->ky, ax = fabs(kx), ay = fabs(ky);
-	if (ax > 1e-3 && ay > 1e-3) {
-		int b = bin_half(o, ay);
-		if (kx * ky < 0) {
-			/* theta in (pi/2, pi): theta - pi = -atan2(|ky|, |kx|) */
-			o->hist[b >= 0 ? o->nb - 1 - b : bin_of_theta(o, theta_of(kx, ky))]++;
-			o->theta_up -= atan_pos(ay, ax);
-			o->n_up++;
-			return;
-		}
-		if (b >= 0) {
-			o->hist[b]++;
-			return;
-		}
-	}
-	/* near a bin boundary, a component within 1e-3 of 0, or NaN: atan2 decides */
-	double th = theta_of(kx, ky);
-	o->hist[bin_of_theta(o, th)]++;
-	if (th >= 0.5 * M_PI) {
-		o->theta_up += th - M_PI;
-		o->n_up++;
-	}
+#if defined(__FMA__)
+	return __builtin_ia32_vfmaddpd256(a, b, c);
+#else
+	v4d r;
+	for (int l = 0; l < 4; l++)
+		r[l] = fma(a[l], b[l], c[l]);
+	return r;
+#endif
 }
 
+/* atan_pos on four lanes, bit for bit (the same operations in the same
+ * order on each lane; tests/core/test-observe checks it): a third of the
+ * instructions per angle of the scalar code. */
+static inline v4d sel4(v4l m, v4d a, v4d b) { return (v4d)(((v4l)a & m) | ((v4l)b & ~m)); }
+
+static inline v4d atan_pos4(v4d a, v4d b)
+{
+	v4l flip = a > b;
+	v4d mn = sel4(flip, b, a), mx = sel4(flip, a, b);
+	v4i k = __builtin_convertvector(mn / mx * 16.0 + 0.5, v4i);
+	k &= ~((k == 1) | (k < 0) | (k > 16));
+	v4d c = __builtin_convertvector(k, v4d) * 0.0625;
+	v4d p = c * mx, pe = fma4(c, mx, -p), d = mn - p, den = fma4(c, mn, mx);
+	v4d th = d / den, tl = (fma4(-th, den, d) - pe) / den, z = th * th, z2 = z * z;
+	v4d q = z * ((-1.0 / 3 + z * (1.0 / 5)) +
+		     z2 * ((-1.0 / 7 + z * (1.0 / 9)) +
+			   z2 * ((-1.0 / 11 + z * (1.0 / 13)) +
+				 z2 * ((-1.0 / 15 + z * (1.0 / 17)) + z2 * (-1.0 / 19)))));
+	v4d one = { 1.0, 1.0, 1.0, 1.0 };
+	v4d sg = sel4(flip, -one, one);
+	v4i kk = k + (17 & __builtin_convertvector(flip, v4i));
+	v4d h = { atan_hi[kk[0]], atan_hi[kk[1]], atan_hi[kk[2]], atan_hi[kk[3]] };
+	v4d lo = { atan_lo[kk[0]], atan_lo[kk[1]], atan_lo[kk[2]], atan_lo[kk[3]] };
+	return h + (sg * th + (lo + sg * (tl + th * q)));
+}
+
+void angles_atan_pos4(const double a[4], const double b[4], double ret[4])
+{
+	v4d av, bv;
+	memcpy(&av, a, sizeof(av));
+	memcpy(&bv, b, sizeof(bv));
+	v4d r = atan_pos4(av, bv);
+	memcpy(ret, &r, sizeof(r));
+}
+
+/* A batch of collisions: the bins one by one (integer counts: any order),
+ * theta_av's terms in collision order.  The terms of the half with k_x k_y
+ * < 0 (72 % of the collisions under shear) are queued, their atan_pos
+ * taken four at a time; a term atan2 decides (near a bin boundary, a
+ * component within 1e-3 of 0, or NaN) is queued as its value, negated:
+ * theta_up - (-x) is theta_up + x exactly, so the sum is bitwise the one
+ * collision at a time gave. */
 static void angles_collisions(void *self, const gf_collision *ev, int n)
 {
+	enum { Q = GF_ENGINE_BATCH };
 	angles *o = self;
-	for (int q = 0; q < n; q++)
-		angles_collision(o, &ev[q]);
+	double qa[Q + 3], qb[Q + 3], qt[Q + 3], sv[Q];
+	int si[Q];
+	for (int q0 = 0; q0 < n; q0 += Q) {
+		int q1 = n - q0 < Q ? n : q0 + Q, m = 0, ns = 0;
+		for (int q = q0; q < q1; q++) {
+			double kx = ev[q].kx, ky = ev[q].ky, ax = fabs(kx), ay = fabs(ky);
+			if (ax > 1e-3 && ay > 1e-3) {
+				int b = bin_half(o, ay);
+				if (kx * ky < 0) {
+					/* theta in (pi/2, pi): theta - pi = -atan2(|ky|, |kx|) */
+					o->hist[b >= 0 ? o->nb - 1 - b : bin_of_theta(o, theta_of(kx, ky))]++;
+					qa[m] = ay;
+					qb[m] = ax;
+					m++;
+					continue;
+				}
+				if (b >= 0) {
+					o->hist[b]++;
+					continue;
+				}
+			}
+			/* near a bin boundary, a component within 1e-3 of 0, or NaN: atan2 decides */
+			double th = theta_of(kx, ky);
+			o->hist[bin_of_theta(o, th)]++;
+			if (th >= 0.5 * M_PI) {
+				qa[m] = qb[m] = 1.0;   /* a placeholder lane */
+				sv[ns] = -(th - M_PI);
+				si[ns++] = m++;
+			}
+		}
+		for (int l = m; l < m + 3; l++)
+			qa[l] = qb[l] = 1.0;
+		for (int l = 0; l < m; l += 4) {
+			v4d av, bv;
+			memcpy(&av, qa + l, sizeof(av));
+			memcpy(&bv, qb + l, sizeof(bv));
+			v4d r = atan_pos4(av, bv);
+			memcpy(qt + l, &r, sizeof(r));
+		}
+		for (int k = 0; k < ns; k++)
+			qt[si[k]] = sv[k];
+		double up = o->theta_up;
+		for (int l = 0; l < m; l++)
+			up -= qt[l];
+		o->theta_up = up;
+		o->n_up += (uint64_t)m;
+	}
 }
 
 static void angles_start(void *self, const obs_run *c)

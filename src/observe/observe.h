@@ -115,6 +115,9 @@ int angles_bin_fast(const void *self, double kx, double ky);
 /* atan2(a, b) for a, b > 0 as theta_av's sum takes it (for tests: within
  * about 1 ulp of atan2). */
 double angles_atan_pos(double a, double b);
+/* atan_pos on four lanes at once as the batch takes it (for tests: bitwise
+ * angles_atan_pos on each). */
+void angles_atan_pos4(const double a[4], const double b[4], double ret[4]);
 extern const obs_def obs_angles;
 /* sin and cos of 2 pi y as the shear mode computes them (shear_rate.c; for
  * tests: within about 1 ulp of the exact values). */

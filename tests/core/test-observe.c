@@ -172,6 +172,97 @@ static void angle_bins(void)
 	       (unsigned long long)fast, (unsigned long long)all);
 }
 
+/* The batch of collisions (obs_angles.collisions, atan_pos four at a
+ * time) gives theta_av's sum and count bitwise as one collision at a time
+ * by the rule: atan_pos where the fast bin holds and k_x k_y < 0, atan2's
+ * theta - pi where atan2 decides; and the C(theta) counts atan2's bins.
+ * Random directions, directions at bin boundaries and near the axes, in
+ * batches of 1 to 150. */
+static void angle_batches(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	int nb = s.angle_bins;
+	obs_run c = { .scene = &s, .n = 2 };
+	char err[256];
+	void *self = calloc(1, obs_angles.size);
+	CHECK(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0);
+	enum { NEV = 200000 };
+	gf_collision *ev = calloc(NEV, sizeof(*ev));
+	uint64_t *want = calloc((size_t)nb, sizeof(*want));
+	CHECK(ev && want);
+	uint64_t x = 0x2545f4914f6cdd1dull, n_up = 0, slow = 0;
+	double up = 0;
+	for (int k = 0; k < NEV; k++) {
+		x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+		double a = (double)(x >> 11) / 9007199254740992.0 * 2.0 * M_PI - M_PI;
+		if (k % 5 == 1) {   /* at a boundary, nudged by up to 8 ulp */
+			int b = (int)(x % (uint64_t)(nb + 1));
+			a = b * M_PI / nb - (x >> 63 ? M_PI : 0.0);
+			for (int u = (int)(x >> 40) % 17 - 8; u != 0; u += u > 0 ? -1 : 1)
+				a = nextafter(a, u > 0 ? 10.0 : -10.0);
+		} else if (k % 5 == 2)   /* within 2e-3 of an axis */
+			a = (int)(x % 4) * M_PI / 2 - M_PI + ((double)(x >> 40) / 16777216.0 - 0.5) * 4e-3;
+		double kx = cos(a), ky = sin(a);
+		ev[k].kx = kx;
+		ev[k].ky = ky;
+		want[bin_atan2(kx, ky, nb)]++;
+		int f = angles_bin_fast(self, kx, ky);
+		if (f >= 0 && kx * ky < 0) {
+			up -= angles_atan_pos(fabs(ky), fabs(kx));
+			n_up++;
+		} else if (f < 0) {
+			slow++;
+			double th = atan2(ky, kx);
+			if (th < 0.0) th += M_PI;
+			if (th >= M_PI) th -= M_PI;
+			if (th >= 0.5 * M_PI) {
+				up += th - M_PI;
+				n_up++;
+			}
+		}
+	}
+	for (int k = 0, len = 1; k < NEV; k += len, len = len % 150 + 7)
+		obs_angles.collisions(self, ev + k, NEV - k < len ? NEV - k : len);
+	double row[V_LEGACY] = { 0 };
+	obs_angles.block(self, &c, row);
+	CHECKF(!memcmp(&row[V_TH], &up, sizeof(up)) && row[V_NUP] == (double)n_up,
+	       "theta_up %.17g (%g terms), one at a time %.17g (%llu)", row[V_TH], row[V_NUP], up,
+	       (unsigned long long)n_up);
+	const gf_blocks *blk = obs_angles_blocks(self);
+	const double *got = blk->n ? blk->sum : blk->pending;
+	for (int b = 0; b < nb; b++)
+		CHECKF(got[b] == (double)want[b], "bin %d: %g collisions, atan2 bins %llu", b, got[b],
+		       (unsigned long long)want[b]);
+	/* atan_pos4 on each lane is atan_pos, at the table's edges too */
+	uint64_t lanes = 0;
+	for (int k = 0; k < 400000; k++) {
+		double av[4], bv[4], r[4];
+		for (int l = 0; l < 4; l++) {
+			x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+			double q = (double)(x >> 11) / 9007199254740992.0;
+			if (k % 2)   /* a ratio near (2 j + 1) / 32 or 3/32 */
+				q = ((double)(2 * (int)(x % 16) + 1) + ((double)(x >> 40) / 16777216.0 - 0.5) * 1e-6) / 32.0;
+			double mx = 1e-3 + (double)(x >> 44) / 1048576.0, mn = q * mx;
+			av[l] = x & 1 ? mx : mn;
+			bv[l] = x & 1 ? mn : mx;
+		}
+		angles_atan_pos4(av, bv, r);
+		for (int l = 0; l < 4; l++, lanes++) {
+			double want1 = angles_atan_pos(av[l], bv[l]);
+			CHECKF(!memcmp(&r[l], &want1, sizeof(double)), "atan_pos4(%.17g, %.17g) = %.17g, atan_pos %.17g",
+			       av[l], bv[l], r[l], want1);
+		}
+	}
+	obs_angles.done(self);
+	free(self);
+	free(ev);
+	free(want);
+	printf("angle batches: theta_av's sum of %llu terms (%llu by atan2) bitwise one at a time; "
+	       "atan_pos4 = atan_pos on %llu lanes\n", (unsigned long long)n_up, (unsigned long long)slow,
+	       (unsigned long long)lanes);
+}
+
 /* Distance of a from the exact value ref in units of 2^-57 below 1/16 and
  * of ref's ulp above. */
 static double err_units(double a, long double ref)
@@ -228,24 +319,25 @@ static void trig(void)
 }
 
 /* gf_engine_profile is gf_engine_state's y and v_x, bit for bit, under
- * shear after disks have crossed the y boundary. */
+ * shear after disks have crossed the y boundary (302 disks: four at a
+ * time, and two left over). */
 static void profile(void)
 {
 	gf_scene s;
 	gf_run *r;
 	char err[512];
 	gf_scene_defaults(&s);
-	s.count = 300;
+	s.count = 302;
 	s.equilibrate = 0;
 	s.measure = 0;
 	CHECKF(gf_run_new(&s, &r, err, sizeof err) == 0, "%s", err);
 	gf_engine *e = gf_run_engine(r);
-	double xy[600], v[600], y[300], vx[300];
+	double xy[604], v[604], y[302], vx[302];
 	for (int k = 0; k < 5; k++) {
 		CHECK(gf_engine_advance(e, 997, INFINITY) == 0);
 		gf_engine_state(e, xy, v);
 		gf_engine_profile(e, y, vx);
-		for (int i = 0; i < 300; i++)
+		for (int i = 0; i < 302; i++)
 			CHECKF(!memcmp(&y[i], &xy[2 * i + 1], sizeof(double)) && !memcmp(&vx[i], &v[2 * i], sizeof(double)),
 			       "disk %d: profile (%.17g, %.17g), state (%.17g, %.17g)", i, y[i], vx[i], xy[2 * i + 1], v[2 * i]);
 	}
@@ -408,6 +500,7 @@ int main(void)
 	series_oom();
 	continuation();
 	angle_bins();
+	angle_batches();
 	trig();
 	profile();
 	plug();
