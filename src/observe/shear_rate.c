@@ -13,11 +13,18 @@
 #include <string.h>
 #include "observe.h"
 
+/* Four doubles (GCC's vector extension: AVX2 where the core is built for
+ * it, pairs of SSE2 or scalar code elsewhere, the same IEEE operations on
+ * each lane either way, so the same bits). */
+typedef double v4d __attribute__((vector_size(32)));
+typedef unsigned long long v4u __attribute__((vector_size(32)));
+typedef int v4i __attribute__((vector_size(16)));
+typedef long long v4l __attribute__((vector_size(32)));
+
 typedef struct shear_rate {
 	double block_g[2];    /* gamma_cal samples in the current block: count, sum */
 	double block_m[4];    /* shear-mode samples in the block (V_NM..V_ME) */
-	double *bin_v, *bin_y;  /* the profile's bins: sum of v_x, of y */
-	int32_t *bin_n;         /* disks in each */
+	v4d *bin;               /* the profile's bins: sum of v_x, sum of y, disks, 0 */
 } shear_rate;
 
 static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, size_t errlen)
@@ -25,10 +32,8 @@ static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, si
 	(void)var0;
 	shear_rate *o = self;
 	size_t nb = (size_t)c->scene->profile_bins;
-	o->bin_v = malloc(sizeof(double) * nb);
-	o->bin_n = malloc(sizeof(*o->bin_n) * nb);
-	o->bin_y = malloc(sizeof(double) * nb);
-	if (!o->bin_v || !o->bin_n || !o->bin_y) {
+	o->bin = aligned_alloc(sizeof(v4d), sizeof(v4d) * nb);
+	if (!o->bin) {
 		snprintf(err, errlen, "out of memory for %zu profile bins", nb);
 		return -ENOMEM;
 	}
@@ -38,17 +43,9 @@ static int shear_rate_init(void *self, const obs_run *c, int var0, char *err, si
 static void shear_rate_done(void *self)
 {
 	shear_rate *o = self;
-	free(o->bin_v);
-	free(o->bin_n);
-	free(o->bin_y);
+	free(o->bin);
 }
 
-/* Four doubles (GCC's vector extension: AVX2 where the core is built for
- * it, pairs of SSE2 or scalar code elsewhere, the same IEEE operations on
- * each lane either way, so the same bits). */
-typedef double v4d __attribute__((vector_size(32)));
-typedef unsigned long long v4u __attribute__((vector_size(32)));
-typedef int v4i __attribute__((vector_size(16)));
 
 /* sin and cos of 2 pi y on four lanes, for |y| < 2^49 (beyond, 4 y +
  * 1.5 2^52 loses q's last bit), within 1.61 ulp of the exact values
@@ -158,39 +155,37 @@ static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 		o->block_m[2] += sn;
 		o->block_m[3] += cs * cs + sn * sn;
 	}
-	memset(o->bin_v, 0, sizeof(*o->bin_v) * (size_t)nb);
-	memset(o->bin_n, 0, sizeof(*o->bin_n) * (size_t)nb);
-	memset(o->bin_y, 0, sizeof(*o->bin_y) * (size_t)nb);
-	double *restrict bv = o->bin_v, *restrict by = o->bin_y;
-	int32_t *restrict bn = o->bin_n;
+	memset(o->bin, 0, sizeof(*o->bin) * (size_t)nb);
+	/* each disk's (v_x, y, 1, 0) added to its bin's four sums at once: the
+	 * same additions, in disk order, as one sum at a time (and a count of
+	 * ones is exact); the bins' byte offsets computed four at a time */
+	char *restrict bins = (char *)o->bin;
+	const v4d one = { 0, 0, 1.0, 0 };
 	int i = 0;
 	for (; i + 4 <= n; i += 4) {
-		v4d yv;
+		v4d yv, vv;
 		memcpy(&yv, ys + i, sizeof(yv));
-		v4i b = bins4(yv, nb);
-		for (int l = 0; l < 4; l++) {
-			bv[b[l]] += vs[i + l];
-			by[b[l]] += ys[i + l];
-			bn[b[l]]++;
-		}
+		memcpy(&vv, vs + i, sizeof(vv));
+		v4i off = bins4(yv, nb) * (int)sizeof(v4d);
+		v4d lo = __builtin_shuffle(vv, yv, (v4l){ 0, 4, 2, 6 });   /* v0 y0 v2 y2 */
+		v4d hi = __builtin_shuffle(vv, yv, (v4l){ 1, 5, 3, 7 });   /* v1 y1 v3 y3 */
+		v4d pr[4] = { __builtin_shuffle(lo, one, (v4l){ 0, 1, 6, 7 }),
+			      __builtin_shuffle(hi, one, (v4l){ 0, 1, 6, 7 }),
+			      __builtin_shuffle(lo, one, (v4l){ 2, 3, 6, 7 }),
+			      __builtin_shuffle(hi, one, (v4l){ 2, 3, 6, 7 }) };
+		for (int l = 0; l < 4; l++)
+			*(v4d *)(bins + (uint32_t)off[l]) += pr[l];
 	}
-	if (i < n) {
-		v4d yv = { 0, 0, 0, 0 };
-		for (int m = 0; i + m < n; m++)
-			yv[m] = ys[i + m];
-		v4i b = bins4(yv, nb);
-		for (int l = 0; i + l < n; l++) {
-			bv[b[l]] += vs[i + l];
-			by[b[l]] += ys[i + l];
-			bn[b[l]]++;
-		}
+	for (; i < n; i++) {
+		v4d yv = { ys[i], ys[i], ys[i], ys[i] };
+		o->bin[bins4(yv, nb)[0]] += (v4d){ vs[i], ys[i], 1.0, 0 };
 	}
 	double sw = 0, sy = 0, su = 0, syy = 0, syu = 0;
 	for (int b = 0; b < nb; b++) {
-		if (o->bin_n[b] == 0)
+		if (o->bin[b][2] == 0)
 			continue;
 		/* the bin's mean position, not its centre: no bias from uneven filling */
-		double nd = o->bin_n[b], y = o->bin_y[b] / nd, u = o->bin_v[b] / nd;
+		double nd = o->bin[b][2], y = o->bin[b][1] / nd, u = o->bin[b][0] / nd;
 		sw += 1; sy += y; su += u; syy += y * y; syu += y * u;
 	}
 	double den = sw * syy - sy * sy;
