@@ -6,7 +6,9 @@
  * independent of the cells).
  */
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "engine_impl.h"
 #include "engine_cells-inl.h"
@@ -86,10 +88,34 @@ void gf_engine_profile(const gf_engine *e, double *restrict y, double *restrict 
 	const double now = e->now, g = e->gamma;
 	const v4d half = { 0.5, 0.5, 0.5, 0.5 }, one = { 1.0, 1.0, 1.0, 1.0 }, zero = { 0, 0, 0, 0 };
 	int32_t i = 0, n = e->n;
+	/* y, vx, vy, t next to each other in the record (engine_impl.h): each
+	 * disk's four in one load, then a 4 x 4 transpose */
+	const int packed = offsetof(gf_pos, vx) == offsetof(gf_pos, y) + sizeof(double) &&
+			   offsetof(gf_pos, vy) == offsetof(gf_pos, y) + 2 * sizeof(double) &&
+			   offsetof(gf_pos, t) == offsetof(gf_pos, y) + 3 * sizeof(double);
 	for (; i + 4 <= n; i += 4) {
 		const gf_pos *q = p + i;
-		v4d t = { q[0].t, q[1].t, q[2].t, q[3].t }, py = { q[0].y, q[1].y, q[2].y, q[3].y };
-		v4d vy = { q[0].vy, q[1].vy, q[2].vy, q[3].vy }, v = { q[0].vx, q[1].vx, q[2].vx, q[3].vx };
+		v4d py, v, vy, t;
+		if (packed) {
+			v4d r0, r1, r2, r3;
+			memcpy(&r0, &q[0].y, sizeof(r0));
+			memcpy(&r1, &q[1].y, sizeof(r1));
+			memcpy(&r2, &q[2].y, sizeof(r2));
+			memcpy(&r3, &q[3].y, sizeof(r3));
+			v4d a = __builtin_shuffle(r0, r1, (v4l){ 0, 4, 2, 6 });   /* y0 y1 vy0 vy1 */
+			v4d b = __builtin_shuffle(r0, r1, (v4l){ 1, 5, 3, 7 });   /* vx0 vx1 t0 t1 */
+			v4d c = __builtin_shuffle(r2, r3, (v4l){ 0, 4, 2, 6 });
+			v4d d2 = __builtin_shuffle(r2, r3, (v4l){ 1, 5, 3, 7 });
+			py = __builtin_shuffle(a, c, (v4l){ 0, 1, 4, 5 });
+			vy = __builtin_shuffle(a, c, (v4l){ 2, 3, 6, 7 });
+			v = __builtin_shuffle(b, d2, (v4l){ 0, 1, 4, 5 });
+			t = __builtin_shuffle(b, d2, (v4l){ 2, 3, 6, 7 });
+		} else {
+			py = (v4d){ q[0].y, q[1].y, q[2].y, q[3].y };
+			v = (v4d){ q[0].vx, q[1].vx, q[2].vx, q[3].vx };
+			vy = (v4d){ q[0].vy, q[1].vy, q[2].vy, q[3].vy };
+			t = (v4d){ q[0].t, q[1].t, q[2].t, q[3].t };
+		}
 		v4d yy = py + vy * (now - t);
 		v4d k = floor4(yy + half);
 		v4l wrap = k != zero;

@@ -23,9 +23,13 @@ typedef struct angles {
 	uint64_t n_up;        /* number of those */
 	gf_blocks *blk;       /* per block: counts per bin, then their total */
 	/* bin_fast: the sines sb[b] of the boundaries b pi / nb below pi / 2
-	 * (b = 1 .. nh; sb[nh + 1] = 2 stops the search) and guess[q], the
-	 * number of them <= q / ng */
+	 * (b = 1 .. nh; sb[0] = -1, sb[nh + 1] = 2 stop the search), guess[q],
+	 * the number of them <= q / ng, and for each bin b = 0 .. nh its safe
+	 * interval (zone[b].lo, zone[b].hi): s - sb[b] > 1e-9 exactly where
+	 * s > lo and sb[b + 1] - s > 1e-9 exactly where s < hi (both
+	 * differences are monotone in s), with zone[b].next = sb[b + 1] */
 	double *sb;
+	struct angle_zone { double lo, hi, next, pad; } *zone;
 	int32_t *guess;
 	int nh, ng;
 	double ngd, nbd;      /* ng, nb */
@@ -52,7 +56,8 @@ static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t
 	o->ng = 2 * nb;
 	o->sb = malloc(sizeof(double) * ((size_t)o->nh + 2));
 	o->guess = malloc(sizeof(int32_t) * ((size_t)o->ng + 1));
-	if (!o->sb || !o->guess) {
+	o->zone = malloc(sizeof(*o->zone) * ((size_t)o->nh + 1));
+	if (!o->sb || !o->guess || !o->zone) {
 		snprintf(err, errlen, "out of memory for %d collision-angle bins", nb);
 		return -ENOMEM;
 	}
@@ -66,6 +71,20 @@ static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t
 			b++;
 		o->guess[q] = b;
 	}
+	for (int b = 0; b <= o->nh; b++) {
+		/* lo: the largest double with lo - sb[b] <= 1e-9; hi: the smallest
+		 * with sb[b + 1] - hi <= 1e-9 (found from a guess, an ulp at a time) */
+		double a = o->sb[b], z = o->sb[b + 1], lo = a + 1e-9, hi = z - 1e-9;
+		while (lo - a > 1e-9)
+			lo = nextafter(lo, -INFINITY);
+		while (nextafter(lo, INFINITY) - a <= 1e-9)
+			lo = nextafter(lo, INFINITY);
+		while (z - hi > 1e-9)
+			hi = nextafter(hi, INFINITY);
+		while (z - nextafter(hi, -INFINITY) <= 1e-9)
+			hi = nextafter(hi, -INFINITY);
+		o->zone[b] = (struct angle_zone){ lo, hi, z, 0 };
+	}
 	return 0;
 }
 
@@ -77,6 +96,7 @@ static void angles_done(void *self)
 	free(o->buf);
 	free(o->sb);
 	free(o->guess);
+	free(o->zone);
 	gf_blocks_free(o->blk);
 }
 
@@ -103,16 +123,23 @@ static inline int bin_of_theta(const angles *o, double th)
  * boundary, while atan2, the folding by + pi and theta / pi * nb err by a
  * few 1e-16: the bin atan2 gives (mirrored, b -> nb - 1 - b, in the other
  * half).  -1 near a boundary (the caller uses atan2). */
-static inline int bin_half(const angles *o, double s)
+static inline int bin_zone(const int32_t *guess, const struct angle_zone *zone, double ngd, double s)
 {
-	int b = o->guess[(int)(s * o->ngd)];
-	while (o->sb[b + 1] <= s)
+	/* the bin b with sb[b] <= s < sb[b + 1] from the guess up, -1 if
+	 * s - sb[b] <= 1e-9 or sb[b + 1] - s <= 1e-9: by the safe intervals,
+	 * two comparisons where s is inside one */
+	int b = guess[(int)(s * ngd)];
+	for (;;) {
+		const struct angle_zone *z = &zone[b];
+		if (s < z->hi)
+			return s > z->lo ? b : -1;
+		if (s < z->next)
+			return -1;
 		b++;
-	/* sb[0] = -1 and sb[nh + 1] = 2 pass both tests */
-	if (s - o->sb[b] <= 1e-9 || o->sb[b + 1] - s <= 1e-9)
-		return -1;
-	return b;
+	}
 }
+
+static inline int bin_half(const angles *o, double s) { return bin_zone(o->guess, o->zone, o->ngd, s); }
 
 /* The bin of the folded angle without atan2, where that is sure to be the
  * bin atan2 gives (both components above 1e-3 and the angle off the
@@ -264,28 +291,34 @@ static void angles_collisions(void *self, const gf_collision *ev, int n)
 	angles *o = self;
 	double qa[Q + 3], qb[Q + 3], qt[Q + 3], sv[Q];
 	int si[Q];
+	/* the tables in locals: the counts' stores cannot move them */
+	const int32_t *guess = o->guess;
+	const struct angle_zone *zone = o->zone;
+	const double ngd = o->ngd;
+	uint64_t *restrict hist = o->hist;
+	const int nb1 = o->nb - 1;
 	for (int q0 = 0; q0 < n; q0 += Q) {
 		int q1 = n - q0 < Q ? n : q0 + Q, m = 0, ns = 0;
 		for (int q = q0; q < q1; q++) {
 			double kx = ev[q].kx, ky = ev[q].ky, ax = fabs(kx), ay = fabs(ky);
 			if (ax > 1e-3 && ay > 1e-3) {
-				int b = bin_half(o, ay);
+				int b = bin_zone(guess, zone, ngd, ay);
 				if (kx * ky < 0) {
 					/* theta in (pi/2, pi): theta - pi = -atan2(|ky|, |kx|) */
-					o->hist[b >= 0 ? o->nb - 1 - b : bin_of_theta(o, theta_of(kx, ky))]++;
+					hist[b >= 0 ? nb1 - b : bin_of_theta(o, theta_of(kx, ky))]++;
 					qa[m] = ay;
 					qb[m] = ax;
 					m++;
 					continue;
 				}
 				if (b >= 0) {
-					o->hist[b]++;
+					hist[b]++;
 					continue;
 				}
 			}
 			/* near a bin boundary, a component within 1e-3 of 0, or NaN: atan2 decides */
 			double th = theta_of(kx, ky);
-			o->hist[bin_of_theta(o, th)]++;
+			hist[bin_of_theta(o, th)]++;
 			if (th >= 0.5 * M_PI) {
 				qa[m] = qb[m] = 1.0;   /* a placeholder lane */
 				sv[ns] = -(th - M_PI);

@@ -172,6 +172,78 @@ static void angle_bins(void)
 	       (unsigned long long)fast, (unsigned long long)all);
 }
 
+/* bin_fast's rule as session 7 wrote it (the guess, the search up, the
+ * 1e-9 margins by subtraction), for angle_zones: the bin of s in (0, 1]
+ * or -1. */
+static int bin_half_ref(int nb, double s)
+{
+	int nh = (nb - 1) / 2, ng = 2 * nb, q = (int)(s * (double)ng);
+	double sb[nh + 2];
+	sb[0] = -1.0;
+	for (int b = 1; b <= nh; b++)
+		sb[b] = sin(b * M_PI / nb);
+	sb[nh + 1] = 2.0;
+	int g = 0;
+	for (int r = 0, b = 0; r <= q; r++) {
+		while (b < nh && sb[b + 1] <= (double)r / ng)
+			b++;
+		g = b;
+	}
+	while (sb[g + 1] <= s)
+		g++;
+	if (s - sb[g] <= 1e-9 || sb[g + 1] - s <= 1e-9)
+		return -1;
+	return g;
+}
+
+/* angles_bin_fast (its safe intervals) decides as the subtractions did,
+ * at every boundary's 1e-9 margins to the ulp and on random sines, in
+ * both half-planes. */
+static void angle_zones(void)
+{
+	static const int nbs[] = { 1, 2, 3, 7, 180, 1000 };
+	uint64_t x = 0x9e3779b97f4a7c15ull, n = 0, near = 0;
+	for (size_t k = 0; k < sizeof nbs / sizeof nbs[0]; k++) {
+		int nb = nbs[k], nh = (nb - 1) / 2;
+		gf_scene s;
+		gf_scene_defaults(&s);
+		s.angle_bins = nb;
+		obs_run c = { .scene = &s, .n = 2 };
+		char err[256];
+		void *self = calloc(1, obs_angles.size);
+		CHECK(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0);
+		for (int q = 0; q < 20000 + 40 * (nh + 1); q++) {
+			double ay;
+			if (q < 20000) {
+				x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+				ay = 1e-3 + (double)(x >> 11) / 9007199254740992.0 * (1.0 - 2e-3);
+			} else {   /* sb[b] + 1e-9 and sb[b + 1] - 1e-9, +-10 ulp */
+				int r = q - 20000, b = r / 40, j = r % 20 - 10;
+				double edge = (r % 40 < 20) ? (b ? sin(b * M_PI / nb) : 0.0) + 1e-9
+							    : (b < nh ? sin((b + 1) * M_PI / nb) : 1.0) - 1e-9;
+				ay = edge;
+				for (; j != 0; j += j > 0 ? -1 : 1)
+					ay = nextafter(ay, j > 0 ? 2.0 : -2.0);
+				if (!(ay > 1e-3 && ay < 1.0 - 1e-6))
+					continue;
+			}
+			double ax = sqrt(1.0 - ay * ay);
+			for (int h = 0; h < 2; h++) {
+				double kx = h ? -ax : ax, ky = ay;
+				int b = bin_half_ref(nb, ay), want = b < 0 || kx * ky > 0 ? b : nb - 1 - b;
+				int got = angles_bin_fast(self, kx, ky);
+				CHECKF(got == want, "nb %d, sine %.17g: bin %d, the subtractions give %d", nb, ay, got, want);
+				n++;
+				near += want < 0;
+			}
+		}
+		obs_angles.done(self);
+		free(self);
+	}
+	printf("angle zones: %llu sines (%llu near a boundary) binned as the subtractions bin them\n",
+	       (unsigned long long)n, (unsigned long long)near);
+}
+
 /* The batch of collisions (obs_angles.collisions, atan_pos four at a
  * time) gives theta_av's sum and count bitwise as one collision at a time
  * by the rule: atan_pos where the fast bin holds and k_x k_y < 0, atan2's
@@ -500,6 +572,7 @@ int main(void)
 	series_oom();
 	continuation();
 	angle_bins();
+	angle_zones();
 	angle_batches();
 	trig();
 	profile();
