@@ -80,7 +80,7 @@ static void sums_recompute(gf_engine *e)
 }
 
 /* Advance the time integrals of the accumulators to local time t. */
-static void accum_integrate(gf_engine *e, double t)
+static inline __attribute__((always_inline)) void accum_integrate(gf_engine *e, double t)
 {
 	double t1 = e->acc_t;
 	if (!(t > t1))
