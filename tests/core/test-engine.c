@@ -199,6 +199,26 @@ static void scans_agree(int64_t n, double nu, double e, double rate, int neighbo
 	gf_engine_free(a); gf_engine_free(b);
 }
 
+/* An overlapping approaching pair is an error, from either scan and in
+ * every mode (the AVX2 scan tests for it per group, off its usual path):
+ * disk 1 moved to 0.9 sigma beside disk 0, moving towards it. */
+static void overlap_reported(double nu, double rate, int neighbour, int simd)
+{
+	gf_engine *g = make_mode(256, nu, 1.0, rate, 11, 0, neighbour, 0.0);
+	engine_set_simd(g, simd);
+	engine_sync(g, g->now, 0.0);
+	gf_pos *a = &g->p[0], *b = &g->p[1];
+	b->x = a->x + 0.9 * g->sigma;
+	b->y = a->y;
+	b->vx = a->vx - 1.0;
+	b->vy = a->vy;
+	engine_rebuild(g);
+	CHECKF(gf_engine_advance(g, 10, INFINITY) == -GF_EOVERLAP && strstr(g->err, "overlap"),
+	       "nu=%g rate=%g %s, %s scan: an overlap not reported (%s)", nu, rate,
+	       g->nlist ? "lists" : "cells", simd ? "AVX2" : "scalar", g->err);
+	gf_engine_free(g);
+}
+
 /* Momentum (peculiar) stays zero; the O(1) kinetic sums equal a direct sum. */
 static void invariants(double rate)
 {
@@ -296,6 +316,13 @@ int main(int argc, char **argv)
 	scans_agree(2000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO);    /* lists */
 	scans_agree(2000, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS);
 	scans_agree(500, 0.3, 0.9, 1.0, GF_NEIGHBOUR_AUTO);
+	for (int simd = 0; simd <= 1; simd++) {
+		overlap_reported(0.5, 0.0, GF_NEIGHBOUR_AUTO, simd);   /* cells */
+		overlap_reported(0.5, 1.0, GF_NEIGHBOUR_AUTO, simd);   /* cells under shear */
+		overlap_reported(0.8, 0.0, GF_NEIGHBOUR_AUTO, simd);   /* lists */
+		overlap_reported(0.8, 1.0, GF_NEIGHBOUR_AUTO, simd);   /* lists under shear */
+	}
+	printf("overlaps: reported by both scans in every mode\n");
 	mode_choice();
 	/* neighbour lists: elastic at the auto rule's densities and forced at
 	 * 0.5 (an exit every few predictions), inelastic with TC */
