@@ -390,6 +390,59 @@ static void trig(void)
 	printf("trig: sin, cos of 2 pi y within %.2f, %.2f ulp; theta_av's atan2 within %.2f ulp\n", es, ec, ea);
 }
 
+/* The engine's observers: a per-collision one (gf_engine_observe) and a
+ * batch one (gf_engine_observe_batch) see every collision, in order, each
+ * once, all of them by the time gf_engine_advance returns, whatever the
+ * slices (batches of GF_ENGINE_BATCH and the rest). */
+typedef struct seen { uint64_t n, hash; int maxbatch; double last_t; int ordered; } seen;
+
+static void seen_one(seen *o, const gf_collision *c)
+{
+	o->ordered &= c->t >= o->last_t;
+	o->last_t = c->t;
+	o->n++;
+	o->hash = (o->hash ^ (uint64_t)(uint32_t)c->i ^ ((uint64_t)(uint32_t)c->j << 32)) * 0x100000001b3ull;
+}
+
+static void seen_each(void *ctx, const gf_collision *c) { seen_one(ctx, c); }
+
+static void seen_batch(void *ctx, const gf_collision *c, int n)
+{
+	seen *o = ctx;
+	if (n > o->maxbatch)
+		o->maxbatch = n;
+	for (int k = 0; k < n; k++)
+		seen_one(o, &c[k]);
+}
+
+static void observers(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	gf_engine_config cfg = {
+		.n = 200, .area_fraction = 0.5, .restitution = 0.7, .tc_time = s.tc_time, .shear_rate = 1.0,
+		.temperature = s.temperature, .melt = s.melt, .init = s.init, .seed = 7,
+	};
+	gf_engine *e;
+	char err[512];
+	CHECKF(gf_engine_new(&cfg, &e, err, sizeof err) == 0, "%s", err);
+	seen a = { .hash = 14695981039346656037ull, .ordered = 1 }, b = a;
+	CHECK(gf_engine_observe(e, seen_each, &a) == 0);
+	CHECK(gf_engine_observe_batch(e, seen_batch, &b) == 0);
+	uint64_t c0 = gf_engine_collisions(e);
+	static const uint64_t slices[] = { 1, 63, 64, 65, 1000, 7, 128 };
+	for (size_t k = 0; k < sizeof slices / sizeof slices[0]; k++) {
+		CHECK(gf_engine_advance(e, slices[k], INFINITY) == 0);
+		uint64_t done = gf_engine_collisions(e) - c0;
+		CHECKF(a.n == done && b.n == done, "after %llu collisions: %llu and %llu seen",
+		       (unsigned long long)done, (unsigned long long)a.n, (unsigned long long)b.n);
+	}
+	CHECK(a.hash == b.hash && a.ordered && b.ordered && b.maxbatch == GF_ENGINE_BATCH);
+	gf_engine_free(e);
+	printf("observers: %llu collisions to each, in order, in batches of at most %d\n",
+	       (unsigned long long)a.n, b.maxbatch);
+}
+
 /* gf_engine_profile is gf_engine_state's y and v_x, bit for bit, under
  * shear after disks have crossed the y boundary (302 disks: four at a
  * time, and two left over). */
@@ -575,6 +628,7 @@ int main(void)
 	angle_zones();
 	angle_batches();
 	trig();
+	observers();
 	profile();
 	plug();
 	uniform_shear();
