@@ -14,6 +14,7 @@
 #include "engine_cells-inl.h"
 #include "engine_pair-inl.h"
 #include "lees_edwards.h"
+#include "vec4.h"
 
 const char *gf_engine_error(const gf_engine *e) { return e->err; }
 int64_t gf_engine_n(const gf_engine *e) { return e->n; }
@@ -56,25 +57,6 @@ void gf_engine_state(const gf_engine *e, double *xy, double *v)
 	}
 }
 
-/* Four doubles (GCC's vector extension: AVX2 where the core is built for
- * it, SSE2 pairs or scalar code elsewhere; the same IEEE operations on
- * each lane either way). */
-typedef double v4d __attribute__((vector_size(32)));
-typedef long long v4l __attribute__((vector_size(32)));
-
-static inline v4d sel4(v4l m, v4d a, v4d b) { return (v4d)(((v4l)a & m) | ((v4l)b & ~m)); }
-
-static inline v4d floor4(v4d a)
-{
-#if defined(__AVX__)
-	return __builtin_ia32_roundpd256(a, 0x9);   /* toward -inf, no exception: floor */
-#else
-	for (int l = 0; l < 4; l++)
-		a[l] = floor(a[l]);
-	return a;
-#endif
-}
-
 /* gf_engine_state's y and v_x only, each bitwise the same (le_wrap's y and
  * v_x, on four disks at a time: where k = floor(y + 1/2) is 0 the lane
  * keeps its values, as le_wrap's branch does): the series tick's velocity
@@ -102,14 +84,14 @@ void gf_engine_profile(const gf_engine *e, double *restrict y, double *restrict 
 			memcpy(&r1, &q[1].y, sizeof(r1));
 			memcpy(&r2, &q[2].y, sizeof(r2));
 			memcpy(&r3, &q[3].y, sizeof(r3));
-			v4d a = __builtin_shuffle(r0, r1, (v4l){ 0, 4, 2, 6 });   /* y0 y1 vy0 vy1 */
-			v4d b = __builtin_shuffle(r0, r1, (v4l){ 1, 5, 3, 7 });   /* vx0 vx1 t0 t1 */
-			v4d c = __builtin_shuffle(r2, r3, (v4l){ 0, 4, 2, 6 });
-			v4d d2 = __builtin_shuffle(r2, r3, (v4l){ 1, 5, 3, 7 });
-			py = __builtin_shuffle(a, c, (v4l){ 0, 1, 4, 5 });
-			vy = __builtin_shuffle(a, c, (v4l){ 2, 3, 6, 7 });
-			v = __builtin_shuffle(b, d2, (v4l){ 0, 1, 4, 5 });
-			t = __builtin_shuffle(b, d2, (v4l){ 2, 3, 6, 7 });
+			v4d a = SHUF4(r0, r1, 0, 4, 2, 6);   /* y0 y1 vy0 vy1 */
+			v4d b = SHUF4(r0, r1, 1, 5, 3, 7);   /* vx0 vx1 t0 t1 */
+			v4d c = SHUF4(r2, r3, 0, 4, 2, 6);
+			v4d d2 = SHUF4(r2, r3, 1, 5, 3, 7);
+			py = SHUF4(a, c, 0, 1, 4, 5);
+			vy = SHUF4(a, c, 2, 3, 6, 7);
+			v = SHUF4(b, d2, 0, 1, 4, 5);
+			t = SHUF4(b, d2, 2, 3, 6, 7);
 		} else {
 			py = (v4d){ q[0].y, q[1].y, q[2].y, q[3].y };
 			v = (v4d){ q[0].vx, q[1].vx, q[2].vx, q[3].vx };

@@ -13,6 +13,7 @@
 #include <string.h>
 #include "observe.h"
 #include "../core/hist.h"
+#include "../core/vec4.h"
 
 typedef struct angles {
 	int nb;               /* angle_bins (0: not measured) */
@@ -222,32 +223,9 @@ static inline double atan_pos(double a, double b)
 
 double angles_atan_pos(double a, double b) { return atan_pos(a, b); }
 
-/* Four doubles (GCC's vector extension: AVX2 where the core is built for
- * it, SSE2 pairs or scalar code elsewhere; the same IEEE operations on
- * each lane either way). */
-typedef double v4d __attribute__((vector_size(32)));
-typedef long long v4l __attribute__((vector_size(32)));
-typedef int v4i __attribute__((vector_size(16)));
-
-/* fma on each lane: one instruction where the core has FMA, else fma()
- * on each (correctly rounded either way: the same bits). */
-static inline v4d fma4(v4d a, v4d b, v4d c)
-{
-#if defined(__FMA__)
-	return __builtin_ia32_vfmaddpd256(a, b, c);
-#else
-	v4d r;
-	for (int l = 0; l < 4; l++)
-		r[l] = fma(a[l], b[l], c[l]);
-	return r;
-#endif
-}
-
 /* atan_pos on four lanes, bit for bit (the same operations in the same
  * order on each lane; tests/core/test-observe checks it): a third of the
  * instructions per angle of the scalar code. */
-static inline v4d sel4(v4l m, v4d a, v4d b) { return (v4d)(((v4l)a & m) | ((v4l)b & ~m)); }
-
 static inline v4d atan_pos4(v4d a, v4d b)
 {
 	v4l flip = a > b;

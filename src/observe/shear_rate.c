@@ -12,14 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "observe.h"
-
-/* Four doubles (GCC's vector extension: AVX2 where the core is built for
- * it, pairs of SSE2 or scalar code elsewhere, the same IEEE operations on
- * each lane either way, so the same bits). */
-typedef double v4d __attribute__((vector_size(32)));
-typedef unsigned long long v4u __attribute__((vector_size(32)));
-typedef int v4i __attribute__((vector_size(16)));
-typedef long long v4l __attribute__((vector_size(32)));
+#include "../core/vec4.h"
 
 typedef struct shear_rate {
 	double block_g[2];    /* gamma_cal samples in the current block: count, sum */
@@ -167,12 +160,12 @@ static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 		memcpy(&yv, ys + i, sizeof(yv));
 		memcpy(&vv, vs + i, sizeof(vv));
 		v4i off = bins4(yv, nb) * (int)sizeof(v4d);
-		v4d lo = __builtin_shuffle(vv, yv, (v4l){ 0, 4, 2, 6 });   /* v0 y0 v2 y2 */
-		v4d hi = __builtin_shuffle(vv, yv, (v4l){ 1, 5, 3, 7 });   /* v1 y1 v3 y3 */
-		v4d pr[4] = { __builtin_shuffle(lo, one, (v4l){ 0, 1, 6, 7 }),
-			      __builtin_shuffle(hi, one, (v4l){ 0, 1, 6, 7 }),
-			      __builtin_shuffle(lo, one, (v4l){ 2, 3, 6, 7 }),
-			      __builtin_shuffle(hi, one, (v4l){ 2, 3, 6, 7 }) };
+		v4d lo = SHUF4(vv, yv, 0, 4, 2, 6);   /* v0 y0 v2 y2 */
+		v4d hi = SHUF4(vv, yv, 1, 5, 3, 7);   /* v1 y1 v3 y3 */
+		v4d pr[4] = { SHUF4(lo, one, 0, 1, 6, 7),
+			      SHUF4(hi, one, 0, 1, 6, 7),
+			      SHUF4(lo, one, 2, 3, 6, 7),
+			      SHUF4(hi, one, 2, 3, 6, 7) };
 		for (int l = 0; l < 4; l++)
 			*(v4d *)(bins + (uint32_t)off[l]) += pr[l];
 	}
