@@ -39,7 +39,6 @@ static void shear_rate_done(void *self)
 	free(o->bin);
 }
 
-
 /* sin and cos of 2 pi y on four lanes, for |y| < 2^49 (beyond, 4 y +
  * 1.5 2^52 loses q's last bit), within 1.61 ulp of the exact values
  * (absolute 1.61 * 2^-57 where they are below 1/16;
@@ -131,8 +130,7 @@ static inline v4i bins4(v4d yv, int nb)
  * amplitudes of the k = 2 pi / L mode of the peculiar streamwise velocity
  * u_x = v_x - gamma y in units of gamma L, added to the block's sums
  * (mode_sums).  The bins are added to in disk order (gamma_cal bitwise as
- * one disk at a time gave it), their counts as integers (exact, as the
- * double counts were). */
+ * one disk at a time gave it), their counts as sums of ones (exact). */
 static double gamma_cal(shear_rate *o, const obs_run *c, int mode)
 {
 	int nb = c->scene->profile_bins, n = c->n;
