@@ -415,6 +415,53 @@ static void copy_by_name(gf_state *src, gf_state *dst)
  * Without shear, a format-4 state of the same scene (cell mode, as every
  * format-4 writer ran) loads in cell mode and goes on as the run in cell
  * mode does. */
+/* The column of x as cell_of_position finds it (no shear, x in [-1/2, 1/2)). */
+static int32_t column_of(const gf_engine *g, double x)
+{
+	int32_t c = (int32_t)floor((x + 0.5) / g->wcol);
+	return c < 0 ? 0 : c >= g->ncol ? g->ncol - 1 : c;
+}
+
+/* A list-mode state saved right after a full rebuild loads, even when a
+ * disk sits just below a column boundary (its cell is its position's,
+ * and its list centre must be in that cell for nlist_restore): the whole
+ * box shifted in x so that disk 0 lies on the last double below a
+ * boundary that a float rounding of it would cross. */
+static void centre_at_cell_edge(void)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 400; s.shear_rate = 0.0; s.restitution = 1.0; s.area_fraction = 0.8;
+	s.equilibrate = 20; s.measure = 200;
+	gf_run *a = start(&s, 5000), *b;
+	gf_engine *g = gf_run_engine(a);
+	CHECK(g->nlist && g->gamma == 0.0);
+	engine_sync(g, g->now, 0.0);
+	double x0 = NAN;
+	for (int32_t k = 1; k < g->ncol && isnan(x0); k++) {
+		double y = -0.5 + k * g->wcol;   /* the first double of column k */
+		while (column_of(g, y) >= k)
+			y = nextafter(y, -INFINITY);
+		while (column_of(g, y) < k)
+			y = nextafter(y, INFINITY);
+		double x = nextafter(y, -INFINITY);   /* column k - 1, its float in column k? */
+		if (column_of(g, x) == k - 1 && column_of(g, (double)(float)x) == k)
+			x0 = x;
+	}
+	CHECK(!isnan(x0));
+	double delta = x0 - g->p[0].x;
+	for (int32_t i = 0; i < g->n; i++)
+		g->p[i].x += delta;
+	g->p[0].x = x0;
+	engine_rebuild(g);
+	char err[512];
+	CHECKF(copy_run(&s, a, &b, err, sizeof(err), NULL, NULL) == 0,
+	       "a state with a disk at a cell's edge does not load: %s", err);
+	CHECK(gf_run_digest(a) == gf_run_digest(b));
+	printf("list state: a disk just below a cell boundary at the rebuild, saved and loaded\n");
+	gf_run_free(a); gf_run_free(b);
+}
+
 static void list_state(double rate, double e)
 {
 	gf_scene s;
@@ -469,6 +516,7 @@ static void list_state(double rate, double e)
 
 int main(void)
 {
+	centre_at_cell_edge();
 	continuation(1.0, 0.7, 0.5);
 	continuation(0.0, 0.9, 0.3);   /* unsheared: compensated time base */
 	continuation(1.0, 0.8, 0.75);  /* lattice start, melted (neighbour lists under shear) */
