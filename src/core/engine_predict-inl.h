@@ -55,10 +55,14 @@ static inline double pair_root(gf_engine *e, double dx, double dy, double wx, do
  * t_now) with the candidates cand[0..nc): one branch decides whether a root
  * is needed at all, the rest is arithmetic on comparisons (half of the pairs
  * recede, at random: a branch on that alone is mispredicted half the time).
- * A root is needed when the pair approaches (b < 0) and its time, which is
- * at least c2 / (-2 b) after t_now since sqrt(D) <= -b, could beat the best
- * so far (with the best infinite and b = 0 the product is NaN: not taken).
- * Disk i is among the candidates with exactly zero separation and b = 0. */
+ * A root is needed when the pair approaches (b < 0) and meets (D > 0, or
+ * it overlaps).  Every such root is offered: a bound on it against the
+ * best so far (the time is at least c2 / (-2 b) after t_now) would skip a
+ * partner whose time rounds to the best's (t_now + u rounds to an ulp of
+ * t_now, the bound's margin is relative to u), and then the pick would
+ * depend on the order of the candidates (tests/core/test-scan), not on the
+ * state alone as pick_offer's ties do.  Disk i is among the candidates
+ * with exactly zero separation and b = 0. */
 __attribute__((always_inline))
 static inline void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int32_t nc,
 			const double ref[4], double t_now, double tau, pick *p)
@@ -78,8 +82,7 @@ static inline void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int
 		double bb = dx * wx + dy * wy;
 		double c2 = dx * dx + dy * dy - s2;
 		double a = wx * wx + wy * wy, D = bb * bb - a * c2;
-		if ((bb < 0.0) & (c2 * (1.0 - 1e-9) <= -2.0 * bb * (p->best - t_now)) &
-		    ((D > 0.0) | (c2 < 0.0)))
+		if ((bb < 0.0) & ((D > 0.0) | (c2 < 0.0)))
 			pick_offer(p, pair_root(e, dx, dy, wx, wy, bb, c2, D, t_now, i, j), j);
 	}
 }
@@ -90,8 +93,8 @@ static inline void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int
  * operations in the same order, no fused multiply-add) and the earliest
  * (time, then index) of all lanes is kept lane by lane, then offered once.
  * pick_offer takes the smallest (time, index) in any order, and a lane that
- * scan_scalar skips (receding, missing, or beyond the best by its bound)
- * would lose that offer, so the pick is scan_scalar's.  The four records of
+ * scan_scalar skips (receding or missing) has no time, so the pick is
+ * scan_scalar's.  The four records of
  * a group are read by four 32-byte loads of (x, y, vx, vy) and a transpose,
  * with the four times, instead of five gathers (slow on AMD; callgrind counts
  * a gather as one instruction).  shear is a constant: without it (tau =

@@ -1,6 +1,6 @@
 # Unit tests of the pure core: they link libgranflow_core alone.
 core_test_inc = include_directories('../../src/core')
-foreach t : ['collide', 'lees-edwards', 'calendar', 'engine', 'state', 'start', 'observe', 'hist']
+foreach t : ['collide', 'lees-edwards', 'calendar', 'engine', 'state', 'start', 'observe', 'hist', 'scan']
   exe = executable('test-' + t, 'test-' + t + '.c',
     dependencies : [core_dep], include_directories : core_test_inc)
   # the brute-force engine test takes 90-270 s on 2 loaded cores: room to spare
