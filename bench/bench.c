@@ -24,7 +24,8 @@
  * --window-per-disk X, --warmup-per-disk X, --window-s S (CPU seconds),
  * --no-digest (--case without the digest, for short windows at large N),
  * --neighbour cells|lists|auto (the engine's candidate search, default
- * auto: lists without shear from nu = 0.7).
+ * auto: lists without shear from nu = 0.7), --rebase-per-disk X (without
+ * shear: re-base every X N collisions, 0 the engine's default).
  *
  * Each case runs in a child process (fork), so every case starts from the
  * same resident-memory baseline.  Prints a markdown table on stdout (and
@@ -86,6 +87,7 @@ static double window_s = 2.0;   /* CPU seconds in a window, at least */
 
 static int show_digest;   /* --case: print the digest after the row */
 static int neighbour_mode = GF_NEIGHBOUR_AUTO;   /* --neighbour cells|lists|auto */
+static double rebase_per_disk;   /* --rebase-per-disk X: gf_engine_config.rebase_every = X N (0: default) */
 
 static void sort3(double *r, int k)
 {
@@ -105,6 +107,7 @@ static int run_case(FILE *out, int64_t n_disks, double nu, const char *name, dou
 		.tc_time = s.tc_time, .shear_rate = rate,
 		.temperature = s.temperature, .melt = s.melt, .init = s.init,
 		.seed = s.seed, .acc_flags = GF_ACC_KINETIC | GF_ACC_VIRIAL, .neighbour = neighbour_mode,
+		.rebase_every = (uint64_t)(rebase_per_disk * (double)n_disks),
 	};
 	char err[1024];
 	gf_engine *e = NULL;
@@ -252,6 +255,7 @@ static int obs_open(obs_case *c, int way, int64_t n, double nu, int elastic)
 		/* the only accumulator the engine runs itself (granflow.h: the
 		 * virial and angle flags only record the run's observers) */
 		.acc_flags = way == OBS_BARE ? 0 : GF_ACC_KINETIC, .neighbour = neighbour_mode,
+		.rebase_every = (uint64_t)(rebase_per_disk * (double)n),
 	};
 	if (gf_engine_new(&cfg, &c->e, err, sizeof(err)) < 0) {
 		fprintf(stderr, "bench: %s\n", err);
@@ -351,7 +355,9 @@ static void usage(FILE *f)
 		"--window-per-disk X, --warmup-per-disk X (collisions per disk), --window-s S\n"
 		"(CPU seconds per window, at least), --no-digest (--case: no digest, so the\n"
 		"windows need not reach 10 collisions per disk past the warm-up).\n"
-		"--sizes: --scaling's N instead of 10^3 ... 10^7.\n");
+		"--sizes: --scaling's N instead of 10^3 ... 10^7.  Before the mode too:\n"
+		"--neighbour cells|lists|auto (the candidate search), --rebase-per-disk X\n"
+		"(without shear: re-base every X N collisions, 0 the engine's default).\n");
 }
 
 /* "1000 1e4,1e5" -> up to max sizes; returns the count, or -1. */
@@ -423,6 +429,16 @@ int main(int argc, char **argv)
 					 ? GF_NEIGHBOUR_LISTS : !strcmp(m, "auto") ? GF_NEIGHBOUR_AUTO : -1;
 			if (neighbour_mode < 0) {
 				fprintf(stderr, "bench: --neighbour is cells, lists or auto (got '%s')\n", m);
+				return 2;
+			}
+			continue;
+		}
+		if (!strcmp(argv[k], "--rebase-per-disk") && k + 1 < argc) {
+			char *end;
+			rebase_per_disk = strtod(argv[++k], &end);
+			if (*end || !(rebase_per_disk >= 0 && rebase_per_disk <= GF_REBASE_MAX_PER_DISK)) {
+				fprintf(stderr, "bench: --rebase-per-disk is 0 (the default) to %d (got '%s')\n",
+					GF_REBASE_MAX_PER_DISK, argv[k]);
 				return 2;
 			}
 			continue;

@@ -188,7 +188,21 @@ typedef struct gf_engine_config {
 	int angle_bins;       /* the run's C(theta) bins (recorded, not used by the engine); 0 = none */
 	int force_small;      /* tests: 1 = all-pairs mode even for large N */
 	int neighbour;        /* GF_NEIGHBOUR_*: how a prediction finds its candidates */
+	uint64_t rebase_every; /* without shear: collisions between re-bases of local time;
+	                          0 = the default, GF_REBASE_PER_DISK N (at most GF_REBASE_MAX_PER_DISK N) */
 } gf_engine_config;
+
+/* gf_engine_config.rebase_every: without shear the engine re-bases local
+ * time to 0 (every disk synchronised, every event predicted afresh) every
+ * rebase_every collisions, GF_REBASE_PER_DISK N by default.  The melt of a
+ * lattice start re-bases every GF_REBASE_PER_DISK_V5 N, as every engine did
+ * up to state format 5, so every start is the one of before; a state of
+ * format 5 or older continues with that interval, a newer one with the
+ * interval it saved (engine/rebase_every).  docs/benchmarks-engine.md
+ * section 14. */
+#define GF_REBASE_PER_DISK 100
+#define GF_REBASE_PER_DISK_V5 10
+#define GF_REBASE_MAX_PER_DISK 1000
 
 /* gf_engine_config.neighbour: GF_NEIGHBOUR_AUTO (0, the default) uses
  * neighbour lists at area fraction >= 0.7 (with or without shear) and cells
@@ -493,8 +507,9 @@ void gf_slow_mode_text(const gf_report *rep, char *buf, size_t len);
  * g(sigma+)'s two variables in the main blocks; a version-3 snapshot is
  * converted on loading (docs/state-format.md).  Version 5: the engine's
  * neighbour-list mode and each disk's list centre (a version-4 snapshot
- * loads in cell mode, as it was written). */
-#define GF_STATE_VERSION 5
+ * loads in cell mode, as it was written).  Version 6: the re-base interval
+ * without shear (a version-5 or older snapshot continues with 10 N). */
+#define GF_STATE_VERSION 6
 /* The oldest state format gf_snapshot_load reads (converting it). */
 #define GF_STATE_VERSION_MIN 3
 /* The caller has stored points 0 .. upto-1 of series `which` (upto <= its

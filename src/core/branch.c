@@ -126,6 +126,7 @@ int engine_branch(gf_engine *e, const gf_engine_config *cfg, char *err, size_t e
 	e->e = cfg->restitution;
 	e->tc = cfg->tc_time;
 	e->acc = cfg->acc_flags;
+	e->rebase_every = engine_rebase_every(cfg);   /* a new run: the interval its configuration asks for */
 	e->ncollisions = e->nevents = e->ntc = 0;
 	e->last_i = e->last_j = -1;
 	e->last_t = NAN;

@@ -190,6 +190,19 @@ static void exit_shell(gf_engine *e, int32_t i, double t)
 	repredict(e, i);
 }
 
+/* The kinetic sums, every disk's event and the epoch event, predicted
+ * afresh (the calendar rebuilt from the keys): what every rebuild ends with. */
+__attribute__((noinline))   /* (out of engine_run's loop, as engine_rebuild) */
+static void repredict_all(gf_engine *e)
+{
+	sums_recompute(e);
+	for (int32_t i = 0; i < e->n; i++)
+		calendar_set(&e->cal, i, predict(e, i));
+	calendar_set(&e->cal, e->n, e->gamma > 0 ? e->epoch_half : INFINITY);
+	calendar_heapify(&e->cal);
+	e->since_rebase = 0;
+}
+
 /* Cells from positions, kinetic sums, every disk's event, the epoch event
  * (list mode: the centres are the positions, every list anew). */
 void engine_rebuild(gf_engine *e)
@@ -218,12 +231,7 @@ void engine_rebuild(gf_engine *e)
 			nlist_build_all(e);
 		}
 	}
-	sums_recompute(e);
-	for (int32_t i = 0; i < e->n; i++)
-		calendar_set(&e->cal, i, predict(e, i));
-	calendar_set(&e->cal, e->n, e->gamma > 0 ? e->epoch_half : INFINITY);
-	calendar_heapify(&e->cal);
-	e->since_rebase = 0;
+	repredict_all(e);
 }
 
 /* Synchronise every disk at local time t, then shift all times by -shift. */
@@ -259,7 +267,14 @@ static void epoch_end(gf_engine *e)
 	engine_rebuild(e);
 }
 
-/* Without shear: re-base local time to 0 at the last event. */
+/* Without shear: re-base local time to 0 at the last event.  In list mode
+ * the lists stay as they are, a function of the centres, which do not move
+ * (each disk stays within its shell through the synchronisation): only the
+ * positions are wrapped and every event predicted afresh, unless the
+ * storage is re-sorted by cell (e->resort_lists), which renumbers the disks
+ * and so builds every list anew from centres at the positions
+ * (engine_rebuild).  docs/benchmarks-engine.md section 14. */
+__attribute__((noinline, cold))
 static void rebase_noshear(gf_engine *e)
 {
 	double t = e->now;
@@ -270,7 +285,15 @@ static void rebase_noshear(gf_engine *e)
 	e->base_c = (s - e->base) - y;
 	e->base = s;
 	origin_refresh(e);
-	engine_rebuild(e);
+	if (!e->nlist || e->resort_lists) {
+		engine_rebuild(e);
+		return;
+	}
+	for (int32_t i = 0; i < e->n; i++) {
+		gf_pos *p = &e->p[i];
+		le_wrap(&p->x, &p->y, &p->vx, 0.0, 0.0);
+	}
+	repredict_all(e);
 }
 
 static void collapse_check(gf_engine *e)

@@ -149,6 +149,8 @@ struct gf_engine {
 	double abs0;         /* t_abs = abs0 + t: epoch / gamma, or base */
 	double epoch_half;   /* 1/(2 gamma) under shear */
 	uint64_t rebase_every, since_rebase;
+	int resort_lists;    /* list mode without shear: a re-base re-sorts the storage (and so
+	                        rebuilds the lists), else it keeps them (engine.c, rebase_noshear) */
 
 	/* counters */
 	uint64_t ncollisions, nevents, ntc;
@@ -209,7 +211,8 @@ void xo_clear(gf_engine *e);
 void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was);
 
 /* engine_nlist.c: the neighbour lists */
-#define NL_SKIN 0.5          /* shell width in sigma: lists of partners within 1.5 sigma */
+#define NL_SKIN 0.6          /* shell width in sigma: lists of partners within 1.6 sigma (0.6 measured
+                                best of 0.35-0.8 at nu = 0.7-0.85: docs/benchmarks-engine.md s. 14) */
 #define NL_SKIN_SHEAR 0.4    /* under shear (the criterion's area is 1 + 1/pi times larger;
                                 0.4 measured best of 0.3-0.5: docs/benchmarks-engine.md s. 11) */
 #define NL_AUTO_NU 0.7       /* GF_NEIGHBOUR_AUTO: lists from this area fraction, without shear */
@@ -229,6 +232,7 @@ int engine_set_simd(gf_engine *e, int on);
 /* exact state (engine_state.c; its fields: engine_state_table in state_impl.h) */
 #include "blob.h"
 gf_engine *engine_alloc(const gf_engine_config *cfg);   /* engine_new.c */
+uint64_t engine_rebase_every(const gf_engine_config *cfg);   /* engine_new.c: the interval cfg asks for */
 double engine_min_distance(const gf_engine *e);          /* engine_query.c */
 
 /* init.c */

@@ -20,6 +20,11 @@
 #include "bigmem.h"
 
 #define PREFETCH_N 100000         /* prefetch candidates' records above this many disks */
+/* List mode without shear: above this many disks a re-base re-sorts the
+ * storage by cell (and so builds the lists anew); at most this many keep
+ * their storage order and lists through it (about 0.8 MB of records,
+ * lists and calendar: the L2).  docs/benchmarks-engine.md section 14. */
+#define RESORT_LISTS_N 4096
 
 /* Set the dynamics in force (restitution, shear) and rebuild from a
  * synchronous state at local time 0. */
@@ -73,6 +78,12 @@ int engine_set_simd(gf_engine *e, int on)
 	return e->simd;
 }
 
+/* The re-base interval cfg asks for (gf_engine_config.rebase_every). */
+uint64_t engine_rebase_every(const gf_engine_config *cfg)
+{
+	return cfg->rebase_every ? cfg->rebase_every : GF_REBASE_PER_DISK * (uint64_t)cfg->n;
+}
+
 /* Allocate an engine for cfg with no state yet. */
 gf_engine *engine_alloc(const gf_engine_config *cfg)
 {
@@ -86,9 +97,10 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	e->tc = cfg->tc_time;
 	e->acc = cfg->acc_flags;
 	e->win_len = (uint64_t)(e->n > 1000 ? e->n : 1000);
-	e->rebase_every = 10 * (uint64_t)e->n;
+	e->rebase_every = engine_rebase_every(cfg);
 	engine_set_simd(e, 1);
 	e->prefetch = e->n > PREFETCH_N;
+	e->resort_lists = e->n > RESORT_LISTS_N;
 	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);
 	e->p = big_alloc(sizeof(*e->p) * (size_t)e->n);
 	if (e->d)
@@ -122,6 +134,13 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 			 cfg->temperature, cfg->neighbour);
 		return -EINVAL;
 	}
+	if (cfg->rebase_every > GF_REBASE_MAX_PER_DISK * (uint64_t)cfg->n) {
+		snprintf(err, errlen, "engine configuration rebase_every = %llu collisions is out of range "
+			 "(0 for the default, or 1 to %d N = %llu: local times, and the round-off they "
+			 "carry, grow with it)", (unsigned long long)cfg->rebase_every, GF_REBASE_MAX_PER_DISK,
+			 (unsigned long long)(GF_REBASE_MAX_PER_DISK * (uint64_t)cfg->n));
+		return -EINVAL;
+	}
 	gf_engine *e = engine_alloc(cfg);
 	if (!e) {
 		snprintf(err, errlen, "out of memory for %lld disks", (long long)cfg->n);
@@ -141,7 +160,10 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 		if (r < 0)
 			goto oom;
 		uint64_t m = (uint64_t)(cfg->melt * (double)e->n);
+		/* and the re-bases of format 5's engine: every start is the one of before */
+		e->rebase_every = GF_REBASE_PER_DISK_V5 * (uint64_t)e->n;
 		r = engine_run(e, m, INFINITY);
+		e->rebase_every = engine_rebase_every(cfg);
 		if (r < 0) {
 			snprintf(err, errlen, "melting the initial lattice failed: %s", e->err);
 			goto fail;

@@ -105,7 +105,10 @@ typedef struct disk_scratch {
 	double cx, cy;   /* list centre (list mode; 0 in cell mode), format 5 on */
 } disk_scratch;
 _Static_assert(sizeof(gf_accum) == 7 * 8, "gf_accum changed: update engine_state_table");
-_Static_assert(sizeof(gf_engine_config) == 11 * 8, "gf_engine_config changed: update engine_state_table");
+/* (gf_engine_config.rebase_every is not in engine/config: the interval in
+ * force is engine/rebase_every, and a state may continue with another
+ * interval than its scene's engine would start with) */
+_Static_assert(sizeof(gf_engine_config) == 12 * 8, "gf_engine_config changed: update engine_state_table");
 
 void engine_state_table(gf_engine *e, gf_state *st)
 {
@@ -185,6 +188,13 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	STATE_SCALAR(st, "engine", "base", GF_FT_F64, &e->base, "t", "time origin without shear");
 	STATE_SCALAR(st, "engine", "base_c", GF_FT_F64, &e->base_c, "t", "compensation term of base");
 	STATE_SCALAR(st, "engine", "since_rebase", GF_FT_U64, &e->since_rebase, "", "collisions since the last re-base");
+	/* format 6: the re-base interval (up to format 5 every engine re-based every 10 N) */
+	if (!st->loading || st->format >= 6)
+		field_range(STATE_SCALAR(st, "engine", "rebase_every", GF_FT_U64, &e->rebase_every, "",
+					 "without shear: collisions between re-bases of local time"),
+			    1, (double)GF_REBASE_MAX_PER_DISK * (double)n);
+	else
+		e->rebase_every = GF_REBASE_PER_DISK_V5 * (uint64_t)n;
 	STATE_SCALAR(st, "engine", "collisions", GF_FT_U64, &e->ncollisions, "", "collisions so far");
 	STATE_SCALAR(st, "engine", "events", GF_FT_U64, &e->nevents, "", "events so far");
 	STATE_SCALAR(st, "engine", "tc_count", GF_FT_U64, &e->ntc, "", "collisions made elastic by TC");

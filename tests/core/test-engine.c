@@ -101,6 +101,27 @@ static void lists_against_bruteforce(int64_t n, double nu, double e, double tc, 
 	bruteforce_steps(g, n, nu, e, 0.0, steps, 0);   /* (frees g) */
 }
 
+/* The re-bases without shear in list mode against the brute force, one
+ * every `per_disk` collisions per disk (gf_engine_config.rebase_every):
+ * keeping the lists (and centres) through them, and, with resort set,
+ * re-sorting the storage and building every list anew at each, as above
+ * 4096 disks (e->resort_lists, engine_new.c). */
+static void lists_rebase_bruteforce(int64_t n, double nu, int per_disk, int resort, int steps)
+{
+	gf_engine_config c = {
+		.n = n, .area_fraction = nu, .restitution = 1.0, .temperature = 1.0, .melt = 5,
+		.init = GF_INIT_RANDOM, .seed = 2468 + (uint64_t)n, .acc_flags = GF_ACC_KINETIC,
+		.rebase_every = (uint64_t)per_disk * (uint64_t)n,
+	};
+	char err[512];
+	gf_engine *g = NULL;
+	CHECKF(gf_engine_new(&c, &g, err, sizeof(err)) == 0, "gf_engine_new: %s", err);
+	CHECK(g->nlist && g->rebase_every == c.rebase_every && !g->resort_lists);   /* (N = 64: kept) */
+	g->resort_lists = resort;
+	printf("lists, a re-base every %d N collisions, %s: ", per_disk, resort ? "re-sorted" : "lists kept");
+	bruteforce_steps(g, n, nu, 1.0, 0.0, steps, 0);   /* (frees g) */
+}
+
 /* Under shear: the lists across the Lees-Edwards edge hold the image
  * whose lab offset drifts with tau.  Counts the pairs of lists that meet
  * across the edge (their centres' y more than 1/2 apart) at the start, and
@@ -252,6 +273,18 @@ static void mode_choice(void)
 	char err[512];
 	gf_engine *g = NULL;
 	CHECK(gf_engine_new(&bad, &g, err, sizeof(err)) == -EINVAL && !g);
+	/* the re-base interval: 0 the default, at most GF_REBASE_MAX_PER_DISK N */
+	bad.neighbour = GF_NEIGHBOUR_AUTO;
+	bad.shear_rate = 0.0;
+	bad.rebase_every = GF_REBASE_MAX_PER_DISK * 1024 + 1;
+	CHECK(gf_engine_new(&bad, &g, err, sizeof(err)) == -EINVAL && !g);
+	CHECKF(strstr(err, "rebase_every") != NULL, "%s", err);
+	for (uint64_t every = 0; every <= GF_REBASE_MAX_PER_DISK * 1024; every += GF_REBASE_MAX_PER_DISK * 1024) {
+		bad.rebase_every = every;
+		CHECKF(gf_engine_new(&bad, &g, err, sizeof(err)) == 0, "%s", err);
+		CHECK(g->rebase_every == (every ? every : GF_REBASE_PER_DISK * 1024));
+		g = gf_engine_free(g);
+	}
 	printf("mode choice: ok\n");
 }
 
@@ -304,6 +337,8 @@ int main(int argc, char **argv)
 	lists_against_bruteforce(64, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS, 100000);
 	lists_against_bruteforce(64, 0.75, 0.98, 0.05, GF_NEIGHBOUR_AUTO, 100000);   /* cools: to t ~ 1e8 */
 	lists_against_bruteforce(256, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 20000);
+	lists_rebase_bruteforce(64, 0.8, 1, 0, 100000);   /* 1562 re-bases */
+	lists_rebase_bruteforce(64, 0.8, 3, 1, 100000);
 	invariants(1.0);
 	invariants(0.0);
 	time_limit();

@@ -453,7 +453,7 @@ static void list_state(double rate, double e)
 	gf_state *src, *dst;
 	CHECK(gf_state_save(a, &src) == 0);
 	CHECKF(gf_state_open_format(&s, 4, &dst, err, sizeof(err)) == 0, "%s", err);
-	CHECK(gf_state_count(dst) + 2 == gf_state_count(src));
+	CHECK(gf_state_count(dst) + 3 == gf_state_count(src));   /* (format 5's two, format 6's one) */
 	copy_by_name(src, dst);
 	gf_run *v4;
 	CHECKF(gf_state_load(dst, &v4, err, sizeof(err)) == 0, "format 4: %s", err);
@@ -467,6 +467,56 @@ static void list_state(double rate, double e)
 	gf_run_free(a); gf_run_free(b); gf_run_free(c); gf_run_free(v4); gf_run_free(ref);
 }
 
+/* The re-base interval without shear (state format 6, engine/rebase_every):
+ * a run re-based every 10 N (every engine up to format 5), saved in format
+ * 5's table, loads with 10 N and goes on as the run does; a format-6 copy
+ * keeps the interval it saved; 0 and more than GF_REBASE_MAX_PER_DISK N are
+ * refused, naming the field.  In cell mode (nu = 0.5) and list mode (0.8). */
+static void rebase_state(double nu)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 400; s.shear_rate = 0.0; s.restitution = 1.0; s.area_fraction = nu;
+	s.equilibrate = 20; s.measure = 200;
+	const uint64_t old = GF_REBASE_PER_DISK_V5 * 400;
+	gf_run *a = start(&s, 0), *fresh = start(&s, 0), *b, *v5;
+	char err[512];
+	CHECK(gf_run_engine(fresh)->rebase_every == GF_REBASE_PER_DISK * 400);
+	gf_run_engine(a)->rebase_every = old;   /* as a format-5 engine ran from its start */
+	CHECK(gf_run_step(a, 12345, 1.0) == 0);
+	CHECK(gf_run_engine(a)->nlist == (nu >= NL_AUTO_NU));
+	/* format 6: the interval saved is the one restored */
+	CHECKF(copy_run(&s, a, &b, err, sizeof(err), NULL, NULL) == 0, "%s", err);
+	CHECK(gf_run_engine(b)->rebase_every == old && gf_run_digest(a) == gf_run_digest(b));
+	/* format 5: no field, 10 N */
+	gf_state *src, *dst;
+	CHECK(gf_state_save(a, &src) == 0);
+	CHECKF(gf_state_open_format(&s, 5, &dst, err, sizeof(err)) == 0, "%s", err);
+	CHECK(gf_state_count(dst) + 1 == gf_state_count(src) && !gf_state_find(dst, "engine", "rebase_every"));
+	copy_by_name(src, dst);
+	CHECKF(gf_state_load(dst, &v5, err, sizeof(err)) == 0, "format 5: %s", err);
+	CHECK(gf_run_engine(v5)->rebase_every == old);
+	for (int k = 0; k < 2; k++) {
+		CHECK(gf_run_step(a, 30000, 2.0) == 0 && gf_run_step(b, 30000, 2.0) == 0);
+		CHECK(gf_run_step(v5, 30000, 2.0) == 0 && gf_run_step(fresh, 30000, 2.0) == 0);
+		CHECKF(gf_run_digest(b) == gf_run_digest(a) && gf_run_digest(v5) == gf_run_digest(a),
+		       "nu = %g: a restored run (format 6, format 5) parts from the run after %d x 30000", nu, k + 1);
+	}
+	CHECK(gf_run_digest(fresh) != gf_run_digest(a));   /* the interval changes the round-off */
+	static const double bad[] = { 0, GF_REBASE_MAX_PER_DISK * 400 + 1 };
+	for (int k = 0; k < 2; k++) {
+		struct edit ed = { "engine", "rebase_every", 0, bad[k] };
+		gf_run *d = (gf_run *)0x1;
+		CHECK(copy_run(&s, a, &d, err, sizeof(err), set_value, &ed) == -EINVAL && d == (gf_run *)0x1);
+		CHECKF(strstr(err, "/granflow/state/engine/rebase_every is out of range") != NULL, "%s", err);
+	}
+	printf("rebase state nu=%g: format 6 keeps the saved interval, format 5 continues with 10 N "
+	       "(digest %016llx), 0 and %g refused: %s\n", nu, (unsigned long long)gf_run_digest(a), bad[1], err);
+	gf_state_free(src);
+	gf_state_free(dst);
+	gf_run_free(a); gf_run_free(b); gf_run_free(v5); gf_run_free(fresh);
+}
+
 int main(void)
 {
 	continuation(1.0, 0.7, 0.5);
@@ -476,6 +526,8 @@ int main(void)
 	blocks_bounds();
 	until_time_slicing();
 	kept_crossings();
+	rebase_state(0.5);
+	rebase_state(0.8);
 	list_state(0.0, 1.0);
 	list_state(1.0, 0.7);          /* neighbour lists under shear */
 	continuation(0.0, 1.0, 0.8);   /* neighbour lists */
