@@ -442,9 +442,11 @@ static void list_state(double rate, double e)
 		gf_run_free(a); gf_run_free(b); gf_run_free(ref);
 		return;
 	}
-	/* format 4: switch a copy of the run to cell mode (what a format-4 writer ran) */
+	/* format 4: switch a copy of the run to cell mode and re-bases every
+	 * 10 N (what a format-4 writer ran) */
 	gf_engine *ea = gf_run_engine(a);
 	ea->nlist = 0;
+	ea->rebase_every = GF_REBASE_PER_DISK_V5 * (uint64_t)ea->n;
 	cell_geometry(ea);
 	CHECK(cells_alloc(ea) == 0);
 	engine_resync(ea);
