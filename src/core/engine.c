@@ -275,6 +275,26 @@ void engine_resync(gf_engine *e)
 	engine_rebuild(e);
 }
 
+/* A state of format <= 5 loaded in list mode without shear has the cells
+ * and lists of NL_SKIN_V5 (its disks/cell are of that grid): this build's
+ * grid, and every disk synchronised, its list built and its event
+ * predicted anew (a full rebuild, as at a re-base: the run continues
+ * validly, not as the writer would have continued it).  Called once the
+ * loaded state's digest is taken, so the file's digest is checked. */
+int engine_lists_regrid(gf_engine *e)
+{
+	if (!e->nl_skin_v5)
+		return 0;
+	e->nl_skin_v5 = 0;
+	cell_geometry(e);   /* (lists, or cells if the wider shell leaves fewer than 4 a side) */
+	if (!e->nlist)
+		nlist_free(e);
+	if (cells_alloc(e) < 0)
+		return -ENOMEM;
+	engine_resync(e);
+	return e->failed ? -e->failed : 0;
+}
+
 /* End of a shear epoch: tau wraps from +1/2 to -1/2. */
 static void epoch_end(gf_engine *e)
 {

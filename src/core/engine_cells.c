@@ -103,7 +103,7 @@ void cell_geometry(gf_engine *e)
 		 * within it); under shear the columns (in s) rcut sqrt(1 + 1/4)
 		 * wide (engine_nlist.c); not on a grid of fewer than 4 or too
 		 * many cells */
-		double skin = e->gamma > 0 ? NL_SKIN_SHEAR : NL_SKIN;
+		double skin = e->gamma > 0 ? NL_SKIN_SHEAR : e->nl_skin_v5 ? NL_SKIN_V5 : NL_SKIN;
 		double rc = (1.0 + skin) * e->sigma, m = floor(1.0 / (rc * (1.0 + 1e-8)));
 		double mc = e->gamma > 0 ? floor(1.0 / (SHEAR_CELL_FACTOR * rc * (1.0 + 1e-8))) : m;
 		if (mc >= 4 && mc * m <= (double)CELLS_PER_DISK * e->n) {

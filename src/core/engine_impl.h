@@ -151,6 +151,9 @@ struct gf_engine {
 	uint64_t rebase_every, since_rebase;
 	int resort_lists;    /* list mode without shear: a re-base re-sorts the storage (and so
 	                        rebuilds the lists), else it keeps them (engine.c, rebase_noshear) */
+	int nl_skin_v5;      /* loading a state of format <= 5 in list mode without shear: its
+	                        cells and lists are of NL_SKIN_V5 (cell_geometry) until
+	                        engine_lists_regrid gives this build's */
 
 	/* counters */
 	uint64_t ncollisions, nevents, ntc;
@@ -194,6 +197,8 @@ static inline void origin_refresh(gf_engine *e)
 /* engine.c: the events, used by init.c, branch.c and the other engine files */
 void engine_rebuild(gf_engine *e);          /* cells from positions, sums, predict all */
 void engine_resync(gf_engine *e);           /* synchronise every disk, then rebuild */
+int engine_lists_regrid(gf_engine *e);      /* after loading a format <= 5 list-mode state: this
+                                               build's cells and lists (0 or -ENOMEM) */
 void engine_sync(gf_engine *e, double t, double shift);   /* every disk to t, times shifted by -shift */
 int engine_run(gf_engine *e, uint64_t max_collisions, double max_time_local);
 void engine_observe_flush(gf_engine *e);    /* the held collisions to the observers */
@@ -217,6 +222,8 @@ void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was);
 /* engine_nlist.c: the neighbour lists */
 #define NL_SKIN 0.6          /* shell width in sigma: lists of partners within 1.6 sigma (0.6 measured
                                 best of 0.35-0.8 at nu = 0.7-0.85: docs/benchmarks-engine.md s. 14) */
+#define NL_SKIN_V5 0.5       /* without shear, up to state format 5 (a loaded state's saved
+                                disks/cell are of its grid: engine_lists_regrid) */
 #define NL_SKIN_SHEAR 0.4    /* under shear (the criterion's area is 1 + 1/pi times larger;
                                 0.4 measured best of 0.3-0.5: docs/benchmarks-engine.md s. 11) */
 #define NL_AUTO_NU 0.7       /* GF_NEIGHBOUR_AUTO: lists from this area fraction, without shear */

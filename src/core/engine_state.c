@@ -367,6 +367,11 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 		snprintf(err, errlen, "state field engine/neighbour_lists is 1 in the all-pairs mode");
 		return -EINVAL;
 	}
+	/* a format-5 state without shear was written with the shell of
+	 * NL_SKIN_V5: its cells (disks/cell) are of that grid, checked and
+	 * restored in it, and the digest is the file's; engine_lists_regrid
+	 * then moves it to this build's */
+	e->nl_skin_v5 = lists && e->gamma == 0.0 && st->format <= 5;
 	cell_geometry(e);
 	if (lists != e->nlist) {
 		snprintf(err, errlen, "state field engine/neighbour_lists is 1 but the box is too small "

@@ -253,7 +253,14 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
 		s->stored = s->count - held;
 	}
 	r->wall_started = 0;
-	return st->nconv ? convert_v3(r, st, err, errlen) : (st->digest = gf_run_digest(r), 0);
+	if (st->nconv)
+		return convert_v3(r, st, err, errlen);
+	st->digest = gf_run_digest(r);   /* the file's state; then this build's list grid, if it differs */
+	int rc2 = engine_lists_regrid(r->eng);
+	if (rc2 < 0)
+		snprintf(err, errlen, "rebuilding the neighbour lists of a format-%d state: %s", st->format,
+			 rc2 == -ENOMEM ? "out of memory" : gf_engine_error(r->eng));
+	return rc2;
 }
 
 /* Not computed from the state table, although the table holds everything

@@ -1527,6 +1527,39 @@ static void test_hist_size(void)
 	rm_tree(dir);
 }
 
+/* v5-lists-n64.h5: a format-5 snapshot in list mode without shear,
+ * written by the code before NL_SKIN 0.6 (granflowd of main at 87f528a:
+ * N = 64, nu = 0.8, e = 1, no shear, at 3000 collisions, measuring), whose
+ * disks/cell are cells of that code's grid (lists of 1.5 sigma).  It
+ * loads (the digest of the file's state), its run continues to the end,
+ * each of its next 2000 collisions the brute force's. */
+static void test_fixture_lists(const char *dir)
+{
+	char *p = join(dir, "v5-lists-n64.h5");
+	gf_scene s;
+	gf_run *r;
+	CHECKM(gf_snapshot_load(p, &s, &r, err, sizeof err) == 0, err);
+	CHECK(collisions(r) == 3000);
+	gf_engine *g = gf_run_engine(r);
+	int mism = 0;
+	for (int k = 0; k < 2000; k++) {
+		int64_t bi, bj, ei, ej;
+		double tb = gf_engine_bruteforce_next(g, &bi, &bj);
+		CHECK(gf_engine_advance(g, 1, INFINITY) == 0);
+		double te = gf_engine_last_collision(g, &ei, &ej);
+		if (ei > ej) { int64_t t = ei; ei = ej; ej = t; }
+		mism += !(bi == ei && bj == ej && fabs(tb - te) <= 1e-10 * (1.0 + fabs(tb)));
+	}
+	CHECKF(mism == 0, "fixture v5-lists: %d of 2000 collisions not the brute force's", mism);
+	gf_run_free(r);
+	CHECKM(gf_snapshot_load(p, &s, &r, err, sizeof err) == 0, err);
+	run_to_end(r);
+	gf_run_free(r);
+	free(p);
+	printf("fixture v5-lists: a format-5 list-mode state of NL_SKIN 0.5 loads and continues "
+	       "(2000 collisions as the brute force)\n");
+}
+
 /* The committed snapshots: version 3 loads and continues to the recorded
  * digest (and to an uninterrupted run's); version 1 is refused, saying so,
  * and version 2 (no shear-mode block sums) by its version. */
@@ -1574,6 +1607,7 @@ int main(int argc, char **argv)
 	if (argc == 2) {
 		test_fixtures(argv[1]);
 		test_fixtures_hist(argv[1]);
+		test_fixture_lists(argv[1]);
 		check_no_open_ids();
 	}
 	test_hist_size();
