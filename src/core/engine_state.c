@@ -332,6 +332,16 @@ static int cells_restore(gf_engine *e, const disk_scratch *x, int32_t ncell, cha
 	return 0;
 }
 
+/* Whether every saved disks/cell is the cell of the disk's saved list
+ * centre in the grid cell_geometry set (list mode, no shear). */
+static int cells_fit_centres(const gf_engine *e, const disk_scratch *x)
+{
+	for (int32_t i = 0; i < e->n; i++)
+		if (cell_of_position(e, x[i].cx, x[i].cy, 0.0) != e->d[i].cell)
+			return 0;
+	return 1;
+}
+
 int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 {
 	const gf_engine_config *q = &e->cfg, *c = &st->cfg;
@@ -367,12 +377,18 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 		snprintf(err, errlen, "state field engine/neighbour_lists is 1 in the all-pairs mode");
 		return -EINVAL;
 	}
-	/* a format-5 state without shear was written with the shell of
-	 * NL_SKIN_V5: its cells (disks/cell) are of that grid, checked and
-	 * restored in it, and the digest is the file's; engine_lists_regrid
-	 * then moves it to this build's */
-	e->nl_skin_v5 = lists && e->gamma == 0.0 && st->format <= 5;
+	e->nl_skin_v5 = 0;
 	cell_geometry(e);
+	if (lists && e->nlist && e->gamma == 0.0 && st->format <= 5 && !cells_fit_centres(e, st->disks)) {
+		/* a format-5 state without shear, written with the shell of
+		 * NL_SKIN_V5: its cells (disks/cell) are of that grid, checked
+		 * and restored in it, and the digest is the file's;
+		 * engine_lists_regrid then moves it to this build's.  (Cells
+		 * of this build's grid, as a state converted by this build
+		 * has, load as they are: the shells are the wider ones.) */
+		e->nl_skin_v5 = 1;
+		cell_geometry(e);
+	}
 	if (lists != e->nlist) {
 		snprintf(err, errlen, "state field engine/neighbour_lists is 1 but the box is too small "
 			 "for neighbour lists");
