@@ -312,7 +312,8 @@ static inline void prefetch_next(gf_engine *e)
 			__builtin_prefetch(&e->p[d->ev_partner]);
 		}
 		if (e->nlist) {
-			__builtin_prefetch(&e->nl[(size_t)nx * e->nl_cap]);
+			__builtin_prefetch(e->nlw ? (const void *)&e->nlw[(size_t)nx * e->nl_cap]
+					   : (const void *)&e->nls[(size_t)nx * NL_SLOT]);
 			__builtin_prefetch(&e->nl_c[nx]);
 		}
 	}
@@ -323,6 +324,8 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 {
 	if (e->failed)
 		return -e->failed;
+	if (e->nl_c_saved)   /* a loaded state's double centres: the floats from here on */
+		nlist_drop_saved(e);
 	uint64_t target = max_collisions > UINT64_MAX - e->ncollisions ? UINT64_MAX
 			  : e->ncollisions + max_collisions;
 	/* events without a collision: crossings and stale pops are a few per

@@ -100,12 +100,15 @@ void cell_geometry(gf_engine *e)
 {
 	if (e->nlist) {
 		/* lists: the cells hold centres, side >= rcut (nl_near's margin
-		 * within it); under shear the columns (in s) rcut sqrt(1 + 1/4)
+		 * within it) and the 2^-25 by which a centre rounded on loading
+		 * may lie from the one its cell was found for (engine_state.c,
+		 * nlist_restore); under shear the columns (in s) rcut sqrt(1 + 1/4)
 		 * wide (engine_nlist.c); not on a grid of fewer than 4 or too
 		 * many cells */
 		double skin = e->gamma > 0 ? NL_SKIN_SHEAR : NL_SKIN;
-		double rc = (1.0 + skin) * e->sigma, m = floor(1.0 / (rc * (1.0 + 1e-8)));
-		double mc = e->gamma > 0 ? floor(1.0 / (SHEAR_CELL_FACTOR * rc * (1.0 + 1e-8))) : m;
+		double rc = (1.0 + skin) * e->sigma + 2.0 * NL_CENTRE_ERR, w = rc + 2.0 * NL_CENTRE_ERR;
+		double m = floor(1.0 / (w * (1.0 + 1e-8)));
+		double mc = e->gamma > 0 ? floor(1.0 / (SHEAR_CELL_FACTOR * w * (1.0 + 1e-8))) : m;
 		if (mc >= 4 && mc * m <= (double)CELLS_PER_DISK * e->n) {
 			e->ncol = (int32_t)mc;
 			e->nrow = (int32_t)m;

@@ -27,11 +27,12 @@
  *   messages) is by id.  Ties between equal event times go by storage index,
  *   a deterministic function of the state.
  * - Neighbour-list mode (e->nlist, engine_nlist.c): no crossings; each disk
- *   has a list centre c (its position at the list's build) and stays within
- *   NL_SKIN sigma / 2 (NL_SKIN_SHEAR under shear) of it until its exit
- *   event (EV_EXIT) rebuilds its list; the list of i is exactly
- *   { j != i : |c_i - c_j| < rcut } (the minimum image, rcut = (1 + skin)
- *   sigma), kept symmetric, so it is a
+ *   has a list centre c (its position at the list's build, rounded to
+ *   float: the disk starts within 2^-25 of it) and stays within
+ *   NL_SKIN sigma / 2 (NL_SKIN_SHEAR under shear) of that stored centre
+ *   until its exit event (EV_EXIT) rebuilds its list; the list of i is
+ *   exactly { j != i : |c_i - c_j| < rcut } (the minimum image, rcut =
+ *   (1 + skin) sigma + 2 NL_CENTRE_ERR), kept symmetric, so it is a
  *   function of the centres alone (a snapshot saves the centres; the order
  *   of entries never matters).  The cells hold the disks by their centres.
  *   Positions are wrapped in x and y (le_wrap under shear).  Under shear a
@@ -63,10 +64,11 @@
 
 enum { EV_NONE = 0, EV_COLL = 1, EV_CROSS = 2, EV_HORIZON = 3, EV_EXIT = 4 };
 
-/* A disk is two records of 40 bytes, both indexed by storage index: what
- * predict() reads for every candidate (gf_pos, in e->p) and the rest
- * (gf_disk, in e->d); with the calendar entry and the cells 113-126 bytes
- * per disk at N = 10^6 (docs/benchmarks-engine.md, section 7).  At
+/* A disk is two records, both indexed by storage index: what predict()
+ * reads for every candidate (gf_pos, 40 bytes, in e->p) and the rest
+ * (gf_disk, 32 bytes, in e->d); with the calendar entry and the cells
+ * 113-126 bytes per disk at N = 10^6 in cell mode, about 125 with the
+ * neighbour lists (docs/benchmarks-engine.md, sections 7 and 15).  At
  * N = 1024 the scan's records (40 KB) stay in the L1d.  The next cell
  * crossing is not stored: predict() computes it from gf_pos and the cell
  * (crossing_time), bitwise the value a cache refreshed after every
@@ -85,11 +87,21 @@ typedef struct gf_pos {
 
 enum { DF_XO = 1 };      /* gf_disk.flags: the crossing is in the side table */
 
+/* The collision counters are 32 bits and wrap: they are only compared for
+ * equality (a collision event of i is valid while its partner's ncoll
+ * equals i's ev_pcount), so a wrap misleads only if the partner collided
+ * a multiple of 2^32 times between i's prediction and i's event -- 4.3e9
+ * collisions of one disk before one pending event comes due, which only an
+ * inelastic collapse could approach, and the collapse guard (engine.c,
+ * COLLAPSE_RATIO) stops the run long before.  Snapshots keep them as
+ * uint64 (disks/ncoll, disks/ev_pcount); the digest hashes them widened,
+ * as before, so every digest recorded stays (a disk reaching 2^32
+ * collisions, ~2e12 collisions at N = 1024, would change from there). */
 typedef struct gf_disk {
-	uint64_t ncoll;     /* collision counter: invalidates partners' events */
-	uint64_t ev_pcount; /* EV_COLL: partner's ncoll at prediction */
 	double t_last;      /* local time of the last collision (TC model) */
-	int32_t cell;       /* current cell (cell mode) */
+	uint32_t ncoll;     /* collision counter (mod 2^32): invalidates partners' events */
+	uint32_t ev_pcount; /* EV_COLL: partner's ncoll at prediction */
+	int32_t cell;       /* current cell (cell mode; list mode: its centre's) */
 	int32_t id;         /* the disk's identity (its index at creation): storage is
 	                       re-sorted by cell at every epoch, outputs use id */
 	int32_t ev_partner; /* EV_COLL: partner; EV_CROSS: target cell */
@@ -135,10 +147,21 @@ struct gf_engine {
 	                        wrap_le by cell_geometry, tested once per prediction */
 	int wrap_le;         /* disk_advance wraps y through le_wrap: all-pairs mode, or
 	                        lists under shear (no crossings bring y back) */
-	int32_t nl_cap;      /* entries per list, the last 4 the AVX2 scan's padding */
-	int32_t *nl;         /* n lists of nl_cap storage indices */
+	/* the lists, compact (engine_nlist.c): disk i's entries are j - i
+	 * (mod n) as int16 (storage is sorted by cell: listed partners are
+	 * near in storage), in a slot of NL_SLOT and, past NL_SLOT entries,
+	 * a chain of chunks of a shared pool; or wide (nlw != NULL) when an
+	 * entry did not fit in 16 bits, until the next full build */
+	int16_t *nls;        /* n slots of NL_SLOT */
+	int16_t *nlp;        /* the pool: nlp_cap chunks of NL_SLOT, nlp_top used, free list nlp_free */
+	int32_t nlp_cap, nlp_top, nlp_free;
+	int32_t nl_span;     /* compact entries in [-nl_span - 1, nl_span]: 32767 (tests set less) */
+	int32_t *nlw;        /* wide: n lists of nl_cap storage indices, the last 4 the scan's padding */
+	int32_t nl_cap;
 	uint8_t *nln;        /* entries in each list */
-	struct nl_ctr { double x, y; } *nl_c;   /* list centres by storage index (under shear: s, y) */
+	struct nl_ctr { float x, y; } *nl_c;   /* list centres by storage index (under shear: s, y) */
+	double *nl_c_saved;  /* a loaded state's centres as saved, if they were not floats
+	                        (digest and gather only, until the engine runs: engine_nlist.c) */
 	double nl_rc2;       /* list criterion: |c_i - c_j|^2 < nl_rc2 */
 	double nl_h2;        /* exit: |r - c|^2 = nl_h2 */
 
@@ -212,6 +235,10 @@ void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was);
 #define NL_SKIN 0.5          /* shell width in sigma: lists of partners within 1.5 sigma */
 #define NL_SKIN_SHEAR 0.4    /* under shear (the criterion's area is 1 + 1/pi times larger;
                                 0.4 measured best of 0.3-0.5: docs/benchmarks-engine.md s. 11) */
+#define NL_SLOT 8            /* int16 entries per slot and pool chunk (one 16-byte load) */
+#define NL_MAX 255           /* entries per list at most (nln are bytes) */
+#define NL_CENTRE_ERR 0x1p-25   /* the criterion's allowance for a centre rounded to float on
+                                   loading a state that saved it as a double (engine_nlist.c) */
 #define NL_AUTO_NU 0.7       /* GF_NEIGHBOUR_AUTO: lists from this area fraction, without shear */
 #define NL_AUTO_NU_SHEAR 0.7 /* and under shear */
 int nlist_wanted(const gf_engine *e);      /* the mode the configuration asks for */
@@ -220,6 +247,9 @@ void nlist_free(gf_engine *e);
 void nlist_build_all(gf_engine *e);        /* every list from the centres (cells by centre) */
 void nlist_centres(gf_engine *e);          /* every centre = its disk's position (synchronised) */
 void nlist_rebuild(gf_engine *e, int32_t i);   /* disk i's centre = its position now, its list anew */
+int32_t nlist_get(const gf_engine *e, int32_t i, int32_t *out);   /* i's list into out (room
+                                              nln[i] + NL_SLOT + 4), returns nln[i] */
+void nlist_drop_saved(gf_engine *e);       /* forget nl_c_saved (the engine moves on) */
 
 /* engine_new.c; use the AVX2 candidate scan when on and the CPU has it (the
  * default); returns whether it is used.  Both scans give bitwise the same

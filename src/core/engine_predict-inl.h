@@ -13,6 +13,7 @@
 #include "engine_impl.h"
 #include "engine_cells-inl.h"
 #include "engine_pair-inl.h"
+#include "engine_nlist-inl.h"
 
 #if GF_HAVE_AVX2
 #include <immintrin.h>
@@ -283,15 +284,20 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists)
 				}
 		}
 	} else {
-		int32_t own[9 * CELL_CAP + CELL_CAP], nc;   /* room for 4 past the end */
+		/* room for 4 past the end: 9 cells of CELL_CAP, or a list decoded */
+		int32_t own[NL_MAX + NL_SLOT > 10 * CELL_CAP ? NL_MAX + NL_SLOT : 10 * CELL_CAP], nc;
 		int32_t *cand = own;
 		if (lists) {
-			/* list mode: the exit from the shell, and the list (its room
-			 * has the scan's padding) */
+			/* list mode: the exit from the shell, and the list decoded
+			 * into own (a wide list is read in place: its room has the
+			 * scan's padding) */
 			best = lists == 2 ? exit_time_sheared(e, di, &e->nl_c[i]) : exit_time(e, di, &e->nl_c[i]);
 			type = EV_EXIT;
-			cand = &e->nl[(size_t)i * e->nl_cap];
-			nc = e->nln[i];
+			if (__builtin_expect(e->nlw != NULL, 0)) {
+				cand = &e->nlw[(size_t)i * e->nl_cap];
+				nc = e->nln[i];
+			} else
+				nc = nl_decode(e, i, own);
 		} else {
 			best = crossing_of(e, i, &partner, &wrap);
 			type = EV_CROSS;

@@ -14,6 +14,7 @@
 
 #include "engine_impl.h"
 #include "engine_cells-inl.h"
+#include "engine_nlist-inl.h"
 #include "state_impl.h"
 
 /* The digest covers the disks, the calendar keys, the clock, the counters
@@ -70,7 +71,12 @@ uint64_t gf_engine_digest(const gf_engine *e)
 	/* list mode: the centres (the lists are a function of them); cell-mode
 	 * digests stay those recorded before the lists */
 	if (e->nlist)
-		h = fnv1a(h, e->nl_c, sizeof(*e->nl_c) * (size_t)e->n);
+		for (int32_t i = 0; i < e->n; i++) {
+			double c[2] = { e->nl_c[i].x, e->nl_c[i].y };   /* as doubles, as before the floats */
+			if (e->nl_c_saved)
+				memcpy(c, &e->nl_c_saved[2 * (size_t)i], sizeof(c));
+			h = fnv1a(h, c, sizeof(c));
+		}
 	for (int32_t i = 0; i <= e->n; i++) {
 		double t = calendar_key(&e->cal, i);
 		h = fnv1a(h, &t, sizeof(t));
@@ -92,14 +98,16 @@ typedef struct mt_state { unsigned long mt[GF_MT_N]; int mti; } mt_state;
 _Static_assert(sizeof(int) == 4 && sizeof(unsigned) == 4, "state fields assume 32-bit int");
 /* A field added to one of these structs must be added to engine_state_table
  * (or declared derived) before this compiles again. */
-_Static_assert(sizeof(gf_disk) == 40, "gf_disk changed: update engine_state_table");
+_Static_assert(sizeof(gf_disk) == 32, "gf_disk changed: update engine_state_table");
 _Static_assert(sizeof(gf_pos) == 40, "gf_pos changed: update engine_state_table");
 
 /* The disk fields a snapshot holds that are not stored as they are saved:
- * ev_type and ev_wrap (bytes in gf_disk, I32 in the file) and the crossing
+ * ev_type and ev_wrap (bytes in gf_disk, I32 in the file), ncoll and
+ * ev_pcount (uint32 in gf_disk, U64 in the file) and the crossing
  * (not stored at all, see engine_impl.h), filled by engine_state_gather
  * and read back by engine_state_finish. */
 typedef struct disk_scratch {
+	uint64_t ncoll, ev_pcount;   /* 32 bits in gf_disk (engine_impl.h), 64 in the file */
 	double cross_t;
 	int32_t ev_type, ev_wrap, cross_cell, cross_wrap;
 	double cx, cy;   /* list centre (list mode; 0 in cell mode), format 5 on */
@@ -140,12 +148,12 @@ void engine_state_table(gf_engine *e, gf_state *st)
 	field_range(STATE_MEMBER(st, "disks", "id", GF_FT_I32, d, n, id, "",
 				 "identity of storage record i (its row in /particles/all)"), 0, (double)n - 1);
 	STATE_MEMBER(st, "disks", "cell", GF_FT_I32, d, n, cell, "", "cell index (cell mode)");
-	STATE_MEMBER(st, "disks", "ncoll", GF_FT_U64, d, n, ncoll, "", "collisions of the disk");
+	STATE_MEMBER(st, "disks", "ncoll", GF_FT_U64, x, n, ncoll, "", "collisions of the disk");
 	field_range(STATE_MEMBER(st, "disks", "ev_type", GF_FT_I32, x, n, ev_type, "",
 				 "pending event: 0 none, 1 collision, 2 crossing, 3 horizon, 4 shell exit"), EV_NONE, EV_EXIT);
 	STATE_MEMBER(st, "disks", "ev_partner", GF_FT_I32, d, n, ev_partner, "", "collision partner or target cell");
 	field_range(STATE_MEMBER(st, "disks", "ev_wrap", GF_FT_I32, x, n, ev_wrap, "", "image shift of a crossing"), -1, 1);
-	STATE_MEMBER(st, "disks", "ev_pcount", GF_FT_U64, d, n, ev_pcount, "", "partner's ncoll at prediction");
+	STATE_MEMBER(st, "disks", "ev_pcount", GF_FT_U64, x, n, ev_pcount, "", "partner's ncoll at prediction");
 	field_nan(field_flags(STATE_MEMBER(st, "disks", "t_last", GF_FT_F64, d, n, t_last, "t", "local time of the last collision"),
 		    GF_FF_NOINF));
 	field_nan(field_flags(STATE_MEMBER(st, "disks", "cross_t", GF_FT_F64, x, n, cross_t, "t", "cached next cell crossing"),
@@ -226,15 +234,27 @@ void engine_state_gather(const gf_engine *e, gf_state *st)
 	for (int32_t i = 0; i < e->n; i++) {
 		x[i].ev_type = e->d[i].ev_type;
 		x[i].ev_wrap = e->d[i].ev_wrap;
+		x[i].ncoll = e->d[i].ncoll;
+		x[i].ev_pcount = e->d[i].ev_pcount;
 		x[i].cross_t = crossing_state(e, i, &x[i].cross_cell, &x[i].cross_wrap);
 		x[i].cx = e->nlist ? e->nl_c[i].x : 0.0;
 		x[i].cy = e->nlist ? e->nl_c[i].y : 0.0;
+		if (e->nl_c_saved) {   /* a loaded state not yet run: saved as it was loaded */
+			x[i].cx = e->nl_c_saved[2 * (size_t)i];
+			x[i].cy = e->nl_c_saved[2 * (size_t)i + 1];
+		}
 	}
 }
 
 /* List mode: the centres as saved, each disk within its shell and in its
  * centre's cell, then every list from the centres (the lists are a
- * function of them: the run goes on bit for bit). */
+ * function of them: the run goes on bit for bit).  The centres are floats
+ * (engine_impl.h), and a state of this build saves floats; one saved as
+ * doubles by an earlier build is rounded, which moves a centre by 2^-26
+ * at most: the criterion allows for that (NL_CENTRE_ERR), and the saved
+ * doubles stay in nl_c_saved for the digest (the file's) and a save
+ * until the engine runs.  Such a run continues validly, not as the
+ * earlier build would have continued it (its lists came from the doubles). */
 static int nlist_restore(gf_engine *e, const disk_scratch *x, char *err, size_t errlen)
 {
 	if (nlist_alloc(e) < 0) {
@@ -249,19 +269,35 @@ static int nlist_restore(gf_engine *e, const disk_scratch *x, char *err, size_t 
 		dx -= (double)((dx > 0.5) - (dx < -0.5));
 		dy -= (double)((dy > 0.5) - (dy < -0.5));
 		int32_t c = cell_of_position(e, x[i].cx, x[i].cy, 0.0);
-		if (dx * dx + dy * dy > e->nl_h2 * (1.0 + 1e-6) || c != e->d[i].cell) {
+		double hs = sqrt(e->nl_h2) + NL_CENTRE_ERR;
+		if (dx * dx + dy * dy > hs * hs * (1.0 + 1e-6) || c != e->d[i].cell) {
 			snprintf(err, errlen, "disk record %d is %.6g sigma from its list centre "
 				 "(disks/list_centre; at most %g) or not in its cell (disks/cell %d, the "
 				 "centre's %d)", i, sqrt(dx * dx + dy * dy) / e->sigma, sqrt(e->nl_h2) / e->sigma,
 				 e->d[i].cell, c);
 			return -EINVAL;
 		}
-		e->nl_c[i].x = x[i].cx;
-		e->nl_c[i].y = x[i].cy;
-		cell_insert(e, i, c);
+		e->nl_c[i].x = nl_float(x[i].cx);
+		e->nl_c[i].y = nl_float(x[i].cy);
+		if ((e->nl_c[i].x != x[i].cx || e->nl_c[i].y != x[i].cy) && !e->nl_c_saved) {
+			e->nl_c_saved = malloc(sizeof(double) * 2 * (size_t)e->n);
+			if (!e->nl_c_saved) {
+				snprintf(err, errlen, "out of memory for the saved list centres");
+				return -ENOMEM;
+			}
+			for (int32_t k = 0; k < e->n; k++) {
+				e->nl_c_saved[2 * (size_t)k] = x[k].cx;
+				e->nl_c_saved[2 * (size_t)k + 1] = x[k].cy;
+			}
+		}
+		cell_insert(e, i, c);   /* (the saved centre's cell: the cells allow for the rounding) */
 	}
-	if (!e->failed)
+	if (!e->failed) {
+		double *saved = e->nl_c_saved;
+		e->nl_c_saved = NULL;   /* (nlist_build_all forgets it) */
 		nlist_build_all(e);
+		e->nl_c_saved = saved;
+	}
 	if (e->failed) {
 		snprintf(err, errlen, "the saved list centres are impossible: %s", e->err);
 		return -EINVAL;
@@ -370,6 +406,14 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 		d->ev_type = (int8_t)x[i].ev_type;   /* both range-checked on loading */
 		d->ev_wrap = (int8_t)x[i].ev_wrap;
 		d->flags = 0;
+		if (x[i].ncoll > UINT32_MAX || x[i].ev_pcount > UINT32_MAX) {
+			snprintf(err, errlen, "disk record %d has disks/ncoll %llu or disks/ev_pcount %llu "
+				 "of 2^32 or more (this build counts a disk's collisions in 32 bits)", i,
+				 (unsigned long long)x[i].ncoll, (unsigned long long)x[i].ev_pcount);
+			return -EINVAL;
+		}
+		d->ncoll = (uint32_t)x[i].ncoll;
+		d->ev_pcount = (uint32_t)x[i].ev_pcount;
 		if (e->p[i].t > e->now || (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||
 		    (!e->small && (d->cell < 0 || d->cell >= ncell ||
 				   (d->ev_type == EV_CROSS && (d->ev_partner < 0 || d->ev_partner >= ncell)))) ||

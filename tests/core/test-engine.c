@@ -111,12 +111,14 @@ static void sheared_lists_against_bruteforce(int64_t n, double nu, double e, dou
 	gf_engine *g = make_mode(n, nu, e, rate, 8765 + (uint64_t)n, 0, neighbour, tc);
 	CHECKF(g->nlist && !g->small, "N=%lld nu=%g rate=%g: neighbour lists not in force", (long long)n, nu, rate);
 	int64_t pairs = 0, edge = 0;
-	for (int32_t i = 0; i < g->n; i++)
-		for (int32_t q = 0; q < g->nln[i]; q++) {
-			int32_t j = g->nl[(size_t)i * g->nl_cap + q];
+	for (int32_t i = 0; i < g->n; i++) {
+		int32_t v[NL_MAX + NL_SLOT], k = nlist_get(g, i, v);
+		for (int32_t q = 0; q < k; q++) {
+			int32_t j = v[q];
 			pairs++;
-			edge += fabs(g->nl_c[j].y - g->nl_c[i].y) > 0.5;
+			edge += fabs((double)g->nl_c[j].y - g->nl_c[i].y) > 0.5;
 		}
+	}
 	printf("sheared lists N=%lld nu=%.3g rate=%g: %lld of %lld list entries across the y edge\n",
 	       (long long)n, nu, rate, (long long)edge, (long long)pairs);
 	CHECK(edge > 0);
