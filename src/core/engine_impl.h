@@ -249,6 +249,8 @@ void nlist_centres(gf_engine *e);          /* every centre = its disk's position
 void nlist_rebuild(gf_engine *e, int32_t i);   /* disk i's centre = its position now, its list anew */
 int32_t nlist_get(const gf_engine *e, int32_t i, int32_t *out);   /* i's list into out (room
                                               nln[i] + NL_SLOT + 4), returns nln[i] */
+void nlist_add(gf_engine *e, int32_t i, int32_t j);      /* j into i's list (one side; tests) */
+void nlist_remove(gf_engine *e, int32_t i, int32_t j);   /* j out of i's list, if there */
 void nlist_drop_saved(gf_engine *e);       /* forget nl_c_saved (the engine moves on) */
 
 /* engine_new.c; use the AVX2 candidate scan when on and the CPU has it (the

@@ -289,7 +289,7 @@ static int nlist_grow(gf_engine *e)
 	return 0;
 }
 
-static void nl_add(gf_engine *e, int32_t i, int32_t j)
+void nlist_add(gf_engine *e, int32_t i, int32_t j)
 {
 	int16_t v;
 	int rc = 0;
@@ -308,7 +308,7 @@ static void nl_add(gf_engine *e, int32_t i, int32_t j)
 			    "entries (out of memory, or the disks overlap)", e->d[i].id, e->nln[i]);
 }
 
-static void nl_remove(gf_engine *e, int32_t i, int32_t j)
+void nlist_remove(gf_engine *e, int32_t i, int32_t j)
 {
 	int32_t k = e->nln[i];
 	if (e->nlw) {
@@ -355,8 +355,8 @@ static inline int nl_near_sheared(const gf_engine *e, const struct nl_ctr *a, co
 static inline void nl_pair(gf_engine *e, int32_t i, int32_t j)
 {
 	if (e->gamma > 0 ? nl_near_sheared(e, &e->nl_c[i], &e->nl_c[j]) : nl_near(e, &e->nl_c[i], &e->nl_c[j])) {
-		nl_add(e, i, j);
-		nl_add(e, j, i);
+		nlist_add(e, i, j);
+		nlist_add(e, j, i);
 	}
 }
 
@@ -440,7 +440,7 @@ void nlist_rebuild(gf_engine *e, int32_t i)
 {
 	int32_t v[NL_MAX + NL_SLOT], k = nlist_get(e, i, v);
 	for (int32_t q = 0; q < k; q++)
-		nl_remove(e, v[q], i);
+		nlist_remove(e, v[q], i);
 	nl_clear(e, i);
 	nl_centre(e, i);
 	int32_t c = cell_of_position(e, e->nl_c[i].x, e->nl_c[i].y, 0.0);

@@ -8,5 +8,7 @@ foreach t : ['collide', 'lees-edwards', 'calendar', 'engine', 'state', 'start', 
   if t == 'engine'
     # neighbour lists under shear against the brute force: its own test
     test('engine-sheared-lists', exe, args : ['sheared-lists'], suite : 'unit', timeout : 600)
+    # the compact neighbour-list storage: a model, and compact = wide (int32) lists
+    test('engine-lists-storage', exe, args : ['lists-storage'], suite : 'unit', timeout : 300)
   endif
 endforeach

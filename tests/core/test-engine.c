@@ -2,6 +2,7 @@
  * determinism; bookkeeping invariants. */
 #include <errno.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 #include "../check.h"
 #include "granflow/granflow.h"
@@ -257,6 +258,157 @@ static void mode_choice(void)
 	printf("mode choice: ok\n");
 }
 
+/* ---------------------------------------------- list storage (engine_nlist.c) */
+
+/* Chunks a compact list of nc entries takes beyond its slot. */
+static int32_t chunks_of(int32_t nc)
+{
+	return nc <= NL_SLOT ? 0 : 1 + chunks_of(nc - (NL_SLOT - 2));
+}
+
+/* The criterion as engine_nlist.c defines the lists (nl_near, nl_near_sheared). */
+static int criterion(const gf_engine *g, int32_t i, int32_t j)
+{
+	double ds = (double)g->nl_c[j].x - g->nl_c[i].x, dy = (double)g->nl_c[j].y - g->nl_c[i].y;
+	ds -= floor(ds + 0.5);
+	dy -= floor(dy + 0.5);
+	double t = g->gamma > 0 && dy != 0.0 ? -ds / dy : 0.0;
+	t = t < -0.5 ? -0.5 : t > 0.5 ? 0.5 : t;
+	double dx = ds + t * dy;
+	return dx * dx + dy * dy < g->nl_rc2;
+}
+
+/* Every list is exactly the criterion's set (no duplicates, not itself),
+ * and the pool's chunks are those the lists use plus the free list.
+ * Returns the longest list. */
+static int32_t check_lists(const gf_engine *g)
+{
+	uint8_t *in = calloc((size_t)g->n, 1);
+	int32_t v[NL_MAX + NL_SLOT], most = 0;
+	int64_t used = 0;
+	for (int32_t i = 0; i < g->n; i++) {
+		int32_t k = nlist_get(g, i, v);
+		most = k > most ? k : most;
+		used += chunks_of(k);
+		for (int32_t q = 0; q < k; q++) {
+			CHECKF(v[q] >= 0 && v[q] < g->n && v[q] != i && !in[v[q]], "list %d: entry %d is %d", i, q, v[q]);
+			in[v[q]] = 1;
+		}
+		for (int32_t j = 0; j < g->n; j++) {
+			CHECKF(in[j] == (j != i && criterion(g, i, j)), "list %d: %d %s", i, j, in[j] ? "listed, not near" : "near, not listed");
+			in[j] = 0;
+		}
+	}
+	if (!g->nlw) {
+		int64_t free_n = 0;
+		for (int32_t c = g->nlp_free; c >= 0; free_n++) {
+			CHECK(c < g->nlp_top && free_n <= g->nlp_top);
+			memcpy(&c, &g->nlp[(size_t)c * NL_SLOT + NL_SLOT - 2], sizeof(c));
+		}
+		CHECKF(used + free_n == g->nlp_top, "pool: %lld chunks in lists + %lld free != %d",
+		       (long long)used, (long long)free_n, g->nlp_top);
+	}
+	free(in);
+	return most;
+}
+
+/* One list against a model under random additions and removals, past
+ * NL_SLOT entries into chains of chunks (lists of up to ~100 here; the
+ * engine's own are 4-14): the order-free content and the pool's count. */
+static void list_model(void)
+{
+	gf_engine *g = make_mode(256, 0.8, 1.0, 0.0, 11, 0, GF_NEIGHBOUR_LISTS, 0.0);
+	uint8_t *model = calloc((size_t)g->n, 1);
+	int32_t v[NL_MAX + NL_SLOT], i = 17, k0 = g->nln[i], longest = 0;
+	CHECK(nlist_get(g, i, v) == k0);
+	for (int32_t q = 0; q < k0; q++)
+		model[v[q]] = 1;
+	uint64_t x = 88172645463325252ull;
+	for (int step = 0; step < 20000; step++) {
+		x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+		int32_t j = (int32_t)(x % (uint64_t)g->n), nm = 0;
+		for (int32_t q = 0; q < g->n; q++)
+			nm += model[q];
+		/* up to 60 entries in the first half, then about 77 (adds 30 %, removes 70 %) */
+		int grow = (int)((x >> 40) % 100) < (step < 10000 ? (nm < 60 ? 70 : 0) : 30);
+		if (j == i)
+			continue;
+		if (grow && !model[j]) {
+			nlist_add(g, i, j);
+			model[j] = 1;
+		} else if (!grow && model[j]) {
+			nlist_remove(g, i, j);
+			model[j] = 0;
+		}
+		int32_t k = nlist_get(g, i, v), seen = 0;
+		for (int32_t q = 0; q < k; q++) {
+			CHECKF(model[v[q]], "step %d: %d listed, not in the model", step, v[q]);
+			seen++;
+		}
+		nm = 0;
+		for (int32_t q = 0; q < g->n; q++)
+			nm += model[q];
+		CHECKF(seen == nm && k == g->nln[i], "step %d: %d listed, %d in the model", step, seen, nm);
+		longest = k > longest ? k : longest;
+	}
+	/* the pool: what the lists hold plus the free list (the other lists as built) */
+	int64_t used = 0, free_n = 0;
+	for (int32_t q = 0; q < g->n; q++)
+		used += chunks_of(g->nln[q]);
+	for (int32_t c = g->nlp_free; c >= 0; free_n++)
+		memcpy(&c, &g->nlp[(size_t)c * NL_SLOT + NL_SLOT - 2], sizeof(c));
+	CHECKF(used + free_n == g->nlp_top, "pool: %lld + %lld != %d", (long long)used, (long long)free_n, g->nlp_top);
+	CHECK(longest >= 40);
+	printf("list model: 2e4 additions and removals, lists of up to %d, pool consistent\n", longest);
+	free(model);
+	gf_engine_free(g);
+}
+
+/* The compact lists against the wide ones: two copies of a state, one
+ * with entries allowed only within +-nl_span = 2 of their disk (so every
+ * list turns wide at its full build), then allowed all again (compact
+ * from the next full build), run the same events; every list equals the
+ * criterion's set throughout. */
+static void lists_storage(int64_t n, double nu, double e, double rate, int neighbour)
+{
+	gf_engine *a = make_mode(n, nu, e, rate, 21, 0, neighbour, 0.0);
+	gf_engine *b = make_mode(n, nu, e, rate, 21, 0, neighbour, 0.0);
+	CHECK(a->nlist && b->nlist);
+	b->nl_span = 2;
+	engine_resync(a);
+	engine_resync(b);
+	CHECK(b->nlw && !a->nlw);
+	int32_t most = 0, wide = 0;
+	for (int k = 0; k < 12; k++) {
+		CHECK(gf_engine_advance(a, 3 * (uint64_t)n, INFINITY) == 0);
+		CHECK(gf_engine_advance(b, 3 * (uint64_t)n, INFINITY) == 0);
+		CHECKF(gf_engine_digest(a) == gf_engine_digest(b), "N=%lld nu=%g rate=%g: compact and wide "
+		       "lists differ after %d x 3N collisions", (long long)n, nu, rate, k + 1);
+		wide += b->nlw != NULL;
+		if (k == 5) {   /* every entry fits again: compact from the next full build */
+			b->nl_span = INT16_MAX;
+			engine_resync(a);
+			engine_resync(b);
+			CHECK(!b->nlw);
+		}
+		int32_t m = check_lists(a);
+		check_lists(b);
+		most = m > most ? m : most;
+	}
+	printf("lists N=%lld nu=%.2f rate=%g: compact = wide over 36N collisions (%d of 12 checks wide), "
+	       "then compact, lists of up to %d, each the criterion's set\n", (long long)n, nu, rate, wide, most);
+	gf_engine_free(a); gf_engine_free(b);
+}
+
+static void list_storage_tests(void)
+{
+	list_model();
+	lists_storage(1024, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO);
+	lists_storage(1024, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS);   /* exits often */
+	lists_storage(1024, 0.8, 0.7, 1.0, GF_NEIGHBOUR_AUTO);    /* under shear: longer lists */
+	lists_storage(1024, 0.72, 0.9, 5.0, GF_NEIGHBOUR_AUTO);
+}
+
 /* Neighbour lists under shear against the brute force (its own test in
  * tests/core/meson.build, `test-engine sheared-lists`: the brute force
  * under shear is the costly one): inelastic with TC at nu = 0.8 and 0.72;
@@ -277,6 +429,10 @@ static void sheared_lists(void)
 
 int main(int argc, char **argv)
 {
+	if (argc == 2 && !strcmp(argv[1], "lists-storage")) {
+		list_storage_tests();
+		return 0;
+	}
 	if (argc == 2 && !strcmp(argv[1], "sheared-lists")) {
 		sheared_lists();   /* (a failed check exits) */
 		return 0;

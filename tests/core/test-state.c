@@ -415,6 +415,71 @@ static void copy_by_name(gf_state *src, gf_state *dst)
  * Without shear, a format-4 state of the same scene (cell mode, as every
  * format-4 writer ran) loads in cell mode and goes on as the run in cell
  * mode does. */
+/* The saved list centres made doubles that are not floats (as an earlier
+ * build saved them): each moved by -2^-27, 0 or 2^-27. */
+static void unround_centres(gf_state *st, void *ctx)
+{
+	(void)ctx;
+	for (size_t k = 0; k < gf_state_count(st); k++) {
+		gf_field *f = gf_state_at(st, k);
+		if (strcmp(f->module, "disks") || strcmp(f->name, "list_centre"))
+			continue;
+		double *v = f->data;
+		for (uint64_t q = 0; q < gf_field_count(f); q++)
+			v[q] += ldexp((double)(q % 3) - 1.0, -27);
+		return;
+	}
+	CHECKF(0, "no field disks/list_centre");
+}
+
+/* How many saved list centres are not floats. */
+static uint64_t centres_not_float(const gf_run *r)
+{
+	gf_state *st;
+	CHECK(gf_state_save(r, &st) == 0);
+	uint64_t bad = 0;
+	for (size_t k = 0; k < gf_state_count(st); k++) {
+		gf_field *f = gf_state_at(st, k);
+		if (!strcmp(f->module, "disks") && !strcmp(f->name, "list_centre"))
+			for (uint64_t q = 0; q < gf_field_count(f); q++)
+				bad += ((double *)f->data)[q] != (double)(float)((double *)f->data)[q];
+	}
+	gf_state_free(st);
+	return bad;
+}
+
+/* A state with double list centres (an earlier build's) loads with its
+ * centres rounded: its digest and a save before it runs are the state's as
+ * loaded; it then runs with the floats, the next collision always the
+ * brute force's. */
+static void double_centres(const gf_scene *s, const gf_run *a, double rate)
+{
+	char err[512];
+	gf_run *b, *c;
+	CHECK(centres_not_float(a) == 0);
+	CHECKF(copy_run(s, a, &b, err, sizeof(err), unround_centres, NULL) == 0, "%s", err);
+	CHECK(gf_run_engine(b)->nl_c_saved && centres_not_float(b) > 0);
+	CHECKF(copy_run(s, b, &c, err, sizeof(err), NULL, NULL) == 0, "%s", err);
+	CHECK(gf_run_digest(c) == gf_run_digest(b) && gf_run_digest(b) != gf_run_digest(a));
+	gf_engine *g = gf_run_engine(b);
+	int mism = 0;
+	for (int k = 0; k < 2000; k++) {   /* (the brute force is O(N^2): 2e3 of them) */
+		int64_t bi, bj, ei, ej;
+		double tb = gf_engine_bruteforce_next(g, &bi, &bj);
+		CHECK(gf_engine_advance(g, 1, INFINITY) == 0);
+		double te = gf_engine_last_collision(g, &ei, &ej);
+		if (ei > ej) { int64_t t = ei; ei = ej; ej = t; }
+		mism += !(bi == ei && bj == ej && fabs(tb - te) <= 1e-10 * (1.0 + fabs(tb)));
+	}
+	CHECKF(mism == 0, "double centres: %d of 2e3 collisions not the brute force's", mism);
+	CHECK(!g->nl_c_saved && centres_not_float(b) == 0);
+	CHECK(gf_engine_advance(gf_run_engine(c), 2000, INFINITY) == 0);
+	CHECK(gf_run_digest(c) == gf_run_digest(b));
+	printf("list state rate=%g: double centres (an earlier build's) loaded rounded, the state's digest "
+	       "kept until it runs, then 2e3 collisions as the brute force\n", rate);
+	gf_run_free(b); gf_run_free(c);
+}
+
 static void list_state(double rate, double e)
 {
 	gf_scene s;
@@ -436,6 +501,7 @@ static void list_state(double rate, double e)
 	CHECK(copy_run(&s, a, &d, err, sizeof(err), set_value, &ed) == -EINVAL);
 	CHECKF(strstr(err, "from its list centre") != NULL, "%s", err);
 	CHECK(d == (gf_run *)0x1);
+	double_centres(&s, a, rate);
 	if (rate > 0) {
 		printf("list state rate=%g e=%g: restored bit for bit over 9e4 collisions (digest %016llx), "
 		       "a far centre refused\n", rate, e, (unsigned long long)gf_run_digest(ref));
