@@ -156,6 +156,7 @@ struct gf_engine {
 	int16_t *nlp;        /* the pool: nlp_cap chunks of NL_SLOT, nlp_top used, free list nlp_free */
 	int32_t nlp_cap, nlp_top, nlp_free;
 	int32_t nl_span;     /* compact entries in [-nl_span - 1, nl_span]: 32767 (tests set less) */
+	int32_t nl_compact_min;   /* compact lists from this many disks: NL_COMPACT_MIN (tests: 1) */
 	int32_t *nlw;        /* wide: n lists of nl_cap storage indices, the last 4 the scan's padding */
 	int32_t nl_cap;
 	uint8_t *nln;        /* entries in each list */
@@ -236,6 +237,7 @@ void crossing_keep(gf_engine *e, int32_t i, const gf_pos *was);
 #define NL_SKIN_SHEAR 0.4    /* under shear (the criterion's area is 1 + 1/pi times larger;
                                 0.4 measured best of 0.3-0.5: docs/benchmarks-engine.md s. 11) */
 #define NL_SLOT 8            /* int16 entries per slot and pool chunk (one 16-byte load) */
+#define NL_COMPACT_MIN 16384 /* compact lists from this N (engine_nlist.c, compact_wanted) */
 #define NL_MAX 255           /* entries per list at most (nln are bytes) */
 #define NL_CENTRE_ERR 0x1p-25   /* the criterion's allowance for a centre rounded to float on
                                    loading a state that saved it as a double (engine_nlist.c) */

@@ -66,7 +66,8 @@ int nlist_wanted(const gf_engine *e)
 /* ------------------------------------------------------------- storage
  *
  * Compact lists (engine_nlist-inl.h has the node layout and the decoding):
- * 16 bytes of slot per disk hold lists of up to NL_SLOT entries (at
+ * from NL_COMPACT_MIN disks on (below, int32 lists as before: no
+ * decoding), 16 bytes of slot per disk hold lists of up to NL_SLOT entries (at
  * nu = 0.8 they hold 4-9, mean 6-7), longer ones continue in chunks of a
  * shared pool, so no list's length sets the room of all.  An entry is
  * j - i (mod n) in 16 bits; if one does not fit (n > 65536 and the pair
@@ -113,14 +114,35 @@ void nlist_free(gf_engine *e)
 	e->nl_cap = 0;
 }
 
+/* Compact lists for this many disks and more: below, the arrays fit in
+ * the L2 cache either way and reading int32 entries in place saves the
+ * decoding (~20 instructions per prediction, +3 % per collision at
+ * N = 1024; docs/benchmarks-engine.md section 15). */
+static int compact_wanted(const gf_engine *e)
+{
+	return e->n >= e->nl_compact_min;
+}
+
+static int wide_alloc(gf_engine *e)
+{
+	compact_free(e);
+	free(e->nlw);
+	e->nl_cap = NL_CAP0;
+	e->nlw = big_alloc(sizeof(*e->nlw) * (size_t)e->n * NL_CAP0);
+	return e->nlw ? 0 : -ENOMEM;
+}
+
 int nlist_alloc(gf_engine *e)
 {
 	nlist_free(e);
 	if (!e->nl_span)
 		e->nl_span = INT16_MAX;
+	if (!e->nl_compact_min)
+		e->nl_compact_min = NL_COMPACT_MIN;
 	e->nln = calloc((size_t)e->n, 1);
 	e->nl_c = big_alloc(sizeof(*e->nl_c) * (size_t)e->n);
-	return compact_alloc(e) == 0 && e->nln && e->nl_c ? 0 : -ENOMEM;
+	int rc = compact_wanted(e) ? compact_alloc(e) : wide_alloc(e);
+	return rc == 0 && e->nln && e->nl_c ? 0 : -ENOMEM;
 }
 
 static inline int16_t *nl_chunk(const gf_engine *e, uint32_t c)
@@ -351,12 +373,28 @@ static inline int nl_near_sheared(const gf_engine *e, const struct nl_ctr *a, co
 	return dx * dx + dy * dy < e->nl_rc2;
 }
 
+/* nlist_add, its usual cases inline (a list with room: in its slot if
+ * compact; the full build at each synchronisation makes ~7 per disk). */
+static inline void nl_add(gf_engine *e, int32_t i, int32_t j)
+{
+	int32_t nc = e->nln[i];
+	int16_t v;
+	if (e->nlw && nc + 4 < e->nl_cap) {
+		e->nlw[(size_t)i * e->nl_cap + nc] = j;
+		e->nln[i] = (uint8_t)(nc + 1);
+	} else if (!e->nlw && nc < NL_SLOT && nl_encode(e, i, j, &v)) {
+		e->nls[(size_t)i * NL_SLOT + nc] = v;
+		e->nln[i] = (uint8_t)(nc + 1);
+	} else
+		nlist_add(e, i, j);
+}
+
 /* The pair (i, j) into both lists if their centres are near. */
 static inline void nl_pair(gf_engine *e, int32_t i, int32_t j)
 {
 	if (e->gamma > 0 ? nl_near_sheared(e, &e->nl_c[i], &e->nl_c[j]) : nl_near(e, &e->nl_c[i], &e->nl_c[j])) {
-		nlist_add(e, i, j);
-		nlist_add(e, j, i);
+		nl_add(e, i, j);
+		nl_add(e, j, i);
 	}
 }
 
@@ -383,13 +421,17 @@ void nlist_build_all(gf_engine *e)
 {
 	memset(e->nln, 0, (size_t)e->n);
 	nlist_drop_saved(e);
-	if (e->nlw) {   /* wide since an entry did not fit: compact again, if they all do now */
+	/* wide since an entry did not fit: compact again, if they all do now */
+	int want = compact_wanted(e), rc = 0;
+	if (want && e->nlw) {
 		free(e->nlw);
 		e->nlw = NULL;
-		if (compact_alloc(e) < 0) {
-			engine_fail(e, ENOMEM, "out of memory for the neighbour lists");
-			return;
-		}
+		rc = compact_alloc(e);
+	} else if (!want && !e->nlw)
+		rc = wide_alloc(e);
+	if (rc < 0) {
+		engine_fail(e, ENOMEM, "out of memory for the neighbour lists");
+		return;
 	}
 	e->nlp_top = 0;
 	e->nlp_free = -1;

@@ -293,7 +293,7 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists)
 			 * scan's padding) */
 			best = lists == 2 ? exit_time_sheared(e, di, &e->nl_c[i]) : exit_time(e, di, &e->nl_c[i]);
 			type = EV_EXIT;
-			if (__builtin_expect(e->nlw != NULL, 0)) {
+			if (e->nlw) {
 				cand = &e->nlw[(size_t)i * e->nl_cap];
 				nc = e->nln[i];
 			} else

@@ -318,6 +318,9 @@ static int32_t check_lists(const gf_engine *g)
 static void list_model(void)
 {
 	gf_engine *g = make_mode(256, 0.8, 1.0, 0.0, 11, 0, GF_NEIGHBOUR_LISTS, 0.0);
+	g->nl_compact_min = 1;   /* compact lists at any N */
+	engine_resync(g);
+	CHECK(!g->nlw);
 	uint8_t *model = calloc((size_t)g->n, 1);
 	int32_t v[NL_MAX + NL_SLOT], i = 17, k0 = g->nln[i], longest = 0;
 	CHECK(nlist_get(g, i, v) == k0);
@@ -364,40 +367,60 @@ static void list_model(void)
 	gf_engine_free(g);
 }
 
-/* The compact lists against the wide ones: two copies of a state, one
- * with entries allowed only within +-nl_span = 2 of their disk (so every
- * list turns wide at its full build), then allowed all again (compact
- * from the next full build), run the same events; every list equals the
- * criterion's set throughout. */
+/* The compact lists against the wide ones: three copies of a state, one
+ * with compact lists, one with the wide (int32) ones that N < NL_COMPACT_MIN
+ * runs, one compact but with entries allowed only within +-nl_span = 2 of
+ * their disk (so every list turns wide at its full build), then allowed all
+ * again (compact from the next full build); they run the same events, and
+ * every list equals the criterion's set throughout. */
 static void lists_storage(int64_t n, double nu, double e, double rate, int neighbour)
 {
 	gf_engine *a = make_mode(n, nu, e, rate, 21, 0, neighbour, 0.0);
 	gf_engine *b = make_mode(n, nu, e, rate, 21, 0, neighbour, 0.0);
-	CHECK(a->nlist && b->nlist);
-	b->nl_span = 2;
+	gf_engine *c = make_mode(n, nu, e, rate, 21, 0, neighbour, 0.0);
+	CHECK(a->nlist && b->nlist && c->nlist && n < NL_COMPACT_MIN && b->nlw);
+	a->nl_compact_min = c->nl_compact_min = 1;
+	c->nl_span = 2;
 	engine_resync(a);
 	engine_resync(b);
-	CHECK(b->nlw && !a->nlw);
+	engine_resync(c);
+	CHECK(!a->nlw && b->nlw && c->nlw);
 	int32_t most = 0, wide = 0;
 	for (int k = 0; k < 12; k++) {
 		CHECK(gf_engine_advance(a, 3 * (uint64_t)n, INFINITY) == 0);
 		CHECK(gf_engine_advance(b, 3 * (uint64_t)n, INFINITY) == 0);
-		CHECKF(gf_engine_digest(a) == gf_engine_digest(b), "N=%lld nu=%g rate=%g: compact and wide "
-		       "lists differ after %d x 3N collisions", (long long)n, nu, rate, k + 1);
-		wide += b->nlw != NULL;
+		CHECK(gf_engine_advance(c, 3 * (uint64_t)n, INFINITY) == 0);
+		CHECKF(gf_engine_digest(a) == gf_engine_digest(b) && gf_engine_digest(a) == gf_engine_digest(c),
+		       "N=%lld nu=%g rate=%g: compact and wide lists differ after %d x 3N collisions",
+		       (long long)n, nu, rate, k + 1);
+		wide += c->nlw != NULL;
 		if (k == 5) {   /* every entry fits again: compact from the next full build */
-			b->nl_span = INT16_MAX;
+			c->nl_span = INT16_MAX;
 			engine_resync(a);
 			engine_resync(b);
-			CHECK(!b->nlw);
+			engine_resync(c);
+			CHECK(!c->nlw);
 		}
 		int32_t m = check_lists(a);
 		check_lists(b);
+		check_lists(c);
 		most = m > most ? m : most;
 	}
-	printf("lists N=%lld nu=%.2f rate=%g: compact = wide over 36N collisions (%d of 12 checks wide), "
-	       "then compact, lists of up to %d, each the criterion's set\n", (long long)n, nu, rate, wide, most);
-	gf_engine_free(a); gf_engine_free(b);
+	printf("lists N=%lld nu=%.2f rate=%g: compact = wide over 36N collisions (the narrow one wide "
+	       "at %d of 12 checks, then compact), lists of up to %d, each the criterion's set\n",
+	       (long long)n, nu, rate, wide, most);
+	gf_engine_free(a); gf_engine_free(b); gf_engine_free(c);
+}
+
+/* The brute force with compact lists (the brute-force cases of the
+ * engine tests are small N, which runs wide lists). */
+static void compact_against_bruteforce(int64_t n, double nu, double e, double rate, int steps)
+{
+	gf_engine *g = make_mode(n, nu, e, rate, 31 + (uint64_t)n, 0, GF_NEIGHBOUR_AUTO, rate > 0 ? 1e-4 : 0.0);
+	g->nl_compact_min = 1;
+	engine_resync(g);
+	CHECK(g->nlist && !g->nlw);
+	bruteforce_steps(g, n, nu, e, rate, steps, 0);   /* (frees g) */
 }
 
 static void list_storage_tests(void)
@@ -407,6 +430,8 @@ static void list_storage_tests(void)
 	lists_storage(1024, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS);   /* exits often */
 	lists_storage(1024, 0.8, 0.7, 1.0, GF_NEIGHBOUR_AUTO);    /* under shear: longer lists */
 	lists_storage(1024, 0.72, 0.9, 5.0, GF_NEIGHBOUR_AUTO);
+	compact_against_bruteforce(256, 0.8, 1.0, 0.0, 20000);
+	compact_against_bruteforce(256, 0.8, 0.7, 1.0, 20000);
 }
 
 /* Neighbour lists under shear against the brute force (its own test in
