@@ -278,6 +278,18 @@ static int criterion(const gf_engine *g, int32_t i, int32_t j)
 	return dx * dx + dy * dy < g->nl_rc2;
 }
 
+/* The pool's chunks are the `used` the lists hold plus the free list. */
+static void pool_check(const gf_engine *g, int64_t used)
+{
+	int64_t free_n = 0;
+	for (int32_t c = g->nlp_free; c >= 0; free_n++) {
+		CHECK(c < g->nlp_top && free_n <= g->nlp_top);
+		memcpy(&c, &g->nlp[(size_t)c * NL_SLOT + NL_SLOT - 2], sizeof(c));
+	}
+	CHECKF(used + free_n == g->nlp_top, "pool: %lld chunks in lists + %lld free != %d",
+	       (long long)used, (long long)free_n, g->nlp_top);
+}
+
 /* Every list is exactly the criterion's set (no duplicates, not itself),
  * and the pool's chunks are those the lists use plus the free list.
  * Returns the longest list. */
@@ -299,15 +311,8 @@ static int32_t check_lists(const gf_engine *g)
 			in[j] = 0;
 		}
 	}
-	if (!g->nlw) {
-		int64_t free_n = 0;
-		for (int32_t c = g->nlp_free; c >= 0; free_n++) {
-			CHECK(c < g->nlp_top && free_n <= g->nlp_top);
-			memcpy(&c, &g->nlp[(size_t)c * NL_SLOT + NL_SLOT - 2], sizeof(c));
-		}
-		CHECKF(used + free_n == g->nlp_top, "pool: %lld chunks in lists + %lld free != %d",
-		       (long long)used, (long long)free_n, g->nlp_top);
-	}
+	if (!g->nlw)
+		pool_check(g, used);
 	free(in);
 	return most;
 }
@@ -355,12 +360,10 @@ static void list_model(void)
 		longest = k > longest ? k : longest;
 	}
 	/* the pool: what the lists hold plus the free list (the other lists as built) */
-	int64_t used = 0, free_n = 0;
+	int64_t used = 0;
 	for (int32_t q = 0; q < g->n; q++)
 		used += chunks_of(g->nln[q]);
-	for (int32_t c = g->nlp_free; c >= 0; free_n++)
-		memcpy(&c, &g->nlp[(size_t)c * NL_SLOT + NL_SLOT - 2], sizeof(c));
-	CHECKF(used + free_n == g->nlp_top, "pool: %lld + %lld != %d", (long long)used, (long long)free_n, g->nlp_top);
+	pool_check(g, used);
 	CHECK(longest >= 40);
 	printf("list model: 2e4 additions and removals, lists of up to %d, pool consistent\n", longest);
 	free(model);
