@@ -212,6 +212,7 @@ static int compact_add(gf_engine *e, int32_t i, int16_t v)
 		int32_t c = chunk_get(e);
 		if (c < 0)
 			return -ENOMEM;
+		node = nl_node(e, i, nc - 1, nc, &at);   /* (it may be a chunk: the pool may have moved) */
 		int16_t *ch = nl_chunk(e, (uint32_t)c);
 		ch[0] = node[NL_SLOT - 2];
 		ch[1] = node[NL_SLOT - 1];

@@ -317,9 +317,11 @@ static int32_t check_lists(const gf_engine *g)
 	return most;
 }
 
-/* One list against a model under random additions and removals, past
+/* Lists against a model under random additions and removals, past
  * NL_SLOT entries into chains of chunks (lists of up to ~100 here; the
- * engine's own are 4-14): the order-free content and the pool's count. */
+ * engine's own are 3-10): eight disks' lists in turn, so that the pool
+ * (64 chunks at first) grows while a list's last node is a chunk; the
+ * order-free content and the pool's count. */
 static void list_model(void)
 {
 	gf_engine *g = make_mode(256, 0.8, 1.0, 0.0, 11, 0, GF_NEIGHBOUR_LISTS, 0.0);
@@ -327,45 +329,50 @@ static void list_model(void)
 	engine_resync(g);
 	CHECK(!g->nlw);
 	uint8_t *model = calloc((size_t)g->n, 1);
-	int32_t v[NL_MAX + NL_SLOT], i = 17, k0 = g->nln[i], longest = 0;
-	CHECK(nlist_get(g, i, v) == k0);
-	for (int32_t q = 0; q < k0; q++)
-		model[v[q]] = 1;
+	int32_t v[NL_MAX + NL_SLOT], longest = 0, cap0 = g->nlp_cap;
 	uint64_t x = 88172645463325252ull;
-	for (int step = 0; step < 20000; step++) {
-		x ^= x << 13; x ^= x >> 7; x ^= x << 17;
-		int32_t j = (int32_t)(x % (uint64_t)g->n), nm = 0;
-		for (int32_t q = 0; q < g->n; q++)
-			nm += model[q];
-		/* up to 60 entries in the first half, then about 77 (adds 30 %, removes 70 %) */
-		int grow = (int)((x >> 40) % 100) < (step < 10000 ? (nm < 60 ? 70 : 0) : 30);
-		if (j == i)
-			continue;
-		if (grow && !model[j]) {
-			nlist_add(g, i, j);
-			model[j] = 1;
-		} else if (!grow && model[j]) {
-			nlist_remove(g, i, j);
-			model[j] = 0;
+	for (int32_t i = 17; i < 17 + 8 * 29; i += 29) {
+		int32_t k0 = g->nln[i];
+		memset(model, 0, (size_t)g->n);
+		CHECK(nlist_get(g, i, v) == k0);
+		for (int32_t q = 0; q < k0; q++)
+			model[v[q]] = 1;
+		for (int step = 0; step < 4000; step++) {
+			x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+			int32_t j = (int32_t)(x % (uint64_t)g->n), nm = 0;
+			for (int32_t q = 0; q < g->n; q++)
+				nm += model[q];
+			/* up to 100 entries first, then about 77 (adds 30 %, removes 70 %) */
+			int grow = (int)((x >> 40) % 100) < (step < 2000 ? (nm < 100 ? 70 : 0) : 30);
+			if (j == i)
+				continue;
+			if (grow && !model[j]) {
+				nlist_add(g, i, j);
+				model[j] = 1;
+			} else if (!grow && model[j]) {
+				nlist_remove(g, i, j);
+				model[j] = 0;
+			}
+			int32_t k = nlist_get(g, i, v), seen = 0;
+			for (int32_t q = 0; q < k; q++) {
+				CHECKF(model[v[q]], "disk %d step %d: %d listed, not in the model", i, step, v[q]);
+				seen++;
+			}
+			nm = 0;
+			for (int32_t q = 0; q < g->n; q++)
+				nm += model[q];
+			CHECKF(seen == nm && k == g->nln[i], "disk %d step %d: %d listed, %d in the model", i, step, seen, nm);
+			longest = k > longest ? k : longest;
 		}
-		int32_t k = nlist_get(g, i, v), seen = 0;
-		for (int32_t q = 0; q < k; q++) {
-			CHECKF(model[v[q]], "step %d: %d listed, not in the model", step, v[q]);
-			seen++;
-		}
-		nm = 0;
-		for (int32_t q = 0; q < g->n; q++)
-			nm += model[q];
-		CHECKF(seen == nm && k == g->nln[i], "step %d: %d listed, %d in the model", step, seen, nm);
-		longest = k > longest ? k : longest;
 	}
 	/* the pool: what the lists hold plus the free list (the other lists as built) */
 	int64_t used = 0;
 	for (int32_t q = 0; q < g->n; q++)
 		used += chunks_of(g->nln[q]);
 	pool_check(g, used);
-	CHECK(longest >= 40);
-	printf("list model: 2e4 additions and removals, lists of up to %d, pool consistent\n", longest);
+	CHECK(longest >= 90 && g->nlp_cap > cap0);
+	printf("list model: 8 x 4000 additions and removals, lists of up to %d, the pool grown from %d "
+	       "to %d chunks, consistent\n", longest, cap0, g->nlp_cap);
 	free(model);
 	gf_engine_free(g);
 }
