@@ -102,6 +102,27 @@ static void lists_against_bruteforce(int64_t n, double nu, double e, double tc, 
 	bruteforce_steps(g, n, nu, e, 0.0, steps, 0);   /* (frees g) */
 }
 
+/* The re-bases without shear in list mode against the brute force, one
+ * every `per_disk` collisions per disk (gf_engine_config.rebase_every):
+ * keeping the lists (and centres) through them, and, with resort set,
+ * re-sorting the storage and building every list anew at each, as above
+ * 4096 disks (e->resort_lists, engine_new.c). */
+static void lists_rebase_bruteforce(int64_t n, double nu, int per_disk, int resort, int steps)
+{
+	gf_engine_config c = {
+		.n = n, .area_fraction = nu, .restitution = 1.0, .temperature = 1.0, .melt = 5,
+		.init = GF_INIT_RANDOM, .seed = 2468 + (uint64_t)n, .acc_flags = GF_ACC_KINETIC,
+		.rebase_every = (uint64_t)per_disk * (uint64_t)n,
+	};
+	char err[512];
+	gf_engine *g = NULL;
+	CHECKF(gf_engine_new(&c, &g, err, sizeof(err)) == 0, "gf_engine_new: %s", err);
+	CHECK(g->nlist && g->rebase_every == c.rebase_every && !g->resort_lists);   /* (N = 64: kept) */
+	g->resort_lists = resort;
+	printf("lists, a re-base every %d N collisions, %s: ", per_disk, resort ? "re-sorted" : "lists kept");
+	bruteforce_steps(g, n, nu, 1.0, 0.0, steps, 0);   /* (frees g) */
+}
+
 /* Under shear: the lists across the Lees-Edwards edge hold the image
  * whose lab offset drifts with tau.  Counts the pairs of lists that meet
  * across the edge (their centres' y more than 1/2 apart) at the start, and
@@ -202,6 +223,26 @@ static void scans_agree(int64_t n, double nu, double e, double rate, int neighbo
 	gf_engine_free(a); gf_engine_free(b);
 }
 
+/* An overlapping approaching pair is an error, from either scan and in
+ * every mode (the AVX2 scan tests for it per group, off its usual path):
+ * disk 1 moved to 0.9 sigma beside disk 0, moving towards it. */
+static void overlap_reported(double nu, double rate, int neighbour, int simd)
+{
+	gf_engine *g = make_mode(256, nu, 1.0, rate, 11, 0, neighbour, 0.0);
+	engine_set_simd(g, simd);
+	engine_sync(g, g->now, 0.0);
+	gf_pos *a = &g->p[0], *b = &g->p[1];
+	b->x = a->x + 0.9 * g->sigma;
+	b->y = a->y;
+	b->vx = a->vx - 1.0;
+	b->vy = a->vy;
+	engine_rebuild(g);
+	CHECKF(gf_engine_advance(g, 10, INFINITY) == -GF_EOVERLAP && strstr(g->err, "overlap"),
+	       "nu=%g rate=%g %s, %s scan: an overlap not reported (%s)", nu, rate,
+	       g->nlist ? "lists" : "cells", simd ? "AVX2" : "scalar", g->err);
+	gf_engine_free(g);
+}
+
 /* Momentum (peculiar) stays zero; the O(1) kinetic sums equal a direct sum. */
 static void invariants(double rate)
 {
@@ -255,6 +296,18 @@ static void mode_choice(void)
 	char err[512];
 	gf_engine *g = NULL;
 	CHECK(gf_engine_new(&bad, &g, err, sizeof(err)) == -EINVAL && !g);
+	/* the re-base interval: 0 the default, at most GF_REBASE_MAX_PER_DISK N */
+	bad.neighbour = GF_NEIGHBOUR_AUTO;
+	bad.shear_rate = 0.0;
+	bad.rebase_every = GF_REBASE_MAX_PER_DISK * 1024 + 1;
+	CHECK(gf_engine_new(&bad, &g, err, sizeof(err)) == -EINVAL && !g);
+	CHECKF(strstr(err, "rebase_every") != NULL, "%s", err);
+	for (uint64_t every = 0; every <= GF_REBASE_MAX_PER_DISK * 1024; every += GF_REBASE_MAX_PER_DISK * 1024) {
+		bad.rebase_every = every;
+		CHECKF(gf_engine_new(&bad, &g, err, sizeof(err)) == 0, "%s", err);
+		CHECK(g->rebase_every == (every ? every : GF_REBASE_PER_DISK * 1024));
+		g = gf_engine_free(g);
+	}
 	printf("mode choice: ok\n");
 }
 
@@ -489,6 +542,13 @@ int main(int argc, char **argv)
 	scans_agree(2000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO);    /* lists */
 	scans_agree(2000, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS);
 	scans_agree(500, 0.3, 0.9, 1.0, GF_NEIGHBOUR_AUTO);
+	for (int simd = 0; simd <= 1; simd++) {
+		overlap_reported(0.5, 0.0, GF_NEIGHBOUR_AUTO, simd);   /* cells */
+		overlap_reported(0.5, 1.0, GF_NEIGHBOUR_AUTO, simd);   /* cells under shear */
+		overlap_reported(0.8, 0.0, GF_NEIGHBOUR_AUTO, simd);   /* lists */
+		overlap_reported(0.8, 1.0, GF_NEIGHBOUR_AUTO, simd);   /* lists under shear */
+	}
+	printf("overlaps: reported by both scans in every mode\n");
 	mode_choice();
 	/* neighbour lists: elastic at the auto rule's densities and forced at
 	 * 0.5 (an exit every few predictions), inelastic with TC */
@@ -497,6 +557,8 @@ int main(int argc, char **argv)
 	lists_against_bruteforce(64, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS, 100000);
 	lists_against_bruteforce(64, 0.75, 0.98, 0.05, GF_NEIGHBOUR_AUTO, 100000);   /* cools: to t ~ 1e8 */
 	lists_against_bruteforce(256, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 20000);
+	lists_rebase_bruteforce(64, 0.8, 1, 0, 100000);   /* 1562 re-bases */
+	lists_rebase_bruteforce(64, 0.8, 3, 1, 100000);
 	invariants(1.0);
 	invariants(0.0);
 	time_limit();
