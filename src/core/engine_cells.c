@@ -39,11 +39,15 @@ int cells_alloc(gf_engine *e)
 	return e->cellv && e->cnt ? 0 : -ENOMEM;
 }
 
-/* A cell of a capped grid is full: twice the room in every cell (at most
- * 255, the counts are bytes), the disks kept in their cells and order. */
+/* A cell of a capped grid is full: more room in every cell (2 more up to
+ * 8, then twice; at most 255, the counts are bytes), the disks kept in
+ * their cells and order.  (List mode at nu = 0.8: a few of 10^6 cells of
+ * 1.6 sigma hold 5 centres; 6 slots a cell are 9.6 bytes a disk, 8 were
+ * 12.6: docs/benchmarks-engine.md section 15.) */
 static int cells_grow(gf_engine *e)
 {
-	int32_t cap = e->ccap * 2 > 255 ? 255 : e->ccap * 2;
+	int32_t want = e->ccap < 8 ? e->ccap + 2 : e->ccap * 2;
+	int32_t cap = want > 255 ? 255 : want;
 	size_t nc = (size_t)e->ncol * (size_t)e->nrow;
 	if (cap <= e->ccap)
 		return -ENOSPC;
