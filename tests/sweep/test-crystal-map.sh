@@ -1,7 +1,7 @@
 #!/bin/bash
 # test-crystal-map.sh GRANFLOWD GRANFLOW_SWEEP CRYSTAL-MAP-QUICK.yaml - the quick
 # crystallization map (etc/granflow/sweeps/crystal-map-quick.yaml: N = 256,
-# nu in {0.75, 0.8} x e in {0.7, 0.9}, 3 seeds, to t = 40 or until the crystal
+# nu in {0.75, 0.8} x e in {0.7, 0.9}, 3 seeds, to t = 200 or until the crystal
 # has held 10) through the local pool, then, recounted by brute force from each
 # point's results.h5 (not through the package's table code):
 #  - crystal_map.csv's counts, fractions, onsets and orientations per cell
@@ -10,9 +10,9 @@
 #    crystal-state series (/observables/crystal_state, every sample) is scanned
 #    for episodes (crystal samples at most 1 strain unit apart); a point stopped
 #    with stop_reason "crystal" ends at the first sample whose episode has held
-#    >= 10, before t = 40, with @onset that episode's first sample; every other
-#    point has no such sample and ran to t >= 40 (stop_reason until_time);
-#  - the map has both outcomes (a crystal stop and a run to t = 40), and
+#    >= 10, before t = 200, with @onset that episode's first sample; every other
+#    point has no such sample and ran to t >= 200 (stop_reason until_time);
+#  - the map has both outcomes (a crystal stop and a run to t = 200), and
 #    figures writes crystal_map.png (800 x 600) with its CSV;
 #  - one point of each outcome, run again with snapshots and resumed from one
 #    before its end, ends with the same digest at the same time for the same
