@@ -236,7 +236,11 @@ void engine_rebuild(gf_engine *e)
 		for (int32_t i = 0; i < e->n; i++) {
 			gf_pos *p = &e->p[i];
 			le_wrap(&p->x, &p->y, &p->vx, tau, e->gamma);
-			e->d[i].cell = cell_of_position(e, p->x, p->y, tau);
+			/* list mode: the cell of the centre as nl_centre stores it
+			 * (floats), the one nlist_rebuild and nlist_restore find */
+			e->d[i].cell = e->nlist ? cell_of_position(e, nl_float(e->gamma > 0 ? le_wrap1(p->x - tau * p->y) : p->x),
+								  nl_float(p->y), 0.0)
+					     : cell_of_position(e, p->x, p->y, tau);
 		}
 		xo_clear(e);   /* every crossing from the positions now */
 		resort_by_cell(e);
@@ -373,7 +377,8 @@ static inline void prefetch_next(gf_engine *e)
 			__builtin_prefetch(&e->p[d->ev_partner]);
 		}
 		if (e->nlist) {
-			__builtin_prefetch(&e->nl[(size_t)nx * e->nl_cap]);
+			__builtin_prefetch(e->nlw ? (const void *)&e->nlw[(size_t)nx * e->nl_cap]
+					   : (const void *)&e->nls[(size_t)nx * NL_SLOT]);
 			__builtin_prefetch(&e->nl_c[nx]);
 		}
 	}
@@ -384,6 +389,8 @@ int engine_run(gf_engine *e, uint64_t max_collisions, double max_time)
 {
 	if (e->failed)
 		return -e->failed;
+	if (e->nl_c_saved)   /* a loaded state's double centres: the floats from here on */
+		nlist_drop_saved(e);
 	uint64_t target = max_collisions > UINT64_MAX - e->ncollisions ? UINT64_MAX
 			  : e->ncollisions + max_collisions;
 	/* events without a collision: crossings and stale pops are a few per

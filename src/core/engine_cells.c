@@ -39,11 +39,15 @@ int cells_alloc(gf_engine *e)
 	return e->cellv && e->cnt ? 0 : -ENOMEM;
 }
 
-/* A cell of a capped grid is full: twice the room in every cell (at most
- * 255, the counts are bytes), the disks kept in their cells and order. */
+/* A cell of a capped grid is full: more room in every cell (2 more up to
+ * 8, then twice; at most 255, the counts are bytes), the disks kept in
+ * their cells and order.  (List mode at nu = 0.8: a few of 10^6 cells of
+ * 1.6 sigma hold 5 centres; 6 slots a cell are 9.6 bytes a disk, 8 were
+ * 12.6: docs/benchmarks-engine.md section 15.) */
 static int cells_grow(gf_engine *e)
 {
-	int32_t cap = e->ccap * 2 > 255 ? 255 : e->ccap * 2;
+	int32_t want = e->ccap < 8 ? e->ccap + 2 : e->ccap * 2;
+	int32_t cap = want > 255 ? 255 : want;
 	size_t nc = (size_t)e->ncol * (size_t)e->nrow;
 	if (cap <= e->ccap)
 		return -ENOSPC;
@@ -100,12 +104,18 @@ void cell_geometry(gf_engine *e)
 {
 	if (e->nlist) {
 		/* lists: the cells hold centres, side >= rcut (nl_near's margin
-		 * within it); under shear the columns (in s) rcut sqrt(1 + 1/4)
+		 * within it) and the 2^-25 by which a centre rounded on loading
+		 * may lie from the one its cell was found for (engine_state.c,
+		 * nlist_restore); under shear the columns (in s) rcut sqrt(1 + 1/4)
 		 * wide (engine_nlist.c); not on a grid of fewer than 4 or too
 		 * many cells */
 		double skin = e->gamma > 0 ? NL_SKIN_SHEAR : e->nl_skin_v5 ? NL_SKIN_V5 : NL_SKIN;
-		double rc = (1.0 + skin) * e->sigma, m = floor(1.0 / (rc * (1.0 + 1e-8)));
-		double mc = e->gamma > 0 ? floor(1.0 / (SHEAR_CELL_FACTOR * rc * (1.0 + 1e-8))) : m;
+		/* (version 5's grid, for a state it wrote, had no allowance: its
+		 * centres were doubles) */
+		double err2 = e->nl_skin_v5 ? 0.0 : 2.0 * NL_CENTRE_ERR;
+		double rc = (1.0 + skin) * e->sigma + err2, w = rc + err2;
+		double m = floor(1.0 / (w * (1.0 + 1e-8)));
+		double mc = e->gamma > 0 ? floor(1.0 / (SHEAR_CELL_FACTOR * w * (1.0 + 1e-8))) : m;
 		if (mc >= 4 && mc * m <= (double)CELLS_PER_DISK * e->n) {
 			e->ncol = (int32_t)mc;
 			e->nrow = (int32_t)m;
