@@ -159,76 +159,11 @@ static int node_cmp(const void *pa, const void *pb)
 	return node_less(a, b) ? -1 : node_less(b, a) ? 1 : 0;
 }
 
-#if defined(__AVX2__)
-#include <immintrin.h>
-/* Sort r[0..m), m <= 4 G, by ranks without a branch on the keys: each
- * entry's place is the number of entries before it in (time, id) order,
- * counted in vectors of 4 (times as doubles, ids as the 64-bit words
- * (id, pad = 0), so a signed compare orders them).  The 4 G - m slots after
- * the m entries are filled with (+inf, INT32_MAX), after every poured key
- * (finite, see the top); they all get rank m and are written to r[m],
- * beyond the run (the run has room: m <= n).  The same total order as
- * node_less (-0 == +0, then the id), so the same sorted run as insertion.
- * An insertion sort of a pour of ~5 keys mispredicts ~4 times (each
- * entry's stop is data-dependent); this has no branch but the caller's. */
-static inline __attribute__((always_inline)) void
-rank_sort(cal_node *r, int32_t m, const int G)
-{
-	const __m256i sent = _mm256_set_epi64x(INT32_MAX, 0x7ff0000000000000LL,
-					       INT32_MAX, 0x7ff0000000000000LL);
-	for (int k = 0; k < 2 * G; k++)   /* 4 G sentinels from r[m] */
-		_mm256_storeu_si256((__m256i *)(r + m + 2 * k), sent);
-	/* t[g], id[g]: 4 entries each, in the order 0 2 1 3 within a group
-	 * (unpack of two pairs); the order of the lanes does not matter */
-	__m256d t[4], id[4];
-	__m256i rank[4];
-	for (int g = 0; g < G; g++) {
-		__m256d a = _mm256_loadu_pd((const double *)(r + 4 * g));
-		__m256d b = _mm256_loadu_pd((const double *)(r + 4 * g + 2));
-		t[g] = _mm256_unpacklo_pd(a, b);
-		id[g] = _mm256_unpackhi_pd(a, b);
-		rank[g] = _mm256_setzero_si256();
-	}
-	for (int j = 0; j < 4 * G; j++) {
-		/* entry j against every entry i: rank[i] += (j before i) */
-		__m256d tj = _mm256_broadcast_sd(&r[j].t);
-		__m256i ij = _mm256_set1_epi64x((int64_t)r[j].id);
-		for (int g = 0; g < G; g++) {
-			__m256d lt = _mm256_cmp_pd(tj, t[g], _CMP_LT_OQ);
-			__m256d eq = _mm256_cmp_pd(tj, t[g], _CMP_EQ_OQ);
-			__m256d il = _mm256_castsi256_pd(
-				_mm256_cmpgt_epi64(_mm256_castpd_si256(id[g]), ij));
-			__m256i before = _mm256_castpd_si256(
-				_mm256_or_pd(lt, _mm256_and_pd(eq, il)));
-			rank[g] = _mm256_sub_epi64(rank[g], before);
-		}
-	}
-	int64_t rk[16];
-	double tv[16], iv[16];
-	for (int g = 0; g < G; g++) {
-		_mm256_storeu_si256((__m256i *)(rk + 4 * g), rank[g]);
-		_mm256_storeu_pd(tv + 4 * g, t[g]);
-		_mm256_storeu_pd(iv + 4 * g, id[g]);
-	}
-	for (int k = 0; k < 4 * G; k++) {
-		/* (t, id and pad) as one 16-byte store */
-		__m128d v = _mm_loadh_pd(_mm_load_sd(tv + k), iv + k);
-		_mm_storeu_pd((double *)(r + rk[k]), v);
-	}
-}
-#endif
-
 /* Sort r[0..m) by (time, id): a total order on the keys poured (finite,
  * see the top of the file), so the result does not depend on the order of
  * the bucket's list. */
 static void run_sort(cal_node *r, int32_t m)
 {
-#if defined(__AVX2__)
-	if (m <= 8) {
-		rank_sort(r, m, 2);
-		return;
-	}
-#endif
 	if (m > INSERTION_MAX) {
 		qsort(r, (size_t)m, sizeof(*r), node_cmp);
 		return;
