@@ -37,10 +37,12 @@
  * distributed keys of mean m (d_q / q = 1.15 m at q = 1/4) nearly
  * WIDTH_FACTOR m / n, and a tail of late keys (late crossings, the epoch
  * end) does not widen the buckets at the front as the mean would.  The
- * 2 n / WIDTH_FACTOR buckets cover about twice m (2 bytes per id).  Some
- * 5 keys per pour (factors 1 to 8, and the mean instead of the quantile,
- * measured: section 12 of docs/benchmarks-engine.md). */
-#define WIDTH_FACTOR 4.0
+ * 2 n / WIDTH_FACTOR buckets cover about twice m (4 bytes per id).  Some
+ * 3 keys per pour: on the machine measured (AMD Zen 5) an insertion sort
+ * of few keys costs less than callgrind's branch model says, and 2 was
+ * 2-3 % faster than 4, 3 or 8 at N = 1024 (sections 12 and 18 of
+ * docs/benchmarks-engine.md; the width never changes the pop order). */
+#define WIDTH_FACTOR 2.0
 #define QUANTILE 0.25
 
 static inline int node_less(const cal_node *a, const cal_node *b)
