@@ -32,17 +32,24 @@
  * docs/benchmarks-engine.md.) */
 #define INSERTION_MAX 48
 
-/* Bucket width WIDTH_FACTOR d_q / (q n_f), d_q the QUANTILE of the
+/* Bucket width width_factor() d_q / (q n_f), d_q the QUANTILE of the
  * distances of the n_f finite keys ahead of the earliest: for exponentially
  * distributed keys of mean m (d_q / q = 1.15 m at q = 1/4) nearly
- * WIDTH_FACTOR m / n, and a tail of late keys (late crossings, the epoch
+ * width_factor() m / n, and a tail of late keys (late crossings, the epoch
  * end) does not widen the buckets at the front as the mean would.  The
- * 2 n / WIDTH_FACTOR buckets cover about twice m (4 bytes per id).  Some
- * 3 keys per pour: on the machine measured (AMD Zen 5) an insertion sort
- * of few keys costs less than callgrind's branch model says, and 2 was
- * 2-3 % faster than 4, 3 or 8 at N = 1024 (sections 12 and 18 of
+ * 2 n / width_factor() buckets cover about twice m.  With the calendar in
+ * the caches (up to SMALL_N ids) a factor of 2, some 3 keys per pour and
+ * 4 bytes per id: on the machine measured (AMD Zen 5) an insertion sort of
+ * a few keys costs less than callgrind's branch model says, and at
+ * N = 1024 2 was 2-3 % faster than 4, 3 or 8; beyond, 4 (some 5 keys per
+ * pour, 2 bytes per id): at N = 10^6 each pour chases its list through
+ * memory, and 2 was ~3 % slower there (sections 12 and 18 of
  * docs/benchmarks-engine.md; the width never changes the pop order). */
-#define WIDTH_FACTOR 2.0
+#define SMALL_N 100000
+static inline double width_factor(int32_t n)
+{
+	return n <= SMALL_N ? 2.0 : 4.0;
+}
 #define QUANTILE 0.25
 
 static inline int node_less(const cal_node *a, const cal_node *b)
@@ -55,7 +62,7 @@ int calendar_init(calendar *c, int32_t n)
 	*c = (calendar){ 0 };
 	c->n = n;
 	c->pf = -1;
-	c->nb = (int32_t)(2.0 * n / WIDTH_FACTOR) + 2;
+	c->nb = (int32_t)(2.0 * n / width_factor(n)) + 2;
 	c->run = big_alloc(sizeof(*c->run) * ((size_t)n + 2 * CAL_GAP));
 	/* e[-1] is a dummy: a list's end (-1) can be written to without a test */
 	c->e_mem = big_alloc(sizeof(*c->e) * ((size_t)n + 1));
@@ -265,7 +272,7 @@ static double key_quantile(const calendar *c, double tmin, double hi, int32_t k)
 }
 
 /* Rebuild everything from the keys, the run left empty unless every key is
- * infinite, with the width of WIDTH_FACTOR (above). */
+ * infinite, with the width of width_factor() (above). */
 static void rebuild(calendar *c)
 {
 	/* one pass: the earliest, and the mean distance to it as the mean key
@@ -284,7 +291,7 @@ static void rebuild(calendar *c)
 	if (mean > 0) {
 		/* at least half the distances are below twice the mean */
 		int32_t k = (int32_t)(QUANTILE * nfin);
-		width = WIDTH_FACTOR * key_quantile(c, tmin, 2.0 * mean, k) / (double)(k + 1);
+		width = width_factor(c->n) * key_quantile(c, tmin, 2.0 * mean, k) / (double)(k + 1);
 	}
 	/* a subnormal width would make rwidth infinite, and q(base) NaN */
 	if (!(width > 0) || !isfinite(width) || !isfinite(1.0 / width))
