@@ -257,6 +257,9 @@ int main(void)
 	subnormal_keys(rng);
 	nan_keys(rng);
 	extreme_keys();
+	/* above calendar.c's SMALL_N: the other bucket width (last, so the
+	 * streams above stay as they were) */
+	engine_stream(rng, 100001, 3000);
 	gsl_rng_free(rng);
 	printf("calendar: ok\n");
 	return 0;
