@@ -46,6 +46,11 @@ if cpu == 'auto'
 endif
 if cpu != 'generic'
   core_args += '-march=' + cpu
+else
+  # the 32-byte vectors of src/core/vec4.h are passed in memory without AVX
+  # and GCC warns that this ABI differs from an AVX build's (-Wpsabi); every
+  # function that takes them is static, so no call crosses the two ABIs
+  core_args += cc.get_supported_arguments('-Wno-psabi')
 endif
 message('physics core instruction set: ' + cpu)
 core_lib = static_library('granflow_core', core_sources,
