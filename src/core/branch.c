@@ -113,6 +113,9 @@ int engine_branch(gf_engine *e, const gf_engine_config *cfg, char *err, size_t e
 		snprintf(err, errlen, "the parent run failed: %s", e->err);
 		return -EINVAL;
 	}
+	int r = engine_rebase_check(cfg, err, errlen);
+	if (r < 0)
+		return r;
 	/* the parent run's collision observers point into the parent: the
 	 * branch's run attaches its own */
 	e->nobs = 0;

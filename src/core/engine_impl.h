@@ -278,6 +278,7 @@ int engine_set_simd(gf_engine *e, int on);
 #include "blob.h"
 gf_engine *engine_alloc(const gf_engine_config *cfg);   /* engine_new.c */
 uint64_t engine_rebase_every(const gf_engine_config *cfg);   /* engine_new.c: the interval cfg asks for */
+int engine_rebase_check(const gf_engine_config *cfg, char *err, size_t errlen);   /* engine_new.c: 0 or -EINVAL with err */
 double engine_min_distance(const gf_engine *e);          /* engine_query.c */
 
 /* init.c */

@@ -78,6 +78,19 @@ int engine_set_simd(gf_engine *e, int on)
 	return e->simd;
 }
 
+/* cfg's re-base interval is 0 (the default) or 1 to GF_REBASE_MAX_PER_DISK N
+ * (gf_engine_new, engine_branch). */
+int engine_rebase_check(const gf_engine_config *cfg, char *err, size_t errlen)
+{
+	if (cfg->rebase_every <= GF_REBASE_MAX_PER_DISK * (uint64_t)cfg->n)
+		return 0;
+	snprintf(err, errlen, "engine configuration rebase_every = %llu collisions is out of range "
+		 "(0 for the default, or 1 to %d N = %llu: local times, and the round-off they "
+		 "carry, grow with it)", (unsigned long long)cfg->rebase_every, GF_REBASE_MAX_PER_DISK,
+		 (unsigned long long)(GF_REBASE_MAX_PER_DISK * (uint64_t)cfg->n));
+	return -EINVAL;
+}
+
 /* The re-base interval cfg asks for (gf_engine_config.rebase_every). */
 uint64_t engine_rebase_every(const gf_engine_config *cfg)
 {
@@ -135,13 +148,8 @@ int gf_engine_new(const gf_engine_config *cfg, gf_engine **ret, char *err, size_
 			 cfg->temperature, cfg->neighbour);
 		return -EINVAL;
 	}
-	if (cfg->rebase_every > GF_REBASE_MAX_PER_DISK * (uint64_t)cfg->n) {
-		snprintf(err, errlen, "engine configuration rebase_every = %llu collisions is out of range "
-			 "(0 for the default, or 1 to %d N = %llu: local times, and the round-off they "
-			 "carry, grow with it)", (unsigned long long)cfg->rebase_every, GF_REBASE_MAX_PER_DISK,
-			 (unsigned long long)(GF_REBASE_MAX_PER_DISK * (uint64_t)cfg->n));
-		return -EINVAL;
-	}
+	if ((r = engine_rebase_check(cfg, err, errlen)) < 0)
+		return r;
 	gf_engine *e = engine_alloc(cfg);
 	if (!e) {
 		snprintf(err, errlen, "out of memory for %lld disks", (long long)cfg->n);

@@ -20,11 +20,12 @@
 /* The digest covers the disks, the calendar keys, the clock, the counters
  * and the RNG (the order of disks within a cell never changes an outcome:
  * ties are broken by disk index, and a restored engine refills the cells).
- * It leaves out since_rebase, which without shear decides where the next
- * re-base of local time falls and so the round-off after it: two engines
+ * It leaves out since_rebase and rebase_every, which without shear decide
+ * where the next re-base of local time falls and so the round-off after it: two engines
  * equal but for it have equal digests and may part later.  Adding it would
  * change every digest recorded (tests, fixtures, docs); the saved state
- * carries it (engine/since_rebase), so a resumed run is exact. */
+ * carries both (engine/since_rebase, engine/rebase_every), so a resumed run
+ * is exact. */
 /* The disk as the digest sees it: the single 192-byte record the engine
  * kept before its split into gf_pos and gf_disk (padding zero), with the
  * crossing it cached, so that digests recorded before the split (docs,
