@@ -3,6 +3,7 @@
 #include <math.h>
 #include <string.h>
 #include "../check.h"
+#include "../bruteforce.h"
 #include "granflow/granflow.h"
 #include "granflow/state.h"
 #include "engine_impl.h"
@@ -509,15 +510,7 @@ static void double_centres(const gf_scene *s, const gf_run *a, double rate)
 	CHECKF(copy_run(s, b, &c, err, sizeof(err), NULL, NULL) == 0, "%s", err);
 	CHECK(gf_run_digest(c) == gf_run_digest(b) && gf_run_digest(b) != gf_run_digest(a));
 	gf_engine *g = gf_run_engine(b);
-	int mism = 0;
-	for (int k = 0; k < 2000; k++) {   /* (the brute force is O(N^2): 2e3 of them) */
-		int64_t bi, bj, ei, ej;
-		double tb = gf_engine_bruteforce_next(g, &bi, &bj);
-		CHECK(gf_engine_advance(g, 1, INFINITY) == 0);
-		double te = gf_engine_last_collision(g, &ei, &ej);
-		if (ei > ej) { int64_t t = ei; ei = ej; ej = t; }
-		mism += !(bi == ei && bj == ej && fabs(tb - te) <= 1e-10 * (1.0 + fabs(tb)));
-	}
+	int mism = bruteforce_mismatches(g, 2000);   /* (O(N^2) each: 2e3 of them) */
 	CHECKF(mism == 0, "double centres: %d of 2e3 collisions not the brute force's", mism);
 	CHECK(!g->nl_c_saved && centres_not_float(b) == 0);
 	CHECK(gf_engine_advance(gf_run_engine(c), 2000, INFINITY) == 0);

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "../check.h"
+#include "../bruteforce.h"
 
 /* Like CHECK, printing the message a failed call left. */
 #define CHECKM(cond, msg)                                                             \
@@ -1541,15 +1542,7 @@ static void test_fixture_lists(const char *dir)
 	CHECKM(gf_snapshot_load(p, &s, &r, err, sizeof err) == 0, err);
 	CHECK(collisions(r) == 3000);
 	gf_engine *g = gf_run_engine(r);
-	int mism = 0;
-	for (int k = 0; k < 2000; k++) {
-		int64_t bi, bj, ei, ej;
-		double tb = gf_engine_bruteforce_next(g, &bi, &bj);
-		CHECK(gf_engine_advance(g, 1, INFINITY) == 0);
-		double te = gf_engine_last_collision(g, &ei, &ej);
-		if (ei > ej) { int64_t t = ei; ei = ej; ej = t; }
-		mism += !(bi == ei && bj == ej && fabs(tb - te) <= 1e-10 * (1.0 + fabs(tb)));
-	}
+	int mism = bruteforce_mismatches(g, 2000);   /* (O(N^2) each: 2e3 of them) */
 	CHECKF(mism == 0, "fixture v5-lists: %d of 2000 collisions not the brute force's", mism);
 	gf_run_free(r);
 	CHECKM(gf_snapshot_load(p, &s, &r, err, sizeof err) == 0, err);

@@ -1,0 +1,24 @@
+/* bruteforce.h - a run's next collisions against the brute force (tests). */
+#ifndef GF_TEST_BRUTEFORCE_H
+#define GF_TEST_BRUTEFORCE_H
+#include <math.h>
+#include "check.h"
+#include "granflow/granflow.h"
+
+/* Advance g by steps collisions, one at a time; returns how many were not
+ * the pair and time (within 1e-10, relative) that the brute force over
+ * every pair predicted before it (O(N^2) each: keep steps small). */
+static inline int bruteforce_mismatches(gf_engine *g, int steps)
+{
+	int mism = 0;
+	for (int k = 0; k < steps; k++) {
+		int64_t bi, bj, ei, ej;
+		double tb = gf_engine_bruteforce_next(g, &bi, &bj);
+		CHECK(gf_engine_advance(g, 1, INFINITY) == 0);
+		double te = gf_engine_last_collision(g, &ei, &ej);
+		if (ei > ej) { int64_t t = ei; ei = ej; ej = t; }
+		mism += !(bi == ei && bj == ej && fabs(tb - te) <= 1e-10 * (1.0 + fabs(tb)));
+	}
+	return mism;
+}
+#endif
