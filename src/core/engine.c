@@ -238,9 +238,12 @@ void engine_rebuild(gf_engine *e)
 			le_wrap(&p->x, &p->y, &p->vx, tau, e->gamma);
 			/* list mode: the cell of the centre as nl_centre stores it
 			 * (floats), the one nlist_rebuild and nlist_restore find */
-			e->d[i].cell = e->nlist ? cell_of_position(e, nl_float(e->gamma > 0 ? le_wrap1(p->x - tau * p->y) : p->x),
-								  nl_float(p->y), 0.0)
-					     : cell_of_position(e, p->x, p->y, tau);
+			if (e->nlist) {
+				struct nl_ctr c = nl_centre_of(e, p, tau);
+				e->d[i].cell = cell_of_position(e, c.x, c.y, 0.0);
+			} else {
+				e->d[i].cell = cell_of_position(e, p->x, p->y, tau);
+			}
 		}
 		xo_clear(e);   /* every crossing from the positions now */
 		resort_by_cell(e);

@@ -76,6 +76,14 @@ static inline float nl_float(double v)
 	return f >= 0.5f ? f - 1.0f : f;
 }
 
+/* The list centre of the disk at p, tilt tau: its position (under shear
+ * its sheared coordinates (s, y), s = x - tau y), as the floats nl_c
+ * holds (nl_centre, and engine_rebuild's cell of it). */
+static inline struct nl_ctr nl_centre_of(const gf_engine *e, const gf_pos *p, double tau)
+{
+	return (struct nl_ctr){ nl_float(e->gamma > 0 ? le_wrap1(p->x - tau * p->y) : p->x), nl_float(p->y) };
+}
+
 /* Disk i's compact list into out (room for nln[i] + NL_SLOT); returns nln[i]. */
 static inline int32_t nl_decode(const gf_engine *e, int32_t i, int32_t *out)
 {

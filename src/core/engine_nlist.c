@@ -468,9 +468,7 @@ void nlist_build_all(gf_engine *e)
  * nlist_restore checks the saved cells against the saved centres. */
 static inline void nl_centre(gf_engine *e, int32_t i)
 {
-	const gf_pos *p = &e->p[i];
-	e->nl_c[i].x = nl_float(e->gamma > 0 ? le_wrap1(p->x - tau_at(e, p->t) * p->y) : p->x);
-	e->nl_c[i].y = nl_float(p->y);
+	e->nl_c[i] = nl_centre_of(e, &e->p[i], tau_at(e, e->p[i].t));
 }
 
 void nlist_centres(gf_engine *e)

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "../check.h"
+#include "../bruteforce.h"
 #include "granflow/granflow.h"
 #include "engine_impl.h"   /* engine_set_simd */
 
@@ -152,10 +153,8 @@ static void bruteforce_steps(gf_engine *g, int64_t n, double nu, double e, doubl
 	int mism = 0;
 	for (int k = 0; k < steps; k++) {
 		int64_t bi, bj, ei, ej;
-		double tb = gf_engine_bruteforce_next(g, &bi, &bj);
-		CHECK(gf_engine_advance(g, 1, INFINITY) == 0);
-		double te = gf_engine_last_collision(g, &ei, &ej);
-		if (ei > ej) { int64_t t = ei; ei = ej; ej = t; }
+		double tb, te;
+		bruteforce_step(g, &bi, &bj, &tb, &ei, &ej, &te);
 		double tol = 1e-10 * (1.0 + fabs(tb));
 		CHECKF(fabs(te - tb) <= tol,
 		       "N=%lld nu=%g rate=%g small=%d step %d: engine collided %lld-%lld at %.15g, "

@@ -122,6 +122,20 @@ static void uniform_shear(void)
 	gf_run_free(r);
 }
 
+/* A collision-angle observable of nb bins, as a run sets it up;
+ * obs_angles.done frees it. */
+static void *angles_new(int nb)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.angle_bins = nb;
+	obs_run c = { .scene = &s, .n = 2 };
+	char err[256];
+	void *self = calloc(1, obs_angles.size);
+	CHECKF(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0, "%s", err);
+	return self;
+}
+
 /* The bin the collision-angle observable took with atan2 before the fast path. */
 static int bin_atan2(double kx, double ky, int nb)
 {
@@ -140,13 +154,7 @@ static void angle_bins(void)
 	uint64_t x = 88172645463325252ull, fast = 0, all = 0;
 	for (size_t q = 0; q < sizeof nbs / sizeof nbs[0]; q++) {
 		int nb = nbs[q];
-		gf_scene s;
-		gf_scene_defaults(&s);
-		s.angle_bins = nb;
-		obs_run c = { .scene = &s, .n = 2 };
-		char err[256];
-		void *self = calloc(1, obs_angles.size);
-		CHECK(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0);
+		void *self = angles_new(nb);
 		for (int k = 0; k < 400000; k++) {
 			x ^= x << 13; x ^= x >> 7; x ^= x << 17;
 			double a = (double)(x >> 11) / 9007199254740992.0 * 2.0 * M_PI - M_PI;
@@ -205,13 +213,7 @@ static void angle_zones(void)
 	uint64_t x = 0x9e3779b97f4a7c15ull, n = 0, near = 0;
 	for (size_t k = 0; k < sizeof nbs / sizeof nbs[0]; k++) {
 		int nb = nbs[k], nh = (nb - 1) / 2;
-		gf_scene s;
-		gf_scene_defaults(&s);
-		s.angle_bins = nb;
-		obs_run c = { .scene = &s, .n = 2 };
-		char err[256];
-		void *self = calloc(1, obs_angles.size);
-		CHECK(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0);
+		void *self = angles_new(nb);
 		for (int q = 0; q < 20000 + 40 * (nh + 1); q++) {
 			double ay;
 			if (q < 20000) {
