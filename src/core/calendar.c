@@ -10,8 +10,10 @@
  *   floor(q) (cur <= q < nb), or the overflow list (q >= nb, or infinite);
  * - so every key outside the run is at least as late as every key in it,
  *   and the run's first entry is the global minimum in (time, id) order
- *   whenever the run is not empty; when it is, the next non-empty bucket
- *   is poured.
+ *   whenever the run is not empty; when it holds fewer than `ahead`
+ *   entries (1: when it is empty), the next non-empty bucket is poured
+ *   and appended: its keys are all later than the run's, so the run stays
+ *   sorted and the invariants hold whatever `ahead` is.
  * Pop order is therefore a function of the keys alone, whatever base and
  * width are (a calendar rebuilt from saved keys pops in the same order), and
  * whatever the order of the buckets' lists: (time, id) is a total order on
@@ -62,6 +64,7 @@ int calendar_init(calendar *c, int32_t n)
 	*c = (calendar){ 0 };
 	c->n = n;
 	c->pf = -1;
+	c->ahead = 1;
 	c->nb = (int32_t)(2.0 * n / width_factor(n)) + 2;
 	c->run = big_alloc(sizeof(*c->run) * ((size_t)n + 2 * CAL_GAP));
 	/* e[-1] is a dummy: a list's end (-1) can be written to without a test */
@@ -206,11 +209,16 @@ static void place(calendar *c, int32_t id)
 		list_push(c, id, (int32_t)min_nb(q, (double)c->nb));
 }
 
-/* Pour bucket k into the empty run: append its ids, sort them (the order of
- * the bucket's list does not matter, see the top). */
+/* Pour bucket k into the run: its ids appended after the run's (moved back
+ * to CAL_GAP first, so that there is room: the run holds at most n ids),
+ * sorted among themselves (every key of bucket k is later than every key
+ * of the run; the order of the bucket's list does not matter, see the top). */
 static void pour(calendar *c, int32_t k)
 {
-	cal_node *r = c->run + CAL_GAP;
+	int32_t have = c->hi - c->lo;
+	if (have > 0 && c->lo != CAL_GAP)
+		memmove(c->run + CAL_GAP, c->run + c->lo, sizeof(*c->run) * (size_t)have);
+	cal_node *r = c->run + CAL_GAP + have;
 	int32_t m = 0;
 	c->pf = -1;   /* calendar_prefetch_step starts on the next bucket */
 	for (int32_t id = c->head[k], nx; id >= 0; id = nx, m++) {
@@ -222,7 +230,7 @@ static void pour(calendar *c, int32_t k)
 	c->head[k] = -1;
 	run_sort(r, m);
 	c->lo = CAL_GAP;
-	c->hi = CAL_GAP + m;
+	c->hi = CAL_GAP + have + m;
 }
 
 /* The run has room for every id (all of them are in it while every key is
@@ -325,24 +333,34 @@ static void rebuild(calendar *c)
 		place(c, i);
 }
 
-/* Pour buckets into the empty run until it holds something (or all is
- * infinite).  When the buckets run out, every id is in the overflow: start
- * a new window from all the keys, read in array order rather than by
- * chasing the overflow list (which at large n misses the cache at each
- * step), with a width fitted to the keys as they are now. */
+/* Pour buckets into the run until it holds `ahead` entries (or all is
+ * infinite).  When the buckets run out, every id not in the run is in the
+ * overflow: once the run is empty, start a new window from all the keys,
+ * read in array order rather than by chasing the overflow list (which at
+ * large n misses the cache at each step), with a width fitted to the keys
+ * as they are now. */
 void calendar_refill(calendar *c)
 {
-	while (c->lo == c->hi) {
+	while (c->hi - c->lo < c->ahead) {
 		while (c->cur < c->nb && c->head[c->cur] < 0)
 			c->cur++;
 		if (c->cur < c->nb) {
 			pour(c, c->cur++);
 			continue;
 		}
+		if (c->lo != c->hi)   /* the run's last entries first */
+			return;
 		rebuild(c);
 		if (c->all_heap)
 			return;
 	}
+}
+
+void calendar_set_ahead(calendar *c, int32_t k)
+{
+	c->ahead = k < 1 ? 1 : k;
+	if (!c->all_heap)
+		calendar_refill(c);
 }
 
 /* ---------------------------------------------------------------- API */
@@ -382,7 +400,7 @@ void calendar_update_slow(calendar *c, int32_t id, double t)
 	}
 	x->key = t;
 	place(c, id);
-	if (c->lo == c->hi)
+	if (c->hi - c->lo < c->ahead)
 		calendar_refill(c);
 }
 
@@ -435,6 +453,11 @@ int calendar_check(const calendar *c)
 	}
 	if (seen != c->n)
 		return -1;
+	/* a run shorter than `ahead` only once the buckets are poured */
+	if (!c->all_heap && c->hi - c->lo < c->ahead)
+		for (int32_t w = c->cur; w < c->nb; w++)
+			if (c->head[w] >= 0)
+				return -1;
 	/* the run's first entry is the global minimum */
 	if (c->hi > c->lo)
 		for (int32_t i = 0; i < c->n; i++)

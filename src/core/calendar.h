@@ -40,11 +40,18 @@ typedef struct calendar {
 	int32_t nb, cur;  /* buckets below cur have been poured into the run */
 	int all_heap;     /* every key infinite: all of them in the run */
 	int32_t pf;       /* calendar_prefetch_step's walk along the next bucket, or -1 */
+	int32_t ahead;    /* buckets are poured while the run holds fewer (1: when it is
+	                     empty; calendar_set_ahead) */
 	double base, rwidth;
 } calendar;
 
 /* Allocate for n ids, every key +INFINITY; 0 or -ENOMEM. */
 int calendar_init(calendar *c, int32_t n);
+/* Keep at least k entries in the near run while buckets are left (k >= 1;
+ * 1, the default, pours a bucket only into the empty run): the ids of the
+ * next k events are then known for prefetching (calendar_next).  The pop
+ * order is the same for every k. */
+void calendar_set_ahead(calendar *c, int32_t k);
 void calendar_done(calendar *c);
 /* calendar.c: calendar_update's other cases; pour buckets into the empty run. */
 void calendar_update_slow(calendar *c, int32_t id, double t);
@@ -108,7 +115,7 @@ static inline void calendar_update(calendar *c, int32_t id, double t)
 		}
 		x->key = t;
 		cal_list_push(c, id, (int32_t)cal_min_nb(q, (double)c->nb));
-		if (c->lo == c->hi)
+		if (c->hi - c->lo < c->ahead)
 			calendar_refill(c);
 		return;
 	}

@@ -359,31 +359,143 @@ static void collapse_check(gf_engine *e)
 	e->win_count = 0;
 }
 
-/* Large N: the next events are most likely the second and third in the
- * calendar's near run now.  Fetch the third's record, and for the second
- * (whose record the previous event fetched as the third) its partner's
- * records, its calendar entry and, in list mode, its list and centre, while
- * this event is handled.  Only hints: a record read here is in range. */
+/* Large N: a software pipeline over the next events, most likely the ones
+ * after the top in the calendar's near run (which keeps PREFETCH_AHEAD
+ * entries for it: engine_new.c).  Each event, the k-th one ahead advances
+ * by one stage, so that every stage's loads were issued an event earlier
+ * (an event takes several memory latencies) and the misses of one event
+ * overlap instead of following each other:
+ * - 4th: its disk record (event type, partner, cell);
+ * - 3rd: its kinematics and calendar entry, and its partner's records and
+ *   calendar entry; in list mode both lists and centres;
+ * - 2nd: cells, the 3 x 3 cells' arrays and counts around its cell (the
+ *   target cell of a crossing) and its partner's; lists, the candidates'
+ *   kinematics from both lists; the calendar entries the partner's unlink
+ *   writes;
+ * - 1st (cells): the candidates' kinematics, from the cells now cached.
+ * Only hints: every index read here is checked to be in range, and a
+ * wrong guess (a key moved meanwhile) costs a few loads. */
+static inline void pf_pos(const gf_engine *e, int32_t j)
+{
+	const char *r = (const char *)&e->p[j];
+	__builtin_prefetch(r);
+	__builtin_prefetch(r + sizeof(gf_pos) - 1);   /* a record may straddle two lines */
+}
+
+/* The partner of disk u's pending collision, or -1. */
+static inline int32_t pf_partner(const gf_engine *e, int32_t u)
+{
+	const gf_disk *d = &e->d[u];
+	int32_t j = d->ev_partner;
+	return d->ev_type == EV_COLL && j >= 0 && j < e->n ? j : -1;
+}
+
+/* The cell disk u predicts from after its event. */
+static inline int32_t pf_cell(const gf_engine *e, int32_t u)
+{
+	const gf_disk *d = &e->d[u];
+	return d->ev_type == EV_CROSS ? d->ev_partner : d->cell;
+}
+
+static inline void pf_cells(const gf_engine *e, int32_t cell)
+{
+	int32_t nx = e->ncol, ncell = e->ncol * e->nrow;
+	if (cell < nx + 1 || cell >= ncell - nx - 1 || e->ccap != CELL_CAP)
+		return;   /* (the grid's first and last rows: not worth the wrap) */
+	for (int k = -1; k <= 1; k++) {
+		int32_t m = cell + k * nx;
+		__builtin_prefetch(&e->cellv[(size_t)(m - 1) * CELL_CAP]);
+		__builtin_prefetch(&e->cellv[(size_t)(m + 1) * CELL_CAP + CELL_CAP - 1]);
+		__builtin_prefetch(&e->cnt[m - 1]);
+		__builtin_prefetch(&e->cnt[m + 1]);
+	}
+}
+
+static inline void pf_candidates_cells(const gf_engine *e, int32_t cell)
+{
+	int32_t own[10 * CELL_CAP], *cand;
+	if (cell < 0 || cell >= e->ncol * e->nrow)
+		return;
+	int32_t nc = gather_cells(e, cell, own, &cand);
+	for (int32_t q = 0; q < nc; q++)
+		if ((uint32_t)cand[q] < (uint32_t)e->n)
+			pf_pos(e, cand[q]);
+}
+
+static inline void pf_lists(const gf_engine *e, int32_t u)
+{
+	__builtin_prefetch(e->nlw ? (const void *)&e->nlw[(size_t)u * e->nl_cap]
+			   : (const void *)&e->nls[(size_t)u * NL_SLOT]);
+	__builtin_prefetch(&e->nln[u]);
+	__builtin_prefetch(&e->nl_c[u]);
+}
+
+static inline void pf_candidates_list(const gf_engine *e, int32_t u)
+{
+	int32_t own[NL_SLOT];
+	const int32_t *cand = own;
+	int32_t nc = e->nln[u];
+	if (e->nlw)
+		cand = &e->nlw[(size_t)u * e->nl_cap];
+	else {
+		nl_decode8(&e->nls[(size_t)u * NL_SLOT], u, e->n, own);
+		nc = nc < NL_SLOT ? nc : NL_SLOT;   /* (the slot's part of a longer list) */
+	}
+	for (int32_t q = 0; q < nc; q++)
+		if ((uint32_t)cand[q] < (uint32_t)e->n)
+			pf_pos(e, cand[q]);
+}
+
+/* The calendar entries unlinking id from its list writes. */
+static inline void pf_unlink(const gf_engine *e, int32_t id)
+{
+	const cal_entry *x = &e->cal.e[id];
+	if (x->prev >= 0 && x->prev < e->cal.n)
+		__builtin_prefetch(&e->cal.e[x->prev]);
+	if (x->link >= 0 && x->link < e->cal.n)
+		__builtin_prefetch(&e->cal.e[x->link]);
+}
+
 static inline void prefetch_next(gf_engine *e)
 {
 	const calendar *c = &e->cal;
-	int32_t n3 = calendar_next(c, 2);
-	if (n3 >= 0 && n3 < e->n)
-		__builtin_prefetch(&e->d[n3]);
-	int32_t nx = calendar_next(c, 1);
-	if (nx >= 0 && nx < e->n) {
-		const gf_disk *d = &e->d[nx];
-		__builtin_prefetch(&e->p[nx]);
-		__builtin_prefetch(&c->e[nx]);
-		if (d->ev_type == EV_COLL && d->ev_partner >= 0 && d->ev_partner < e->n) {
-			__builtin_prefetch(&e->d[d->ev_partner]);
-			__builtin_prefetch(&e->p[d->ev_partner]);
+	int32_t n = e->n, u;
+	if ((u = calendar_next(c, 4)) >= 0 && u < n)
+		__builtin_prefetch(&e->d[u]);
+	if ((u = calendar_next(c, 3)) >= 0 && u < n) {
+		pf_pos(e, u);
+		__builtin_prefetch(&c->e[u]);
+		int32_t j = pf_partner(e, u);
+		if (j >= 0) {
+			__builtin_prefetch(&e->d[j]);
+			pf_pos(e, j);
+			__builtin_prefetch(&c->e[j]);
 		}
 		if (e->nlist) {
-			__builtin_prefetch(e->nlw ? (const void *)&e->nlw[(size_t)nx * e->nl_cap]
-					   : (const void *)&e->nls[(size_t)nx * NL_SLOT]);
-			__builtin_prefetch(&e->nl_c[nx]);
+			pf_lists(e, u);
+			if (j >= 0)
+				pf_lists(e, j);
 		}
+	}
+	if ((u = calendar_next(c, 2)) >= 0 && u < n) {
+		int32_t j = pf_partner(e, u);
+		if (e->nlist) {
+			pf_candidates_list(e, u);
+			if (j >= 0)
+				pf_candidates_list(e, j);
+		} else {
+			pf_cells(e, pf_cell(e, u));
+			if (j >= 0)
+				pf_cells(e, e->d[j].cell);
+		}
+		if (j >= 0)
+			pf_unlink(e, j);
+	}
+	if (!e->nlist && (u = calendar_next(c, 1)) >= 0 && u < n) {
+		pf_candidates_cells(e, pf_cell(e, u));
+		int32_t j = pf_partner(e, u);
+		if (j >= 0)
+			pf_candidates_cells(e, e->d[j].cell);
 	}
 	calendar_prefetch_step(&e->cal);
 }

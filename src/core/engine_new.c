@@ -20,6 +20,7 @@
 #include "bigmem.h"
 
 #define PREFETCH_N 100000         /* prefetch candidates' records above this many disks */
+#define PREFETCH_AHEAD 6          /* and keep this many events in the calendar's near run for it */
 /* List mode without shear: above this many disks a re-base re-sorts the
  * storage by cell (and so builds the lists anew); at most this many keep
  * their storage order and lists through it (about 0.8 MB of records,
@@ -130,6 +131,8 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 			e->d[i].id = i;
 	if (!e->d || !e->p || !e->rng || calendar_init(&e->cal, e->n + 1) < 0)
 		return gf_engine_free(e);
+	if (e->prefetch)
+		calendar_set_ahead(&e->cal, PREFETCH_AHEAD);
 	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
 	return e;
 }

@@ -10,5 +10,7 @@ foreach t : ['collide', 'lees-edwards', 'calendar', 'engine', 'state', 'start', 
     test('engine-sheared-lists', exe, args : ['sheared-lists'], suite : 'unit', timeout : 600)
     # the compact neighbour-list storage: a model, and compact = wide (int32) lists
     test('engine-lists-storage', exe, args : ['lists-storage'], suite : 'unit', timeout : 300)
+    # the large-N event loop (prefetching, a longer near run) = the plain one, bitwise
+    test('engine-prefetch', exe, args : ['prefetch'], suite : 'unit', timeout : 300)
   endif
 endforeach

@@ -2,11 +2,22 @@
  * random updates with ties and infinite keys, an engine-like stream (pop the
  * first, give it a later key, move a partner), buckets of equal keys (the
  * qsort path), NaN keys, and a calendar rebuilt from the keys popping
- * exactly as the one that was updated. */
+ * exactly as the one that was updated; all of it again with a near run
+ * kept AHEAD long (calendar_set_ahead, the engine's at large N), the
+ * rebuilt calendar then pouring only into the empty run. */
 #include <math.h>
 #include <gsl/gsl_rng.h>
 #include "../check.h"
 #include "calendar.h"
+
+/* calendar_set_ahead of every calendar made here (1: the default). */
+static int32_t ahead = 1;
+
+static void init_ahead(calendar *c, int32_t n, int32_t k)
+{
+	CHECK(calendar_init(c, n) == 0);
+	calendar_set_ahead(c, k);
+}
 
 /* The first in (time, id) order among the non-NaN keys, or -1. */
 static int32_t brute_min(const double *key, int32_t n)
@@ -32,22 +43,28 @@ static void check_top(const calendar *c, const double *key, int32_t n, const cha
 		       what, step, calendar_top(c), calendar_top_time(c));
 }
 
-/* A calendar of n ids with these keys, built at once. */
-static void build_from(calendar *c, const double *key, int32_t n)
+/* A calendar of n ids with these keys, built at once, keeping k ahead. */
+static void build_ahead(calendar *c, const double *key, int32_t n, int32_t k)
 {
-	CHECK(calendar_init(c, n) == 0);
+	init_ahead(c, n, k);
 	for (int32_t i = 0; i < n; i++)
 		calendar_set(c, i, key[i]);
 	calendar_heapify(c);
 	CHECK(calendar_check(c) == 0);
 }
 
+static void build_from(calendar *c, const double *key, int32_t n)
+{
+	build_ahead(c, key, n, ahead);
+}
+
 /* A calendar built from the keys pops in the same order as c, under the
- * same further updates (each popped id gets a key `later` ahead). */
+ * same further updates (each popped id gets a key `later` ahead); it keeps
+ * another number of entries ahead (1 if c keeps more, else 5). */
 static void rebuilt_pops_alike(calendar *c, double *key, int32_t n, gsl_rng *rng, int steps)
 {
 	calendar d;
-	build_from(&d, key, n);
+	build_ahead(&d, key, n, ahead > 1 ? 1 : 5);
 	for (int k = 0; k < steps; k++) {
 		int32_t id = calendar_top(c);
 		CHECKF(calendar_top(&d) == id && calendar_top_time(&d) == calendar_top_time(c),
@@ -69,7 +86,7 @@ static void random_updates(gsl_rng *rng)
 {
 	for (int32_t n = 1; n <= 300; n += 37) {
 		calendar c;
-		CHECK(calendar_init(&c, n) == 0);
+		init_ahead(&c, n, ahead);
 		double key[300];
 		for (int32_t i = 0; i < n; i++)
 			key[i] = INFINITY;
@@ -260,6 +277,20 @@ int main(void)
 	/* above calendar.c's SMALL_N: the other bucket width (last, so the
 	 * streams above stay as they were) */
 	engine_stream(rng, 100001, 3000);
+	/* the near run kept 6 long (the engine's PREFETCH_AHEAD) and 2 */
+	for (ahead = 6; ahead >= 2; ahead -= 4) {
+		random_updates(rng);
+		engine_stream(rng, 1, 1000);
+		engine_stream(rng, 50, 100000);
+		engine_stream(rng, 1025, 100000);
+		engine_stream(rng, 20000, 50000);
+		equal_keys();
+		bunched_keys(rng);
+		subnormal_keys(rng);
+		nan_keys(rng);
+		extreme_keys();
+		engine_stream(rng, 100001, 3000);
+	}
 	gsl_rng_free(rng);
 	printf("calendar: ok\n");
 	return 0;

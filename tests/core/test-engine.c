@@ -222,6 +222,31 @@ static void scans_agree(int64_t n, double nu, double e, double rate, int neighbo
 	gf_engine_free(a); gf_engine_free(b);
 }
 
+/* The large-N event loop (the prefetch pipeline over the next events and
+ * the calendar's near run kept PREFETCH_AHEAD long, engine.c and
+ * engine_new.c) gives bitwise the same run as the plain one: two copies of
+ * one state, one with it and one without, stay equal. */
+static void prefetch_agrees(int64_t n, double nu, double e, double rate, int neighbour, int rounds)
+{
+	gf_engine *a = make_mode(n, nu, e, rate, 9, 0, neighbour, 0.0);
+	gf_engine *b = make_mode(n, nu, e, rate, 9, 0, neighbour, 0.0);
+	a->prefetch = 1;
+	calendar_set_ahead(&a->cal, 6);
+	b->prefetch = 0;
+	calendar_set_ahead(&b->cal, 1);
+	CHECK(gf_engine_digest(a) == gf_engine_digest(b));
+	for (int k = 0; k < rounds; k++) {
+		CHECK(gf_engine_advance(a, 20000, INFINITY) == 0);
+		CHECK(gf_engine_advance(b, 20000, INFINITY) == 0);
+		CHECKF(gf_engine_digest(a) == gf_engine_digest(b), "N=%lld nu=%g rate=%g: the prefetching "
+		       "loop differs after %d x 20000 collisions", (long long)n, nu, rate, k + 1);
+		CHECK(calendar_check(&a->cal) == 0);
+	}
+	printf("prefetch N=%lld nu=%.2f e=%.2f rate=%g %s: the same run over %d x 20000 collisions\n",
+	       (long long)n, nu, e, rate, a->nlist ? "lists" : "cells", rounds);
+	gf_engine_free(a); gf_engine_free(b);
+}
+
 /* An overlapping approaching pair is an error, from either scan and in
  * every mode (the AVX2 scan tests for it per group, off its usual path):
  * disk 1 moved to 0.9 sigma beside disk 0, moving towards it. */
@@ -518,6 +543,17 @@ int main(int argc, char **argv)
 {
 	if (argc == 2 && !strcmp(argv[1], "lists-storage")) {
 		list_storage_tests();
+		return 0;
+	}
+	if (argc == 2 && !strcmp(argv[1], "prefetch")) {
+		/* 2000 disks: a re-base at the end; sheared: an epoch end every
+		 * 2000 / rate collisions or so */
+		prefetch_agrees(2000, 0.5, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 10);    /* cells */
+		prefetch_agrees(2000, 0.5, 0.7, 1.0, GF_NEIGHBOUR_AUTO, 10);    /* cells under shear */
+		prefetch_agrees(2000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 10);    /* lists (wide) */
+		prefetch_agrees(2000, 0.8, 0.7, 1.0, GF_NEIGHBOUR_AUTO, 10);    /* lists under shear */
+		prefetch_agrees(150000, 0.5, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 5);   /* where it is on */
+		prefetch_agrees(150000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO, 5);   /* compact lists */
 		return 0;
 	}
 	if (argc == 2 && !strcmp(argv[1], "sheared-lists")) {
