@@ -411,6 +411,14 @@ static inline void pf_cells(const gf_engine *e, int32_t cell)
 	}
 }
 
+/* A candidate: its kinematics (the scan) and its record (the counter read
+ * if it becomes the partner). */
+static inline void pf_cand(const gf_engine *e, int32_t j)
+{
+	pf_pos(e, j);
+	__builtin_prefetch(&e->d[j]);
+}
+
 static inline void pf_candidates_cells(const gf_engine *e, int32_t cell)
 {
 	int32_t own[10 * CELL_CAP], *cand;
@@ -419,7 +427,7 @@ static inline void pf_candidates_cells(const gf_engine *e, int32_t cell)
 	int32_t nc = gather_cells(e, cell, own, &cand);
 	for (int32_t q = 0; q < nc; q++)
 		if ((uint32_t)cand[q] < (uint32_t)e->n)
-			pf_pos(e, cand[q]);
+			pf_cand(e, cand[q]);
 }
 
 static inline void pf_lists(const gf_engine *e, int32_t u)
@@ -443,7 +451,7 @@ static inline void pf_candidates_list(const gf_engine *e, int32_t u)
 	}
 	for (int32_t q = 0; q < nc; q++)
 		if ((uint32_t)cand[q] < (uint32_t)e->n)
-			pf_pos(e, cand[q]);
+			pf_cand(e, cand[q]);
 }
 
 /* The calendar entries unlinking id from its list writes. */
