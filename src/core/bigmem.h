@@ -29,4 +29,19 @@ static inline void *big_alloc(size_t bytes)
 	return p;
 }
 
+/* A prefetch hint that the compiler keeps: GCC counts __builtin_prefetch
+ * as free of side effects, so a function that only prefetches is "pure"
+ * and a call to it, its result unused, is deleted (GCC 12 dropped every
+ * call of engine.c's list-mode prefetch stage that way: the calls were
+ * in the source, not in the binary).  A volatile asm is never deleted.
+ * Only a hint: any address (no fault, nothing read). */
+static inline void big_prefetch(const void *p)
+{
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+	__asm__ volatile("prefetcht0 %0" : : "m"(*(const char *)p));
+#else
+	__builtin_prefetch(p);
+#endif
+}
+
 #endif

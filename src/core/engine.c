@@ -27,6 +27,7 @@
 #include "engine_predict-inl.h"
 #include "collide.h"
 #include "lees_edwards.h"
+#include "bigmem.h"
 
 #define COLLAPSE_RATIO 1e-7        /* a window of collisions this much faster than usual */
 
@@ -378,8 +379,8 @@ static void collapse_check(gf_engine *e)
 static inline void pf_pos(const gf_engine *e, int32_t j)
 {
 	const char *r = (const char *)&e->p[j];
-	__builtin_prefetch(r);
-	__builtin_prefetch(r + sizeof(gf_pos) - 1);   /* a record may straddle two lines */
+	big_prefetch(r);
+	big_prefetch(r + sizeof(gf_pos) - 1);   /* a record may straddle two lines */
 }
 
 /* The partner of disk u's pending collision, or -1. */
@@ -404,10 +405,10 @@ static inline void pf_cells(const gf_engine *e, int32_t cell)
 		return;   /* (the grid's first and last rows: not worth the wrap) */
 	for (int k = -1; k <= 1; k++) {
 		int32_t m = cell + k * nx;
-		__builtin_prefetch(&e->cellv[(size_t)(m - 1) * CELL_CAP]);
-		__builtin_prefetch(&e->cellv[(size_t)(m + 1) * CELL_CAP + CELL_CAP - 1]);
-		__builtin_prefetch(&e->cnt[m - 1]);
-		__builtin_prefetch(&e->cnt[m + 1]);
+		big_prefetch(&e->cellv[(size_t)(m - 1) * CELL_CAP]);
+		big_prefetch(&e->cellv[(size_t)(m + 1) * CELL_CAP + CELL_CAP - 1]);
+		big_prefetch(&e->cnt[m - 1]);
+		big_prefetch(&e->cnt[m + 1]);
 	}
 }
 
@@ -416,7 +417,7 @@ static inline void pf_cells(const gf_engine *e, int32_t cell)
 static inline void pf_cand(const gf_engine *e, int32_t j)
 {
 	pf_pos(e, j);
-	__builtin_prefetch(&e->d[j]);
+	big_prefetch(&e->d[j]);
 }
 
 static inline void pf_candidates_cells(const gf_engine *e, int32_t cell)
@@ -432,10 +433,10 @@ static inline void pf_candidates_cells(const gf_engine *e, int32_t cell)
 
 static inline void pf_lists(const gf_engine *e, int32_t u)
 {
-	__builtin_prefetch(e->nlw ? (const void *)&e->nlw[(size_t)u * e->nl_cap]
+	big_prefetch(e->nlw ? (const void *)&e->nlw[(size_t)u * e->nl_cap]
 			   : (const void *)&e->nls[(size_t)u * NL_SLOT]);
-	__builtin_prefetch(&e->nln[u]);
-	__builtin_prefetch(&e->nl_c[u]);
+	big_prefetch(&e->nln[u]);
+	big_prefetch(&e->nl_c[u]);
 }
 
 static inline void pf_candidates_list(const gf_engine *e, int32_t u)
@@ -459,9 +460,9 @@ static inline void pf_unlink(const gf_engine *e, int32_t id)
 {
 	const cal_entry *x = &e->cal.e[id];
 	if (x->prev >= 0 && x->prev < e->cal.n)
-		__builtin_prefetch(&e->cal.e[x->prev]);
+		big_prefetch(&e->cal.e[x->prev]);
 	if (x->link >= 0 && x->link < e->cal.n)
-		__builtin_prefetch(&e->cal.e[x->link]);
+		big_prefetch(&e->cal.e[x->link]);
 }
 
 static inline void prefetch_next(gf_engine *e)
@@ -469,15 +470,15 @@ static inline void prefetch_next(gf_engine *e)
 	const calendar *c = &e->cal;
 	int32_t n = e->n, u;
 	if ((u = calendar_next(c, 4)) >= 0 && u < n)
-		__builtin_prefetch(&e->d[u]);
+		big_prefetch(&e->d[u]);
 	if ((u = calendar_next(c, 3)) >= 0 && u < n) {
 		pf_pos(e, u);
-		__builtin_prefetch(&c->e[u]);
+		big_prefetch(&c->e[u]);
 		int32_t j = pf_partner(e, u);
 		if (j >= 0) {
-			__builtin_prefetch(&e->d[j]);
+			big_prefetch(&e->d[j]);
 			pf_pos(e, j);
-			__builtin_prefetch(&c->e[j]);
+			big_prefetch(&c->e[j]);
 		}
 		if (e->nlist) {
 			pf_lists(e, u);
