@@ -63,7 +63,7 @@ int calendar_init(calendar *c, int32_t n)
 {
 	*c = (calendar){ 0 };
 	c->n = n;
-	c->pf = -1;
+	c->pw[0].b = c->pw[1].b = -1;
 	c->ahead = 1;
 	c->nb = (int32_t)(2.0 * n / width_factor(n)) + 2;
 	c->run = big_alloc(sizeof(*c->run) * ((size_t)n + 2 * CAL_GAP));
@@ -220,7 +220,6 @@ static void pour(calendar *c, int32_t k)
 		memmove(c->run + CAL_GAP, c->run + c->lo, sizeof(*c->run) * (size_t)have);
 	cal_node *r = c->run + CAL_GAP + have;
 	int32_t m = 0;
-	c->pf = -1;   /* calendar_prefetch_step starts on the next bucket */
 	for (int32_t id = c->head[k], nx; id >= 0; id = nx, m++) {
 		cal_entry *x = &c->e[id];
 		nx = x->link;
@@ -308,7 +307,7 @@ static void rebuild(calendar *c)
 	if (c->all_heap)
 		run_release(c);
 	c->lo = c->hi = CAL_GAP;
-	c->pf = -1;
+	c->pw[0].b = c->pw[1].b = -1;   /* the walks start again */
 	for (int32_t k = 0; k <= c->nb; k++)
 		c->head[k] = -1;
 	if (!(tmin < INFINITY)) {

@@ -28,6 +28,10 @@ enum { CAL_GAP = 16 };
 enum { CAL_IN_HEAP = -1 };
 typedef struct cal_entry { double key; int32_t link; int32_t prev; } cal_entry;
 
+/* A prefetch walk along one bucket's list (calendar_prefetch_step): id the
+ * entry reached, -1 before the head, -2 past the end. */
+typedef struct cal_walk { int32_t b, id; } cal_walk;
+
 typedef struct calendar {
 	int32_t n;        /* ids 0..n-1, all always present */
 	cal_entry *e;     /* e[id]; e[-1] a dummy */
@@ -39,7 +43,7 @@ typedef struct calendar {
 	int32_t *head;    /* list heads: buckets 0..nb-1, then the overflow at nb */
 	int32_t nb, cur;  /* buckets below cur have been poured into the run */
 	int all_heap;     /* every key infinite: all of them in the run */
-	int32_t pf;       /* calendar_prefetch_step's walk along the next bucket, or -1 */
+	cal_walk pw[2];   /* calendar_prefetch_step's walks along buckets cur and cur + 1 */
 	int32_t ahead;    /* buckets are poured while the run holds fewer (1: when it is
 	                     empty; calendar_set_ahead) */
 	double base, rwidth;
@@ -136,25 +140,35 @@ static inline int32_t calendar_next(const calendar *c, int32_t k)
 {
 	return c->hi - c->lo > k ? c->run[c->lo + k].id : -1;
 }
-/* One step of a prefetch walk along the next bucket's list, for large n:
- * pouring a bucket follows its list from id to id, a chain of cache misses
- * when nothing is cached.  Called once per event, each step reads the entry
- * the previous step prefetched and prefetches the next, so the chain is
- * warm by the time the near run is empty.  Only a hint: the walk may follow a
- * list that changed meanwhile (any id it meets is in range), and pour()
- * restarts it. */
+/* One step of two prefetch walks along the next two buckets' lists, for
+ * large n: pouring a bucket follows its list from id to id, a chain of
+ * cache misses when nothing is cached.  Called once per event, each walk
+ * reads the entry its previous step prefetched and prefetches the next;
+ * the walk on bucket cur + 1 becomes the one on cur when cur is poured, so
+ * each bucket is walked for two pours' time (as many events as keys
+ * poured, on average: one walk would barely keep up).  Only a hint: a walk
+ * may follow a list that changed meanwhile (any id it meets is in range). */
+static inline void cal_walk_step(calendar *c, cal_walk *w)
+{
+	if (w->id == -2)
+		return;
+	int32_t nx = w->id >= 0 ? c->e[w->id].link : w->b < c->nb ? c->head[w->b] : -1;
+	if (nx < 0 || nx >= c->n) {
+		w->id = -2;
+		return;
+	}
+	w->id = nx;
+	__builtin_prefetch(&c->e[nx]);
+}
+
 static inline void calendar_prefetch_step(calendar *c)
 {
-	if (c->pf < 0) {
-		if (c->cur >= c->nb || (c->pf = c->head[c->cur]) < 0)
-			return;
-	} else {
-		int32_t nx = c->e[c->pf].link;
-		c->pf = nx >= 0 && nx < c->n ? nx : -1;
-		if (c->pf < 0)
-			return;
+	if (c->pw[0].b != c->cur) {
+		c->pw[0] = c->pw[1].b == c->cur ? c->pw[1] : (cal_walk){ c->cur, -1 };
+		c->pw[1] = (cal_walk){ c->cur + 1, -1 };
 	}
-	__builtin_prefetch(&c->e[c->pf]);
+	cal_walk_step(c, &c->pw[0]);
+	cal_walk_step(c, &c->pw[1]);
 }
 /* Check the run's order and index consistency (tests): 0 or -1. */
 int calendar_check(const calendar *c);
