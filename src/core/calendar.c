@@ -43,14 +43,17 @@
  * the caches (up to SMALL_N ids) a factor of 2, some 3 keys per pour and
  * 4 bytes per id: on the machine measured (AMD Zen 5) an insertion sort of
  * a few keys costs less than callgrind's branch model says, and at
- * N = 1024 2 was 2-3 % faster than 4, 3 or 8; beyond, 4 (some 5 keys per
- * pour, 2 bytes per id): at N = 10^6 each pour chases its list through
- * memory, and 2 was ~3 % slower there (sections 12 and 18 of
- * docs/benchmarks-engine.md; the width never changes the pop order). */
+ * N = 1024 2 was 2-3 % faster than 4, 3 or 8; beyond, 16 (some 22 keys
+ * per pour, 0.5 bytes per id): at N = 10^6, with the engine's prefetching
+ * and the pours' list walks prefetched (calendar_prefetch_step), what is
+ * left is the bucket head each key is pushed onto, a cache miss unless the
+ * head array stays in the L2 (2 MB at the factor 4 before, 0.5 MB at 16):
+ * 16 was 2-16 % faster than 4, 32 about as fast (sections 12, 17 and 21
+ * of docs/benchmarks-engine.md; the width never changes the pop order). */
 #define SMALL_N 100000
 static inline double width_factor(int32_t n)
 {
-	return n <= SMALL_N ? 2.0 : 4.0;
+	return n <= SMALL_N ? 2.0 : 16.0;
 }
 #define QUANTILE 0.25
 
