@@ -19,8 +19,14 @@
 #include "lees_edwards.h"
 #include "bigmem.h"
 
-#define PREFETCH_N 100000         /* prefetch candidates' records above this many disks */
-#define PREFETCH_AHEAD 6          /* and keep this many events in the calendar's near run for it */
+/* Above this many disks the event loop prefetches along the next events
+ * (engine.c, prefetch_next) and the calendar keeps PREFETCH_AHEAD of them
+ * in its near run for it.  Measured (docs/benchmarks-engine.md section
+ * 21): +75-110 % at N = 10^6, +7-20 % at 10^5; at 3 10^4 +5 % in list
+ * mode (nu = 0.8) but -7 % in cell mode (0.5), at 10^4 and below nothing
+ * or a loss (the records are in the L2 there). */
+#define PREFETCH_N 50000
+#define PREFETCH_AHEAD 6
 /* List mode without shear: above this many disks a re-base re-sorts the
  * storage by cell (and so builds the lists anew); at most this many keep
  * their storage order and lists through it (about 0.8 MB of records,
