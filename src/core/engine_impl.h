@@ -202,7 +202,8 @@ struct gf_engine {
 	gf_collision cb[GF_ENGINE_BATCH];
 
 	int simd;            /* predict() scans candidates with AVX2 (engine_set_simd) */
-	int prefetch;        /* predict() prefetches the candidates' records (large N) */
+	int prefetch;        /* large N: the event loop prefetches along the next events
+	                        (engine.c, prefetch_next; engine_new.c, PREFETCH_N) */
 	gsl_rng *rng;
 	int failed;
 	char err[512];
