@@ -260,15 +260,14 @@ static void extreme_keys(void)
 	}
 }
 
-int main(void)
+/* Everything above, the streams k times as long. */
+static void suite(gsl_rng *rng, long k)
 {
-	gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
-	gsl_rng_set(rng, 11);
 	random_updates(rng);
 	engine_stream(rng, 1, 1000);
-	engine_stream(rng, 50, 200000);
-	engine_stream(rng, 1025, 200000);
-	engine_stream(rng, 20000, 100000);
+	engine_stream(rng, 50, 100000 * k);
+	engine_stream(rng, 1025, 100000 * k);
+	engine_stream(rng, 20000, 50000 * k);
 	equal_keys();
 	bunched_keys(rng);
 	subnormal_keys(rng);
@@ -277,20 +276,16 @@ int main(void)
 	/* above calendar.c's SMALL_N: the other bucket width (last, so the
 	 * streams above stay as they were) */
 	engine_stream(rng, 100001, 3000);
+}
+
+int main(void)
+{
+	gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+	gsl_rng_set(rng, 11);
+	suite(rng, 2);
 	/* the near run kept 6 long (the engine's PREFETCH_AHEAD) and 2 */
-	for (ahead = 6; ahead >= 2; ahead -= 4) {
-		random_updates(rng);
-		engine_stream(rng, 1, 1000);
-		engine_stream(rng, 50, 100000);
-		engine_stream(rng, 1025, 100000);
-		engine_stream(rng, 20000, 50000);
-		equal_keys();
-		bunched_keys(rng);
-		subnormal_keys(rng);
-		nan_keys(rng);
-		extreme_keys();
-		engine_stream(rng, 100001, 3000);
-	}
+	for (ahead = 6; ahead >= 2; ahead -= 4)
+		suite(rng, 1);
 	gsl_rng_free(rng);
 	printf("calendar: ok\n");
 	return 0;
