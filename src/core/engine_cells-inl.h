@@ -110,37 +110,49 @@ static double first_upcross(double a, double b, double c)
 }
 
 #if GF_HAVE_SSE2
+/* (m ? y : x) lane by lane, m all ones or all zeros: blendv with SSE4.1,
+ * and/andnot/or without (the same bits). */
+static inline __m128d sel_pd(__m128d x, __m128d y, __m128d m)
+{
+#if defined(__SSE4_1__)
+	return _mm_blendv_pd(x, y, m);
+#else
+	return _mm_or_pd(_mm_andnot_pd(m, x), _mm_and_pd(m, y));
+#endif
+}
+
 /* first_upcross for the two s faces of crossing_time at once, f = a u^2 +
- * b u + c with (a, b, c) = (A, B, c0) and (-A, -B, c1), A != 0: the square
- * roots and divisions of both run side by side in one SSE2 register (they
- * are the latency of a crossing), the case analysis after them is
- * first_upcross's, so each result is bitwise what first_upcross returns. */
+ * b u + c with (a, b, c) = (A, B, c0) and (-A, -B, c1), A != 0, without a
+ * branch: every case of first_upcross is computed in the lanes and the
+ * one that applies is selected by masks.  Under shear the cases are coin
+ * tosses (a lane with c > 0 or D < 0 was ~35 % of them, the sign of a
+ * 50 %): the per-lane branches were ~2.4 mispredictions per collision on
+ * the paper's scene (docs/benchmarks-engine.md section 22).  The same IEEE
+ * operations on the same operands, so each result is bitwise what
+ * first_upcross returns:
+ *   c > 0:  b > 0 ? 0 : a > 0 ? -b / a : inf  (-b / a is the division of
+ *           the lane's numerator, -b there instead of q);
+ *   else:   D < 0 ? inf : the roots q / a and (q != 0 ? c / q : 0),
+ *           ordered as first_upcross's swap, then a > 0 ? max(r2, 0)
+ *           (MAXSD: r2 > 0 ? r2 : +0) : r1 >= 0 ? r1 : inf. */
 static inline void first_upcross2(double A, double B, double c0, double c1, double *r_up, double *r_dn)
 {
 	const __m128d a = _mm_set_pd(-A, A), b = _mm_set_pd(-B, B), c = _mm_set_pd(c1, c0);
-	const __m128d sign = _mm_set1_pd(-0.0);
+	const __m128d sign = _mm_set1_pd(-0.0), zero = _mm_setzero_pd(), inf = _mm_set1_pd(INFINITY);
 	__m128d D = _mm_sub_pd(_mm_mul_pd(b, b), _mm_mul_pd(_mm_mul_pd(_mm_set1_pd(4.0), a), c));
-	__m128d sq = _mm_sqrt_pd(_mm_max_pd(D, _mm_setzero_pd()));
+	__m128d sq = _mm_sqrt_pd(_mm_max_pd(D, zero));
 	__m128d cs = _mm_or_pd(_mm_andnot_pd(sign, sq), _mm_and_pd(sign, b));   /* copysign(sq, b) */
 	__m128d q = _mm_mul_pd(_mm_set1_pd(-0.5), _mm_add_pd(b, cs));
-	__m128d r1 = _mm_div_pd(q, a), r2 = _mm_div_pd(c, q);
-	double vD[2], vr1[2], vr2[2], vq[2], vc[2] = { c0, c1 }, va[2] = { A, -A };
-	_mm_storeu_pd(vD, D); _mm_storeu_pd(vr1, r1); _mm_storeu_pd(vr2, r2); _mm_storeu_pd(vq, q);
-	double out[2];
-	for (int k = 0; k < 2; k++) {
-		if (vc[k] > 0.0 || vD[k] < 0.0) {   /* the rare cases: as first_upcross */
-			out[k] = first_upcross(va[k], k ? -B : B, vc[k]);
-			continue;
-		}
-		double x1 = vr1[k], x2 = vq[k] != 0.0 ? vr2[k] : 0.0;
-		if (x1 > x2) { double t = x1; x1 = x2; x2 = t; }
-		if (va[k] > 0.0)
-			out[k] = x2 > 0.0 ? x2 : 0.0;
-		else
-			out[k] = x1 >= 0.0 ? x1 : INFINITY;
-	}
-	*r_up = out[0];
-	*r_dn = out[1];
+	__m128d cpos = _mm_cmpgt_pd(c, zero), apos = _mm_cmpgt_pd(a, zero);
+	__m128d r1 = _mm_div_pd(sel_pd(q, _mm_xor_pd(b, sign), cpos), a);   /* q / a, or -b / a */
+	__m128d r2 = sel_pd(_mm_div_pd(c, q), zero, _mm_cmpeq_pd(q, zero));  /* q != 0 ? c / q : 0 */
+	__m128d sw = _mm_cmpgt_pd(r1, r2);                                    /* if (r1 > r2) swap */
+	__m128d lo = sel_pd(r1, r2, sw), hi = sel_pd(r2, r1, sw);
+	__m128d root = sel_pd(sel_pd(inf, lo, _mm_cmpge_pd(lo, zero)), _mm_max_pd(hi, zero), apos);
+	root = sel_pd(root, inf, _mm_cmplt_pd(D, zero));
+	__m128d out = sel_pd(root, sel_pd(sel_pd(inf, r1, apos), zero, _mm_cmpgt_pd(b, zero)), cpos);
+	*r_up = _mm_cvtsd_f64(out);
+	*r_dn = _mm_cvtsd_f64(_mm_unpackhi_pd(out, out));
 }
 #endif
 

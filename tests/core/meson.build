@@ -12,3 +12,8 @@ foreach t : ['collide', 'lees-edwards', 'calendar', 'engine', 'state', 'start', 
     test('engine-lists-storage', exe, args : ['lists-storage'], suite : 'unit', timeout : 300)
   endif
 endforeach
+# the crossing roots, built with the core's instruction set and without it
+test('crossing', executable('test-crossing', 'test-crossing.c', dependencies : [core_dep],
+  include_directories : core_test_inc, c_args : core_args), suite : 'unit')
+test('crossing-generic', executable('test-crossing-generic', 'test-crossing.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
