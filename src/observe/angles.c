@@ -33,6 +33,7 @@ typedef struct angles {
 	struct angle_zone { double lo, hi, next, pad; } *zone;
 	int32_t *guess;
 	int nh, ng;
+	int one_step;         /* a guess is at most one bin below (bin_zone1) */
 	double ngd, nbd;      /* ng, nb */
 } angles;
 
@@ -54,11 +55,8 @@ static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t
 		return -ENOMEM;
 	}
 	o->nh = (nb - 1) / 2;   /* b pi / nb < pi / 2 */
-	o->ng = 2 * nb;
 	o->sb = malloc(sizeof(double) * ((size_t)o->nh + 2));
-	o->guess = malloc(sizeof(int32_t) * ((size_t)o->ng + 1));
-	o->zone = malloc(sizeof(*o->zone) * ((size_t)o->nh + 1));
-	if (!o->sb || !o->guess || !o->zone) {
+	if (!o->sb) {
 		snprintf(err, errlen, "out of memory for %d collision-angle bins", nb);
 		return -ENOMEM;
 	}
@@ -66,12 +64,38 @@ static int angles_init(void *self, const obs_run *c, int var0, char *err, size_t
 	for (int b = 1; b <= o->nh; b++)
 		o->sb[b] = sin(b * M_PI / nb);
 	o->sb[o->nh + 1] = 2.0;
+	/* the guess table: 2 nb cells, or, where that is at most GUESS_MAX
+	 * cells, finer than the closest two boundaries (near pi / 2), so that
+	 * a guess is at most one bin below (checked below): bin_zone1 then
+	 * settles it without a loop (its exit was a mispredicted branch for a
+	 * quarter of the collisions).  The cells never change a bin, only
+	 * where the search starts. */
+	enum { GUESS_MAX = 4096 };
+	double gap = 1.0;
+	for (int b = 0; b < o->nh; b++)
+		if (o->sb[b + 1] - (b ? o->sb[b] : 0.0) < gap)
+			gap = o->sb[b + 1] - (b ? o->sb[b] : 0.0);
+	double fine = ceil(1.25 / gap);
+	o->ng = fine <= GUESS_MAX && fine > 2.0 * nb ? (int)fine : 2 * nb;
+	o->guess = malloc(sizeof(int32_t) * ((size_t)o->ng + 1));
+	o->zone = malloc(sizeof(*o->zone) * ((size_t)o->nh + 1));
+	if (!o->guess || !o->zone) {
+		snprintf(err, errlen, "out of memory for %d collision-angle bins", nb);
+		return -ENOMEM;
+	}
 	o->ngd = o->ng;
 	for (int q = 0, b = 0; q <= o->ng; q++) {
 		while (b < o->nh && o->sb[b + 1] <= (double)q / o->ng)
 			b++;
 		o->guess[q] = b;
 	}
+	/* a sine in [q / ng, (q + 1) / ng) is in bin guess[q] ... guess[q + 1]
+	 * (or, an ulp below q / ng if s ng rounds up to q, in guess[q] - 1:
+	 * then within an ulp of a boundary, -1 either way) */
+	o->one_step = 1;
+	for (int q = 0; q < o->ng; q++)
+		if (o->guess[q + 1] - o->guess[q] > 1)
+			o->one_step = 0;
 	for (int b = 0; b <= o->nh; b++) {
 		/* lo: the largest double with lo - sb[b] <= 1e-9; hi: the smallest
 		 * with sb[b + 1] - hi <= 1e-9 (found from a guess, an ulp at a time) */
@@ -140,7 +164,21 @@ static inline int bin_zone(const int32_t *guess, const struct angle_zone *zone, 
 	}
 }
 
-static inline int bin_half(const angles *o, double s) { return bin_zone(o->guess, o->zone, o->ngd, s); }
+/* bin_zone where a guess is at most one bin below (o->one_step): the same
+ * comparisons (s >= next: the loop's step; then the safe interval) without
+ * a loop or a branch. */
+static inline int bin_zone1(const int32_t *guess, const struct angle_zone *zone, double ngd, double s)
+{
+	int b = guess[(int)(s * ngd)];
+	b += s >= zone[b].next;
+	const struct angle_zone *z = &zone[b];
+	return (s > z->lo) & (s < z->hi) ? b : -1;
+}
+
+static inline int bin_half(const angles *o, double s)
+{
+	return o->one_step ? bin_zone1(o->guess, o->zone, o->ngd, s) : bin_zone(o->guess, o->zone, o->ngd, s);
+}
 
 /* The bin of the folded angle without atan2, where that is sure to be the
  * bin atan2 gives (both components above 1e-3 and the angle off the
@@ -273,6 +311,7 @@ static void angles_collisions(void *self, const gf_collision *ev, int n)
 	const int32_t *guess = o->guess;
 	const struct angle_zone *zone = o->zone;
 	const double ngd = o->ngd;
+	const int one = o->one_step;
 	uint64_t *restrict hist = o->hist;
 	const int nb1 = o->nb - 1;
 	for (int q0 = 0; q0 < n; q0 += Q) {
@@ -280,17 +319,23 @@ static void angles_collisions(void *self, const gf_collision *ev, int n)
 		for (int q = q0; q < q1; q++) {
 			double kx = ev[q].kx, ky = ev[q].ky, ax = fabs(kx), ay = fabs(ky);
 			if (ax > 1e-3 && ay > 1e-3) {
-				int b = bin_zone(guess, zone, ngd, ay);
-				if (kx * ky < 0) {
-					/* theta in (pi/2, pi): theta - pi = -atan2(|ky|, |kx|) */
-					hist[b >= 0 ? nb1 - b : bin_of_theta(o, theta_of(kx, ky))]++;
+				int b = one ? bin_zone1(guess, zone, ngd, ay) : bin_zone(guess, zone, ngd, ay);
+				int neg = kx * ky < 0;
+				if (b >= 0) {
+					/* the half (a coin toss, 72 : 28 under shear) by
+					 * arithmetic: theta in (pi/2, pi) mirrors the bin
+					 * and queues theta - pi = -atan2(|ky|, |kx|) */
+					hist[b + ((nb1 - 2 * b) & -neg)]++;   /* neg ? nb1 - b : b (GCC branched) */
+					qa[m] = ay;
+					qb[m] = ax;
+					m += neg;
+					continue;
+				}
+				if (neg) {
+					hist[bin_of_theta(o, theta_of(kx, ky))]++;
 					qa[m] = ay;
 					qb[m] = ax;
 					m++;
-					continue;
-				}
-				if (b >= 0) {
-					hist[b]++;
 					continue;
 				}
 			}
