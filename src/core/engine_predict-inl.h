@@ -277,36 +277,29 @@ static inline int32_t gather_cells(const gf_engine *e, int32_t cell, int32_t *ow
 	const uint8_t *cnt = e->cnt;
 	int32_t col, row, nx = e->ncol;
 	cell_col_row(e, cell, &col, &row);
-	if (e->ccap == CELL_CAP && col > 0 && col < nx - 1 && row > 0 && row < e->nrow - 1) {
-		/* inside the grid: a row's three cells are adjacent in cellv
-		 * and cnt, the order neighbour_cells gives (rows below, at,
-		 * above; columns left to right), with constant offsets */
-#pragma GCC unroll 3
-		for (int k = 0; k < 3; k++) {
-			int32_t c = cell + (k - 1) * nx - 1;
-			const int32_t *cv = &cellv[(size_t)c * CELL_CAP];
-			const uint8_t *cn = &cnt[c];
-			memcpy(&cand[nc], cv, sizeof(int32_t) * CELL_CAP);
-			nc += cn[0];
-			memcpy(&cand[nc], cv + CELL_CAP, sizeof(int32_t) * CELL_CAP);
-			nc += cn[1];
-			memcpy(&cand[nc], cv + 2 * CELL_CAP, sizeof(int32_t) * CELL_CAP);
-			nc += cn[2];
-		}
-	} else {   /* at the grid's edge (periodic), or a capped grid */
-		neighbour_cells(e, cell, nb);
-		if (e->ccap == CELL_CAP) {
+	if (e->ccap == CELL_CAP) {
+		/* the 3 x 3 cells in neighbour_cells's order (rows below, at,
+		 * above; columns left to right), wrapped by masks: an interior
+		 * cell or an edge (a quarter of the cells at N = 1024) was a
+		 * mispredicted branch for one prediction in ten */
+		int32_t ny = e->nrow;
+		int32_t cl = col - 1 + (nx & -(col == 0)), cr = col + 1 - (nx & -(col == nx - 1));
+		int32_t rb = (row - 1 + (ny & -(row == 0))) * nx, rm = row * nx;
+		int32_t rt = (row + 1 - (ny & -(row == ny - 1))) * nx;
+		nb[0] = rb + cl; nb[1] = rb + col; nb[2] = rb + cr;
+		nb[3] = rm + cl; nb[4] = rm + col; nb[5] = rm + cr;
+		nb[6] = rt + cl; nb[7] = rt + col; nb[8] = rt + cr;
 #pragma GCC unroll 9
-			for (int k = 0; k < 9; k++) {
-				memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
-				nc += cnt[nb[k]];
-			}
-		} else {   /* a capped grid whose cells grew */
-			cand = e->cand;
-			for (int k = 0; k < 9; k++) {
-				memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
-				nc += cnt[nb[k]];
-			}
+		for (int k = 0; k < 9; k++) {
+			memcpy(&cand[nc], &cellv[(size_t)nb[k] * CELL_CAP], sizeof(int32_t) * CELL_CAP);
+			nc += cnt[nb[k]];
+		}
+	} else {   /* a capped grid whose cells grew */
+		neighbour_cells(e, cell, nb);
+		cand = e->cand;
+		for (int k = 0; k < 9; k++) {
+			memcpy(&cand[nc], &cellv[(size_t)nb[k] * e->ccap], sizeof(int32_t) * cnt[nb[k]]);
+			nc += cnt[nb[k]];
 		}
 	}
 	*ret = cand;
