@@ -20,6 +20,7 @@
  * first then depends on the order of the updates, as it always has.
  */
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -347,9 +348,20 @@ void calendar_refill(calendar *c)
 
 /* ---------------------------------------------------------------- API */
 
+/* A key of -inf is stored as -DBL_MAX (calendar.h): an earliest key of -inf
+ * would give every key an infinite or NaN slot, and rebuild() would leave
+ * every key in the overflow, for ever.  The engine never makes one; a key
+ * of -inf fails calendar_update's inline test (its slot is -inf or NaN),
+ * so this costs the fast path nothing. */
+static inline double finite_below(double t)
+{
+	return t == -INFINITY ? -DBL_MAX : t;
+}
+
 void calendar_update_slow(calendar *c, int32_t id, double t)
 {
 	cal_entry *x = &c->e[id];
+	t = finite_below(t);
 	if (__builtin_expect(c->all_heap, 0)) {
 		x->key = t;
 		if (t < INFINITY) {
@@ -388,7 +400,7 @@ void calendar_update_slow(calendar *c, int32_t id, double t)
 
 void calendar_set(calendar *c, int32_t id, double t)
 {
-	c->e[id].key = t;
+	c->e[id].key = finite_below(t);
 }
 
 void calendar_heapify(calendar *c)

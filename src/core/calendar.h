@@ -4,6 +4,14 @@
  * Ties in time are broken by the smaller id, so the order of events is a
  * function of the keys alone and a calendar rebuilt from saved keys pops
  * in exactly the same order.
+ *
+ * Keys: any double.  +inf means "no event" (popped only when every key is
+ * infinite or NaN).  A NaN key never comes before a finite one.  A key of
+ * -inf (never made by the engine) is stored as -DBL_MAX by calendar_set
+ * and calendar_update (calendar_key then reads -DBL_MAX): it comes before
+ * every finite key above -DBL_MAX, and ties by id with any other -inf or
+ * -DBL_MAX key (taken as it is, an earliest key of -inf made the bucket
+ * slots of every key infinite or NaN and the rebuild loop for ever).
  */
 #ifndef GF_CALENDAR_H
 #define GF_CALENDAR_H

@@ -1,9 +1,14 @@
 /* test-calendar.c - pop order (time, then id) against a brute-force minimum:
  * random updates with ties and infinite keys, an engine-like stream (pop the
  * first, give it a later key, move a partner), buckets of equal keys (the
- * qsort path), NaN keys, and a calendar rebuilt from the keys popping
- * exactly as the one that was updated. */
+ * qsort path), NaN keys, -inf keys (stored as -DBL_MAX, calendar.h), and a
+ * calendar rebuilt from the keys popping exactly as the one that was
+ * updated. */
+#include <float.h>
 #include <math.h>
+#include <signal.h>
+#include <string.h>
+#include <unistd.h>
 #include <gsl/gsl_rng.h>
 #include "../check.h"
 #include "calendar.h"
@@ -243,8 +248,97 @@ static void extreme_keys(void)
 	}
 }
 
+/* A calendar that loops would hang the test until meson's timeout: fail
+ * at once instead, naming the case. */
+static const char *alarm_case = "";
+static void on_alarm(int sig)
+{
+	(void)sig;
+	static const char msg[] = "test-calendar: no answer within 60 s (a loop) in ";
+	ssize_t r = write(2, msg, sizeof(msg) - 1);
+	r = write(2, alarm_case, strlen(alarm_case));
+	r = write(2, "\n", 1);
+	(void)r;
+	_exit(1);
+}
+
+/* -inf keys, through calendar_set + calendar_heapify and through
+ * calendar_update, mixed with finite, +inf and NaN keys (once made
+ * calendar_heapify loop: the earliest key -inf gave every key an
+ * infinite or NaN slot).  Stored as -DBL_MAX (calendar.h): they pop first,
+ * by id among themselves and with keys that are -DBL_MAX. */
+static void neg_inf_keys(gsl_rng *rng)
+{
+	int32_t n = 100;
+	calendar c;
+	double key[100];
+	alarm_case = "neg_inf_keys, built";
+	alarm(60);
+	for (int32_t i = 0; i < n; i++)
+		key[i] = i % 7 == 2 ? -INFINITY : i == 50 ? NAN : i == 51 ? INFINITY
+			: i == 52 ? -DBL_MAX : gsl_rng_uniform(rng);
+	CHECK(calendar_init(&c, n) == 0);
+	for (int32_t i = 0; i < n; i++)
+		calendar_set(&c, i, key[i]);
+	calendar_heapify(&c);
+	CHECK(calendar_check(&c) == 0);
+	for (int32_t i = 0; i < n; i++) {
+		if (key[i] == -INFINITY)
+			key[i] = -DBL_MAX;   /* the reference holds what is stored */
+		CHECK(isnan(key[i]) ? isnan(calendar_key(&c, i)) : calendar_key(&c, i) == key[i]);
+	}
+	CHECK(calendar_top(&c) == 2 && calendar_top_time(&c) == -DBL_MAX);
+	alarm_case = "neg_inf_keys, updated";
+	for (int k = 0; k < 3000; k++) {
+		check_top(&c, key, n, "-inf", k);
+		int32_t id = calendar_top(&c);
+		if (!(calendar_top_time(&c) < INFINITY))
+			break;
+		/* popped ids get -inf again now and then, later a finite key;
+		 * from step 2000 on +inf, so that everything drains */
+		double t = k < 2000 && k % 11 == 0 ? -INFINITY
+			: k < 2000 ? gsl_rng_uniform(rng) + k * 1e-3 : INFINITY;
+		/* and a partner (not the top) moved to -inf, as a partner would be */
+		int32_t p = (int32_t)gsl_rng_uniform_int(rng, (unsigned long)n);
+		calendar_update(&c, id, t);
+		key[id] = t == -INFINITY ? -DBL_MAX : t;
+		CHECK(calendar_key(&c, id) == key[id]);
+		if (k < 2000 && k % 13 == 0 && p != id) {
+			calendar_update(&c, p, -INFINITY);
+			key[p] = -DBL_MAX;
+		}
+		CHECK(calendar_check(&c) == 0);
+	}
+	CHECK(!(calendar_top_time(&c) < INFINITY));
+	calendar_done(&c);
+
+	/* every key -inf: all tied at -DBL_MAX, popped in id order */
+	alarm_case = "neg_inf_keys, all -inf";
+	for (int32_t i = 0; i < n; i++)
+		key[i] = -INFINITY;
+	CHECK(calendar_init(&c, n) == 0);
+	for (int32_t i = 0; i < n; i++)
+		calendar_set(&c, i, key[i]);
+	calendar_heapify(&c);
+	for (int32_t i = 0; i < n; i++)
+		key[i] = -DBL_MAX;
+	pop_all(&c, key, n, "all -inf", 1);
+	calendar_done(&c);
+
+	/* the first finite key after an all-infinite calendar is -inf */
+	alarm_case = "neg_inf_keys, after all-infinite";
+	CHECK(calendar_init(&c, 8) == 0);
+	calendar_update(&c, 5, -INFINITY);
+	CHECK(calendar_top(&c) == 5 && calendar_top_time(&c) == -DBL_MAX);
+	calendar_update(&c, 5, INFINITY);
+	CHECK(!(calendar_top_time(&c) < INFINITY));
+	calendar_done(&c);
+	alarm(0);
+}
+
 int main(void)
 {
+	signal(SIGALRM, on_alarm);
 	gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
 	gsl_rng_set(rng, 11);
 	random_updates(rng);
@@ -257,6 +351,7 @@ int main(void)
 	subnormal_keys(rng);
 	nan_keys(rng);
 	extreme_keys();
+	neg_inf_keys(rng);
 	/* above calendar.c's SMALL_N: the other bucket width (last, so the
 	 * streams above stay as they were) */
 	engine_stream(rng, 100001, 3000);
