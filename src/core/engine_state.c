@@ -17,6 +17,18 @@
 #include "engine_nlist-inl.h"
 #include "state_impl.h"
 
+/* The disk fields a snapshot holds that are not stored as they are saved:
+ * ev_type and ev_wrap (bytes in gf_disk, I32 in the file), ncoll and
+ * ev_pcount (uint32 in gf_disk, U64 in the file) and the crossing
+ * (not stored at all, see engine_impl.h), filled by engine_state_gather
+ * and read back by engine_state_finish. */
+typedef struct disk_scratch {
+	uint64_t ncoll, ev_pcount;   /* 32 bits in gf_disk (engine_impl.h), 64 in the file */
+	double cross_t;
+	int32_t ev_type, ev_wrap, cross_cell, cross_wrap;
+	double cx, cy;   /* list centre (list mode; 0 in cell mode), format 5 on */
+} disk_scratch;
+
 /* The digest covers the disks, the calendar keys, the clock, the counters
  * and the RNG (the order of disks within a cell never changes an outcome:
  * ties are broken by disk index, and a restored engine refills the cells).
@@ -54,7 +66,15 @@ static double crossing_state(const gf_engine *e, int32_t i, int32_t *cell, int32
 	return crossing_of(e, i, cell, wrap);
 }
 
+static uint64_t engine_digest(const gf_engine *e, const disk_scratch *wide);
 uint64_t gf_engine_digest(const gf_engine *e)
+{
+	return engine_digest(e, NULL);
+}
+
+/* The disks' collision counters are the engine's (32 bits, widened), or
+ * wide's (the file's 64 bits) if given. */
+static uint64_t engine_digest(const gf_engine *e, const disk_scratch *wide)
 {
 	uint64_t h = FNV_INIT;
 	for (int32_t i = 0; i < e->n; i++) {
@@ -66,6 +86,10 @@ uint64_t gf_engine_digest(const gf_engine *e)
 		d.cell = c->cell; d.id = c->id; d.ncoll = c->ncoll;
 		d.ev_type = c->ev_type; d.ev_partner = c->ev_partner; d.ev_wrap = c->ev_wrap;
 		d.ev_pcount = c->ev_pcount; d.t_last = c->t_last;
+		if (wide) {
+			d.ncoll = wide[i].ncoll;
+			d.ev_pcount = wide[i].ev_pcount;
+		}
 		d.cross_t = crossing_state(e, i, &d.cross_cell, &d.cross_wrap);
 		h = fnv1a(h, &d, sizeof(d));
 	}
@@ -102,17 +126,6 @@ _Static_assert(sizeof(int) == 4 && sizeof(unsigned) == 4, "state fields assume 3
 _Static_assert(sizeof(gf_disk) == 32, "gf_disk changed: update engine_state_table");
 _Static_assert(sizeof(gf_pos) == 40, "gf_pos changed: update engine_state_table");
 
-/* The disk fields a snapshot holds that are not stored as they are saved:
- * ev_type and ev_wrap (bytes in gf_disk, I32 in the file), ncoll and
- * ev_pcount (uint32 in gf_disk, U64 in the file) and the crossing
- * (not stored at all, see engine_impl.h), filled by engine_state_gather
- * and read back by engine_state_finish. */
-typedef struct disk_scratch {
-	uint64_t ncoll, ev_pcount;   /* 32 bits in gf_disk (engine_impl.h), 64 in the file */
-	double cross_t;
-	int32_t ev_type, ev_wrap, cross_cell, cross_wrap;
-	double cx, cy;   /* list centre (list mode; 0 in cell mode), format 5 on */
-} disk_scratch;
 _Static_assert(sizeof(gf_accum) == 7 * 8, "gf_accum changed: update engine_state_table");
 /* (gf_engine_config.rebase_every is not in engine/config: the interval in
  * force is engine/rebase_every, and a state may continue with another
@@ -379,6 +392,15 @@ static int cells_fit_centres(const gf_engine *e, const disk_scratch *x)
 	return 1;
 }
 
+/* The digest of a state just loaded (engine_state_finish, not yet run), as
+ * its writer computed it: with the file's 64-bit counters where some were
+ * reduced mod 2^32 (the engine's own digest hashes the reduced ones, as
+ * does every digest of the continuation). */
+uint64_t engine_state_digest(const gf_engine *e, const gf_state *st)
+{
+	return engine_digest(e, st->counters_reduced ? st->disks : NULL);
+}
+
 int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 {
 	const gf_engine_config *q = &e->cfg, *c = &st->cfg;
@@ -438,12 +460,10 @@ int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen)
 		d->ev_type = (int8_t)x[i].ev_type;   /* both range-checked on loading */
 		d->ev_wrap = (int8_t)x[i].ev_wrap;
 		d->flags = 0;
-		if (x[i].ncoll > UINT32_MAX || x[i].ev_pcount > UINT32_MAX) {
-			snprintf(err, errlen, "disk record %d has disks/ncoll %llu or disks/ev_pcount %llu "
-				 "of 2^32 or more (this build counts a disk's collisions in 32 bits)", i,
-				 (unsigned long long)x[i].ncoll, (unsigned long long)x[i].ev_pcount);
-			return -EINVAL;
-		}
+		/* a 64-bit writer's counters of 2^32 or more (engine_impl.h): both
+		 * reduced mod 2^32, which keeps every equality the writer's
+		 * validity test saw (engine_state_digest still hashes the file's) */
+		st->counters_reduced += x[i].ncoll > UINT32_MAX || x[i].ev_pcount > UINT32_MAX;
 		d->ncoll = (uint32_t)x[i].ncoll;
 		d->ev_pcount = (uint32_t)x[i].ev_pcount;
 		if (e->p[i].t > e->now || (d->ev_type == EV_COLL && (d->ev_partner < 0 || d->ev_partner >= e->n)) ||

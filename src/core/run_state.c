@@ -53,7 +53,8 @@ static int blocks_consistent(const gf_blocks *k)
 	       k->total == (uint64_t)k->n * k->width + k->pending_n;
 }
 
-static uint64_t run_digest(const gf_run *r, const gf_blocks *main, const gf_blocks *gr, const gf_blocks *ang);
+static uint64_t run_digest(const gf_run *r, uint64_t h, const gf_blocks *main, const gf_blocks *gr,
+			   const gf_blocks *ang);
 
 /* A field added to one of these structs must be added to the table below
  * (or declared derived) before this compiles again. */
@@ -193,7 +194,7 @@ static int convert_v3(gf_run *r, gf_state *st, char *err, size_t errlen)
 		}
 	const gf_blocks *gr = obs_gr_blocks(r->obs[OBS_PAIR_DISTRIBUTION]), *ang = obs_angles_blocks(r->obs[OBS_ANGLES]);
 	const gf_blocks *m3 = staged(st, r->blk), *g3 = gr ? staged(st, gr) : NULL, *a3 = ang ? staged(st, ang) : NULL;
-	st->digest = run_digest(r, m3 ? m3 : r->blk, g3 ? g3 : gr, a3 ? a3 : ang);
+	st->digest = run_digest(r, engine_state_digest(r->eng, st), m3 ? m3 : r->blk, g3 ? g3 : gr, a3 ? a3 : ang);
 	if (m3 && (!g3 || main_from_v3(r, m3, g3) < 0)) {
 		snprintf(err, errlen, "state groups /granflow/state/blocks/main and blocks/gr of state format 3 "
 			 "do not hold the same blocks");
@@ -255,7 +256,9 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
 	r->wall_started = 0;
 	if (st->nconv)
 		return convert_v3(r, st, err, errlen);
-	st->digest = gf_run_digest(r);   /* the file's state; then this build's list grid, if it differs */
+	/* the file's state (its counters, its list grid); then this build's grid, if it differs */
+	st->digest = run_digest(r, engine_state_digest(r->eng, st), r->blk, obs_gr_blocks(r->obs[OBS_PAIR_DISTRIBUTION]),
+				obs_angles_blocks(r->obs[OBS_ANGLES]));
 	int rc2 = engine_lists_regrid(r->eng);
 	if (rc2 < 0)
 		snprintf(err, errlen, "rebuilding the neighbour lists of a format-%d state: %s", st->format,
@@ -272,14 +275,17 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen)
  * identity is the snapshot checksum (gf_state_checksum). */
 uint64_t gf_run_digest(const gf_run *r)
 {
-	return run_digest(r, r->blk, obs_gr_blocks(r->obs[OBS_PAIR_DISTRIBUTION]), obs_angles_blocks(r->obs[OBS_ANGLES]));
+	return run_digest(r, gf_engine_digest(r->eng), r->blk, obs_gr_blocks(r->obs[OBS_PAIR_DISTRIBUTION]),
+			  obs_angles_blocks(r->obs[OBS_ANGLES]));
 }
 
-/* gf_run_digest with the main, g(r) and C(theta) blocks given: those of a
- * format-3 state before its conversion, for the digest its writer recorded. */
-static uint64_t run_digest(const gf_run *r, const gf_blocks *main, const gf_blocks *gr, const gf_blocks *ang)
+/* gf_run_digest from the engine's digest h, with the main, g(r) and
+ * C(theta) blocks given: for a state just loaded, the digest its writer
+ * recorded (the file's counters, engine_state_digest; a format-3 state's
+ * blocks before their conversion). */
+static uint64_t run_digest(const gf_run *r, uint64_t h, const gf_blocks *main, const gf_blocks *gr,
+			   const gf_blocks *ang)
 {
-	uint64_t h = gf_engine_digest(r->eng);
 	int64_t v[4] = { r->phase, (int64_t)r->meas_start, (int64_t)r->next_block, (int64_t)r->next_sample };
 	h = fnv1a(h, v, sizeof(v));
 	h = obs_table[OBS_SHEAR_RATE]->digest(r->obs[OBS_SHEAR_RATE], h);   /* format 3's place */

@@ -32,6 +32,7 @@ struct gf_state {
 	void *disks;             /* the engine's per-disk scratch (engine_state_table) */
 	int format;              /* loading: the file's GF_STATE_VERSION */
 	uint64_t digest;         /* after loading: gf_state_digest */
+	int64_t counters_reduced; /* loading: disks whose ncoll or ev_pcount was >= 2^32 */
 	/* loading an older format: blocks read in its layout (from, owned here)
 	 * and converted into the run's (to) by run_state_finish */
 	struct state_conv { gf_blocks *from, *to; const char *mod; } conv[4];
@@ -95,5 +96,7 @@ int run_state_finish(gf_run *r, gf_state *st, char *err, size_t errlen);
 void engine_state_table(gf_engine *e, gf_state *st);
 void engine_state_gather(const gf_engine *e, gf_state *st);
 int engine_state_finish(gf_engine *e, gf_state *st, char *err, size_t errlen);
+/* After engine_state_finish: the digest as the file's writer computed it. */
+uint64_t engine_state_digest(const gf_engine *e, const gf_state *st);
 
 #endif

@@ -625,6 +625,94 @@ static void rebase_state(double nu)
 	gf_run_free(a); gf_run_free(b); gf_run_free(v5); gf_run_free(fresh);
 }
 
+/* A state written with 64-bit collision counters (before session 8), some
+ * of 2^32 or more: disk i's ncoll raised by high[i] 2^32, and the ev_pcount
+ * of each disk whose collision event names partner j by high[j] 2^32, so
+ * that every equality the writer's validity test saw holds. */
+struct wide { uint64_t high[3]; };
+static gf_field *field_of(gf_state *st, const char *module, const char *name)
+{
+	for (size_t k = 0; k < gf_state_count(st); k++) {
+		gf_field *f = gf_state_at(st, k);
+		if (!strcmp(f->module, module) && !strcmp(f->name, name))
+			return f;
+	}
+	CHECKF(0, "no field %s/%s", module, name);
+	return NULL;
+}
+static void widen_counters(gf_state *st, void *ctx)
+{
+	const struct wide *w = ctx;
+	gf_field *nc = field_of(st, "disks", "ncoll"), *pc = field_of(st, "disks", "ev_pcount");
+	const gf_field *ty = field_of(st, "disks", "ev_type"), *pa = field_of(st, "disks", "ev_partner");
+	uint64_t *ncoll = nc->data, *pcount = pc->data;
+	const int32_t *type = ty->data, *partner = pa->data;
+	for (uint64_t i = 0; i < nc->dims[0]; i++) {
+		ncoll[i] += w->high[i % 3] << 32;
+		if (type[i] == EV_COLL)
+			pcount[i] += w->high[(uint64_t)partner[i] % 3] << 32;
+	}
+}
+
+/* Such a state loads (the counters reduced mod 2^32) and goes on bit for bit
+ * as the run it was copied from, the digest of what was loaded being the
+ * file's (its counters as they are); a state saved from it holds the reduced
+ * counters.  In cell mode (nu = 0.5, sheared) and list mode (0.8).  A
+ * counter's file type is checked before (tests/snapshot: a signed or float
+ * disks/ncoll is refused, naming the field). */
+static void wide_counters(double nu)
+{
+	gf_scene s;
+	gf_scene_defaults(&s);
+	s.count = 400; s.area_fraction = nu; s.equilibrate = 20; s.measure = 200;
+	gf_run *a = start(&s, 23456), *b;
+	char err[512];
+	gf_state *src, *dst, *again;
+	uint64_t dig[2];
+	int64_t raised = 0;
+	for (int k = 0; k < 2; k++) {
+		struct wide w = { { 1, k ? 7 : 2, k ? 0xffffffffull : 3 } };
+		CHECK(gf_state_save(a, &src) == 0);
+		CHECKF(gf_state_open(&s, &dst, err, sizeof(err)) == 0, "%s", err);
+		copy_by_name(src, dst);
+		widen_counters(dst, &w);
+		const uint64_t *nc = field_of(dst, "disks", "ncoll")->data;
+		raised = 0;
+		for (uint64_t i = 0; i < field_of(dst, "disks", "ncoll")->dims[0]; i++)
+			raised += nc[i] >> 32 != 0;
+		CHECK(raised == 400);
+		CHECKF(gf_state_load(dst, &b, err, sizeof(err)) == 0, "nu = %g, wide counters: %s", nu, err);
+		dig[k] = gf_state_digest(dst);
+		CHECKF(gf_run_digest(b) == gf_run_digest(a), "nu = %g: the reduced counters are not the run's", nu);
+		CHECK(dig[k] != gf_run_digest(a));   /* the loaded state's digest hashes the file's */
+		/* saved again: the reduced counters, whose digest is the run's */
+		gf_state_free(src);
+		CHECK(gf_state_save(b, &src) == 0);
+		const uint64_t *nc2 = field_of(src, "disks", "ncoll")->data;
+		for (uint64_t i = 0; i < 400; i++)
+			CHECK(nc2[i] <= UINT32_MAX);
+		CHECKF(gf_state_open(&s, &again, err, sizeof(err)) == 0, "%s", err);
+		copy_by_name(src, again);
+		gf_run *c;
+		CHECKF(gf_state_load(again, &c, err, sizeof(err)) == 0, "%s", err);
+		CHECK(gf_state_digest(again) == gf_run_digest(a));
+		gf_state_free(again);
+		gf_run_free(c);
+		for (int q = 0; q < 2; q++)
+			CHECK(gf_run_step(b, 20000, 2.0) == 0 && gf_run_step(a, 20000, 2.0) == 0);
+		CHECKF(gf_run_digest(b) == gf_run_digest(a), "nu = %g: a state of wide counters parts from the "
+		       "run within 40000 collisions", nu);
+		gf_state_free(src);
+		gf_state_free(dst);
+		gf_run_free(b);
+	}
+	CHECK(dig[0] != dig[1]);
+	printf("wide counters nu=%g: %lld disks of ncoll >= 2^32 reduced mod 2^32, continued bit for bit "
+	       "(loaded digests %016llx, %016llx: the files'; run %016llx)\n", nu, (long long)raised,
+	       (unsigned long long)dig[0], (unsigned long long)dig[1], (unsigned long long)gf_run_digest(a));
+	gf_run_free(a);
+}
+
 int main(void)
 {
 	centre_at_cell_edge();
@@ -637,6 +725,8 @@ int main(void)
 	kept_crossings();
 	rebase_state(0.5);
 	rebase_state(0.8);
+	wide_counters(0.5);
+	wide_counters(0.8);
 	list_state(0.0, 1.0);
 	list_state(1.0, 0.7);          /* neighbour lists under shear */
 	continuation(0.0, 1.0, 0.8);   /* neighbour lists */
