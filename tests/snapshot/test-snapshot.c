@@ -839,6 +839,11 @@ static void test_fields_damaged(void)
 	replace_object(p, "/granflow/state/disks", "ncoll", 0, H5T_IEEE_F64LE, 1, d1, 3);
 	expect_invalid(p, "state field /granflow/state/disks/ncoll has type float64; the format says uint64");
 	n++;
+	/* a signed counter (negative here) is no counter: named, not reduced mod 2^32 */
+	write_all(p, buf, len);
+	replace_object(p, "/granflow/state/disks", "ev_pcount", 0, H5T_STD_I64LE, 1, d1, -1);
+	expect_invalid(p, "state field /granflow/state/disks/ev_pcount has type int64; the format says uint64");
+	n++;
 	write_all(p, buf, len);
 	replace_object(p, "/granflow/state/engine", "collisions", 1, H5T_STD_I64LE, 0, NULL, 3);
 	expect_invalid(p, "state field /granflow/state/engine/collisions has type int64; the format says uint64");
@@ -1553,6 +1558,43 @@ static void test_fixture_lists(const char *dir)
 	       "(2000 collisions as the brute force)\n");
 }
 
+/* v6-wide-n64.h5: a format-6 snapshot by a build of 64-bit collision
+ * counters (main at 0341cfc, written by fixtures/make-v6-wide.c: N = 64,
+ * nu = 0.5, sheared, cell mode, at 5000 collisions), every disk's ncoll
+ * 2^32 or more.  It loads (its digest is the file's: the counters as
+ * stored), the counters reduced mod 2^32, and continues bit for bit as that
+ * build did: after WIDE_MORE collisions the digest is that build's state's
+ * with its counters reduced, recorded by make-v6-wide. */
+#define WIDE_AT 5000
+#define WIDE_MORE 4000
+#define WIDE_DIGEST 0x4d8eb7589da08f69ull
+static void test_fixture_wide(const char *dir)
+{
+	char *p = join(dir, "v6-wide-n64.h5");
+	uint64_t nc[64];
+	hid_t f = H5Fopen(p, H5F_ACC_RDONLY, H5P_DEFAULT), d;
+	CHECK(f >= 0 && (d = H5Dopen2(f, "/granflow/state/disks/ncoll", H5P_DEFAULT)) >= 0);
+	CHECK(H5Dread(d, H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, nc) >= 0);
+	H5Dclose(d);
+	H5Fclose(f);
+	int wide = 0;
+	for (int i = 0; i < 64; i++)
+		wide += nc[i] >> 32 != 0;
+	CHECKF(wide == 64, "fixture v6-wide: %d of 64 counters of 2^32 or more", wide);
+	gf_scene s;
+	gf_run *r;
+	CHECKM(gf_snapshot_load(p, &s, &r, err, sizeof err) == 0, err);
+	CHECK(collisions(r) == WIDE_AT);
+	step(r, WIDE_MORE);
+	CHECKF(gf_run_digest(r) == WIDE_DIGEST, "fixture v6-wide continued to 0x%016llx, its writer's (counters "
+	       "mod 2^32) 0x%016llx", (unsigned long long)gf_run_digest(r), (unsigned long long)WIDE_DIGEST);
+	run_to_end(r);
+	gf_run_free(r);
+	free(p);
+	printf("fixture v6-wide: 64 counters >= 2^32 of a 64-bit writer load (mod 2^32) and continue as "
+	       "it did (0x%016llx after %d)\n", (unsigned long long)WIDE_DIGEST, WIDE_MORE);
+}
+
 /* The committed snapshots: version 3 loads and continues to the recorded
  * digest (and to an uninterrupted run's); version 1 is refused, saying so,
  * and version 2 (no shear-mode block sums) by its version. */
@@ -1601,6 +1643,7 @@ int main(int argc, char **argv)
 		test_fixtures(argv[1]);
 		test_fixtures_hist(argv[1]);
 		test_fixture_lists(argv[1]);
+		test_fixture_wide(argv[1]);
 		check_no_open_ids();
 	}
 	test_hist_size();
