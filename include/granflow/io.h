@@ -148,9 +148,25 @@ int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, 
  * without a base. */
 void gf_io_set_cpu_base(double seconds);
 double gf_io_cpu_seconds(void);
+/* The CPU time spent in the state directory, over every life: a life that
+ * continues an older snapshot than the newest (a hand `--resume FILE`)
+ * counts in cpu_seconds only the lives that led to that snapshot, but the
+ * work done past it was spent all the same.  With a base (set after
+ * gf_io_set_cpu_base, which clears it; below the cpu base it is the cpu
+ * base), the same files also store base + this process's CPU seconds as
+ * /granflow@cpu_seconds_spent and /parameters@cpu_seconds_spent.  The
+ * daemon sets it at a resume to the largest count of the directory's
+ * snapshots (gf_state_dir_cpu_spent). */
+void gf_io_set_cpu_spent_base(double seconds);
+double gf_io_cpu_spent(void);
 /* Read /granflow@cpu_seconds of the snapshot at path: 0, -ENODATA if it has
  * none (written before it was recorded, or not by the daemon), -EINVAL. */
 int gf_snapshot_read_cpu_seconds(const char *path, double *ret, char *err, size_t errlen);
+/* The largest /granflow@cpu_seconds_spent (cpu_seconds where a snapshot has
+ * none) of STATE_DIR/snapshots/snap-*.h5 into *ret, if above it: 0, or
+ * -ENOENT (no snapshots directory; *ret unchanged).  Snapshots without
+ * either count, or unreadable, are passed over. */
+int gf_state_dir_cpu_spent(const char *state_dir, double *ret);
 
 /* The parent of a branched run (granflowd --from): the snapshot it started
  * from, that run's id and its collisions there.  Once set, every snapshot

@@ -116,8 +116,8 @@ class PointStatus:
     last_wall_seconds: float = 0.0
     cpu_seconds: float = 0.0         # granflowd's user + system CPU time, all attempts
     #                                  (lives started by hand folded in: whole_cpu_seconds)
-    daemon_cpu_seconds: float = 0.0  # results.h5 /parameters@cpu_seconds after the last
-    #                                  attempt: the daemon's own count over the run's lives
+    daemon_cpu_seconds: float = 0.0  # results.h5 /parameters@cpu_seconds_spent after the
+    #                                  last attempt: the daemon's own count over its lives
     snapshots: str = ""              # what was kept after done: keep, last, none
     extra: dict = dataclasses.field(default_factory=dict)
 
@@ -332,16 +332,20 @@ def scene_of(pdir):
 
 
 def daemon_cpu(pdir):
-    """results.h5 /parameters@cpu_seconds: the CPU seconds granflowd counts over the
-    run's lives (each resume adds to its snapshot's); None if absent (an older
-    granflowd, no results.h5 yet)."""
+    """results.h5 /parameters@cpu_seconds_spent: the CPU seconds granflowd counts over
+    every life in the directory (each resume adds to the largest count of its
+    snapshots, so a hand resume from an older snapshot than the newest still counts
+    the work past it); /parameters@cpu_seconds (the lives that made the state) from a
+    granflowd before session 9; None if absent (an older granflowd, no results.h5
+    yet)."""
     path = os.path.join(pdir, "results.h5")
     if not os.path.exists(path):
         return None
     import h5py
     try:
         with h5py.File(path, "r") as f:
-            v = f["parameters"].attrs.get("cpu_seconds") if "parameters" in f else None
+            a = f["parameters"].attrs if "parameters" in f else {}
+            v = a.get("cpu_seconds_spent", a.get("cpu_seconds"))
             return float(v) if v is not None else None
     except (OSError, KeyError, ValueError, TypeError):
         return None
@@ -351,8 +355,9 @@ def whole_cpu_seconds(pdir, st):
     """The point's CPU seconds over every life: the runner's own (wait4 of each
     granflowd it started, lost work included) plus what granflowd counted since the
     runner's last attempt ended, i.e. lives started by hand (`granflowd --state-dir P
-    --resume latest --set run.until_time=...`).  A daemon count below the recorded one
-    (a hand resume from an older snapshot) adds nothing."""
+    --resume latest --set run.until_time=...`), a resume from an older snapshot too
+    (daemon_cpu: the count of every life).  A daemon count below the recorded one (a
+    granflowd before session 9 resumed by hand from an older snapshot) adds nothing."""
     own = float(st.cpu_seconds or 0.0)
     d = daemon_cpu(pdir)
     if d is None:

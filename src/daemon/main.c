@@ -431,6 +431,11 @@ static int setup_resume(struct daemon *d)
 	if ((rc = gf_snapshot_read_cpu_seconds(path, &cpu, err, sizeof(err))) < 0 && rc != -ENODATA)
 		logmsg("%s; counting CPU seconds from this start", err);
 	gf_io_set_cpu_base(cpu);
+	/* and the directory's, over every life: more than cpu when this one
+	 * continues an older snapshot than the newest (a hand --resume FILE) */
+	double spent = cpu;
+	(void)gf_state_dir_cpu_spent(d->state_dir, &spent);
+	gf_io_set_cpu_spent_base(spent);
 	int n = snprintf(d->origin, sizeof(d->origin), "resumed from %.1000s", path);
 	/* a branch stays one: its parent goes on into every later file */
 	if (gf_snapshot_read_parent(path, &parent, err, sizeof(err)) == 0) {

@@ -54,27 +54,49 @@ const char *gf_io_run_id(void)
 }
 
 /* The run's CPU seconds before this process (gf_io_set_cpu_base); < 0: not
- * recorded (programs other than the daemon, the tests). */
-static double cpu_base = -1.0;
+ * recorded (programs other than the daemon, the tests).  spent_base: those
+ * of every life in the state directory before this process
+ * (gf_io_set_cpu_spent_base), < 0 or below cpu_base: cpu_base. */
+static double cpu_base = -1.0, spent_base = -1.0;
 
 void gf_io_set_cpu_base(double seconds)
 {
 	cpu_base = seconds >= 0 && isfinite(seconds) ? seconds : -1.0;
+	spent_base = -1.0;
 }
 
-double gf_io_cpu_seconds(void)
+void gf_io_set_cpu_spent_base(double seconds)
+{
+	spent_base = seconds >= 0 && isfinite(seconds) ? seconds : -1.0;
+}
+
+/* base + this process's user + system CPU seconds; NAN without a base. */
+static double cpu_from(double base)
 {
 	struct rusage ru;
 	if (cpu_base < 0 || getrusage(RUSAGE_SELF, &ru) < 0)
 		return NAN;
-	return cpu_base + (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+	return base + (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
 	       (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+}
+
+double gf_io_cpu_seconds(void)
+{
+	return cpu_from(cpu_base);
+}
+
+double gf_io_cpu_spent(void)
+{
+	return cpu_from(spent_base > cpu_base ? spent_base : cpu_base);
 }
 
 int h5u_write_cpu_seconds(hid_t g, char *err, size_t errlen)
 {
-	double s = gf_io_cpu_seconds();
-	return isnan(s) ? 0 : h5u_attr_double(g, "cpu_seconds", s, err, errlen);
+	double s = gf_io_cpu_seconds(), all = gf_io_cpu_spent();
+	if (isnan(s))
+		return 0;
+	int r = h5u_attr_double(g, "cpu_seconds", s, err, errlen);
+	return r < 0 ? r : h5u_attr_double(g, "cpu_seconds_spent", all, err, errlen);
 }
 
 static gf_io_parent parent;

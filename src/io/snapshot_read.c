@@ -317,24 +317,51 @@ int gf_snapshot_read_run_id(const char *path, char *buf, size_t len, char *err, 
 	return r;
 }
 
-int gf_snapshot_read_cpu_seconds(const char *path, double *ret, char *err, size_t errlen)
+/* Read /granflow@<attr> (cpu_seconds or cpu_seconds_spent) of path. */
+static int read_cpu_attr(const char *path, const char *attr, double *ret, char *err, size_t errlen)
 {
 	hid_t file, g;
 	int r;
 
 	*ret = 0;
-	if ((r = open_granflow(path, "cpu_seconds", NULL, &file, &g, err, errlen)) < 0)
+	if ((r = open_granflow(path, attr, NULL, &file, &g, err, errlen)) < 0)
 		return r;
-	if ((r = h5u_read_attr_double(g, "cpu_seconds", ret, err, errlen)) == 0 &&
+	if ((r = h5u_read_attr_double(g, attr, ret, err, errlen)) == 0 &&
 	    !(*ret >= 0 && isfinite(*ret))) {
 		r = -EINVAL;
-		snprintf(err, errlen, "%s: /granflow@cpu_seconds = %g is not a number of seconds",
-			 path, *ret);
+		snprintf(err, errlen, "%s: /granflow@%s = %g is not a number of seconds", path, attr,
+			 *ret);
 	}
 	if (r < 0)
 		*ret = 0;
 	H5Gclose(g);
 	H5Fclose(file);
+	return r;
+}
+
+int gf_snapshot_read_cpu_seconds(const char *path, double *ret, char *err, size_t errlen)
+{
+	return read_cpu_attr(path, "cpu_seconds", ret, err, errlen);
+}
+
+int gf_state_dir_cpu_spent(const char *state_dir, double *ret)
+{
+	char **names = NULL, err[512];
+	size_t n = 0;
+	char *dir = snap_path_join(state_dir, "snapshots");
+	if (!dir)
+		return -ENOMEM;
+	int r = snap_list(dir, &names, &n);
+	for (size_t i = 0; r == 0 && i < n; i++) {
+		char *path = snap_path_join(dir, names[i]);
+		double v;
+		if (path && (read_cpu_attr(path, "cpu_seconds_spent", &v, err, sizeof err) == 0 ||
+			     read_cpu_attr(path, "cpu_seconds", &v, err, sizeof err) == 0) && v > *ret)
+			*ret = v;
+		free(path);
+	}
+	snap_names_free(names, n);
+	free(dir);
 	return r;
 }
 

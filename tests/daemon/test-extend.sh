@@ -221,4 +221,47 @@ print("ok")
 EOF
 grep -q '^ok$' "$tmp/py" && pass "snapshot datasets carry unit attributes" || fail "snapshot units: $(cat "$tmp/py")"
 
+# ---- CPU seconds across lives: a hand resume from an older snapshot than
+# the newest.  /parameters@cpu_seconds is the CPU that made the state it
+# reports (the resumed snapshot's count plus this life's); cpu_seconds_spent
+# is every life's in the directory, the work past that snapshot included
+# (what a sweep point's cpu_seconds adds up, docs/files.md).
+cpu=(--no-progress --set particles.count=1024 --set run.equilibrate=100 --set run.measure=1500
+     --set snapshots.every_collisions=409600 --set snapshots.keep=10)
+run "$gfd" "${cpu[@]}" --state-dir "$tmp/cpu"
+[ "$rc" = 0 ] || fail "the CPU run exited $rc: $err"
+old=$(ls "$tmp/cpu/snapshots"/snap-*.h5 | head -n 1)
+$py - "$tmp/cpu" "$old" >"$tmp/cpu.before" 2>&1 <<'EOF'
+import sys, glob, h5py
+d, old = sys.argv[1], sys.argv[2]
+snaps = [h5py.File(p, "r")["granflow"].attrs for p in sorted(glob.glob(d + "/snapshots/snap-*.h5"))]
+r = h5py.File(d + "/results.h5", "r")["parameters"].attrs
+# a life from a fresh start: both counts are its CPU
+assert all(abs(a["cpu_seconds_spent"] - a["cpu_seconds"]) < 1e-3 for a in snaps), "spent != cpu in life 1"
+assert abs(r["cpu_seconds_spent"] - r["cpu_seconds"]) < 1e-3
+print(h5py.File(old, "r")["granflow"].attrs["cpu_seconds"], max(a["cpu_seconds_spent"] for a in snaps))
+EOF
+read -r c_old c_all <"$tmp/cpu.before" || true
+/usr/bin/time -f "%U %S" -o "$tmp/cpu.time" "$gfd" "${cpu[@]}" --state-dir "$tmp/cpu" --resume "$old" \
+	>"$tmp/out" 2>"$tmp/err" </dev/null
+rc=$?
+$py - "$tmp/cpu/results.h5" "$c_old" "$c_all" "$(cat "$tmp/cpu.time")" >"$tmp/py" 2>&1 <<'EOF'
+import sys, h5py
+a = h5py.File(sys.argv[1], "r")["parameters"].attrs
+c_old, c_all = float(sys.argv[2]), float(sys.argv[3])
+u, s = map(float, sys.argv[4].split())
+life = u + s
+cpu, spent = a["cpu_seconds"], a["cpu_seconds_spent"]
+assert c_all - c_old > 0.2, "too little CPU past the older snapshot to tell (%g)" % (c_all - c_old)
+# this life's CPU as the process counted it (time(1) adds its start and exit)
+assert abs(cpu - c_old - life) < 0.05 + 0.05 * life, "cpu_seconds %g != %g + this life %g" % (cpu, c_old, life)
+# every life: the first one's whole count, plus this one's
+assert abs((spent - cpu) - (c_all - c_old)) < 0.01, "spent %g - cpu %g != %g - %g" % (spent, cpu, c_all, c_old)
+print("ok: cpu_seconds %.3f = %.3f (the snapshot) + %.3f (this life); spent %.3f = %.3f (life 1) + this life"
+      % (cpu, c_old, cpu - c_old, spent, c_all))
+EOF
+[ "$rc" = 0 ] && grep -q '^ok' "$tmp/py" &&
+	pass "a hand resume from an older snapshot: $(sed 's/^ok: //' "$tmp/py")" ||
+	fail "CPU seconds of a resume from an older snapshot: rc $rc, $(cat "$tmp/cpu.before" "$tmp/py") $err"
+
 finish

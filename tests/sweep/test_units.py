@@ -231,7 +231,13 @@ class TestRunnerState(unittest.TestCase):
         daemon_says(11.5)                    # extended by hand by 3.5 CPU s
         self.assertEqual(runner.whole_cpu_seconds(self.pdir, st), 13.5)
         daemon_says(5.0)                     # resumed by hand from an older snapshot
-        self.assertEqual(runner.whole_cpu_seconds(self.pdir, st), 10.0)
+        self.assertEqual(runner.whole_cpu_seconds(self.pdir, st), 10.0)   # (before session 9)
+        # session 9 on: the count of every life, past the older snapshot too
+        with h5py.File(os.path.join(self.pdir, "results.h5"), "w") as f:
+            g = f.create_group("parameters")
+            g.attrs["cpu_seconds"], g.attrs["cpu_seconds_spent"] = 5.0, 12.0
+        self.assertEqual(runner.daemon_cpu(self.pdir), 12.0)
+        self.assertEqual(runner.whole_cpu_seconds(self.pdir, st), 14.0)
         # a done point's status.json is brought up to date by collect, once
         daemon_says(11.5)
         self.assertEqual(table.point_cpu_seconds(self.pdir, "done", st), 13.5)
