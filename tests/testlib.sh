@@ -47,7 +47,7 @@ run() {
 
 dump_h5() {
 	HDF5_EXTFILE_PREFIX='${ORIGIN}' h5dump -m %.17g "$1" | sed 1d | awk '
-		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id|cpu_seconds)"/ { skip = 1; depth = 0 }
+		skip == 0 && /(DATASET|ATTRIBUTE|GROUP) "([^"]*wall[^"]*|run_id|cpu_seconds[a-z_]*)"/ { skip = 1; depth = 0 }
 		skip == 1 { depth += gsub(/{/, "{"); depth -= gsub(/}/, "}"); if (depth <= 0) skip = 0; next }
 		{ print }'
 }
