@@ -56,6 +56,12 @@
 #else
 #define GF_HAVE_AVX2 0
 #endif
+/* The list-mode predictions also built for AVX-512 (predict_lists_512),
+ * chosen at run time too: functions with a target attribute, so the default
+ * x86-64-v3 build has them */
+#define GF_HAVE_AVX512 GF_HAVE_AVX2
+/* engine_set_simd's levels (e->simd): the scans, all bitwise the same */
+enum { SIMD_SCALAR = 0, SIMD_AVX2 = 1, SIMD_AVX512 = 2, SIMD_BEST = 3 };
 #if defined(__SSE2__)
 #define GF_HAVE_SSE2 1
 #else
@@ -201,7 +207,7 @@ struct gf_engine {
 	gf_collision *cb_next;   /* the next free slot of cb (cb itself without observers) */
 	gf_collision cb[GF_ENGINE_BATCH];
 
-	int simd;            /* predict() scans candidates with AVX2 (engine_set_simd) */
+	int simd;            /* predict() scans candidates with AVX2 or AVX-512 (SIMD_*, engine_set_simd) */
 	int prefetch;        /* predict() prefetches the candidates' records (large N) */
 	gsl_rng *rng;
 	int failed;
@@ -269,10 +275,10 @@ void nlist_add(gf_engine *e, int32_t i, int32_t j);      /* j into i's list (one
 void nlist_remove(gf_engine *e, int32_t i, int32_t j);   /* j out of i's list, if there */
 void nlist_drop_saved(gf_engine *e);       /* forget nl_c_saved (the engine moves on) */
 
-/* engine_new.c; use the AVX2 candidate scan when on and the CPU has it (the
- * default); returns whether it is used.  Both scans give bitwise the same
- * events. */
-int engine_set_simd(gf_engine *e, int on);
+/* engine_new.c: the candidate scan, the best of SIMD_* up to level that
+ * the CPU has (SIMD_BEST, the default: AVX-512 or AVX2; SIMD_SCALAR off);
+ * returns the level used.  Every scan gives bitwise the same events. */
+int engine_set_simd(gf_engine *e, int level);
 
 /* exact state (engine_state.c; its fields: engine_state_table in state_impl.h) */
 #include "blob.h"

@@ -67,13 +67,19 @@ static void reset_clock(gf_engine *e)
 	memset(&e->A, 0, sizeof(e->A));
 }
 
-int engine_set_simd(gf_engine *e, int on)
+int engine_set_simd(gf_engine *e, int level)
 {
+	e->simd = SIMD_SCALAR;
 #if GF_HAVE_AVX2
 	__builtin_cpu_init();
-	e->simd = on && __builtin_cpu_supports("avx2");
-#else
-	e->simd = 0;
+	if (level >= SIMD_AVX2 && __builtin_cpu_supports("avx2"))
+		e->simd = SIMD_AVX2;
+#endif
+#if GF_HAVE_AVX512
+	/* (libgcc's test includes the OS's saving of the zmm registers) */
+	if (level >= SIMD_AVX512 && e->simd == SIMD_AVX2 && __builtin_cpu_supports("avx512f") &&
+	    __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl"))
+		e->simd = SIMD_AVX512;
 #endif
 	return e->simd;
 }
@@ -112,7 +118,7 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	e->acc = cfg->acc_flags;
 	e->win_len = (uint64_t)(e->n > 1000 ? e->n : 1000);
 	e->rebase_every = engine_rebase_every(cfg);
-	engine_set_simd(e, 1);
+	engine_set_simd(e, SIMD_BEST);
 	e->prefetch = e->n > PREFETCH_N;
 	e->resort_lists = e->n > RESORT_LISTS_N;
 	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);

@@ -317,9 +317,10 @@ static inline int32_t gather_cells(const gf_engine *e, int32_t cell, int32_t *ow
  * is 0 (cells), 1 (lists) or 2 (lists under shear), shear 0 when gamma is
  * 0: constants in each of the four copies below, so that the cell mode's
  * code is what it was before the lists, and the scan of a scene without
- * shear leaves out the products by tau and gamma. */
+ * shear leaves out the products by tau and gamma.  wide: a copy built for
+ * AVX-512 (the AVX2 scan, always). */
 __attribute__((always_inline))
-static inline double predict_in(gf_engine *e, int32_t i, const int lists, const int shear)
+static inline double predict_in(gf_engine *e, int32_t i, const int lists, const int shear, const int wide)
 {
 	gf_pos *di = &e->p[i];
 	gf_disk *dd = &e->d[i];
@@ -374,7 +375,7 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists, const 
 		pick pk = { best, type, partner };
 		const double ref[4] = { xi, yi, vxi, vyi };
 #if GF_HAVE_AVX2
-		if (e->simd) {
+		if (wide || e->simd) {
 			if (shear)
 				scan_avx2(e, i, cand, nc, ref, t_now, tau, &pk, !lists);
 			else
@@ -403,10 +404,30 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists, const 
 	return best;
 }
 
-static double predict_cells(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 1); }
-static double predict_cells_flat(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 0); }
-static double predict_lists(gf_engine *e, int32_t i) { return predict_in(e, i, 1, 0); }
-static double predict_lists_sheared(gf_engine *e, int32_t i) { return predict_in(e, i, 2, 1); }
+static double predict_cells(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 1, 0); }
+static double predict_cells_flat(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 0, 0); }
+static double predict_lists(gf_engine *e, int32_t i) { return predict_in(e, i, 1, 0, 0); }
+static double predict_lists_sheared(gf_engine *e, int32_t i) { return predict_in(e, i, 2, 1, 0); }
+#if GF_HAVE_AVX512
+/* The list copies for a CPU with AVX-512 (e->simd == SIMD_AVX512): the
+ * same code, the AVX2 scan's 4 lanes, built with EVEX encodings -- 32
+ * vector registers, so the scan's dozen broadcast constants stay in
+ * registers instead of being spilled and reloaded per group, and three-way
+ * logic in one instruction: +7 % per collision at N = 1024, nu = 0.8
+ * (docs/benchmarks-engine.md section 20; eight lanes of 512 bits were
+ * slower still).  The same IEEE operations (-ffp-contract=off holds in
+ * these copies too), so the same events. */
+#define SCAN512_TARGET "avx512f,avx512dq,avx512vl"
+__attribute__((target(SCAN512_TARGET)))
+static double predict_lists_512(gf_engine *e, int32_t i) { return predict_in(e, i, 1, 0, 1); }
+__attribute__((target(SCAN512_TARGET)))
+static double predict_lists_sheared_512(gf_engine *e, int32_t i) { return predict_in(e, i, 2, 1, 1); }
+#define LISTS_512(e) ((e)->simd == SIMD_AVX512)
+#else
+#define predict_lists_512 predict_lists
+#define predict_lists_sheared_512 predict_lists_sheared
+#define LISTS_512(e) 0
+#endif
 
 /* nl_shear is gamma > 0 (cell_geometry), and a run never changes whether
  * it is sheared (engine_branch): list mode without it has gamma = 0. */
@@ -414,6 +435,8 @@ static inline double predict(gf_engine *e, int32_t i)
 {
 	if (!e->nlist)
 		return e->gamma == 0.0 ? predict_cells_flat(e, i) : predict_cells(e, i);
+	if (LISTS_512(e))
+		return e->nl_shear ? predict_lists_sheared_512(e, i) : predict_lists_512(e, i);
 	return e->nl_shear ? predict_lists_sheared(e, i) : predict_lists(e, i);
 }
 

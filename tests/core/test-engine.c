@@ -199,27 +199,35 @@ static void determinism(void)
 	printf("determinism: ok\n");
 }
 
-/* The AVX2 and the scalar candidate scans give bitwise the same run: two
- * copies of one state, advanced with one scan each, stay equal. */
+/* The AVX2, the AVX-512 build of it (list mode, if the CPU has it) and the
+ * scalar candidate scans give bitwise the same run: copies of one state,
+ * advanced with one scan each, stay equal. */
 static void scans_agree(int64_t n, double nu, double e, double rate, int neighbour)
 {
 	gf_engine *a = make_mode(n, nu, e, rate, 7, 0, neighbour, 0.0);
 	gf_engine *b = make_mode(n, nu, e, rate, 7, 0, neighbour, 0.0);
-	if (!engine_set_simd(a, 1)) {
+	gf_engine *c = make_mode(n, nu, e, rate, 7, 0, neighbour, 0.0);
+	if (engine_set_simd(a, SIMD_AVX2) != SIMD_AVX2) {
 		printf("scans: this CPU has no AVX2, only the scalar scan runs\n");
-		gf_engine_free(a); gf_engine_free(b);
+		gf_engine_free(a); gf_engine_free(b); gf_engine_free(c);
 		return;
 	}
-	engine_set_simd(b, 0);
+	engine_set_simd(b, SIMD_SCALAR);
+	int wide = engine_set_simd(c, SIMD_AVX512) == SIMD_AVX512;
 	for (int k = 0; k < 10; k++) {
 		CHECK(gf_engine_advance(a, 20000, INFINITY) == 0);
 		CHECK(gf_engine_advance(b, 20000, INFINITY) == 0);
 		CHECKF(gf_engine_digest(a) == gf_engine_digest(b), "N=%lld nu=%g rate=%g: AVX2 and scalar "
 		       "scans differ after %d x 20000 collisions", (long long)n, nu, rate, k + 1);
+		if (wide) {
+			CHECK(gf_engine_advance(c, 20000, INFINITY) == 0);
+			CHECKF(gf_engine_digest(c) == gf_engine_digest(b), "N=%lld nu=%g rate=%g: AVX-512 and "
+			       "scalar scans differ after %d x 20000 collisions", (long long)n, nu, rate, k + 1);
+		}
 	}
-	printf("scans N=%lld nu=%.2f e=%.2f rate=%g %s: AVX2 and scalar agree over 2e5 collisions\n",
-	       (long long)n, nu, e, rate, a->nlist ? "lists" : "cells");
-	gf_engine_free(a); gf_engine_free(b);
+	printf("scans N=%lld nu=%.2f e=%.2f rate=%g %s: AVX2%s and scalar agree over 2e5 collisions\n",
+	       (long long)n, nu, e, rate, a->nlist ? "lists" : "cells", wide ? ", AVX-512" : "");
+	gf_engine_free(a); gf_engine_free(b); gf_engine_free(c);
 }
 
 /* An overlapping approaching pair is an error, from either scan and in
@@ -238,7 +246,7 @@ static void overlap_reported(double nu, double rate, int neighbour, int simd)
 	engine_rebuild(g);
 	CHECKF(gf_engine_advance(g, 10, INFINITY) == -GF_EOVERLAP && strstr(g->err, "overlap"),
 	       "nu=%g rate=%g %s, %s scan: an overlap not reported (%s)", nu, rate,
-	       g->nlist ? "lists" : "cells", simd ? "AVX2" : "scalar", g->err);
+	       g->nlist ? "lists" : "cells", simd == SIMD_AVX512 ? "AVX-512" : simd ? "AVX2" : "scalar", g->err);
 	gf_engine_free(g);
 }
 
@@ -541,7 +549,7 @@ int main(int argc, char **argv)
 	scans_agree(2000, 0.8, 1.0, 0.0, GF_NEIGHBOUR_AUTO);    /* lists */
 	scans_agree(2000, 0.5, 1.0, 0.0, GF_NEIGHBOUR_LISTS);
 	scans_agree(500, 0.3, 0.9, 1.0, GF_NEIGHBOUR_AUTO);
-	for (int simd = 0; simd <= 1; simd++) {
+	for (int simd = SIMD_SCALAR; simd <= SIMD_AVX512; simd++) {   /* (AVX-512: AVX2 without it) */
 		overlap_reported(0.5, 0.0, GF_NEIGHBOUR_AUTO, simd);   /* cells */
 		overlap_reported(0.5, 1.0, GF_NEIGHBOUR_AUTO, simd);   /* cells under shear */
 		overlap_reported(0.8, 0.0, GF_NEIGHBOUR_AUTO, simd);   /* lists */
