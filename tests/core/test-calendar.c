@@ -1,12 +1,28 @@
 /* test-calendar.c - pop order (time, then id) against a brute-force minimum:
  * random updates with ties and infinite keys, an engine-like stream (pop the
  * first, give it a later key, move a partner), buckets of equal keys (the
- * qsort path), NaN keys, and a calendar rebuilt from the keys popping
- * exactly as the one that was updated. */
+ * qsort path), NaN keys, -inf keys (stored as -DBL_MAX, calendar.h), and a
+ * calendar rebuilt from the keys popping exactly as the one that was
+ * updated; all of it again with a near run kept AHEAD long
+ * (calendar_set_ahead, the engine's at large N), the rebuilt calendar then
+ * pouring only into the empty run. */
+#include <float.h>
 #include <math.h>
+#include <signal.h>
+#include <string.h>
+#include <unistd.h>
 #include <gsl/gsl_rng.h>
 #include "../check.h"
 #include "calendar.h"
+
+/* calendar_set_ahead of every calendar made here (1: the default). */
+static int32_t ahead = 1;
+
+static void init_ahead(calendar *c, int32_t n, int32_t k)
+{
+	CHECK(calendar_init(c, n) == 0);
+	calendar_set_ahead(c, k);
+}
 
 /* The first in (time, id) order among the non-NaN keys, or -1. */
 static int32_t brute_min(const double *key, int32_t n)
@@ -32,22 +48,28 @@ static void check_top(const calendar *c, const double *key, int32_t n, const cha
 		       what, step, calendar_top(c), calendar_top_time(c));
 }
 
-/* A calendar of n ids with these keys, built at once. */
-static void build_from(calendar *c, const double *key, int32_t n)
+/* A calendar of n ids with these keys, built at once, keeping k ahead. */
+static void build_ahead(calendar *c, const double *key, int32_t n, int32_t k)
 {
-	CHECK(calendar_init(c, n) == 0);
+	init_ahead(c, n, k);
 	for (int32_t i = 0; i < n; i++)
 		calendar_set(c, i, key[i]);
 	calendar_heapify(c);
 	CHECK(calendar_check(c) == 0);
 }
 
+static void build_from(calendar *c, const double *key, int32_t n)
+{
+	build_ahead(c, key, n, ahead);
+}
+
 /* A calendar built from the keys pops in the same order as c, under the
- * same further updates (each popped id gets a key `later` ahead). */
+ * same further updates (each popped id gets a key `later` ahead); it keeps
+ * another number of entries ahead (1 if c keeps more, else 5). */
 static void rebuilt_pops_alike(calendar *c, double *key, int32_t n, gsl_rng *rng, int steps)
 {
 	calendar d;
-	build_from(&d, key, n);
+	build_ahead(&d, key, n, ahead > 1 ? 1 : 5);
 	for (int k = 0; k < steps; k++) {
 		int32_t id = calendar_top(c);
 		CHECKF(calendar_top(&d) == id && calendar_top_time(&d) == calendar_top_time(c),
@@ -69,7 +91,7 @@ static void random_updates(gsl_rng *rng)
 {
 	for (int32_t n = 1; n <= 300; n += 37) {
 		calendar c;
-		CHECK(calendar_init(&c, n) == 0);
+		init_ahead(&c, n, ahead);
 		double key[300];
 		for (int32_t i = 0; i < n; i++)
 			key[i] = INFINITY;
@@ -243,8 +265,97 @@ static void extreme_keys(void)
 	}
 }
 
+/* A calendar that loops would hang the test until meson's timeout: fail
+ * at once instead, naming the case. */
+static const char *alarm_case = "";
+static void on_alarm(int sig)
+{
+	(void)sig;
+	static const char msg[] = "test-calendar: no answer within 60 s (a loop) in ";
+	ssize_t r = write(2, msg, sizeof(msg) - 1);
+	r = write(2, alarm_case, strlen(alarm_case));
+	r = write(2, "\n", 1);
+	(void)r;
+	_exit(1);
+}
+
+/* -inf keys, through calendar_set + calendar_heapify and through
+ * calendar_update, mixed with finite, +inf and NaN keys (once made
+ * calendar_heapify loop: the earliest key -inf gave every key an
+ * infinite or NaN slot).  Stored as -DBL_MAX (calendar.h): they pop first,
+ * by id among themselves and with keys that are -DBL_MAX. */
+static void neg_inf_keys(gsl_rng *rng)
+{
+	int32_t n = 100;
+	calendar c;
+	double key[100];
+	alarm_case = "neg_inf_keys, built";
+	alarm(60);
+	for (int32_t i = 0; i < n; i++)
+		key[i] = i % 7 == 2 ? -INFINITY : i == 50 ? NAN : i == 51 ? INFINITY
+			: i == 52 ? -DBL_MAX : gsl_rng_uniform(rng);
+	CHECK(calendar_init(&c, n) == 0);
+	for (int32_t i = 0; i < n; i++)
+		calendar_set(&c, i, key[i]);
+	calendar_heapify(&c);
+	CHECK(calendar_check(&c) == 0);
+	for (int32_t i = 0; i < n; i++) {
+		if (key[i] == -INFINITY)
+			key[i] = -DBL_MAX;   /* the reference holds what is stored */
+		CHECK(isnan(key[i]) ? isnan(calendar_key(&c, i)) : calendar_key(&c, i) == key[i]);
+	}
+	CHECK(calendar_top(&c) == 2 && calendar_top_time(&c) == -DBL_MAX);
+	alarm_case = "neg_inf_keys, updated";
+	for (int k = 0; k < 3000; k++) {
+		check_top(&c, key, n, "-inf", k);
+		int32_t id = calendar_top(&c);
+		if (!(calendar_top_time(&c) < INFINITY))
+			break;
+		/* popped ids get -inf again now and then, later a finite key;
+		 * from step 2000 on +inf, so that everything drains */
+		double t = k < 2000 && k % 11 == 0 ? -INFINITY
+			: k < 2000 ? gsl_rng_uniform(rng) + k * 1e-3 : INFINITY;
+		/* and a partner (not the top) moved to -inf, as a partner would be */
+		int32_t p = (int32_t)gsl_rng_uniform_int(rng, (unsigned long)n);
+		calendar_update(&c, id, t);
+		key[id] = t == -INFINITY ? -DBL_MAX : t;
+		CHECK(calendar_key(&c, id) == key[id]);
+		if (k < 2000 && k % 13 == 0 && p != id) {
+			calendar_update(&c, p, -INFINITY);
+			key[p] = -DBL_MAX;
+		}
+		CHECK(calendar_check(&c) == 0);
+	}
+	CHECK(!(calendar_top_time(&c) < INFINITY));
+	calendar_done(&c);
+
+	/* every key -inf: all tied at -DBL_MAX, popped in id order */
+	alarm_case = "neg_inf_keys, all -inf";
+	for (int32_t i = 0; i < n; i++)
+		key[i] = -INFINITY;
+	CHECK(calendar_init(&c, n) == 0);
+	for (int32_t i = 0; i < n; i++)
+		calendar_set(&c, i, key[i]);
+	calendar_heapify(&c);
+	for (int32_t i = 0; i < n; i++)
+		key[i] = -DBL_MAX;
+	pop_all(&c, key, n, "all -inf", 1);
+	calendar_done(&c);
+
+	/* the first finite key after an all-infinite calendar is -inf */
+	alarm_case = "neg_inf_keys, after all-infinite";
+	CHECK(calendar_init(&c, 8) == 0);
+	calendar_update(&c, 5, -INFINITY);
+	CHECK(calendar_top(&c) == 5 && calendar_top_time(&c) == -DBL_MAX);
+	calendar_update(&c, 5, INFINITY);
+	CHECK(!(calendar_top_time(&c) < INFINITY));
+	calendar_done(&c);
+	alarm(0);
+}
+
 int main(void)
 {
+	signal(SIGALRM, on_alarm);
 	gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
 	gsl_rng_set(rng, 11);
 	random_updates(rng);
@@ -257,9 +368,24 @@ int main(void)
 	subnormal_keys(rng);
 	nan_keys(rng);
 	extreme_keys();
+	neg_inf_keys(rng);
 	/* above calendar.c's SMALL_N: the other bucket width (last, so the
 	 * streams above stay as they were) */
 	engine_stream(rng, 100001, 3000);
+	/* the near run kept 6 long (the engine's PREFETCH_AHEAD) and 2 */
+	for (ahead = 6; ahead >= 2; ahead -= 4) {
+		random_updates(rng);
+		engine_stream(rng, 1, 1000);
+		engine_stream(rng, 50, 100000);
+		engine_stream(rng, 1025, 100000);
+		engine_stream(rng, 20000, 50000);
+		equal_keys();
+		bunched_keys(rng);
+		subnormal_keys(rng);
+		nan_keys(rng);
+		extreme_keys();
+		engine_stream(rng, 100001, 3000);
+	}
 	gsl_rng_free(rng);
 	printf("calendar: ok\n");
 	return 0;
