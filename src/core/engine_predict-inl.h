@@ -416,7 +416,16 @@ static double predict_lists_512(gf_engine *e, int32_t i) { return predict_in(e, 
 __attribute__((target(SCAN512_TARGET)))
 static double predict_lists_sheared_512(gf_engine *e, int32_t i) { return predict_in(e, i, 2, 1, 1); }
 #define LISTS_512(e) ((e)->simd == SIMD_AVX512)
+/* The cell mode's copies likewise (the crossing roots and the gather in
+ * EVEX too): the paper's sheared scene +2.0 to +2.4 % per CPU s
+ * (docs/benchmarks-engine.md section 22). */
+__attribute__((target(SCAN512_TARGET)))
+static double predict_cells_512(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 1, 1); }
+__attribute__((target(SCAN512_TARGET)))
+static double predict_cells_flat_512(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 0, 1); }
 #else
+#define predict_cells_512 predict_cells
+#define predict_cells_flat_512 predict_cells_flat
 #define predict_lists_512 predict_lists
 #define predict_lists_sheared_512 predict_lists_sheared
 #define LISTS_512(e) 0
@@ -426,8 +435,11 @@ static double predict_lists_sheared_512(gf_engine *e, int32_t i) { return predic
  * it is sheared (engine_branch): list mode without it has gamma = 0. */
 static inline double predict(gf_engine *e, int32_t i)
 {
-	if (!e->nlist)
+	if (!e->nlist) {
+		if (LISTS_512(e))   /* (the same test for the cells' copies) */
+			return e->gamma == 0.0 ? predict_cells_flat_512(e, i) : predict_cells_512(e, i);
 		return e->gamma == 0.0 ? predict_cells_flat(e, i) : predict_cells(e, i);
+	}
 	if (LISTS_512(e))
 		return e->nl_shear ? predict_lists_sheared_512(e, i) : predict_lists_512(e, i);
 	return e->nl_shear ? predict_lists_sheared(e, i) : predict_lists(e, i);
