@@ -20,6 +20,7 @@
 #include "bigmem.h"
 
 #define PREFETCH_N 100000         /* prefetch candidates' records above this many disks */
+#define PREFETCH_AHEAD 6          /* and keep this many events in the calendar's near run for it */
 /* List mode without shear: above this many disks a re-base re-sorts the
  * storage by cell (and so builds the lists anew); at most this many keep
  * their storage order and lists through it (about 0.8 MB of records,
@@ -67,13 +68,19 @@ static void reset_clock(gf_engine *e)
 	memset(&e->A, 0, sizeof(e->A));
 }
 
-int engine_set_simd(gf_engine *e, int on)
+int engine_set_simd(gf_engine *e, int level)
 {
+	e->simd = SIMD_SCALAR;
 #if GF_HAVE_AVX2
 	__builtin_cpu_init();
-	e->simd = on && __builtin_cpu_supports("avx2");
-#else
-	e->simd = 0;
+	if (level >= SIMD_AVX2 && __builtin_cpu_supports("avx2"))
+		e->simd = SIMD_AVX2;
+#endif
+#if GF_HAVE_AVX512
+	/* (libgcc's test includes the OS's saving of the zmm registers) */
+	if (level >= SIMD_AVX512 && e->simd == SIMD_AVX2 && __builtin_cpu_supports("avx512f") &&
+	    __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl"))
+		e->simd = SIMD_AVX512;
 #endif
 	return e->simd;
 }
@@ -112,7 +119,7 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 	e->acc = cfg->acc_flags;
 	e->win_len = (uint64_t)(e->n > 1000 ? e->n : 1000);
 	e->rebase_every = engine_rebase_every(cfg);
-	engine_set_simd(e, 1);
+	engine_set_simd(e, SIMD_BEST);
 	e->prefetch = e->n > PREFETCH_N;
 	e->resort_lists = e->n > RESORT_LISTS_N;
 	e->d = big_alloc(sizeof(*e->d) * (size_t)e->n);
@@ -130,6 +137,8 @@ gf_engine *engine_alloc(const gf_engine_config *cfg)
 			e->d[i].id = i;
 	if (!e->d || !e->p || !e->rng || calendar_init(&e->cal, e->n + 1) < 0)
 		return gf_engine_free(e);
+	if (e->prefetch)
+		calendar_set_ahead(&e->cal, PREFETCH_AHEAD);
 	gsl_rng_set(e->rng, (unsigned long)(cfg->seed ^ (cfg->seed >> 32)));
 	return e;
 }
