@@ -251,10 +251,24 @@ static inline double exit_root(const gf_engine *e, const gf_pos *d, double px, d
 	return d->t + u;
 }
 
+/* le_min_image1 for |u| < 3/2 (a disk and its centre, both wrapped):
+ * u - rint(u), half to even, is u - ((u > 1/2) - (u < -1/2)) there, one
+ * rounding instead of two compares and a conversion (only -0 comes out as
+ * +0, which no later operation of exit_root tells apart). */
+static inline double exit_image1(double u)
+{
+#if GF_HAVE_AVX2 && defined(__SSE4_1__)
+	__m128d v = _mm_set_sd(u);
+	return _mm_cvtsd_f64(_mm_sub_sd(v, _mm_round_sd(v, v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)));
+#else
+	return le_min_image1(u);
+#endif
+}
+
 /* Without shear: the centre is still. */
 static inline double exit_time(const gf_engine *e, const gf_pos *d, const struct nl_ctr *c)
 {
-	return exit_root(e, d, le_min_image1(d->x - c->x), le_min_image1(d->y - c->y), d->vx, d->vy);
+	return exit_root(e, d, exit_image1(d->x - c->x), exit_image1(d->y - c->y), d->vx, d->vy);
 }
 
 /* Under shear: the centre (s, y) moves with the flow (le_comoving). */
