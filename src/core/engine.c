@@ -179,8 +179,7 @@ static void collide(gf_engine *e, int32_t i, int32_t j, double t)
 		crossing_keep(e, i, &wi);
 		crossing_keep(e, j, &wj);
 	}
-	repredict(e, i);
-	repredict(e, j);
+	repredict_pair(e, i, j);
 }
 
 static void cross(gf_engine *e, int32_t i, double t)

@@ -108,76 +108,100 @@ static inline void scan_scalar(gf_engine *e, int32_t i, const int32_t *cand, int
 #else                   /* a generic build: a call (an AVX2 function cannot be inlined there) */
 #define SCAN_AVX2_FN __attribute__((target("avx2"), noinline))
 #endif
+/* One disk's scan state: its reference (position and velocity at t_now)
+ * and, per lane, the earliest (time, index) so far. */
+typedef struct scan4 {
+	__m256d xi, yi, vxi, vyi;
+	__m256d tb;
+	__m256i jb;
+} scan4;
+
 __attribute__((target("avx2"), always_inline))
-static inline void scan_avx2_in(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
-				const double ref[4], double t_now, double tau, pick *p, const int shear,
-				const int nobranch)
+static inline void scan4_init(scan4 *s, const double ref[4])
 {
-	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
+	s->xi = _mm256_set1_pd(ref[0]);
+	s->yi = _mm256_set1_pd(ref[1]);
+	s->vxi = _mm256_set1_pd(ref[2]);
+	s->vyi = _mm256_set1_pd(ref[3]);
+	s->tb = _mm256_set1_pd(INFINITY);
+	s->jb = _mm256_set1_epi64x(INT64_MAX);
+}
+
+/* The four candidates cq[0..4) of disk i: their contact times kept in s.
+ * Returns whether one of them overlaps i (approaching, c2 below the
+ * tolerance): the caller reports it (scan4_overlap). */
+__attribute__((target("avx2"), always_inline))
+static inline int scan4_group(const gf_engine *e, const int32_t *cq, double t_now, double tau,
+			      scan4 *s, const int shear)
+{
 	const gf_pos *P = e->p;
-	const __m256d xi = _mm256_set1_pd(ref[0]), yi = _mm256_set1_pd(ref[1]);
-	const __m256d vxi = _mm256_set1_pd(ref[2]), vyi = _mm256_set1_pd(ref[3]);
 	const __m256d tn = _mm256_set1_pd(t_now), vs2 = _mm256_set1_pd(e->sigma2);
 	const __m256d zero = _mm256_setzero_pd(), inf = _mm256_set1_pd(INFINITY);
 	const __m256d ovl = _mm256_set1_pd(-OVERLAP_TOL * e->sigma2);
-	__m256d tb = inf;                                /* per lane: the earliest so far */
-	__m256i jb = _mm256_set1_epi64x(INT64_MAX);      /* and its index */
-	for (int32_t q = 0; q < nc; q += 4) {
-		const gf_pos *r0 = &P[cand[q]], *r1 = &P[cand[q + 1]], *r2 = &P[cand[q + 2]], *r3 = &P[cand[q + 3]];
-		__m256d a0 = _mm256_loadu_pd(&r0->x), a1 = _mm256_loadu_pd(&r1->x);
-		__m256d a2 = _mm256_loadu_pd(&r2->x), a3 = _mm256_loadu_pd(&r3->x);
-		__m256d l01 = _mm256_unpacklo_pd(a0, a1), h01 = _mm256_unpackhi_pd(a0, a1);  /* x0 x1 vx0 vx1 | y.. vy.. */
-		__m256d l23 = _mm256_unpacklo_pd(a2, a3), h23 = _mm256_unpackhi_pd(a2, a3);
-		__m256d x = _mm256_permute2f128_pd(l01, l23, 0x20), vx = _mm256_permute2f128_pd(l01, l23, 0x31);
-		__m256d y = _mm256_permute2f128_pd(h01, h23, 0x20), vy = _mm256_permute2f128_pd(h01, h23, 0x31);
-		__m128d t01 = _mm_loadh_pd(_mm_load_sd(&r0->t), &r1->t), t23 = _mm_loadh_pd(_mm_load_sd(&r2->t), &r3->t);
-		__m256d uj = _mm256_sub_pd(tn, _mm256_insertf128_pd(_mm256_castpd128_pd256(t01), t23, 1));
-		__m256d dx = _mm256_sub_pd(_mm256_add_pd(x, _mm256_mul_pd(vx, uj)), xi);
-		__m256d dy = _mm256_sub_pd(_mm256_add_pd(y, _mm256_mul_pd(vy, uj)), yi);
-		__m256d wx = _mm256_sub_pd(vx, vxi), wy = _mm256_sub_pd(vy, vyi);
-		if (shear) {
-			const __m256d half = _mm256_set1_pd(0.5), mhalf = _mm256_set1_pd(-0.5), one = _mm256_set1_pd(1.0);
-			const __m256d vtau = _mm256_set1_pd(tau), vg = _mm256_set1_pd(e->gamma);
-			__m256d ky = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(dy, half, _CMP_GT_OQ), one),
-						   _mm256_and_pd(_mm256_cmp_pd(dy, mhalf, _CMP_LT_OQ), one));
-			dy = _mm256_sub_pd(dy, ky);
-			dx = _mm256_sub_pd(dx, _mm256_mul_pd(ky, vtau));
-			wx = _mm256_sub_pd(wx, _mm256_mul_pd(ky, vg));
-			__m256d ds = _mm256_sub_pd(dx, _mm256_mul_pd(vtau, dy));
-			__m256d kx = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(ds, half, _CMP_GT_OQ), one),
-						   _mm256_and_pd(_mm256_cmp_pd(ds, mhalf, _CMP_LT_OQ), one));
-			dx = _mm256_sub_pd(dx, kx);
-		} else {
-			/* round to nearest (half to even): (d > 1/2) - (d < -1/2) for |d| < 3/2 */
-			dy = _mm256_sub_pd(dy, _mm256_round_pd(dy, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
-			dx = _mm256_sub_pd(dx, _mm256_round_pd(dx, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
-		}
-		__m256d bb = _mm256_add_pd(_mm256_mul_pd(dx, wx), _mm256_mul_pd(dy, wy));
-		__m256d c2 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), vs2);
-		__m256d a = _mm256_add_pd(_mm256_mul_pd(wx, wx), _mm256_mul_pd(wy, wy));
-		__m256d D = _mm256_sub_pd(_mm256_mul_pd(bb, bb), _mm256_mul_pd(a, c2));
-		/* contact_time: receding (b >= 0) or missing (D <= 0) never, an
-		 * overlapping approaching pair now, else t_now + c2 / (-b + sqrt D) */
-		__m256d in = _mm256_cmp_pd(c2, zero, _CMP_LT_OQ), ap = _mm256_cmp_pd(bb, zero, _CMP_LT_OQ);
-		__m256d hit = _mm256_and_pd(ap, _mm256_or_pd(_mm256_cmp_pd(D, zero, _CMP_GT_OQ), in));
-		__m256d t = _mm256_add_pd(tn, _mm256_div_pd(c2, _mm256_sub_pd(_mm256_sqrt_pd(D), bb)));
-		t = _mm256_blendv_pd(inf, _mm256_blendv_pd(t, tn, in), hit);
-		if (__builtin_expect(_mm256_movemask_pd(_mm256_and_pd(ap, _mm256_cmp_pd(c2, ovl, _CMP_LT_OQ))), 0)) {
-			/* an overlap: contact_time reports it (then the run stops) */
-			double ax[4], ay[4], awx[4], awy[4];
-			_mm256_storeu_pd(ax, dx); _mm256_storeu_pd(ay, dy);
-			_mm256_storeu_pd(awx, wx); _mm256_storeu_pd(awy, wy);
-			for (int l = 0; l < 4; l++)
-				contact_time(e, ax[l], ay[l], awx[l], awy[l], t_now, i, cand[q + l]);
-		}
-		__m256i j = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)&cand[q]));
-		__m256d take = _mm256_or_pd(_mm256_cmp_pd(t, tb, _CMP_LT_OQ),
-					    _mm256_and_pd(_mm256_cmp_pd(t, tb, _CMP_EQ_OQ),
-							  _mm256_castsi256_pd(_mm256_cmpgt_epi64(jb, j))));
-		tb = _mm256_blendv_pd(tb, t, take);
-		jb = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(jb), _mm256_castsi256_pd(j), take));
+	const gf_pos *r0 = &P[cq[0]], *r1 = &P[cq[1]], *r2 = &P[cq[2]], *r3 = &P[cq[3]];
+	__m256d a0 = _mm256_loadu_pd(&r0->x), a1 = _mm256_loadu_pd(&r1->x);
+	__m256d a2 = _mm256_loadu_pd(&r2->x), a3 = _mm256_loadu_pd(&r3->x);
+	__m256d l01 = _mm256_unpacklo_pd(a0, a1), h01 = _mm256_unpackhi_pd(a0, a1);  /* x0 x1 vx0 vx1 | y.. vy.. */
+	__m256d l23 = _mm256_unpacklo_pd(a2, a3), h23 = _mm256_unpackhi_pd(a2, a3);
+	__m256d x = _mm256_permute2f128_pd(l01, l23, 0x20), vx = _mm256_permute2f128_pd(l01, l23, 0x31);
+	__m256d y = _mm256_permute2f128_pd(h01, h23, 0x20), vy = _mm256_permute2f128_pd(h01, h23, 0x31);
+	__m128d t01 = _mm_loadh_pd(_mm_load_sd(&r0->t), &r1->t), t23 = _mm_loadh_pd(_mm_load_sd(&r2->t), &r3->t);
+	__m256d uj = _mm256_sub_pd(tn, _mm256_insertf128_pd(_mm256_castpd128_pd256(t01), t23, 1));
+	__m256d dx = _mm256_sub_pd(_mm256_add_pd(x, _mm256_mul_pd(vx, uj)), s->xi);
+	__m256d dy = _mm256_sub_pd(_mm256_add_pd(y, _mm256_mul_pd(vy, uj)), s->yi);
+	__m256d wx = _mm256_sub_pd(vx, s->vxi), wy = _mm256_sub_pd(vy, s->vyi);
+	if (shear) {
+		const __m256d half = _mm256_set1_pd(0.5), mhalf = _mm256_set1_pd(-0.5), one = _mm256_set1_pd(1.0);
+		const __m256d vtau = _mm256_set1_pd(tau), vg = _mm256_set1_pd(e->gamma);
+		__m256d ky = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(dy, half, _CMP_GT_OQ), one),
+					   _mm256_and_pd(_mm256_cmp_pd(dy, mhalf, _CMP_LT_OQ), one));
+		dy = _mm256_sub_pd(dy, ky);
+		dx = _mm256_sub_pd(dx, _mm256_mul_pd(ky, vtau));
+		wx = _mm256_sub_pd(wx, _mm256_mul_pd(ky, vg));
+		__m256d ds = _mm256_sub_pd(dx, _mm256_mul_pd(vtau, dy));
+		__m256d kx = _mm256_sub_pd(_mm256_and_pd(_mm256_cmp_pd(ds, half, _CMP_GT_OQ), one),
+					   _mm256_and_pd(_mm256_cmp_pd(ds, mhalf, _CMP_LT_OQ), one));
+		dx = _mm256_sub_pd(dx, kx);
+	} else {
+		/* round to nearest (half to even): (d > 1/2) - (d < -1/2) for |d| < 3/2 */
+		dy = _mm256_sub_pd(dy, _mm256_round_pd(dy, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+		dx = _mm256_sub_pd(dx, _mm256_round_pd(dx, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
 	}
-	/* the earliest of the four lanes (ties by index) */
+	__m256d bb = _mm256_add_pd(_mm256_mul_pd(dx, wx), _mm256_mul_pd(dy, wy));
+	__m256d c2 = _mm256_sub_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), vs2);
+	__m256d a = _mm256_add_pd(_mm256_mul_pd(wx, wx), _mm256_mul_pd(wy, wy));
+	__m256d D = _mm256_sub_pd(_mm256_mul_pd(bb, bb), _mm256_mul_pd(a, c2));
+	/* contact_time: receding (b >= 0) or missing (D <= 0) never, an
+	 * overlapping approaching pair now, else t_now + c2 / (-b + sqrt D) */
+	__m256d in = _mm256_cmp_pd(c2, zero, _CMP_LT_OQ), ap = _mm256_cmp_pd(bb, zero, _CMP_LT_OQ);
+	__m256d hit = _mm256_and_pd(ap, _mm256_or_pd(_mm256_cmp_pd(D, zero, _CMP_GT_OQ), in));
+	__m256d t = _mm256_add_pd(tn, _mm256_div_pd(c2, _mm256_sub_pd(_mm256_sqrt_pd(D), bb)));
+	t = _mm256_blendv_pd(inf, _mm256_blendv_pd(t, tn, in), hit);
+	int overlap = _mm256_movemask_pd(_mm256_and_pd(ap, _mm256_cmp_pd(c2, ovl, _CMP_LT_OQ)));
+	__m256i j = _mm256_cvtepi32_epi64(_mm_loadu_si128((const __m128i *)cq));
+	__m256d take = _mm256_or_pd(_mm256_cmp_pd(t, s->tb, _CMP_LT_OQ),
+				    _mm256_and_pd(_mm256_cmp_pd(t, s->tb, _CMP_EQ_OQ),
+						  _mm256_castsi256_pd(_mm256_cmpgt_epi64(s->jb, j))));
+	s->tb = _mm256_blendv_pd(s->tb, t, take);
+	s->jb = _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(s->jb), _mm256_castsi256_pd(j), take));
+	return overlap;
+}
+
+/* An overlap in the group cq of disk i (scan4_group said so): contact_time
+ * reports it (then the run stops), with scan_scalar's arithmetic. */
+__attribute__((noinline, cold))
+static void scan4_overlap(gf_engine *e, int32_t i, const int32_t *cq, const double ref[4], double t_now, double tau)
+{
+	pick p = { INFINITY, EV_NONE, -1 };
+	scan_scalar(e, i, cq, 4, ref, t_now, tau, &p);
+}
+
+/* The earliest of the four lanes (ties by index). */
+__attribute__((target("avx2"), always_inline))
+static inline double scan4_reduce(const scan4 *s, int32_t *jret)
+{
+	__m256d tb = s->tb;
+	__m256i jb = s->jb;
 	__m256d t2 = _mm256_permute_pd(tb, 0x5);
 	__m256i j2 = _mm256_castpd_si256(_mm256_permute_pd(_mm256_castsi256_pd(jb), 0x5));
 	__m256d m = _mm256_or_pd(_mm256_cmp_pd(t2, tb, _CMP_LT_OQ),
@@ -189,21 +213,72 @@ static inline void scan_avx2_in(gf_engine *e, int32_t i, int32_t *cand, int32_t 
 	__m128d mh = _mm_or_pd(_mm_cmplt_pd(th, tl), _mm_and_pd(_mm_cmpeq_pd(th, tl), _mm_castsi128_pd(_mm_cmpgt_epi64(jl, jh))));
 	tl = _mm_blendv_pd(tl, th, mh);
 	jl = _mm_castpd_si128(_mm_blendv_pd(_mm_castsi128_pd(jl), _mm_castsi128_pd(jh), mh));
-	int32_t j = (int32_t)_mm_cvtsi128_si64(jl);
+	*jret = (int32_t)_mm_cvtsi128_si64(jl);
+	return _mm_cvtsd_f64(tl);
+}
+
+__attribute__((target("avx2"), always_inline))
+static inline void scan_avx2_in(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
+				const double ref[4], double t_now, double tau, pick *p, const int shear,
+				const int nobranch)
+{
+	_mm_storeu_si128((__m128i *)&cand[nc], _mm_set1_epi32(i));
+	scan4 s;
+	scan4_init(&s, ref);
+	for (int32_t q = 0; q < nc; q += 4)
+		if (__builtin_expect(scan4_group(e, &cand[q], t_now, tau, &s, shear), 0))
+			scan4_overlap(e, i, &cand[q], ref, t_now, tau);
+	int32_t j;
+	double tl = scan4_reduce(&s, &j);
 	if (!nobranch) {
-		pick_offer(p, _mm_cvtsd_f64(tl), j);
+		pick_offer(p, tl, j);
 		return;
 	}
 	/* pick_offer without a branch (in cell mode the crossing or the
 	 * collision first is a coin toss; with lists the collision mostly
 	 * wins, and the branch is cheaper): the same test, the same values */
-	__m128d bv = _mm_set1_pd(p->best);
-	int take = (_mm_movemask_pd(_mm_cmplt_pd(tl, bv)) & 1) |
-		   (_mm_movemask_pd(_mm_cmpeq_pd(tl, bv)) & (p->type == EV_COLL) & (j < p->partner));
+	__m128d bv = _mm_set1_pd(p->best), tv = _mm_set_sd(tl);
+	int take = (_mm_movemask_pd(_mm_cmplt_pd(tv, bv)) & 1) |
+		   (_mm_movemask_pd(_mm_cmpeq_pd(tv, bv)) & (p->type == EV_COLL) & (j < p->partner));
 	int32_t mk = -take;
-	p->best = _mm_cvtsd_f64(_mm_blendv_pd(bv, tl, _mm_castsi128_pd(_mm_set1_epi64x(-(int64_t)take))));
+	p->best = _mm_cvtsd_f64(_mm_blendv_pd(bv, tv, _mm_castsi128_pd(_mm_set1_epi64x(-(int64_t)take))));
 	p->type = (EV_COLL & mk) | (p->type & ~mk);
 	p->partner = (j & mk) | (p->partner & ~mk);
+}
+
+/* Two disks' scans in one loop (list mode: the pair of a collision), their
+ * groups alternating so that the two chains of loads, roots and divisions
+ * overlap; each pick is scan_avx2_in's.  An overlap anywhere: both scans
+ * again one after the other, so that the first one reported is the one
+ * the single scans report. */
+__attribute__((target("avx2"), always_inline))
+static inline void scan_avx2_pair(gf_engine *e, int32_t i, int32_t *ci, int32_t nci, const double refi[4],
+				  pick *pi, int32_t j, int32_t *cj, int32_t ncj, const double refj[4],
+				  pick *pj, double t_now, double tau, const int shear)
+{
+	_mm_storeu_si128((__m128i *)&ci[nci], _mm_set1_epi32(i));
+	_mm_storeu_si128((__m128i *)&cj[ncj], _mm_set1_epi32(j));
+	scan4 si, sj;
+	scan4_init(&si, refi);
+	scan4_init(&sj, refj);
+	int32_t q = 0, overlap = 0;
+	for (; q < nci && q < ncj; q += 4) {
+		overlap |= scan4_group(e, &ci[q], t_now, tau, &si, shear);
+		overlap |= scan4_group(e, &cj[q], t_now, tau, &sj, shear);
+	}
+	for (int32_t r = q; r < nci; r += 4)
+		overlap |= scan4_group(e, &ci[r], t_now, tau, &si, shear);
+	for (int32_t r = q; r < ncj; r += 4)
+		overlap |= scan4_group(e, &cj[r], t_now, tau, &sj, shear);
+	if (__builtin_expect(overlap, 0)) {
+		scan_avx2_in(e, i, ci, nci, refi, t_now, tau, pi, shear, 0);
+		scan_avx2_in(e, j, cj, ncj, refj, t_now, tau, pj, shear, 0);
+		return;
+	}
+	int32_t ki, kj;
+	double ti = scan4_reduce(&si, &ki), tj = scan4_reduce(&sj, &kj);
+	pick_offer(pi, ti, ki);
+	pick_offer(pj, tj, kj);
 }
 /* cells: the offer without a branch (cell mode, constant in each copy of
  * predict). */
@@ -418,6 +493,64 @@ static inline double predict_in(gf_engine *e, int32_t i, const int lists, const 
 	return best;
 }
 
+/* List mode: where disk i's prediction starts (its exit, its candidates
+ * in own or in place, its position and velocity at t_now), as predict_in. */
+__attribute__((always_inline))
+static inline int32_t *pair_begin(gf_engine *e, int32_t i, const int lists, double t_now, int32_t *own,
+				  int32_t *nc, double ref[4], pick *pk)
+{
+	const gf_pos *di = &e->p[i];
+	double best = lists == 2 ? exit_time_sheared(e, di, &e->nl_c[i]) : exit_time(e, di, &e->nl_c[i]);
+	int32_t *cand = own;
+	if (e->nlw) {
+		cand = &e->nlw[(size_t)i * e->nl_cap];
+		*nc = e->nln[i];
+	} else
+		*nc = nl_decode(e, i, own);
+	if (best < t_now)
+		best = t_now;
+	double ui = t_now - di->t;
+	ref[0] = di->x + di->vx * ui;
+	ref[1] = di->y + di->vy * ui;
+	ref[2] = di->vx;
+	ref[3] = di->vy;
+	*pk = (pick){ best, EV_EXIT, -1 };
+	return cand;
+}
+
+/* And where it ends, as predict_in: the event stored, its time returned. */
+__attribute__((always_inline))
+static inline double pair_end(gf_engine *e, int32_t i, const pick *pk, double t_now)
+{
+	gf_disk *dd = &e->d[i];
+	if (isnan(pk->best))
+		engine_fail(e, GF_ENONFINITE, "disk %d got a non-finite event time at t = %.12g", i,
+		            engine_abs_time(e, t_now));
+	dd->ev_type = (int8_t)pk->type;
+	dd->ev_partner = pk->partner;
+	dd->ev_wrap = 0;
+	dd->ev_pcount = pk->type == EV_COLL ? e->d[pk->partner].ncoll : 0;
+	return pk->best;
+}
+
+/* List mode, the two disks of a collision: predict_in for i and for j,
+ * their scans in one loop (scan_avx2_pair); the same events as two calls
+ * (a prediction reads nothing the other writes). */
+__attribute__((always_inline))
+static inline void predict_pair_in(gf_engine *e, int32_t i, int32_t j, const int lists, const int shear,
+				   double *ti, double *tj)
+{
+	double t_now = e->now, tau = tau_at(e, t_now);
+	int32_t owni[NL_MAX + NL_SLOT], ownj[NL_MAX + NL_SLOT], nci, ncj;
+	double refi[4], refj[4];
+	pick pi, pj;
+	int32_t *ci = pair_begin(e, i, lists, t_now, owni, &nci, refi, &pi);
+	int32_t *cj = pair_begin(e, j, lists, t_now, ownj, &ncj, refj, &pj);
+	scan_avx2_pair(e, i, ci, nci, refi, &pi, j, cj, ncj, refj, &pj, t_now, tau, shear);
+	*ti = pair_end(e, i, &pi, t_now);
+	*tj = pair_end(e, j, &pj, t_now);
+}
+
 static double predict_cells(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 1, 0); }
 static double predict_cells_flat(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 0, 0); }
 static double predict_lists(gf_engine *e, int32_t i) { return predict_in(e, i, 1, 0, 0); }
@@ -436,6 +569,16 @@ __attribute__((target(SCAN512_TARGET)))
 static double predict_lists_512(gf_engine *e, int32_t i) { return predict_in(e, i, 1, 0, 1); }
 __attribute__((target(SCAN512_TARGET)))
 static double predict_lists_sheared_512(gf_engine *e, int32_t i) { return predict_in(e, i, 2, 1, 1); }
+__attribute__((target(SCAN512_TARGET)))
+static void predict_pair_512(gf_engine *e, int32_t i, int32_t j, double *ti, double *tj)
+{
+	predict_pair_in(e, i, j, 1, 0, ti, tj);
+}
+__attribute__((target(SCAN512_TARGET)))
+static void predict_pair_sheared_512(gf_engine *e, int32_t i, int32_t j, double *ti, double *tj)
+{
+	predict_pair_in(e, i, j, 2, 1, ti, tj);
+}
 #define LISTS_512(e) ((e)->simd == SIMD_AVX512)
 #else
 #define predict_lists_512 predict_lists
@@ -457,6 +600,25 @@ static inline double predict(gf_engine *e, int32_t i)
 static inline void repredict(gf_engine *e, int32_t i)
 {
 	calendar_update(&e->cal, i, predict(e, i));
+}
+
+/* repredict(i), then repredict(j), for the two disks of a collision. */
+static inline void repredict_pair(gf_engine *e, int32_t i, int32_t j)
+{
+#if GF_HAVE_AVX512
+	if (e->nlist && LISTS_512(e) && !e->small) {
+		double ti, tj;
+		if (e->nl_shear)
+			predict_pair_sheared_512(e, i, j, &ti, &tj);
+		else
+			predict_pair_512(e, i, j, &ti, &tj);
+		calendar_update(&e->cal, i, ti);
+		calendar_update(&e->cal, j, tj);
+		return;
+	}
+#endif
+	repredict(e, i);
+	repredict(e, j);
 }
 
 #endif
