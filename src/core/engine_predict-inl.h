@@ -551,6 +551,17 @@ static inline void predict_pair_in(gf_engine *e, int32_t i, int32_t j, const int
 	*tj = pair_end(e, j, &pj, t_now);
 }
 
+#if GF_HAVE_AVX2
+static SCAN_AVX2_FN void predict_pair(gf_engine *e, int32_t i, int32_t j, double *ti, double *tj)
+{
+	predict_pair_in(e, i, j, 1, 0, ti, tj);
+}
+static SCAN_AVX2_FN void predict_pair_sheared(gf_engine *e, int32_t i, int32_t j, double *ti, double *tj)
+{
+	predict_pair_in(e, i, j, 2, 1, ti, tj);
+}
+#endif
+
 static double predict_cells(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 1, 0); }
 static double predict_cells_flat(gf_engine *e, int32_t i) { return predict_in(e, i, 0, 0, 0); }
 static double predict_lists(gf_engine *e, int32_t i) { return predict_in(e, i, 1, 0, 0); }
@@ -605,13 +616,18 @@ static inline void repredict(gf_engine *e, int32_t i)
 /* repredict(i), then repredict(j), for the two disks of a collision. */
 static inline void repredict_pair(gf_engine *e, int32_t i, int32_t j)
 {
-#if GF_HAVE_AVX512
-	if (e->nlist && LISTS_512(e) && !e->small) {
+#if GF_HAVE_AVX2
+	if (e->nlist && e->simd && !e->small) {
 		double ti, tj;
-		if (e->nl_shear)
-			predict_pair_sheared_512(e, i, j, &ti, &tj);
+		if (LISTS_512(e)) {
+			if (e->nl_shear)
+				predict_pair_sheared_512(e, i, j, &ti, &tj);
+			else
+				predict_pair_512(e, i, j, &ti, &tj);
+		} else if (e->nl_shear)
+			predict_pair_sheared(e, i, j, &ti, &tj);
 		else
-			predict_pair_512(e, i, j, &ti, &tj);
+			predict_pair(e, i, j, &ti, &tj);
 		calendar_update(&e->cal, i, ti);
 		calendar_update(&e->cal, j, tj);
 		return;
