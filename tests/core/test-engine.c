@@ -8,6 +8,7 @@
 #include "../bruteforce.h"
 #include "granflow/granflow.h"
 #include "engine_impl.h"   /* engine_set_simd */
+#include "lees_edwards.h"
 
 static gf_engine *make_mode(int64_t n, double nu, double e, double rate, uint64_t seed, int small,
 			    int neighbour, double tc)
@@ -248,6 +249,71 @@ static void overlap_reported(double nu, double rate, int neighbour, int simd)
 	       "nu=%g rate=%g %s, %s scan: an overlap not reported (%s)", nu, rate,
 	       g->nlist ? "lists" : "cells", simd == SIMD_AVX512 ? "AVX-512" : simd ? "AVX2" : "scalar", g->err);
 	gf_engine_free(g);
+}
+
+/* An overlap that a collision brings about, found by the prediction of
+ * the collision's two disks together (list mode: predict_pair, whose scan
+ * falls back to one disk after the other then): disk a meets disk k head on
+ * at once, and disk b, 0.9 sigma on k's other side and receding from it,
+ * approaches k after that collision.  Every scan reports the same
+ * sentence (the pair scan's as the single scans'). */
+static void overlap_after_collision(double rate, int simd, char *msg, size_t len)
+{
+	gf_engine *g = make_mode(64, 0.3, 1.0, rate, 13, 0, GF_NEIGHBOUR_LISTS, 0.0);
+	CHECK(g->nlist);
+	engine_set_simd(g, simd);
+	engine_sync(g, g->now, 0.0);
+	double s = g->sigma;
+	int32_t k = 0, a = 1, b = 2;
+	for (;; k++) {   /* a disk k with room for a and b beside it */
+		CHECK(k < g->n);
+		a = (k + 1) % g->n;
+		b = (k + 2) % g->n;
+		int room = 1;
+		for (int32_t m = 0; m < g->n && room; m++) {
+			if (m == k || m == a || m == b)
+				continue;
+			for (int side = 0; side < 2 && room; side++) {   /* where a and b go */
+				double dx = le_min_image1(g->p[m].x - (g->p[k].x + (side ? -0.9 : 1.0) * s));
+				double dy = le_min_image1(g->p[m].y - g->p[k].y);
+				room = dx * dx + dy * dy > 1.21 * s * s;
+			}
+		}
+		if (room)
+			break;
+	}
+	gf_pos *pk = &g->p[k], *pa = &g->p[a], *pb = &g->p[b];
+	pk->vx = pk->vy = 0.0;
+	*pa = (gf_pos){ le_wrap1(pk->x + s * (1.0 + 1e-6)), pk->y, -1.0, 0.0, pk->t };
+	*pb = (gf_pos){ le_wrap1(pk->x - 0.9 * s), pk->y, -0.1, 0.0, pk->t };
+	int64_t ik = g->d[k].id, ia = g->d[a].id, ib = g->d[b].id;   /* (the rebuild re-sorts the storage) */
+	engine_rebuild(g);
+	CHECKF(g->failed == 0, "rate=%g: the receding overlap reported before the collision (%s)", rate, g->err);
+	int rc = gf_engine_advance(g, 10, INFINITY);
+	int64_t li = -1, lj = -1;
+	gf_engine_last_collision(g, &li, &lj);
+	char kb[64], bk[64];
+	snprintf(kb, sizeof(kb), "disks %lld and %lld overlap", (long long)ik, (long long)ib);
+	snprintf(bk, sizeof(bk), "disks %lld and %lld overlap", (long long)ib, (long long)ik);
+	CHECKF(rc == -GF_EOVERLAP && (strstr(g->err, kb) || strstr(g->err, bk)) && g->ncollisions == 1 &&
+	       ((li == ik && lj == ia) || (li == ia && lj == ik)),
+	       "rate=%g scan %d: the overlap after the collision not reported (%llu collisions: %s)", rate,
+	       simd, (unsigned long long)g->ncollisions, g->err);
+	snprintf(msg, len, "%s", g->err);
+	gf_engine_free(g);
+}
+
+static void overlaps_after_collision(void)
+{
+	for (int r = 0; r <= 1; r++) {
+		char ref[512], msg[512];
+		overlap_after_collision(r, SIMD_SCALAR, ref, sizeof(ref));
+		for (int simd = SIMD_AVX2; simd <= SIMD_AVX512; simd++) {
+			overlap_after_collision(r, simd, msg, sizeof(msg));
+			CHECKF(!strcmp(ref, msg), "rate=%d: the scans report different overlaps:\n  %s\n  %s", r, ref, msg);
+		}
+	}
+	printf("overlaps after a collision: the same report from every scan, with and without shear\n");
 }
 
 /* Momentum (peculiar) stays zero; the O(1) kinetic sums equal a direct sum. */
@@ -528,6 +594,10 @@ int main(int argc, char **argv)
 		list_storage_tests();
 		return 0;
 	}
+	if (argc == 2 && !strcmp(argv[1], "overlaps")) {   /* (those alone, a few seconds) */
+		overlaps_after_collision();
+		return 0;
+	}
 	if (argc == 2 && !strcmp(argv[1], "sheared-lists")) {
 		sheared_lists();   /* (a failed check exits) */
 		return 0;
@@ -556,6 +626,7 @@ int main(int argc, char **argv)
 		overlap_reported(0.8, 1.0, GF_NEIGHBOUR_AUTO, simd);   /* lists under shear */
 	}
 	printf("overlaps: reported by both scans in every mode\n");
+	overlaps_after_collision();
 	mode_choice();
 	/* neighbour lists: elastic at the auto rule's densities and forced at
 	 * 0.5 (an exit every few predictions), inelastic with TC */
