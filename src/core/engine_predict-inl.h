@@ -280,6 +280,19 @@ static inline void scan_avx2_pair(gf_engine *e, int32_t i, int32_t *ci, int32_t 
 	pick_offer(pi, ti, ki);
 	pick_offer(pj, tj, kj);
 }
+/* (a call in a generic build, as scan_avx2) */
+static SCAN_AVX2_FN void scan_pair(gf_engine *e, int32_t i, int32_t *ci, int32_t nci, const double refi[4],
+				   pick *pi, int32_t j, int32_t *cj, int32_t ncj, const double refj[4],
+				   pick *pj, double t_now, double tau)
+{
+	scan_avx2_pair(e, i, ci, nci, refi, pi, j, cj, ncj, refj, pj, t_now, tau, 1);
+}
+static SCAN_AVX2_FN void scan_pair_flat(gf_engine *e, int32_t i, int32_t *ci, int32_t nci, const double refi[4],
+					pick *pi, int32_t j, int32_t *cj, int32_t ncj, const double refj[4],
+					pick *pj, double t_now)
+{
+	scan_avx2_pair(e, i, ci, nci, refi, pi, j, cj, ncj, refj, pj, t_now, 0.0, 0);
+}
 /* cells: the offer without a branch (cell mode, constant in each copy of
  * predict). */
 static SCAN_AVX2_FN void scan_avx2(gf_engine *e, int32_t i, int32_t *cand, int32_t nc,
@@ -546,7 +559,10 @@ static inline void predict_pair_in(gf_engine *e, int32_t i, int32_t j, const int
 	pick pi, pj;
 	int32_t *ci = pair_begin(e, i, lists, t_now, owni, &nci, refi, &pi);
 	int32_t *cj = pair_begin(e, j, lists, t_now, ownj, &ncj, refj, &pj);
-	scan_avx2_pair(e, i, ci, nci, refi, &pi, j, cj, ncj, refj, &pj, t_now, tau, shear);
+	if (shear)
+		scan_pair(e, i, ci, nci, refi, &pi, j, cj, ncj, refj, &pj, t_now, tau);
+	else
+		scan_pair_flat(e, i, ci, nci, refi, &pi, j, cj, ncj, refj, &pj, t_now);
 	*ti = pair_end(e, i, &pi, t_now);
 	*tj = pair_end(e, j, &pj, t_now);
 }
