@@ -227,7 +227,8 @@ static void scans_agree(int64_t n, double nu, double e, double rate, int neighbo
 		}
 	}
 	printf("scans N=%lld nu=%.2f e=%.2f rate=%g %s: AVX2%s and scalar agree over 2e5 collisions\n",
-	       (long long)n, nu, e, rate, a->nlist ? "lists" : "cells", wide ? ", AVX-512" : "");
+	       (long long)n, nu, e, rate, a->nlist ? "lists" : "cells",
+	       wide && a->nlist ? ", AVX-512" : wide ? ", AVX-512 (the AVX2 copies in cell mode)" : "");
 	gf_engine_free(a); gf_engine_free(b); gf_engine_free(c);
 }
 
