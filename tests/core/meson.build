@@ -19,3 +19,11 @@ test('crossing', executable('test-crossing', 'test-crossing.c', dependencies : [
   include_directories : core_test_inc, c_args : core_args), suite : 'unit')
 test('crossing-generic', executable('test-crossing-generic', 'test-crossing.c',
   dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
+# review: the calendar's near run kept ahead, adversarial keys, against a brute force
+test('calendar-ahead', executable('test-calendar-ahead', 'test-calendar-ahead.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
+# review: first_upcross2 on adversarial operands (any exponent, signed zeros, subnormals)
+test('crossing-bits', executable('test-crossing-bits', 'test-crossing-bits.c', dependencies : [core_dep],
+  include_directories : core_test_inc, c_args : core_args), suite : 'unit')
+test('crossing-bits-generic', executable('test-crossing-bits-generic', 'test-crossing-bits.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
