@@ -27,3 +27,6 @@ test('crossing-bits', executable('test-crossing-bits', 'test-crossing-bits.c', d
   include_directories : core_test_inc, c_args : core_args), suite : 'unit')
 test('crossing-bits-generic', executable('test-crossing-bits-generic', 'test-crossing-bits.c',
   dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
+# review: C(theta)'s bins without atan2 for every nb up to 400 and some to 10^5, the batch path too
+test('angles-nb', executable('test-angles-nb', 'test-angles-nb.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
