@@ -30,3 +30,6 @@ test('crossing-bits-generic', executable('test-crossing-bits-generic', 'test-cro
 # review: C(theta)'s bins without atan2 for every nb up to 400 and some to 10^5, the batch path too
 test('angles-nb', executable('test-angles-nb', 'test-angles-nb.c',
   dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
+# review: save, load and continue above PREFETCH_N (the pipeline, the near run kept ahead)
+test('state-big', executable('test-state-big', 'test-state-big.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit', timeout : 300)
