@@ -6,12 +6,15 @@
  * keys given to the top and to any other id (earlier than the top too),
  * rebuilds from the keys (calendar_set + calendar_heapify, as a state load
  * does) and changes of ahead in the middle of a stream, ahead from 1 to
- * beyond n.  calendar_check after every step; a 60 s alarm names a loop.
+ * beyond n, and above calendar.c's SMALL_N (its other bucket width).
+ * calendar_check after every step (every 500th at large n); a 60 s alarm
+ * names a loop.
  * (A review test: calendar.c and calendar.h as of session 9.) */
 #include <float.h>
 #include <math.h>
 #include <signal.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 #include "../check.h"
@@ -71,7 +74,8 @@ static void on_alarm(int sig)
 
 static void check_all(const calendar *c, const double *key, int32_t n, int32_t ahead, long step)
 {
-	CHECKF(calendar_check(c) == 0, "n %d ahead %d step %ld: calendar_check fails", n, ahead, step);
+	if (n <= 1000 || step % 500 == 0)   /* (an O(n log n) check: now and then at large n) */
+		CHECKF(calendar_check(c) == 0, "n %d ahead %d step %ld: calendar_check fails", n, ahead, step);
 	int32_t b = brute_min(key, n);
 	if (b >= 0)
 		CHECKF(calendar_top(c) == b && calendar_top_time(c) == key[b],
@@ -80,7 +84,7 @@ static void check_all(const calendar *c, const double *key, int32_t n, int32_t a
 	else
 		CHECKF(!(calendar_top_time(c) < INFINITY), "n %d ahead %d step %ld: top %d (%a), all +inf",
 		       n, ahead, step, calendar_top(c), calendar_top_time(c));
-	for (int32_t i = 0; i < n; i++)
+	for (int32_t i = 0; i < n && (n <= 1000 || step % 500 == 0); i++)
 		CHECKF(calendar_key(c, i) == key[i],
 		       "n %d step %ld: key of %d is %a, set %a", n, step, i, calendar_key(c, i), key[i]);
 }
@@ -90,8 +94,8 @@ static void check_all(const calendar *c, const double *key, int32_t n, int32_t a
 static void stream(int32_t n, int32_t k, int vary, int pool, long steps)
 {
 	calendar c;
-	double key[512];
-	CHECK(n <= 512);
+	double *key = malloc(sizeof(double) * (size_t)n);
+	CHECK(key);
 	CHECK(calendar_init(&c, n) == 0);
 	calendar_set_ahead(&c, k);
 	for (int32_t i = 0; i < n; i++) {
@@ -135,6 +139,7 @@ static void stream(int32_t n, int32_t k, int vary, int pool, long steps)
 		check_all(&c, key, n, k, s);
 	}
 	calendar_done(&c);
+	free(key);
 }
 
 int main(void)
@@ -159,6 +164,13 @@ int main(void)
 		alarm(0);
 		cases++;
 	}
+	/* above calendar.c's SMALL_N: the other bucket width */
+	alarm_case = "a stream above SMALL_N";
+	alarm(60);
+	stream(100003, 6, 0, 1, 6000);
+	stream(100003, 2, 1, 0, 6000);
+	alarm(0);
+	cases += 2;
 	printf("calendar ahead: %ld streams pop in (time, id) order, calendar_check holds\n", cases);
 	return 0;
 }
