@@ -19,3 +19,17 @@ test('crossing', executable('test-crossing', 'test-crossing.c', dependencies : [
   include_directories : core_test_inc, c_args : core_args), suite : 'unit')
 test('crossing-generic', executable('test-crossing-generic', 'test-crossing.c',
   dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
+# review: the calendar's near run kept ahead, adversarial keys, against a brute force
+test('calendar-ahead', executable('test-calendar-ahead', 'test-calendar-ahead.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
+# review: first_upcross2 on adversarial operands (any exponent, signed zeros, subnormals)
+test('crossing-bits', executable('test-crossing-bits', 'test-crossing-bits.c', dependencies : [core_dep],
+  include_directories : core_test_inc, c_args : core_args), suite : 'unit')
+test('crossing-bits-generic', executable('test-crossing-bits-generic', 'test-crossing-bits.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
+# review: C(theta)'s bins without atan2 for every nb up to 400 and some to 10^5, the batch path too
+test('angles-nb', executable('test-angles-nb', 'test-angles-nb.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit')
+# review: save, load and continue above PREFETCH_N (the pipeline, the near run kept ahead)
+test('state-big', executable('test-state-big', 'test-state-big.c',
+  dependencies : [core_dep], include_directories : core_test_inc), suite : 'unit', timeout : 300)
