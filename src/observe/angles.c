@@ -297,10 +297,10 @@ void angles_atan_pos4(const double a[4], const double b[4], double ret[4])
 /* A batch of collisions: the bins one by one (integer counts: any order),
  * theta_av's terms in collision order.  The terms of the half with k_x k_y
  * < 0 (72 % of the collisions under shear) are queued, their atan_pos
- * taken four at a time; a term atan2 decides (near a bin boundary, a
- * component within 1e-3 of 0, or NaN) is queued as its value, negated:
- * theta_up - (-x) is theta_up + x exactly, so the sum is bitwise the one
- * collision at a time gave. */
+ * taken four at a time, also where atan2 decides the bin (near a bin
+ * boundary); a term atan2 decides (a component within 1e-3 of 0, or NaN)
+ * is queued as its value, negated: theta_up - (-x) is theta_up + x
+ * exactly, so the sum is bitwise the one batches of one collision give. */
 static void angles_collisions(void *self, const gf_collision *ev, int n)
 {
 	enum { Q = GF_ENGINE_BATCH };
