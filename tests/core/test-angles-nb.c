@@ -19,33 +19,18 @@
 #include <stdlib.h>
 #include <string.h>
 #include "../check.h"
+#include "../splitmix.h"
 #include "granflow/granflow.h"
 #include "granflow/state.h"
 #include "../../src/observe/observe.h"
 
 static uint64_t rng = 0xa4093822299f31d0u;
 
-static uint64_t next64(void)   /* splitmix64 */
-{
-	uint64_t z = (rng += 0x9e3779b97f4a7c15u);
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
-	return z ^ (z >> 31);
-}
+static uint64_t next64(void) { return splitmix64(&rng); }
 
 static double uniform(void) { return (double)(next64() >> 11) * 0x1p-53; }
 
-static void *angles_new(int nb)
-{
-	gf_scene s;
-	gf_scene_defaults(&s);
-	s.angle_bins = nb;
-	obs_run c = { .scene = &s, .n = 2 };
-	char err[256];
-	void *self = calloc(1, obs_angles.size);
-	CHECKF(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0, "%s", err);
-	return self;
-}
+#include "angles_new.h"
 
 /* The rule, from the boundaries' sines sb[1..nh] alone: the bin of s in
  * (0, 1], or -1 within 1e-9 of a boundary. */

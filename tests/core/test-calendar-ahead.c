@@ -18,17 +18,12 @@
 #include <string.h>
 #include <unistd.h>
 #include "../check.h"
+#include "../splitmix.h"
 #include "calendar.h"
 
 static uint64_t rng = 0x243f6a8885a308d3u;
 
-static uint64_t next64(void)   /* splitmix64 */
-{
-	uint64_t z = (rng += 0x9e3779b97f4a7c15u);
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
-	return z ^ (z >> 31);
-}
+static uint64_t next64(void) { return splitmix64(&rng); }
 
 static double uniform(void) { return (double)(next64() >> 11) * 0x1p-53; }
 static uint32_t below(uint32_t n) { return (uint32_t)(next64() % n); }

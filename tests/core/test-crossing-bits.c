@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "../check.h"
+#include "../splitmix.h"
 #include "engine_impl.h"
 #pragma GCC diagnostic ignored "-Wunused-function"   /* the header's other statics */
 #include "engine_cells-inl.h"
@@ -21,13 +22,7 @@
 #if GF_HAVE_SSE2
 static uint64_t rng = 0x13198a2e03707344u;
 
-static uint64_t next64(void)   /* splitmix64 */
-{
-	uint64_t z = (rng += 0x9e3779b97f4a7c15u);
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
-	return z ^ (z >> 31);
-}
+static uint64_t next64(void) { return splitmix64(&rng); }
 
 /* A double of any sign, mantissa and exponent in [2^-1074, 2^500), or a
  * special value. */

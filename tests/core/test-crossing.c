@@ -11,6 +11,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "../check.h"
+#include "../splitmix.h"
 #include "engine_impl.h"
 #pragma GCC diagnostic ignored "-Wunused-function"   /* the header's other statics */
 #include "engine_cells-inl.h"
@@ -18,13 +19,7 @@
 #if GF_HAVE_SSE2
 static uint64_t rng = 0x9e3779b97f4a7c15u;
 
-static double uniform(void)   /* [0, 1), splitmix64 */
-{
-	uint64_t z = (rng += 0x9e3779b97f4a7c15u);
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9u;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebu;
-	return (double)((z ^ (z >> 31)) >> 11) * 0x1p-53;
-}
+static double uniform(void) { return splitmix_uniform(&rng); }
 
 static int same(double a, double b)
 {

@@ -122,19 +122,7 @@ static void uniform_shear(void)
 	gf_run_free(r);
 }
 
-/* A collision-angle observable of nb bins, as a run sets it up;
- * obs_angles.done frees it. */
-static void *angles_new(int nb)
-{
-	gf_scene s;
-	gf_scene_defaults(&s);
-	s.angle_bins = nb;
-	obs_run c = { .scene = &s, .n = 2 };
-	char err[256];
-	void *self = calloc(1, obs_angles.size);
-	CHECKF(self && obs_angles.init(self, &c, 0, err, sizeof err) == 0, "%s", err);
-	return self;
-}
+#include "angles_new.h"
 
 /* The bin the collision-angle observable took with atan2 before the fast path. */
 static int bin_atan2(double kx, double ky, int nb)

@@ -9,18 +9,12 @@
 #include "granflow/stats.h"
 
 #include "../check.h"
+#include "../splitmix.h"
 
 /* splitmix64: small, seedable, good enough for test inputs. */
 static uint64_t rng_state;
 
-static uint64_t rng_next(void)
-{
-	uint64_t z = (rng_state += 0x9e3779b97f4a7c15ULL);
-
-	z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-	z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-	return z ^ (z >> 31);
-}
+static uint64_t rng_next(void) { return splitmix64(&rng_state); }
 
 /* Uniform on (0, 1). */
 static double rng_uniform(void)
