@@ -240,11 +240,13 @@ static void angle_zones(void)
  * theta - pi where atan2 decides; and the C(theta) counts atan2's bins.
  * Random directions, directions at bin boundaries and near the axes, in
  * batches of 1 to 150. */
-static void angle_batches(void)
+static void angle_batches(int nb)
 {
 	gf_scene s;
 	gf_scene_defaults(&s);
-	int nb = s.angle_bins;
+	if (nb > 0)
+		s.angle_bins = nb;
+	nb = s.angle_bins;
 	obs_run c = { .scene = &s, .n = 2 };
 	char err[256];
 	void *self = calloc(1, obs_angles.size);
@@ -269,12 +271,16 @@ static void angle_batches(void)
 		ev[k].kx = kx;
 		ev[k].ky = ky;
 		want[bin_atan2(kx, ky, nb)]++;
+		/* theta_av's term: atan_pos where both components exceed 1e-3
+		 * and k_x k_y < 0, also where atan2 decides the bin (near a
+		 * boundary, f < 0); else atan2's angle where it decides */
 		int f = angles_bin_fast(self, kx, ky);
-		if (f >= 0 && kx * ky < 0) {
+		int big = fabs(kx) > 1e-3 && fabs(ky) > 1e-3;
+		slow += f < 0;
+		if (big && kx * ky < 0) {
 			up -= angles_atan_pos(fabs(ky), fabs(kx));
 			n_up++;
 		} else if (f < 0) {
-			slow++;
 			double th = atan2(ky, kx);
 			if (th < 0.0) th += M_PI;
 			if (th >= M_PI) th -= M_PI;
@@ -616,7 +622,8 @@ int main(void)
 	continuation();
 	angle_bins();
 	angle_zones();
-	angle_batches();
+	angle_batches(0);   /* the default bins */
+	angle_batches(5);
 	trig();
 	observers();
 	profile();
