@@ -47,15 +47,6 @@ static int bin_rule(const double *sb, int nh, double s)
 	return s - sb[b] <= 1e-9 || sb[b + 1] - s <= 1e-9 ? -1 : b;   /* (sb[0] = -1, sb[nh + 1] = 2) */
 }
 
-static int bin_atan2(double kx, double ky, int nb)
-{
-	double th = atan2(ky, kx);
-	if (th < 0.0) th += M_PI;
-	if (th >= M_PI) th -= M_PI;
-	int b = (int)(th / M_PI * nb);
-	return b >= nb ? nb - 1 : b;
-}
-
 static double nudge(double s, int u)
 {
 	for (; u != 0; u += u > 0 ? -1 : 1)

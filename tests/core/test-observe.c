@@ -124,15 +124,6 @@ static void uniform_shear(void)
 
 #include "angles_new.h"
 
-/* The bin the collision-angle observable took with atan2 before the fast path. */
-static int bin_atan2(double kx, double ky, int nb)
-{
-	double th = atan2(ky, kx);
-	if (th < 0.0) th += M_PI;
-	if (th >= M_PI) th -= M_PI;
-	int b = (int)(th / M_PI * nb);
-	return b >= nb ? nb - 1 : b;
-}
 
 /* angles_bin_fast gives atan2's bin wherever it gives one: random
  * directions, and directions a few ulp either side of every boundary. */
@@ -466,26 +457,13 @@ static void profile(void)
 	printf("profile: y and v_x as gf_engine_state's, bitwise\n");
 }
 
-/* A copy of r through its field table, as a snapshot writes and reads it. */
-static gf_run *copy_run(const gf_scene *s, const gf_run *r)
+#include "state_copy.h"
+
+static gf_run *copy_of(const gf_scene *s, const gf_run *r)
 {
-	gf_state *src, *dst;
 	gf_run *ret;
 	char err[512];
-	CHECK(gf_state_save(r, &src) == 0);
-	CHECKF(gf_state_open(s, &dst, err, sizeof err) == 0, "%s", err);
-	CHECK(gf_state_count(src) == gf_state_count(dst));
-	for (size_t k = 0; k < gf_state_count(src); k++) {
-		gf_field *a = gf_state_at(src, k), *b = gf_state_at(dst, k);
-		CHECK(!strcmp(a->module, b->module) && !strcmp(a->name, b->name));
-		if (b->flags & GF_FF_VARLEN)
-			CHECK(gf_state_resize(dst, k, a->dims[0]) == 0);
-		memcpy(b->data, a->data, gf_field_count(a) * gf_field_type_size(a->type));
-	}
-	CHECK(gf_state_checksum(src, 1) == gf_state_checksum(dst, 1));
-	CHECKF(gf_state_load(dst, &ret, err, sizeof err) == 0, "%s", err);
-	gf_state_free(src);
-	gf_state_free(dst);
+	CHECKF(copy_run(s, r, &ret, err, sizeof err, NULL, NULL) == 0, "%s", err);
 	return ret;
 }
 
@@ -512,7 +490,7 @@ static void continuation(void)
 	CHECK(f && f->dims[0] == (uint64_t)(4 + 3 * s.profile_bins));
 	CHECK(((const double *)f->data)[0] > 0);   /* ticks in the open block */
 	gf_state_free(st);
-	gf_run *b = copy_run(&s, a);
+	gf_run *b = copy_of(&s, a);
 	CHECK(gf_run_digest(a) == gf_run_digest(b));
 	gf_run_free(a);
 	while (gf_run_phase(b) <= GF_PHASE_MEASURING)

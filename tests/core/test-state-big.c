@@ -13,25 +13,13 @@
 #include "granflow/state.h"
 #include "engine_impl.h"
 
-/* Save r and load the state into a new run (as test-state's copy_run). */
-static gf_run *copy_run(const gf_scene *s, const gf_run *r)
+#include "state_copy.h"
+
+static gf_run *copy_of(const gf_scene *s, const gf_run *r)
 {
-	gf_state *src, *dst;
 	gf_run *ret;
 	char err[512];
-	CHECK(gf_state_save(r, &src) == 0);
-	CHECKF(gf_state_open(s, &dst, err, sizeof err) == 0, "%s", err);
-	CHECK(gf_state_count(src) == gf_state_count(dst));
-	for (size_t k = 0; k < gf_state_count(src); k++) {
-		gf_field *a = gf_state_at(src, k), *b = gf_state_at(dst, k);
-		CHECK(!strcmp(a->module, b->module) && !strcmp(a->name, b->name) && a->type == b->type);
-		if (b->flags & GF_FF_VARLEN)
-			CHECK(gf_state_resize(dst, k, a->dims[0]) == 0);
-		memcpy(b->data, a->data, gf_field_count(a) * gf_field_type_size(a->type));
-	}
-	CHECKF(gf_state_load(dst, &ret, err, sizeof err) == 0, "%s", err);
-	gf_state_free(src);
-	gf_state_free(dst);
+	CHECKF(copy_run(s, r, &ret, err, sizeof err, NULL, NULL) == 0, "%s", err);
 	return ret;
 }
 
@@ -51,7 +39,7 @@ static void big_state(double nu, double rate, double e)
 	for (int stage = 0; stage < 2; stage++) {
 		CHECK(gf_run_step(a, 30000, 0.0) == 0);
 		CHECK(gf_run_step(ref, 30000, 0.0) == 0);
-		gf_run *b = copy_run(&s, a);
+		gf_run *b = copy_of(&s, a);
 		const gf_engine *g = gf_run_engine(b);
 		CHECK(g->prefetch && g->cal.ahead > 1);
 		CHECKF(gf_run_digest(b) == gf_run_digest(a), "nu %g rate %g: the loaded state's digest", nu, rate);
