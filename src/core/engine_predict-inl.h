@@ -599,7 +599,8 @@ static void predict_pair_sheared_512(gf_engine *e, int32_t i, int32_t j, double 
 {
 	predict_pair_in(e, i, j, 2, 1, ti, tj);
 }
-#define LISTS_512(e) ((e)->simd == SIMD_AVX512)
+/* the AVX-512 builds of the predictions (lists and cells) are in use */
+#define USE_512(e) ((e)->simd == SIMD_AVX512)
 /* The cell mode's copies likewise (the crossing roots and the gather in
  * EVEX too): the paper's sheared scene +2.0 to +2.4 % per CPU s
  * (docs/benchmarks-engine.md section 22). */
@@ -612,7 +613,7 @@ static double predict_cells_flat_512(gf_engine *e, int32_t i) { return predict_i
 #define predict_cells_flat_512 predict_cells_flat
 #define predict_lists_512 predict_lists
 #define predict_lists_sheared_512 predict_lists_sheared
-#define LISTS_512(e) 0
+#define USE_512(e) 0
 #endif
 
 /* nl_shear is gamma > 0 (cell_geometry), and a run never changes whether
@@ -620,11 +621,11 @@ static double predict_cells_flat_512(gf_engine *e, int32_t i) { return predict_i
 static inline double predict(gf_engine *e, int32_t i)
 {
 	if (!e->nlist) {
-		if (LISTS_512(e))   /* (the same test for the cells' copies) */
+		if (USE_512(e))
 			return e->gamma == 0.0 ? predict_cells_flat_512(e, i) : predict_cells_512(e, i);
 		return e->gamma == 0.0 ? predict_cells_flat(e, i) : predict_cells(e, i);
 	}
-	if (LISTS_512(e))
+	if (USE_512(e))
 		return e->nl_shear ? predict_lists_sheared_512(e, i) : predict_lists_512(e, i);
 	return e->nl_shear ? predict_lists_sheared(e, i) : predict_lists(e, i);
 }
@@ -640,7 +641,7 @@ static inline void repredict_pair(gf_engine *e, int32_t i, int32_t j)
 #if GF_HAVE_AVX2
 	if (e->nlist && e->simd && !e->small) {
 		double ti, tj;
-		if (LISTS_512(e)) {
+		if (USE_512(e)) {
 			if (e->nl_shear)
 				predict_pair_sheared_512(e, i, j, &ti, &tj);
 			else
